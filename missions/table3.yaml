@@ -1,0 +1,18 @@
+# The paper's flight experiment (Table III): three Crazyflies, three cylindrical obstacles.
+# Table III gives obstacle centres only; we use poles of radius 10 cm (docs/method.md).
+name: table3
+units: cm
+seed: 1
+flight_zone: {x: [0, 200], y: [0, 200], z: [0, 150]}
+goal: [170, 170]
+safe_zone: {x: [145, 195], y: [145, 195]}
+uavs:
+  - {id: cf1, uri: radio://0/80/2M/E7E7E7E701, start: [18, 42, 20]}
+  - {id: cf2, uri: radio://0/80/2M/E7E7E7E702, start: [14, 10, 50]}
+  - {id: cf3, uri: radio://0/80/2M/E7E7E7E703, start: [44, 10, 70]}
+obstacles:
+  - {center: [80, 80], radius: 10, height: 150}
+  - {center: [100, 120], radius: 10, height: 150}
+  - {center: [130, 100], radius: 10, height: 150}
+planner: {step: 5, max_iterations: 1000, goal_bias: 0.1, clearance: 8}
+smoothing: {spacing: 1}

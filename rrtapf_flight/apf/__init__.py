@@ -1,0 +1,1 @@
+"""The improved artificial potential field (eqs. 4-11), vectorised over all robots."""

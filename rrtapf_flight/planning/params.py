@@ -1,0 +1,37 @@
+"""Tunables of the offline planner (RRT, eqs. 1-2) and the smoother (Catmull-Rom, eq. 3).
+
+Fields ending in ``_m`` are lengths in metres. In a mission file they are written without the
+suffix, in the mission's units (``planner: {step: 5}`` in a ``cm`` mission is ``step_m = 0.05``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RrtParams:
+    """RRT of the paper's Section II-A; defaults are Table I (1000 iterations) with a goal bias."""
+
+    step_m: float = 0.05
+    """epsilon of eq. 1: how far the tree grows towards each sample."""
+    max_iterations: int = 1000
+    """Iteration budget; the planner fails (naming the UAV) when it is used up."""
+    goal_bias: float = 0.1
+    """Probability of sampling the goal instead of a uniform point (the paper: none; see docs/method.md)."""
+    clearance_m: float = 0.05
+    """Every tree edge keeps at least this distance from every obstacle's surface."""
+    goal_tolerance_m: float = 0.05
+    """The tree has reached the goal when a node is this close and the segment to it is free."""
+
+
+@dataclass(frozen=True)
+class SmoothingParams:
+    """Catmull-Rom smoothing (eq. 3) and arc-length resampling of the smoothed path."""
+
+    samples_per_segment: int = 10
+    """Points evaluated on each spline segment (t in [0, 1) of eq. 3)."""
+    spacing_m: float = 0.02
+    """Arc-length spacing of the resampled smoothed path."""
+    shortcut: bool = True
+    """Remove redundant RRT nodes (line-of-sight shortcutting) before smoothing."""
