@@ -1,1 +1,1 @@
-"""Turns APF forces into a speed- and acceleration-limited reference per UAV (design.md section 4)."""
+"""Turns APF forces into a speed- and acceleration-limited reference per UAV (design.md 4)."""

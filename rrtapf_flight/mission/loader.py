@@ -1,0 +1,220 @@
+"""Load and validate a mission YAML file into a frozen, SI-unit :class:`Mission`.
+
+Every mistake raises :class:`MissionError` whose text is ``FILE:LINE: field.path: what is wrong``.
+The schema (see README "Mission files"):
+
+.. code-block:: yaml
+
+    name: table3                 # required
+    units: cm                    # required: m, cm or mm; every length in the file uses it
+    seed: 1                      # optional (0): the planner's and the perturbation's seed
+    flight_zone: {x: [0, 200], y: [0, 200], z: [0, 150]}
+    goal: [170, 170]             # x, y; each UAV keeps its own altitude
+    safe_zone: {x: [145, 195], y: [145, 195]}
+    uavs:                        # id, uri, start x/y/z
+      - {id: cf1, uri: radio://0/80/2M/E7E7E7E701, start: [18, 42, 20]}
+    obstacles:                   # vertical cylinders; height and motion optional
+      - {center: [80, 80], radius: 10, height: 150, motion: {velocity: [1, 0]}}
+    random_layout: {...}         # optional: per-seed layouts of the paper's simulation study
+    planner: {...}               # RrtParams, smoothing: SmoothingParams, apf: ApfParams,
+    control: {...}               # ControlParams: keys are field names without unit suffix
+"""
+
+from __future__ import annotations
+
+import math
+
+from rrtapf_flight.apf.params import ApfParams
+from rrtapf_flight.controller.params import ControlParams
+from rrtapf_flight.errors import MissionError
+from rrtapf_flight.mission import fields as f
+from rrtapf_flight.mission.model import Box, Mission, Obstacle, ObstacleMotion, RandomLayout, Uav
+from rrtapf_flight.mission.yamlnodes import Node, compose_file
+from rrtapf_flight.planning.params import RrtParams, SmoothingParams
+
+_TOP_REQUIRED = ("name", "units", "flight_zone", "goal", "safe_zone", "uavs")
+_TOP_OPTIONAL = (
+    "seed",
+    "obstacles",
+    "random_layout",
+    "planner",
+    "smoothing",
+    "apf",
+    "control",
+    "description",
+)
+URI_SCHEMES = ("radio://", "udp://", "usb://", "tcp://", "sim://")
+"""URI schemes a UAV may use (cflib's drivers; ``sim://`` is rewritten by ``--sim``)."""
+
+
+def load_mission(path: str) -> Mission:
+    """Read, validate and convert the mission file at ``path``."""
+    root = compose_file(path)
+    items = f.mapping(root, _TOP_REQUIRED, _TOP_OPTIONAL)
+    name = f.string(items["name"])
+    units = f.string(items["units"], choices=tuple(f.UNIT_SCALES_M))
+    scale = f.UNIT_SCALES_M[units]
+    seed = f.integer(items["seed"], minimum=0) if "seed" in items else 0
+    zone = _box(items["flight_zone"], scale, with_z=True)
+    goal_node = items["goal"]
+    goal = f.point(goal_node, 2, scale)
+    safe_zone = _box(items["safe_zone"], scale, with_z=False)
+    uavs, start_nodes = _uavs(items["uavs"], scale)
+    obstacles = _obstacles(items.get("obstacles"), scale, zone)
+    layout = _random_layout(items["random_layout"], scale) if "random_layout" in items else None
+    planner = f.parameters(items.get("planner"), RrtParams, scale)
+    mission = Mission(
+        name=name,
+        source_path=path,
+        zone=zone,
+        goal_m=(goal[0], goal[1]),
+        safe_zone=safe_zone,
+        uavs=uavs,
+        obstacles=obstacles,
+        planner=planner,
+        smoothing=f.parameters(items.get("smoothing"), SmoothingParams, scale),
+        apf=f.parameters(items.get("apf"), ApfParams, scale),
+        control=f.parameters(items.get("control"), ControlParams, scale),
+        seed=seed,
+        random_layout=layout,
+        units=units,
+    )
+    _check_geometry(mission, items, start_nodes, scale)
+    return mission
+
+
+def _box(node: Node, scale: float, *, with_z: bool) -> Box:
+    axes = ("x", "y", "z") if with_z else ("x", "y")
+    items = f.mapping(node, axes[:2] if not with_z else ("x", "y", "z"))
+    bounds = []
+    for axis in axes:
+        low, high = f.interval(items[axis], scale)
+        if not high > low:
+            raise items[axis].error("must have low < high")
+        bounds.extend((low, high))
+    return Box(*bounds)
+
+
+def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
+    """The UAV list, and each UAV's ``start`` node (for errors found later)."""
+    entries = f.sequence(node)
+    uavs: list[Uav] = []
+    start_nodes: list[Node] = []
+    ids: dict[str, Node] = {}
+    uris: dict[str, Node] = {}
+    for entry in entries:
+        items = f.mapping(entry, ("id", "uri", "start"))
+        uav_id = f.string(items["id"])
+        uri = f.string(items["uri"])
+        if not uri.startswith(URI_SCHEMES):
+            raise items["uri"].error(
+                f"unknown URI scheme in {uri!r} (known: {', '.join(URI_SCHEMES)})"
+            )
+        if uav_id in ids:
+            raise items["id"].error(
+                f"duplicate UAV id {uav_id!r} (first on line {ids[uav_id].line})"
+            )
+        if uri in uris:
+            raise items["uri"].error(f"duplicate URI {uri!r} (first on line {uris[uri].line})")
+        ids[uav_id] = items["id"]
+        uris[uri] = items["uri"]
+        start = f.point(items["start"], 3, scale)
+        uavs.append(Uav(id=uav_id, uri=uri, start_m=(start[0], start[1], start[2])))
+        start_nodes.append(items["start"])
+    return tuple(uavs), start_nodes
+
+
+def _obstacles(node: Node | None, scale: float, zone: Box) -> tuple[Obstacle, ...]:
+    if node is None:
+        return ()
+    obstacles: list[Obstacle] = []
+    for entry in f.sequence(node):
+        items = f.mapping(entry, ("center", "radius"), ("height", "motion"))
+        center = f.point(items["center"], 2, scale)
+        radius = f.number(items["radius"], minimum=0.0, exclusive=True) * scale
+        height = None
+        if "height" in items:
+            height = f.number(items["height"], minimum=0.0, exclusive=True) * scale
+        motion = None
+        if "motion" in items:
+            motion_items = f.mapping(items["motion"], ("velocity",), ("bounds",))
+            velocity = f.point(motion_items["velocity"], 2, scale)
+            bounds = (
+                _box(motion_items["bounds"], scale, with_z=False)
+                if "bounds" in motion_items
+                else None
+            )
+            motion = ObstacleMotion(velocity_mps=(velocity[0], velocity[1]), bounds=bounds)
+        obstacles.append(Obstacle((center[0], center[1]), radius, height, motion))
+    return tuple(obstacles)
+
+
+def _random_layout(node: Node, scale: float) -> RandomLayout:
+    items = f.mapping(
+        node,
+        ("robots", "obstacles", "start_zone", "obstacle_radius", "obstacle_speed"),
+        ("altitude",),
+    )
+    radius = f.interval(items["obstacle_radius"], scale, minimum=0.0)
+    if radius[0] <= 0:
+        raise items["obstacle_radius"].error("radii must be > 0")
+    return RandomLayout(
+        robots=f.integer(items["robots"], minimum=1),
+        obstacles=f.integer(items["obstacles"], minimum=0),
+        start_zone_m=f.interval(items["start_zone"], scale),
+        obstacle_radius_m=radius,
+        obstacle_speed_mps=f.interval(items["obstacle_speed"], scale, minimum=0.0),
+        altitude_m=f.number(items["altitude"], minimum=0.0) * scale if "altitude" in items else 0.0,
+    )
+
+
+def _check_geometry(
+    mission: Mission, items: dict[str, Node], start_nodes: list[Node], scale: float
+) -> None:
+    """Starts and goal inside the zone and clear of obstacles; starts apart from each other."""
+    zone = mission.zone
+    goal_node = items["goal"]
+    gx, gy = mission.goal_m
+    if not zone.contains_xy(gx, gy):
+        raise goal_node.error(
+            f"goal {_pt(mission.goal_m, scale, mission.units)} is outside the flight zone"
+        )
+    if not mission.safe_zone.contains_xy(gx, gy):
+        raise items["safe_zone"].error("the safe zone must contain the goal")
+    clearance = mission.planner.clearance_m
+    obstacle_nodes = f.sequence(items["obstacles"]) if "obstacles" in items else []
+    for obstacle, node in zip(mission.obstacles, obstacle_nodes, strict=True):
+        gap = math.dist(obstacle.center_m, mission.goal_m) - obstacle.radius_m
+        if gap < 0:
+            raise node.error(
+                f"the goal {_pt(mission.goal_m, scale, mission.units)} is inside this obstacle"
+            )
+    for index, (uav, start_node) in enumerate(zip(mission.uavs, start_nodes, strict=True)):
+        x, y, z = uav.start_m
+        where = _pt(uav.start_m, scale, mission.units)
+        if not zone.contains(x, y, z):
+            raise start_node.error(f"start {where} of {uav.id} is outside the flight zone")
+        for obstacle in mission.obstacles:
+            gap = math.dist(obstacle.center_m, (x, y)) - obstacle.radius_m
+            if gap < clearance:
+                inside = "inside" if gap < 0 else "within planner.clearance of"
+                centre = _pt(obstacle.center_m, scale, mission.units)
+                raise start_node.error(
+                    f"start {where} of {uav.id} is {inside} the obstacle at {centre}"
+                )
+        for other in mission.uavs[:index]:
+            separation_m = mission.control.min_separation_m
+            if math.dist(other.start_m, uav.start_m) < separation_m:
+                raise start_node.error(
+                    f"start of {uav.id} overlaps the start of {other.id} (closer than "
+                    f"control.min_separation = {separation_m / scale:g} {mission.units})"
+                )
+    if not mission.uavs and mission.random_layout is None:
+        raise items["uavs"].error("a mission needs at least one UAV (or a random_layout)")
+
+
+def _pt(point_m: tuple[float, ...], scale: float, units: str) -> str:
+    return "(" + ", ".join(f"{v / scale:g}" for v in point_m) + f") {units}"
+
+
+__all__ = ["load_mission", "MissionError", "URI_SCHEMES"]

@@ -1,0 +1,260 @@
+"""Mission files: loading, unit conversion, and one test per kind of mistake."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from rrtapf_flight.errors import MissionError
+from rrtapf_flight.mission import load_mission
+
+REPO = Path(__file__).resolve().parents[1]
+
+VALID = """\
+name: test
+units: cm
+seed: 3
+flight_zone: {x: [0, 200], y: [0, 200], z: [0, 150]}
+goal: [170, 170]
+safe_zone: {x: [145, 195], y: [145, 195]}
+uavs:
+  - {id: cf1, uri: radio://0/80/2M/E7E7E7E701, start: [18, 42, 20]}
+  - {id: cf2, uri: radio://0/80/2M/E7E7E7E702, start: [14, 10, 50]}
+obstacles:
+  - {center: [80, 80], radius: 10, height: 150}
+  - {center: [100, 120], radius: 10}
+planner: {step: 5, max_iterations: 800, clearance: 8}
+control: {max_speed: 30}
+"""
+
+
+def write(tmp_path: Path, text: str) -> str:
+    path = tmp_path / "mission.yaml"
+    path.write_text(text)
+    return str(path)
+
+
+def load_error(tmp_path: Path, text: str) -> MissionError:
+    path = write(tmp_path, text)
+    with pytest.raises(MissionError) as caught:
+        load_mission(path)
+    error = caught.value
+    assert str(error).startswith(f"{path}:"), str(error)
+    assert "\n" not in str(error)
+    return error
+
+
+def test_that_a_valid_mission_is_converted_to_si_units(tmp_path):
+    mission = load_mission(write(tmp_path, VALID))
+    assert mission.name == "test" and mission.units == "cm" and mission.seed == 3
+    assert mission.zone.x_max_m == pytest.approx(2.0) and mission.zone.z_max_m == pytest.approx(1.5)
+    assert mission.goal_m == pytest.approx((1.7, 1.7))
+    assert mission.uavs[1].start_m == pytest.approx((0.14, 0.10, 0.50))
+    assert mission.obstacles[0].radius_m == pytest.approx(0.10)
+    assert mission.obstacles[0].height_m == pytest.approx(1.5)
+    assert mission.obstacles[1].height_m is None
+    assert mission.planner.step_m == pytest.approx(0.05)
+    assert mission.planner.max_iterations == 800
+    assert mission.planner.clearance_m == pytest.approx(0.08)
+    assert mission.control.max_speed_mps == pytest.approx(0.30)
+    assert mission.control.rate_hz == 50.0  # default kept
+
+
+def test_that_the_shipped_missions_load():
+    for name in ("table3", "paper-low", "paper-high"):
+        mission = load_mission(str(REPO / "missions" / f"{name}.yaml"))
+        assert mission.name == name
+
+
+def test_that_table3_matches_the_paper():
+    mission = load_mission(str(REPO / "missions" / "table3.yaml"))
+    assert [u.start_m for u in mission.uavs] == [
+        pytest.approx(p) for p in [(0.18, 0.42, 0.20), (0.14, 0.10, 0.50), (0.44, 0.10, 0.70)]
+    ]
+    assert [o.center_m for o in mission.obstacles] == [
+        pytest.approx(p) for p in [(0.8, 0.8), (1.0, 1.2), (1.3, 1.0)]
+    ]
+    assert mission.goal_m == pytest.approx((1.7, 1.7))
+    assert mission.zone.x_max_m - mission.zone.x_min_m == pytest.approx(2.0)
+
+
+# (description, old text, new text, expected line, expected field, words in the message)
+MISTAKES = [
+    ("syntax", "goal: [170, 170]", "goal: [170, 170", 5, "", "YAML syntax error"),
+    ("unknown top key", "seed: 3", "sede: 3", 3, "sede", "unknown key"),
+    ("missing key", "goal: [170, 170]\n", "", 1, "goal", "missing required key"),
+    (
+        "unknown nested key",
+        "radius: 10}",
+        "radius: 10, colour: red}",
+        12,
+        "obstacles[1].colour",
+        "unknown key",
+    ),
+    (
+        "wrong type",
+        "max_iterations: 800",
+        "max_iterations: many",
+        13,
+        "planner.max_iterations",
+        "must be an integer",
+    ),
+    (
+        "boolean is not a number",
+        "radius: 10, height",
+        "radius: yes, height",
+        11,
+        "obstacles[0].radius",
+        "must be a number",
+    ),
+    ("nan", "step: 5", "step: .nan", 13, "planner.step", "finite"),
+    (
+        "negative radius",
+        "radius: 10, height",
+        "radius: -3, height",
+        11,
+        "obstacles[0].radius",
+        "must be > 0",
+    ),
+    ("zero radius", "radius: 10}", "radius: 0}", 12, "obstacles[1].radius", "must be > 0"),
+    ("negative parameter", "max_speed: 30", "max_speed: -30", 14, "control.max_speed", ">= 0"),
+    ("unknown unit", "units: cm", "units: inch", 2, "units", "must be one of m, cm, mm"),
+    (
+        "wrong point length",
+        "start: [18, 42, 20]",
+        "start: [18, 42]",
+        8,
+        "uavs[0].start",
+        "3 elements",
+    ),
+    ("empty zone", "x: [0, 200], y", "x: [200, 200], y", 4, "flight_zone.x", "low < high"),
+    ("reversed zone", "x: [0, 200], y", "x: [200, 0], y", 4, "flight_zone.x", "low <= high"),
+    (
+        "start outside zone",
+        "start: [18, 42, 20]",
+        "start: [218, 42, 20]",
+        8,
+        "uavs[0].start",
+        "outside the flight zone",
+    ),
+    (
+        "start too high",
+        "start: [18, 42, 20]",
+        "start: [18, 42, 200]",
+        8,
+        "uavs[0].start",
+        "outside the flight zone",
+    ),
+    (
+        "goal outside zone",
+        "goal: [170, 170]",
+        "goal: [270, 170]",
+        5,
+        "goal",
+        "outside the flight zone",
+    ),
+    (
+        "start inside obstacle",
+        "start: [18, 42, 20]",
+        "start: [82, 78, 20]",
+        8,
+        "uavs[0].start",
+        "inside the obstacle",
+    ),
+    (
+        "start near obstacle",
+        "start: [18, 42, 20]",
+        "start: [80, 65, 20]",
+        8,
+        "uavs[0].start",
+        "within planner.clearance",
+    ),
+    (
+        "goal inside obstacle",
+        "center: [100, 120]",
+        "center: [165, 165]",
+        12,
+        "obstacles[1]",
+        "goal",
+    ),
+    (
+        "overlapping starts",
+        "start: [14, 10, 50]",
+        "start: [18, 42, 25]",
+        9,
+        "uavs[1].start",
+        "overlaps",
+    ),
+    ("duplicate id", "id: cf2", "id: cf1", 9, "uavs[1].id", "duplicate UAV id"),
+    ("duplicate uri", "E7E7E7E702", "E7E7E7E701", 9, "uavs[1].uri", "duplicate URI"),
+    (
+        "unknown uri scheme",
+        "radio://0/80/2M/E7E7E7E701",
+        "bluetooth://cf1",
+        8,
+        "uavs[0].uri",
+        "unknown URI scheme",
+    ),
+    (
+        "goal outside safe zone",
+        "x: [145, 195], y",
+        "x: [100, 150], y",
+        6,
+        "safe_zone",
+        "contain the goal",
+    ),
+    ("duplicate key", "seed: 3\n", "seed: 3\nseed: 4\n", 4, "seed", "duplicate key"),
+    (
+        "list instead of mapping",
+        "control: {max_speed: 30}",
+        "control: [30]",
+        14,
+        "control",
+        "must be a mapping",
+    ),
+    ("top level not a mapping", VALID, "- just\n- a list\n", 1, "(top level)", "must be a mapping"),
+    ("empty file", VALID, "", 1, "", "empty"),
+    ("bad literal", "seed: 3", "seed: 3.5", 3, "seed", "must be an integer"),
+]
+
+
+@pytest.mark.parametrize(
+    "old,new,line,field,words", [m[1:] for m in MISTAKES], ids=[m[0] for m in MISTAKES]
+)
+def test_that_each_mistake_names_file_line_and_field(tmp_path, old, new, line, field, words):
+    assert old in VALID
+    error = load_error(tmp_path, VALID.replace(old, new, 1))
+    assert error.line == line, str(error)
+    assert error.field == field, str(error)
+    assert words in error.message, str(error)
+
+
+def test_that_a_missing_file_is_a_mission_error(tmp_path):
+    with pytest.raises(MissionError) as caught:
+        load_mission(str(tmp_path / "nope.yaml"))
+    assert "cannot read" in str(caught.value)
+
+
+def test_that_metres_and_centimetres_give_the_same_mission(tmp_path):
+    in_m = VALID.replace("units: cm", "units: m")
+    centimetres = load_mission(write(tmp_path, VALID))
+    metres_text = (
+        in_m.replace("[0, 200]", "[0, 2]")
+        .replace("[0, 150]", "[0, 1.5]")
+        .replace("[170, 170]", "[1.7, 1.7]")
+        .replace("[145, 195]", "[1.45, 1.95]")
+        .replace("[18, 42, 20]", "[0.18, 0.42, 0.2]")
+        .replace("[14, 10, 50]", "[0.14, 0.1, 0.5]")
+        .replace("[80, 80], radius: 10, height: 150", "[0.8, 0.8], radius: 0.1, height: 1.5")
+        .replace("[100, 120], radius: 10", "[1.0, 1.2], radius: 0.1")
+        .replace("step: 5", "step: 0.05")
+        .replace("clearance: 8", "clearance: 0.08")
+        .replace("max_speed: 30", "max_speed: 0.3")
+    )
+    metres = load_mission(write(tmp_path, metres_text))
+    assert math.isclose(metres.planner.step_m, centimetres.planner.step_m)
+    assert metres.uavs[0].start_m == pytest.approx(centimetres.uavs[0].start_m)
+    assert metres.obstacles[1].center_m == pytest.approx(centimetres.obstacles[1].center_m)
+    assert metres.control.max_speed_mps == pytest.approx(centimetres.control.max_speed_mps)
