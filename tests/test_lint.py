@@ -15,7 +15,12 @@ def test_that_ruff_finds_nothing():
     if not Path(ruff).exists():
         pytest.fail("ruff is not installed: install the test extra (pip install -e '.[test]')")
     result = subprocess.run(
-        [ruff, "check", "--quiet", "rrtapf_flight", "tests", "tools"],
+        [
+            ruff,
+            "check",
+            "--quiet",
+            *[p for p in ("rrtapf_flight", "tests", "tools") if (REPO / p).exists()],
+        ],
         cwd=REPO,
         capture_output=True,
         text=True,
