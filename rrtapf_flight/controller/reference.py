@@ -1,0 +1,101 @@
+"""The reference each UAV is told to fly to: APF force in, limited position reference out.
+
+design.md section 4: the APF integrates a *reference position* per UAV; the reference moves with a
+velocity proportional to the APF force (the paper's "step rate": displacement = rate x force),
+limited in speed and acceleration, held when the UAV lags behind it, and clamped to the flight
+zone minus a margin. The Crazyflie's onboard controller tracks the reference.
+
+Pure functions over (N, 2) arrays; the altitude of each UAV is held at its start altitude.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrtapf_flight.controller.params import ControlParams
+from rrtapf_flight.mission.model import Box
+
+
+@dataclass(frozen=True)
+class References:
+    """Horizontal reference state of all UAVs (world frame, m and m/s)."""
+
+    position_m: np.ndarray
+    """(N, 2) reference positions."""
+    velocity_mps: np.ndarray
+    """(N, 2) reference velocities."""
+    waiting: np.ndarray
+    """(N,) bool: the reference is held because its UAV lags behind it."""
+
+
+def zone_limits(zone: Box, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper (x, y, z) corners of the zone shrunk by ``margin_m`` on every side."""
+    low = np.array([zone.x_min_m, zone.y_min_m, zone.z_min_m]) + margin_m
+    high = np.array([zone.x_max_m, zone.y_max_m, zone.z_max_m]) - margin_m
+    if np.any(high < low):
+        raise ValueError(f"control.zone_margin {margin_m} m leaves no flight zone")
+    return low, high
+
+
+def clamp_to_zone(points_m: np.ndarray, zone: Box, margin_m: float) -> np.ndarray:
+    """Points (N, 2) or (N, 3) clamped into the zone minus ``margin_m``: the geofence."""
+    low, high = zone_limits(zone, margin_m)
+    dims = points_m.shape[-1]
+    return np.clip(points_m, low[:dims], high[:dims])
+
+
+def initial_references(start_xy_m: np.ndarray) -> References:
+    count = len(start_xy_m)
+    return References(
+        position_m=np.array(start_xy_m, dtype=float).reshape(count, 2),
+        velocity_mps=np.zeros((count, 2)),
+        waiting=np.zeros(count, dtype=bool),
+    )
+
+
+def step_references(
+    refs: References,
+    force: np.ndarray,
+    measured_xy_m: np.ndarray,
+    params: ControlParams,
+    zone: Box,
+    dt_s: float,
+) -> References:
+    """Advance every reference by one control period ``dt_s``.
+
+    Desired velocity ``velocity_gain * force`` is capped at ``max_speed_mps``; the velocity change
+    is capped at ``max_accel_mps2 * dt_s``; a UAV whose measured position is more than
+    ``max_tracking_error_m`` from its reference gets a held reference (velocity zero) until it
+    catches up; the result is clamped into the zone minus ``zone_margin_m`` (and the velocity
+    component into a wall is zeroed). Rows of ``measured_xy_m`` that are NaN (no pose) count as
+    lagging, so their references hold.
+    """
+    desired = params.velocity_gain * np.asarray(force, dtype=float)
+    speed = np.hypot(desired[:, 0], desired[:, 1])
+    too_fast = speed > params.max_speed_mps
+    if np.any(too_fast):
+        desired[too_fast] *= (params.max_speed_mps / speed[too_fast])[:, None]
+    change = desired - refs.velocity_mps
+    change_norm = np.hypot(change[:, 0], change[:, 1])
+    max_change = params.max_accel_mps2 * dt_s
+    too_sharp = change_norm > max_change
+    if np.any(too_sharp):
+        change[too_sharp] *= (max_change / change_norm[too_sharp])[:, None]
+    velocity = refs.velocity_mps + change
+
+    lag = np.hypot(*(refs.position_m - measured_xy_m).T)
+    waiting = ~(lag <= params.max_tracking_error_m)  # NaN (no pose) counts as lagging
+    velocity[waiting] = 0.0
+
+    position = refs.position_m + velocity * dt_s
+    clamped = clamp_to_zone(position, zone, params.zone_margin_m)
+    velocity[clamped != position] = 0.0
+    return References(position_m=clamped, velocity_mps=velocity, waiting=waiting)
+
+
+def setpoints(refs: References, altitudes_m: np.ndarray, zone: Box, margin_m: float) -> np.ndarray:
+    """(N, 3) position setpoints: reference x, y at each UAV's altitude, inside the geofence."""
+    points = np.column_stack([refs.position_m, np.asarray(altitudes_m, dtype=float)])
+    return clamp_to_zone(points, zone, margin_m)

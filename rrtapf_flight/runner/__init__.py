@@ -1,0 +1,1 @@
+"""The mission state machine: plan -> connect -> preflight -> takeoff -> navigate -> land."""
