@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 
 @dataclass(frozen=True)
@@ -25,3 +26,25 @@ class ControlParams:
     """The mission ends (and lands) after this long in the navigation phase."""
     min_separation_m: float = 0.15
     """Two UAVs closer than this (3-D) are a safety event."""
+
+
+@dataclass(frozen=True)
+class SafetyParams:
+    """Thresholds and reactions of the in-flight safety monitors (see README "Safety")."""
+
+    stale_pose_hold_s: float = 0.1
+    """A pose older than this holds the UAV's reference (it keeps its last setpoint)."""
+    stale_pose_land_s: float = 0.5
+    """A pose older than this lands the UAV."""
+    low_battery_v: float = 3.2
+    """Battery below this (in flight, under load) lands the UAV."""
+    min_battery_preflight_v: float = 3.7
+    """Preflight refuses a UAV whose battery is below this on the ground."""
+    min_obstacle_clearance_m: float = 0.03
+    """A UAV closer than this to an obstacle's surface (3-D) is a clearance violation."""
+    on_link_loss: Literal["land_all", "continue"] = "land_all"
+    """Mission policy when a UAV's link is lost: land the others, or fly on without it."""
+    max_consecutive_overruns: int = 25
+    """This many loop overruns in a row land all UAVs."""
+    start_tolerance_m: float = 0.15
+    """Preflight: the pose must be this close to the mission's start point."""

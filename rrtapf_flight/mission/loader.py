@@ -17,7 +17,8 @@ The schema (see README "Mission files"):
       - {center: [80, 80], radius: 10, height: 150, motion: {velocity: [1, 0]}}
     random_layout: {...}         # optional: per-seed layouts of the paper's simulation study
     planner: {...}               # RrtParams, smoothing: SmoothingParams, apf: ApfParams,
-    control: {...}               # ControlParams: keys are field names without unit suffix
+    control: {...}               # ControlParams, safety: SafetyParams; keys are the field
+                                 # names without unit suffix (step_m -> step)
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from __future__ import annotations
 import math
 
 from rrtapf_flight.apf.params import ApfParams
-from rrtapf_flight.controller.params import ControlParams
+from rrtapf_flight.controller.params import ControlParams, SafetyParams
 from rrtapf_flight.errors import MissionError
 from rrtapf_flight.mission import fields as f
 from rrtapf_flight.mission.model import Box, Mission, Obstacle, ObstacleMotion, RandomLayout, Uav
@@ -41,10 +42,11 @@ _TOP_OPTIONAL = (
     "smoothing",
     "apf",
     "control",
+    "safety",
     "description",
 )
-URI_SCHEMES = ("radio://", "udp://", "usb://", "tcp://", "sim://")
-"""URI schemes a UAV may use (cflib's drivers; ``sim://`` is rewritten by ``--sim``)."""
+URI_SCHEMES = ("radio://", "udp://", "usb://", "tcp://")
+"""URI schemes a UAV may use: cflib's drivers (``--sim`` replaces them with the simulator's)."""
 
 
 def load_mission(path: str) -> Mission:
@@ -75,6 +77,7 @@ def load_mission(path: str) -> Mission:
         smoothing=f.parameters(items.get("smoothing"), SmoothingParams, scale),
         apf=f.parameters(items.get("apf"), ApfParams, scale),
         control=f.parameters(items.get("control"), ControlParams, scale),
+        safety=f.parameters(items.get("safety"), SafetyParams, scale),
         seed=seed,
         random_layout=layout,
         units=units,

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rrtapf_flight.apf.params import ApfParams
-from rrtapf_flight.controller.params import ControlParams
+from rrtapf_flight.controller.params import ControlParams, SafetyParams
 from rrtapf_flight.planning.params import RrtParams, SmoothingParams
 
 
@@ -94,6 +94,7 @@ class Mission:
     smoothing: SmoothingParams = field(default_factory=SmoothingParams)
     apf: ApfParams = field(default_factory=ApfParams)
     control: ControlParams = field(default_factory=ControlParams)
+    safety: SafetyParams = field(default_factory=SafetyParams)
     seed: int = 0
     random_layout: RandomLayout | None = None
     units: str = "m"
