@@ -1,0 +1,137 @@
+"""In-flight safety monitors: each condition, when it starts, is one event with a defined reaction.
+
+Pure: a :class:`TickSnapshot` (what the runner knows at one tick) and the set of conditions that
+were already active go in; the new events and the updated set come out. Conditions are
+edge-triggered, so a UAV that stays too close to an obstacle is reported once, and again only
+after it has cleared.
+
+Reactions (what the runner does): ``hold`` (the UAV keeps its last setpoint), ``land_uav``,
+``land_all``, ``none`` (logged only). The geofence itself is not a monitor but a clamp applied to
+every setpoint (:func:`rrtapf_flight.controller.reference.clamp_to_zone`); a *measured* pose
+outside the zone is a monitor event.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from rrtapf_flight.controller.params import SafetyParams
+from rrtapf_flight.mission.model import Box
+
+Reaction = Literal["none", "hold", "land_uav", "land_all"]
+
+
+@dataclass(frozen=True)
+class MonitorEvent:
+    kind: str
+    """geofence, stale_pose_hold, stale_pose_land, link_lost, separation, clearance, low_battery,
+    loop_overrun, loop_overrun_abort."""
+    uav_id: str | None
+    message: str
+    reaction: Reaction
+
+
+@dataclass(frozen=True)
+class TickSnapshot:
+    """What the runner knows at one tick; arrays are per UAV in mission order."""
+
+    uav_ids: tuple[str, ...]
+    flying: np.ndarray
+    """(N,) bool: the UAV is airborne under our control (not landing, landed or lost)."""
+    position_m: np.ndarray
+    """(N, 3) latest measured pose; NaN rows where none was ever received."""
+    pose_age_s: np.ndarray
+    """(N,) age of the latest pose (inf where none)."""
+    battery_v: np.ndarray
+    """(N,) latest battery voltage (NaN where unknown)."""
+    link_up: np.ndarray
+    """(N,) bool."""
+    consecutive_overruns: int
+
+
+def check(
+    snap: TickSnapshot,
+    params: SafetyParams,
+    min_separation_m: float,
+    zone: Box,
+    obstacle_centers_m: np.ndarray,
+    obstacle_radii_m: np.ndarray,
+    obstacle_heights_m: np.ndarray,
+    active: frozenset[tuple[str, str | None]],
+) -> tuple[list[MonitorEvent], frozenset[tuple[str, str | None]]]:
+    """Evaluate every monitor; returns the events that started now and the active set."""
+    conditions: dict[tuple[str, str | None], MonitorEvent] = {}
+
+    def raise_(kind: str, uav: str | None, message: str, reaction: Reaction) -> None:
+        conditions[(kind, uav)] = MonitorEvent(kind, uav, message, reaction)
+
+    flying = snap.flying
+    pos = snap.position_m
+    for i, uav in enumerate(snap.uav_ids):
+        if not flying[i]:
+            continue
+        if not snap.link_up[i]:
+            reaction: Reaction = "land_all" if params.on_link_loss == "land_all" else "none"
+            raise_(
+                "link_lost",
+                uav,
+                "link lost; the UAV is left to its firmware watchdog "
+                "(level out after 0.5 s, motors off after 2 s)",
+                reaction,
+            )
+            continue
+        age = snap.pose_age_s[i]
+        if age > params.stale_pose_land_s:
+            raise_("stale_pose_land", uav, f"no pose for {age:.2f} s", "land_uav")
+        elif age > params.stale_pose_hold_s:
+            raise_("stale_pose_hold", uav, f"no pose for {age:.2f} s", "hold")
+        battery = snap.battery_v[i]
+        if battery < params.low_battery_v:
+            raise_(
+                "low_battery",
+                uav,
+                f"battery {battery:.2f} V < {params.low_battery_v} V",
+                "land_uav",
+            )
+        x, y, z = pos[i]
+        if np.isfinite(x) and not zone.contains(x, y, z):
+            raise_(
+                "geofence",
+                uav,
+                f"pose ({x:.2f}, {y:.2f}, {z:.2f}) m is outside the zone",
+                "land_uav",
+            )
+        if np.isfinite(x) and len(obstacle_radii_m):
+            surface = np.hypot(*(obstacle_centers_m - pos[i, :2]).T) - obstacle_radii_m
+            below_top = z <= obstacle_heights_m
+            near = np.nonzero((surface < params.min_obstacle_clearance_m) & below_top)[0]
+            if len(near):
+                k = int(near[np.argmin(surface[near])])
+                raise_("clearance", uav, f"{surface[k]:.3f} m from obstacle {k}", "land_uav")
+
+    seen = flying & np.all(np.isfinite(pos), axis=1)
+    index = np.nonzero(seen)[0]
+    if len(index) > 1:
+        delta = pos[index, None, :] - pos[None, index, :]
+        distance = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
+        upper = np.triu(distance < min_separation_m, k=1)
+        for a, b in zip(*np.nonzero(upper), strict=True):
+            pair = f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}"
+            raise_(
+                "separation",
+                pair,
+                f"{distance[a, b]:.3f} m apart (< {min_separation_m} m)",
+                "land_all",
+            )
+
+    overruns = snap.consecutive_overruns
+    if overruns >= params.max_consecutive_overruns:
+        raise_("loop_overrun_abort", None, f"{overruns} loop overruns in a row", "land_all")
+    elif overruns:
+        raise_("loop_overrun", None, "the loop missed its deadline", "none")
+
+    started = [event for key, event in conditions.items() if key not in active]
+    return started, frozenset(conditions)

@@ -1,0 +1,106 @@
+"""Safety monitors: each condition gives one event with its reaction, once per occurrence."""
+
+import numpy as np
+
+from rrtapf_flight.controller.params import SafetyParams
+from rrtapf_flight.mission.model import Box
+from rrtapf_flight.runner.monitors import TickSnapshot, check
+
+ZONE = Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5)
+CENTERS = np.array([[1.0, 1.0]])
+RADII = np.array([0.1])
+HEIGHTS = np.array([1.5])
+
+
+def snapshot(**overrides):
+    fields = dict(
+        uav_ids=("cf1", "cf2"),
+        flying=np.array([True, True]),
+        position_m=np.array([[0.3, 0.3, 0.5], [1.5, 0.3, 0.5]]),
+        pose_age_s=np.array([0.01, 0.01]),
+        battery_v=np.array([3.9, 3.9]),
+        link_up=np.array([True, True]),
+        consecutive_overruns=0,
+    )
+    fields.update(overrides)
+    return TickSnapshot(**fields)
+
+
+DEFAULTS = SafetyParams()
+
+
+def run(snap, params=DEFAULTS, active=frozenset()):
+    return check(snap, params, 0.15, ZONE, CENTERS, RADII, HEIGHTS, active)
+
+
+def kinds(events):
+    return sorted((e.kind, e.uav_id, e.reaction) for e in events)
+
+
+def test_that_a_healthy_tick_raises_nothing():
+    events, active = run(snapshot())
+    assert events == [] and active == frozenset()
+
+
+def test_that_each_condition_has_its_reaction():
+    cases = [
+        (dict(pose_age_s=np.array([0.2, 0.01])), ("stale_pose_hold", "cf1", "hold")),
+        (dict(pose_age_s=np.array([0.9, 0.01])), ("stale_pose_land", "cf1", "land_uav")),
+        (dict(battery_v=np.array([3.9, 3.0])), ("low_battery", "cf2", "land_uav")),
+        (dict(link_up=np.array([False, True])), ("link_lost", "cf1", "land_all")),
+        (
+            dict(position_m=np.array([[2.1, 0.3, 0.5], [1.5, 0.3, 0.5]])),
+            ("geofence", "cf1", "land_uav"),
+        ),
+        (
+            dict(position_m=np.array([[1.0, 0.88, 0.5], [1.5, 0.3, 0.5]])),
+            ("clearance", "cf1", "land_uav"),
+        ),
+        (
+            dict(position_m=np.array([[0.3, 0.3, 0.5], [0.3, 0.4, 0.5]])),
+            ("separation", "cf1/cf2", "land_all"),
+        ),
+        (dict(consecutive_overruns=1), ("loop_overrun", None, "none")),
+        (dict(consecutive_overruns=25), ("loop_overrun_abort", None, "land_all")),
+    ]
+    for overrides, expected in cases:
+        events, _ = run(snapshot(**overrides))
+        assert kinds(events) == [expected], overrides
+
+
+def test_that_the_link_loss_policy_can_continue():
+    events, _ = run(
+        snapshot(link_up=np.array([False, True])), SafetyParams(on_link_loss="continue")
+    )
+    assert kinds(events) == [("link_lost", "cf1", "none")]
+
+
+def test_that_vertical_separation_counts_and_obstacle_tops_can_be_overflown():
+    stacked = np.array([[0.3, 0.3, 0.2], [0.3, 0.3, 0.5]])
+    assert run(snapshot(position_m=stacked))[0] == []
+    above = np.array([[1.0, 1.0, 1.6], [1.5, 0.3, 0.5]])
+    events, _ = check(
+        snapshot(position_m=above),
+        SafetyParams(),
+        0.15,
+        Box(0.0, 2.0, 0.0, 2.0, 0.0, 2.0),
+        CENTERS,
+        RADII,
+        HEIGHTS,
+        frozenset(),
+    )
+    assert events == []
+
+
+def test_that_a_lasting_condition_is_reported_once_and_again_after_it_clears():
+    low = snapshot(battery_v=np.array([3.0, 3.9]))
+    first, active = run(low)
+    second, active = run(low, active=active)
+    cleared, active = run(snapshot(), active=active)
+    again, _ = run(low, active=active)
+    assert len(first) == 1 and second == [] and cleared == [] and len(again) == 1
+
+
+def test_that_uavs_not_flying_are_not_monitored():
+    events, _ = run(snapshot(flying=np.array([False, True]), battery_v=np.array([1.0, 3.9])))
+    assert events == []
