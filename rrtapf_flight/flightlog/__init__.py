@@ -1,0 +1,45 @@
+"""Flight logs: an MCAP file per flight, JSON messages, one channel per kind of record.
+
+Write (the flight runner)::
+
+    with FlightLogWriter("logs/run.mcap", run_info={"command": "fly", "sim": True}) as log:
+        log.mission(mission, seed=7)
+        log.plan("cf1", raw_path_m, smooth_path_m, iterations=312, nodes=290)
+        log.preflight("cf1", "battery", True, 4.05, "4.05 V >= 3.7 V")
+        log.phase("navigate")
+        log.pose(t_ns, "cf1", x, y, z, vx, vy, vz, yaw_rad, estimator_ts_ms)   # any thread
+        log.tick_input(t_ns, tick, ids, positions, velocities, yaws, receive_ns, est_ms, active)
+        log.forces(t_ns, tick, ids, attractive, repulsive, total)
+        log.reference(t_ns, tick, "cf1", (x, y, z), (vx, vy, vz))
+        log.setpoint(t_ns, "cf1", x, y, z, yaw_deg, tick=tick)
+        log.loop(t_ns, tick, period_s, compute_s, overrun)
+        log.event(t_ns, "stale_pose", "cf1", "no pose for 0.31 s", "land_one")
+        log.outcome("success", "all UAVs landed", duration_s=41.2)
+
+Read (replay)::
+
+    flight = read_flight_log("logs/run.mcap")      # FlightLogError on a bad file
+    flight.truncated, flight.format_version, flight.run_info, flight.channels()
+    flight.messages("/rrtapf/setpoint")            # list of dicts, each with log_time_ns
+    flight.poses("cf1").position_m                 # (K, 3) numpy array
+    flight.mission()                               # the Mission dataclass, rebuilt
+
+Log times are integer nanoseconds on the runner's clock. docs/flightlog.md lists every channel
+with its fields, units and rate; :data:`CHANNELS` is the same table in code.
+"""
+
+from rrtapf_flight.flightlog.channels import CHANNELS, FORMAT_VERSION, ChannelSpec, Field
+from rrtapf_flight.flightlog.reader import FlightLog, PoseTrack, TruthTrack, read_flight_log
+from rrtapf_flight.flightlog.writer import FlightLogWriter
+
+__all__ = [
+    "CHANNELS",
+    "FORMAT_VERSION",
+    "ChannelSpec",
+    "Field",
+    "FlightLog",
+    "FlightLogWriter",
+    "PoseTrack",
+    "TruthTrack",
+    "read_flight_log",
+]

@@ -1,0 +1,296 @@
+"""The channel contract between the flight runner, the log and replay.
+
+One table, :data:`CHANNELS`, names every channel, its fields, their JSON types and units, and how
+often it is written. The writer writes a JSON-schema per channel from it, docs/flightlog.md
+documents it, and a test checks that the two agree.
+
+Type names used in the table: ``number``, ``integer``, ``string``, ``boolean``, ``object``,
+``any``; ``T[]`` is an array of T; ``vec`` is an array of numbers (a point or vector, 2-D or 3-D);
+``T|null`` allows null.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+FORMAT_VERSION = 1
+"""Bumped whenever a change would make an older reader misread a log."""
+METADATA_NAME = "rrtapf"
+"""Name of the MCAP Metadata record that follows the Header: format_version and run_info."""
+LIBRARY = f"rrtapf_flight.flightlog format {FORMAT_VERSION}"
+MESSAGE_ENCODING = "json"
+SCHEMA_ENCODING = "jsonschema"
+TIME_KEY = "log_time_ns"
+"""Key the reader adds to every decoded message: the record's log time, integer nanoseconds."""
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    type: str
+    unit: str
+    description: str
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    topic: str
+    schema_name: str
+    rate: str
+    description: str
+    fields: tuple[Field, ...]
+
+    def field_names(self) -> tuple[str, ...]:
+        return tuple(f.name for f in self.fields)
+
+    def json_schema(self) -> bytes:
+        """The channel's JSON-schema (draft 2020-12), as written in its Schema record."""
+        schema = {
+            "$schema": "https://json-schema.org/draft/2020-12/schema",
+            "title": self.schema_name,
+            "description": f"{self.description} Rate: {self.rate}.",
+            "type": "object",
+            "properties": {
+                f.name: {**_type_schema(f.type), "description": _describe(f)} for f in self.fields
+            },
+            "required": list(self.field_names()),
+        }
+        return json.dumps(schema, separators=(",", ":")).encode("utf-8")
+
+
+def _describe(f: Field) -> str:
+    return f"{f.description} [{f.unit}]" if f.unit else f.description
+
+
+def _type_schema(type_name: str) -> dict[str, object]:
+    if type_name.endswith("|null"):
+        inner = _type_schema(type_name[: -len("|null")])
+        return {"anyOf": [inner, {"type": "null"}]}
+    if type_name.endswith("[]"):
+        return {"type": "array", "items": _type_schema(type_name[:-2])}
+    if type_name == "vec":
+        return {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3}
+    if type_name == "any":
+        return {}
+    return {"type": type_name}
+
+
+def _f(name: str, type_name: str, unit: str, description: str) -> Field:
+    return Field(name, type_name, unit, description)
+
+
+UAV = _f("uav_id", "string", "", "UAV id from the mission file")
+UAV_OR_NONE = _f("uav_id", "string|null", "", "UAV id, or null when it concerns the whole swarm")
+TICK = _f("tick", "integer", "", "Navigation loop tick number, 0 at the first tick")
+UAV_IDS = _f("uav_ids", "string[]", "", "UAV ids; the arrays below are in this order")
+
+CHANNELS: tuple[ChannelSpec, ...] = (
+    ChannelSpec(
+        "/rrtapf/mission", "rrtapf.Mission", "once, before planning",
+        "The mission as loaded (SI units) and the seed of the run.",
+        (
+            _f("mission", "object", "SI", "The Mission dataclass as a dict (non-finite floats "
+               "as {\"$float\": \"inf\"})"),
+            _f("seed", "integer", "", "Seed of the planner and of the APF perturbation"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/plan", "rrtapf.Plan", "once per UAV, before connecting",
+        "The RRT path and its Catmull-Rom smoothing for one UAV.",
+        (
+            UAV,
+            _f("status", "string", "", "Planner status, e.g. \"exact\""),
+            _f("raw_path_m", "vec[]", "m", "RRT path, start first"),
+            _f("smooth_path_m", "vec[]", "m", "Smoothed, resampled path the APF follows"),
+            _f("iterations", "integer|null", "", "RRT iterations used"),
+            _f("nodes", "integer|null", "", "RRT tree size"),
+            _f("planning_time_s", "number|null", "s", "Wall time to plan and smooth"),
+            _f("min_clearance_m", "number|null", "m", "Smallest obstacle clearance of the path"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/preflight", "rrtapf.Preflight", "once per UAV and check",
+        "The result of one preflight check.",
+        (
+            UAV,
+            _f("check", "string", "", "Check name, e.g. \"battery\", \"lighthouse\""),
+            _f("ok", "boolean", "", "Whether the check passed"),
+            _f("value", "any", "", "Measured value (a number, a string, a list, or null)"),
+            _f("message", "string", "", "What was checked and found"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/phase", "rrtapf.Phase", "at each transition",
+        "A transition of the mission state machine (swarm or one UAV).",
+        (
+            UAV_OR_NONE,
+            _f("phase", "string", "", "connect, preflight, takeoff, navigate, land, landed, ..."),
+            _f("message", "string", "", "Why, if anything to say"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/pose", "rrtapf.Pose", "every pose received (the log block rate, 50-100 Hz) "
+        "per UAV", "One state estimate as received from the Crazyflie; log time = receive time.",
+        (
+            UAV,
+            _f("x_m", "number", "m", "stateEstimate.x"),
+            _f("y_m", "number", "m", "stateEstimate.y"),
+            _f("z_m", "number", "m", "stateEstimate.z"),
+            _f("vx_mps", "number", "m/s", "stateEstimate.vx"),
+            _f("vy_mps", "number", "m/s", "stateEstimate.vy"),
+            _f("vz_mps", "number", "m/s", "stateEstimate.vz"),
+            _f("yaw_rad", "number", "rad", "Yaw"),
+            _f("estimator_ts_ms", "integer", "ms", "Firmware timestamp of the log packet"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/tick", "rrtapf.TickInput", "every loop tick (50 Hz)",
+        "The inputs of one loop tick: the latest pose of every UAV as the controller used it.",
+        (
+            TICK,
+            UAV_IDS,
+            _f("position_m", "vec[]", "m", "Pose position per UAV"),
+            _f("velocity_mps", "vec[]", "m/s", "Pose velocity per UAV"),
+            _f("yaw_rad", "number[]", "rad", "Pose yaw per UAV"),
+            _f("pose_receive_ns", "integer|null[]", "ns", "Log time at which each pose was "
+               "received (null: none yet)"),
+            _f("estimator_ts_ms", "integer|null[]", "ms", "Firmware timestamp of each pose"),
+            _f("active", "boolean[]", "", "Whether the controller commands this UAV this tick"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/forces", "rrtapf.Forces", "every loop tick (50 Hz)",
+        "APF forces of one tick for all UAVs (eqs. 4-11), in the APF's force unit.",
+        (
+            TICK,
+            UAV_IDS,
+            _f("attractive", "vec[]", "force", "Attractive force per UAV (eqs. 4-5)"),
+            _f("repulsive", "vec[]", "force", "Total repulsive force per UAV (eqs. 8-11)"),
+            _f("total", "vec[]", "force", "Total force per UAV, perturbation included"),
+            _f("perturbation", "vec[]|null", "force", "Perturbation per UAV (eqs. 6-7)"),
+            _f("equilibrium", "boolean[]|null", "", "Force-equilibrium test per UAV"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/reference", "rrtapf.Reference", "every loop tick (50 Hz) per UAV",
+        "The controller's reference for one UAV: its output before the geofence clamp.",
+        (
+            TICK,
+            UAV,
+            _f("x_m", "number", "m", "Reference position x"),
+            _f("y_m", "number", "m", "Reference position y"),
+            _f("z_m", "number", "m", "Reference position z"),
+            _f("vx_mps", "number", "m/s", "Reference velocity x"),
+            _f("vy_mps", "number", "m/s", "Reference velocity y"),
+            _f("vz_mps", "number", "m/s", "Reference velocity z"),
+            _f("local_goal_m", "vec|null", "m", "Local goal on the smoothed path"),
+            _f("path_index", "integer|null", "", "Index of the local goal in smooth_path_m"),
+            _f("waiting", "boolean|null", "", "Reference waits for a UAV that fell behind"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/setpoint", "rrtapf.Setpoint", "every loop tick (50 Hz) per UAV",
+        "A position setpoint as sent with cflib send_position_setpoint.",
+        (
+            _f("tick", "integer|null", "", "Loop tick that computed it (null outside the loop)"),
+            UAV,
+            _f("x_m", "number", "m", "Setpoint x"),
+            _f("y_m", "number", "m", "Setpoint y"),
+            _f("z_m", "number", "m", "Setpoint z"),
+            _f("yaw_deg", "number", "deg", "Setpoint yaw (cflib takes degrees)"),
+            _f("clamped", "boolean", "", "The geofence clamp moved it"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/loop", "rrtapf.Loop", "every loop tick (50 Hz)",
+        "Timing of one loop tick.",
+        (
+            TICK,
+            _f("period_s", "number", "s", "Time since the previous tick started"),
+            _f("compute_s", "number", "s", "Time spent in this tick before sleeping"),
+            _f("overrun", "boolean", "", "The tick missed its deadline"),
+            _f("lateness_s", "number|null", "s", "Start of the tick minus its scheduled time"),
+            _f("max_pose_age_s", "number|null", "s", "Oldest pose the tick used"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/event", "rrtapf.Event", "when it happens",
+        "A safety monitor or mission event and the reaction taken.",
+        (
+            _f("kind", "string", "", "geofence, stale_pose, lost_link, separation, clearance, "
+               "low_battery, overrun, interrupt, ..."),
+            UAV_OR_NONE,
+            _f("message", "string", "", "What happened, with the numbers"),
+            _f("reaction", "string", "", "hold, land_one, land_all, emergency_stop, continue, "
+               "none, ..."),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/battery", "rrtapf.Battery", "as received (about 1-10 Hz) per UAV",
+        "Battery state of one UAV.",
+        (
+            UAV,
+            _f("vbat_v", "number", "V", "pm.vbat"),
+            _f("pm_state", "integer|null", "", "pm.state (0 battery, 1 charging, 2 charged, "
+               "3 low power)"),
+            _f("low", "boolean", "", "Below the mission's low-battery threshold"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/link_stats", "rrtapf.LinkStats", "about 1 Hz per UAV",
+        "Link statistics of one UAV; null where the link does not report it.",
+        (
+            UAV,
+            _f("connected", "boolean", "", "Link open"),
+            _f("pose_rate_hz", "number|null", "Hz", "Poses received per second"),
+            _f("rx_packets", "integer|null", "", "Packets received since connect"),
+            _f("tx_packets", "integer|null", "", "Packets sent since connect"),
+            _f("link_quality", "number|null", "%", "cflib link quality"),
+            _f("latency_ms", "number|null", "ms", "Round-trip latency"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/truth", "rrtapf.Truth", "every loop tick (50 Hz) per UAV, --sim only",
+        "The simulator's ground truth for one UAV (never seen by the controller).",
+        (
+            UAV,
+            _f("x_m", "number", "m", "True x"),
+            _f("y_m", "number", "m", "True y"),
+            _f("z_m", "number", "m", "True z"),
+            _f("vx_mps", "number", "m/s", "True velocity x"),
+            _f("vy_mps", "number", "m/s", "True velocity y"),
+            _f("vz_mps", "number", "m/s", "True velocity z"),
+            _f("crashed", "boolean", "", "The simulator declared it crashed"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/outcome", "rrtapf.Outcome", "once, at the end",
+        "How the run ended.",
+        (
+            _f("status", "string", "", "success, aborted, interrupted, failed, ..."),
+            _f("message", "string", "", "One line for the user"),
+            _f("duration_s", "number|null", "s", "Takeoff to landed"),
+            _f("uavs", "object", "", "Per UAV id: an object such as {\"landed\": true, "
+               "\"reached_goal\": true}"),
+        ),
+    ),
+)
+
+BY_TOPIC: dict[str, ChannelSpec] = {c.topic: c for c in CHANNELS}
+
+MISSION = "/rrtapf/mission"
+PLAN = "/rrtapf/plan"
+PREFLIGHT = "/rrtapf/preflight"
+PHASE = "/rrtapf/phase"
+POSE = "/rrtapf/pose"
+TICK_INPUT = "/rrtapf/tick"
+FORCES = "/rrtapf/forces"
+REFERENCE = "/rrtapf/reference"
+SETPOINT = "/rrtapf/setpoint"
+LOOP = "/rrtapf/loop"
+EVENT = "/rrtapf/event"
+BATTERY = "/rrtapf/battery"
+LINK_STATS = "/rrtapf/link_stats"
+TRUTH = "/rrtapf/truth"
+OUTCOME = "/rrtapf/outcome"

@@ -1,0 +1,139 @@
+"""JSON payloads of the flight log, and dataclasses to and from plain dicts.
+
+Messages are strict JSON (what Foxglove parses). A float that JSON cannot hold (inf, nan, such as
+the default ``Box.z_max_m = inf``) is written as ``{"$float": "inf"}`` and read back as the
+float, so that a mission survives the round trip exactly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+FLOAT_TAG = "$float"
+_TAG_BYTES = b'"$float"'
+_encoder = json.JSONEncoder(allow_nan=False, separators=(",", ":"), default=lambda o: _plain(o))
+
+
+def _plain(obj: Any) -> Any:
+    """JSON-able form of the objects json does not know (numpy values, dataclasses)."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        return float(obj)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclass_to_dict(obj)
+    raise TypeError(f"cannot write a {type(obj).__name__} to the flight log")
+
+
+def _tag_non_finite(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else {FLOAT_TAG: repr(obj)}
+    if isinstance(obj, Mapping):
+        return {str(k): _tag_non_finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_tag_non_finite(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _tag_non_finite(obj.tolist())
+    if isinstance(obj, np.generic) or dataclasses.is_dataclass(obj):
+        return _tag_non_finite(_plain(obj))
+    return obj
+
+
+def encode(payload: Mapping[str, Any]) -> bytes:
+    """Compact strict JSON of a payload (numpy arrays and scalars allowed)."""
+    try:
+        text = _encoder.encode(payload)
+    except ValueError:  # a non-finite float somewhere
+        text = _encoder.encode(_tag_non_finite(payload))
+    return text.encode("utf-8")
+
+
+def _untag(obj: dict[str, Any]) -> Any:
+    if len(obj) == 1 and FLOAT_TAG in obj:
+        return float(obj[FLOAT_TAG])
+    return obj
+
+
+def decode(data: bytes) -> dict[str, Any]:
+    """Inverse of :func:`encode` (raises ValueError on bad JSON or a non-object)."""
+    if _TAG_BYTES in data:
+        value = json.loads(data, object_hook=_untag)
+    else:
+        value = json.loads(data)
+    if not isinstance(value, dict):
+        raise ValueError("message is not a JSON object")
+    return value
+
+
+def dataclass_to_dict(obj: Any) -> dict[str, Any]:
+    """A (nested, frozen) dataclass as a plain dict; tuples become lists."""
+    return dataclasses.asdict(obj)
+
+
+def dataclass_from_dict(cls: type, data: Any) -> Any:
+    """Rebuild a dataclass of type ``cls`` from :func:`dataclass_to_dict`'s output.
+
+    Follows the type hints: nested dataclasses, ``X | None``, ``tuple[X, ...]``, ``tuple[X, Y]``,
+    ``list[X]``, ``dict[str, X]`` and plain scalars. Unknown keys are an error (ValueError), missing
+    keys take the field's default.
+    """
+    return _convert(cls, data)
+
+
+def _convert(hint: Any, value: Any) -> Any:
+    if hint is Any:
+        return value
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(arg, value)
+            except (TypeError, ValueError) as exc:
+                errors.append(str(exc))
+        raise ValueError("; ".join(errors) or f"{value!r} does not match {hint}")
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], v) for v in value)
+        if len(args) != len(value):
+            raise ValueError(f"expected {len(args)} items, got {len(value)}")
+        return tuple(_convert(a, v) for a, v in zip(args, value, strict=True))
+    if origin is list:
+        return [_convert(args[0], v) for v in value]
+    if origin is dict:
+        return {k: _convert(args[1], v) for k, v in value.items()}
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{hint.__name__}: expected an object, got {type(value).__name__}")
+        hints = typing.get_type_hints(hint)
+        names = {f.name for f in dataclasses.fields(hint) if f.init}
+        unknown = set(value) - names
+        if unknown:
+            raise ValueError(f"{hint.__name__}: unknown fields {sorted(unknown)}")
+        return hint(**{k: _convert(hints[k], v) for k, v in value.items()})
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"expected a number, got {value!r}")
+        return float(value)
+    if hint in (int, str, bool):
+        if not isinstance(value, hint) or (hint is int and isinstance(value, bool)):
+            raise ValueError(f"expected {hint.__name__}, got {value!r}")
+        return value
+    return value

@@ -1,0 +1,437 @@
+"""FlightLogWriter: the incremental MCAP writer of a flight.
+
+The file opens with magic, Header, the ``rrtapf`` Metadata record (format_version, run_info) and
+every Schema and Channel of :data:`~rrtapf_flight.flightlog.channels.CHANNELS`, flushed at once.
+Messages follow, unchunked. ``close()`` adds DataEnd, the summary (schemas, channels,
+statistics, metadata index), the summary offsets and the Footer.
+
+Thread safety: any thread may write (pose callbacks arrive on cflib's receive threads); JSON
+encoding runs outside the lock, only the append to the file is serialised.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import zlib
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from rrtapf_flight.errors import FlightLogError
+from rrtapf_flight.flightlog import channels as ch
+from rrtapf_flight.flightlog import records as rec
+from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode
+
+DEFAULT_FLUSH_PERIOD_NS = 100_000_000
+
+
+class FlightLogWriter:
+    """Writes one flight log; use as a context manager so that it is always finalised.
+
+    :param path: file to create (parent directories are created; an existing file is replaced).
+    :param run_info: JSON-able facts about the run (command line, sim or hardware, versions,
+        start time...), stored in the ``rrtapf`` Metadata record.
+    :param flush_period_ns: the buffer goes to the OS whenever a message's log time is this much
+        past the previous flush (and after every once-only record: mission, plan, preflight,
+        phase, event, outcome), so a killed process loses at most this much log time.
+    :param buffer_bytes: size of the file buffer.
+    :param clock_ns: the runner's clock (integer ns), used to stamp records written without a
+        ``t_ns``; without it they take the latest log time written so far (0 at first).
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        run_info: Mapping[str, Any],
+        flush_period_ns: int = DEFAULT_FLUSH_PERIOD_NS,
+        buffer_bytes: int = 1 << 16,
+        clock_ns: Callable[[], int] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self._flush_period_ns = int(flush_period_ns)
+        self._clock_ns = clock_ns
+        self._lock = threading.Lock()
+        self._closed = False
+        self._pos = 0
+        self._crc = 0
+        self._last_flush_ns = 0
+        self._last_time_ns = 0
+        self._start_ns: int | None = None
+        self._ids = {spec.topic: i + 1 for i, spec in enumerate(ch.CHANNELS)}
+        self._seq = dict.fromkeys(self._ids.values(), 0)
+        run_info_json = encode(dict(run_info)).decode("utf-8")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "wb", buffering=buffer_bytes)  # noqa: SIM115
+        except OSError as exc:
+            raise FlightLogError(f"{self.path}: cannot create flight log: {exc.strerror}") from exc
+        self._metadata_items = {
+            "format_version": str(ch.FORMAT_VERSION),
+            "run_info": run_info_json,
+        }
+        self._append(rec.MAGIC + rec.header("", ch.LIBRARY))
+        self._metadata_offset = self._pos
+        meta = rec.metadata(ch.METADATA_NAME, self._metadata_items)
+        self._metadata_length = len(meta)
+        self._append(meta)
+        self._schema_records = b"".join(
+            rec.schema(i, spec.schema_name, ch.SCHEMA_ENCODING, spec.json_schema())
+            for i, spec in zip(self._ids.values(), ch.CHANNELS, strict=True)
+        )
+        self._channel_records = b"".join(
+            rec.channel(i, i, spec.topic, ch.MESSAGE_ENCODING, {})
+            for i, spec in zip(self._ids.values(), ch.CHANNELS, strict=True)
+        )
+        self._append(self._schema_records + self._channel_records)
+        self.flush()
+
+    # -- lifetime -------------------------------------------------------------------------
+
+    def __enter__(self) -> FlightLogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def flush(self) -> None:
+        """Hand everything written so far to the OS (survives a killed process)."""
+        with self._lock:
+            self._flush_locked()
+
+    def close(self) -> None:
+        """Finalise: DataEnd, summary, footer, fsync. Idempotent."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            try:
+                self._write_summary()
+                self._file.flush()
+                os.fsync(self._file.fileno())
+            except OSError as exc:
+                raise FlightLogError(f"{self.path}: cannot finish flight log: {exc}") from exc
+            finally:
+                self._file.close()
+
+    # -- the channels ---------------------------------------------------------------------
+
+    def mission(self, mission: Any, *, seed: int, t_ns: int | None = None) -> None:
+        """The mission as loaded (a Mission dataclass or its dict) and the run's seed."""
+        as_dict = mission if isinstance(mission, Mapping) else dataclass_to_dict(mission)
+        self.write(ch.MISSION, t_ns, {"mission": as_dict, "seed": int(seed)}, flush=True)
+
+    def plan(
+        self,
+        uav_id: str,
+        raw_path_m: Any,
+        smooth_path_m: Any,
+        *,
+        status: str = "exact",
+        iterations: int | None = None,
+        nodes: int | None = None,
+        planning_time_s: float | None = None,
+        min_clearance_m: float | None = None,
+        t_ns: int | None = None,
+    ) -> None:
+        """One UAV's RRT path and smoothed path, each an (K, 2) or (K, 3) array in metres."""
+        payload = {
+            "uav_id": uav_id,
+            "status": str(status),
+            "raw_path_m": raw_path_m,
+            "smooth_path_m": smooth_path_m,
+            "iterations": iterations,
+            "nodes": nodes,
+            "planning_time_s": planning_time_s,
+            "min_clearance_m": min_clearance_m,
+        }
+        self.write(ch.PLAN, t_ns, payload, flush=True)
+
+    def preflight(
+        self,
+        uav_id: str,
+        check: str,
+        ok: bool,
+        value: Any,
+        message: str,
+        *,
+        t_ns: int | None = None,
+    ) -> None:
+        """The result of one preflight check."""
+        payload = {"uav_id": uav_id, "check": check, "ok": bool(ok), "value": value,
+                   "message": message}
+        self.write(ch.PREFLIGHT, t_ns, payload, flush=True)
+
+    def phase(
+        self, phase: str, *, uav_id: str | None = None, message: str = "", t_ns: int | None = None
+    ) -> None:
+        """A state-machine transition of the swarm (``uav_id`` None) or of one UAV."""
+        payload = {"uav_id": uav_id, "phase": phase, "message": message}
+        self.write(ch.PHASE, t_ns, payload, flush=True)
+
+    def pose(
+        self,
+        t_ns: int,
+        uav_id: str,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        vx_mps: float,
+        vy_mps: float,
+        vz_mps: float,
+        yaw_rad: float,
+        estimator_ts_ms: int,
+    ) -> None:
+        """One pose as received; ``t_ns`` is the receive time on the runner's clock."""
+        payload = {"uav_id": uav_id, "x_m": x_m, "y_m": y_m, "z_m": z_m, "vx_mps": vx_mps,
+                   "vy_mps": vy_mps, "vz_mps": vz_mps, "yaw_rad": yaw_rad,
+                   "estimator_ts_ms": estimator_ts_ms}
+        self.write(ch.POSE, t_ns, payload)
+
+    def tick_input(
+        self,
+        t_ns: int,
+        tick: int,
+        uav_ids: Sequence[str],
+        position_m: Any,
+        velocity_mps: Any,
+        yaw_rad: Any,
+        pose_receive_ns: Sequence[int | None],
+        estimator_ts_ms: Sequence[int | None],
+        active: Sequence[bool],
+    ) -> None:
+        """What the controller read at one tick: per UAV the pose it used and when it arrived.
+
+        Arrays are in ``uav_ids`` order: positions (N, 3), velocities (N, 3), yaw (N,).
+        """
+        payload = {"tick": tick, "uav_ids": list(uav_ids), "position_m": position_m,
+                   "velocity_mps": velocity_mps, "yaw_rad": yaw_rad,
+                   "pose_receive_ns": pose_receive_ns, "estimator_ts_ms": estimator_ts_ms,
+                   "active": active}
+        self.write(ch.TICK_INPUT, t_ns, payload)
+
+    def forces(
+        self,
+        t_ns: int,
+        tick: int,
+        uav_ids: Sequence[str],
+        attractive: Any,
+        repulsive: Any,
+        total: Any,
+        *,
+        perturbation: Any = None,
+        equilibrium: Any = None,
+    ) -> None:
+        """APF forces of one tick, (N, 2) or (N, 3) arrays in ``uav_ids`` order."""
+        payload = {"tick": tick, "uav_ids": list(uav_ids), "attractive": attractive,
+                   "repulsive": repulsive, "total": total, "perturbation": perturbation,
+                   "equilibrium": equilibrium}
+        self.write(ch.FORCES, t_ns, payload)
+
+    def reference(
+        self,
+        t_ns: int,
+        tick: int,
+        uav_id: str,
+        position_m: Sequence[float],
+        velocity_mps: Sequence[float],
+        *,
+        local_goal_m: Any = None,
+        path_index: int | None = None,
+        waiting: bool | None = None,
+    ) -> None:
+        """The controller's reference for one UAV at one tick (before the geofence clamp)."""
+        x, y, z = position_m
+        vx, vy, vz = velocity_mps
+        payload = {"tick": tick, "uav_id": uav_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx,
+                   "vy_mps": vy, "vz_mps": vz, "local_goal_m": local_goal_m,
+                   "path_index": path_index, "waiting": waiting}
+        self.write(ch.REFERENCE, t_ns, payload)
+
+    def setpoint(
+        self,
+        t_ns: int,
+        uav_id: str,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        yaw_deg: float,
+        *,
+        tick: int | None = None,
+        clamped: bool = False,
+    ) -> None:
+        """A position setpoint as passed to cflib's ``send_position_setpoint``."""
+        payload = {"tick": tick, "uav_id": uav_id, "x_m": x_m, "y_m": y_m, "z_m": z_m,
+                   "yaw_deg": yaw_deg, "clamped": clamped}
+        self.write(ch.SETPOINT, t_ns, payload)
+
+    def loop(
+        self,
+        t_ns: int,
+        tick: int,
+        period_s: float,
+        compute_s: float,
+        overrun: bool,
+        *,
+        lateness_s: float | None = None,
+        max_pose_age_s: float | None = None,
+    ) -> None:
+        """Timing of one loop tick."""
+        payload = {"tick": tick, "period_s": period_s, "compute_s": compute_s,
+                   "overrun": bool(overrun), "lateness_s": lateness_s,
+                   "max_pose_age_s": max_pose_age_s}
+        self.write(ch.LOOP, t_ns, payload)
+
+    def event(
+        self, t_ns: int, kind: str, uav_id: str | None, message: str, reaction: str
+    ) -> None:
+        """A safety-monitor or mission event and the reaction taken (flushed at once)."""
+        payload = {"kind": kind, "uav_id": uav_id, "message": message, "reaction": reaction}
+        self.write(ch.EVENT, t_ns, payload, flush=True)
+
+    def battery(
+        self, t_ns: int, uav_id: str, vbat_v: float, *, pm_state: int | None = None,
+        low: bool = False,
+    ) -> None:
+        """Battery voltage and power-management state of one UAV."""
+        payload = {"uav_id": uav_id, "vbat_v": vbat_v, "pm_state": pm_state, "low": bool(low)}
+        self.write(ch.BATTERY, t_ns, payload)
+
+    def link_stats(
+        self,
+        t_ns: int,
+        uav_id: str,
+        *,
+        connected: bool = True,
+        pose_rate_hz: float | None = None,
+        rx_packets: int | None = None,
+        tx_packets: int | None = None,
+        link_quality: float | None = None,
+        latency_ms: float | None = None,
+    ) -> None:
+        """Link statistics of one UAV (None for what the link does not report)."""
+        payload = {"uav_id": uav_id, "connected": bool(connected), "pose_rate_hz": pose_rate_hz,
+                   "rx_packets": rx_packets, "tx_packets": tx_packets,
+                   "link_quality": link_quality, "latency_ms": latency_ms}
+        self.write(ch.LINK_STATS, t_ns, payload)
+
+    def truth(
+        self,
+        t_ns: int,
+        uav_id: str,
+        position_m: Sequence[float],
+        velocity_mps: Sequence[float],
+        crashed: bool,
+    ) -> None:
+        """The simulator's ground truth for one UAV (``--sim`` runs only)."""
+        x, y, z = position_m
+        vx, vy, vz = velocity_mps
+        payload = {"uav_id": uav_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx, "vy_mps": vy,
+                   "vz_mps": vz, "crashed": bool(crashed)}
+        self.write(ch.TRUTH, t_ns, payload)
+
+    def outcome(
+        self,
+        status: str,
+        message: str,
+        *,
+        duration_s: float | None = None,
+        uavs: Mapping[str, Mapping[str, Any]] | None = None,
+        t_ns: int | None = None,
+    ) -> None:
+        """How the run ended; ``uavs`` maps each UAV id to facts such as ``{"landed": True}``."""
+        payload = {"status": status, "message": message, "duration_s": duration_s,
+                   "uavs": dict(uavs or {})}
+        self.write(ch.OUTCOME, t_ns, payload, flush=True)
+
+    # -- the machinery --------------------------------------------------------------------
+
+    def write(
+        self, topic: str, t_ns: int | None, payload: Mapping[str, Any], *, flush: bool = False
+    ) -> None:
+        """Append one message to a channel of :data:`CHANNELS` (the typed methods call this).
+
+        :param t_ns: log time in integer nanoseconds on the runner's clock; None stamps the
+            message with ``clock_ns()``, or without a clock with the latest log time so far.
+        """
+        if t_ns is None and self._clock_ns is not None:
+            t_ns = self._clock_ns()
+        channel_id = self._ids.get(topic)
+        if channel_id is None:
+            raise FlightLogError(f"{self.path}: no channel {topic!r} in the flight log format")
+        data = encode(payload)
+        with self._lock:
+            if self._closed:
+                raise FlightLogError(f"{self.path}: write to {topic} after close")
+            time_ns = self._last_time_ns if t_ns is None else int(t_ns)
+            if time_ns < 0:
+                raise FlightLogError(f"{self.path}: negative log time {time_ns} on {topic}")
+            seq = self._seq[channel_id]
+            self._seq[channel_id] = seq + 1
+            self._append(rec.message(channel_id, seq & 0xFFFFFFFF, time_ns, data))
+            if self._start_ns is None or time_ns < self._start_ns:
+                self._start_ns = time_ns
+            if time_ns > self._last_time_ns:
+                self._last_time_ns = time_ns
+            if flush or time_ns - self._last_flush_ns >= self._flush_period_ns:
+                self._last_flush_ns = time_ns
+                self._flush_locked()
+
+    def _append(self, data: bytes) -> None:
+        try:
+            self._file.write(data)
+        except (OSError, ValueError) as exc:
+            raise FlightLogError(f"{self.path}: cannot write flight log: {exc}") from exc
+        self._pos += len(data)
+        self._crc = zlib.crc32(data, self._crc)
+
+    def _flush_locked(self) -> None:
+        if self._closed and self._file.closed:
+            return
+        try:
+            self._file.flush()
+        except (OSError, ValueError) as exc:
+            raise FlightLogError(f"{self.path}: cannot write flight log: {exc}") from exc
+
+    def _write_summary(self) -> None:
+        self._append(rec.data_end(self._crc))
+        summary_start = self._pos
+        counts = {cid: n for cid, n in self._seq.items() if n}
+        statistics = rec.statistics(
+            message_count=sum(counts.values()),
+            schema_count=len(self._ids),
+            channel_count=len(self._ids),
+            metadata_count=1,
+            message_start_time_ns=self._start_ns or 0,
+            message_end_time_ns=self._last_time_ns,
+            channel_message_counts=counts,
+        )
+        meta_index = rec.metadata_index(
+            self._metadata_offset, self._metadata_length, ch.METADATA_NAME
+        )
+        groups = [
+            (rec.OP_SCHEMA, self._schema_records),
+            (rec.OP_CHANNEL, self._channel_records),
+            (rec.OP_STATISTICS, statistics),
+            (rec.OP_METADATA_INDEX, meta_index),
+        ]
+        offsets = []
+        start = summary_start
+        for opcode, group in groups:
+            offsets.append(rec.summary_offset(opcode, start, len(group)))
+            start += len(group)
+        summary = b"".join(g for _, g in groups) + b"".join(offsets)
+        footer_head = rec.footer_fields(summary_start, start)
+        summary_crc = zlib.crc32(footer_head, zlib.crc32(summary))
+        self._append(summary + footer_head + summary_crc.to_bytes(4, "little") + rec.MAGIC)
