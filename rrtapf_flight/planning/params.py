@@ -18,11 +18,14 @@ class RrtParams:
     max_iterations: int = 1000
     """Iteration budget; the planner fails (naming the UAV) when it is used up."""
     goal_bias: float = 0.1
-    """Probability of sampling the goal instead of a uniform point (the paper: none; see docs/method.md)."""
+    """Probability of sampling the goal instead of a uniform point (the paper: none; 0.1 plans
+    almost always within the budget, see docs/planning.md)."""
     clearance_m: float = 0.05
     """Every tree edge keeps at least this distance from every obstacle's surface."""
-    goal_tolerance_m: float = 0.05
-    """The tree has reached the goal when a node is this close and the segment to it is free."""
+    goal_tolerance_m: float = 0.0
+    """The tree has reached the goal when a new node is this close and the segment to the goal is
+    free; the goal is then added as the last node. 0 (the default) means one step, ``step_m``: the
+    goal is one more eq. 1 extension away (the usual RRT stopping rule)."""
 
 
 @dataclass(frozen=True)
@@ -35,3 +38,7 @@ class SmoothingParams:
     """Arc-length spacing of the resampled smoothed path."""
     shortcut: bool = True
     """Remove redundant RRT nodes (line-of-sight shortcutting) before smoothing."""
+    repair_rounds: int = 6
+    """Clearance repair: rounds of control-point insertion where the spline cuts a corner into
+    an obstacle's clearance ring, before the offending spline pieces fall back to straight lines
+    (docs/planning.md)."""

@@ -1,0 +1,229 @@
+"""RRT of the paper's Section II-A (eqs. 1-2), seeded, with a goal bias and a clearance margin.
+
+The algorithm is the paper's, step by step: start the tree at the robot's position; each
+iteration draws a point uniformly from the flight zone (or, with probability ``goal_bias``, the
+goal itself), finds the nearest tree node by the Euclidean distance of eq. 2, and extends it by
+the step epsilon of eq. 1 towards the drawn point. The extension is kept only if the whole
+segment keeps ``clearance_m`` from every obstacle (exact segment-versus-circle test). The search
+stops when a new node is within ``goal_tolerance_m`` (default: one step) of the goal and the
+segment to the goal is free; the goal is then the last node.
+
+What makes it fast, without changing a single result:
+
+* all random numbers of a call are drawn at once, before the loop (one ``rng.random`` call);
+* nodes live in preallocated arrays, and the nearest-node search (eq. 2) is one vectorised
+  argmin over the filled slice; while the tree is small, a plain Python scan is cheaper;
+* an exact broad phase skips the segment test when it cannot fail: every node carries a lower
+  bound of its clearance (exact where it was computed, minus the lengths of the steps since),
+  and clearance is 1-Lipschitz, so a step of length ``l`` from a node with bound ``c >= l +
+  margin`` is free.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrtapf_flight.planning.params import RrtParams
+from rrtapf_flight.planning.world import World2D
+
+_CHUNK = 32
+"""Samples whose nearest-node search against the existing tree is done in one numpy call."""
+
+
+class PlannerStatus(enum.Enum):
+    """Outcome of one planner call (OMPL's ``PlannerStatus``, the subset an RRT can return)."""
+
+    EXACT_SOLUTION = "exact solution"
+    TIMEOUT = "timeout"
+    INVALID_START = "invalid start"
+    INVALID_GOAL = "invalid goal"
+
+
+@dataclass
+class RrtResult:
+    """A tree and, when ``status`` is ``EXACT_SOLUTION``, the path through it (start first)."""
+
+    status: PlannerStatus
+    path_m: np.ndarray
+    """(K, 2) start-first path, empty (0, 2) unless the status is ``EXACT_SOLUTION``."""
+    nodes_m: np.ndarray
+    """(n, 2) tree nodes; node 0 is the start."""
+    parents: np.ndarray
+    """(n,) index of each node's parent; -1 for the root."""
+    iterations: int
+    """Iterations (samples) used; the budget when the status is ``TIMEOUT``."""
+    segment_checks: int = 0
+    """Exact segment tests the search needed (the broad phase settled the other extensions)."""
+
+    @property
+    def solved(self) -> bool:
+        return self.status is PlannerStatus.EXACT_SOLUTION
+
+
+def steer(nearest_m: np.ndarray, sample_m: np.ndarray, step_m: float) -> np.ndarray:
+    """Eq. 1: ``x_new = x_nearest + eps (x_rand - x_nearest) / ||x_rand - x_nearest||``.
+
+    When the sample is closer than one step, ``x_new`` is the sample itself (eq. 1 would
+    overshoot it, possibly out of the zone).
+    """
+    nearest = np.asarray(nearest_m, dtype=float)
+    delta = np.asarray(sample_m, dtype=float) - nearest
+    dist = float(np.hypot(delta[0], delta[1]))
+    if dist <= step_m:
+        return np.asarray(sample_m, dtype=float).copy()
+    return nearest + step_m * delta / dist
+
+
+def nearest_node(nodes_m: np.ndarray, sample_m: np.ndarray) -> int:
+    """Eq. 2: index of the node with the smallest Euclidean distance to the sample."""
+    d = np.asarray(nodes_m, dtype=float) - np.asarray(sample_m, dtype=float)
+    return int(np.argmin(np.einsum("ij,ij->i", d, d)))
+
+
+def plan_rrt(
+    start_m: np.ndarray,
+    goal_m: np.ndarray,
+    world: World2D,
+    params: RrtParams,
+    rng: np.random.Generator,
+) -> RrtResult:
+    """Grow an RRT (eqs. 1-2) from ``start_m`` until it reaches ``goal_m`` or the budget ends.
+
+    Never raises for "no path" and never returns None: the status says what happened.
+    """
+    sx, sy = (float(v) for v in np.asarray(start_m, dtype=float).reshape(2))
+    gx, gy = (float(v) for v in np.asarray(goal_m, dtype=float).reshape(2))
+    margin = float(params.clearance_m)
+    step = float(params.step_m)
+    if not step > 0.0:
+        raise ValueError(f"RRT step must be positive, got {step}")
+    tolerance = float(params.goal_tolerance_m) if params.goal_tolerance_m > 0.0 else step
+    budget = max(int(params.max_iterations), 0)
+    checks_before = world.counters.segment_checks
+
+    def result(status: PlannerStatus, n: int, it: int, path: np.ndarray | None = None) -> RrtResult:
+        return RrtResult(
+            status=status,
+            path_m=np.zeros((0, 2)) if path is None else path,
+            nodes_m=nodes[:n].copy(),
+            parents=parents[:n].copy(),
+            iterations=it,
+            segment_checks=world.counters.segment_checks - checks_before,
+        )
+
+    nodes = np.empty((budget + 2, 2))
+    parents = np.full(budget + 2, -1, dtype=np.intp)
+    nodes[0] = (sx, sy)
+    if not world.is_free(np.array([sx, sy]), margin):
+        return result(PlannerStatus.INVALID_START, 1, 0)
+    if not world.is_free(np.array([gx, gy]), margin):
+        return result(PlannerStatus.INVALID_GOAL, 1, 0)
+
+    start_clearance = float(world.clearance(nodes[:1])[0])
+    # lower[i] <= clearance of node i (exact where computed; see the module docstring).
+    lower = [start_clearance]
+    xs = [sx]
+    ys = [sy]
+
+    if _reaches_goal(world, sx, sy, gx, gy, tolerance, margin):
+        return _finish(result, nodes, parents, 0, gx, gy, 0)
+
+    # One draw for the whole call: column 0 decides goal bias, columns 1-2 the uniform sample.
+    draws = rng.random((budget, 3))
+    goal_drawn = (draws[:, 0] < params.goal_bias).tolist()
+    sample_x = (world.x_min_m + (world.x_max_m - world.x_min_m) * draws[:, 1]).tolist()
+    sample_y = (world.y_min_m + (world.y_max_m - world.y_min_m) * draws[:, 2]).tolist()
+    x_lo, x_hi, y_lo, y_hi = world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m
+
+    n = 1
+    chunk = _CHUNK
+    for c0 in range(0, budget, chunk):
+        c1 = min(c0 + chunk, budget)
+        # Eq. 2 for the whole chunk against the nodes that exist now (one numpy call);
+        # nodes added during the chunk are compared in Python below. Same argmin, in order.
+        n0 = n
+        qx_chunk = [gx if goal_drawn[j] else sample_x[j] for j in range(c0, c1)]
+        qy_chunk = [gy if goal_drawn[j] else sample_y[j] for j in range(c0, c1)]
+        dxm = np.subtract.outer(qx_chunk, nodes[:n0, 0])
+        dym = np.subtract.outer(qy_chunk, nodes[:n0, 1])
+        d2m = dxm * dxm + dym * dym
+        best_old = d2m.argmin(axis=1)
+        best_old_d2 = d2m[np.arange(c1 - c0), best_old].tolist()
+        best_old = best_old.tolist()
+        for j in range(c1 - c0):
+            qx = qx_chunk[j]
+            qy = qy_chunk[j]
+            best = best_old[j]
+            best_d2 = best_old_d2[j]
+            for i in range(n0, n):
+                ddx = xs[i] - qx
+                ddy = ys[i] - qy
+                d2 = ddx * ddx + ddy * ddy
+                if d2 < best_d2:
+                    best_d2 = d2
+                    best = i
+            nx_, ny_ = xs[best], ys[best]
+            # Eq. 1: step towards the sample (the sample itself when it is closer than a step).
+            dx = qx - nx_
+            dy = qy - ny_
+            dist = math.hypot(dx, dy)
+            if dist == 0.0:
+                continue
+            if dist > step:
+                scale = step / dist
+                px = nx_ + dx * scale
+                py = ny_ + dy * scale
+                length = step
+            else:
+                px, py = qx, qy
+                length = dist
+            # Rounding must not leave the (convex) zone.
+            px = x_lo if px < x_lo else (x_hi if px > x_hi else px)
+            py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
+            bound = lower[best] - length
+            if bound < margin:
+                free, bound = world.extension_check((nx_, ny_), (px, py), margin)
+                if not free:
+                    continue
+            nodes[n] = (px, py)
+            parents[n] = best
+            xs.append(px)
+            ys.append(py)
+            lower.append(bound)
+            n += 1
+            if _reaches_goal(world, px, py, gx, gy, tolerance, margin):
+                return _finish(result, nodes, parents, n - 1, gx, gy, c0 + j + 1)
+    return result(PlannerStatus.TIMEOUT, n, budget)
+
+
+def _reaches_goal(
+    world: World2D, px: float, py: float, gx: float, gy: float, tolerance: float, margin: float
+) -> bool:
+    """Step 6 of the paper's algorithm: the node is within tolerance and sees the goal."""
+    dx = gx - px
+    dy = gy - py
+    if dx * dx + dy * dy > tolerance * tolerance:
+        return False
+    if dx == 0.0 and dy == 0.0:
+        return True
+    return world.extension_check((px, py), (gx, gy), margin)[0]
+
+
+def _finish(result, nodes: np.ndarray, parents: np.ndarray, last: int, gx: float, gy: float,
+            iterations: int) -> RrtResult:
+    """Append the goal after node ``last`` (unless it is the goal) and read the path back."""
+    n = last + 1
+    if last == 0 or (nodes[last, 0], nodes[last, 1]) != (gx, gy):
+        nodes[n] = (gx, gy)
+        parents[n] = last
+        last = n
+        n += 1
+    chain = [last]
+    while parents[chain[-1]] >= 0:
+        chain.append(int(parents[chain[-1]]))
+    path = nodes[chain[::-1]].copy()
+    return result(PlannerStatus.EXACT_SOLUTION, n, iterations, path)
