@@ -1,0 +1,70 @@
+"""Simulated Crazyflies that speak real CRTP over UDP (one datagram per packet).
+
+Unmodified cflib 0.1.34 connects to ``udp://127.0.0.1:PORT`` as to a real drone (firmware
+protocol version 12): TOCs with CRCs (cache-friendly), parameters with their effects, log
+blocks with the firmware's error codes, the generic and high-level commanders with the
+firmware's priority rule, the setpoint and emergency-stop watchdogs and the supervisor.  The
+byte-level reference is ``shared/docs/crtp-firmware-side.md``.
+
+API (used by the flight runner and the tests)::
+
+    from rrtapf_flight.sim import SimServer, SimDroneSpec, CylinderSpec
+    server = SimServer(drones=[SimDroneSpec(start_m=(x, y, z)), ...],
+                       obstacles=[CylinderSpec(center_m=(x, y), radius_m=r, height_m=None)],
+                       host="127.0.0.1", base_port=None)   # None: free consecutive ports
+    with server:                      # or server.start() ... server.stop()
+        server.uris                   # ["udp://127.0.0.1:PORT", ...], drone i on base_port+i
+        server.ground_truth()         # [DroneTruth(time_s, position_m, velocity_mps, ...)]
+        server.inject(0, PacketLoss(0.2))
+    SimServer.from_mission(mission, base_port=None, **opts)
+
+Other keyword options: ``allow_remote`` (bind a non-loopback host), ``seed``, ``dynamics``
+(:class:`DynamicsParams`), ``estimate`` (:class:`EstimateParams`: pose noise and latency),
+``physics_rate_hz`` (200).  ``server.stats()``, ``server.events(i)`` and
+``server.cpu_time_s()`` are for tests and benchmarks.
+
+Drones start at rest on the floor below ``start_m`` (its z is the mission's cruise altitude).
+
+Faults (``server.inject(index, fault)``; ``server.clear_faults(index)`` removes them):
+
+- ``PacketLoss(probability, streams={"log", "setpoint", "ping"})``: drops log data packets,
+  incoming setpoints/external poses and link pings; never a request/reply pair (cflib does not
+  resend on UDP and would hang).
+- ``Latency(delay_s)``: every packet in both directions is delayed by ``delay_s``.
+- ``LinkDrop(at_s=None, duration_s=None)``: the drone stops answering (and hearing) from
+  simulator time ``at_s`` (None: now); it keeps flying on its last setpoint, so the firmware
+  watchdogs act (level out after 0.5 s, motors off and locked after 2 s on a setpoint stream).
+  Log blocks survive the drop, as in the SITL firmware.
+- ``LighthouseLoss(at_s=None, duration_s=None)``: ``lighthouse.status`` 0, ``bsReceive`` and
+  ``bsActive`` 0, the estimate drifts as a random walk (the true drone follows the drifting
+  estimate) and the Kalman variances grow, so ``reset_estimator`` never converges.
+- ``LowBattery(voltage_v)``: the battery's open-circuit voltage is set now; below 3.2 V (under
+  load) ``pm.state`` reads 3 (low power).
+
+Not emulated: trajectory memory (no memories are listed; HL start/define trajectory and
+spiral return ENOEXEC), CPPM setpoints, reboot (a locked drone stays locked), obstacle motion.
+"""
+
+from rrtapf_flight.sim.faults import (
+    STREAMS,
+    Fault,
+    Latency,
+    LighthouseLoss,
+    LinkDrop,
+    LowBattery,
+    PacketLoss,
+)
+from rrtapf_flight.sim.server import DEFAULT_BASE_PORT, SimServer
+from rrtapf_flight.sim.specs import (
+    CylinderSpec,
+    DroneTruth,
+    DynamicsParams,
+    EstimateParams,
+    SimDroneSpec,
+)
+
+__all__ = [
+    "DEFAULT_BASE_PORT", "STREAMS", "CylinderSpec", "DroneTruth", "DynamicsParams",
+    "EstimateParams", "Fault", "Latency", "LighthouseLoss", "LinkDrop", "LowBattery",
+    "PacketLoss", "SimDroneSpec", "SimServer",
+]

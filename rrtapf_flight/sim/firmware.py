@@ -1,0 +1,479 @@
+"""One simulated Crazyflie's firmware: CRTP dispatch (link, platform, log, param, memory,
+commander, high-level commander, localization, supervisor), the commander priorities, the
+setpoint and emergency-stop watchdogs, and the supervisor state (crtp-firmware-side.md).
+
+Replies go through ``reply(data)``; streams (log data) through ``stream(data)``; the server
+decides about loss, latency and link drops.  Time is passed in (seconds since boot).
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Callable
+
+import numpy as np
+
+from rrtapf_flight.sim.battery import Battery
+from rrtapf_flight.sim.dynamics import MODE_ACC, MODE_POS, MODE_VEL, YAW_ABS, YAW_RATE, World
+from rrtapf_flight.sim.highlevel import high_level_command
+from rrtapf_flight.sim.logblocks import LogBlocks
+from rrtapf_flight.sim.planner import Planner
+from rrtapf_flight.sim.setpoints import STOP, Setpoint, decode_generic, decode_rpyt
+from rrtapf_flight.sim.toc import (
+    LOG_CRC,
+    LOG_VARS,
+    PARAM_CRC,
+    PARAM_EXTENDED,
+    PARAM_IDS,
+    PARAM_READ_ONLY,
+    PARAMS,
+    toc_item,
+)
+
+PROTOCOL_VERSION = 12
+LINK_SOURCE = b"Bitcraze Crazyflie" + bytes(12)
+ENOENT, EACCES, EINVAL, ENOEXEC, EBUSY = 2, 13, 22, 8, 16
+WATCHDOG_LEVEL_S = 0.5
+WATCHDOG_SHUTDOWN_S = 2.0
+ESTOP_WATCHDOG_S = 1.0
+FLYING_HYSTERESIS_S = 2.0
+KALMAN_INIT_VAR = 0.1
+KALMAN_SETTLED_POS_VAR = 1e-4
+KALMAN_SETTLED_VEL_VAR = 2e-4
+KALMAN_TAU_S = 0.1
+KALMAN_LOST_GROWTH_PER_S = 0.02
+
+Schedule = Callable[[float, Callable[[float], None]], None]
+
+
+class SimDrone:
+    """Firmware state of drone ``index`` of ``world``."""
+
+    def __init__(self, index: int, world: World, battery: Battery, schedule: Schedule,
+                 reply: Callable[[bytes], None], stream: Callable[[bytes], None]) -> None:
+        self.index = index
+        self.world = world
+        self.est_pos = world.est_pos[index]
+        self.est_vel = world.est_vel[index]
+        self.acc = world.acc[index]
+        self.battery = battery
+        self._schedule = schedule
+        self._reply = reply
+        self.logs = LogBlocks(self, schedule, stream)
+        self.param_values: list[float] = [p.default for p in PARAMS]
+        self.planner = Planner()
+        self.setpoint: Setpoint = STOP
+        self.priority = 0
+        self.setpoint_time_s = 0.0
+        self.level_out = False
+        self.armed = True
+        self.locked = False
+        self.motors_on = False
+        self._motors_last_on_s = -math.inf
+        self._estop_ping_s: float | None = None
+        self._thrust_unlocked = False
+        self._kalman_reset_s = -math.inf
+        self._lighthouse_lost_s: float | None = None
+        self.ext_pose = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+        self.now_s = 0.0
+        self.setpoints_received = 0
+        self.events: list[tuple[float, str]] = []
+        """(time, what) of notable firmware events: crash, lock, emergency stop, ..."""
+
+    # ---- state read by log variables -------------------------------------------------------
+    @property
+    def lighthouse_ok(self) -> bool:
+        return bool(self.world.lighthouse_ok[self.index])
+
+    @property
+    def crashed(self) -> bool:
+        return bool(self.world.crashed[self.index])
+
+    def set_lighthouse(self, ok: bool, now_s: float) -> None:
+        if ok == self.lighthouse_ok:
+            return
+        self.world.lighthouse_ok[self.index] = ok
+        self._lighthouse_lost_s = None if ok else now_s
+
+    def kalman_variance(self, position: bool) -> float:
+        settled = KALMAN_SETTLED_POS_VAR if position else KALMAN_SETTLED_VEL_VAR
+        var = settled + (KALMAN_INIT_VAR - settled) * math.exp(
+            -(self.now_s - self._kalman_reset_s) / KALMAN_TAU_S)
+        if self._lighthouse_lost_s is not None:
+            var += KALMAN_LOST_GROWTH_PER_S * (self.now_s - self._lighthouse_lost_s)
+        return var
+
+    def is_flying(self) -> bool:
+        return (not self.locked and not self.crashed
+                and self.now_s - self._motors_last_on_s < FLYING_HYSTERESIS_S)
+
+    def can_fly(self) -> bool:
+        return self.armed and not self.locked and not self.crashed
+
+    def supervisor_bits(self) -> int:
+        bits = 0x0004
+        if not self.armed and not self.locked and not self.crashed:
+            bits |= 0x0001
+        if self.armed and not self.locked:
+            bits |= 0x0002
+        if self.can_fly():
+            bits |= 0x0008
+        if self.is_flying():
+            bits |= 0x0010
+        if self.crashed:
+            bits |= 0x0020 | 0x0080
+        if self.locked:
+            bits |= 0x0040
+        if self.planner.active():
+            bits |= 0x0100
+        if self.planner.trajectory_finished:
+            bits |= 0x0200
+        return bits
+
+    def param(self, group: str, name: str) -> float:
+        return self.param_values[PARAM_IDS[(group, name)]]
+
+    # ---- safety ----------------------------------------------------------------------------
+    def emergency_stop(self, why: str) -> None:
+        if not self.locked:
+            self.events.append((self.now_s, f"emergency stop ({why})"))
+        self._lock()
+
+    def _lock(self) -> None:
+        self.locked = True
+        self.planner.stop()
+
+    def on_crash(self) -> None:
+        self.events.append((self.now_s, "crash"))
+        self.planner.stop()
+
+    # ---- periodic --------------------------------------------------------------------------
+    def tick(self, now_s: float, dt_s: float) -> None:
+        """Commander, HL planner, watchdogs and supervisor; writes the world's references."""
+        self.now_s = now_s
+        if self._estop_ping_s is not None and now_s - self._estop_ping_s > ESTOP_WATCHDOG_S:
+            self._estop_ping_s = None
+            self.emergency_stop("watchdog")
+        if self.can_fly():
+            if not self.planner.active():
+                self.planner.set_from_estimate(self.est_pos, float(self.world.yaw[self.index]))
+            out = self.planner.tick(now_s)
+            if out is None:
+                self._offer(STOP, 1, now_s)
+            else:
+                pos, vel, acc = out
+                self._offer(Setpoint(True, MODE_POS, MODE_POS, tuple(pos[:3]), tuple(vel[:3]),
+                                     tuple(acc[:3]), YAW_ABS, float(pos[3])), 1, now_s)
+        self.level_out = False
+        if self.priority >= 2 and self.setpoint.motors and self.is_flying():
+            age = now_s - self.setpoint_time_s
+            if age > WATCHDOG_SHUTDOWN_S:
+                self.events.append((now_s, "setpoint watchdog: motors off, locked"))
+                self._lock()
+            elif age > WATCHDOG_LEVEL_S:
+                self.level_out = True
+        self._apply_controls()
+        if self.motors_on:
+            self._motors_last_on_s = now_s
+        self.battery.update(dt_s, self.motors_on)
+
+    def _offer(self, sp: Setpoint, priority: int, now_s: float) -> None:
+        """commander.c: accept iff priority >= the current one; > 1 stops the HL planner."""
+        if priority < self.priority:
+            return
+        self.setpoint = sp
+        self.priority = priority
+        self.setpoint_time_s = now_s
+        if priority > 1:
+            self.planner.stop()
+
+    def _apply_controls(self) -> None:
+        w, i, sp = self.world, self.index, self.setpoint
+        on = sp.motors and self.can_fly()
+        self.motors_on = on
+        w.motors_on[i] = on
+        if not on:
+            return
+        yaw = float(w.yaw[i])
+        vel, acc = sp.vel, sp.acc
+        if sp.body_frame:
+            c, s = math.cos(yaw), math.sin(yaw)
+            vel = (c * vel[0] - s * vel[1], s * vel[0] + c * vel[1], vel[2])
+            acc = (c * acc[0] - s * acc[1], s * acc[0] + c * acc[1], acc[2])
+        w.mode_xy[i], w.mode_z[i] = sp.mode_xy, sp.mode_z
+        w.ref_pos[i] = sp.pos
+        w.ref_vel[i] = vel
+        w.ref_acc[i] = acc
+        w.yaw_mode[i], w.ref_yaw[i], w.ref_yaw_rate[i] = sp.yaw_mode, sp.yaw_rad, sp.yaw_rate_radps
+        if sp.mode_xy != MODE_POS:
+            w.ref_pos[i, :2] = self.est_pos[:2]
+        if sp.mode_z != MODE_POS:
+            w.ref_pos[i, 2] = self.est_pos[2]
+        if self.level_out:
+            w.mode_xy[i] = MODE_ACC
+            w.ref_acc[i, :2] = 0.0
+            w.ref_vel[i] = 0.0
+            if sp.mode_z != MODE_POS:
+                w.mode_z[i] = MODE_VEL
+            w.yaw_mode[i], w.ref_yaw_rate[i] = YAW_RATE, 0.0
+
+    # ---- CRTP dispatch ---------------------------------------------------------------------
+    def handle(self, data: bytes, now_s: float) -> None:
+        """Handle one packet from the client (header + payload)."""
+        self.now_s = now_s
+        header, payload = data[0], data[1:]
+        port, channel = header >> 4, header & 0x03
+        handler = _PORTS.get(port)
+        if handler is not None:
+            handler(self, header, channel, payload, now_s)
+
+    def _link(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if channel == 0:
+            delay_ms = self.param("crtpsrv", "echoDelay")
+            pkt = bytes((header,)) + payload
+            if delay_ms > 0:
+                self._schedule(now_s + delay_ms / 1000.0, lambda _t: self._reply(pkt))
+            else:
+                self._reply(pkt)
+        elif channel == 1:
+            self._reply(b"\xfd" + LINK_SOURCE)
+
+    def _platform(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if not payload:
+            return
+        cmd = payload[0]
+        h = bytes((header,))
+        if channel == 1:
+            if cmd == 0:
+                self._reply(h + struct.pack("<Bi", 0, PROTOCOL_VERSION))
+            elif cmd == 1:
+                self._reply(h + b"\x01rrtapf-sim")
+            elif cmd == 2:
+                self._reply(h + b"\x02CF21")
+        elif channel == 0:
+            if cmd == 1 and len(payload) >= 2:
+                self._reply(h + bytes((1, *self._arm(bool(payload[1])))))
+            elif cmd == 2:
+                self._reply(h + bytes((2, *self._recover())))
+            elif cmd == 3:
+                self._reply(h)
+
+    def _arm(self, do_arm: bool) -> tuple[int, int]:
+        if not do_arm:
+            self.armed = False
+            return 1, 0
+        if self.locked or self.crashed:
+            return 0, int(self.armed)
+        self.armed = True
+        return 1, 1
+
+    def _recover(self) -> tuple[int, int]:
+        """Crash recovery: succeeds once the crashed drone lies on the floor."""
+        if not self.crashed:
+            return 1, 1
+        if float(self.world.pos[self.index, 2]) <= 0.01:
+            self.world.crashed[self.index] = False
+            self.events.append((self.now_s, "crash recovered"))
+            return 1, 1
+        return 0, 0
+
+    def _log(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if not payload:
+            return
+        if channel == 0:
+            self._toc(0x50, payload, LOG_CRC, [(v.type_code, v.group, v.name) for v in LOG_VARS],
+                      extra=bytes((16, 128)))
+        elif channel == 1:
+            self._reply(bytes((header,)) + self.logs.control(payload, now_s))
+
+    def _toc(self, header: int, payload: bytes, crc: int,
+             items: list[tuple[int, str, str]], extra: bytes = b"") -> None:
+        cmd = payload[0]
+        if cmd == 0x03:
+            self._reply(bytes((header,)) + struct.pack("<BHI", 3, len(items), crc) + extra)
+        elif cmd == 0x02 and len(payload) >= 3:
+            item_id = struct.unpack_from("<H", payload, 1)[0]
+            if item_id < len(items):
+                self._reply(bytes((header,)) + toc_item(item_id, *items[item_id]))
+
+    def _param(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if not payload:
+            return
+        h = bytes((header,))
+        if channel == 0:
+            self._toc(0x20, payload, PARAM_CRC, [(p.type_byte, p.group, p.name) for p in PARAMS])
+            return
+        if channel == 3:
+            self._param_misc(h, payload)
+            return
+        if len(payload) < 2:
+            return
+        pid = struct.unpack_from("<H", payload)[0]
+        if pid >= len(PARAMS):
+            self._reply(h + payload[:2] + bytes((ENOENT,)))
+            return
+        p = PARAMS[pid]
+        if channel == 1:
+            self._reply(h + payload[:2] + b"\x00" + self._pack_param(pid))
+        elif channel == 2:
+            if p.type_byte & PARAM_READ_ONLY:
+                return
+            size = struct.calcsize(p.fmt)
+            if len(payload) < 2 + size:
+                return
+            self._set_param(pid, struct.unpack_from(p.fmt, payload, 2)[0])
+            self._reply(h + payload[:2] + self._pack_param(pid))
+
+    def _pack_param(self, pid: int) -> bytes:
+        p = PARAMS[pid]
+        value = self.param_values[pid]
+        return struct.pack(p.fmt, value if p.is_float else int(value))
+
+    def _set_param(self, pid: int, value: float) -> None:
+        self.param_values[pid] = value
+        p = PARAMS[pid]
+        key = (p.group, p.name)
+        if key == ("kalman", "resetEstimation") and value:
+            self._kalman_reset_s = self.now_s
+            if self.lighthouse_ok:
+                self.world.est_offset[self.index] = 0.0
+                self.world.est_offset_vel[self.index] = 0.0
+        elif key == ("stabilizer", "stop") and value:
+            self.emergency_stop("stabilizer.stop")
+
+    def _param_misc(self, h: bytes, payload: bytes) -> None:
+        cmd = payload[0]
+        if cmd == 0x00:
+            parts = payload[1:].split(b"\x00", 2)
+            if len(parts) < 3 or not parts[2]:
+                return
+            group, name, rest = parts[0].decode(errors="replace"), parts[1].decode(
+                errors="replace"), parts[2]
+            prefix = h + payload[: 1 + len(parts[0]) + 1 + len(parts[1]) + 1]
+            pid = PARAM_IDS.get((group, name))
+            if pid is None:
+                self._reply(prefix + bytes((ENOENT,)))
+                return
+            p = PARAMS[pid]
+            if p.type_byte & PARAM_READ_ONLY:
+                self._reply(prefix + bytes((EACCES,)))
+                return
+            size = struct.calcsize(p.fmt)
+            if (rest[0] & 0x0F) != (p.type_byte & 0x0F) or len(rest) < 1 + size:
+                self._reply(prefix + bytes((EINVAL,)))
+                return
+            self._set_param(pid, struct.unpack_from(p.fmt, rest, 1)[0])
+            self._reply(prefix + b"\x00")
+            self._reply(b"\x2f" + struct.pack("<BH", 1, pid) + self._pack_param(pid))
+            return
+        if len(payload) < 3:
+            return
+        pid = struct.unpack_from("<H", payload, 1)[0]
+        idb = payload[:3]
+        if pid >= len(PARAMS):
+            self._reply(h + idb + bytes((ENOENT,)))
+            return
+        p = PARAMS[pid]
+        persistent = bool(p.type_byte & PARAM_EXTENDED)
+        if cmd in (0x07, 0x02):
+            if cmd == 0x02:
+                self._reply(h + idb + bytes((1 if persistent else 0,)))
+            elif persistent:
+                self._reply(h + idb + b"\x00\x01")
+            else:
+                self._reply(h + idb + bytes((ENOENT,)))
+        elif cmd in (0x08, 0x06):
+            default = struct.pack(p.fmt, p.default if p.is_float else int(p.default))
+            self._reply(h + idb + (b"\x00" if cmd == 0x08 else b"") + default)
+        elif cmd in (0x03, 0x05):
+            self._reply(h + idb + (b"\x00" if persistent else bytes((ENOENT,))))
+        elif cmd == 0x04:
+            if not persistent:
+                self._reply(h + idb + b"\x02")
+            else:
+                default = struct.pack(p.fmt, p.default if p.is_float else int(p.default))
+                self._reply(h + idb + b"\x00" + default)
+
+    def notify_param(self, group: str, name: str) -> None:
+        pid = PARAM_IDS[(group, name)]
+        self._reply(b"\x2f" + struct.pack("<BH", 1, pid) + self._pack_param(pid))
+
+    def _mem(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if channel == 0 and payload and payload[0] == 0x01:
+            self._reply(b"\x40\x01\x00")
+
+    def _commander_rpyt(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        sp = decode_rpyt(payload)
+        if sp is None:
+            return
+        self.setpoints_received += 1
+        if not sp.motors:
+            self._thrust_unlocked = True
+        elif not self._thrust_unlocked:
+            sp = STOP
+        self._offer(sp, 2, now_s)
+
+    def _commander_generic(self, header: int, channel: int, payload: bytes, now_s: float
+                           ) -> None:
+        if channel == 0:
+            sp = decode_generic(payload)
+            if sp is not None:
+                self.setpoints_received += 1
+                self._offer(sp, 2, now_s)
+        elif channel == 1 and payload and payload[0] == 0:
+            self.planner.set_from_estimate(self.est_pos, float(self.world.yaw[self.index]),
+                                           self.est_vel)
+            self.priority = 1
+
+    def _high_level(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if not payload:
+            return
+        ret = high_level_command(self, payload, now_s)
+        self._reply(bytes((header,)) + bytes((payload[0], *(payload[1:3].ljust(2, b"\x00")),
+                                              ret)))
+
+    def _localization(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if channel == 0 and len(payload) >= 12:
+            self.ext_pose[0:3] = struct.unpack_from("<fff", payload)
+        elif channel == 1 and payload:
+            cmd = payload[0]
+            if cmd == 8 and len(payload) >= 29:
+                self.ext_pose[:] = struct.unpack_from("<7f", payload, 1)
+            elif cmd == 3:
+                self.emergency_stop("localization port")
+            elif cmd == 4:
+                self._estop_ping_s = now_s
+            elif cmd == 11:
+                self._reply(bytes((header,)) + b"\x0b\x01")
+
+    def _supervisor(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
+        if not payload:
+            return
+        cmd = payload[0]
+        if channel == 0:
+            bits = self.supervisor_bits()
+            if cmd == 0x0C:
+                self._reply(b"\x90" + struct.pack("<BH", 0x8C, bits))
+            elif 0x01 <= cmd <= 0x0B:
+                self._reply(b"\x90" + bytes((0x80 | cmd, (bits >> (cmd - 1)) & 1)))
+        elif channel == 1:
+            if cmd == 0x01 and len(payload) >= 2:
+                self._reply(b"\x91" + bytes((0x81, *self._arm(bool(payload[1])))))
+            elif cmd == 0x02:
+                self._reply(b"\x91" + bytes((0x82, *self._recover())))
+            elif cmd == 0x03:
+                self.emergency_stop("supervisor port")
+            elif cmd == 0x04:
+                self._estop_ping_s = now_s
+
+    def hl_start_point(self) -> np.ndarray:
+        return self.planner.current_setpoint()
+
+
+_PORTS = {
+    15: SimDrone._link, 13: SimDrone._platform, 5: SimDrone._log, 2: SimDrone._param,
+    4: SimDrone._mem, 3: SimDrone._commander_rpyt, 7: SimDrone._commander_generic,
+    8: SimDrone._high_level, 6: SimDrone._localization, 9: SimDrone._supervisor,
+}
+

@@ -1,0 +1,374 @@
+"""The simulator server: N simulated Crazyflies on consecutive UDP ports, served by one thread.
+
+One selector waits on every drone's socket; the same thread steps the physics at a fixed rate
+and runs a timer heap (log blocks, delayed packets).  Faults are applied here, at the link.
+"""
+
+from __future__ import annotations
+
+import heapq
+import ipaddress
+import math
+import random
+import selectors
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import numpy as np
+
+from rrtapf_flight.errors import LinkError, UsageError
+from rrtapf_flight.sim.battery import Battery
+from rrtapf_flight.sim.dynamics import World
+from rrtapf_flight.sim.faults import (
+    Fault,
+    Latency,
+    LighthouseLoss,
+    LinkDrop,
+    LowBattery,
+    PacketLoss,
+)
+from rrtapf_flight.sim.firmware import SimDrone
+from rrtapf_flight.sim.specs import (
+    CylinderSpec,
+    DroneTruth,
+    DynamicsParams,
+    EstimateParams,
+    SimDroneSpec,
+)
+
+DEFAULT_BASE_PORT = 19850
+PHYSICS_RATE_HZ = 200.0
+NULL_PROBE = b"\xff"
+
+
+def _stream_of(data: bytes) -> str | None:
+    """Which stream an incoming packet belongs to (None: a command or a request)."""
+    port, channel = data[0] >> 4, data[0] & 0x03
+    if port == 3 or (port == 7 and channel == 0):
+        return "setpoint"
+    if port == 6 and (channel in (0, 2) or (channel == 1 and data[1:2] == b"\x08")):
+        return "setpoint"
+    if port == 15 and channel == 0:
+        return "ping"
+    return None
+
+
+def _in_window(windows: list[tuple[float, float]], t_s: float) -> bool:
+    return any(start <= t_s < end for start, end in windows)
+
+
+class _Endpoint:
+    """One drone's socket, its client's address and its link faults."""
+
+    def __init__(self, index: int, sock: socket.socket, seed: int) -> None:
+        self.index = index
+        self.sock = sock
+        self.port = sock.getsockname()[1]
+        self.client: Any = None
+        self.loss: PacketLoss | None = None
+        self.latency_s = 0.0
+        self.drops: list[tuple[float, float]] = []
+        self.lighthouse_losses: list[tuple[float, float]] = []
+        self.link_up = True
+        self.rng = random.Random(seed)
+        self.packets_in = 0
+        self.packets_out = 0
+        self.dropped = 0
+
+    def lose(self, stream: str | None) -> bool:
+        if stream is None or self.loss is None or stream not in self.loss.streams:
+            return False
+        if self.rng.random() < self.loss.probability:
+            self.dropped += 1
+            return True
+        return False
+
+
+class SimServer:
+    """N simulated Crazyflies; see the package docstring for the API and the fault model."""
+
+    def __init__(self, drones: Iterable[SimDroneSpec], obstacles: Iterable[CylinderSpec] = (),
+                 host: str = "127.0.0.1", base_port: int | None = None, *,
+                 allow_remote: bool = False, seed: int = 0,
+                 dynamics: DynamicsParams | None = None, estimate: EstimateParams | None = None,
+                 physics_rate_hz: float = PHYSICS_RATE_HZ) -> None:
+        self.specs = list(drones)
+        if not self.specs:
+            raise UsageError("the simulator needs at least one drone")
+        self.obstacles = list(obstacles)
+        self.host = host
+        self.base_port = base_port
+        if not allow_remote and not _is_loopback(host):
+            raise UsageError(f"refusing to bind {host}: not a loopback address "
+                             "(pass allow_remote=True / --allow-remote to expose the simulator)")
+        self.seed = seed
+        self.dt_s = 1.0 / physics_rate_hz
+        self.world = World(self.specs, self.obstacles, dynamics or DynamicsParams(),
+                           estimate or EstimateParams(), self.dt_s, np.random.default_rng(seed))
+        self._lock = threading.RLock()
+        self._heap: list[tuple[float, int, Callable[[float], None]]] = []
+        self._seq = 0
+        self._endpoints: list[_Endpoint] = []
+        self.drones: list[SimDrone] = []
+        self._thread: threading.Thread | None = None
+        self._running = False
+        self._t0 = 0.0
+        self._sel: selectors.BaseSelector | None = None
+        self._wake_r: socket.socket | None = None
+        self._wake_w: socket.socket | None = None
+
+    @classmethod
+    def from_mission(cls, mission: Any, base_port: int | None = None, **opts: Any
+                     ) -> SimServer:
+        """Drones on the floor below the mission's start points, the mission's cylinders
+        (moving obstacles are placed at their centres and stay there)."""
+        drones = [SimDroneSpec(start_m=tuple(u.start_m)) for u in mission.uavs]
+        obstacles = [CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m,
+                                  height_m=o.height_m) for o in mission.obstacles]
+        return cls(drones, obstacles, base_port=base_port, **opts)
+
+    # ---- lifetime --------------------------------------------------------------------------
+    def start(self) -> SimServer:
+        socks = self._bind()
+        self._sel = selectors.DefaultSelector()
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_r.setblocking(False)
+        self._sel.register(self._wake_r, selectors.EVENT_READ, None)
+        self._t0 = time.monotonic()
+        for i, sock in enumerate(socks):
+            ep = _Endpoint(i, sock, self.seed * 1000 + i)
+            self._endpoints.append(ep)
+            battery = Battery(open_v=self.specs[i].battery_v)
+            drone = SimDrone(i, self.world, battery, self._schedule,
+                             reply=lambda d, ep=ep: self._send(ep, d, None),
+                             stream=lambda d, ep=ep: self._send(ep, d, "log"))
+            self.drones.append(drone)
+            self._sel.register(sock, selectors.EVENT_READ, ep)
+        self._running = True
+        self._thread = threading.Thread(target=self._run, name="rrtapf-sim", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        if self._thread is None:
+            return
+        self._running = False
+        if self._wake_w is not None:
+            self._wake_w.send(b"x")
+        self._thread.join(timeout=5.0)
+        self._thread = None
+        if self._sel is not None:
+            self._sel.close()
+        for ep in self._endpoints:
+            ep.sock.close()
+        for s in (self._wake_r, self._wake_w):
+            if s is not None:
+                s.close()
+
+    def __enter__(self) -> SimServer:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _bind(self) -> list[socket.socket]:
+        n = len(self.specs)
+        if self.base_port is not None:
+            socks = _bind_range(self.host, self.base_port, n)
+            if socks is None:
+                raise LinkError(f"cannot bind UDP {self.host}:{self.base_port}.."
+                                f"{self.base_port + n - 1}: a port is in use")
+            return socks
+        rng = random.Random()
+        for _ in range(100):
+            base = rng.randrange(20000, 60000 - n)
+            socks = _bind_range(self.host, base, n)
+            if socks is not None:
+                self.base_port = base
+                return socks
+        raise LinkError(f"found no {n} free consecutive UDP ports on {self.host}")
+
+    # ---- public side channel ---------------------------------------------------------------
+    @property
+    def uris(self) -> list[str]:
+        return [f"udp://{self.host}:{ep.port}" for ep in self._endpoints]
+
+    def time_s(self) -> float:
+        return time.monotonic() - self._t0
+
+    def ground_truth(self) -> list[DroneTruth]:
+        """True state of every drone (the simulator's side channel; never sent over CRTP)."""
+        with self._lock:
+            w, t = self.world, self.time_s()
+            return [DroneTruth(
+                time_s=t, position_m=tuple(map(float, w.pos[i])),
+                velocity_mps=tuple(map(float, w.vel[i])), yaw_rad=float(w.yaw[i]),
+                crashed=bool(w.crashed[i]),
+                flying=bool(d.motors_on or w.pos[i, 2] > 0.005), locked=d.locked,
+                battery_v=d.battery.voltage_v(d.motors_on),
+                estimate_m=tuple(map(float, w.est_pos[i])),
+            ) for i, d in enumerate(self.drones)]
+
+    def events(self, index: int) -> list[tuple[float, str]]:
+        """Firmware events of drone ``index`` (crash, emergency stop, watchdog lock, ...)."""
+        with self._lock:
+            return list(self.drones[index].events)
+
+    def stats(self) -> list[dict[str, int]]:
+        with self._lock:
+            return [{"log_packets_sent": d.logs.packets_sent,
+                     "setpoints_received": d.setpoints_received,
+                     "packets_in": ep.packets_in, "packets_out": ep.packets_out,
+                     "packets_dropped": ep.dropped}
+                    for d, ep in zip(self.drones, self._endpoints, strict=True)]
+
+    def cpu_time_s(self) -> float:
+        """CPU time used so far by the simulator thread."""
+        if self._thread is None or self._thread.ident is None:
+            return 0.0
+        return time.clock_gettime(time.pthread_getcpuclockid(self._thread.ident))
+
+    def inject(self, index: int, fault: Fault) -> None:
+        """Inject ``fault`` into drone ``index`` (see :mod:`rrtapf_flight.sim.faults`)."""
+        with self._lock:
+            ep, drone, now = self._endpoints[index], self.drones[index], self.time_s()
+            if isinstance(fault, PacketLoss):
+                ep.loss = fault
+            elif isinstance(fault, Latency):
+                ep.latency_s = fault.delay_s
+            elif isinstance(fault, LinkDrop | LighthouseLoss):
+                start = now if fault.at_s is None else fault.at_s
+                end = math.inf if fault.duration_s is None else start + fault.duration_s
+                target = ep.drops if isinstance(fault, LinkDrop) else ep.lighthouse_losses
+                target.append((start, end))
+            elif isinstance(fault, LowBattery):
+                drone.battery.open_v = fault.voltage_v
+            else:
+                raise TypeError(f"not a fault: {fault!r}")
+
+    def clear_faults(self, index: int) -> None:
+        with self._lock:
+            ep = self._endpoints[index]
+            ep.loss, ep.latency_s = None, 0.0
+            ep.drops.clear()
+            ep.lighthouse_losses.clear()
+
+    # ---- the loop --------------------------------------------------------------------------
+    def _schedule(self, due_s: float, fn: Callable[[float], None]) -> None:
+        self._seq += 1
+        heapq.heappush(self._heap, (due_s, self._seq, fn))
+
+    def _run(self) -> None:
+        assert self._sel is not None
+        next_physics = self.time_s()
+        while self._running:
+            t_next = min(next_physics, self._heap[0][0]) if self._heap else next_physics
+            timeout = max(0.0, t_next - self.time_s())
+            ready = self._sel.select(timeout)
+            with self._lock:
+                for key, _ in ready:
+                    if key.data is None:
+                        _drain_wake(key.fileobj)
+                    else:
+                        self._receive(key.data)
+                now = self.time_s()
+                steps = 0
+                while next_physics <= now and steps < 10:
+                    self._physics(next_physics)
+                    next_physics += self.dt_s
+                    steps += 1
+                if next_physics <= now:
+                    next_physics = now + self.dt_s
+                while self._heap and self._heap[0][0] <= now:
+                    due, _, fn = heapq.heappop(self._heap)
+                    fn(due)
+
+    def _physics(self, t_s: float) -> None:
+        for ep, drone in zip(self._endpoints, self.drones, strict=True):
+            ep.link_up = not (ep.drops and _in_window(ep.drops, t_s))
+            lost = bool(ep.lighthouse_losses) and _in_window(ep.lighthouse_losses, t_s)
+            drone.set_lighthouse(not lost, t_s)
+            drone.tick(t_s, self.dt_s)
+        for k in self.world.step(self.dt_s):
+            self.drones[k].on_crash()
+
+    def _receive(self, ep: _Endpoint) -> None:
+        while True:
+            try:
+                data, addr = ep.sock.recvfrom(256)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                continue
+            if not data or not ep.link_up:
+                continue
+            if data == NULL_PROBE:
+                _sendto(ep.sock, NULL_PROBE, addr)
+                continue
+            ep.client = addr
+            if ep.lose(_stream_of(data)):
+                continue
+            ep.packets_in += 1
+            drone = self.drones[ep.index]
+            if ep.latency_s > 0.0:
+                self._schedule(self.time_s() + ep.latency_s,
+                               lambda t, d=data, dr=drone: dr.handle(d, t))
+            else:
+                drone.handle(data, self.time_s())
+
+    def _send(self, ep: _Endpoint, data: bytes, stream: str | None) -> None:
+        if not ep.link_up or ep.client is None or ep.lose(stream):
+            return
+        if ep.latency_s > 0.0:
+            addr = ep.client
+            self._schedule(self.time_s() + ep.latency_s,
+                           lambda _t: self._send_now(ep, data, addr))
+        else:
+            self._send_now(ep, data, ep.client)
+
+    def _send_now(self, ep: _Endpoint, data: bytes, addr: Any) -> None:
+        if ep.link_up and _sendto(ep.sock, data, addr):
+            ep.packets_out += 1
+
+
+def _sendto(sock: socket.socket, data: bytes, addr: Any) -> bool:
+    try:
+        sock.sendto(data, addr)
+        return True
+    except OSError:
+        return False
+
+
+def _drain_wake(sock: Any) -> None:
+    try:
+        sock.recv(64)
+    except OSError:
+        pass
+
+
+def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | None:
+    socks: list[socket.socket] = []
+    for i in range(n):
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            sock.bind((host, base + i))
+        except OSError:
+            sock.close()
+            for s in socks:
+                s.close()
+            return None
+        sock.setblocking(False)
+        socks.append(sock)
+    return socks
+
+
+def _is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
