@@ -29,7 +29,13 @@ with its fields, units and rate; :data:`CHANNELS` is the same table in code.
 """
 
 from rrtapf_flight.flightlog.channels import CHANNELS, FORMAT_VERSION, ChannelSpec, Field
-from rrtapf_flight.flightlog.reader import FlightLog, PoseTrack, TruthTrack, read_flight_log
+from rrtapf_flight.flightlog.reader import (
+    FlightLog,
+    PoseTrack,
+    TruthTrack,
+    parse_flight_log,
+    read_flight_log,
+)
 from rrtapf_flight.flightlog.writer import FlightLogWriter
 
 __all__ = [
@@ -41,5 +47,6 @@ __all__ = [
     "FlightLogWriter",
     "PoseTrack",
     "TruthTrack",
+    "parse_flight_log",
     "read_flight_log",
 ]

@@ -85,9 +85,9 @@ def dataclass_to_dict(obj: Any) -> dict[str, Any]:
 def dataclass_from_dict(cls: type, data: Any) -> Any:
     """Rebuild a dataclass of type ``cls`` from :func:`dataclass_to_dict`'s output.
 
-    Follows the type hints: nested dataclasses, ``X | None``, ``tuple[X, ...]``, ``tuple[X, Y]``,
-    ``list[X]``, ``dict[str, X]`` and plain scalars. Unknown keys are an error (ValueError), missing
-    keys take the field's default.
+    Follows the type hints: nested dataclasses, ``X | None``, ``Literal[...]``, ``tuple[X, ...]``,
+    ``tuple[X, Y]``, ``list[X]``, ``dict[str, X]`` and plain scalars. Unknown keys are an error
+    (ValueError), missing keys take the field's default.
     """
     return _convert(cls, data)
 
@@ -109,6 +109,10 @@ def _convert(hint: Any, value: Any) -> Any:
             except (TypeError, ValueError) as exc:
                 errors.append(str(exc))
         raise ValueError("; ".join(errors) or f"{value!r} does not match {hint}")
+    if origin is typing.Literal:
+        if value not in args:
+            raise ValueError(f"expected one of {list(args)}, got {value!r}")
+        return value
     if origin is tuple:
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(args[0], v) for v in value)

@@ -251,6 +251,14 @@ def read_flight_log(path: str | os.PathLike[str]) -> FlightLog:
         raise FlightLogError(f"{path}: corrupt flight log: {exc}") from exc
 
 
+def parse_flight_log(data: bytes, name: str = "<bytes>") -> FlightLog:
+    """:func:`read_flight_log` for a log already in memory; ``name`` stands in for the path."""
+    try:
+        return _parse(Path(name), bytes(data))
+    except rec.RecordError as exc:
+        raise FlightLogError(f"{name}: corrupt flight log: {exc}") from exc
+
+
 def _parse(path: Path, data: bytes) -> FlightLog:
     size = len(data)
     if size == 0:

@@ -19,12 +19,21 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+import numpy as np
+
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import channels as ch
 from rrtapf_flight.flightlog import records as rec
 from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode
 
 DEFAULT_FLUSH_PERIOD_NS = 100_000_000
+
+
+def _rows(values: Any, count: int, name: str) -> list[list[float]]:
+    rows = np.asarray(values, dtype=float).tolist()
+    if len(rows) != count or any(len(r) != 3 for r in rows):
+        raise ValueError(f"{name} must be an ({count}, 3) array")
+    return rows
 
 
 class FlightLogWriter:
@@ -258,6 +267,39 @@ class FlightLogWriter:
                    "vy_mps": vy, "vz_mps": vz, "local_goal_m": local_goal_m,
                    "path_index": path_index, "waiting": waiting}
         self.write(ch.REFERENCE, t_ns, payload)
+
+    def references(
+        self,
+        t_ns: int,
+        tick: int,
+        uav_ids: Sequence[str],
+        position_m: Any,
+        velocity_mps: Any,
+        *,
+        waiting: Any = None,
+    ) -> None:
+        """:meth:`reference` for all UAVs of a tick: (N, 3) arrays in ``uav_ids`` order."""
+        positions = _rows(position_m, len(uav_ids), "position_m")
+        velocities = _rows(velocity_mps, len(uav_ids), "velocity_mps")
+        waits = [None] * len(uav_ids) if waiting is None else [bool(w) for w in waiting]
+        for uav_id, p, v, w in zip(uav_ids, positions, velocities, waits, strict=True):
+            self.reference(t_ns, tick, uav_id, p, v, waiting=w)
+
+    def setpoints(
+        self,
+        t_ns: int,
+        tick: int | None,
+        uav_ids: Sequence[str],
+        position_m: Any,
+        *,
+        yaw_deg: float = 0.0,
+        clamped: Any = None,
+    ) -> None:
+        """:meth:`setpoint` for all UAVs: an (N, 3) array in ``uav_ids`` order."""
+        positions = _rows(position_m, len(uav_ids), "position_m")
+        flags = [False] * len(uav_ids) if clamped is None else [bool(c) for c in clamped]
+        for uav_id, (x, y, z), c in zip(uav_ids, positions, flags, strict=True):
+            self.setpoint(t_ns, uav_id, x, y, z, yaw_deg, tick=tick, clamped=c)
 
     def setpoint(
         self,

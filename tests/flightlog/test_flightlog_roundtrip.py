@@ -1,0 +1,244 @@
+"""Writing a flight log and reading it back gives what was written, channel by channel."""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from flightlog_sample import RUN_INFO, small_mission, write_sample
+
+from rrtapf_flight.errors import FlightLogError
+from rrtapf_flight.flightlog import (
+    CHANNELS,
+    FORMAT_VERSION,
+    FlightLogWriter,
+    read_flight_log,
+)
+from rrtapf_flight.flightlog.codec import dataclass_to_dict, decode, encode
+from rrtapf_flight.mission import load_mission
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_that_every_channel_reads_back_what_was_written(sample_log):
+    path, expected = sample_log
+    log = read_flight_log(path)
+    assert set(expected) == {c.topic for c in CHANNELS}, "the sample must cover every channel"
+    for topic, want in expected.items():
+        got = log.messages(topic)
+        if topic == "/rrtapf/mission":
+            got = [{**m, "mission": None} for m in got]
+        assert got == want, topic
+
+
+def test_that_the_header_facts_read_back(sample_log):
+    path, _ = sample_log
+    log = read_flight_log(path)
+    assert log.truncated is False
+    assert log.format_version == FORMAT_VERSION
+    assert log.run_info == RUN_INFO
+    assert log.channels() == [c.topic for c in CHANNELS]
+    assert log.time_range_ns() == (10, 2_000_000_003)
+
+
+def test_that_the_mission_rebuilds_equal_to_the_one_written_including_infinite_bounds(sample_log):
+    path, _ = sample_log
+    log = read_flight_log(path)
+    assert math.isinf(small_mission().zone.z_max_m)
+    assert log.mission() == small_mission()
+    assert log.seed == 9
+    assert log.uav_ids() == ["cf1", "cf2"]
+
+
+def test_that_the_table3_mission_as_loaded_round_trips(tmp_path):
+    mission = load_mission(str(REPO / "missions" / "table3.yaml"))
+    path = tmp_path / "t3.mcap"
+    with FlightLogWriter(path, run_info={}) as log:
+        log.mission(mission, seed=mission.seed)
+    assert read_flight_log(path).mission() == mission
+
+
+def test_that_pose_tracks_come_out_as_arrays_per_uav(sample_log):
+    path, _ = sample_log
+    track = read_flight_log(path).poses("cf2")
+    assert track.position_m.shape == (3, 3)
+    np.testing.assert_allclose(track.position_m[:, 0], [1.0, 1.1, 1.2])
+    np.testing.assert_array_equal(track.t_ns, [999_999_995, 1_019_999_995, 1_039_999_995])
+    np.testing.assert_array_equal(track.estimator_ts_ms, [100, 101, 102])
+    assert track.velocity_mps.shape == (3, 3)
+    assert track.yaw_rad.tolist() == [0.5, 0.5, 0.5]
+
+
+def test_that_truth_and_columns_select_one_uav(sample_log):
+    path, _ = sample_log
+    log = read_flight_log(path)
+    assert log.truth("cf1").crashed.tolist() == [False, False, False]
+    assert log.truth("cf2").position_m.shape == (0, 3)
+    cols = log.columns("/rrtapf/setpoint", ["tick", "x_m", "clamped"], uav_id="cf1")
+    assert cols["tick"].tolist() == [0, 1, 2]
+    assert cols["clamped"].tolist() == [True, True, True]
+    loop = log.columns("/rrtapf/loop", ["max_pose_age_s", "overrun"])
+    assert np.isnan(loop["max_pose_age_s"]).all()
+    assert loop["overrun"].tolist() == [False, False, True]
+
+
+def test_that_the_convenience_accessors_give_plans_events_and_outcome(sample_log):
+    path, _ = sample_log
+    log = read_flight_log(path)
+    assert list(log.plans()) == ["cf1"]
+    assert [e["kind"] for e in log.events()] == ["stale_pose"]
+    assert log.outcome()["status"] == "success"
+
+
+def test_that_an_unknown_channel_name_is_a_key_error(sample_log):
+    path, _ = sample_log
+    with pytest.raises(KeyError):
+        read_flight_log(path).messages("/rrtapf/nope")
+
+
+def test_that_writing_an_unknown_channel_or_after_close_raises_flight_log_error(tmp_path):
+    log = FlightLogWriter(tmp_path / "a.mcap", run_info={})
+    with pytest.raises(FlightLogError, match="no channel"):
+        log.write("/rrtapf/nope", 0, {})
+    log.close()
+    log.close()  # idempotent
+    with pytest.raises(FlightLogError, match="after close"):
+        log.pose(0, "cf1", 0, 0, 0, 0, 0, 0, 0, 0)
+
+
+def test_that_the_writer_creates_missing_parent_directories(tmp_path):
+    path = tmp_path / "logs" / "2026" / "run.mcap"
+    with FlightLogWriter(path, run_info={}) as log:
+        log.phase("connect", t_ns=1)
+    assert read_flight_log(path).messages("/rrtapf/phase")[0]["phase"] == "connect"
+
+
+def test_that_an_uncreatable_log_is_a_flight_log_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    with pytest.raises(FlightLogError, match="cannot create"):
+        FlightLogWriter(blocker / "run.mcap", run_info={})
+
+
+def test_that_the_context_manager_finalises_the_log_when_the_body_raises(tmp_path):
+    path = tmp_path / "boom.mcap"
+    with pytest.raises(RuntimeError), FlightLogWriter(path, run_info={}) as log:
+        log.phase("navigate", t_ns=5)
+        raise RuntimeError("exception in the runner")
+    log = read_flight_log(path)
+    assert log.truncated is False
+    assert log.message_count("/rrtapf/phase") == 1
+
+
+def test_that_untimed_records_take_the_injected_clock_or_the_latest_log_time(tmp_path):
+    path = tmp_path / "clock.mcap"
+    with FlightLogWriter(path, run_info={}) as log:
+        log.pose(500, "cf1", 0, 0, 0, 0, 0, 0, 0, 0)
+        log.phase("land")
+    assert read_flight_log(path).messages("/rrtapf/phase")[0]["log_time_ns"] == 500
+    with FlightLogWriter(path, run_info={}, clock_ns=lambda: 777) as log:
+        log.phase("land")
+    assert read_flight_log(path).messages("/rrtapf/phase")[0]["log_time_ns"] == 777
+
+
+def test_that_negative_log_times_are_refused(tmp_path):
+    with FlightLogWriter(tmp_path / "n.mcap", run_info={}) as log, pytest.raises(
+        FlightLogError, match="negative"
+    ):
+        log.loop(-1, 0, 0.02, 0.0, False)
+
+
+def test_that_non_finite_floats_are_valid_json_and_round_trip():
+    payload = {"a": [1.0, float("inf"), -math.inf], "b": {"c": float("nan")}, "d": np.float32(2)}
+    data = encode(payload)
+    json.loads(data, parse_constant=lambda name: pytest.fail(f"invalid JSON token {name}"))
+    back = decode(data)
+    assert back["a"] == [1.0, math.inf, -math.inf]
+    assert math.isnan(back["b"]["c"])
+    assert back["d"] == 2.0
+
+
+def test_that_floats_round_trip_bit_for_bit():
+    values = np.random.default_rng(1).normal(size=200).astype(np.float32).astype(float)
+    assert decode(encode({"v": values}))["v"] == values.tolist()
+
+
+def test_that_poses_written_from_many_threads_are_all_there_in_order_per_uav(tmp_path):
+    path = tmp_path / "threads.mcap"
+
+    def callback_thread(log: FlightLogWriter, uav: str) -> None:
+        for k in range(500):
+            log.pose(k, uav, float(k), 0, 0, 0, 0, 0, 0, k)
+
+    with FlightLogWriter(path, run_info={}) as log:
+        threads = [threading.Thread(target=callback_thread, args=(log, f"cf{i}"))
+                   for i in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    log = read_flight_log(path)
+    assert log.message_count("/rrtapf/pose") == 2000
+    for i in range(4):
+        assert log.poses(f"cf{i}").estimator_ts_ms.tolist() == list(range(500))
+
+
+def _check(value: Any, schema: dict[str, Any], where: str) -> None:
+    """A JSON-schema check of the subset channels.py emits."""
+    if "anyOf" in schema:
+        errors = []
+        for option in schema["anyOf"]:
+            try:
+                _check(value, option, where)
+                return
+            except AssertionError as exc:
+                errors.append(str(exc))
+        raise AssertionError(f"{where}: {errors}")
+    kind = schema.get("type")
+    types = {"number": (int, float), "integer": int, "string": str, "boolean": bool,
+             "object": dict, "array": list, "null": type(None)}
+    if kind is not None:
+        assert isinstance(value, types[kind]), f"{where}: {value!r} is not {kind}"
+        if kind in ("number", "integer"):
+            assert not isinstance(value, bool), f"{where}: {value!r} is not {kind}"
+    if kind == "array":
+        assert len(value) >= schema.get("minItems", 0), where
+        assert len(value) <= schema.get("maxItems", len(value)), where
+        for i, item in enumerate(value):
+            _check(item, schema.get("items", {}), f"{where}[{i}]")
+    if kind == "object" and "properties" in schema:
+        assert set(schema.get("required", [])) <= set(value), f"{where}: missing fields"
+        assert set(value) <= set(schema["properties"]), f"{where}: unknown fields"
+        for name, sub in schema["properties"].items():
+            if name in value:
+                _check(value[name], sub, f"{where}.{name}")
+
+
+def test_that_every_message_written_matches_its_channel_schema(sample_log):
+    path, _ = sample_log
+    log = read_flight_log(path)
+    for spec in CHANNELS:
+        schema = json.loads(spec.json_schema())
+        for msg in log.messages(spec.topic):
+            payload = {k: v for k, v in msg.items() if k != "log_time_ns"}
+            _check(payload, schema, spec.topic)
+
+
+def test_that_the_schema_checker_rejects_a_wrong_payload():
+    schema = json.loads(CHANNELS[4].json_schema())  # /rrtapf/pose
+    with pytest.raises(AssertionError):
+        _check({"uav_id": "cf1", "x_m": "one"}, schema, "pose")
+
+
+def test_that_the_mission_payload_is_the_dataclass_dict(tmp_path):
+    path = tmp_path / "m.mcap"
+    write_sample(path)
+    recorded = read_flight_log(path).mission_dict
+    expected = json.loads(encode(dataclass_to_dict(small_mission())))
+    assert recorded["zone"]["z_max_m"] == math.inf
+    assert recorded.keys() == expected.keys()
