@@ -106,3 +106,34 @@ def _clear(
         if dx * dx + dy * dy < (r + gap) ** 2:
             return False
     return True
+
+
+def random_scenario(
+    mission: Any, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One draw of a mission's ``random_layout`` (Section III-A): robot starts and obstacles.
+
+    Robots start uniformly in the square ``start_zone_m`` on both axes, at least twice the
+    planner clearance apart; then ``random_obstacles`` places the obstacles inside the zone,
+    out of the safe zone and at least the planner clearance away from every start (so every
+    start is a valid RRT start). Returns ``(starts (N, 2), centers (M, 2), radii (M,))``.
+    """
+    layout = mission.random_layout
+    if layout is None:
+        raise PlanningError(f"mission {mission.name} has no random_layout")
+    clearance = float(mission.planner.clearance_m)
+    lo, hi = (float(v) for v in layout.start_zone_m)
+    starts = np.zeros((int(layout.robots), 2))
+    for k in range(starts.shape[0]):
+        for _ in range(_ATTEMPTS_PER_OBSTACLE):
+            p = rng.uniform(lo, hi, 2)
+            if k == 0 or np.min(np.hypot(*(starts[:k] - p).T)) >= 2.0 * clearance:
+                break
+        else:
+            raise PlanningError(f"could not place {starts.shape[0]} robots in the start zone")
+        starts[k] = p
+    keep_out: list[Any] = [mission.safe_zone] + [(s, clearance) for s in starts]
+    centers, radii = random_obstacles(
+        rng, int(layout.obstacles), mission.zone, layout.obstacle_radius_m, keep_out, 0.0
+    )
+    return starts, centers, radii
