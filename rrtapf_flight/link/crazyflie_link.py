@@ -1,0 +1,574 @@
+"""One UAV over cflib: connect with a deadline, telemetry by callback, commands, a safe close.
+
+Every wait is bounded. cflib's own blocking helpers have none (``SyncCrazyflie.open_link`` hangs
+forever on a UDP port that is bound but silent; ``reset_estimator`` loops until the variances
+settle; ``param.set_value`` waits 60 s), so this class drives the asynchronous ``Crazyflie`` API
+(``open_link`` plus its ``connected`` / ``fully_connected`` / ``connection_failed`` callbacks)
+and waits on its own events with timeouts.
+
+Threads: cflib delivers every packet on its receive thread; the log callbacks here only build a
+frozen sample and store it under a lock, then call the registered listeners (which must be cheap
+and thread-safe). One small watchdog thread per link declares the link lost when nothing at all
+has arrived for ``silence_timeout_s``: on UDP cflib never notices a drone that stops answering
+(there are no acknowledgements), while cflib pings every 100 ms once connected.
+
+Units follow cflib's two conventions, spelled out in the names: high-level-commander yaw in
+radians (``yaw_rad``), position-setpoint yaw in degrees (``yaw_deg``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections.abc import Callable
+from types import TracebackType
+
+import cflib.crtp
+from cflib.crazyflie import Crazyflie
+from cflib.crazyflie.log import LogConfig
+
+from rrtapf_flight.errors import LinkError
+from rrtapf_flight.link.estimator import wait_for_variance_convergence
+from rrtapf_flight.link.samples import (
+    POSE_VARIABLES,
+    STATUS_OPTIONAL,
+    STATUS_REQUIRED,
+    EstimatorReset,
+    LinkStats,
+    PoseSample,
+    StatusSample,
+)
+from rrtapf_flight.link.uri import LinkUri, parse_uri
+
+logger = logging.getLogger(__name__)
+
+_DRIVER_LOCK = threading.Lock()
+
+PoseListener = Callable[[PoseSample], None]
+StatusListener = Callable[[StatusSample], None]
+LostListener = Callable[[str, str], None]
+"""Called with (uav_id, reason) once, when the link is lost."""
+
+
+def _register_driver(link_uri: LinkUri) -> None:
+    """Make exactly the driver of this URI's scheme known to cflib (once, whatever the order).
+
+    cflib keeps its drivers in the global list ``cflib.crtp.CLASSES``; ``init_drivers()`` appends
+    all of them again on every call. Registering per scheme keeps the choice in our table.
+    """
+    with _DRIVER_LOCK:
+        if link_uri.scheme.driver not in cflib.crtp.CLASSES:
+            cflib.crtp.CLASSES.append(link_uri.scheme.driver)
+
+
+def _first_paragraph(message: str) -> str:
+    """cflib's failure messages end in a traceback; keep the human part on one line."""
+    head = message.split("\n\n", 1)[0]
+    return " ".join(line.strip() for line in head.splitlines() if line.strip())
+
+
+def _check_period_ms(period_ms: int, what: str) -> None:
+    if not (10 <= period_ms <= 2540 and period_ms % 10 == 0):
+        raise LinkError(f"{what} period {period_ms} ms: must be a multiple of 10 in 10..2540")
+
+
+class CrazyflieLink:
+    """The link to one Crazyflie, identified by ``uav_id`` in every message.
+
+    Lifetime: ``open`` → ``start_telemetry`` → commands → ``close`` (or use ``with``, which opens
+    with ``open_timeout_s`` and closes on exit). ``close`` never lands and never cuts the motors:
+    the runner lands first; see :meth:`close`.
+    """
+
+    def __init__(
+        self,
+        uav_id: str,
+        uri: str,
+        *,
+        open_timeout_s: float = 10.0,
+        silence_timeout_s: float = 1.0,
+        toc_cache_dir: str | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.uav_id = uav_id
+        self.link_uri = parse_uri(uri, uav_id)
+        self.uri = uri
+        self.open_timeout_s = open_timeout_s
+        self.silence_timeout_s = silence_timeout_s
+        self._toc_cache_dir = toc_cache_dir
+        self._clock = clock
+        self._cf: Crazyflie | None = None
+        self._closing = False
+        self._lock = threading.Condition()
+        self._pose: PoseSample | None = None
+        self._status: StatusSample | None = None
+        self._pose_count = 0
+        self._status_count = 0
+        self._packet_count = 0
+        self._last_packet_s: float | None = None
+        self._listener_errors = 0
+        self._link_quality: float | None = None
+        self._pose_listeners: tuple[PoseListener, ...] = ()
+        self._status_listeners: tuple[StatusListener, ...] = ()
+        self._lost_listeners: tuple[LostListener, ...] = ()
+        self._status_optional: tuple[str, ...] = ()
+        self._log_configs: list[LogConfig] = []
+        self.link_lost = threading.Event()
+        """Set once when the link is lost (cflib's ``connection_lost`` or silence)."""
+        self.link_lost_reason: str | None = None
+        self._watch_stop = threading.Event()
+        self._watch_thread: threading.Thread | None = None
+        self.connect_duration_s: float | None = None
+        """From ``open`` to ``fully_connected`` (TOCs and all parameter values)."""
+
+    def __repr__(self) -> str:
+        return f"CrazyflieLink({self.uav_id!r}, {self.uri!r})"
+
+    def now(self) -> float:
+        """The link's clock (the time base of ``t_receive_s``)."""
+        return self._clock()
+
+    def _who(self) -> str:
+        return f"UAV {self.uav_id} ({self.uri})"
+
+    # ------------------------------------------------------------------ connect and close
+
+    def open(self, timeout_s: float | None = None) -> None:
+        """Connect and wait (at most ``timeout_s``) until cflib is fully connected.
+
+        Fully connected means both TOCs and every parameter value have been read, so parameter
+        writes no longer block. Raises :class:`LinkError` naming the UAV, the URI and how far the
+        connection got; on any failure everything opened so far is closed again.
+        """
+        if self._cf is not None:
+            raise LinkError(f"{self._who()}: link is already open")
+        timeout_s = self.open_timeout_s if timeout_s is None else timeout_s
+        _register_driver(self.link_uri)
+        cf = Crazyflie(ro_cache=self._toc_cache_dir, rw_cache=self._toc_cache_dir)
+        settled = threading.Event()
+        stage = {"connected": False, "failed": None}
+
+        def on_connected(_uri: str) -> None:
+            stage["connected"] = True
+
+        def on_fully_connected(_uri: str) -> None:
+            settled.set()
+
+        def on_failed(_uri: str, message: str) -> None:
+            stage["failed"] = _first_paragraph(message)
+            settled.set()
+
+        cf.connected.add_callback(on_connected)
+        cf.fully_connected.add_callback(on_fully_connected)
+        cf.connection_failed.add_callback(on_failed)
+        cf.connection_lost.add_callback(self._on_connection_lost)
+        cf.packet_received.add_callback(self._on_packet)
+        cf.link_statistics.link_quality_updated.add_callback(self._on_link_quality)
+        self._cf = cf
+        self._closing = False
+        started_s = self._clock()
+        cf.open_link(self.uri)
+        settled.wait(timeout_s)
+        failed = stage["failed"]
+        if failed is not None or not settled.is_set():
+            if failed is not None:
+                why = f"connection failed: {failed}"
+            elif self._packet_count == 0:
+                why = f"no answer within {timeout_s:g} s (is the drone on and in range?)"
+            elif not stage["connected"]:
+                why = f"answered but the TOC download did not finish within {timeout_s:g} s"
+            else:
+                why = f"parameter values not all read within {timeout_s:g} s"
+            self._teardown()
+            raise LinkError(f"{self._who()}: {why}")
+        self.connect_duration_s = self._clock() - started_s
+        self._last_packet_s = self._clock()
+        self._watch_stop.clear()
+        self._watch_thread = threading.Thread(
+            target=self._watch_silence, name=f"rrtapf-link-watch-{self.uav_id}", daemon=True)
+        self._watch_thread.start()
+
+    def close(self) -> None:
+        """Close the link without commanding anything that moves the drone.
+
+        cflib's ``close_link`` first sends a zero-thrust setpoint, which cuts the motors of a
+        flying drone; this method does not send it. It stops the log blocks (best effort, no
+        reply awaited), stops cflib's threads and closes the driver. A drone that is still
+        flying is then left to its firmware: a high-level trajectory finishes (a landing lands),
+        a low-level setpoint stream that stops levels out after 0.5 s and cuts the motors after
+        2 s. So land first, and close afterwards. Safe to call twice and after a lost link.
+        """
+        if self._cf is None:
+            return
+        if self._cf.link is not None:
+            try:
+                self._cf.log.reset()
+            except (OSError, AttributeError) as err:  # the driver went away meanwhile
+                logger.debug("%s: log reset on close failed: %s", self._who(), err)
+        self._teardown()
+
+    def _teardown(self) -> None:
+        cf = self._cf
+        if cf is None:
+            return
+        self._closing = True
+        self._watch_stop.set()
+        if self._watch_thread is not None and self._watch_thread is not threading.current_thread():
+            self._watch_thread.join(timeout=1.0)
+        self._watch_thread = None
+        incoming = cf.incoming
+        incoming.stop()
+        if incoming.is_alive() and incoming is not threading.current_thread():
+            incoming.join(timeout=2.0)
+        # Detach the driver under cflib's send lock, so that close_link below finds no link and
+        # sends no zero-thrust packet, and no other thread sends on a closing driver.
+        with cf._send_lock:
+            driver, cf.link = cf.link, None
+        if driver is not None:
+            driver.close()
+        cf.close_link()
+        self._cf = None
+        self._log_configs = []
+
+    def __enter__(self) -> CrazyflieLink:
+        if self._cf is None:
+            self.open()
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def is_open(self) -> bool:
+        """``open`` succeeded and ``close`` has not been called (the link may be lost)."""
+        return self._cf is not None
+
+    @property
+    def is_connected(self) -> bool:
+        """Open, fully connected, and not lost."""
+        cf = self._cf
+        return (cf is not None and cf.link is not None and cf.is_connected()
+                and not self.link_lost.is_set())
+
+    @property
+    def protocol_version(self) -> int | None:
+        return None if self._cf is None else self._cf.platform.get_protocol_version()
+
+    # ------------------------------------------------------------------ link loss
+
+    def add_link_lost_listener(self, listener: LostListener) -> None:
+        """``listener(uav_id, reason)`` is called once, on cflib's or the watchdog's thread."""
+        self._lost_listeners = (*self._lost_listeners, listener)
+        if self.link_lost.is_set():
+            listener(self.uav_id, self.link_lost_reason or "link lost")
+
+    def _declare_lost(self, reason: str) -> None:
+        with self._lock:
+            if self.link_lost.is_set() or self._closing:
+                return
+            self.link_lost_reason = reason
+            self.link_lost.set()
+        logger.warning("%s: link lost: %s", self._who(), reason)
+        for listener in self._lost_listeners:
+            try:
+                listener(self.uav_id, reason)
+            except Exception:  # a listener must not stop the others
+                self._listener_errors += 1
+                logger.exception("%s: link-lost listener failed", self._who())
+
+    def _on_connection_lost(self, _uri: str, message: str) -> None:
+        self._declare_lost(f"cflib: {_first_paragraph(message)}")
+
+    def _watch_silence(self) -> None:
+        while not self._watch_stop.wait(0.05):
+            last = self._last_packet_s
+            if last is not None and self._clock() - last > self.silence_timeout_s:
+                self._declare_lost(
+                    f"nothing received for more than {self.silence_timeout_s:g} s")
+                return
+
+    def _on_packet(self, _pk: object) -> None:
+        self._last_packet_s = self._clock()
+        self._packet_count += 1
+
+    def _on_link_quality(self, quality: float) -> None:
+        self._link_quality = float(quality)
+
+    # ------------------------------------------------------------------ parameters
+
+    def _require_cf(self) -> Crazyflie:
+        cf = self._cf
+        if cf is None or cf.link is None:
+            reason = self.link_lost_reason or "link is not open"
+            raise LinkError(f"{self._who()}: {reason}")
+        return cf
+
+    def set_param(self, name: str, value: float | int, timeout_s: float = 2.0) -> None:
+        """Write a parameter and wait (bounded) until the drone echoes the new value."""
+        cf = self._require_cf()
+        group, _, short = name.partition(".")
+        echoed = threading.Event()
+
+        def on_update(_name: str, _value: str) -> None:
+            echoed.set()
+
+        cf.param.add_update_callback(group=group, name=short, cb=on_update)
+        try:
+            try:
+                cf.param.set_value(name, value)
+            except (KeyError, AttributeError) as err:
+                raise LinkError(f"{self._who()}: cannot set {name}: {err}") from err
+            if not echoed.wait(timeout_s):
+                raise LinkError(f"{self._who()}: {name} = {value} not acknowledged within "
+                                f"{timeout_s:g} s")
+        finally:
+            cf.param.remove_update_callback(group=group, name=short, cb=on_update)
+
+    def get_param(self, name: str) -> str:
+        """The value read at connect time or echoed by the last write (cflib keeps strings)."""
+        cf = self._require_cf()
+        group, _, short = name.partition(".")
+        try:
+            return cf.param.values[group][short]
+        except KeyError as err:
+            raise LinkError(f"{self._who()}: no parameter {name}") from err
+
+    def has_log_variable(self, name: str) -> bool:
+        cf = self._require_cf()
+        return cf.log.toc is not None and cf.log.toc.get_element_by_complete_name(name) is not None
+
+    # ------------------------------------------------------------------ telemetry
+
+    def _start_block(self, config: LogConfig, on_data: Callable, timeout_s: float) -> None:
+        """Add and start one log block; wait (bounded) for the drone to confirm the start."""
+        cf = self._require_cf()
+        started = threading.Event()
+        errors: list[str] = []
+
+        def on_started(_conf: object, is_started: bool) -> None:
+            if is_started:
+                started.set()
+
+        def on_error(_conf: object, message: str) -> None:
+            errors.append(message)
+            started.set()
+
+        try:
+            cf.log.add_config(config)
+        except (KeyError, AttributeError) as err:
+            raise LinkError(f"{self._who()}: log block {config.name}: {err}") from err
+        config.data_received_cb.add_callback(on_data)
+        config.started_cb.add_callback(on_started)
+        config.error_cb.add_callback(on_error)
+        config.start()
+        if not started.wait(timeout_s) or errors:
+            why = errors[0] if errors else f"not started within {timeout_s:g} s"
+            raise LinkError(f"{self._who()}: log block {config.name}: {why}")
+        self._log_configs.append(config)
+
+    def start_telemetry(
+        self, pose_period_ms: int = 10, status_period_ms: int = 100, timeout_s: float = 2.0,
+    ) -> None:
+        """Start the pose block (``stateEstimate.x/y/z/vx/vy/vz``, 24 bytes, default 100 Hz) and
+        the status block (battery, yaw, supervisor and Lighthouse state; default 10 Hz)."""
+        _check_period_ms(pose_period_ms, "pose")
+        _check_period_ms(status_period_ms, "status")
+        pose = LogConfig(name="rrtapf_pose", period_in_ms=pose_period_ms)
+        for name in POSE_VARIABLES:
+            pose.add_variable(name, "float")
+        status = LogConfig(name="rrtapf_status", period_in_ms=status_period_ms)
+        for name in STATUS_REQUIRED:
+            status.add_variable(name)
+        self._status_optional = tuple(n for n in STATUS_OPTIONAL if self.has_log_variable(n))
+        for name in self._status_optional:
+            status.add_variable(name)
+        self._start_block(pose, self._on_pose_data, timeout_s)
+        self._start_block(status, self._on_status_data, timeout_s)
+
+    def add_pose_listener(self, listener: PoseListener) -> None:
+        """Call ``listener(sample)`` for every pose, on cflib's receive thread: keep it cheap
+        (append to a bounded queue, say) and never block or call back into the link."""
+        self._pose_listeners = (*self._pose_listeners, listener)
+
+    def add_status_listener(self, listener: StatusListener) -> None:
+        """As :meth:`add_pose_listener`, for status samples."""
+        self._status_listeners = (*self._status_listeners, listener)
+
+    def _notify(self, listeners: tuple, sample: object) -> None:
+        for listener in listeners:
+            try:
+                listener(sample)
+            except Exception:  # one bad listener must not starve the others or the link
+                self._listener_errors += 1
+                if self._listener_errors == 1:
+                    logger.exception("%s: telemetry listener failed", self._who())
+
+    def _on_pose_data(self, timestamp_ms: int, data: dict, _conf: object) -> None:
+        sample = PoseSample(
+            t_receive_s=self._clock(),
+            timestamp_ms=timestamp_ms,
+            position_m=(data["stateEstimate.x"], data["stateEstimate.y"], data["stateEstimate.z"]),
+            velocity_mps=(data["stateEstimate.vx"], data["stateEstimate.vy"],
+                          data["stateEstimate.vz"]),
+        )
+        with self._lock:
+            self._pose = sample
+            self._pose_count += 1
+            self._lock.notify_all()
+        self._notify(self._pose_listeners, sample)
+
+    def _on_status_data(self, timestamp_ms: int, data: dict, _conf: object) -> None:
+        sample = StatusSample(
+            t_receive_s=self._clock(),
+            timestamp_ms=timestamp_ms,
+            battery_v=data["pm.vbat"],
+            pm_state=data["pm.state"],
+            yaw_rad=math.radians(data["stateEstimate.yaw"]),
+            supervisor_info=data.get("supervisor.info"),
+            lighthouse_status=data.get("lighthouse.status"),
+            lighthouse_bs_receive=data.get("lighthouse.bsReceive"),
+            lighthouse_bs_active=data.get("lighthouse.bsActive"),
+        )
+        with self._lock:
+            self._status = sample
+            self._status_count += 1
+            self._lock.notify_all()
+        self._notify(self._status_listeners, sample)
+
+    def latest_pose(self) -> PoseSample | None:
+        with self._lock:
+            return self._pose
+
+    def latest_status(self) -> StatusSample | None:
+        with self._lock:
+            return self._status
+
+    def wait_for_pose(self, timeout_s: float, after_s: float | None = None) -> PoseSample:
+        """The first pose received after ``after_s`` (link clock; None: any); bounded wait."""
+        return self._wait_sample("_pose", "pose", timeout_s, after_s)
+
+    def wait_for_status(self, timeout_s: float, after_s: float | None = None) -> StatusSample:
+        """As :meth:`wait_for_pose`, for the status block."""
+        return self._wait_sample("_status", "status", timeout_s, after_s)
+
+    def _wait_sample(self, attr: str, what: str, timeout_s: float, after_s: float | None):
+        def ready() -> bool:
+            sample = getattr(self, attr)
+            return sample is not None and (after_s is None or sample.t_receive_s > after_s)
+
+        with self._lock:
+            if not self._lock.wait_for(ready, timeout=timeout_s):
+                raise LinkError(f"{self._who()}: no {what} sample within {timeout_s:g} s "
+                                "(telemetry not started, or the link is silent)")
+            return getattr(self, attr)
+
+    def stats(self) -> LinkStats:
+        cf = self._cf
+        latency = None
+        if cf is not None and cf.link_statistics.latency.latency:
+            latency = float(cf.link_statistics.latency.latency)
+        last = self._last_packet_s
+        return LinkStats(
+            packets_received=self._packet_count,
+            pose_samples=self._pose_count,
+            status_samples=self._status_count,
+            last_packet_age_s=None if last is None else self._clock() - last,
+            latency_p95_ms=latency,
+            link_quality_pct=self._link_quality,
+            listener_errors=self._listener_errors,
+        )
+
+    # ------------------------------------------------------------------ estimator
+
+    def reset_estimator(
+        self,
+        timeout_s: float = 10.0,
+        *,
+        period_ms: int = 100,
+        window: int = 10,
+        threshold: float = 0.001,
+    ) -> EstimatorReset:
+        """Reset the Kalman estimator and wait (at most ``timeout_s``) until it has settled.
+
+        The criterion is cflib's ``reset_estimator``: over the last ``window`` samples of
+        ``kalman.varPX/PY/PZ`` each spans less than ``threshold``. cflib samples every 500 ms
+        (so at least 5 s); the default here samples every 100 ms (a 1 s window); pass
+        ``period_ms=500`` for cflib's exact behaviour. Raises :class:`LinkError` on timeout.
+        """
+        _check_period_ms(period_ms, "variance")
+        started_s = self._clock()
+        self.set_param("kalman.resetEstimation", 1, timeout_s=min(2.0, timeout_s))
+        time.sleep(0.1)
+        self.set_param("kalman.resetEstimation", 0, timeout_s=min(2.0, timeout_s))
+        config = LogConfig(name="rrtapf_kalman_var", period_in_ms=period_ms)
+        for axis in ("X", "Y", "Z"):
+            config.add_variable(f"kalman.varP{axis}", "float")
+        remaining_s = timeout_s - (self._clock() - started_s)
+        try:
+            result = wait_for_variance_convergence(
+                start_block=lambda on_data: self._start_block(config, on_data, min(2.0, timeout_s)),
+                window=window, threshold=threshold, timeout_s=max(0.0, remaining_s),
+                clock=self._clock, who=self._who(),
+            )
+        finally:
+            self._stop_block(config)
+        return EstimatorReset(duration_s=self._clock() - started_s, samples=result.samples,
+                              variance=result.variance)
+
+    def _stop_block(self, config: LogConfig) -> None:
+        if config.cf is not None and self._cf is not None and self._cf.link is not None:
+            config.delete()
+        if config in self._log_configs:
+            self._log_configs.remove(config)
+
+    # ------------------------------------------------------------------ commands
+
+    def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None:
+        """High-level takeoff to ``height_m`` (absolute); ``yaw_rad`` None keeps the current yaw
+        (cflib's own default, 0.0, turns the drone to yaw 0)."""
+        self._require_cf().high_level_commander.takeoff(height_m, duration_s, yaw=yaw_rad)
+
+    def land(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None:
+        """High-level land to ``height_m`` (absolute, usually 0); the motors stop at the end.
+        After a low-level stream, call :meth:`notify_setpoint_stop` first."""
+        self._require_cf().high_level_commander.land(height_m, duration_s, yaw=yaw_rad)
+
+    def go_to(
+        self, x_m: float, y_m: float, z_m: float, yaw_rad: float, duration_s: float,
+        *, relative: bool = False, linear: bool = False,
+    ) -> None:
+        """High-level go_to (smooth 7th-order polynomial unless ``linear``); yaw in radians."""
+        self._require_cf().high_level_commander.go_to(
+            x_m, y_m, z_m, yaw_rad, duration_s, relative=relative, linear=linear)
+
+    def send_position_setpoint(self, x_m: float, y_m: float, z_m: float, yaw_deg: float) -> None:
+        """Low-level absolute position setpoint (world frame); yaw in **degrees**. It pre-empts
+        the high-level commander; the firmware levels out after 0.5 s without a new one."""
+        self._require_cf().commander.send_position_setpoint(x_m, y_m, z_m, yaw_deg)
+
+    def notify_setpoint_stop(self, remain_valid_ms: int = 0) -> None:
+        """Hand control back to the high-level commander; send a high-level land (or go_to) at
+        once, or the firmware's idle high-level commander switches the motors off."""
+        self._require_cf().commander.send_notify_setpoint_stop(remain_valid_ms)
+
+    def stop_motors(self) -> None:
+        """Motors off now (high-level stop and a generic stop setpoint): the drone falls."""
+        cf = self._require_cf()
+        cf.high_level_commander.stop()
+        cf.commander.send_stop_setpoint()
+
+    def emergency_stop(self) -> None:
+        """Supervisor emergency stop (port 9): motors off, drone locked until rebooted."""
+        self._require_cf().supervisor.send_emergency_stop()
+
+    def emergency_keepalive(self) -> None:
+        """Ping the firmware's emergency-stop watchdog. After the first ping the drone stops its
+        motors unless the next one arrives within 1 s: send it at >= 2 Hz, or never."""
+        self._require_cf().supervisor.send_emergency_stop_watchdog()

@@ -1,0 +1,200 @@
+"""Preflight checks of one UAV, each bounded by its own timeout, each with a one-line verdict.
+
+Run after :meth:`CrazyflieLink.start_telemetry` and before anything takes off. The checks, in
+order (every sample used is one received after the preflight started, never an old one):
+
+``battery``
+    ``pm.vbat`` >= ``min_battery_v`` (idle, on the ground), and ``pm.state`` not "low power" or
+    "shutdown".
+``supervisor``
+    ``supervisor.info`` says neither locked (an emergency stop or watchdog shutdown needs a
+    reboot), crashed nor tumbled. Passes with a note when the firmware has no such variable.
+``lighthouse``
+    ``lighthouse.status`` >= ``min_lighthouse_status`` (2: used by the estimator; 1: base stations
+    received). ``require_lighthouse=False`` skips it, for other positioning systems.
+``estimator``
+    ``kalman.resetEstimation`` and the bounded variance wait
+    (:meth:`CrazyflieLink.reset_estimator`).
+    Not run when the Lighthouse check failed: without base stations it cannot converge.
+``zone``
+    The pose after the reset lies in the flight zone (x, y; z between the floor tolerance below
+    ``z_min`` and ``z_max``).
+``start``
+    Horizontal distance of that pose to the mission's start point <= ``start_tolerance_m``. Only
+    x, y are compared: the drone stands on the floor below its start point, whose z is the
+    altitude it will fly at.
+
+Any failure means: do not take off. :func:`require_ok` turns the first failure into
+:class:`PreflightError` naming the UAV and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from rrtapf_flight.errors import PreflightError, RrtapfError
+from rrtapf_flight.link.crazyflie_link import CrazyflieLink
+from rrtapf_flight.link.samples import LIGHTHOUSE_STATUS_NAMES, PM_STATE_NAMES
+from rrtapf_flight.mission.model import Box
+
+CHECKS = ("battery", "supervisor", "lighthouse", "estimator", "zone", "start")
+
+
+@dataclass(frozen=True)
+class PreflightParams:
+    min_battery_v: float = 3.7
+    """Idle voltage below which a Crazyflie 2.x battery has too little left for a flight."""
+    status_timeout_s: float = 2.0
+    """How long to wait for a fresh status sample (battery, supervisor, Lighthouse)."""
+    require_lighthouse: bool = True
+    min_lighthouse_status: int = 2
+    """2: Lighthouse data used by the estimator; 1: base stations at least received."""
+    estimator_timeout_s: float = 10.0
+    estimator_period_ms: int = 100
+    """Variance sampling period (cflib's reset_estimator uses 500 ms)."""
+    estimator_window: int = 10
+    estimator_threshold: float = 0.001
+    pose_timeout_s: float = 1.0
+    start_tolerance_m: float = 0.15
+    floor_tolerance_m: float = 0.10
+    """A drone on the floor may read slightly below the zone's ``z_min``."""
+
+
+@dataclass(frozen=True)
+class PreflightResult:
+    uav_id: str
+    check: str
+    """One of :data:`CHECKS`."""
+    ok: bool
+    value: float | int | tuple[float, ...] | None
+    """What was measured (V, status code, seconds, position m, distance m), None if nothing."""
+    message: str
+
+
+def run_preflight(
+    link: CrazyflieLink,
+    *,
+    expected_start_m: Sequence[float],
+    zone: Box,
+    params: PreflightParams | None = None,
+) -> list[PreflightResult]:
+    """All checks for one UAV; never raises for a failed check (see :func:`require_ok`)."""
+    params = params or PreflightParams()
+    uav = link.uav_id
+    results: list[PreflightResult] = []
+
+    def add(check: str, ok: bool, value: object, message: str) -> PreflightResult:
+        result = PreflightResult(uav, check, ok, value, message)  # type: ignore[arg-type]
+        results.append(result)
+        return result
+
+    began_s = link.now()
+    try:
+        status = link.wait_for_status(params.status_timeout_s, after_s=began_s)
+    except RrtapfError as err:
+        for check in ("battery", "supervisor", "lighthouse"):
+            add(check, False, None, f"no status from the drone: {err}")
+        status = None
+    if status is not None:
+        _check_battery(add, status.battery_v, status.pm_state, params)
+        _check_supervisor(add, status.supervisor_info)
+        lighthouse = _check_lighthouse(add, status.lighthouse_status, params)
+    else:
+        lighthouse = None
+
+    if lighthouse is None or not lighthouse.ok:
+        add("estimator", False, None, "not run: needs a working Lighthouse fix first")
+        add("zone", False, None, "not run: needs a converged estimator")
+        add("start", False, None, "not run: needs a converged estimator")
+        return results
+    try:
+        reset = link.reset_estimator(
+            params.estimator_timeout_s, period_ms=params.estimator_period_ms,
+            window=params.estimator_window, threshold=params.estimator_threshold)
+    except RrtapfError as err:
+        add("estimator", False, None, str(err))
+        add("zone", False, None, "not run: needs a converged estimator")
+        add("start", False, None, "not run: needs a converged estimator")
+        return results
+    add("estimator", True, reset.duration_s,
+        f"converged {reset.duration_s:.1f} s after the reset ({reset.samples} samples)")
+    try:
+        pose = link.wait_for_pose(params.pose_timeout_s, after_s=link.now())
+    except RrtapfError as err:
+        add("zone", False, None, str(err))
+        add("start", False, None, str(err))
+        return results
+    _check_zone_and_start(add, pose.position_m, expected_start_m, zone, params)
+    return results
+
+
+def _check_battery(add, battery_v: float, pm_state: int, params: PreflightParams) -> None:
+    state = PM_STATE_NAMES.get(pm_state, f"state {pm_state}")
+    if pm_state in (3, 4):
+        add("battery", False, battery_v, f"battery {battery_v:.2f} V reports {state}")
+    elif battery_v < params.min_battery_v:
+        add("battery", False, battery_v,
+            f"battery {battery_v:.2f} V is below {params.min_battery_v:.2f} V: charge or swap it")
+    else:
+        add("battery", True, battery_v, f"battery {battery_v:.2f} V ({state})")
+
+
+def _check_supervisor(add, info: int | None) -> None:
+    if info is None:
+        add("supervisor", True, None,
+            "no supervisor.info in the log TOC (old firmware); not checked")
+        return
+    bad = [name for bit, name in ((0x0040, "locked (reboot it)"), (0x0080, "crashed"),
+                                  (0x0020, "tumbled")) if info & bit]
+    if bad:
+        add("supervisor", False, info, f"supervisor 0x{info:04X}: {', '.join(bad)}")
+    else:
+        add("supervisor", True, info, f"supervisor 0x{info:04X}: ready")
+
+
+def _check_lighthouse(add, status: int | None, params: PreflightParams):
+    if not params.require_lighthouse:
+        return add("lighthouse", True, status, "not required by the preflight parameters")
+    if status is None:
+        return add("lighthouse", False, None,
+                   "no lighthouse.status in the log TOC (no Lighthouse deck?); set "
+                   "require_lighthouse false for another positioning system")
+    name = LIGHTHOUSE_STATUS_NAMES.get(status, "unknown")
+    if status < params.min_lighthouse_status:
+        return add("lighthouse", False, status,
+                   f"Lighthouse status {status} ({name}); needs >= {params.min_lighthouse_status}")
+    return add("lighthouse", True, status, f"Lighthouse status {status} ({name})")
+
+
+def _check_zone_and_start(
+    add, position_m: tuple[float, float, float], expected_start_m: Sequence[float], zone: Box,
+    params: PreflightParams,
+) -> None:
+    x, y, z = position_m
+    where = f"({x:.3f}, {y:.3f}, {z:.3f}) m"
+    z_ok = zone.z_min_m - params.floor_tolerance_m <= z <= zone.z_max_m
+    if zone.contains_xy(x, y) and z_ok:
+        add("zone", True, position_m, f"pose {where} is inside the flight zone")
+    else:
+        add("zone", False, position_m,
+            f"pose {where} is outside the flight zone x {zone.x_min_m:g}..{zone.x_max_m:g}, "
+            f"y {zone.y_min_m:g}..{zone.y_max_m:g}, z {zone.z_min_m:g}..{zone.z_max_m:g} m")
+    sx, sy = float(expected_start_m[0]), float(expected_start_m[1])
+    distance_m = math.hypot(x - sx, y - sy)
+    if distance_m <= params.start_tolerance_m:
+        add("start", True, distance_m,
+            f"{distance_m:.3f} m from the start point ({sx:.3f}, {sy:.3f})")
+    else:
+        add("start", False, distance_m,
+            f"pose {where} is {distance_m:.2f} m from the start point ({sx:.3f}, {sy:.3f}) m; "
+            f"tolerance {params.start_tolerance_m:.2f} m: is this the right drone, or "
+            "did the Lighthouse frame move?")
+
+
+def require_ok(results: Sequence[PreflightResult]) -> None:
+    """Raise :class:`PreflightError` for the first failed check (UAV and reason)."""
+    for result in results:
+        if not result.ok:
+            raise PreflightError(result.uav_id, f"{result.check}: {result.message}")

@@ -1,0 +1,149 @@
+"""All UAVs of a mission at once: open every link in parallel, preflight in parallel, close all.
+
+Opening is all or nothing: if any UAV does not answer (or refuses, or its URI is malformed)
+within the timeout, every link that did open is closed again and one :class:`LinkError` names
+each UAV that failed and why, before anything has taken off.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from types import TracebackType
+
+from rrtapf_flight.errors import LinkError, RrtapfError
+from rrtapf_flight.link.crazyflie_link import CrazyflieLink
+from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, run_preflight
+from rrtapf_flight.mission.model import Box
+
+
+def _parallel(fn: Callable, items: Sequence, name: str) -> list:
+    """``fn(item)`` for every item on its own thread; results (or the exception) in order."""
+    if not items:
+        return []
+    with ThreadPoolExecutor(max_workers=len(items), thread_name_prefix=name) as pool:
+        futures = [pool.submit(fn, item) for item in items]
+        out = []
+        for future in futures:
+            err = future.exception()
+            out.append(err if err is not None else future.result())
+        return out
+
+
+class SwarmLinks:
+    """The open links of a mission, in mission order. Use :meth:`open` (or ``with``)."""
+
+    def __init__(self, links: Sequence[CrazyflieLink]) -> None:
+        self.links: tuple[CrazyflieLink, ...] = tuple(links)
+        self.connect_duration_s: float | None = None
+        """Wall time of the parallel open (all links fully connected, telemetry started)."""
+
+    @classmethod
+    def open(
+        cls,
+        uavs: Iterable[tuple[str, str]],
+        *,
+        timeout_s: float = 10.0,
+        start_telemetry: bool = True,
+        pose_period_ms: int = 10,
+        status_period_ms: int = 100,
+        silence_timeout_s: float = 1.0,
+        toc_cache_dir: str | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> SwarmLinks:
+        """Open one link per ``(uav_id, uri)`` in parallel, each within ``timeout_s``, and start
+        their telemetry. Raises :class:`LinkError` naming every UAV that failed."""
+        pairs = list(uavs)
+        ids = [uav_id for uav_id, _ in pairs]
+        duplicates = sorted({i for i in ids if ids.count(i) > 1})
+        if duplicates:
+            raise LinkError(f"duplicate UAV ids: {', '.join(duplicates)}")
+        links: list[CrazyflieLink] = []
+        problems: list[str] = []
+        for uav_id, uri in pairs:  # URI mistakes first: nothing is opened for a typo
+            try:
+                links.append(CrazyflieLink(
+                    uav_id, uri, open_timeout_s=timeout_s, silence_timeout_s=silence_timeout_s,
+                    toc_cache_dir=toc_cache_dir, clock=clock))
+            except LinkError as err:
+                problems.append(str(err))
+        if problems:
+            raise LinkError("; ".join(problems))
+
+        def open_one(link: CrazyflieLink) -> None:
+            link.open(timeout_s)
+            if start_telemetry:
+                try:
+                    link.start_telemetry(pose_period_ms, status_period_ms)
+                except BaseException:
+                    link.close()
+                    raise
+
+        started_s = clock()
+        outcomes = _parallel(open_one, links, "rrtapf-open")
+        failed = [(link, err) for link, err in zip(links, outcomes, strict=True)
+                  if isinstance(err, BaseException)]
+        if failed:
+            _parallel(lambda link: link.close(), links, "rrtapf-close")
+            for _, err in failed:
+                if not isinstance(err, RrtapfError):
+                    raise err
+            names = ", ".join(link.uav_id for link, _ in failed)
+            details = "; ".join(str(err) for _, err in failed)
+            raise LinkError(f"{len(failed)} of {len(links)} UAVs did not connect ({names}): "
+                            f"{details}")
+        swarm = cls(links)
+        swarm.connect_duration_s = clock() - started_s
+        return swarm
+
+    def __getitem__(self, uav_id: str) -> CrazyflieLink:
+        for link in self.links:
+            if link.uav_id == uav_id:
+                return link
+        raise KeyError(uav_id)
+
+    def __iter__(self):
+        return iter(self.links)
+
+    def __len__(self) -> int:
+        return len(self.links)
+
+    def preflight(
+        self,
+        expected_starts_m: Mapping[str, Sequence[float]],
+        zone: Box,
+        params: PreflightParams | None = None,
+    ) -> dict[str, list[PreflightResult]]:
+        """:func:`run_preflight` on every link in parallel; results per UAV id, mission order.
+        A check that raises unexpectedly becomes a failed result, never a silent gap."""
+
+        def one(link: CrazyflieLink) -> list[PreflightResult]:
+            return run_preflight(link, expected_start_m=expected_starts_m[link.uav_id],
+                                 zone=zone, params=params)
+
+        outcomes = _parallel(one, self.links, "rrtapf-preflight")
+        results: dict[str, list[PreflightResult]] = {}
+        for link, outcome in zip(self.links, outcomes, strict=True):
+            if isinstance(outcome, BaseException):
+                outcome = [PreflightResult(link.uav_id, "preflight", False, None,
+                                           f"preflight raised {type(outcome).__name__}: "
+                                           f"{outcome}")]
+            results[link.uav_id] = outcome
+        return results
+
+    def close(self) -> None:
+        """Close every link in parallel (see :meth:`CrazyflieLink.close`: nothing is landed)."""
+        _parallel(lambda link: link.close(), self.links, "rrtapf-close")
+
+    def __enter__(self) -> SwarmLinks:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
