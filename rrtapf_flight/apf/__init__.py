@@ -1,1 +1,23 @@
 """The improved artificial potential field (eqs. 4-11), vectorised over all robots."""
+
+from rrtapf_flight.apf.follower import PathFollower, PathTrack, follow_step
+from rrtapf_flight.apf.forces import (
+    ApfForces,
+    ApfWorkspace,
+    apf_step,
+    attractive_force,
+    in_box_mask,
+)
+from rrtapf_flight.apf.params import ApfParams
+
+__all__ = [
+    "ApfForces",
+    "ApfParams",
+    "ApfWorkspace",
+    "PathFollower",
+    "PathTrack",
+    "apf_step",
+    "attractive_force",
+    "follow_step",
+    "in_box_mask",
+]

@@ -1,0 +1,330 @@
+"""The improved APF of Section II-B for all robots at once (eqs. 4-11, perturbation eqs. 6-7).
+
+Pure and vectorised: numpy arrays in, arrays out; no loop over robots or pairs. Internally a 2-D
+point is a complex number (x + iy), so a difference is one operation and ``abs`` is its length.
+Lengths are divided by ``params.length_unit_m`` before the equations are evaluated (see
+:mod:`rrtapf_flight.apf.params`); the forces returned are in paper force units.
+
+Distances to obstacles and to other robots are measured surface to surface: centre distance
+minus the obstacle's radius and ``robot_radius_m`` (minus twice ``robot_radius_m`` between
+robots), clamped to at least ``min_distance_m``. Obstacles and the other robots are handled as
+one list of K = M + N "others", so a step costs one pass over the (N, K) pairs: densely for
+small scenes, and for large ones only over the pairs inside the influence or sensing distance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrtapf_flight.apf.params import ApfParams
+
+_TINY = 1e-12
+DENSE_MAX_PAIRS = 1024
+"""Scenes with at most this many (robot, other) pairs are evaluated densely."""
+
+
+@dataclass(frozen=True)
+class ApfForces:
+    """Forces on N robots, each (N, 2), in paper force units.
+
+    ``total = attractive + repulsive_obstacles + repulsive_robots + perturbation`` (eq. 11 plus
+    eqs. 6-7); ``unperturbed_norm`` is ``|total - perturbation|`` and ``at_equilibrium`` compares
+    it (never the perturbed force) with the equilibrium threshold.
+    """
+
+    total: np.ndarray
+    attractive: np.ndarray
+    repulsive_obstacles: np.ndarray
+    repulsive_robots: np.ndarray
+    perturbation: np.ndarray
+    unperturbed_norm: np.ndarray
+    at_equilibrium: np.ndarray
+
+
+def as_complex(points: np.ndarray) -> np.ndarray:
+    """(K, 2) float points as a (K,) complex array (a view when possible)."""
+    if points.dtype != np.float64 or not points.flags.c_contiguous:
+        points = np.ascontiguousarray(points, dtype=np.float64)
+    return points.reshape(-1, 2).view(np.complex128).ravel()
+
+
+def as_xy(values: np.ndarray) -> np.ndarray:
+    """(K,) complex values as a (K, 2) float array (a view)."""
+    return values.view(np.float64).reshape(-1, 2)
+
+
+def in_box_mask(
+    positions_m: np.ndarray, x_min_m: float, x_max_m: float, y_min_m: float, y_max_m: float
+) -> np.ndarray:
+    """(N,) bool: which robots are inside the axis-aligned box (the safe zone)."""
+    x = positions_m[:, 0]
+    y = positions_m[:, 1]
+    return (x >= x_min_m) & (x <= x_max_m) & (y >= y_min_m) & (y <= y_max_m)
+
+
+class ApfWorkspace:
+    """Per-scene constants of :func:`apf_step` (N robots, these obstacle radii, these params).
+
+    Built once by the caller and passed to every step; :func:`apf_step` builds a fresh one when
+    none is given or it does not match (different N, radii array object or params). The radii
+    array is treated as immutable.
+    """
+
+    def __init__(self, n_robots: int, obstacle_radii_m: np.ndarray, params: ApfParams) -> None:
+        u = params.length_unit_m
+        m = int(obstacle_radii_m.shape[0])
+        self.n_robots = n_robots
+        self.radii_ref = obstacle_radii_m
+        self.params = params
+        self.m_obstacles = m
+        rr = params.robot_radius_m / u
+        rho0 = params.influence_m / u
+        sensing = params.sensing_range_m / u
+        self.offset = np.concatenate(
+            [np.asarray(obstacle_radii_m, dtype=np.float64) / u + rr, np.full(n_robots, 2 * rr)]
+        )
+        """Per other: what is subtracted from the centre distance (radius + robot radius)."""
+        self.inv_influence = np.concatenate(
+            [np.full(m, 1.0 / rho0), np.full(n_robots, 1.0 / sensing)]
+        )
+        limit = self.offset + np.concatenate([np.full(m, rho0), np.full(n_robots, sensing)])
+        self.limit_sq = limit * limit
+        self.column_kind = np.concatenate(
+            [np.zeros(m, dtype=np.intp), np.ones(n_robots, dtype=np.intp)]
+        )
+        indicator = np.zeros((m + n_robots, 2))
+        indicator[:m, 0] = 1.0
+        indicator[m:, 1] = 1.0
+        self.indicator = indicator
+        self.indicator_c = indicator.astype(np.complex128)
+        self.self_rows = np.arange(n_robots)
+        self.self_cols = m + self.self_rows
+        self.attraction_lut = np.array([params.k_att, params.k_att * params.safe_attraction_factor])
+        """K_att outside / inside the safe zone, indexed by the safe-zone mask."""
+        self.obstacle_lut = np.array([params.eta, 0.0])
+        """eta outside the safe zone; obstacle repulsion is ignored inside."""
+        self.robot_lut = np.array(
+            [params.eta_robot, params.eta_robot * params.safe_robot_repulsion_factor]
+        )
+        self.dense = n_robots * (m + n_robots) <= DENSE_MAX_PAIRS
+        self._buffers: tuple[np.ndarray, ...] | None = None
+        k = m + n_robots
+        if not self.dense:
+            self.col_of = np.tile(np.arange(k), n_robots)
+            """Flat pair index -> column (other) index."""
+            self.key_of = np.repeat(self.self_rows, k) + n_robots * np.tile(self.column_kind,
+                                                                            n_robots)
+            """Flat pair index -> accumulator slot: robot row, + N for robot columns."""
+
+    def buffers(self) -> tuple[np.ndarray, ...]:
+        """(N, K) scratch arrays of the large-scene path: dx, dy, squared distance, temp, mask.
+
+        Contents are overwritten by every step (a workspace is not shared between threads).
+        """
+        if self._buffers is None:
+            shape = (self.n_robots, self.m_obstacles + self.n_robots)
+            self._buffers = (np.empty(shape), np.empty(shape), np.empty(shape), np.empty(shape),
+                             np.empty(shape, dtype=bool))
+        return self._buffers
+
+    def matches(self, n_robots: int, obstacle_radii_m: np.ndarray, params: ApfParams) -> bool:
+        return (
+            self.n_robots == n_robots
+            and self.radii_ref is obstacle_radii_m
+            and self.params is params
+        )
+
+
+def attractive_force(
+    p: np.ndarray, q_goal: np.ndarray, k_att: float | np.ndarray, d: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 5 for complex positions ``p`` and local goals ``q_goal`` (lengths in units).
+
+    ``k_att`` may be an (N,) array (K_att scaled per robot, e.g. in the safe zone). Returns
+    ``(F_att, ||q - q_g||)``: K_att (q_g - q) within d, d K_att (q_g - q)/||q - q_g|| beyond
+    (the gradient of eq. 4).
+    """
+    e = q_goal - p
+    dist = np.abs(e)
+    scale = np.maximum(dist, d)
+    np.divide(d, scale, out=scale)
+    scale *= k_att
+    return scale * e, dist
+
+
+def _repulsion_sums(
+    p: np.ndarray,
+    others: np.ndarray,
+    ws: ApfWorkspace,
+    rho_min: float,
+    not_safe: np.ndarray,
+    zero_self: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sums of eq. 9's two terms over obstacles (column 0) and robots (column 1).
+
+    Returns ``(S1, S2)``, each (N, 2): ``S1[i, k] = sum_j A_ij / rho_ij^2 * a1_ij`` (complex,
+    a1 the unit vector from other j to robot i) and ``S2[i, k] = sum_j A_ij^2`` with
+    ``A = 1/rho - 1/rho_0`` for ``rho <= rho_0`` and 0 beyond (eq. 10), j over the obstacles
+    (k = 0) or the other robots (k = 1). The large-scene path skips obstacle pairs of robots in
+    the safe zone (``not_safe`` False); the dense path leaves that to the caller. A robot's pair
+    with itself adds nothing to S1 (its a1 is 0) and, with ``zero_self``, nothing to S2.
+    """
+    n = p.shape[0]
+    m = ws.m_obstacles
+    if ws.dense:
+        delta = p[:, None] - others
+        dc = np.abs(delta)
+        rho = dc - ws.offset
+        np.maximum(rho, rho_min, out=rho)
+        a = np.reciprocal(rho)
+        a -= ws.inv_influence
+        np.maximum(a, 0.0, out=a)
+        if zero_self:
+            a[ws.self_rows, ws.self_cols] = 0.0
+        np.maximum(dc, _TINY, out=dc)
+        rho *= rho
+        rho *= dc
+        np.divide(a, rho, out=rho)
+        s1 = (rho * delta) @ ws.indicator_c
+        a *= a
+        s2 = a @ ws.indicator
+        return s1, s2
+    # Large scene: squared distances into preallocated buffers, then eq. 9 only for the pairs
+    # inside the influence / sensing distance.
+    dxb, dyb, sqb, tmp, inside = ws.buffers()
+    np.subtract(p.real[:, None], others.real, out=dxb)
+    np.subtract(p.imag[:, None], others.imag, out=dyb)
+    np.multiply(dxb, dxb, out=sqb)
+    np.multiply(dyb, dyb, out=tmp)
+    sqb += tmp
+    np.less_equal(sqb, ws.limit_sq, out=inside)
+    inside[:, :m] &= not_safe[:, None]
+    inside[ws.self_rows, ws.self_cols] = False
+    idx = np.flatnonzero(inside)
+    dx = dxb.ravel()[idx]
+    dy = dyb.ravel()[idx]
+    dc = np.sqrt(sqb.ravel()[idx])
+    j = ws.col_of[idx]
+    rho = dc - ws.offset[j]
+    np.maximum(rho, rho_min, out=rho)
+    a = np.reciprocal(rho)
+    a -= ws.inv_influence[j]
+    np.maximum(a, 0.0, out=a)
+    np.maximum(dc, _TINY, out=dc)
+    rho *= rho
+    rho *= dc
+    w1 = np.divide(a, rho, out=rho)
+    key = ws.key_of[idx]
+    s1x = np.bincount(key, w1 * dx, 2 * n)
+    s1y = np.bincount(key, w1 * dy, 2 * n)
+    a *= a
+    s2 = np.bincount(key, a, 2 * n)
+    s1 = (s1x + 1j * s1y).reshape(2, n).T
+    return s1, s2.reshape(2, n).T
+
+
+def apf_step(
+    positions_m: np.ndarray,
+    local_goals_m: np.ndarray,
+    final_goal_m: np.ndarray,
+    obstacle_centers_m: np.ndarray,
+    obstacle_radii_m: np.ndarray,
+    in_safe_zone: np.ndarray,
+    params: ApfParams,
+    rng: np.random.Generator | None = None,
+    workspace: ApfWorkspace | None = None,
+) -> ApfForces:
+    """Forces on all N robots: eq. 5 + eqs. 9-10 per obstacle and neighbour = eq. 11, + 6-7.
+
+    :param positions_m: (N, 2) robot positions.
+    :param local_goals_m: (N, 2) local goals (look-ahead points on each robot's smoothed path).
+    :param final_goal_m: (2,) the common goal q_g.
+    :param obstacle_centers_m: (M, 2) obstacle centres; ``obstacle_radii_m`` (M,) their radii.
+    :param in_safe_zone: (N,) bool; inside, obstacle repulsion is ignored, attraction is scaled
+        by ``safe_attraction_factor`` and robot repulsion by ``safe_robot_repulsion_factor``.
+    :param rng: draws rand() of eqs. 6-7 as one (N, 2) array per call whenever the schedule is
+        not "never" (so the stream does not depend on the state); None: no perturbation.
+    :param workspace: per-scene constants (:class:`ApfWorkspace`); pass one to save time.
+    """
+    n_robots = positions_m.shape[0]
+    ws = workspace
+    if ws is None or not ws.matches(n_robots, obstacle_radii_m, params):
+        ws = ApfWorkspace(n_robots, obstacle_radii_m, params)
+    u = params.length_unit_m
+    p = as_complex(positions_m)
+    lg = as_complex(local_goals_m)
+    centers = as_complex(obstacle_centers_m)
+    goal = complex(final_goal_m[0], final_goal_m[1])
+    if u != 1.0:
+        inv_u = 1.0 / u
+        p = p * inv_u
+        lg = lg * inv_u
+        centers = centers * inv_u
+        goal = goal * inv_u
+    safe = np.asarray(in_safe_zone, dtype=bool)
+    not_safe = ~safe
+
+    safe_index = safe.view(np.int8)
+    f_att, dist_local = attractive_force(
+        p, lg, ws.attraction_lut[safe_index], params.distance_factor_m / u
+    )
+
+    # rho(q, q_g) of eqs. 8-9 and a2 = -grad rho(q, q_g), per robot.
+    if params.goal_distance == "local":
+        to_goal = lg - p
+        dist_goal = dist_local
+        rho_g = dist_goal
+    else:
+        to_goal = goal - p
+        dist_goal = np.abs(to_goal)
+        rho_g = dist_goal * (u / params.goal_scale_m) \
+            if params.goal_distance == "final_scaled" else dist_goal
+    a2 = to_goal / np.maximum(dist_goal, _TINY)
+    nn = params.n
+    rho_g_n1 = rho_g if nn == 2.0 else rho_g ** (nn - 1.0)
+
+    others = np.concatenate((centers, p))
+    eq9_robots = params.robot_repulsion == "eq9"
+    s1, s2 = _repulsion_sums(p, others, ws, params.min_distance_m / u, not_safe, eq9_robots)
+    half_n = 0.5 * nn
+    # eq. 9 = eta rho_g^(n-1) (rho_g S1 + n/2 S2 a2); zero in the safe zone.
+    f_obs = rho_g * s1[:, 0]
+    f_obs += (half_n * s2[:, 0]) * a2
+    f_obs *= ws.obstacle_lut[safe_index] * rho_g_n1
+    gain = ws.robot_lut[safe_index]
+    if eq9_robots:
+        f_rob = rho_g * s1[:, 1]
+        f_rob += (half_n * s2[:, 1]) * a2
+        f_rob *= gain * rho_g_n1
+    else:
+        f_rob = gain * s1[:, 1]
+
+    unperturbed = f_att + f_obs
+    unperturbed += f_rob
+    norm = np.abs(unperturbed)
+    at_eq = norm < params.equilibrium_threshold
+
+    schedule = params.perturbation
+    if rng is not None and schedule != "never":
+        rand = rng.random((n_robots, 2))
+        rand -= 0.5
+        rand *= params.perturbation_amplitude
+        f_pert = rand.view(np.complex128).ravel()
+        if schedule == "when_stuck":
+            f_pert *= at_eq & not_safe
+        total = unperturbed + f_pert
+    else:
+        f_pert = np.zeros(n_robots, dtype=np.complex128)
+        total = unperturbed
+
+    return ApfForces(
+        total=as_xy(total),
+        attractive=as_xy(f_att),
+        repulsive_obstacles=as_xy(f_obs),
+        repulsive_robots=as_xy(f_rob),
+        perturbation=as_xy(f_pert),
+        unperturbed_norm=norm,
+        at_equilibrium=at_eq,
+    )

@@ -1,0 +1,228 @@
+"""The improved APF (eqs. 4-11, 6-7) against hand-computed values and a per-robot loop."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from rrtapf_flight.apf import ApfParams, ApfWorkspace, apf_step, in_box_mask
+from rrtapf_flight.bench.apf import apf_step_naive_numpy, apf_step_python, random_inputs
+
+UNIT = ApfParams(
+    length_unit_m=1.0,
+    influence_m=25.0,
+    goal_scale_m=25.0,
+    distance_factor_m=2.0,
+    lookahead_m=2.0,
+    robot_radius_m=0.0,
+    min_distance_m=0.1,
+    sensing_range_m=10.0,
+    perturbation="never",
+)
+
+
+def one_robot(position, local_goal, goal, centers, radii, params=UNIT, safe=False, rng=None):
+    return apf_step(
+        np.array([position], dtype=float),
+        np.array([local_goal], dtype=float),
+        np.array(goal, dtype=float),
+        np.array(centers, dtype=float).reshape(-1, 2),
+        np.array(radii, dtype=float),
+        np.array([safe]),
+        params,
+        rng,
+    )
+
+
+def test_that_eq5_is_linear_within_the_distance_factor():
+    forces = one_robot((0, 0), (1, 0), (50, 50), [], [])
+    np.testing.assert_allclose(forces.attractive[0], [0.5, 0.0])
+
+
+def test_that_eq5_has_constant_magnitude_d_k_att_beyond_the_distance_factor():
+    forces = one_robot((0, 0), (3, 4), (50, 50), [], [])
+    np.testing.assert_allclose(forces.attractive[0], [2 * 0.5 * 3 / 5, 2 * 0.5 * 4 / 5])
+
+
+def test_that_eq9_pushes_away_from_the_obstacle_and_pulls_towards_the_goal():
+    params = dataclasses.replace(UNIT, goal_distance="final")
+    # Obstacle surface 1 unit to the left of the robot, goal 10 units straight up.
+    forces = one_robot((0, 0), (0, 0), (0, 10), [(-2, 0)], [1.0], params)
+    a = 1.0 / 1.0 - 1.0 / 25.0
+    away = 0.5 * a * 10**2 / 1.0**2  # eta A rho_g^n / rho^2 along a1 = +x
+    to_goal = 1.0 * 0.5 * a**2 * 10  # n/2 eta A^2 rho_g^(n-1) along a2 = +y
+    np.testing.assert_allclose(forces.repulsive_obstacles[0], [away, to_goal])
+
+
+def test_that_final_scaled_divides_the_goal_distance_by_the_scale():
+    forces = one_robot((0, 0), (0, 0), (0, 10), [(-2, 0)], [1.0])
+    a = 1.0 - 1.0 / 25.0
+    rho_g = 10 / 25
+    np.testing.assert_allclose(
+        forces.repulsive_obstacles[0], [0.5 * a * rho_g**2, 0.5 * a**2 * rho_g]
+    )
+
+
+def test_that_local_goal_distance_uses_the_local_goal_for_rho_and_a2():
+    params = dataclasses.replace(UNIT, goal_distance="local")
+    forces = one_robot((0, 0), (0, -3), (0, 10), [(-2, 0)], [1.0], params)
+    a = 1.0 - 1.0 / 25.0
+    np.testing.assert_allclose(
+        forces.repulsive_obstacles[0], [0.5 * a * 9.0, -(0.5 * a**2 * 3.0)]
+    )
+
+
+def test_that_eq10_gives_no_repulsion_beyond_the_influence_distance():
+    beyond = one_robot((0, 0), (0, 0), (0, 10), [(-27, 0)], [1.0])  # surface 26 away
+    edge = one_robot((0, 0), (0, 0), (0, 10), [(-26, 0)], [1.0])  # surface exactly rho_0
+    inside = one_robot((0, 0), (0, 0), (0, 10), [(-25, 0)], [1.0])
+    assert np.all(beyond.repulsive_obstacles == 0.0)
+    np.testing.assert_allclose(edge.repulsive_obstacles, 0.0, atol=1e-15)
+    assert inside.repulsive_obstacles[0, 0] > 0.0
+
+
+def test_that_distances_are_measured_to_the_surface_including_the_robot_radius():
+    params = dataclasses.replace(UNIT, robot_radius_m=0.5)
+    forces = one_robot((0, 0), (0, 0), (0, 0), [(-3, 0)], [1.5], params)
+    a = 1.0 / 1.0 - 1.0 / 25.0  # surface distance 3 - 1.5 - 0.5 = 1
+    assert forces.repulsive_obstacles[0, 0] == pytest.approx(0.5 * a * 0.0)  # rho_g = 0 at goal
+    forces = one_robot((0, 0), (0, 0), (0, 25), [(-3, 0)], [1.5], params)
+    assert forces.repulsive_obstacles[0, 0] == pytest.approx(0.5 * a * 1.0)
+
+
+def test_that_eq11_total_is_the_sum_of_attraction_and_repulsions():
+    rng = np.random.default_rng(3)
+    args = random_inputs(rng, 6, 20)
+    params = dataclasses.replace(UNIT, perturbation="every_step")
+    forces = apf_step(*args, params, np.random.default_rng(0))
+    np.testing.assert_allclose(
+        forces.total,
+        forces.attractive
+        + forces.repulsive_obstacles
+        + forces.repulsive_robots
+        + forces.perturbation,
+    )
+
+
+def two_robots(gap, safe=False, params=UNIT):
+    positions = np.array([[10.0, 10.0], [10.0 + gap, 10.0]])
+    return apf_step(
+        positions, positions.copy(), np.array([50.0, 50.0]), np.zeros((0, 2)), np.zeros(0),
+        np.array([safe, safe]), params,
+    )
+
+
+def test_that_other_robots_repel_within_the_sensing_range_with_the_plain_law():
+    forces = two_robots(2.0)
+    expected = 0.5 * (1 / 2.0 - 1 / 10.0) / 2.0**2
+    np.testing.assert_allclose(forces.repulsive_robots, [[-expected, 0.0], [expected, 0.0]])
+    assert np.all(two_robots(10.5).repulsive_robots == 0.0)
+
+
+def test_that_the_eq9_robot_law_adds_the_goal_factor():
+    params = dataclasses.replace(UNIT, robot_repulsion="eq9")
+    plain = two_robots(2.0).repulsive_robots
+    eq9 = two_robots(2.0, params=params).repulsive_robots
+    assert not np.allclose(plain, eq9)
+    a = 1 / 2.0 - 1 / 10.0
+    rho_g = np.hypot(38.0, 40.0) / 25.0  # the right-hand robot at (12, 10), goal (50, 50)
+    a2x = 38.0 / np.hypot(38.0, 40.0)
+    assert eq9[1, 0] == pytest.approx(plain[1, 0] * rho_g**2 + 0.5 * a**2 * rho_g * a2x)
+
+
+def test_that_the_safe_zone_ignores_obstacles_reduces_attraction_and_raises_robot_repulsion():
+    outside = one_robot((0, 0), (1, 0), (0, 10), [(-2, 0)], [1.0])
+    inside = one_robot((0, 0), (1, 0), (0, 10), [(-2, 0)], [1.0], safe=True)
+    assert np.all(inside.repulsive_obstacles == 0.0)
+    assert np.abs(outside.repulsive_obstacles).max() > 0.0
+    np.testing.assert_allclose(inside.attractive, 0.5 * outside.attractive)
+    np.testing.assert_allclose(
+        two_robots(2.0, safe=True).repulsive_robots, 3.0 * two_robots(2.0).repulsive_robots
+    )
+
+
+def test_that_the_equilibrium_test_ignores_the_perturbation():
+    params = dataclasses.replace(UNIT, perturbation="every_step")
+    forces = one_robot((5, 5), (5, 5), (5, 5), [], [], params, rng=np.random.default_rng(1))
+    assert np.abs(forces.perturbation).max() > params.equilibrium_threshold / 10
+    assert np.all(np.abs(forces.perturbation) <= 0.05)
+    assert forces.unperturbed_norm[0] == 0.0
+    assert forces.at_equilibrium[0]
+    # Force 0.04 > 0.03: not at equilibrium whatever the perturbation does.
+    moving = one_robot((5, 5), (5.08, 5), (5, 5), [], [], params, rng=np.random.default_rng(1))
+    assert moving.unperturbed_norm[0] == pytest.approx(0.04)
+    assert not moving.at_equilibrium[0]
+
+
+def test_that_when_stuck_perturbs_only_stuck_robots_outside_the_safe_zone():
+    params = dataclasses.replace(UNIT, perturbation="when_stuck")
+    positions = np.array([[5.0, 5.0], [20.0, 5.0], [90.0, 90.0]])
+    local_goals = np.array([[5.0, 5.0], [21.0, 5.0], [90.0, 90.0]])
+    forces = apf_step(
+        positions, local_goals, np.array([90.0, 90.0]), np.zeros((0, 2)), np.zeros(0),
+        np.array([False, False, True]), params, np.random.default_rng(0),
+    )
+    assert np.abs(forces.perturbation[0]).max() > 0.0  # stuck
+    assert np.all(forces.perturbation[1] == 0.0)  # moving
+    assert np.all(forces.perturbation[2] == 0.0)  # in the safe zone
+    never = apf_step(
+        positions, local_goals, np.array([90.0, 90.0]), np.zeros((0, 2)), np.zeros(0),
+        np.array([False, False, True]), UNIT, np.random.default_rng(0),
+    )
+    assert np.all(never.perturbation == 0.0)
+
+
+VARIANTS = [
+    UNIT,
+    dataclasses.replace(UNIT, goal_distance="local", robot_repulsion="eq9", robot_radius_m=0.5),
+    dataclasses.replace(UNIT, goal_distance="final", n=3.0, sensing_range_m=30.0),
+    dataclasses.replace(UNIT, length_unit_m=0.5, safe_attraction_factor=1.0),
+]
+
+
+@pytest.mark.parametrize("params", VARIANTS)
+@pytest.mark.parametrize(("n", "m"), [(1, 0), (3, 10), (6, 20), (30, 200), (100, 200)])
+def test_that_the_vectorised_step_equals_a_per_robot_loop(params, n, m):
+    rng = np.random.default_rng(n * 1000 + m)
+    positions, local_goals, goal, centers, radii, _ = random_inputs(rng, n, m)
+    positions[: n // 2] = rng.uniform(65.0, 100.0, (n // 2, 2))
+    safe = in_box_mask(positions, 70.0, 100.0, 70.0, 100.0)
+    args = (positions, local_goals, goal, centers, radii, safe, params)
+    fast = apf_step(*args, None, ApfWorkspace(n, radii, params))
+    loop, loop_norms = apf_step_python(*args)
+    naive, _ = apf_step_naive_numpy(*args)
+    scale = max(1.0, np.abs(np.array(loop)).max())
+    np.testing.assert_allclose(fast.total, np.array(loop), atol=1e-9 * scale, rtol=1e-9)
+    np.testing.assert_allclose(fast.unperturbed_norm, loop_norms, atol=1e-9 * scale, rtol=1e-9)
+    np.testing.assert_allclose(naive, np.array(loop), atol=1e-9 * scale, rtol=1e-9)
+
+
+def test_that_the_forces_do_not_depend_on_the_length_unit_when_the_scene_scales_with_it():
+    rng = np.random.default_rng(7)
+    positions, local_goals, goal, centers, radii, safe = random_inputs(rng, 6, 20)
+    cm = dataclasses.replace(
+        UNIT, **{f.name: getattr(UNIT, f.name) * 0.01 for f in dataclasses.fields(UNIT)
+                 if f.name.endswith("_m")}
+    )
+    grid = apf_step(positions, local_goals, goal, centers, radii, safe, UNIT)
+    flight = apf_step(
+        positions * 0.01, local_goals * 0.01, goal * 0.01, centers * 0.01, radii * 0.01, safe, cm
+    )
+    np.testing.assert_allclose(flight.total, grid.total, rtol=1e-9)
+
+
+def test_that_a_workspace_is_rebuilt_when_the_scene_changes():
+    rng = np.random.default_rng(2)
+    args = random_inputs(rng, 6, 20)
+    other = random_inputs(rng, 6, 10)
+    ws = ApfWorkspace(6, args[4], UNIT)
+    expected = apf_step(*other, UNIT)
+    np.testing.assert_allclose(apf_step(*other, UNIT, None, ws).total, expected.total)
+
+
+def test_that_the_same_rng_seed_gives_the_same_perturbed_forces():
+    params = dataclasses.replace(UNIT, perturbation="every_step")
+    args = random_inputs(np.random.default_rng(4), 6, 20)
+    a = apf_step(*args, params, np.random.default_rng(9))
+    b = apf_step(*args, params, np.random.default_rng(9))
+    np.testing.assert_array_equal(a.total, b.total)
