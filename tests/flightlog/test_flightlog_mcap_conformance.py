@@ -1,0 +1,151 @@
+"""The `mcap` library (the reference reader, used only here) reads our logs: closed or killed."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
+from mcap.exceptions import EndOfFile
+from mcap.reader import NonSeekingReader, make_reader
+from mcap.records import DataEnd, Footer, Message
+from mcap.stream_reader import StreamReader
+
+from rrtapf_flight.flightlog import CHANNELS, FORMAT_VERSION, read_flight_log
+from rrtapf_flight.flightlog.codec import decode
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_that_the_reference_reader_finds_header_metadata_schemas_and_channels(sample_log):
+    path, _ = sample_log
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().library.startswith("rrtapf_flight.flightlog")
+        summary = reader.get_summary()
+        assert summary is not None
+        topics = {c.topic: c for c in summary.channels.values()}
+        assert set(topics) == {c.topic for c in CHANNELS}
+        for spec in CHANNELS:
+            channel = topics[spec.topic]
+            schema = summary.schemas[channel.schema_id]
+            assert channel.message_encoding == "json"
+            assert schema.encoding == "jsonschema"
+            assert schema.name == spec.schema_name
+            assert json.loads(schema.data)["type"] == "object"
+        (meta,) = list(reader.iter_metadata())
+        assert meta.name == "rrtapf"
+        assert meta.metadata["format_version"] == str(FORMAT_VERSION)
+
+
+def test_that_the_reference_reader_decodes_the_same_messages_as_ours(sample_log):
+    path, _ = sample_log
+    ours = read_flight_log(path)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        theirs: dict[str, list] = {}
+        for _schema, channel, message in reader.iter_messages(log_time_order=False):
+            theirs.setdefault(channel.topic, []).append((message.log_time, message.data))
+    assert summary.statistics.message_count == sum(len(v) for v in theirs.values())
+    assert set(theirs) == {c.topic for c in CHANNELS}
+    for topic, items in theirs.items():
+        mine = ours.messages(topic)
+        assert [t for t, _ in items] == [m["log_time_ns"] for m in mine]
+        assert [decode(d) for _, d in items] == [
+            {k: v for k, v in m.items() if k != "log_time_ns"} for m in mine
+        ]
+
+
+def test_that_the_statistics_count_every_message_per_channel(sample_log):
+    path, expected = sample_log
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    by_topic = {c.topic: c.id for c in summary.channels.values()}
+    counts = summary.statistics.channel_message_counts
+    for topic, msgs in expected.items():
+        assert counts[by_topic[topic]] == len(msgs), topic
+    assert summary.statistics.message_start_time == 10
+    assert summary.statistics.message_end_time == 2_000_000_003
+
+
+def test_that_the_data_and_summary_crcs_validate(sample_log):
+    path, _ = sample_log
+    with open(path, "rb") as f:
+        records = list(StreamReader(f, validate_crcs=True).records)
+    assert isinstance(records[-1], Footer)
+    data_end = next(r for r in records if isinstance(r, DataEnd))
+    assert data_end.data_section_crc != 0
+    footer = records[-1]
+    raw = path.read_bytes()
+    covered = raw[footer.summary_start : len(raw) - 8 - 4]
+    assert zlib.crc32(covered) == footer.summary_crc
+
+
+KILLED_WRITER = """
+import sys
+from rrtapf_flight.flightlog import FlightLogWriter
+log = FlightLogWriter(sys.argv[1], run_info={"command": "fly"})
+log.phase("navigate", t_ns=0)
+k = 0
+while True:
+    k += 1
+    log.pose(k * 1_000_000, "cf1", k * 0.001, 0.5, 0.3, 0.0, 0.0, 0.0, 0.0, k)
+    if k == 2000:
+        log.flush()
+        print("ready", flush=True)
+"""
+
+
+def test_that_a_log_killed_mid_write_reads_with_ours_and_with_the_reference_reader(tmp_path):
+    path = tmp_path / "killed.mcap"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", KILLED_WRITER, str(path)],
+        stdout=subprocess.PIPE,
+        cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+    try:
+        assert proc.stdout.readline().strip() == b"ready"
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+
+    ours = read_flight_log(path)
+    assert ours.truncated
+    poses = ours.poses("cf1")
+    assert len(poses.t_ns) >= 2000
+    assert poses.estimator_ts_ms.tolist() == list(range(1, len(poses.t_ns) + 1))
+
+    theirs = []
+    with open(path, "rb") as f:
+        try:
+            for record in StreamReader(f).records:
+                if isinstance(record, Message):
+                    theirs.append(record)
+        except EndOfFile:
+            pass  # the reference reader's way of saying "truncated"
+    assert len(theirs) == 1 + len(poses.t_ns)  # the phase record, then the poses
+    assert [m.log_time for m in theirs[1:]] == poses.t_ns.tolist()
+
+
+def test_that_the_reference_non_seeking_reader_yields_a_truncated_logs_messages(sample_log):
+    path, _ = sample_log
+    raw = path.read_bytes()
+    cut = path.with_name("cut.mcap")
+    cut.write_bytes(raw[: len(raw) // 2])
+    ours = read_flight_log(cut)
+    got = 0
+    with open(cut, "rb") as f:
+        try:
+            for _ in NonSeekingReader(f).iter_messages(log_time_order=False):
+                got += 1
+        except EndOfFile:
+            pass
+    assert ours.truncated
+    assert got == sum(ours.message_count(c.topic) for c in CHANNELS)

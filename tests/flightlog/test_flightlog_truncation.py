@@ -1,0 +1,138 @@
+"""Truncated, foreign, newer and corrupt files: a partial log or a one-line FlightLogError."""
+
+from __future__ import annotations
+
+import io
+import struct
+from pathlib import Path
+
+import pytest
+from mcap.writer import Writer
+
+from rrtapf_flight.errors import FlightLogError
+from rrtapf_flight.flightlog import CHANNELS, FlightLogWriter, parse_flight_log, read_flight_log
+from rrtapf_flight.flightlog import records as rec
+
+
+def _small_log(path: Path) -> bytes:
+    with FlightLogWriter(path, run_info={"command": "fly"}) as log:
+        log.phase("navigate", t_ns=1)
+        for k in range(3):
+            log.pose(10 + k, "cf1", 0.1 * k, 0.2, 0.3, 0, 0, 0, 0, k)
+            log.setpoint(10 + k, "cf1", 0.1 * k, 0.2, 0.3, 0.0, tick=k)
+        log.event(20, "interrupt", None, "Ctrl-C", "land_all")
+    return path.read_bytes()
+
+
+def _record_ends(raw: bytes) -> tuple[int, list[tuple[str, int]]]:
+    """(end of the rrtapf metadata record, [(topic, end offset) of every message])."""
+    full = parse_flight_log(raw)
+    ends = []
+    for spec in CHANNELS:
+        channel_id = full._topics[spec.topic]
+        ends += [(spec.topic, end) for end in full._index[channel_id].ends]
+    pos = len(rec.MAGIC)
+    for _ in range(2):  # Header, then the rrtapf Metadata record
+        (length,) = struct.unpack_from("<Q", raw, pos + 1)
+        pos += 9 + length
+    return pos, ends
+
+
+def test_that_a_log_cut_at_any_byte_reads_its_complete_records_or_fails_cleanly(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    preamble_end, ends = _record_ends(raw)
+    topics = [c.topic for c in CHANNELS]
+    for cut in range(len(raw) + 1):
+        data = raw[:cut]
+        if cut < preamble_end:
+            with pytest.raises(FlightLogError, match=r"^cut\.mcap: "):
+                parse_flight_log(data, "cut.mcap")
+            continue
+        log = parse_flight_log(data, "cut.mcap")
+        assert log.truncated == (cut < len(raw)), cut
+        for topic in topics:
+            want = sum(1 for t, end in ends if t == topic and end <= cut)
+            assert len(log.messages(topic)) == want, (cut, topic)
+
+
+def test_that_a_truncated_log_keeps_its_run_info_and_version(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    log = parse_flight_log(raw[: len(raw) - 100])
+    assert log.truncated
+    assert log.run_info == {"command": "fly"}
+    assert log.format_version == 1
+    assert log.outcome() is None
+
+
+def _written_by_mcap_library(metadata: dict[str, str] | None) -> bytes:
+    out = io.BytesIO()
+    writer = Writer(out)
+    writer.start(profile="", library="someone-else")
+    if metadata is not None:
+        writer.add_metadata("rrtapf", metadata)
+    schema_id = writer.register_schema("s", "jsonschema", b"{}")
+    channel_id = writer.register_channel("/x", "json", schema_id)
+    writer.add_message(channel_id, log_time=1, data=b"{}", publish_time=1)
+    writer.finish()
+    return out.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (b"", "empty file"),
+        (b"hello, this is a text file\n", "not an MCAP file"),
+        (rec.MAGIC[:5], "truncated inside its header"),
+        (rec.MAGIC + b"\x05" + bytes(8), "no Header record"),
+        (_written_by_mcap_library(None), "not an rrtapf flight log"),
+        (_written_by_mcap_library({"format_version": "x", "run_info": "{}"}), "corrupt rrtapf"),
+        (_written_by_mcap_library({"format_version": "2", "run_info": "{}"}), "newer"),
+    ],
+    ids=["empty", "text", "partial-magic", "no-header", "foreign-mcap", "bad-version", "newer"],
+)
+def test_that_a_file_that_is_not_a_readable_flight_log_is_one_line_naming_it(data, message):
+    with pytest.raises(FlightLogError, match=message) as info:
+        parse_flight_log(data, "bad.mcap")
+    text = str(info.value)
+    assert text.startswith("bad.mcap: ")
+    assert "\n" not in text
+
+
+def test_that_a_newer_format_version_names_both_versions(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    newer = raw.replace(b"format_version\x01\x00\x00\x001", b"format_version\x01\x00\x00\x002")
+    assert newer != raw
+    path = tmp_path / "newer.mcap"
+    path.write_bytes(newer)
+    with pytest.raises(FlightLogError, match=r"newer.mcap: .*version 2 is newer.*up to 1"):
+        read_flight_log(path)
+
+
+def test_that_a_missing_file_or_a_directory_is_a_flight_log_error(tmp_path):
+    with pytest.raises(FlightLogError, match="cannot read"):
+        read_flight_log(tmp_path / "nope.mcap")
+    with pytest.raises(FlightLogError, match="cannot read"):
+        read_flight_log(tmp_path)
+
+
+def test_that_a_flipped_byte_in_a_closed_log_is_a_crc_error(tmp_path):
+    raw = bytearray(_small_log(tmp_path / "small.mcap"))
+    at = raw.index(b'"x_m":0.1') + 6
+    raw[at] = ord("7")
+    with pytest.raises(FlightLogError, match="CRC mismatch"):
+        parse_flight_log(bytes(raw), "flipped.mcap")
+
+
+def test_that_corrupt_json_in_a_truncated_log_is_a_flight_log_error_on_reading(tmp_path):
+    raw = bytearray(_small_log(tmp_path / "small.mcap"))
+    at = raw.index(b'"x_m":0.1')
+    raw[at] = ord("?")
+    log = parse_flight_log(bytes(raw[: len(raw) - 10]), "bad.mcap")
+    with pytest.raises(FlightLogError, match=r"bad.mcap: corrupt message at byte \d+ on"):
+        log.messages("/rrtapf/pose")
+
+
+def test_that_garbage_after_the_footer_is_a_flight_log_error(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    with pytest.raises(FlightLogError, match="after the Footer"):
+        parse_flight_log(raw[:-8] + b"NOTMAGIC", "tail.mcap")
