@@ -294,3 +294,26 @@ BATTERY = "/rrtapf/battery"
 LINK_STATS = "/rrtapf/link_stats"
 TRUTH = "/rrtapf/truth"
 OUTCOME = "/rrtapf/outcome"
+
+
+def _type_text(type_name: str) -> str:
+    if type_name.endswith("|null"):
+        return f"{_type_text(type_name[: -len('|null')])} or null"
+    if type_name.endswith("[]"):
+        inner = _type_text(type_name[:-2])
+        return f"({inner})[]" if " " in inner else f"{inner}[]"
+    return type_name
+
+
+def channels_markdown() -> str:
+    """The channel reference of docs/flightlog.md, generated from :data:`CHANNELS`."""
+    parts = []
+    for spec in CHANNELS:
+        parts.append(f"### `{spec.topic}` ({spec.schema_name})\n")
+        parts.append(f"{spec.description} Rate: {spec.rate}.\n")
+        parts.append("| field | type | unit | meaning |\n| --- | --- | --- | --- |")
+        for f in spec.fields:
+            unit = f.unit or "-"
+            parts.append(f"| `{f.name}` | {_type_text(f.type)} | {unit} | {f.description} |")
+        parts.append("")
+    return "\n".join(parts)
