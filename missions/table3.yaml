@@ -16,3 +16,5 @@ obstacles:
   - {center: [130, 100], radius: 10, height: 150}
 planner: {step: 5, max_iterations: 1000, goal_bias: 0.1, clearance: 8}
 smoothing: {spacing: 1}
+# A Crazyflie 2.x is about 10 cm across: robots repel within 25 cm of each other's surface
+apf: {robot_radius: 5, sensing_range: 25}

@@ -1,0 +1,97 @@
+"""One navigation tick for all UAVs: poses in, APF forces, references and setpoints out.
+
+Pure and deterministic: the only state is the path follower's progress, the references and the
+perturbation RNG (seeded from the mission's seed), and every input of :meth:`Navigator.tick` is
+logged by the runner, so a replay that feeds the recorded inputs to a new Navigator reproduces
+the recorded outputs exactly (issue 5, ``rrtapf replay --rerun``).
+
+Structure (design.md section 4): the APF is evaluated at each UAV's *reference* position; its
+total force (eq. 11, plus eqs. 6-7 by the perturbation schedule) moves the reference
+(:func:`step_references`); the reference, at the UAV's altitude and inside the geofence, is the
+position setpoint. A UAV is *at the goal* when its unperturbed force is below the equilibrium
+threshold inside the safe zone (Section III-A).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrtapf_flight.apf.follower import PathFollower
+from rrtapf_flight.apf.forces import ApfForces, apf_step, in_box_mask
+from rrtapf_flight.controller.reference import (
+    References,
+    initial_references,
+    setpoints,
+    step_references,
+)
+from rrtapf_flight.mission.model import Mission
+
+PERTURBATION_STREAM = 1
+"""The APF's RNG is child ``PERTURBATION_STREAM`` of ``SeedSequence([seed, ...])``, apart from
+the planner's streams."""
+
+
+@dataclass(frozen=True)
+class NavigatorTick:
+    local_goals_m: np.ndarray
+    """(N, 2) look-ahead points on the smoothed paths."""
+    forces: ApfForces
+    references: References
+    setpoints_m: np.ndarray
+    """(N, 3) position setpoints, inside the zone minus the margin."""
+    at_goal: np.ndarray
+    """(N,) bool: force equilibrium inside the safe zone."""
+
+
+class Navigator:
+    """The flight controller of all UAVs of a mission."""
+
+    def __init__(self, mission: Mission, smooth_paths_m: Sequence[np.ndarray], seed: int) -> None:
+        if len(smooth_paths_m) != len(mission.uavs):
+            raise ValueError("one smoothed path per UAV is needed")
+        self.mission = mission
+        self.dt_s = 1.0 / mission.control.rate_hz
+        starts = mission.starts_m()
+        self.altitudes_m = starts[:, 2].copy()
+        self.follower = PathFollower.for_params(list(smooth_paths_m), mission.apf)
+        self.references = initial_references(starts[:, :2])
+        seq = np.random.SeedSequence([int(seed), PERTURBATION_STREAM])
+        self.rng = np.random.default_rng(seq)
+        self._goal = np.asarray(mission.goal_m, dtype=float)
+        self._centers = mission.obstacle_centers_m()
+        self._radii = mission.obstacle_radii_m()
+        self.ticks = 0
+
+    def tick(self, measured_xy_m: np.ndarray) -> NavigatorTick:
+        """Advance one control period with the latest measured (N, 2) positions (NaN: none)."""
+        mission = self.mission
+        refs = self.references
+        local_goals = self.follower.advance(refs.position_m)
+        zone = mission.safe_zone
+        safe = in_box_mask(refs.position_m, zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m)
+        forces = apf_step(
+            refs.position_m,
+            local_goals,
+            self._goal,
+            self._centers,
+            self._radii,
+            safe,
+            mission.apf,
+            self.rng,
+        )
+        control = mission.control
+        refs = step_references(
+            refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s
+        )
+        self.references = refs
+        self.ticks += 1
+        return NavigatorTick(
+            local_goals_m=local_goals,
+            forces=forces,
+            references=refs,
+            setpoints_m=setpoints(refs, self.altitudes_m, mission.zone, control.zone_margin_m),
+            at_goal=forces.at_equilibrium & safe,
+        )
