@@ -28,6 +28,7 @@ from types import TracebackType
 import cflib.crtp
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
+from cflib.crtp.udpdriver import UdpDriver
 
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link.estimator import wait_for_variance_convergence
@@ -59,6 +60,12 @@ def _register_driver(link_uri: LinkUri) -> None:
     all of them again on every call. Registering per scheme keeps the choice in our table.
     """
     with _DRIVER_LOCK:
+        cflib_logger = logging.getLogger("cflib")
+        if not cflib_logger.handlers:
+            # cflib logs link errors as warnings with tracebacks; without this handler Python's
+            # last-resort handler prints them on stderr. They still reach any handler the
+            # application configures on the root logger.
+            cflib_logger.addHandler(logging.NullHandler())
         if link_uri.scheme.driver not in cflib.crtp.CLASSES:
             cflib.crtp.CLASSES.append(link_uri.scheme.driver)
 
@@ -100,6 +107,7 @@ class CrazyflieLink:
         self._toc_cache_dir = toc_cache_dir
         self._clock = clock
         self._cf: Crazyflie | None = None
+        self._driver: object | None = None
         self._closing = False
         self._lock = threading.Condition()
         self._pose: PoseSample | None = None
@@ -170,6 +178,7 @@ class CrazyflieLink:
         self._closing = False
         started_s = self._clock()
         cf.open_link(self.uri)
+        self._driver = cf.link  # cflib drops its reference when the driver fails
         settled.wait(timeout_s)
         failed = stage["failed"]
         if failed is not None or not settled.is_set():
@@ -194,19 +203,14 @@ class CrazyflieLink:
         """Close the link without commanding anything that moves the drone.
 
         cflib's ``close_link`` first sends a zero-thrust setpoint, which cuts the motors of a
-        flying drone; this method does not send it. It stops the log blocks (best effort, no
-        reply awaited), stops cflib's threads and closes the driver. A drone that is still
+        flying drone; this method does not send it, nor anything else. It stops cflib's threads
+        and closes the driver; the drone's log blocks are left running (the firmware drops them
+        when its radio link times out; a new connection resets them). A drone that is still
         flying is then left to its firmware: a high-level trajectory finishes (a landing lands),
         a low-level setpoint stream that stops levels out after 0.5 s and cuts the motors after
         2 s. So land first, and close afterwards. Safe to call twice and after a lost link.
+        Takes up to about 0.1 s (cflib's ping thread sleeps 100 ms).
         """
-        if self._cf is None:
-            return
-        if self._cf.link is not None:
-            try:
-                self._cf.log.reset()
-            except (OSError, AttributeError) as err:  # the driver went away meanwhile
-                logger.debug("%s: log reset on close failed: %s", self._who(), err)
         self._teardown()
 
     def _teardown(self) -> None:
@@ -220,8 +224,15 @@ class CrazyflieLink:
         self._watch_thread = None
         incoming = cf.incoming
         incoming.stop()
+        in_queue = getattr(cf.link or self._driver, "in_queue", None)
+        if in_queue is not None:
+            in_queue.put(None)  # wakes cflib's handler from its 1 s wait; it skips a None
         if incoming.is_alive() and incoming is not threading.current_thread():
             incoming.join(timeout=2.0)
+        if isinstance(cf.link, UdpDriver) and cf.link.socket is not None:
+            # Stop the UDP receive thread while cflib's 100 ms pings still draw echoes that wake
+            # it from its 1 s recv timeout (UdpDriver.pause is its public stop).
+            cf.link.pause()
         # Detach the driver under cflib's send lock, so that close_link below finds no link and
         # sends no zero-thrust packet, and no other thread sends on a closing driver.
         with cf._send_lock:
@@ -230,6 +241,7 @@ class CrazyflieLink:
             driver.close()
         cf.close_link()
         self._cf = None
+        self._driver = None
         self._log_configs = []
 
     def __enter__(self) -> CrazyflieLink:
