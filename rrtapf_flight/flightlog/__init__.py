@@ -9,9 +9,9 @@ Write (the flight runner)::
         log.phase("navigate")
         log.pose(t_ns, "cf1", x, y, z, vx, vy, vz, yaw_rad, estimator_ts_ms)   # any thread
         log.tick_input(t_ns, tick, ids, positions, velocities, yaws, receive_ns, est_ms, active)
-        log.forces(t_ns, tick, ids, attractive, repulsive, total)
-        log.reference(t_ns, tick, "cf1", (x, y, z), (vx, vy, vz))
-        log.setpoint(t_ns, "cf1", x, y, z, yaw_deg, tick=tick)
+        log.apf_forces(t_ns, tick, ids, apf_forces)          # or log.forces(...arrays)
+        log.references(t_ns, tick, ids, ref_position_m, ref_velocity_mps)   # (N, 3) each
+        log.setpoints(t_ns, tick, ids, setpoint_m)                        # (N, 3)
         log.loop(t_ns, tick, period_s, compute_s, overrun)
         log.event(t_ns, "stale_pose", "cf1", "no pose for 0.31 s", "land_one")
         log.outcome("success", "all UAVs landed", duration_s=41.2)
@@ -22,6 +22,7 @@ Read (replay)::
     flight.truncated, flight.format_version, flight.run_info, flight.channels()
     flight.messages("/rrtapf/setpoint")            # list of dicts, each with log_time_ns
     flight.poses("cf1").position_m                 # (K, 3) numpy array
+    flight.tick_inputs().position_m                # (T, N, 3): what the controller read
     flight.mission()                               # the Mission dataclass, rebuilt
 
 Log times are integer nanoseconds on the runner's clock. docs/flightlog.md lists every channel
@@ -32,6 +33,7 @@ from rrtapf_flight.flightlog.channels import CHANNELS, FORMAT_VERSION, ChannelSp
 from rrtapf_flight.flightlog.reader import (
     FlightLog,
     PoseTrack,
+    TickInputs,
     TruthTrack,
     parse_flight_log,
     read_flight_log,
@@ -46,6 +48,7 @@ __all__ = [
     "FlightLog",
     "FlightLogWriter",
     "PoseTrack",
+    "TickInputs",
     "TruthTrack",
     "parse_flight_log",
     "read_flight_log",

@@ -67,7 +67,8 @@ def run(reps: int, uavs: int) -> dict[str, dict[str, float]]:
                            [i * TICK_NS] * uavs, [i * 10] * uavs, [True] * uavs)
 
         def forces(i: int) -> None:
-            log.forces(i * TICK_NS, i, ids, f2, f2, f2)
+            log.forces(i * TICK_NS, i, ids, f2, f2, f2, f2, perturbation=f2,
+                       unperturbed_norm=f2[:, 0], equilibrium=[False] * uavs)
 
         def whole_tick(i: int) -> None:
             t = (i + 1) * TICK_NS

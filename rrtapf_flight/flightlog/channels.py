@@ -84,6 +84,14 @@ UAV = _f("uav_id", "string", "", "UAV id from the mission file")
 UAV_OR_NONE = _f("uav_id", "string|null", "", "UAV id, or null when it concerns the whole swarm")
 TICK = _f("tick", "integer", "", "Navigation loop tick number, 0 at the first tick")
 UAV_IDS = _f("uav_ids", "string[]", "", "UAV ids; the arrays below are in this order")
+FORCE_KINDS = (
+    ("attractive", "number[]", "Attractive force (eqs. 4-5)"),
+    ("repulsive_obstacles", "number[]", "Repulsion from obstacles (eqs. 8-10)"),
+    ("repulsive_robots", "number[]", "Repulsion from other UAVs"),
+    ("perturbation", "number[]|null", "Perturbation (eqs. 6-7)"),
+    ("total", "number[]", "Total force, perturbation included (eq. 11)"),
+)
+"""(name, type, meaning) of the planar force components of /rrtapf/forces."""
 
 CHANNELS: tuple[ChannelSpec, ...] = (
     ChannelSpec(
@@ -161,14 +169,18 @@ CHANNELS: tuple[ChannelSpec, ...] = (
     ),
     ChannelSpec(
         "/rrtapf/forces", "rrtapf.Forces", "every loop tick (50 Hz)",
-        "APF forces of one tick for all UAVs (eqs. 4-11), in the APF's force unit.",
+        "APF forces of one tick for all UAVs (eqs. 4-11), in the APF's force unit, one array per "
+        "component so that Foxglove can plot them (e.g. /rrtapf/forces.total_x[0]).",
         (
             TICK,
             UAV_IDS,
-            _f("attractive", "vec[]", "force", "Attractive force per UAV (eqs. 4-5)"),
-            _f("repulsive", "vec[]", "force", "Total repulsive force per UAV (eqs. 8-11)"),
-            _f("total", "vec[]", "force", "Total force per UAV, perturbation included"),
-            _f("perturbation", "vec[]|null", "force", "Perturbation per UAV (eqs. 6-7)"),
+            *(
+                _f(f"{name}_{axis}", kind, "force", f"{what}, {axis} component, per UAV")
+                for name, kind, what in FORCE_KINDS
+                for axis in ("x", "y")
+            ),
+            _f("unperturbed_norm", "number[]|null", "force", "|total - perturbation| per UAV, "
+               "the quantity of the equilibrium test"),
             _f("equilibrium", "boolean[]|null", "", "Force-equilibrium test per UAV"),
         ),
     ),

@@ -1,16 +1,13 @@
 """read_flight_log: a flight log back as decoded messages and numpy arrays.
 
-The reader walks the records from the start (it never needs the summary), so a log whose writer
-was killed reads up to its last complete record, with ``truncated`` set. Messages are indexed in
-one pass and decoded per channel on first use.
+:func:`~rrtapf_flight.flightlog.scan.scan` indexes the file in one pass from the start (a log
+whose writer was killed reads up to its last complete record, with ``truncated`` set); messages
+are decoded per channel on first use.
 """
 
 from __future__ import annotations
 
 import os
-import struct
-import zlib
-from array import array
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,10 +18,7 @@ from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import channels as ch
 from rrtapf_flight.flightlog import records as rec
 from rrtapf_flight.flightlog.codec import dataclass_from_dict, decode
-
-_U16 = struct.Struct("<H")
-_U32 = struct.Struct("<I")
-_U64 = struct.Struct("<Q")
+from rrtapf_flight.flightlog.scan import Scan, scan
 
 
 @dataclass(frozen=True)
@@ -54,15 +48,28 @@ class TruthTrack:
     """(K,) bool."""
 
 
-class _Index:
-    """Where each message of one channel lies: data start, data end, log time."""
+@dataclass(frozen=True)
+class TickInputs:
+    """The controller's inputs over the ticks (from ``/rrtapf/tick``), for a re-run."""
 
-    __slots__ = ("starts", "ends", "times")
-
-    def __init__(self) -> None:
-        self.starts = array("Q")
-        self.ends = array("Q")
-        self.times = array("Q")
+    t_ns: np.ndarray
+    """(T,) log time of each tick, int64 ns."""
+    tick: np.ndarray
+    """(T,) tick numbers."""
+    uav_ids: list[str]
+    """Column order of the arrays below (that of the first tick)."""
+    position_m: np.ndarray
+    """(T, N, 3) the pose position each tick used."""
+    velocity_mps: np.ndarray
+    """(T, N, 3)."""
+    yaw_rad: np.ndarray
+    """(T, N)."""
+    pose_receive_ns: np.ndarray
+    """(T, N) int64 receive time of each pose used; -1 where there was none yet."""
+    estimator_ts_ms: np.ndarray
+    """(T, N) int64 firmware timestamps; -1 where there was none."""
+    active: np.ndarray
+    """(T, N) bool."""
 
 
 class FlightLog:
@@ -75,26 +82,15 @@ class FlightLog:
     :ivar library: the MCAP Header's library string.
     """
 
-    def __init__(
-        self,
-        path: Path,
-        data: bytes,
-        *,
-        format_version: int,
-        run_info: dict[str, Any],
-        library: str,
-        truncated: bool,
-        topics: dict[str, int],
-        index: dict[int, _Index],
-    ) -> None:
+    def __init__(self, path: Path, data: bytes, scanned: Scan) -> None:
         self.path = path
-        self.format_version = format_version
-        self.run_info = run_info
-        self.library = library
-        self.truncated = truncated
+        self.format_version = scanned.format_version
+        self.run_info = scanned.run_info
+        self.library = scanned.library
+        self.truncated = scanned.truncated
         self._data = data
-        self._topics = topics
-        self._index = index
+        self._topics = scanned.topics
+        self._index = scanned.index
         self._decoded: dict[str, list[dict[str, Any]]] = {}
 
     def channels(self) -> list[str]:
@@ -223,6 +219,51 @@ class FlightLog:
             crashed=c["crashed"].astype(bool),
         )
 
+    def tick_inputs(self) -> TickInputs:
+        """The ``/rrtapf/tick`` messages as arrays (every tick must list the same UAVs)."""
+        msgs = self.messages(ch.TICK_INPUT)
+        ids = list(msgs[0]["uav_ids"]) if msgs else []
+        for m in msgs:
+            if m["uav_ids"] != ids:
+                raise FlightLogError(f"{self.path}: tick {m['tick']} lists other UAVs than tick 0")
+        n = len(ids)
+
+        def ints(key: str) -> np.ndarray:
+            rows = [[-1 if v is None else v for v in m[key]] for m in msgs]
+            return np.array(rows, dtype=np.int64).reshape(len(msgs), n)
+
+        return TickInputs(
+            t_ns=np.array([m[ch.TIME_KEY] for m in msgs], dtype=np.int64),
+            tick=np.array([m["tick"] for m in msgs], dtype=np.int64),
+            uav_ids=ids,
+            position_m=np.array([m["position_m"] for m in msgs], float).reshape(len(msgs), n, 3),
+            velocity_mps=np.array([m["velocity_mps"] for m in msgs], float).reshape(
+                len(msgs), n, 3
+            ),
+            yaw_rad=np.array([m["yaw_rad"] for m in msgs], float).reshape(len(msgs), n),
+            pose_receive_ns=ints("pose_receive_ns"),
+            estimator_ts_ms=ints("estimator_ts_ms"),
+            active=np.array([m["active"] for m in msgs], bool).reshape(len(msgs), n),
+        )
+
+    def force_series(self, kind: str) -> np.ndarray:
+        """(T, N, 2) array of one force component over the ticks (``kind``: "attractive",
+        "repulsive_obstacles", "repulsive_robots", "perturbation" or "total"); nan where not
+        recorded. UAVs in each message's ``uav_ids`` order (the mission's)."""
+        if kind not in {name for name, _, _ in ch.FORCE_KINDS}:
+            raise KeyError(f"no force component {kind!r}")
+        rows = []
+        for m in self.messages(ch.FORCES):
+            n = len(m["uav_ids"])
+            x, y = m.get(f"{kind}_x"), m.get(f"{kind}_y")
+            if x is None or y is None:
+                rows.append(np.full((n, 2), np.nan))
+            else:
+                rows.append(np.column_stack([x, y]).astype(float).reshape(n, 2))
+        if not rows:
+            return np.empty((0, 0, 2))
+        return np.stack(rows)
+
     def _topic_id(self, topic: str) -> int | None:
         if topic not in ch.BY_TOPIC and topic not in self._topics:
             raise KeyError(f"no channel {topic!r} in the flight log format")
@@ -246,7 +287,7 @@ def read_flight_log(path: str | os.PathLike[str]) -> FlightLog:
     except OSError as exc:
         raise FlightLogError(f"{path}: cannot read flight log: {exc.strerror or exc}") from exc
     try:
-        return _parse(path, data)
+        return FlightLog(path, data, scan(path, data))
     except rec.RecordError as exc:
         raise FlightLogError(f"{path}: corrupt flight log: {exc}") from exc
 
@@ -254,134 +295,9 @@ def read_flight_log(path: str | os.PathLike[str]) -> FlightLog:
 def parse_flight_log(data: bytes, name: str = "<bytes>") -> FlightLog:
     """:func:`read_flight_log` for a log already in memory; ``name`` stands in for the path."""
     try:
-        return _parse(Path(name), bytes(data))
+        raw = bytes(data)
+        return FlightLog(Path(name), raw, scan(Path(name), raw))
     except rec.RecordError as exc:
         raise FlightLogError(f"{name}: corrupt flight log: {exc}") from exc
 
 
-def _parse(path: Path, data: bytes) -> FlightLog:
-    size = len(data)
-    if size == 0:
-        raise FlightLogError(f"{path}: empty file, not a flight log")
-    if not data.startswith(rec.MAGIC):
-        if rec.MAGIC.startswith(data):
-            raise FlightLogError(f"{path}: flight log truncated inside its header")
-        raise FlightLogError(f"{path}: not an MCAP file, so not a flight log")
-    library = _read_header(path, data)
-    pos, format_version, run_info = _read_preamble(path, data, library)
-
-    topics: dict[str, int] = {}
-    index: dict[int, _Index] = {}
-    truncated = True
-    data_end_at: int | None = None
-    data_end_crc = 0
-    prefix = rec.RECORD_PREFIX
-    op_message = rec.OP_MESSAGE
-    message_fixed = rec.MESSAGE_FIXED_LEN
-    while pos + prefix.size <= size:
-        opcode, length = prefix.unpack_from(data, pos)
-        body = pos + prefix.size
-        end = body + length
-        if end > size:
-            break
-        if opcode == rec.OP_FOOTER:
-            truncated = _check_trailing_magic(path, data, end)
-            break
-        if data_end_at is not None:
-            pass  # summary section: nothing in it that the data section did not hold
-        elif opcode == op_message:
-            if length < message_fixed:
-                raise FlightLogError(f"{path}: corrupt message record at byte {pos}")
-            (channel_id,) = _U16.unpack_from(data, body)
-            (t_ns,) = _U64.unpack_from(data, body + 6)
-            idx = index.get(channel_id)
-            if idx is None:
-                raise FlightLogError(
-                    f"{path}: corrupt record at byte {pos}: message on undeclared channel "
-                    f"{channel_id}"
-                )
-            idx.starts.append(body + message_fixed)
-            idx.ends.append(end)
-            idx.times.append(t_ns)
-        elif opcode == rec.OP_CHANNEL:
-            channel_id, _, topic, encoding, _ = rec.parse_channel(data, body, end)
-            if encoding == ch.MESSAGE_ENCODING:
-                topics[topic] = channel_id
-                index[channel_id] = _Index()
-        elif opcode == rec.OP_DATA_END:
-            if length < 4:
-                raise FlightLogError(f"{path}: corrupt DataEnd record at byte {pos}")
-            data_end_at = pos
-            (data_end_crc,) = _U32.unpack_from(data, body)
-        pos = end
-    if not truncated and data_end_at is not None and data_end_crc != 0:
-        if zlib.crc32(memoryview(data)[:data_end_at]) != data_end_crc:
-            raise FlightLogError(f"{path}: corrupt flight log: data section CRC mismatch")
-    return FlightLog(
-        path,
-        data,
-        format_version=format_version,
-        run_info=run_info,
-        library=library,
-        truncated=truncated,
-        topics=topics,
-        index=index,
-    )
-
-
-def _read_header(path: Path, data: bytes) -> str:
-    pos = len(rec.MAGIC)
-    if pos + rec.RECORD_PREFIX.size > len(data):
-        raise FlightLogError(f"{path}: flight log truncated inside its header")
-    opcode, length = rec.RECORD_PREFIX.unpack_from(data, pos)
-    if opcode != rec.OP_HEADER:
-        raise FlightLogError(f"{path}: not a valid MCAP file (no Header record)")
-    body = pos + rec.RECORD_PREFIX.size
-    if body + length > len(data):
-        raise FlightLogError(f"{path}: flight log truncated inside its header")
-    _, after = rec.read_string(data, body, body + length)
-    library, _ = rec.read_string(data, after, body + length)
-    return library
-
-
-def _read_preamble(path: Path, data: bytes, library: str) -> tuple[int, int, dict[str, Any]]:
-    """The ``rrtapf`` Metadata record right after the Header: (end, format_version, run_info)."""
-    (header_len,) = _U64.unpack_from(data, len(rec.MAGIC) + 1)
-    pos = len(rec.MAGIC) + rec.RECORD_PREFIX.size + header_len
-    not_ours = f"{path}: an MCAP file but not an rrtapf flight log (library {library!r})"
-    if pos + rec.RECORD_PREFIX.size > len(data):
-        if library.startswith("rrtapf"):
-            raise FlightLogError(f"{path}: flight log truncated inside its header")
-        raise FlightLogError(not_ours)
-    opcode, length = rec.RECORD_PREFIX.unpack_from(data, pos)
-    body = pos + rec.RECORD_PREFIX.size
-    if opcode != rec.OP_METADATA:
-        raise FlightLogError(not_ours)
-    if body + length > len(data):
-        raise FlightLogError(f"{path}: flight log truncated inside its header")
-    name, items = rec.parse_metadata(data, body, body + length)
-    if name != ch.METADATA_NAME:
-        raise FlightLogError(not_ours)
-    try:
-        version = int(items["format_version"])
-        run_info = decode(items["run_info"].encode("utf-8"))
-    except (KeyError, ValueError) as exc:
-        raise FlightLogError(f"{path}: corrupt rrtapf metadata record: {exc}") from exc
-    if version > ch.FORMAT_VERSION:
-        raise FlightLogError(
-            f"{path}: flight log format version {version} is newer than this program reads "
-            f"(up to {ch.FORMAT_VERSION}); upgrade rrtapf-flight"
-        )
-    if version < 1:
-        raise FlightLogError(f"{path}: corrupt rrtapf metadata record: format_version {version}")
-    return body + length, version, run_info
-
-
-def _check_trailing_magic(path: Path, data: bytes, footer_end: int) -> bool:
-    """True (truncated) if the file stops inside the trailing magic; error if it is wrong."""
-    rest = data[footer_end:]
-    if rest == rec.MAGIC:
-        return False
-    if len(rest) < len(rec.MAGIC) and rec.MAGIC.startswith(rest):
-        return True
-    raise FlightLogError(f"{path}: corrupt flight log: bad bytes after the Footer")

@@ -1,9 +1,8 @@
-"""FlightLogWriter: the incremental MCAP writer of a flight.
+"""FlightLogWriter: one typed method per channel of the flight log.
 
-The file opens with magic, Header, the ``rrtapf`` Metadata record (format_version, run_info) and
-every Schema and Channel of :data:`~rrtapf_flight.flightlog.channels.CHANNELS`, flushed at once.
-Messages follow, unchunked. ``close()`` adds DataEnd, the summary (schemas, channels,
-statistics, metadata index), the summary offsets and the Footer.
+The file (see :mod:`~rrtapf_flight.flightlog.mcapfile`) opens with magic, Header, the ``rrtapf``
+Metadata record (format_version, run_info) and every Schema and Channel of
+:data:`~rrtapf_flight.flightlog.channels.CHANNELS`; messages follow, unchunked.
 
 Thread safety: any thread may write (pose callbacks arrive on cflib's receive threads); JSON
 encoding runs outside the lock, only the append to the file is serialised.
@@ -12,8 +11,6 @@ encoding runs outside the lock, only the append to the file is serialised.
 from __future__ import annotations
 
 import os
-import threading
-import zlib
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -23,8 +20,8 @@ import numpy as np
 
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import channels as ch
-from rrtapf_flight.flightlog import records as rec
 from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode
+from rrtapf_flight.flightlog.mcapfile import JsonMcapFile
 
 DEFAULT_FLUSH_PERIOD_NS = 100_000_000
 
@@ -60,42 +57,21 @@ class FlightLogWriter:
         clock_ns: Callable[[], int] | None = None,
     ) -> None:
         self.path = Path(path)
-        self._flush_period_ns = int(flush_period_ns)
         self._clock_ns = clock_ns
-        self._lock = threading.Lock()
-        self._closed = False
-        self._pos = 0
-        self._crc = 0
-        self._last_flush_ns = 0
-        self._last_time_ns = 0
-        self._start_ns: int | None = None
-        self._ids = {spec.topic: i + 1 for i, spec in enumerate(ch.CHANNELS)}
-        self._seq = dict.fromkeys(self._ids.values(), 0)
-        run_info_json = encode(dict(run_info)).decode("utf-8")
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = open(self.path, "wb", buffering=buffer_bytes)  # noqa: SIM115
-        except OSError as exc:
-            raise FlightLogError(f"{self.path}: cannot create flight log: {exc.strerror}") from exc
-        self._metadata_items = {
+        metadata = {
             "format_version": str(ch.FORMAT_VERSION),
-            "run_info": run_info_json,
+            "run_info": encode(dict(run_info)).decode("utf-8"),
         }
-        self._append(rec.MAGIC + rec.header("", ch.LIBRARY))
-        self._metadata_offset = self._pos
-        meta = rec.metadata(ch.METADATA_NAME, self._metadata_items)
-        self._metadata_length = len(meta)
-        self._append(meta)
-        self._schema_records = b"".join(
-            rec.schema(i, spec.schema_name, ch.SCHEMA_ENCODING, spec.json_schema())
-            for i, spec in zip(self._ids.values(), ch.CHANNELS, strict=True)
+        self._file = JsonMcapFile(
+            self.path,
+            library=ch.LIBRARY,
+            metadata_name=ch.METADATA_NAME,
+            metadata_items=metadata,
+            channels=[(c.topic, c.schema_name, c.json_schema()) for c in ch.CHANNELS],
+            flush_period_ns=flush_period_ns,
+            buffer_bytes=buffer_bytes,
         )
-        self._channel_records = b"".join(
-            rec.channel(i, i, spec.topic, ch.MESSAGE_ENCODING, {})
-            for i, spec in zip(self._ids.values(), ch.CHANNELS, strict=True)
-        )
-        self._append(self._schema_records + self._channel_records)
-        self.flush()
+        self._ids = self._file.ids
 
     # -- lifetime -------------------------------------------------------------------------
 
@@ -112,27 +88,15 @@ class FlightLogWriter:
 
     @property
     def closed(self) -> bool:
-        return self._closed
+        return self._file.closed
 
     def flush(self) -> None:
         """Hand everything written so far to the OS (survives a killed process)."""
-        with self._lock:
-            self._flush_locked()
+        self._file.flush()
 
     def close(self) -> None:
         """Finalise: DataEnd, summary, footer, fsync. Idempotent."""
-        with self._lock:
-            if self._closed:
-                return
-            self._closed = True
-            try:
-                self._write_summary()
-                self._file.flush()
-                os.fsync(self._file.fileno())
-            except OSError as exc:
-                raise FlightLogError(f"{self.path}: cannot finish flight log: {exc}") from exc
-            finally:
-                self._file.close()
+        self._file.close()
 
     # -- the channels ---------------------------------------------------------------------
 
@@ -236,17 +200,47 @@ class FlightLogWriter:
         tick: int,
         uav_ids: Sequence[str],
         attractive: Any,
-        repulsive: Any,
+        repulsive_obstacles: Any,
+        repulsive_robots: Any,
         total: Any,
         *,
         perturbation: Any = None,
+        unperturbed_norm: Any = None,
         equilibrium: Any = None,
     ) -> None:
-        """APF forces of one tick, (N, 2) or (N, 3) arrays in ``uav_ids`` order."""
-        payload = {"tick": tick, "uav_ids": list(uav_ids), "attractive": attractive,
-                   "repulsive": repulsive, "total": total, "perturbation": perturbation,
-                   "equilibrium": equilibrium}
+        """APF forces of one tick: (N, 2) arrays in ``uav_ids`` order, (N,) for the last two."""
+        count = len(uav_ids)
+        payload: dict[str, Any] = {"tick": tick, "uav_ids": list(uav_ids)}
+        arrays = (attractive, repulsive_obstacles, repulsive_robots, perturbation, total)
+        for (name, _, _), value in zip(ch.FORCE_KINDS, arrays, strict=True):
+            if value is None:
+                payload[f"{name}_x"] = payload[f"{name}_y"] = None
+                continue
+            xy = np.asarray(value, dtype=float).reshape(count, 2)
+            payload[f"{name}_x"] = xy[:, 0].tolist()
+            payload[f"{name}_y"] = xy[:, 1].tolist()
+        payload["unperturbed_norm"] = (
+            None if unperturbed_norm is None else np.asarray(unperturbed_norm, float).tolist()
+        )
+        payload["equilibrium"] = (
+            None if equilibrium is None else [bool(e) for e in equilibrium]
+        )
         self.write(ch.FORCES, t_ns, payload)
+
+    def apf_forces(self, t_ns: int, tick: int, uav_ids: Sequence[str], forces: Any) -> None:
+        """:meth:`forces` from an :class:`~rrtapf_flight.apf.forces.ApfForces` (duck-typed)."""
+        self.forces(
+            t_ns,
+            tick,
+            uav_ids,
+            forces.attractive,
+            forces.repulsive_obstacles,
+            forces.repulsive_robots,
+            forces.total,
+            perturbation=forces.perturbation,
+            unperturbed_norm=forces.unperturbed_norm,
+            equilibrium=forces.at_equilibrium,
+        )
 
     def reference(
         self,
@@ -412,68 +406,7 @@ class FlightLogWriter:
         channel_id = self._ids.get(topic)
         if channel_id is None:
             raise FlightLogError(f"{self.path}: no channel {topic!r} in the flight log format")
-        data = encode(payload)
-        with self._lock:
-            if self._closed:
-                raise FlightLogError(f"{self.path}: write to {topic} after close")
-            time_ns = self._last_time_ns if t_ns is None else int(t_ns)
-            if time_ns < 0:
-                raise FlightLogError(f"{self.path}: negative log time {time_ns} on {topic}")
-            seq = self._seq[channel_id]
-            self._seq[channel_id] = seq + 1
-            self._append(rec.message(channel_id, seq & 0xFFFFFFFF, time_ns, data))
-            if self._start_ns is None or time_ns < self._start_ns:
-                self._start_ns = time_ns
-            if time_ns > self._last_time_ns:
-                self._last_time_ns = time_ns
-            if flush or time_ns - self._last_flush_ns >= self._flush_period_ns:
-                self._last_flush_ns = time_ns
-                self._flush_locked()
-
-    def _append(self, data: bytes) -> None:
         try:
-            self._file.write(data)
-        except (OSError, ValueError) as exc:
-            raise FlightLogError(f"{self.path}: cannot write flight log: {exc}") from exc
-        self._pos += len(data)
-        self._crc = zlib.crc32(data, self._crc)
-
-    def _flush_locked(self) -> None:
-        if self._closed and self._file.closed:
-            return
-        try:
-            self._file.flush()
-        except (OSError, ValueError) as exc:
-            raise FlightLogError(f"{self.path}: cannot write flight log: {exc}") from exc
-
-    def _write_summary(self) -> None:
-        self._append(rec.data_end(self._crc))
-        summary_start = self._pos
-        counts = {cid: n for cid, n in self._seq.items() if n}
-        statistics = rec.statistics(
-            message_count=sum(counts.values()),
-            schema_count=len(self._ids),
-            channel_count=len(self._ids),
-            metadata_count=1,
-            message_start_time_ns=self._start_ns or 0,
-            message_end_time_ns=self._last_time_ns,
-            channel_message_counts=counts,
-        )
-        meta_index = rec.metadata_index(
-            self._metadata_offset, self._metadata_length, ch.METADATA_NAME
-        )
-        groups = [
-            (rec.OP_SCHEMA, self._schema_records),
-            (rec.OP_CHANNEL, self._channel_records),
-            (rec.OP_STATISTICS, statistics),
-            (rec.OP_METADATA_INDEX, meta_index),
-        ]
-        offsets = []
-        start = summary_start
-        for opcode, group in groups:
-            offsets.append(rec.summary_offset(opcode, start, len(group)))
-            start += len(group)
-        summary = b"".join(g for _, g in groups) + b"".join(offsets)
-        footer_head = rec.footer_fields(summary_start, start)
-        summary_crc = zlib.crc32(footer_head, zlib.crc32(summary))
-        self._append(summary + footer_head + summary_crc.to_bytes(4, "little") + rec.MAGIC)
+            self._file.append_message(channel_id, t_ns, encode(payload), flush)
+        except FlightLogError as exc:
+            raise FlightLogError(f"{exc} (on {topic})") from exc

@@ -71,10 +71,14 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
                    velocity_mps=vel.tolist(), yaw_rad=[0.5, 0.5], pose_receive_ns=[t - 5, t - 5],
                    estimator_ts_ms=[100 + k, 100 + k], active=[True, k < 2])
             f = np.array([[0.1, -0.2], [0.3, 0.4]])
-            log.forces(t, k, ids, f, -f, f * 0.0, equilibrium=np.array([False, True]))
-            expect("/rrtapf/forces", t, tick=k, uav_ids=ids, attractive=f.tolist(),
-                   repulsive=(-f).tolist(), total=(f * 0.0).tolist(), perturbation=None,
-                   equilibrium=[False, True])
+            log.forces(t, k, ids, f, -f, f * 2, f * 0.0, equilibrium=np.array([False, True]))
+            expect("/rrtapf/forces", t, tick=k, uav_ids=ids,
+                   attractive_x=[0.1, 0.3], attractive_y=[-0.2, 0.4],
+                   repulsive_obstacles_x=[-0.1, -0.3], repulsive_obstacles_y=[0.2, -0.4],
+                   repulsive_robots_x=[0.2, 0.6], repulsive_robots_y=[-0.4, 0.8],
+                   perturbation_x=None, perturbation_y=None,
+                   total_x=[0.0, 0.0], total_y=[-0.0, 0.0],
+                   unperturbed_norm=None, equilibrium=[False, True])
             log.references(t, k, ids, pos, vel, waiting=[False, True])
             for i, uav in enumerate(ids):
                 expect("/rrtapf/reference", t, tick=k, uav_id=uav, x_m=pos[i, 0], y_m=0.2,

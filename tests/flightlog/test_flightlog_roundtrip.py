@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from flightlog_sample import RUN_INFO, small_mission, write_sample
 
+from rrtapf_flight.apf.forces import ApfForces
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import (
     CHANNELS,
@@ -85,6 +86,56 @@ def test_that_truth_and_columns_select_one_uav(sample_log):
     loop = log.columns("/rrtapf/loop", ["max_pose_age_s", "overrun"])
     assert np.isnan(loop["max_pose_age_s"]).all()
     assert loop["overrun"].tolist() == [False, False, True]
+
+
+def test_that_apf_forces_are_logged_per_component_and_read_back_as_arrays(tmp_path):
+    rng = np.random.default_rng(3)
+    parts = {name: rng.normal(size=(3, 2)) for name in
+             ("total", "attractive", "repulsive_obstacles", "repulsive_robots", "perturbation")}
+    forces = ApfForces(**parts, unperturbed_norm=rng.uniform(size=3),
+                       at_equilibrium=np.array([True, False, False]))
+    path = tmp_path / "f.mcap"
+    with FlightLogWriter(path, run_info={}) as log:
+        log.apf_forces(100, 0, ["a", "b", "c"], forces)
+        log.apf_forces(200, 1, ["a", "b", "c"], forces)
+    flight = read_flight_log(path)
+    for name, value in parts.items():
+        series = flight.force_series(name)
+        assert series.shape == (2, 3, 2)
+        np.testing.assert_array_equal(series[1], value)
+    (msg, _) = flight.messages("/rrtapf/forces")
+    assert msg["equilibrium"] == [True, False, False]
+    assert msg["unperturbed_norm"] == forces.unperturbed_norm.tolist()
+    with pytest.raises(KeyError):
+        flight.force_series("magnetic")
+
+
+def test_that_a_missing_force_component_reads_as_nan(sample_log):
+    path, _ = sample_log
+    series = read_flight_log(path).force_series("perturbation")
+    assert series.shape == (3, 2, 2)
+    assert np.isnan(series).all()
+
+
+def test_that_tick_inputs_come_out_as_arrays_over_ticks_and_uavs(sample_log):
+    path, _ = sample_log
+    ticks = read_flight_log(path).tick_inputs()
+    assert ticks.uav_ids == ["cf1", "cf2"]
+    assert ticks.tick.tolist() == [0, 1, 2]
+    assert ticks.position_m.shape == (3, 2, 3)
+    np.testing.assert_allclose(ticks.position_m[2, 1], [1.2, 0.2, 0.3])
+    assert ticks.active.tolist() == [[True, True], [True, True], [True, False]]
+    assert (ticks.t_ns[:, None] - ticks.pose_receive_ns == 5).all()
+
+
+def test_that_a_tick_with_no_pose_yet_reads_as_minus_one(tmp_path):
+    path = tmp_path / "t.mcap"
+    with FlightLogWriter(path, run_info={}) as log:
+        log.tick_input(9, 0, ["a", "b"], np.zeros((2, 3)), np.zeros((2, 3)), [0.0, 0.0],
+                       [5, None], [1, None], [True, False])
+    ticks = read_flight_log(path).tick_inputs()
+    assert ticks.pose_receive_ns.tolist() == [[5, -1]]
+    assert ticks.estimator_ts_ms.tolist() == [[1, -1]]
 
 
 def test_that_the_convenience_accessors_give_plans_events_and_outcome(sample_log):
