@@ -158,5 +158,6 @@ class World:
             close &= airborne[:, None] | airborne[None, :]
             hit |= close.any(axis=1)
         new = hit & ~self.crashed
+        self.vel[new, :2] = 0.0
         self.crashed |= hit
         return [int(k) for k in np.flatnonzero(new)]

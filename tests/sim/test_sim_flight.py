@@ -1,0 +1,151 @@
+"""Flying through cflib: position streaming, the high-level commander, priorities, watchdogs,
+emergency stop and crashes, observed through cflib and the simulator's ground truth."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from cflib.utils.reset_estimator import reset_estimator
+from sim_helpers import start_log, stream_position, wait_until
+
+from rrtapf_flight.sim import CylinderSpec
+
+
+def _z(server, i: int = 0) -> float:
+    return server.ground_truth()[i].position_m[2]
+
+
+def _take_off(scf, server, height_m: float = 0.5, i: int = 0) -> None:
+    scf.cf.high_level_commander.takeoff(height_m, 1.0)
+    assert wait_until(lambda: abs(_z(server, i) - height_m) < 0.02, 3.0)
+
+
+def test_that_position_streaming_moves_the_drone_with_a_realistic_time_constant(
+        make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    _take_off(scf, server)
+    x0 = server.ground_truth()[0].position_m[0]
+    target = (x0 + 0.4, 0.0, 0.5)
+    trace = []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 2.5:
+        scf.cf.commander.send_position_setpoint(*target, 0.0)
+        truth = server.ground_truth()[0]
+        trace.append((time.monotonic() - t0, truth.position_m[0] - x0, truth.velocity_mps[0]))
+        time.sleep(0.02)
+    progress_at = {round(t, 1): dx / 0.4 for t, dx, _ in trace}
+    assert 0.05 < progress_at.get(0.2, 0.0) < 0.6, "no teleporting, no sluggishness"
+    assert 0.5 < max(p for t, p in progress_at.items() if t <= 0.8) < 1.0
+    assert trace[-1][1] == pytest.approx(0.4, abs=0.02)
+    assert max(abs(v) for *_, v in trace) <= 1.0 + 1e-6
+    assert scf.cf.supervisor.is_flying
+    assert not scf.cf.supervisor.hl_control_active, "a streamed setpoint stops the HL planner"
+
+
+def test_that_high_level_takeoff_go_to_and_land_follow_their_durations(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    hl = scf.cf.high_level_commander
+    hl.takeoff(0.6, 2.0)
+    time.sleep(1.0)
+    assert 0.15 < _z(server) < 0.45, "half way through a smooth 2 s takeoff"
+    assert scf.cf.supervisor.hl_control_active
+    time.sleep(1.3)
+    assert _z(server) == pytest.approx(0.6, abs=0.03)
+    hl.go_to(1.0, 0.5, 0.6, 0.0, 2.0)
+    time.sleep(1.0)
+    x, y, _ = server.ground_truth()[0].position_m
+    assert 0.25 < x < 0.75 and 0.1 < y < 0.4
+    time.sleep(1.4)
+    x, y, _ = server.ground_truth()[0].position_m
+    assert (x, y) == (pytest.approx(1.0, abs=0.03), pytest.approx(0.5, abs=0.03))
+    hl.land(0.0, 1.5)
+    time.sleep(0.75)
+    assert 0.1 < _z(server) < 0.5
+    assert wait_until(lambda: not server.ground_truth()[0].flying, 1.5)
+    assert _z(server) == 0.0
+
+
+def test_that_notify_setpoint_stop_hands_control_back_to_the_high_level_commander(
+        make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    _take_off(scf, server)
+    stream_position(scf, (0.3, 0.0, 0.5), 1.0)
+    scf.cf.high_level_commander.go_to(0.3, 0.3, 0.5, 0.0, 1.0)
+    stream_position(scf, (0.3, 0.0, 0.5), 0.3)
+    assert server.ground_truth()[0].position_m[1] < 0.05, "HL ignored while priority is CRTP"
+    scf.cf.commander.send_notify_setpoint_stop()
+    scf.cf.high_level_commander.go_to(0.3, 0.3, 0.5, 0.0, 1.0)
+    assert wait_until(lambda: server.ground_truth()[0].position_m[1] > 0.28, 2.0)
+    assert _z(server) > 0.45
+
+
+def test_that_the_setpoint_watchdog_levels_out_then_locks_the_drone(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    _take_off(scf, server)
+    stream_position(scf, (0.0, 0.0, 0.5), 0.5)
+    time.sleep(1.0)
+    assert _z(server) == pytest.approx(0.5, abs=0.05), "level-out holds the altitude"
+    assert not scf.cf.supervisor.is_locked
+    assert wait_until(lambda: server.ground_truth()[0].locked, 1.5)
+    assert wait_until(lambda: _z(server) == 0.0, 1.0), "motors off: it falls"
+    assert scf.cf.supervisor.is_locked
+    assert not scf.cf.supervisor.can_fly
+    scf.cf.high_level_commander.takeoff(0.5, 1.0)
+    time.sleep(0.3)
+    assert _z(server) == 0.0, "locked until reboot"
+
+
+def test_that_emergency_stop_and_its_watchdog_lock_the_drone(make_server, connect):
+    server = make_server(2)
+    a = connect(server.uris[0])
+    b = connect(server.uris[1])
+    _take_off(a, server, i=0)
+    _take_off(b, server, i=1)
+    a.cf.supervisor.send_emergency_stop()
+    b.cf.supervisor.send_emergency_stop_watchdog()
+    assert wait_until(lambda: server.ground_truth()[0].locked, 0.5)
+    time.sleep(0.5)
+    assert not server.ground_truth()[1].locked, "watchdog armed, not yet expired"
+    assert wait_until(lambda: server.ground_truth()[1].locked, 1.5)
+    assert wait_until(lambda: _z(server, 0) == 0.0 and _z(server, 1) == 0.0, 1.0)
+    assert a.cf.supervisor.is_locked and b.cf.supervisor.is_locked
+
+
+def test_that_flying_into_a_cylinder_or_another_drone_is_a_crash(make_server, connect):
+    server = make_server(3, obstacles=(CylinderSpec(center_m=(0.0, 0.6), radius_m=0.1),),
+                         starts=[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.4, 0.0, 0.0)])
+    links = [connect(u) for u in server.uris]
+    for scf in links:
+        scf.cf.high_level_commander.takeoff(0.4, 1.0)
+    assert wait_until(lambda: all(abs(_z(server, i) - 0.4) < 0.03 for i in range(3)), 3.0)
+    links[0].cf.high_level_commander.go_to(0.0, 1.0, 0.4, 0.0, 2.0)
+    links[1].cf.high_level_commander.go_to(1.2, 0.0, 0.4, 0.0, 1.5)
+    links[2].cf.high_level_commander.go_to(1.2, 0.0, 0.4, 0.0, 1.5)
+    assert wait_until(lambda: all(t.crashed for t in server.ground_truth()), 3.0)
+    assert wait_until(lambda: all(_z(server, i) == 0.0 for i in range(3)), 1.0)
+    assert server.ground_truth()[0].position_m[1] < 0.6
+    sup = links[0].cf.supervisor
+    assert sup.is_crashed and sup.is_tumbled and not sup.can_fly
+    sup.send_crash_recovery_request()
+    assert wait_until(lambda: not server.ground_truth()[0].crashed, 1.0)
+    time.sleep(0.15)
+    assert sup.can_fly and not sup.is_crashed
+
+
+def test_that_reset_estimator_converges_and_the_battery_drains_in_flight(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    reset_estimator(scf)
+    rec = start_log(scf, ["pm.vbat", "kalman.varPX"], 100)
+    assert wait_until(lambda: len(rec.snapshot()) >= 2, 2.0)
+    on_ground = rec.latest()["pm.vbat"]
+    assert rec.latest()["kalman.varPX"] < 1e-3
+    _take_off(scf, server)
+    time.sleep(0.3)
+    assert rec.latest()["pm.vbat"] < on_ground - 0.1, "voltage sags under load"
+    assert server.ground_truth()[0].battery_v < on_ground
