@@ -1,7 +1,9 @@
 # The paper's high-density simulation scenario (Section III-A, Table I), in the paper's grid
-# units, read as metres (units: m). Robots and obstacles are drawn per seed from random_layout;
-# `rrtapf paper-sim --scenario high` runs it. Obstacle sizes and speeds are not in the paper:
-# docs/method.md gives the choice and the evidence.
+# units, read as metres (units: m; one epoch = 1 s, so speeds are units per epoch). Robots and
+# obstacles are drawn per seed from random_layout; `rrtapf paper-sim --scenario high` runs it.
+# Table I fixes k_att, eta, influence, the RRT budget and step, and the force threshold; the
+# rest (obstacle sizes and speeds, d, look-ahead, the rho(q, q_g) mode, the robot law, the safe
+# zone factors) is not in the paper: docs/method.md gives each choice and its evidence.
 name: paper-high
 units: m
 seed: 0
@@ -15,7 +17,25 @@ random_layout:
   obstacles: 20
   start_zone: [0, 30]
   obstacle_radius: [2, 4]
-  obstacle_speed: [0.0005, 0.002]
+  obstacle_speed: [0.005, 0.02]
 planner: {step: 1, max_iterations: 1000, goal_bias: 0.1, clearance: 1}
 smoothing: {spacing: 0.1}
-apf: {k_att: 0.5, eta: 0.5, influence: 25, equilibrium_threshold: 0.035, perturbation: every_step}
+apf:
+  length_unit: 1
+  k_att: 0.5
+  eta: 0.5
+  influence: 25
+  goal_distance: final_scaled
+  goal_scale: 25
+  distance_factor: 2
+  lookahead: 2
+  follower_window: 4
+  robot_radius: 0.5
+  min_distance: 0.1
+  robot_repulsion: plain
+  eta_robot: 0.5
+  sensing_range: 10
+  safe_attraction_factor: 0.5
+  safe_robot_repulsion_factor: 3
+  equilibrium_threshold: 0.035
+  perturbation: every_step

@@ -1,0 +1,98 @@
+"""Table II beside the paper's values: distributions over seeds, as text and as JSON."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from rrtapf_flight.metrics import Distribution
+from rrtapf_flight.papersim.scenario import PAPER_STEP_TIME_S, PAPER_TABLE2
+from rrtapf_flight.papersim.sim import SeedResult
+
+
+def summarize(scenario: str, results: Sequence[SeedResult]) -> dict:
+    """Aggregate seeds: per-robot smoothness, collisions, success share, epochs, step time."""
+    planned = [r for r in results if r.planned]
+    n_robots = max((len(r.smoothness_rad) for r in planned), default=0)
+    per_robot = [
+        Distribution.of([r.smoothness_rad[i] for r in planned]).as_dict() for i in range(n_robots)
+    ]
+    all_smooth = [s for r in planned for s in r.smoothness_rad]
+    times = np.concatenate([r.step_time_s for r in planned]) if planned else np.zeros(0)
+    collisions = [r.robot_collisions for r in planned]
+    contacts = [r.obstacle_contacts for r in planned]
+    paper = PAPER_TABLE2.get(scenario, {})
+    return {
+        "scenario": scenario,
+        "seeds": len(results),
+        "planned": len(planned),
+        "planning_failures": [{"seed": r.seed, "error": r.error} for r in results if not r.planned],
+        "success_share": (sum(r.success for r in planned) / len(results)) if results else 0.0,
+        "failed_seeds": [r.seed for r in results if not r.success],
+        "smoothness_per_robot_rad": per_robot,
+        "smoothness_all_rad": Distribution.of(all_smooth).as_dict(),
+        "robot_collisions_mean": float(np.mean(collisions)) if collisions else 0.0,
+        "robot_collisions_total": int(np.sum(collisions)),
+        "obstacle_contacts_mean": float(np.mean(contacts)) if contacts else 0.0,
+        "obstacle_contacts_total": int(np.sum(contacts)),
+        "runs_with_obstacle_contact": int(sum(c > 0 for c in contacts)),
+        "min_robot_distance_m": Distribution.of(
+            [r.min_robot_distance_m for r in planned]
+        ).as_dict(),
+        "min_obstacle_clearance_m": Distribution.of(
+            [r.min_obstacle_clearance_m for r in planned]
+        ).as_dict(),
+        "epochs": Distribution.of([r.epochs for r in planned]).as_dict(),
+        "clipped_steps_total": int(sum(r.clipped_steps for r in planned)),
+        "step_time_us": {
+            "median": float(np.median(times) * 1e6) if times.size else float("nan"),
+            "p95": float(np.percentile(times, 95) * 1e6) if times.size else float("nan"),
+        },
+        "paper": {
+            "smoothness_per_robot_rad": list(paper.get("smoothness", ())),
+            "collisions_mean": paper.get("collisions"),
+            "step_time_s_range": list(PAPER_STEP_TIME_S.get(scenario, ())),
+        },
+    }
+
+
+def _dist(d: dict, digits: int = 4) -> str:
+    return f"{d['median']:.{digits}f} [{d['p5']:.{digits}f}, {d['p95']:.{digits}f}]"
+
+
+def format_summary(s: dict) -> str:
+    """Human-readable Table II comparison (median [p5, p95] over seeds)."""
+    paper = s["paper"]
+    lines = [
+        f"paper-sim {s['scenario']}: {s['seeds']} seeds "
+        f"({s['planned']} planned), distributions are median [p5, p95] over seeds",
+        f"{'metric':<34} {'this run':<30} paper (Table II)",
+    ]
+    smooth_paper = paper["smoothness_per_robot_rad"]
+    for i, d in enumerate(s["smoothness_per_robot_rad"]):
+        ref = f"{smooth_paper[i]:.4f}" if i < len(smooth_paper) else "-"
+        lines.append(f"{'smoothness robot ' + str(i + 1) + ' (rad)':<34} {_dist(d):<30} {ref}")
+    ref_all = f"{np.mean(smooth_paper):.4f} (mean)" if smooth_paper else "-"
+    lines.append(f"{'smoothness all robots (rad)':<34} {_dist(s['smoothness_all_rad']):<30} "
+                 f"{ref_all}")
+    lines.append(f"{'robot-robot collisions / run':<34} {s['robot_collisions_mean']:<30.2f} "
+                 f"{paper['collisions_mean']:.2f}")
+    lines.append(f"{'robot-obstacle contacts / run':<34} {s['obstacle_contacts_mean']:<30.2f} "
+                 f"- ({s['runs_with_obstacle_contact']} runs with a contact)")
+    lines.append(f"{'runs at equilibrium near goal':<34} {100 * s['success_share']:<29.1f}% -")
+    lines.append(f"{'epochs used':<34} {_dist(s['epochs'], 0):<30} <= 10000")
+    lines.append(f"{'min robot-robot distance':<34} {_dist(s['min_robot_distance_m'], 2):<30} "
+                 f"> 1 (collision rule)")
+    lines.append(f"{'min robot-obstacle clearance':<34} "
+                 f"{_dist(s['min_obstacle_clearance_m'], 2):<30} (centre to surface)")
+    t = s["step_time_us"]
+    lo, hi = paper["step_time_s_range"] or (float("nan"), float("nan"))
+    timing = f"median {t['median']:.0f}, p95 {t['p95']:.0f}"
+    lines.append(f"{'compute per step (us)':<34} {timing:<30} "
+                 f"{lo * 1e3:g}-{hi * 1e3:g} ms (MATLAB)")
+    if s["failed_seeds"]:
+        lines.append(f"seeds without success: {s['failed_seeds'][:20]}")
+    for f in s["planning_failures"][:5]:
+        lines.append(f"planning failed, seed {f['seed']}: {f['error']}")
+    return "\n".join(lines)

@@ -1,0 +1,206 @@
+"""One seed of the paper's 2-D kinematic simulation (Section III).
+
+Per seed: a random layout (``random_layout`` of the mission: robot starts in the start zone,
+obstacles off the starts and out of the safe zone), RRT + Catmull-Rom per robot
+(:func:`rrtapf_flight.planning.plan.plan_paths`), then epochs of: follower -> local goals, one
+:func:`rrtapf_flight.apf.apf_step` for all robots, ``q += step_rate * F_total`` (clamped to the
+zone), obstacles move. The run ends when every robot is at force equilibrium (unperturbed force
+below the threshold) near the goal, or after ``max_epochs``.
+
+Deterministic per seed: ``SeedSequence(seed)`` is spawned into the layout, the planner and the
+perturbation streams. Only the per-step compute times (``perf_counter``) differ between runs,
+and they are kept apart in :attr:`SeedResult.step_time_s`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rrtapf_flight import metrics
+from rrtapf_flight.apf import ApfWorkspace, PathFollower, apf_step, in_box_mask
+from rrtapf_flight.errors import PlanningError
+from rrtapf_flight.mission.model import Mission
+from rrtapf_flight.papersim.obstacles import move_obstacles, random_velocities
+from rrtapf_flight.papersim.scenario import PaperSimParams
+from rrtapf_flight.planning.plan import plan_paths
+from rrtapf_flight.planning.random_map import random_scenario
+from rrtapf_flight.planning.world import World2D
+
+
+@dataclass(frozen=True, eq=False)
+class Trace:
+    """Everything one run did, for plots: positions per epoch and the plans."""
+
+    positions_m: np.ndarray
+    """(E + 1, N, 2) robot positions, the start first."""
+    obstacle_centers_m: np.ndarray
+    """(E + 1, M, 2) obstacle centres."""
+    obstacle_radii_m: np.ndarray
+    smooth_paths_m: list[np.ndarray]
+    raw_paths_m: list[np.ndarray]
+    goal_m: np.ndarray
+    safe_zone_m: tuple[float, float, float, float]
+    zone_m: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True, eq=False)
+class SeedResult:
+    """The deterministic outcome of one seed, plus its compute times (kept apart)."""
+
+    seed: int
+    planned: bool
+    """False when the planner found no path for some robot (``error`` says which)."""
+    success: bool
+    """Every robot reached force equilibrium near the goal within the epoch budget."""
+    epochs: int
+    smoothness_rad: tuple[float, ...]
+    """Table II's path smoothness of each robot (average angular change per epoch)."""
+    robot_collisions: int
+    obstacle_contacts: int
+    min_robot_distance_m: float
+    min_obstacle_clearance_m: float
+    """Smallest robot-centre-to-obstacle-surface distance over the run."""
+    path_length_m: tuple[float, ...]
+    clipped_steps: int
+    """Robot-epochs whose displacement was limited to ``max_step_m``."""
+    layout_attempts: int = 1
+    """Layouts drawn until the planner found every path (see PaperSimParams.layout_attempts)."""
+    error: str = ""
+    step_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Per-epoch compute time of follower + APF step (perf_counter); not deterministic."""
+    trace: Trace | None = None
+
+    def deterministic(self) -> dict[str, object]:
+        """The fields that must be identical for the same seed (for tests and comparisons)."""
+        return {
+            "seed": self.seed, "planned": self.planned, "success": self.success,
+            "epochs": self.epochs, "smoothness_rad": self.smoothness_rad,
+            "robot_collisions": self.robot_collisions,
+            "obstacle_contacts": self.obstacle_contacts,
+            "min_robot_distance_m": self.min_robot_distance_m,
+            "min_obstacle_clearance_m": self.min_obstacle_clearance_m,
+            "path_length_m": self.path_length_m, "clipped_steps": self.clipped_steps,
+            "layout_attempts": self.layout_attempts, "error": self.error,
+        }
+
+
+def _box(b) -> tuple[float, float, float, float]:
+    return (float(b.x_min_m), float(b.x_max_m), float(b.y_min_m), float(b.y_max_m))
+
+
+def _grown_safe_zone(mission: Mission, margin_m: float) -> Mission:
+    """The mission with its safe zone grown by ``margin_m`` (where obstacles may not start)."""
+    b = mission.safe_zone
+    grown = dataclasses.replace(b, x_min_m=b.x_min_m - margin_m, x_max_m=b.x_max_m + margin_m,
+                                y_min_m=b.y_min_m - margin_m, y_max_m=b.y_max_m + margin_m)
+    return dataclasses.replace(mission, safe_zone=grown)
+
+
+def run_seed(
+    mission: Mission,
+    seed: int,
+    params: PaperSimParams | None = None,
+    record: bool = False,
+) -> SeedResult:
+    """Simulate one random layout of ``mission`` (which must have a ``random_layout``)."""
+    sim = params or PaperSimParams()
+    layout = mission.random_layout
+    if layout is None:
+        raise ValueError(f"mission {mission.name} has no random_layout")
+    layout_ss, plan_ss, noise_ss = np.random.SeedSequence(seed).spawn(3)
+    layout_rng = np.random.default_rng(layout_ss)
+    zone = _box(mission.zone)
+    safe_box = _box(mission.safe_zone)
+    margin = sim.obstacle_safe_margin_m
+    obstacle_keep_out = (safe_box[0] - margin, safe_box[1] + margin,
+                         safe_box[2] - margin, safe_box[3] + margin)
+    goal = np.asarray(mission.goal_m, dtype=float)
+    plans = None
+    error = ""
+    attempts = 0
+    while plans is None and attempts < sim.layout_attempts:
+        attempts += 1
+        starts, centers, radii = random_scenario(_grown_safe_zone(mission, margin), layout_rng)
+        velocities = random_velocities(layout_rng, len(radii), layout.obstacle_speed_mps)
+        ids = [f"robot{i + 1}" for i in range(len(starts))]
+        world = World2D(*zone, centers_m=centers, radii_m=radii)
+        try:
+            plans = plan_paths(ids, starts, goal, world, mission.planner, mission.smoothing,
+                               int(plan_ss.generate_state(attempts)[-1]))
+        except PlanningError as err:
+            error = f"layout {attempts}: {err}"
+    if plans is None:
+        return SeedResult(seed, False, False, 0, (), 0, 0, float("nan"), float("nan"), (), 0,
+                          layout_attempts=attempts, error=error)
+    apf = mission.apf
+    follower = PathFollower.for_params([p.smooth_path_m for p in plans], apf)
+    noise_rng = np.random.default_rng(noise_ss)
+    radii = np.ascontiguousarray(radii)
+    workspace = ApfWorkspace(len(starts), radii, apf)
+    n = len(starts)
+    max_epochs = sim.max_epochs
+    traj = np.empty((max_epochs + 1, n, 2))
+    obs_traj = np.empty((max_epochs + 1, len(radii), 2))
+    step_times = np.empty(max_epochs)
+    pos = np.ascontiguousarray(starts, dtype=float)
+    traj[0] = pos
+    obs_traj[0] = centers
+    lo = np.array([zone[0], zone[2]]) + apf.robot_radius_m
+    hi = np.array([zone[1], zone[3]]) - apf.robot_radius_m
+    tol_sq = sim.goal_tolerance_m**2
+    clipped = 0
+    epochs = 0
+    success = False
+    perf = time.perf_counter
+    while epochs < max_epochs:
+        t0 = perf()
+        safe = in_box_mask(pos, *safe_box)
+        local_goals = follower.advance(pos)
+        forces = apf_step(pos, local_goals, goal, centers, radii, safe, apf, noise_rng, workspace)
+        step_times[epochs] = perf() - t0
+        d = pos - goal
+        near = safe & (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= tol_sq)
+        if np.all(forces.at_equilibrium & near):
+            success = True
+            break
+        step = sim.step_rate * forces.total
+        length = np.hypot(step[:, 0], step[:, 1])
+        too_long = length > sim.max_step_m
+        if too_long.any():
+            clipped += int(too_long.sum())
+            step[too_long] *= (sim.max_step_m / length[too_long])[:, None]
+        pos = np.clip(pos + step, lo, hi)
+        centers, velocities = move_obstacles(centers, velocities, radii, zone,
+                                             obstacle_keep_out, sim.epoch_s)
+        epochs += 1
+        traj[epochs] = pos
+        obs_traj[epochs] = centers
+    traj = traj[: epochs + 1]
+    obs_traj = obs_traj[: epochs + 1]
+    pair = metrics.robot_pair_distances_m(traj) if n > 1 else np.full((1, 1), np.inf)
+    clear = metrics.obstacle_clearances_m(traj, obs_traj, radii) if len(radii) else None
+    trace = None
+    if record:
+        trace = Trace(traj, obs_traj, radii, [p.smooth_path_m for p in plans],
+                      [p.raw_path_m for p in plans], goal, safe_box, zone)
+    return SeedResult(
+        seed=seed,
+        planned=True,
+        success=success,
+        epochs=epochs,
+        smoothness_rad=tuple(float(s) for s in metrics.smoothness_per_robot(traj)),
+        robot_collisions=metrics.count_robot_collisions(traj, sim.collision_distance_m),
+        obstacle_contacts=metrics.count_obstacle_contacts(traj, obs_traj, radii,
+                                                          apf.robot_radius_m),
+        min_robot_distance_m=float(pair.min()),
+        min_obstacle_clearance_m=float(clear.min()) if clear is not None else float("inf"),
+        path_length_m=tuple(metrics.path_length_m(traj[:, i]) for i in range(n)),
+        clipped_steps=clipped,
+        layout_attempts=attempts,
+        step_time_s=step_times[: min(epochs + 1, max_epochs)],
+        trace=trace,
+    )
