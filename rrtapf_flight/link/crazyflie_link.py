@@ -413,6 +413,12 @@ class CrazyflieLink:
         """As :meth:`add_pose_listener`, for status samples."""
         self._status_listeners = (*self._status_listeners, listener)
 
+    def remove_pose_listener(self, listener: PoseListener) -> None:
+        self._pose_listeners = tuple(x for x in self._pose_listeners if x != listener)
+
+    def remove_status_listener(self, listener: StatusListener) -> None:
+        self._status_listeners = tuple(x for x in self._status_listeners if x != listener)
+
     def _notify(self, listeners: tuple, sample: object) -> None:
         for listener in listeners:
             try:
@@ -522,12 +528,11 @@ class CrazyflieLink:
         config = LogConfig(name="rrtapf_kalman_var", period_in_ms=period_ms)
         for axis in ("X", "Y", "Z"):
             config.add_variable(f"kalman.varP{axis}", "float")
-        remaining_s = timeout_s - (self._clock() - started_s)
         try:
             result = wait_for_variance_convergence(
                 start_block=lambda on_data: self._start_block(config, on_data, min(2.0, timeout_s)),
-                window=window, threshold=threshold, timeout_s=max(0.0, remaining_s),
-                clock=self._clock, who=self._who(),
+                window=window, threshold=threshold, deadline_s=started_s + timeout_s,
+                timeout_s=timeout_s, clock=self._clock, who=self._who(),
             )
         finally:
             self._stop_block(config)

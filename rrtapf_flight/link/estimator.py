@@ -35,12 +35,14 @@ def wait_for_variance_convergence(
     start_block: Callable[[Callable], None],
     window: int,
     threshold: float,
+    deadline_s: float,
     timeout_s: float,
     clock: Callable[[], float],
     who: str,
 ) -> Convergence:
     """Start the variance block with ``start_block(on_data)`` and wait until the last ``window``
-    samples have settled, or raise :class:`LinkError` after ``timeout_s``."""
+    samples have settled, or raise :class:`LinkError` at ``deadline_s`` (``clock`` time; the
+    message calls it ``timeout_s`` after the reset)."""
     if window < 2:
         raise LinkError(f"{who}: variance window must be >= 2 samples, got {window}")
     history: deque[tuple[float, float, float]] = deque(maxlen=window)
@@ -57,7 +59,6 @@ def wait_for_variance_convergence(
     def settled() -> bool:
         return len(history) == window and max(spans(history)) < threshold
 
-    deadline_s = clock() + timeout_s
     start_block(on_data)
     with cond:
         while not settled():
