@@ -1,0 +1,90 @@
+"""Each injectable fault, and what unmodified cflib observes of it."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+from sim_helpers import start_log, stream_position, wait_until
+
+from rrtapf_flight.sim import Latency, LighthouseLoss, LinkDrop, LowBattery, PacketLoss
+
+
+def test_that_packet_loss_drops_log_data_but_never_parameter_replies(make_server, connect):
+    server = make_server(1, seed=3)
+    scf = connect(server.uris[0])
+    server.inject(0, PacketLoss(0.5))
+    rec = start_log(scf, ["stateEstimate.x"], 10)
+    for k in range(20):
+        scf.cf.param.set_value("kalman.initialX", float(k))
+    assert wait_until(lambda: scf.cf.param.get_value("kalman.initialX") == "19.0", 3.0)
+    assert wait_until(lambda: len(rec.snapshot()) >= 60, 3.0)
+    stamps = [t for t, _ in rec.snapshot()]
+    expected = (stamps[-1] - stamps[0]) / 10 + 1
+    assert 0.35 < len(stamps) / expected < 0.65
+    stream_position(scf, (0.0, 0.0, 0.0), 1.0)
+    received = server.stats()[0]["setpoints_received"]
+    assert 10 < received < 40, "about half of 50 setpoints arrive"
+
+
+def test_that_added_latency_shows_in_cflibs_ping_statistics(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    server.inject(0, Latency(0.1))
+    seen: list[float] = []
+    got = threading.Event()
+
+    def on_latency(ms: float) -> None:
+        seen.append(ms)
+        if ms >= 200.0:
+            got.set()
+
+    scf.cf.link_statistics.latency_updated.add_callback(on_latency)
+    assert got.wait(3.0), f"95th-percentile round trip stayed at {seen[-1:]} ms"
+
+
+def test_that_a_dropped_link_silences_the_drone_and_its_watchdog_locks_it(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    rec = start_log(scf, ["stateEstimate.z"], 10)
+    scf.cf.high_level_commander.takeoff(0.5, 1.0)
+    assert wait_until(lambda: abs(server.ground_truth()[0].position_m[2] - 0.5) < 0.02, 3.0)
+    stream_position(scf, (0.0, 0.0, 0.5), 0.3)
+    server.inject(0, LinkDrop())
+    time.sleep(0.1)
+    count = len(rec.snapshot())
+    stream_position(scf, (0.0, 0.0, 0.5), 0.5)
+    assert len(rec.snapshot()) == count, "no log data once the link is down"
+    assert wait_until(lambda: server.ground_truth()[0].locked, 2.5)
+    assert server.ground_truth()[0].position_m[2] < 0.5
+
+
+def test_that_lighthouse_loss_shows_in_the_status_variables_and_the_estimate_drifts(
+        make_server, connect):
+    server = make_server(1, seed=1)
+    scf = connect(server.uris[0])
+    rec = start_log(scf, ["lighthouse.status", "lighthouse.bsActive", "lighthouse.bsReceive",
+                          "kalman.varPX", "stateEstimate.x"], 50)
+    assert wait_until(lambda: rec.latest().get("lighthouse.status") == 2, 1.0)
+    assert rec.latest()["lighthouse.bsActive"] == 3
+    server.inject(0, LighthouseLoss())
+    assert wait_until(lambda: rec.latest()["lighthouse.status"] == 0, 1.0)
+    first = rec.latest()["kalman.varPX"]
+    time.sleep(1.0)
+    latest = rec.latest()
+    assert latest["lighthouse.bsActive"] == 0 and latest["lighthouse.bsReceive"] == 0
+    assert latest["kalman.varPX"] > first + 0.01
+    truth = server.ground_truth()[0]
+    assert truth.estimate_m != pytest.approx(truth.position_m, abs=1e-4)
+
+
+def test_that_low_battery_reads_as_low_power_in_the_power_management_log(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    rec = start_log(scf, ["pm.vbat", "pm.state", "pm.batteryLevel"], 20)
+    assert wait_until(lambda: rec.latest().get("pm.state") == 0, 1.0)
+    server.inject(0, LowBattery(3.1))
+    assert wait_until(lambda: rec.latest()["pm.state"] == 3, 1.0)
+    assert rec.latest()["pm.vbat"] == pytest.approx(3.1, abs=0.01)
+    assert rec.latest()["pm.batteryLevel"] < 10
