@@ -44,6 +44,8 @@ class TickTiming:
     """Time since the previous tick's start (the nominal period for the first tick)."""
     skipped: int
     """Deadlines skipped because the previous tick overran."""
+    overrun: bool
+    """The previous tick's work ran past this tick's deadline."""
 
 
 class RateSchedule:
@@ -67,7 +69,8 @@ class RateSchedule:
         due = self._t0 + self._next * self.period_s
         now = clock.now()
         skipped = 0
-        if now > due and self._last_start is not None:
+        overrun = now > due and self._last_start is not None
+        if overrun:
             # the previous tick's work ran past this deadline: start now, skip whole periods
             self.overruns += 1
             skipped = int((now - due) / self.period_s)
@@ -77,6 +80,6 @@ class RateSchedule:
         start = clock.now()
         period = start - self._last_start if self._last_start is not None else self.period_s
         self._last_start = start
-        timing = TickTiming(self._next, due, start, period, skipped)
+        timing = TickTiming(self._next, due, start, period, skipped, overrun)
         self._next += 1
         return timing

@@ -1,0 +1,133 @@
+"""What the runner knows about each UAV during a flight, and the actions that change it.
+
+A :class:`Crew` holds the links in mission order and one :class:`UavState` per UAV. Every
+command to a drone goes through :meth:`Crew.command`, which turns an exception into a logged
+event and a defined reaction, so a fault in one UAV never silently stops the others.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from rrtapf_flight.flightlog import FlightLogWriter
+from rrtapf_flight.link import CrazyflieLink
+from rrtapf_flight.mission.model import Mission
+
+
+class Phase(str, Enum):
+    GROUND = "ground"
+    TAKING_OFF = "taking_off"
+    FLYING = "flying"
+    LANDING = "landing"
+    LANDED = "landed"
+    LOST = "lost"
+    """The link is gone: the drone is left to its firmware watchdog."""
+    STOPPED = "stopped"
+    """Motors stopped on purpose (emergency stop)."""
+
+
+AIRBORNE = (Phase.TAKING_OFF, Phase.FLYING, Phase.LANDING)
+
+
+@dataclass
+class UavState:
+    uav_id: str
+    phase: Phase = Phase.GROUND
+    yaw_deg: float = 0.0
+    """Yaw held during the flight (the yaw measured at preflight), in degrees for cflib."""
+    landing_since_s: float | None = None
+    last_setpoint_m: np.ndarray | None = None
+    notes: list[str] = field(default_factory=list)
+
+
+def now_ns() -> int:
+    return time.monotonic_ns()
+
+
+class Crew:
+    """The links and states of all UAVs of a mission, in mission order."""
+
+    def __init__(self, mission: Mission, links: list[CrazyflieLink], log: FlightLogWriter):
+        self.mission = mission
+        self.links = links
+        self.log = log
+        self.ids = tuple(u.id for u in mission.uavs)
+        self.states = [UavState(uav_id) for uav_id in self.ids]
+
+    def __len__(self) -> int:
+        return len(self.links)
+
+    def phases(self) -> list[Phase]:
+        return [s.phase for s in self.states]
+
+    def mask(self, *phases: Phase) -> np.ndarray:
+        return np.array([s.phase in phases for s in self.states], dtype=bool)
+
+    def set_phase(self, index: int, phase: Phase, message: str = "") -> None:
+        state = self.states[index]
+        if state.phase is phase:
+            return
+        state.phase = phase
+        self.log.phase(phase.value, uav_id=state.uav_id, message=message, t_ns=now_ns())
+
+    def event(self, kind: str, uav_id: str | None, message: str, reaction: str) -> None:
+        self.log.event(now_ns(), kind, uav_id, message, reaction)
+
+    def command(self, index: int, what: str, action: Callable[[CrazyflieLink], None]) -> bool:
+        """Run ``action(link)`` for one UAV; an exception is logged and lands that UAV."""
+        try:
+            action(self.links[index])
+            return True
+        except Exception as exc:  # noqa: BLE001 - one UAV's fault must not stop the others
+            uav = self.ids[index]
+            self.event("uav_error", uav, f"{what} failed: {type(exc).__name__}: {exc}",
+                       "land_uav")
+            if what not in ("land", "notify_setpoint_stop"):
+                self.land(index, f"after a failed {what}")
+            else:
+                self.set_phase(index, Phase.LOST, f"{what} failed; left to the firmware")
+            return False
+
+    def land(self, index: int, reason: str) -> None:
+        """Hand one UAV back to the high-level commander and land it where it is."""
+        state = self.states[index]
+        if state.phase not in (Phase.TAKING_OFF, Phase.FLYING):
+            return
+        if not self.links[index].is_connected:
+            self.set_phase(index, Phase.LOST, "link lost; left to the firmware watchdog")
+            return
+        duration = self.mission.control.landing_duration_s
+        state.landing_since_s = time.monotonic()
+        self.set_phase(index, Phase.LANDING, reason)
+        self.command(index, "notify_setpoint_stop", lambda link: link.notify_setpoint_stop())
+        self.command(index, "land", lambda link: link.land(0.0, duration))
+
+    def land_all(self, reason: str) -> None:
+        for index in range(len(self.links)):
+            self.land(index, reason)
+
+    def emergency_stop_all(self, reason: str) -> None:
+        for index, state in enumerate(self.states):
+            if state.phase in AIRBORNE and self.links[index].is_connected:
+                self.command(index, "emergency_stop", lambda link: link.emergency_stop())
+                self.set_phase(index, Phase.STOPPED, reason)
+
+    def update_landing(self, now_s: float, positions_m: np.ndarray) -> None:
+        """Landing UAVs that are down (or whose landing has surely ended) become landed."""
+        duration = self.mission.control.landing_duration_s
+        floor = self.mission.zone.z_min_m
+        for index, state in enumerate(self.states):
+            if state.phase is not Phase.LANDING:
+                continue
+            z = positions_m[index, 2]
+            elapsed = now_s - (state.landing_since_s or now_s)
+            down = math.isfinite(z) and z < floor + 0.05 and elapsed >= 0.5 * duration
+            if down or elapsed > duration + 3.0:
+                note = "down" if down else "landing time over (no pose shows it down)"
+                self.set_phase(index, Phase.LANDED, note)

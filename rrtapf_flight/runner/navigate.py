@@ -1,0 +1,200 @@
+"""The 50 Hz navigation loop: poses -> monitors -> one APF tick for all UAVs -> setpoints.
+
+Each tick, on an absolute schedule (:class:`RateSchedule`): read the latest pose of every UAV
+(kept by the links' log callbacks), run the safety monitors and apply their reactions, run one
+:class:`Navigator` tick, send a position setpoint to every flying UAV, and log the inputs,
+forces, references, setpoints and loop timing. The loop ends on force equilibrium of every
+flying UAV inside the safe zone (held for ``GOAL_DWELL_S``), on the time limit, on Ctrl-C, on a
+``land_all`` reaction, or when no UAV is left flying; the caller lands whatever still flies.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rrtapf_flight.controller.navigator import Navigator
+from rrtapf_flight.runner import monitors
+from rrtapf_flight.runner.crew import Crew, Phase, now_ns
+from rrtapf_flight.runner.interrupts import FlightInterrupts
+from rrtapf_flight.runner.schedule import MonotonicClock, RateSchedule
+from rrtapf_flight.runner.status import StatusPrinter
+
+GOAL_DWELL_S = 0.5
+"""Every flying UAV must stay at equilibrium in the safe zone this long to end the mission."""
+
+
+@dataclass
+class NavigationResult:
+    reason: str
+    """completed, time_limit, interrupted, land_all, no_uav_flying."""
+    message: str
+    ticks: int
+    duration_s: float
+    min_separation_m: float = math.inf
+    """Smallest 3-D distance between two measured UAV poses during navigation."""
+    min_clearance_m: float = math.inf
+    """Smallest horizontal distance of a measured pose to an obstacle surface."""
+    periods_s: list[float] = field(default_factory=list)
+    compute_s: list[float] = field(default_factory=list)
+    pose_ages_s: list[float] = field(default_factory=list)
+    overruns: int = 0
+
+
+def navigate(
+    crew: Crew,
+    navigator: Navigator,
+    interrupts: FlightInterrupts,
+    status: StatusPrinter | None,
+    time_limit_s: float,
+    on_tick: Callable[[], None] | None = None,
+) -> NavigationResult:
+    """Run the loop until one of its end conditions; ``on_tick`` runs after each tick's work
+    (the ``--sim`` ground-truth recorder)."""
+    mission = crew.mission
+    log = crew.log
+    n = len(crew)
+    ids = crew.ids
+    schedule = RateSchedule(mission.control.rate_hz, MonotonicClock())
+    centers = mission.obstacle_centers_m()
+    radii = mission.obstacle_radii_m()
+    heights = np.array([o.height_m if o.height_m is not None else math.inf
+                        for o in mission.obstacles])
+    active: frozenset = frozenset()
+    result = NavigationResult("time_limit", "", 0, 0.0)
+    consecutive_overruns = 0
+    goal_since: float | None = None
+    started = time.monotonic()
+    position = np.full((n, 3), np.nan)
+    velocity = np.full((n, 3), np.nan)
+    receive_ns: list[int | None] = [None] * n
+    estimator_ms: list[int | None] = [None] * n
+    battery = np.full(n, np.nan)
+    while True:
+        timing = schedule.wait()
+        t0 = time.perf_counter()
+        now = time.monotonic()
+        t_ns = now_ns()
+        tick = timing.tick
+        ages = np.full(n, np.inf)
+        for i, link in enumerate(crew.links):
+            pose = link.latest_pose()
+            if pose is not None:
+                position[i] = pose.position_m
+                velocity[i] = pose.velocity_mps
+                receive_ns[i] = int(pose.t_receive_s * 1e9)
+                estimator_ms[i] = pose.timestamp_ms
+                ages[i] = now - pose.t_receive_s
+            sample = link.latest_status()
+            if sample is not None:
+                battery[i] = sample.battery_v
+        flying = crew.mask(Phase.FLYING)
+        link_up = np.array([link.is_connected for link in crew.links])
+        overran = timing.overrun
+        consecutive_overruns = consecutive_overruns + 1 if overran else 0
+        snapshot = monitors.TickSnapshot(ids, flying, position.copy(), ages, battery, link_up,
+                                         consecutive_overruns)
+        events, active = monitors.check(snapshot, mission.safety, mission.control.min_separation_m,
+                                        mission.zone, centers, radii, heights, active)
+        stop_reason = None
+        for event in events:
+            crew.event(event.kind, event.uav_id, event.message, event.reaction)
+            index = ids.index(event.uav_id) if event.uav_id in ids else None
+            if event.kind == "link_lost" and index is not None:
+                crew.set_phase(index, Phase.LOST, "link lost; left to the firmware watchdog")
+            if event.reaction == "land_uav" and index is not None:
+                crew.land(index, event.kind)
+            elif event.reaction == "land_all":
+                stop_reason = ("land_all", f"{event.kind}: {event.message}")
+        holding = {ids.index(k[1]) for k in active if k[0] == "stale_pose_hold" and k[1] in ids}
+
+        measured_xy = position[:, :2].copy()
+        for i in holding:
+            measured_xy[i] = np.nan  # the reference waits for a UAV we cannot see
+        out = navigator.tick(measured_xy)
+        flying = crew.mask(Phase.FLYING)
+        for i in np.nonzero(flying)[0]:
+            state = crew.states[i]
+            target = out.setpoints_m[i]
+            x, y, z = (float(v) for v in target)
+            yaw = state.yaw_deg
+            if crew.command(i, "send_position_setpoint",
+                            lambda link, x=x, y=y, z=z, yaw=yaw: link.send_position_setpoint(
+                                x, y, z, yaw)):
+                state.last_setpoint_m = target
+        compute = time.perf_counter() - t0
+
+        used = np.column_stack([measured_xy, position[:, 2]])
+        log.tick_input(t_ns, tick, ids, used, velocity, np.zeros(n), receive_ns, estimator_ms,
+                       flying)
+        forces = out.forces
+        log.forces(t_ns, tick, ids, forces.attractive, forces.repulsive_obstacles,
+                   forces.repulsive_robots, forces.total, perturbation=forces.perturbation,
+                   unperturbed_norm=forces.unperturbed_norm, equilibrium=forces.at_equilibrium)
+        refs = out.references
+        log.references(t_ns, tick, ids, np.column_stack([refs.position_m, navigator.altitudes_m]),
+                       np.column_stack([refs.velocity_mps, np.zeros(n)]), waiting=refs.waiting)
+        sent = np.nonzero(flying)[0]
+        log.setpoints(t_ns, tick, [ids[i] for i in sent], out.setpoints_m[sent])
+        seen_ages = ages[flying & np.isfinite(ages)]
+        max_age = float(seen_ages.max()) if len(seen_ages) else None
+        log.loop(t_ns, tick, timing.period_s, compute, overran,
+                 lateness_s=timing.start_s - timing.due_s, max_pose_age_s=max_age)
+        log.flush()
+
+        result.ticks = tick + 1
+        result.periods_s.append(timing.period_s)
+        result.compute_s.append(compute)
+        result.pose_ages_s.extend(seen_ages.tolist())
+        _update_minima(result, position, flying, centers, radii)
+        if on_tick is not None:
+            on_tick()
+        if status is not None:
+            status.update(now - started, crew, position, velocity, battery, refs.position_m,
+                          mission.goal_m, 1.0 / timing.period_s if timing.period_s > 0 else 0.0)
+
+        if interrupts.count:
+            return _finish(result, "interrupted", "Ctrl-C: landing every UAV", started,
+                           schedule)
+        if stop_reason is not None:
+            return _finish(result, *stop_reason, started, schedule)
+        flying = crew.mask(Phase.FLYING)
+        if not flying.any():
+            return _finish(result, "no_uav_flying", "no UAV is left flying", started, schedule)
+        if np.all(out.at_goal[flying]):
+            goal_since = now if goal_since is None else goal_since
+            if now - goal_since >= GOAL_DWELL_S:
+                return _finish(result, "completed", "force equilibrium at the goal", started,
+                               schedule)
+        else:
+            goal_since = None
+        if now - started > time_limit_s:
+            return _finish(result, "time_limit", f"time limit of {time_limit_s:g} s", started,
+                           schedule)
+
+
+def _finish(result: NavigationResult, reason: str, message: str, started: float,
+            schedule: RateSchedule) -> NavigationResult:
+    result.reason = reason
+    result.message = message
+    result.duration_s = time.monotonic() - started
+    result.overruns = schedule.overruns
+    return result
+
+
+def _update_minima(result: NavigationResult, position: np.ndarray, flying: np.ndarray,
+                   centers: np.ndarray, radii: np.ndarray) -> None:
+    seen = position[flying & np.all(np.isfinite(position), axis=1)]
+    if len(seen) > 1:
+        delta = seen[:, None, :] - seen[None, :, :]
+        distance = np.sqrt((delta**2).sum(axis=2))
+        distance[np.diag_indices(len(seen))] = np.inf
+        result.min_separation_m = min(result.min_separation_m, float(distance.min()))
+    if len(seen) and len(radii):
+        surface = np.hypot(seen[:, None, 0] - centers[None, :, 0],
+                           seen[:, None, 1] - centers[None, :, 1]) - radii[None, :]
+        result.min_clearance_m = min(result.min_clearance_m, float(surface.min()))
