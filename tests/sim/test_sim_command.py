@@ -1,0 +1,59 @@
+"""``rrtapf sim``: standalone simulator process, URIs on stdout, clean Ctrl-C, fault syntax."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+
+import pytest
+from cflib.crazyflie import Crazyflie
+from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
+
+from rrtapf_flight.commands.sim import parse_fault
+from rrtapf_flight.errors import UsageError
+from rrtapf_flight.sim import LinkDrop, PacketLoss, SimDroneSpec, SimServer
+
+RUN_SIM = (
+    "import argparse, sys\n"
+    "from rrtapf_flight.commands import sim\n"
+    "p = argparse.ArgumentParser(); sim.add_parser(p.add_subparsers())\n"
+    "a = p.parse_args(sys.argv[1:]); sys.exit(a.func(a))\n"
+)
+
+
+def _free_base_port(n: int) -> int:
+    probe = SimServer([SimDroneSpec(start_m=(0.0, 0.0, 0.0))] * n).start()
+    base = probe.base_port
+    probe.stop()
+    return base
+
+
+def test_that_rrtapf_sim_serves_cflib_and_stops_cleanly_on_ctrl_c():
+    base = _free_base_port(2)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", RUN_SIM, "sim", "--count", "2", "--base-port", str(base),
+         "--json", "--fault", "1:loss=0.1"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        uris = json.loads(proc.stdout.readline())["uris"]
+        assert uris == [f"udp://127.0.0.1:{base}", f"udp://127.0.0.1:{base + 1}"]
+        with SyncCrazyflie(uris[1], cf=Crazyflie()) as scf:
+            scf.wait_for_params()
+            assert scf.cf.param.get_value("stabilizer.estimator") == "2"
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=10) == 0
+        assert "Traceback" not in proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_that_fault_options_parse_into_fault_objects():
+    assert parse_fault("0:loss=0.25", 2) == (0, PacketLoss(0.25))
+    assert parse_fault("1:drop=3", 2) == (1, LinkDrop(at_s=3.0))
+    assert parse_fault("1:drop", 2) == (1, LinkDrop())
+    for bad in ("5:loss=0.1", "0:loss", "0:melt=1", "x:loss=1", "0:loss=2"):
+        with pytest.raises(UsageError):
+            parse_fault(bad, 2)
