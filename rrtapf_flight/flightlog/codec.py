@@ -12,7 +12,7 @@ import json
 import math
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -51,12 +51,34 @@ def _tag_non_finite(obj: Any) -> Any:
     return obj
 
 
+def _make_fast_encode() -> Callable[[Any], str] | None:
+    """CPython's C encoder called directly: the same output as ``_encoder.encode`` without
+    building a new encoder per call (a quarter of the cost of a pose record). None if this
+    Python lacks it or it does not behave as expected; ``encode`` then uses ``_encoder``."""
+    maker = getattr(json.encoder, "c_make_encoder", None)
+    if maker is None:
+        return None
+    try:
+        c_encode = maker(None, _plain, json.encoder.encode_basestring_ascii, None, ":", ",",
+                         False, False, False)
+        probe = {"a": [1.5, "\u00e9", None, True, np.int64(3)], "b": {"c": -0.0}}
+        if "".join(c_encode(probe, 0)) != _encoder.encode(probe):
+            return None
+    except (TypeError, ValueError):  # another signature: fall back to the public API
+        return None
+    return lambda obj: "".join(c_encode(obj, 0))
+
+
+_fast_encode = _make_fast_encode()
+
+
 def encode(payload: Mapping[str, Any]) -> bytes:
     """Compact strict JSON of a payload (numpy arrays and scalars allowed)."""
+    dump = _fast_encode or _encoder.encode
     try:
-        text = _encoder.encode(payload)
+        text = dump(payload)
     except ValueError:  # a non-finite float somewhere
-        text = _encoder.encode(_tag_non_finite(payload))
+        text = dump(_tag_non_finite(payload))
     return text.encode("utf-8")
 
 

@@ -18,6 +18,7 @@ from rrtapf_flight.flightlog import (
     CHANNELS,
     FORMAT_VERSION,
     FlightLogWriter,
+    codec,
     read_flight_log,
 )
 from rrtapf_flight.flightlog.codec import dataclass_to_dict, decode, encode
@@ -212,6 +213,22 @@ def test_that_non_finite_floats_are_valid_json_and_round_trip():
     assert back["a"] == [1.0, math.inf, -math.inf]
     assert math.isnan(back["b"]["c"])
     assert back["d"] == 2.0
+
+
+def test_that_the_fast_encoder_writes_the_same_bytes_as_the_public_json_encoder(
+    sample_log, monkeypatch
+):
+    path, _ = sample_log
+    log = read_flight_log(path)
+    payloads = [
+        {k: v for k, v in m.items() if k != "log_time_ns"}
+        for spec in CHANNELS
+        for m in log.messages(spec.topic)
+    ]
+    payloads.append({"n": np.arange(3), "f": np.float32(0.5), "s": "caf\u00e9", "i": -math.inf})
+    fast = [encode(p) for p in payloads]
+    monkeypatch.setattr(codec, "_fast_encode", None)
+    assert [encode(p) for p in payloads] == fast
 
 
 def test_that_floats_round_trip_bit_for_bit():
