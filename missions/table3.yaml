@@ -14,7 +14,9 @@ obstacles:
   - {center: [80, 80], radius: 10, height: 150}
   - {center: [100, 120], radius: 10, height: 150}
   - {center: [130, 100], radius: 10, height: 150}
-planner: {step: 5, max_iterations: 1000, goal_bias: 0.1, clearance: 8}
+planner: {step: 5, max_iterations: 1000, goal_bias: 0.1, clearance: 15}
 smoothing: {spacing: 1}
-# A Crazyflie 2.x is about 10 cm across: robots repel within 25 cm of each other's surface
-apf: {robot_radius: 5, sensing_range: 25}
+# A Crazyflie 2.x is about 13 cm across its propellers; a 12 cm robot radius keeps the three
+# about 26 cm apart horizontally at the goal, so that they land side by side, not stacked.
+# The planner keeps 15 cm from every obstacle, more than that radius.
+apf: {robot_radius: 12, sensing_range: 25}
