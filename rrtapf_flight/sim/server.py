@@ -119,6 +119,7 @@ class SimServer:
         self._sel: selectors.BaseSelector | None = None
         self._wake_r: socket.socket | None = None
         self._wake_w: socket.socket | None = None
+        self.physics_steps = 0
 
     @classmethod
     def from_mission(cls, mission: Any, base_port: int | None = None, **opts: Any
@@ -287,6 +288,7 @@ class SimServer:
                     fn(due)
 
     def _physics(self, t_s: float) -> None:
+        self.physics_steps += 1
         for ep, drone in zip(self._endpoints, self.drones, strict=True):
             ep.link_up = not (ep.drops and _in_window(ep.drops, t_s))
             lost = bool(ep.lighthouse_losses) and _in_window(ep.lighthouse_losses, t_s)
