@@ -38,7 +38,7 @@ from rrtapf_flight.flightlog.reader import (
     parse_flight_log,
     read_flight_log,
 )
-from rrtapf_flight.flightlog.writer import FlightLogWriter
+from rrtapf_flight.flightlog.writer import FlightLogWriter, default_log_path
 
 __all__ = [
     "CHANNELS",
@@ -50,6 +50,7 @@ __all__ = [
     "PoseTrack",
     "TickInputs",
     "TruthTrack",
+    "default_log_path",
     "parse_flight_log",
     "read_flight_log",
 ]

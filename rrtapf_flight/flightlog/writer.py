@@ -11,7 +11,9 @@ encoding runs outside the lock, only the append to the file is serialised.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable, Mapping, Sequence
+from datetime import datetime
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -24,6 +26,12 @@ from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode
 from rrtapf_flight.flightlog.mcapfile import JsonMcapFile
 
 DEFAULT_FLUSH_PERIOD_NS = 100_000_000
+
+
+def default_log_path(mission_name: str, started_utc: datetime, directory: str = "logs") -> Path:
+    """``logs/<mission>-<YYYYmmdd-HHMMSS>.mcap``: where ``rrtapf fly`` writes by default."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", mission_name).strip("._") or "mission"
+    return Path(directory) / f"{safe}-{started_utc.strftime('%Y%m%d-%H%M%S')}.mcap"
 
 
 def _rows(values: Any, count: int, name: str) -> list[list[float]]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import threading
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ from rrtapf_flight.flightlog import (
     FORMAT_VERSION,
     FlightLogWriter,
     codec,
+    default_log_path,
     read_flight_log,
 )
 from rrtapf_flight.flightlog.codec import dataclass_to_dict, decode, encode
@@ -168,6 +170,12 @@ def test_that_the_writer_creates_missing_parent_directories(tmp_path):
     with FlightLogWriter(path, run_info={}) as log:
         log.phase("connect", t_ns=1)
     assert read_flight_log(path).messages("/rrtapf/phase")[0]["phase"] == "connect"
+
+
+def test_that_the_default_log_path_is_under_logs_with_a_safe_name_and_the_utc_start():
+    started = datetime(2026, 12, 13, 5, 6, 7, tzinfo=timezone.utc)
+    assert default_log_path("table3", started) == Path("logs/table3-20261213-050607.mcap")
+    assert default_log_path("../a b/c", started, "out").name == "a_b_c-20261213-050607.mcap"
 
 
 def test_that_an_uncreatable_log_is_a_flight_log_error(tmp_path):
