@@ -1,0 +1,99 @@
+"""Parameter sweeps of the paper simulation: the evidence behind docs/method.md's defaults.
+
+``python -m rrtapf_flight.papersim.sweep --scenario high --seeds 30 goal_distance=local,final``
+runs every value of every ``FIELD=V1,V2,...`` (one field at a time, the others at the scenario
+file's values) and prints a Markdown table. ``FIELD`` is an :class:`ApfParams` field
+(``lookahead_m=0.1,1,2``), ``sim.FIELD`` a :class:`PaperSimParams` field, or ``speed`` (the
+obstacle speed range ``LO:HI``). Pairs such as ``lookahead_m+distance_factor_m=1,2`` set
+several fields to the same value.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+
+from rrtapf_flight.mission.model import Mission
+from rrtapf_flight.papersim.report import summarize
+from rrtapf_flight.papersim.runner import ProgressBar, run_seeds
+from rrtapf_flight.papersim.scenario import PaperSimParams, load_scenario
+
+
+def _convert(current: object, text: str) -> object:
+    if isinstance(current, bool):
+        return text.lower() in ("1", "true", "yes")
+    if isinstance(current, (int, float)) and not isinstance(current, bool):
+        return type(current)(float(text)) if isinstance(current, int) else float(text)
+    return text
+
+
+def apply(mission: Mission, sim: PaperSimParams, field: str, text: str):
+    """``(mission, sim)`` with ``field`` set to the value written ``text``."""
+    if field == "speed":
+        lo, hi = (float(v) for v in text.split(":"))
+        layout = dataclasses.replace(mission.random_layout, obstacle_speed_mps=(lo, hi))
+        return dataclasses.replace(mission, random_layout=layout), sim
+    for name in field.split("+"):
+        if name.startswith("sim."):
+            key = name[4:]
+            sim = dataclasses.replace(sim, **{key: _convert(getattr(sim, key), text)})
+        else:
+            apf = dataclasses.replace(
+                mission.apf, **{name: _convert(getattr(mission.apf, name), text)}
+            )
+            mission = dataclasses.replace(mission, apf=apf)
+    return mission, sim
+
+
+def sweep(
+    scenario: str, seeds: int, specs: list[str], workers: int | None
+) -> list[dict]:
+    base = load_scenario(scenario)
+    rows = []
+    for spec in specs:
+        field, _, values = spec.partition("=")
+        for text in values.split(","):
+            mission, sim = apply(base, PaperSimParams(), field, text)
+            bar = ProgressBar(seeds, f"{scenario} {field}={text}")
+            results = run_seeds(mission, range(seeds), sim, workers,
+                                on_result=lambda _r, b=bar: b.update())
+            bar.close()
+            s = summarize(scenario, results)
+            rows.append({"field": field, "value": text, **s})
+    return rows
+
+
+def format_markdown(scenario: str, rows: list[dict]) -> str:
+    lines = [
+        f"| {scenario}: setting | success | collisions/run | contacts/run (runs) "
+        "| smoothness median [p5, p95] | epochs median | min clearance median |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        sm = r["smoothness_all_rad"]
+        lines.append(
+            f"| {r['field']}={r['value']} | {100 * r['success_share']:.0f} % "
+            f"| {r['robot_collisions_mean']:.2f} | {r['obstacle_contacts_mean']:.2f} "
+            f"({r['runs_with_obstacle_contact']}) | {sm['median']:.3f} "
+            f"[{sm['p5']:.3f}, {sm['p95']:.3f}] | {r['epochs']['median']:.0f} "
+            f"| {r['min_obstacle_clearance_m']['median']:.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.papersim.sweep")
+    parser.add_argument("--scenario", choices=("low", "high"), default="low")
+    parser.add_argument("--seeds", type=int, default=30)
+    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("specs", nargs="+", metavar="FIELD=V1,V2")
+    args = parser.parse_args(argv)
+    rows = sweep(args.scenario, args.seeds, args.specs, args.workers)
+    print(format_markdown(args.scenario, rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
