@@ -18,22 +18,19 @@ from rrtapf_flight.sim.battery import Battery
 from rrtapf_flight.sim.dynamics import MODE_ACC, MODE_POS, MODE_VEL, YAW_ABS, YAW_RATE, World
 from rrtapf_flight.sim.highlevel import high_level_command
 from rrtapf_flight.sim.logblocks import LogBlocks
+from rrtapf_flight.sim.params import ParamTable
 from rrtapf_flight.sim.planner import Planner
 from rrtapf_flight.sim.setpoints import STOP, Setpoint, decode_generic, decode_rpyt
 from rrtapf_flight.sim.toc import (
     LOG_CRC,
     LOG_VARS,
     PARAM_CRC,
-    PARAM_EXTENDED,
-    PARAM_IDS,
-    PARAM_READ_ONLY,
     PARAMS,
     toc_item,
 )
 
 PROTOCOL_VERSION = 12
 LINK_SOURCE = b"Bitcraze Crazyflie" + bytes(12)
-ENOENT, EACCES, EINVAL, ENOEXEC, EBUSY = 2, 13, 22, 8, 16
 WATCHDOG_LEVEL_S = 0.5
 WATCHDOG_SHUTDOWN_S = 2.0
 ESTOP_WATCHDOG_S = 1.0
@@ -61,7 +58,7 @@ class SimDrone:
         self._schedule = schedule
         self._reply = reply
         self.logs = LogBlocks(self, schedule, stream)
-        self.param_values: list[float] = [p.default for p in PARAMS]
+        self.params = ParamTable(reply, self._param_written)
         self.planner = Planner()
         self.setpoint: Setpoint = STOP
         self.priority = 0
@@ -132,7 +129,7 @@ class SimDrone:
         return bits
 
     def param(self, group: str, name: str) -> float:
-        return self.param_values[PARAM_IDS[(group, name)]]
+        return self.params.get(group, name)
 
     # ---- safety ----------------------------------------------------------------------------
     def emergency_stop(self, why: str) -> None:
@@ -300,104 +297,20 @@ class SimDrone:
     def _param(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         if not payload:
             return
-        h = bytes((header,))
         if channel == 0:
             self._toc(0x20, payload, PARAM_CRC, [(p.type_byte, p.group, p.name) for p in PARAMS])
-            return
-        if channel == 3:
-            self._param_misc(h, payload)
-            return
-        if len(payload) < 2:
-            return
-        pid = struct.unpack_from("<H", payload)[0]
-        if pid >= len(PARAMS):
-            self._reply(h + payload[:2] + bytes((ENOENT,)))
-            return
-        p = PARAMS[pid]
-        if channel == 1:
-            self._reply(h + payload[:2] + b"\x00" + self._pack_param(pid))
-        elif channel == 2:
-            if p.type_byte & PARAM_READ_ONLY:
-                return
-            size = struct.calcsize(p.fmt)
-            if len(payload) < 2 + size:
-                return
-            self._set_param(pid, struct.unpack_from(p.fmt, payload, 2)[0])
-            self._reply(h + payload[:2] + self._pack_param(pid))
+        else:
+            self.params.handle(header, channel, payload)
 
-    def _pack_param(self, pid: int) -> bytes:
-        p = PARAMS[pid]
-        value = self.param_values[pid]
-        return struct.pack(p.fmt, value if p.is_float else int(value))
-
-    def _set_param(self, pid: int, value: float) -> None:
-        self.param_values[pid] = value
-        p = PARAMS[pid]
-        key = (p.group, p.name)
-        if key == ("kalman", "resetEstimation") and value:
+    def _param_written(self, group: str, name: str, value: float) -> None:
+        """Effects of parameter writes."""
+        if (group, name) == ("kalman", "resetEstimation") and value:
             self._kalman_reset_s = self.now_s
             if self.lighthouse_ok:
                 self.world.est_offset[self.index] = 0.0
                 self.world.est_offset_vel[self.index] = 0.0
-        elif key == ("stabilizer", "stop") and value:
+        elif (group, name) == ("stabilizer", "stop") and value:
             self.emergency_stop("stabilizer.stop")
-
-    def _param_misc(self, h: bytes, payload: bytes) -> None:
-        cmd = payload[0]
-        if cmd == 0x00:
-            parts = payload[1:].split(b"\x00", 2)
-            if len(parts) < 3 or not parts[2]:
-                return
-            group, name, rest = parts[0].decode(errors="replace"), parts[1].decode(
-                errors="replace"), parts[2]
-            prefix = h + payload[: 1 + len(parts[0]) + 1 + len(parts[1]) + 1]
-            pid = PARAM_IDS.get((group, name))
-            if pid is None:
-                self._reply(prefix + bytes((ENOENT,)))
-                return
-            p = PARAMS[pid]
-            if p.type_byte & PARAM_READ_ONLY:
-                self._reply(prefix + bytes((EACCES,)))
-                return
-            size = struct.calcsize(p.fmt)
-            if (rest[0] & 0x0F) != (p.type_byte & 0x0F) or len(rest) < 1 + size:
-                self._reply(prefix + bytes((EINVAL,)))
-                return
-            self._set_param(pid, struct.unpack_from(p.fmt, rest, 1)[0])
-            self._reply(prefix + b"\x00")
-            self._reply(b"\x2f" + struct.pack("<BH", 1, pid) + self._pack_param(pid))
-            return
-        if len(payload) < 3:
-            return
-        pid = struct.unpack_from("<H", payload, 1)[0]
-        idb = payload[:3]
-        if pid >= len(PARAMS):
-            self._reply(h + idb + bytes((ENOENT,)))
-            return
-        p = PARAMS[pid]
-        persistent = bool(p.type_byte & PARAM_EXTENDED)
-        if cmd in (0x07, 0x02):
-            if cmd == 0x02:
-                self._reply(h + idb + bytes((1 if persistent else 0,)))
-            elif persistent:
-                self._reply(h + idb + b"\x00\x01")
-            else:
-                self._reply(h + idb + bytes((ENOENT,)))
-        elif cmd in (0x08, 0x06):
-            default = struct.pack(p.fmt, p.default if p.is_float else int(p.default))
-            self._reply(h + idb + (b"\x00" if cmd == 0x08 else b"") + default)
-        elif cmd in (0x03, 0x05):
-            self._reply(h + idb + (b"\x00" if persistent else bytes((ENOENT,))))
-        elif cmd == 0x04:
-            if not persistent:
-                self._reply(h + idb + b"\x02")
-            else:
-                default = struct.pack(p.fmt, p.default if p.is_float else int(p.default))
-                self._reply(h + idb + b"\x00" + default)
-
-    def notify_param(self, group: str, name: str) -> None:
-        pid = PARAM_IDS[(group, name)]
-        self._reply(b"\x2f" + struct.pack("<BH", 1, pid) + self._pack_param(pid))
 
     def _mem(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         if channel == 0 and payload and payload[0] == 0x01:

@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 
 from rrtapf_flight.sim.planner import FLYING, LANDING
-from rrtapf_flight.sim.toc import PARAM_IDS
 
 ENOEXEC, EBUSY = 8, 16
 SET_GROUP_MASK, STOP, TAKEOFF_2, LAND_2 = 0, 3, 7, 8
@@ -27,8 +26,7 @@ def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
     cmd, body = payload[0], payload[1:]
     try:
         if cmd == SET_GROUP_MASK:
-            drone.param_values[PARAM_IDS[("hlCommander", "groupmask")]] = body[0]
-            drone.notify_param("hlCommander", "groupmask")
+            drone.params.set_local("hlCommander", "groupmask", body[0])
             return 0
         if not drone.can_fly():
             return EBUSY
