@@ -195,6 +195,9 @@ class SimServer:
     # ---- public side channel ---------------------------------------------------------------
     @property
     def uris(self) -> list[str]:
+        """Drone i's URI (known before ``start()`` only when ``base_port`` was given)."""
+        if not self._endpoints and self.base_port is not None:
+            return [f"udp://{self.host}:{self.base_port + i}" for i in range(len(self.specs))]
         return [f"udp://{self.host}:{ep.port}" for ep in self._endpoints]
 
     def time_s(self) -> float:

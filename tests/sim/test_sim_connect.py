@@ -68,7 +68,10 @@ def test_that_ten_drones_connect_in_parallel(make_server, tmp_path, use_cache):
     if use_cache:
         files = sorted(os.listdir(tmp_path))
         assert len(files) == 2, "log and param TOCs need distinct CRCs"
+        before = server.stats()[0]["packets_in"]
         again = _open_many(server.uris[:3], cache)
+        cached_connect = server.stats()[0]["packets_in"] - before
+        assert cached_connect < len(LOG_VARS), "a cache hit skips the TOC item requests"
         try:
             assert all(len(scf.cf.log.toc.toc["stateEstimate"]) == 16 for scf in again)
         finally:
@@ -116,3 +119,26 @@ def test_that_a_busy_port_is_a_link_error(make_server):
     server = make_server(1)
     with pytest.raises(LinkError, match="in use"):
         SimServer([SimDroneSpec(start_m=(0.0, 0.0, 0.0))], base_port=server.base_port).start()
+
+
+def test_that_set_by_name_defaults_and_persistence_queries_are_answered(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    scf.cf.param.set_value_raw("kalman.initialY", 0x06, 0.75)
+    assert wait_until(lambda: float(scf.cf.param.get_value("kalman.initialY")) == 0.75, 2.0)
+    answers: dict[str, object] = {}
+    done = threading.Event()
+
+    def on_default(name: str, value: object) -> None:
+        answers[name] = value
+        done.set()
+
+    scf.cf.param.get_default_value("hlCommander.vland", on_default)
+    assert done.wait(2.0)
+    assert answers["hlCommander.vland"] == pytest.approx(0.5)
+    assert scf.cf.param.toc.get_element_by_complete_name("supervisor.tmblChckEn").is_persistent()
+    done.clear()
+    scf.cf.param.persistent_get_state("supervisor.tmblChckEn", on_default)
+    assert done.wait(2.0)
+    state = answers["supervisor.tmblChckEn"]
+    assert not state.is_stored and state.default_value == 1

@@ -60,6 +60,18 @@ def test_that_a_dropped_link_silences_the_drone_and_its_watchdog_locks_it(make_s
     assert server.ground_truth()[0].position_m[2] < 0.5
 
 
+def test_that_a_timed_link_drop_ends_after_its_duration(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    rec = start_log(scf, ["stateEstimate.x"], 10)
+    assert wait_until(lambda: len(rec.snapshot()) > 5, 1.0)
+    server.inject(0, LinkDrop(at_s=server.time_s() + 0.2, duration_s=0.5))
+    time.sleep(1.0)
+    stamps = [t for t, _ in rec.snapshot()]
+    assert max(b - a for a, b in zip(stamps, stamps[1:], strict=False)) >= 450
+    assert wait_until(lambda: rec.snapshot()[-1][0] > stamps[-1], 1.0), "the link is back"
+
+
 def test_that_lighthouse_loss_shows_in_the_status_variables_and_the_estimate_drifts(
         make_server, connect):
     server = make_server(1, seed=1)
