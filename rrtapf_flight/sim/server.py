@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import heapq
 import ipaddress
+import logging
 import math
 import random
 import selectors
@@ -39,6 +40,7 @@ from rrtapf_flight.sim.specs import (
     SimDroneSpec,
 )
 
+LOG = logging.getLogger(__name__)
 DEFAULT_BASE_PORT = 19850
 PHYSICS_RATE_HZ = 200.0
 NULL_PROBE = b"\xff"
@@ -120,6 +122,7 @@ class SimServer:
         self._wake_r: socket.socket | None = None
         self._wake_w: socket.socket | None = None
         self.physics_steps = 0
+        self.internal_errors = 0
 
     @classmethod
     def from_mission(cls, mission: Any, base_port: int | None = None, **opts: Any
@@ -288,7 +291,7 @@ class SimServer:
                     next_physics = now + self.dt_s
                 while self._heap and self._heap[0][0] <= now:
                     due, _, fn = heapq.heappop(self._heap)
-                    fn(due)
+                    self._guarded(fn, due)
 
     def _physics(self, t_s: float) -> None:
         self.physics_steps += 1
@@ -322,7 +325,15 @@ class SimServer:
                 self._schedule(self.time_s() + ep.latency_s,
                                lambda t, d=data, dr=drone: dr.handle(d, t))
             else:
-                drone.handle(data, self.time_s())
+                self._guarded(lambda t, d=data, dr=drone: dr.handle(d, t), self.time_s())
+
+    def _guarded(self, fn: Callable[[float], None], t_s: float) -> None:
+        """Run one event; a bug or a malformed packet must not stop the other drones."""
+        try:
+            fn(t_s)
+        except Exception:  # noqa: BLE001 - logged, and the server keeps serving
+            self.internal_errors += 1
+            LOG.exception("simulator event failed")
 
     def _send(self, ep: _Endpoint, data: bytes, stream: str | None) -> None:
         if not ep.link_up or ep.client is None or ep.lose(stream):

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import random
+import socket
 import threading
 
 import cflib.crtp
@@ -142,3 +144,18 @@ def test_that_set_by_name_defaults_and_persistence_queries_are_answered(make_ser
     assert done.wait(2.0)
     state = answers["supervisor.tmblChckEn"]
     assert not state.is_stored and state.default_value == 1
+
+
+def test_that_malformed_packets_are_survived_and_the_drone_still_connects(make_server, connect):
+    server = make_server(1)
+    port = server.base_port
+    rng = random.Random(7)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        for _ in range(3000):
+            header = rng.choice([0x2C, 0x2D, 0x2E, 0x2F, 0x3C, 0x4C, 0x5C, 0x5D, 0x6D, 0x7C,
+                                 0x7D, 0x8C, 0x9C, 0x9D, 0xDC, 0xDD, 0xFD, rng.randrange(256)])
+            body = bytes(rng.randrange(256) for _ in range(rng.randrange(0, 31)))
+            sock.sendto(bytes((header,)) + body, ("127.0.0.1", port))
+    scf = connect(server.uris[0])
+    assert scf.cf.param.get_value("stabilizer.controller") in {str(v) for v in range(256)}
+    assert server.internal_errors == 0
