@@ -19,66 +19,31 @@ radians (``yaw_rad``), position-setpoint yaw in degrees (``yaw_deg``).
 from __future__ import annotations
 
 import logging
-import math
 import threading
 import time
 from collections.abc import Callable
 from types import TracebackType
 
-import cflib.crtp
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
-from cflib.crtp.udpdriver import UdpDriver
 
 from rrtapf_flight.errors import LinkError
+from rrtapf_flight.link.connection import first_paragraph, register_driver, stop_crazyflie
 from rrtapf_flight.link.estimator import wait_for_variance_convergence
-from rrtapf_flight.link.samples import (
-    POSE_VARIABLES,
-    STATUS_OPTIONAL,
-    STATUS_REQUIRED,
-    EstimatorReset,
-    LinkStats,
-    PoseSample,
-    StatusSample,
+from rrtapf_flight.link.samples import EstimatorReset, LinkStats, PoseSample, StatusSample
+from rrtapf_flight.link.telemetry import (
+    PoseListener,
+    StatusListener,
+    Telemetry,
+    check_period_ms,
+    start_log_block,
 )
-from rrtapf_flight.link.uri import LinkUri, parse_uri
+from rrtapf_flight.link.uri import parse_uri
 
 logger = logging.getLogger(__name__)
 
-_DRIVER_LOCK = threading.Lock()
-
-PoseListener = Callable[[PoseSample], None]
-StatusListener = Callable[[StatusSample], None]
 LostListener = Callable[[str, str], None]
 """Called with (uav_id, reason) once, when the link is lost."""
-
-
-def _register_driver(link_uri: LinkUri) -> None:
-    """Make exactly the driver of this URI's scheme known to cflib (once, whatever the order).
-
-    cflib keeps its drivers in the global list ``cflib.crtp.CLASSES``; ``init_drivers()`` appends
-    all of them again on every call. Registering per scheme keeps the choice in our table.
-    """
-    with _DRIVER_LOCK:
-        cflib_logger = logging.getLogger("cflib")
-        if not cflib_logger.handlers:
-            # cflib logs link errors as warnings with tracebacks; without this handler Python's
-            # last-resort handler prints them on stderr. They still reach any handler the
-            # application configures on the root logger.
-            cflib_logger.addHandler(logging.NullHandler())
-        if link_uri.scheme.driver not in cflib.crtp.CLASSES:
-            cflib.crtp.CLASSES.append(link_uri.scheme.driver)
-
-
-def _first_paragraph(message: str) -> str:
-    """cflib's failure messages end in a traceback; keep the human part on one line."""
-    head = message.split("\n\n", 1)[0]
-    return " ".join(line.strip() for line in head.splitlines() if line.strip())
-
-
-def _check_period_ms(period_ms: int, what: str) -> None:
-    if not (10 <= period_ms <= 2540 and period_ms % 10 == 0):
-        raise LinkError(f"{what} period {period_ms} ms: must be a multiple of 10 in 10..2540")
 
 
 class CrazyflieLink:
@@ -109,20 +74,13 @@ class CrazyflieLink:
         self._cf: Crazyflie | None = None
         self._driver: object | None = None
         self._closing = False
-        self._lock = threading.Condition()
-        self._pose: PoseSample | None = None
-        self._status: StatusSample | None = None
-        self._pose_count = 0
-        self._status_count = 0
+        self._lock = threading.Lock()
+        self._telemetry = Telemetry(clock, self._who())
         self._packet_count = 0
         self._last_packet_s: float | None = None
         self._listener_errors = 0
         self._link_quality: float | None = None
-        self._pose_listeners: tuple[PoseListener, ...] = ()
-        self._status_listeners: tuple[StatusListener, ...] = ()
         self._lost_listeners: tuple[LostListener, ...] = ()
-        self._status_optional: tuple[str, ...] = ()
-        self._log_configs: list[LogConfig] = []
         self.link_lost = threading.Event()
         """Set once when the link is lost (cflib's ``connection_lost`` or silence)."""
         self.link_lost_reason: str | None = None
@@ -153,7 +111,7 @@ class CrazyflieLink:
         if self._cf is not None:
             raise LinkError(f"{self._who()}: link is already open")
         timeout_s = self.open_timeout_s if timeout_s is None else timeout_s
-        _register_driver(self.link_uri)
+        register_driver(self.link_uri)
         cf = Crazyflie(ro_cache=self._toc_cache_dir, rw_cache=self._toc_cache_dir)
         settled = threading.Event()
         stage = {"connected": False, "failed": None}
@@ -165,7 +123,7 @@ class CrazyflieLink:
             settled.set()
 
         def on_failed(_uri: str, message: str) -> None:
-            stage["failed"] = _first_paragraph(message)
+            stage["failed"] = first_paragraph(message)
             settled.set()
 
         cf.connected.add_callback(on_connected)
@@ -176,6 +134,7 @@ class CrazyflieLink:
         cf.link_statistics.link_quality_updated.add_callback(self._on_link_quality)
         self._cf = cf
         self._closing = False
+        self._telemetry = Telemetry(self._clock, self._who())
         started_s = self._clock()
         cf.open_link(self.uri)
         self._driver = cf.link  # cflib drops its reference when the driver fails
@@ -222,27 +181,9 @@ class CrazyflieLink:
         if self._watch_thread is not None and self._watch_thread is not threading.current_thread():
             self._watch_thread.join(timeout=1.0)
         self._watch_thread = None
-        incoming = cf.incoming
-        incoming.stop()
-        in_queue = getattr(cf.link or self._driver, "in_queue", None)
-        if in_queue is not None:
-            in_queue.put(None)  # wakes cflib's handler from its 1 s wait; it skips a None
-        if incoming.is_alive() and incoming is not threading.current_thread():
-            incoming.join(timeout=2.0)
-        if isinstance(cf.link, UdpDriver) and cf.link.socket is not None:
-            # Stop the UDP receive thread while cflib's 100 ms pings still draw echoes that wake
-            # it from its 1 s recv timeout (UdpDriver.pause is its public stop).
-            cf.link.pause()
-        # Detach the driver under cflib's send lock, so that close_link below finds no link and
-        # sends no zero-thrust packet, and no other thread sends on a closing driver.
-        with cf._send_lock:
-            driver, cf.link = cf.link, None
-        if driver is not None:
-            driver.close()
-        cf.close_link()
+        stop_crazyflie(cf, self._driver)
         self._cf = None
         self._driver = None
-        self._log_configs = []
 
     def __enter__(self) -> CrazyflieLink:
         if self._cf is None:
@@ -296,7 +237,7 @@ class CrazyflieLink:
                 logger.exception("%s: link-lost listener failed", self._who())
 
     def _on_connection_lost(self, _uri: str, message: str) -> None:
-        self._declare_lost(f"cflib: {_first_paragraph(message)}")
+        self._declare_lost(f"cflib: {first_paragraph(message)}")
 
     def _watch_silence(self) -> None:
         while not self._watch_stop.wait(0.05):
@@ -358,134 +299,42 @@ class CrazyflieLink:
 
     # ------------------------------------------------------------------ telemetry
 
-    def _start_block(self, config: LogConfig, on_data: Callable, timeout_s: float) -> None:
-        """Add and start one log block; wait (bounded) for the drone to confirm the start."""
-        cf = self._require_cf()
-        started = threading.Event()
-        errors: list[str] = []
-
-        def on_started(_conf: object, is_started: bool) -> None:
-            if is_started:
-                started.set()
-
-        def on_error(_conf: object, message: str) -> None:
-            errors.append(message)
-            started.set()
-
-        try:
-            cf.log.add_config(config)
-        except (KeyError, AttributeError) as err:
-            raise LinkError(f"{self._who()}: log block {config.name}: {err}") from err
-        config.data_received_cb.add_callback(on_data)
-        config.started_cb.add_callback(on_started)
-        config.error_cb.add_callback(on_error)
-        config.start()
-        if not started.wait(timeout_s) or errors:
-            why = errors[0] if errors else f"not started within {timeout_s:g} s"
-            raise LinkError(f"{self._who()}: log block {config.name}: {why}")
-        self._log_configs.append(config)
-
     def start_telemetry(
         self, pose_period_ms: int = 10, status_period_ms: int = 100, timeout_s: float = 2.0,
     ) -> None:
         """Start the pose block (``stateEstimate.x/y/z/vx/vy/vz``, 24 bytes, default 100 Hz) and
-        the status block (battery, yaw, supervisor and Lighthouse state; default 10 Hz)."""
-        _check_period_ms(pose_period_ms, "pose")
-        _check_period_ms(status_period_ms, "status")
-        pose = LogConfig(name="rrtapf_pose", period_in_ms=pose_period_ms)
-        for name in POSE_VARIABLES:
-            pose.add_variable(name, "float")
-        status = LogConfig(name="rrtapf_status", period_in_ms=status_period_ms)
-        for name in STATUS_REQUIRED:
-            status.add_variable(name)
-        self._status_optional = tuple(n for n in STATUS_OPTIONAL if self.has_log_variable(n))
-        for name in self._status_optional:
-            status.add_variable(name)
-        self._start_block(pose, self._on_pose_data, timeout_s)
-        self._start_block(status, self._on_status_data, timeout_s)
+        the status block (battery, yaw, supervisor and Lighthouse state; default 10 Hz); wait
+        (bounded) until the drone confirms both."""
+        self._telemetry.start(self._require_cf(), pose_period_ms, status_period_ms, timeout_s)
 
     def add_pose_listener(self, listener: PoseListener) -> None:
         """Call ``listener(sample)`` for every pose, on cflib's receive thread: keep it cheap
         (append to a bounded queue, say) and never block or call back into the link."""
-        self._pose_listeners = (*self._pose_listeners, listener)
+        self._telemetry.add_pose_listener(listener)
+
+    def remove_pose_listener(self, listener: PoseListener) -> None:
+        self._telemetry.remove_pose_listener(listener)
 
     def add_status_listener(self, listener: StatusListener) -> None:
         """As :meth:`add_pose_listener`, for status samples."""
-        self._status_listeners = (*self._status_listeners, listener)
-
-    def remove_pose_listener(self, listener: PoseListener) -> None:
-        self._pose_listeners = tuple(x for x in self._pose_listeners if x != listener)
+        self._telemetry.add_status_listener(listener)
 
     def remove_status_listener(self, listener: StatusListener) -> None:
-        self._status_listeners = tuple(x for x in self._status_listeners if x != listener)
-
-    def _notify(self, listeners: tuple, sample: object) -> None:
-        for listener in listeners:
-            try:
-                listener(sample)
-            except Exception:  # one bad listener must not starve the others or the link
-                self._listener_errors += 1
-                if self._listener_errors == 1:
-                    logger.exception("%s: telemetry listener failed", self._who())
-
-    def _on_pose_data(self, timestamp_ms: int, data: dict, _conf: object) -> None:
-        sample = PoseSample(
-            t_receive_s=self._clock(),
-            timestamp_ms=timestamp_ms,
-            position_m=(data["stateEstimate.x"], data["stateEstimate.y"], data["stateEstimate.z"]),
-            velocity_mps=(data["stateEstimate.vx"], data["stateEstimate.vy"],
-                          data["stateEstimate.vz"]),
-        )
-        with self._lock:
-            self._pose = sample
-            self._pose_count += 1
-            self._lock.notify_all()
-        self._notify(self._pose_listeners, sample)
-
-    def _on_status_data(self, timestamp_ms: int, data: dict, _conf: object) -> None:
-        sample = StatusSample(
-            t_receive_s=self._clock(),
-            timestamp_ms=timestamp_ms,
-            battery_v=data["pm.vbat"],
-            pm_state=data["pm.state"],
-            yaw_rad=math.radians(data["stateEstimate.yaw"]),
-            supervisor_info=data.get("supervisor.info"),
-            lighthouse_status=data.get("lighthouse.status"),
-            lighthouse_bs_receive=data.get("lighthouse.bsReceive"),
-            lighthouse_bs_active=data.get("lighthouse.bsActive"),
-        )
-        with self._lock:
-            self._status = sample
-            self._status_count += 1
-            self._lock.notify_all()
-        self._notify(self._status_listeners, sample)
+        self._telemetry.remove_status_listener(listener)
 
     def latest_pose(self) -> PoseSample | None:
-        with self._lock:
-            return self._pose
+        return self._telemetry.latest_pose()
 
     def latest_status(self) -> StatusSample | None:
-        with self._lock:
-            return self._status
+        return self._telemetry.latest_status()
 
     def wait_for_pose(self, timeout_s: float, after_s: float | None = None) -> PoseSample:
         """The first pose received after ``after_s`` (link clock; None: any); bounded wait."""
-        return self._wait_sample("_pose", "pose", timeout_s, after_s)
+        return self._telemetry.wait_for_pose(timeout_s, after_s)
 
     def wait_for_status(self, timeout_s: float, after_s: float | None = None) -> StatusSample:
         """As :meth:`wait_for_pose`, for the status block."""
-        return self._wait_sample("_status", "status", timeout_s, after_s)
-
-    def _wait_sample(self, attr: str, what: str, timeout_s: float, after_s: float | None):
-        def ready() -> bool:
-            sample = getattr(self, attr)
-            return sample is not None and (after_s is None or sample.t_receive_s > after_s)
-
-        with self._lock:
-            if not self._lock.wait_for(ready, timeout=timeout_s):
-                raise LinkError(f"{self._who()}: no {what} sample within {timeout_s:g} s "
-                                "(telemetry not started, or the link is silent)")
-            return getattr(self, attr)
+        return self._telemetry.wait_for_status(timeout_s, after_s)
 
     def stats(self) -> LinkStats:
         cf = self._cf
@@ -495,12 +344,12 @@ class CrazyflieLink:
         last = self._last_packet_s
         return LinkStats(
             packets_received=self._packet_count,
-            pose_samples=self._pose_count,
-            status_samples=self._status_count,
+            pose_samples=self._telemetry.pose_count,
+            status_samples=self._telemetry.status_count,
             last_packet_age_s=None if last is None else self._clock() - last,
             latency_p95_ms=latency,
             link_quality_pct=self._link_quality,
-            listener_errors=self._listener_errors,
+            listener_errors=self._listener_errors + self._telemetry.listener_errors,
         )
 
     # ------------------------------------------------------------------ estimator
@@ -520,7 +369,7 @@ class CrazyflieLink:
         (so at least 5 s); the default here samples every 100 ms (a 1 s window); pass
         ``period_ms=500`` for cflib's exact behaviour. Raises :class:`LinkError` on timeout.
         """
-        _check_period_ms(period_ms, "variance")
+        check_period_ms(period_ms, "variance")
         started_s = self._clock()
         self.set_param("kalman.resetEstimation", 1, timeout_s=min(2.0, timeout_s))
         time.sleep(0.1)
@@ -530,7 +379,8 @@ class CrazyflieLink:
             config.add_variable(f"kalman.varP{axis}", "float")
         try:
             result = wait_for_variance_convergence(
-                start_block=lambda on_data: self._start_block(config, on_data, min(2.0, timeout_s)),
+                start_block=lambda on_data: start_log_block(
+                    self._require_cf(), config, on_data, min(2.0, timeout_s), self._who()),
                 window=window, threshold=threshold, deadline_s=started_s + timeout_s,
                 timeout_s=timeout_s, clock=self._clock, who=self._who(),
             )
@@ -542,8 +392,6 @@ class CrazyflieLink:
     def _stop_block(self, config: LogConfig) -> None:
         if config.cf is not None and self._cf is not None and self._cf.link is not None:
             config.delete()
-        if config in self._log_configs:
-            self._log_configs.remove(config)
 
     # ------------------------------------------------------------------ commands
 

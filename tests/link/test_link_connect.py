@@ -142,3 +142,21 @@ def test_that_opening_an_open_link_is_an_error(sim: SimServer) -> None:
     finally:
         link.close()
     assert wait_until(lambda: not link.is_open, 1.0)
+
+
+def test_that_a_simulator_that_goes_away_is_a_lost_link_reported_by_cflib(toc_cache) -> None:
+    server = SimServer(drones=[SimDroneSpec(start_m=(0.5, 0.5, 0.4))]).start()
+    try:
+        link = open_link("cf5", server.uris[0], toc_cache)
+    finally:
+        server.stop()  # its port is closed: the next ping draws "connection refused"
+
+    assert link.link_lost.wait(3.0)
+    assert link.link_lost_reason is not None
+    assert link.link_lost_reason.startswith("cflib: ")
+    assert "refused" in link.link_lost_reason.lower()
+    assert not link.is_connected
+    with pytest.raises(LinkError, match=r"UAV cf5 \(udp://.*\): cflib: "):
+        link.send_position_setpoint(0.5, 0.5, 0.4, yaw_deg=0.0)
+    link.close()
+    assert not link.is_open

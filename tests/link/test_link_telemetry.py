@@ -100,12 +100,12 @@ def test_that_link_statistics_count_packets_and_measure_the_ping(link: Crazyflie
     assert stats.link_quality_pct is None  # UDP has no radio ACK statistics
 
 
-def test_that_telemetry_periods_must_be_whole_log_periods(link: CrazyflieLink) -> None:
-    with pytest.raises(LinkError, match="pose period 15 ms: must be a multiple of 10"):
-        link.start_telemetry(pose_period_ms=15)
+def test_that_telemetry_cannot_be_started_twice(link: CrazyflieLink) -> None:
+    with pytest.raises(LinkError, match=r"UAV cf0 \(udp://.*\): telemetry is already running"):
+        link.start_telemetry()
 
 
-def test_that_waiting_for_a_pose_without_telemetry_is_bounded(
+def test_that_waiting_without_telemetry_is_bounded_and_periods_are_checked(
     sim: SimServer, toc_cache: str,
 ) -> None:
     quiet = open_link("cf1", sim.uris[1], toc_cache, telemetry=False)
@@ -113,6 +113,12 @@ def test_that_waiting_for_a_pose_without_telemetry_is_bounded(
         with pytest.raises(LinkError, match=r"UAV cf1 \(udp://.*\): no pose sample within 0.2 s"):
             quiet.wait_for_pose(0.2)
         assert quiet.latest_pose() is None and quiet.latest_status() is None
+        with pytest.raises(LinkError, match="pose period 15 ms: must be a multiple of 10"):
+            quiet.start_telemetry(pose_period_ms=15)
+        with pytest.raises(LinkError, match="status period 3000 ms: must be a multiple"):
+            quiet.start_telemetry(status_period_ms=3000)
+        quiet.start_telemetry(pose_period_ms=20, status_period_ms=500)
+        assert quiet.wait_for_pose(1.0) is not None
     finally:
         quiet.close()
 
