@@ -52,7 +52,7 @@ def test_that_plan_json_gives_each_uav_its_paths_in_metres():
         for key in ("raw_path_m", "smooth_path_m"):
             assert uav[key][0] == pytest.approx(starts[uav["id"]])
             assert uav[key][-1] == pytest.approx([1.7, 1.7])
-        assert uav["min_clearance_m"] >= 0.08 - 1e-9
+        assert uav["min_clearance_m"] >= doc["planner"]["clearance_m"] - 1e-9
         assert uav["smooth_length_m"] <= uav["raw_length_m"]
         assert uav["nodes"] >= len(uav["raw_path_m"])
 

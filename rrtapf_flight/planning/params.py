@@ -38,6 +38,11 @@ class SmoothingParams:
     """Arc-length spacing of the resampled smoothed path."""
     shortcut: bool = True
     """Remove redundant RRT nodes (line-of-sight shortcutting) before smoothing."""
+    control_spacing_m: float = 0.0
+    """After shortcutting, long edges are split so the control points lie about this far apart
+    (uniform Catmull-Rom, eq. 3, needs evenly spaced points, or it forms loops and cusps).
+    0 (the default): ten times the raw path's median edge, i.e. ten RRT steps (the paper's raw
+    path has one step between nodes; ten rounds the corners more widely, docs/planning.md)."""
     repair_rounds: int = 6
     """Clearance repair: rounds of control-point insertion where the spline cuts a corner into
     an obstacle's clearance ring, before the offending spline pieces fall back to straight lines

@@ -4,8 +4,11 @@
 
 1. **Shortcutting** (optional, on by default): from each kept node, jump to the farthest later
    node that is in line of sight (exact segment test with the clearance margin).
-2. **Catmull-Rom** (eq. 3) through the remaining control points, uniform parametrisation, the
-   end points duplicated (``P_-1 = P_0``, ``P_K = P_K-1``) so the curve starts at the start and
+2. **Catmull-Rom** (eq. 3) through the remaining control points, re-spaced evenly along the
+   shortcut polygon (``control_spacing_m``, by default ten RRT steps; graded next to short
+   edges), because the uniform parametrisation of eq. 3 forms loops and cusps when
+   neighbouring chords differ much in length (the paper's raw RRT path has equal chords). The
+   end points are duplicated (``P_-1 = P_0``, ``P_K = P_K-1``) so the curve starts at the start and
    ends at the goal. Each piece is evaluated densely (at least ``samples_per_segment`` points,
    and at least four per ``spacing_m``).
 3. **Arc-length resampling** at ``spacing_m`` (the last interval may be shorter).
@@ -26,12 +29,13 @@ exactly the raw path's start and the last exactly its goal.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from rrtapf_flight.planning.params import SmoothingParams
 from rrtapf_flight.planning.world import World2D
+
+AUTO_CONTROL_STEPS = 10.0
+"""Default control-point spacing, in raw-path edges (RRT steps); see SmoothingParams."""
 
 
 def catmull_rom_point(
@@ -107,6 +111,10 @@ def smooth_path(
         raise ValueError(f"smoothing spacing must be positive, got {spacing}")
     margin = min(float(clearance_m), world.path_clearance(raw))
     ctrl = _dedupe(shortcut_path(raw, world, margin)) if params.shortcut else raw
+    control = float(params.control_spacing_m)
+    if not control > 0.0:
+        control = AUTO_CONTROL_STEPS * float(np.median(np.hypot(*np.diff(raw, axis=0).T)))
+    ctrl = _even_out(ctrl, control)
     straight = np.zeros(ctrl.shape[0] - 1, dtype=bool)
     max_rounds = int(params.repair_rounds) + straight.shape[0] + 1
     for round_index in range(max_rounds + 1):
@@ -140,6 +148,50 @@ def _dedupe(points: np.ndarray) -> np.ndarray:
     return points[keep]
 
 
+def _even_out(ctrl: np.ndarray, spacing: float) -> np.ndarray:
+    """Split the polygon's edges so that control points lie about ``spacing`` apart.
+
+    Next to an edge shorter than ``spacing`` the parts grow geometrically (doubling) from that
+    edge's length, so neighbouring chords never differ by much more than a factor of two:
+    uniform Catmull-Rom through very uneven chords forms loops and cusps. The points stay on
+    the (collision-free) polygon.
+    """
+    lengths = np.hypot(*np.diff(ctrl, axis=0).T)
+    count = lengths.shape[0]
+    points = [ctrl[:1]]
+    for e in range(count):
+        a, b, length = ctrl[e], ctrl[e + 1], float(lengths[e])
+        h_a = min(spacing, float(lengths[e - 1])) if e > 0 else spacing
+        h_b = min(spacing, float(lengths[e + 1])) if e + 1 < count else spacing
+        t = _graded(length, h_a, h_b, spacing)
+        points.append(a + t[:, None] * (b - a))
+    out = np.vstack(points)
+    out[-1] = ctrl[-1]
+    return out
+
+
+def _graded(length: float, h_a: float, h_b: float, spacing: float) -> np.ndarray:
+    """Break points (as fractions in (0, 1], ending with 1) along one edge; see _even_out."""
+    if length <= spacing:
+        return np.array([1.0])
+    left: list[float] = []
+    right: list[float] = []
+    pos_a, step_a = 0.0, h_a
+    pos_b, step_b = length, h_b
+    while step_a < spacing and pos_a + step_a < pos_b - step_a:
+        pos_a += step_a
+        left.append(pos_a)
+        step_a *= 2.0
+    while step_b < spacing and pos_b - step_b > pos_a + step_b:
+        pos_b -= step_b
+        right.append(pos_b)
+        step_b *= 2.0
+    parts = max(1, round((pos_b - pos_a) / spacing))
+    middle = pos_a + (pos_b - pos_a) * np.arange(1, parts) / parts
+    breaks = np.concatenate([left, middle, right[::-1], [length]])
+    return breaks / length
+
+
 def _insert_midpoints(
     ctrl: np.ndarray, straight: np.ndarray, bad_pieces: list[int]
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -168,20 +220,23 @@ def _build(
     """
     k = ctrl.shape[0]
     padded = np.vstack([ctrl[:1], ctrl, ctrl[-1:]])  # duplicated end points
-    chunks = []
-    piece_of = []
-    for j in range(k - 1):
-        chord = float(math.hypot(*(ctrl[j + 1] - ctrl[j])))
-        count = max(int(params.samples_per_segment), math.ceil(4.0 * chord / spacing), 1)
-        t = np.arange(count) / count
-        if straight[j]:
-            chunk = ctrl[j] + t[:, None] * (ctrl[j + 1] - ctrl[j])
-        else:
-            chunk = catmull_rom_point(padded[j], padded[j + 1], padded[j + 2], padded[j + 3], t)
-        chunks.append(chunk)
-        piece_of.append(np.full(count, j))
-    dense = np.vstack(chunks + [ctrl[-1:]])
-    piece = np.concatenate(piece_of + [np.array([k - 2])])
+    chords = np.hypot(*np.diff(ctrl, axis=0).T)
+    counts = np.maximum(np.ceil(4.0 * chords / spacing).astype(int),
+                        max(int(params.samples_per_segment), 1))
+    piece = np.repeat(np.arange(k - 1), counts)
+    offsets = np.repeat(np.cumsum(counts) - counts, counts)
+    t = ((np.arange(piece.shape[0]) - offsets) / np.repeat(counts, counts))[:, None]
+    p0, p1, p2, p3 = padded[piece], padded[piece + 1], padded[piece + 2], padded[piece + 3]
+    # Eq. 3 for all pieces at once (catmull_rom_point, vectorised over the pieces).
+    curve = 0.5 * (
+        2.0 * p1
+        + (-p0 + p2) * t
+        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t**2
+        + (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * t**3
+    )
+    line = p1 + t * (p2 - p1)
+    dense = np.vstack([np.where(straight[piece][:, None], line, curve), ctrl[-1:]])
+    piece = np.concatenate([piece, [k - 2]])
     seg = np.hypot(*np.diff(dense, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(seg)])
     total = float(arc[-1])
