@@ -134,7 +134,11 @@ class CrazyflieLink:
         cf.link_statistics.link_quality_updated.add_callback(self._on_link_quality)
         self._cf = cf
         self._closing = False
-        self._telemetry = Telemetry(self._clock, self._who())
+        self._telemetry.reset()
+        self._packet_count = 0
+        self._last_packet_s = None
+        self.link_lost.clear()
+        self.link_lost_reason = None
         started_s = self._clock()
         cf.open_link(self.uri)
         self._driver = cf.link  # cflib drops its reference when the driver fails

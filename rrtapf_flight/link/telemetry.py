@@ -81,6 +81,15 @@ class Telemetry:
         self._pose_listeners: tuple[PoseListener, ...] = ()
         self._status_listeners: tuple[StatusListener, ...] = ()
 
+    def reset(self) -> None:
+        """Forget samples and counters (a new connection); listeners stay registered."""
+        with self._lock:
+            self._pose = None
+            self._status = None
+            self.pose_count = 0
+            self.status_count = 0
+            self.started = False
+
     # ---- the blocks
 
     def start(

@@ -160,3 +160,22 @@ def test_that_a_simulator_that_goes_away_is_a_lost_link_reported_by_cflib(toc_ca
         link.send_position_setpoint(0.5, 0.5, 0.4, yaw_deg=0.0)
     link.close()
     assert not link.is_open
+
+
+def test_that_a_closed_link_can_be_opened_again_and_keeps_its_listeners(
+    sim: SimServer, toc_cache,
+) -> None:
+    link = CrazyflieLink("cf3", sim.uris[3], toc_cache_dir=toc_cache)
+    seen = []
+    link.add_pose_listener(seen.append)
+    per_session = []
+    for _ in range(2):
+        link.open(5.0)
+        link.start_telemetry()
+        assert link.wait_for_pose(2.0) is not None
+        link.close()
+        assert not link.is_open
+        per_session.append(link.stats().pose_samples)  # counters restart with each open
+
+    assert all(n > 0 for n in per_session)
+    assert len(seen) == sum(per_session)  # one listener call per pose, across both sessions
