@@ -172,21 +172,20 @@ def _even_out(ctrl: np.ndarray, spacing: float) -> np.ndarray:
 
 def _graded(length: float, h_a: float, h_b: float, spacing: float) -> np.ndarray:
     """Break points (as fractions in (0, 1], ending with 1) along one edge; see _even_out."""
-    if length <= spacing:
-        return np.array([1.0])
+    target = min(spacing, length)
     left: list[float] = []
     right: list[float] = []
     pos_a, step_a = 0.0, h_a
     pos_b, step_b = length, h_b
-    while step_a < spacing and pos_a + step_a < pos_b - step_a:
+    while step_a < target and pos_a + step_a < pos_b - step_a:
         pos_a += step_a
         left.append(pos_a)
         step_a *= 2.0
-    while step_b < spacing and pos_b - step_b > pos_a + step_b:
+    while step_b < target and pos_b - step_b > pos_a + step_b:
         pos_b -= step_b
         right.append(pos_b)
         step_b *= 2.0
-    parts = max(1, round((pos_b - pos_a) / spacing))
+    parts = max(1, round((pos_b - pos_a) / target))
     middle = pos_a + (pos_b - pos_a) * np.arange(1, parts) / parts
     breaks = np.concatenate([left, middle, right[::-1], [length]])
     return breaks / length

@@ -140,3 +140,38 @@ def test_that_smoothing_is_deterministic():
     params = replace(SPACING, samples_per_segment=12)
     first = smooth_path(raw, world, params, 0.08)
     assert np.array_equal(first, smooth_path(raw, world, params, 0.08))
+
+
+def max_turn_deg(path):
+    d = np.diff(path, axis=0)
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    return float(np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi).max()))
+
+
+def total_turn_deg(path):
+    d = np.diff(path, axis=0)
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    return float(np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi).sum()))
+
+
+def test_that_a_long_edge_before_a_short_one_gives_no_loop():
+    # Uniform Catmull-Rom through chords of 9.9 and 0.5 swings past the corner in a loop;
+    # the graded control points avoid it.
+    world = World2D(-5, 15, -5, 5)
+    raw = np.array([[0.0, 0.0], [9.9, 0.0], [10.0, 0.5]])
+    padded = np.vstack([raw[:1], raw, raw[-1:]])
+    t = np.linspace(0, 1, 400)
+    plain = np.vstack([catmull_rom_point(*padded[j:j + 4], t) for j in range(2)])
+    assert total_turn_deg(plain) > 180.0 and plain[:, 0].max() > 10.5
+    smooth = smooth_path(raw, world, SmoothingParams(spacing_m=0.05, shortcut=False), 0.0)
+    # The polygon turns by atan(0.5 / 0.1) = 78.7 degrees.
+    assert total_turn_deg(smooth) < 120.0
+    assert smooth[:, 0].max() < 10.1
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_that_smoothed_table3_paths_have_no_cusps(seed):
+    world = table3_world()
+    for start in TABLE3_STARTS:
+        raw = plan_rrt(start, TABLE3_GOAL, world, TABLE3_RRT, np.random.default_rng(seed)).path_m
+        assert max_turn_deg(smooth_path(raw, world, SPACING, TABLE3_RRT.clearance_m)) < 90.0
