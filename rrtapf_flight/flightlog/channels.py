@@ -4,15 +4,24 @@ One table, :data:`CHANNELS`, names every channel, its fields, their JSON types a
 often it is written. The writer writes a JSON-schema per channel from it, docs/flightlog.md
 documents it, and a test checks that the two agree.
 
-Type names used in the table: ``number``, ``integer``, ``string``, ``boolean``, ``object``,
-``any``; ``T[]`` is an array of T; ``vec`` is an array of numbers (a point or vector, 2-D or 3-D);
-``T|null`` allows null.
+Type names used in the table: ``number``, ``integer``, ``string``, ``boolean``; ``T[]`` is an
+array of T; ``vec`` is an array of numbers (a point or a vector); ``T|null`` may be null;
+``mission`` is the Mission dataclass as an object; ``uav_outcome[]`` an array of
+{uav_id, landed, reached_goal, message} objects.
+
+The JSON-schemas stay inside what Foxglove's JSON-schema reader accepts: one ``type`` per field
+(so nullable fields give their base type, and say "may be null"), objects with ``properties``,
+arrays of scalars or objects, never arrays of arrays. Per-UAV points are therefore written as one
+array per component (``x_m``, ``y_m``, ...).
 """
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from typing import Any
+
+from rrtapf_flight.flightlog.codec import dataclass_json_schema
 
 FORMAT_VERSION = 1
 """Bumped whenever a change would make an older reader misread a log."""
@@ -45,14 +54,14 @@ class ChannelSpec:
         return tuple(f.name for f in self.fields)
 
     def json_schema(self) -> bytes:
-        """The channel's JSON-schema (draft 2020-12), as written in its Schema record."""
+        """The channel's JSON-schema, as written in its Schema record."""
         schema = {
             "$schema": "https://json-schema.org/draft/2020-12/schema",
             "title": self.schema_name,
             "description": f"{self.description} Rate: {self.rate}.",
             "type": "object",
             "properties": {
-                f.name: {**_type_schema(f.type), "description": _describe(f)} for f in self.fields
+                f.name: {**type_schema(f.type), "description": _describe(f)} for f in self.fields
             },
             "required": list(self.field_names()),
         }
@@ -60,20 +69,39 @@ class ChannelSpec:
 
 
 def _describe(f: Field) -> str:
-    return f"{f.description} [{f.unit}]" if f.unit else f.description
+    text = f"{f.description} [{f.unit}]" if f.unit else f.description
+    return f"{text}; may be null" if "|null" in f.type else text
 
 
-def _type_schema(type_name: str) -> dict[str, object]:
-    if type_name.endswith("|null"):
-        inner = _type_schema(type_name[: -len("|null")])
-        return {"anyOf": [inner, {"type": "null"}]}
-    if type_name.endswith("[]"):
-        return {"type": "array", "items": _type_schema(type_name[:-2])}
-    if type_name == "vec":
-        return {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3}
-    if type_name == "any":
-        return {}
-    return {"type": type_name}
+UAV_OUTCOME_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "properties": {
+        "uav_id": {"type": "string", "description": "UAV id"},
+        "landed": {"type": "boolean", "description": "The UAV was seen landed"},
+        "reached_goal": {"type": "boolean", "description": "It reached the goal area"},
+        "message": {"type": "string", "description": "What happened to it"},
+    },
+    "required": ["uav_id"],
+    "additionalProperties": True,
+}
+
+
+def type_schema(type_name: str) -> dict[str, Any]:
+    """JSON-schema of a table type name (nullability is left to the description)."""
+    base = type_name.replace("|null", "")
+    if base.endswith("[]"):
+        return {"type": "array", "items": type_schema(base[:-2])}
+    if base == "vec":
+        return {"type": "array", "items": {"type": "number"}}
+    if base == "mission":
+        from rrtapf_flight.mission.model import Mission
+
+        return dataclass_json_schema(Mission)
+    if base == "uav_outcome":
+        return UAV_OUTCOME_SCHEMA
+    if base not in ("number", "integer", "string", "boolean"):
+        raise ValueError(f"unknown field type {type_name!r}")
+    return {"type": base}
 
 
 def _f(name: str, type_name: str, unit: str, description: str) -> Field:
@@ -98,21 +126,25 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         "/rrtapf/mission", "rrtapf.Mission", "once, before planning",
         "The mission as loaded (SI units) and the seed of the run.",
         (
-            _f("mission", "object", "SI", "The Mission dataclass as a dict (non-finite floats "
-               "as {\"$float\": \"inf\"})"),
+            _f("mission", "mission", "SI", "The Mission dataclass as an object (a float JSON "
+               "cannot hold is written {\"$float\": \"inf\"})"),
             _f("seed", "integer", "", "Seed of the planner and of the APF perturbation"),
         ),
     ),
     ChannelSpec(
         "/rrtapf/plan", "rrtapf.Plan", "once per UAV, before connecting",
-        "The RRT path and its Catmull-Rom smoothing for one UAV.",
+        "The RRT path and its Catmull-Rom smoothing for one UAV (horizontal plane, start first).",
         (
             UAV,
-            _f("status", "string", "", "Planner status, e.g. \"exact\""),
-            _f("raw_path_m", "vec[]", "m", "RRT path, start first"),
-            _f("smooth_path_m", "vec[]", "m", "Smoothed, resampled path the APF follows"),
+            _f("status", "string", "", "Planner status, e.g. \"exact solution\""),
+            _f("raw_x_m", "number[]", "m", "RRT path, x of each point"),
+            _f("raw_y_m", "number[]", "m", "RRT path, y of each point"),
+            _f("smooth_x_m", "number[]", "m", "Smoothed, resampled path the APF follows, x"),
+            _f("smooth_y_m", "number[]", "m", "Smoothed path, y"),
             _f("iterations", "integer|null", "", "RRT iterations used"),
             _f("nodes", "integer|null", "", "RRT tree size"),
+            _f("raw_length_m", "number|null", "m", "Length of the RRT path"),
+            _f("smooth_length_m", "number|null", "m", "Length of the smoothed path"),
             _f("planning_time_s", "number|null", "s", "Wall time to plan and smooth"),
             _f("min_clearance_m", "number|null", "m", "Smallest obstacle clearance of the path"),
         ),
@@ -124,7 +156,7 @@ CHANNELS: tuple[ChannelSpec, ...] = (
             UAV,
             _f("check", "string", "", "Check name, e.g. \"battery\", \"lighthouse\""),
             _f("ok", "boolean", "", "Whether the check passed"),
-            _f("value", "any", "", "Measured value (a number, a string, a list, or null)"),
+            _f("value", "number|null", "", "Measured value (V, m, a status bit mask, ...)"),
             _f("message", "string", "", "What was checked and found"),
         ),
     ),
@@ -158,8 +190,12 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         (
             TICK,
             UAV_IDS,
-            _f("position_m", "vec[]", "m", "Pose position per UAV"),
-            _f("velocity_mps", "vec[]", "m/s", "Pose velocity per UAV"),
+            _f("x_m", "number[]", "m", "Pose x per UAV"),
+            _f("y_m", "number[]", "m", "Pose y per UAV"),
+            _f("z_m", "number[]", "m", "Pose z per UAV"),
+            _f("vx_mps", "number[]", "m/s", "Pose velocity x per UAV"),
+            _f("vy_mps", "number[]", "m/s", "Pose velocity y per UAV"),
+            _f("vz_mps", "number[]", "m/s", "Pose velocity z per UAV"),
             _f("yaw_rad", "number[]", "rad", "Pose yaw per UAV"),
             _f("pose_receive_ns", "integer|null[]", "ns", "Log time at which each pose was "
                "received (null: none yet)"),
@@ -283,8 +319,8 @@ CHANNELS: tuple[ChannelSpec, ...] = (
             _f("status", "string", "", "success, aborted, interrupted, failed, ..."),
             _f("message", "string", "", "One line for the user"),
             _f("duration_s", "number|null", "s", "Takeoff to landed"),
-            _f("uavs", "object", "", "Per UAV id: an object such as {\"landed\": true, "
-               "\"reached_goal\": true}"),
+            _f("uavs", "uav_outcome[]", "", "Per UAV: uav_id, landed, reached_goal, message "
+               "(and any other facts the runner adds)"),
         ),
     ),
 )

@@ -163,3 +163,42 @@ def _convert(hint: Any, value: Any) -> Any:
             raise ValueError(f"expected {hint.__name__}, got {value!r}")
         return value
     return value
+
+
+def dataclass_json_schema(cls: type) -> dict[str, Any]:
+    """JSON-schema of :func:`dataclass_to_dict`'s output for ``cls``, from its type hints.
+
+    ``X | None`` gives X's schema (null is allowed by convention, not by the schema), tuples and
+    lists give arrays, Literals give strings. Arrays of arrays are refused (Foxglove cannot read
+    them), as are hints this function does not know.
+    """
+    return _hint_schema(cls, cls.__name__)
+
+
+def _hint_schema(hint: Any, where: str) -> dict[str, Any]:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in args if a is not type(None)]
+        if len(options) != 1:
+            raise ValueError(f"{where}: unions other than X | None are not supported")
+        return _hint_schema(options[0], where)
+    if origin is typing.Literal:
+        return {"type": "string", "enum": list(args)}
+    if origin in (tuple, list):
+        items = {a for a in args if a is not Ellipsis}
+        if len(items) != 1:
+            raise ValueError(f"{where}: a sequence of mixed types")
+        item = _hint_schema(items.pop(), where)
+        if item.get("type") == "array":
+            raise ValueError(f"{where}: arrays of arrays are not supported")
+        return {"type": "array", "items": item}
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        hints = typing.get_type_hints(hint)
+        fields = [f for f in dataclasses.fields(hint) if f.init]
+        props = {f.name: _hint_schema(hints[f.name], f"{where}.{f.name}") for f in fields}
+        return {"type": "object", "properties": props}
+    scalars = {float: "number", int: "integer", str: "string", bool: "boolean"}
+    if hint in scalars:
+        return {"type": scalars[hint]}
+    raise ValueError(f"{where}: no JSON-schema for {hint!r}")

@@ -174,6 +174,13 @@ class FlightLog:
         """Plan message per UAV id (the last one, if a UAV was planned twice)."""
         return {m["uav_id"]: m for m in self.messages(ch.PLAN)}
 
+    def paths(self, uav_id: str) -> tuple[np.ndarray, np.ndarray]:
+        """(raw (K, 2), smoothed (P, 2)) planned paths of one UAV; KeyError if not planned."""
+        plan = self.plans()[uav_id]
+        raw = np.column_stack([plan["raw_x_m"], plan["raw_y_m"]]).astype(float).reshape(-1, 2)
+        smooth = np.column_stack([plan["smooth_x_m"], plan["smooth_y_m"]]).astype(float)
+        return raw, smooth.reshape(-1, 2)
+
     def events(self) -> list[dict[str, Any]]:
         return self.messages(ch.EVENT)
 
@@ -232,15 +239,17 @@ class FlightLog:
             rows = [[-1 if v is None else v for v in m[key]] for m in msgs]
             return np.array(rows, dtype=np.int64).reshape(len(msgs), n)
 
+        def floats(*keys: str) -> np.ndarray:
+            stacked = [np.column_stack([m[k] for k in keys]) for m in msgs]
+            return np.array(stacked, dtype=float).reshape(len(msgs), n, len(keys))
+
         return TickInputs(
             t_ns=np.array([m[ch.TIME_KEY] for m in msgs], dtype=np.int64),
             tick=np.array([m["tick"] for m in msgs], dtype=np.int64),
             uav_ids=ids,
-            position_m=np.array([m["position_m"] for m in msgs], float).reshape(len(msgs), n, 3),
-            velocity_mps=np.array([m["velocity_mps"] for m in msgs], float).reshape(
-                len(msgs), n, 3
-            ),
-            yaw_rad=np.array([m["yaw_rad"] for m in msgs], float).reshape(len(msgs), n),
+            position_m=floats("x_m", "y_m", "z_m"),
+            velocity_mps=floats("vx_mps", "vy_mps", "vz_mps"),
+            yaw_rad=floats("yaw_rad").reshape(len(msgs), n),
             pose_receive_ns=ints("pose_receive_ns"),
             estimator_ts_ms=ints("estimator_ts_ms"),
             active=np.array([m["active"] for m in msgs], bool).reshape(len(msgs), n),

@@ -34,6 +34,17 @@ def default_log_path(mission_name: str, started_utc: datetime, directory: str = 
     return Path(directory) / f"{safe}-{started_utc.strftime('%Y%m%d-%H%M%S')}.mcap"
 
 
+def _points_xy(values: Any, name: str) -> np.ndarray:
+    points = np.asarray(values, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ValueError(f"{name} must be a (K, 2) array, got shape {points.shape}")
+    return points
+
+
+def _optional_ints(values: Sequence[int | None]) -> list[int | None]:
+    return [None if v is None else int(v) for v in values]
+
+
 def _rows(values: Any, count: int, name: str) -> list[list[float]]:
     rows = np.asarray(values, dtype=float).tolist()
     if len(rows) != count or any(len(r) != 3 for r in rows):
@@ -119,37 +130,66 @@ class FlightLogWriter:
         raw_path_m: Any,
         smooth_path_m: Any,
         *,
-        status: str = "exact",
+        status: Any = "exact solution",
         iterations: int | None = None,
         nodes: int | None = None,
+        raw_length_m: float | None = None,
+        smooth_length_m: float | None = None,
         planning_time_s: float | None = None,
         min_clearance_m: float | None = None,
         t_ns: int | None = None,
     ) -> None:
-        """One UAV's RRT path and smoothed path, each an (K, 2) or (K, 3) array in metres."""
+        """One UAV's RRT path and smoothed path, (K, 2) arrays in metres, start first.
+
+        ``status`` may be a string or an enum (its value is written).
+        """
+        raw = _points_xy(raw_path_m, "raw_path_m")
+        smooth = _points_xy(smooth_path_m, "smooth_path_m")
         payload = {
             "uav_id": uav_id,
-            "status": str(status),
-            "raw_path_m": raw_path_m,
-            "smooth_path_m": smooth_path_m,
+            "status": str(getattr(status, "value", status)),
+            "raw_x_m": raw[:, 0].tolist(),
+            "raw_y_m": raw[:, 1].tolist(),
+            "smooth_x_m": smooth[:, 0].tolist(),
+            "smooth_y_m": smooth[:, 1].tolist(),
             "iterations": iterations,
             "nodes": nodes,
+            "raw_length_m": raw_length_m,
+            "smooth_length_m": smooth_length_m,
             "planning_time_s": planning_time_s,
             "min_clearance_m": min_clearance_m,
         }
         self.write(ch.PLAN, t_ns, payload, flush=True)
+
+    def uav_plan(self, plan: Any, *, t_ns: int | None = None) -> None:
+        """:meth:`plan` from a :class:`~rrtapf_flight.planning.plan.UavPlan` (duck-typed)."""
+        self.plan(
+            plan.uav_id,
+            plan.raw_path_m,
+            plan.smooth_path_m,
+            status=plan.status,
+            iterations=int(plan.iterations),
+            nodes=len(plan.nodes_m),
+            raw_length_m=float(plan.raw_length_m),
+            smooth_length_m=float(plan.smooth_length_m),
+            planning_time_s=float(plan.planning_time_s),
+            min_clearance_m=float(plan.min_clearance_m),
+            t_ns=t_ns,
+        )
 
     def preflight(
         self,
         uav_id: str,
         check: str,
         ok: bool,
-        value: Any,
+        value: float | None,
         message: str,
         *,
         t_ns: int | None = None,
     ) -> None:
-        """The result of one preflight check."""
+        """The result of one preflight check; ``value`` is the number measured, or None."""
+        if value is not None:
+            value = float(value)
         payload = {"uav_id": uav_id, "check": check, "ok": bool(ok), "value": value,
                    "message": message}
         self.write(ch.PREFLIGHT, t_ns, payload, flush=True)
@@ -194,12 +234,20 @@ class FlightLogWriter:
     ) -> None:
         """What the controller read at one tick: per UAV the pose it used and when it arrived.
 
-        Arrays are in ``uav_ids`` order: positions (N, 3), velocities (N, 3), yaw (N,).
+        Arrays are in ``uav_ids`` order: positions (N, 3), velocities (N, 3), yaw (N,); a UAV
+        without a pose yet has None in ``pose_receive_ns`` and ``estimator_ts_ms``.
         """
-        payload = {"tick": tick, "uav_ids": list(uav_ids), "position_m": position_m,
-                   "velocity_mps": velocity_mps, "yaw_rad": yaw_rad,
-                   "pose_receive_ns": pose_receive_ns, "estimator_ts_ms": estimator_ts_ms,
-                   "active": active}
+        count = len(uav_ids)
+        pos = np.asarray(position_m, dtype=float).reshape(count, 3)
+        vel = np.asarray(velocity_mps, dtype=float).reshape(count, 3)
+        payload = {"tick": tick, "uav_ids": list(uav_ids),
+                   "x_m": pos[:, 0].tolist(), "y_m": pos[:, 1].tolist(), "z_m": pos[:, 2].tolist(),
+                   "vx_mps": vel[:, 0].tolist(), "vy_mps": vel[:, 1].tolist(),
+                   "vz_mps": vel[:, 2].tolist(),
+                   "yaw_rad": np.asarray(yaw_rad, dtype=float).reshape(count).tolist(),
+                   "pose_receive_ns": _optional_ints(pose_receive_ns),
+                   "estimator_ts_ms": _optional_ints(estimator_ts_ms),
+                   "active": [bool(a) for a in active]}
         self.write(ch.TICK_INPUT, t_ns, payload)
 
     def forces(
@@ -394,9 +442,11 @@ class FlightLogWriter:
         uavs: Mapping[str, Mapping[str, Any]] | None = None,
         t_ns: int | None = None,
     ) -> None:
-        """How the run ended; ``uavs`` maps each UAV id to facts such as ``{"landed": True}``."""
+        """How the run ended; ``uavs`` maps each UAV id to facts such as ``{"landed": True,
+        "reached_goal": True, "message": "..."}`` (written as a list with ``uav_id``)."""
+        per_uav = [{"uav_id": uav_id, **facts} for uav_id, facts in (uavs or {}).items()]
         payload = {"status": status, "message": message, "duration_s": duration_s,
-                   "uavs": dict(uavs or {})}
+                   "uavs": per_uav}
         self.write(ch.OUTCOME, t_ns, payload, flush=True)
 
     # -- the machinery --------------------------------------------------------------------

@@ -45,15 +45,17 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
         raw = np.array([[0.18, 0.42], [1.0, 1.2], [1.7, 1.7]])
         log.plan("cf1", raw, raw * 0.5, iterations=12, nodes=11, planning_time_s=0.004,
                  min_clearance_m=0.09, t_ns=20)
-        expect("/rrtapf/plan", 20, uav_id="cf1", status="exact", raw_path_m=raw.tolist(),
-               smooth_path_m=(raw * 0.5).tolist(), iterations=12, nodes=11,
-               planning_time_s=0.004, min_clearance_m=0.09)
+        expect("/rrtapf/plan", 20, uav_id="cf1", status="exact solution",
+               raw_x_m=[0.18, 1.0, 1.7], raw_y_m=[0.42, 1.2, 1.7],
+               smooth_x_m=[0.09, 0.5, 0.85], smooth_y_m=[0.21, 0.6, 0.85], iterations=12,
+               nodes=11, raw_length_m=None, smooth_length_m=None, planning_time_s=0.004,
+               min_clearance_m=0.09)
         log.preflight("cf1", "battery", True, 4.05, "4.05 V >= 3.7 V", t_ns=30)
         expect("/rrtapf/preflight", 30, uav_id="cf1", check="battery", ok=True, value=4.05,
                message="4.05 V >= 3.7 V")
-        log.preflight("cf2", "lighthouse", False, [1, 0], "base station 1 not seen", t_ns=31)
+        log.preflight("cf2", "lighthouse", False, 1, "base station 1 not seen", t_ns=31)
         expect("/rrtapf/preflight", 31, uav_id="cf2", check="lighthouse", ok=False,
-               value=[1, 0], message="base station 1 not seen")
+               value=1.0, message="base station 1 not seen")
         log.phase("navigate", t_ns=40)
         expect("/rrtapf/phase", 40, uav_id=None, phase="navigate", message="")
         for k in range(3):
@@ -67,8 +69,9 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
             vel = np.zeros((2, 3))
             log.tick_input(t, k, ids, pos, vel, np.array([0.5, 0.5]), [t - 5, t - 5],
                            [100 + k, 100 + k], [True, k < 2])
-            expect("/rrtapf/tick", t, tick=k, uav_ids=ids, position_m=pos.tolist(),
-                   velocity_mps=vel.tolist(), yaw_rad=[0.5, 0.5], pose_receive_ns=[t - 5, t - 5],
+            expect("/rrtapf/tick", t, tick=k, uav_ids=ids, x_m=pos[:, 0].tolist(),
+                   y_m=[0.2, 0.2], z_m=[0.3, 0.3], vx_mps=[0.0, 0.0], vy_mps=[0.0, 0.0],
+                   vz_mps=[0.0, 0.0], yaw_rad=[0.5, 0.5], pose_receive_ns=[t - 5, t - 5],
                    estimator_ts_ms=[100 + k, 100 + k], active=[True, k < 2])
             f = np.array([[0.1, -0.2], [0.3, 0.4]])
             log.forces(t, k, ids, f, -f, f * 2, f * 0.0, equilibrium=np.array([False, True]))
@@ -111,5 +114,6 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
         log.outcome("success", "all UAVs landed", duration_s=1.5,
                     uavs={"cf1": {"landed": True}, "cf2": {"landed": True}})
         expect("/rrtapf/outcome", 2_000_000_003, status="success", message="all UAVs landed",
-               duration_s=1.5, uavs={"cf1": {"landed": True}, "cf2": {"landed": True}})
+               duration_s=1.5, uavs=[{"uav_id": "cf1", "landed": True},
+                                     {"uav_id": "cf2", "landed": True}])
     return expected

@@ -18,13 +18,16 @@ from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import (
     CHANNELS,
     FORMAT_VERSION,
+    ChannelSpec,
     FlightLogWriter,
     codec,
     default_log_path,
     read_flight_log,
 )
+from rrtapf_flight.flightlog.channels import BY_TOPIC
 from rrtapf_flight.flightlog.codec import dataclass_to_dict, decode, encode
 from rrtapf_flight.mission import load_mission
+from rrtapf_flight.planning.plan import plan_mission
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -65,6 +68,29 @@ def test_that_the_table3_mission_as_loaded_round_trips(tmp_path):
     with FlightLogWriter(path, run_info={}) as log:
         log.mission(mission, seed=mission.seed)
     assert read_flight_log(path).mission() == mission
+
+
+def test_that_planned_paths_of_the_table3_mission_round_trip_exactly(tmp_path):
+    mission = load_mission(str(REPO / "missions" / "table3.yaml"))
+    plans = plan_mission(mission, seed=1)
+    path = tmp_path / "plans.mcap"
+    with FlightLogWriter(path, run_info={}) as log:
+        for plan in plans:
+            log.uav_plan(plan)
+    flight = read_flight_log(path)
+    for plan in plans:
+        raw, smooth = flight.paths(plan.uav_id)
+        np.testing.assert_array_equal(raw, plan.raw_path_m)
+        np.testing.assert_array_equal(smooth, plan.smooth_path_m)
+        recorded = flight.plans()[plan.uav_id]
+        assert recorded["status"] == plan.status.value
+        assert recorded["nodes"] == len(plan.nodes_m)
+        assert recorded["smooth_length_m"] == plan.smooth_length_m
+
+
+def test_that_a_path_that_is_not_k_by_2_is_refused(tmp_path):
+    with FlightLogWriter(tmp_path / "p.mcap", run_info={}) as log, pytest.raises(ValueError):
+        log.plan("cf1", np.zeros((3, 3)), np.zeros((3, 2)))
 
 
 def test_that_pose_tracks_come_out_as_arrays_per_uav(sample_log):
@@ -264,51 +290,98 @@ def test_that_poses_written_from_many_threads_are_all_there_in_order_per_uav(tmp
         assert log.poses(f"cf{i}").estimator_ts_ms.tolist() == list(range(500))
 
 
-def _check(value: Any, schema: dict[str, Any], where: str) -> None:
-    """A JSON-schema check of the subset channels.py emits."""
-    if "anyOf" in schema:
-        errors = []
-        for option in schema["anyOf"]:
-            try:
-                _check(value, option, where)
-                return
-            except AssertionError as exc:
-                errors.append(str(exc))
-        raise AssertionError(f"{where}: {errors}")
-    kind = schema.get("type")
+def _check(value: Any, schema: dict[str, Any], where: str, none_ok: bool) -> None:
+    """Check a decoded value against a channel's JSON-schema; ``none_ok``: null allowed here."""
+    if value is None:
+        assert none_ok, f"{where}: null where the table does not allow it"
+        return
+    kind = schema["type"]
     types = {"number": (int, float), "integer": int, "string": str, "boolean": bool,
-             "object": dict, "array": list, "null": type(None)}
-    if kind is not None:
-        assert isinstance(value, types[kind]), f"{where}: {value!r} is not {kind}"
-        if kind in ("number", "integer"):
-            assert not isinstance(value, bool), f"{where}: {value!r} is not {kind}"
+             "object": dict, "array": list}
+    assert isinstance(value, types[kind]), f"{where}: {value!r} is not {kind}"
+    if kind in ("number", "integer"):
+        assert not isinstance(value, bool), f"{where}: {value!r} is not {kind}"
+    if kind == "string" and "enum" in schema:
+        assert value in schema["enum"], where
     if kind == "array":
-        assert len(value) >= schema.get("minItems", 0), where
-        assert len(value) <= schema.get("maxItems", len(value)), where
         for i, item in enumerate(value):
-            _check(item, schema.get("items", {}), f"{where}[{i}]")
-    if kind == "object" and "properties" in schema:
+            _check(item, schema["items"], f"{where}[{i}]", none_ok)
+    if kind == "object":
         assert set(schema.get("required", [])) <= set(value), f"{where}: missing fields"
-        assert set(value) <= set(schema["properties"]), f"{where}: unknown fields"
+        if not schema.get("additionalProperties", False):
+            assert set(value) <= set(schema["properties"]), f"{where}: unknown fields"
         for name, sub in schema["properties"].items():
             if name in value:
-                _check(value[name], sub, f"{where}.{name}")
+                _check(value[name], sub, f"{where}.{name}", none_ok)
+
+
+def _check_message(spec: ChannelSpec, msg: dict[str, Any]) -> None:
+    payload = {k: v for k, v in msg.items() if k != "log_time_ns"}
+    assert set(payload) == set(spec.field_names()), spec.topic
+    schema = json.loads(spec.json_schema())
+    for field in spec.fields:
+        where = f"{spec.topic}.{field.name}"
+        value = payload[field.name]
+        if value is None:
+            assert field.type.endswith("|null"), f"{where}: null"
+            continue
+        # Inside arrays, items may be null where the item type says so; inside the mission,
+        # an X | None field may be null.
+        none_inside = "|null[]" in field.type or field.type == "mission"
+        _check(value, schema["properties"][field.name], where, none_inside)
 
 
 def test_that_every_message_written_matches_its_channel_schema(sample_log):
     path, _ = sample_log
     log = read_flight_log(path)
     for spec in CHANNELS:
-        schema = json.loads(spec.json_schema())
         for msg in log.messages(spec.topic):
-            payload = {k: v for k, v in msg.items() if k != "log_time_ns"}
-            _check(payload, schema, spec.topic)
+            _check_message(spec, msg)
 
 
-def test_that_the_schema_checker_rejects_a_wrong_payload():
-    schema = json.loads(CHANNELS[4].json_schema())  # /rrtapf/pose
-    with pytest.raises(AssertionError):
-        _check({"uav_id": "cf1", "x_m": "one"}, schema, "pose")
+def test_that_the_schema_check_rejects_wrong_payloads():
+    pose = BY_TOPIC["/rrtapf/pose"]
+    good = {"uav_id": "cf1", "x_m": 1.0, "y_m": 0.0, "z_m": 0.0, "vx_mps": 0.0, "vy_mps": 0.0,
+            "vz_mps": 0.0, "yaw_rad": 0.0, "estimator_ts_ms": 5}
+    _check_message(pose, good)
+    for bad in ({**good, "x_m": "one"}, {**good, "x_m": None}, {**good, "estimator_ts_ms": 1.5},
+                {**good, "extra": 1}):
+        with pytest.raises(AssertionError):
+            _check_message(pose, bad)
+
+
+def _foxglove_readable(schema: dict[str, Any], where: str) -> None:
+    """The rules of Foxglove's JSON-schema reader (mcap-support parseJsonSchema): every
+    property has one ``type``; objects have ``properties``; array items are scalars or objects."""
+    assert schema.get("type") == "object", where
+    assert isinstance(schema.get("properties"), dict), f"{where}: object without properties"
+    scalars = {"boolean", "string", "number", "integer"}
+    for name, prop in schema["properties"].items():
+        at = f"{where}.{name}"
+        assert "anyOf" not in prop and "oneOf" not in prop, at
+        kind = prop.get("type")
+        assert kind in scalars | {"object", "array"}, f"{at}: type {kind!r}"
+        if kind == "object":
+            _foxglove_readable(prop, at)
+        if kind == "array":
+            item = prop["items"]
+            assert item.get("type") in scalars | {"object"}, f"{at}: items {item.get('type')!r}"
+            if item["type"] == "object":
+                _foxglove_readable(item, f"{at}[]")
+
+
+def test_that_every_channel_schema_is_readable_by_foxglove():
+    for spec in CHANNELS:
+        _foxglove_readable(json.loads(spec.json_schema()), spec.topic)
+
+
+def test_that_the_foxglove_rules_reject_what_foxglove_cannot_read():
+    nested = {"type": "object", "properties": {"p": {"type": "array", "items": {"type": "array"}}}}
+    nullable = {"type": "object", "properties": {"v": {"anyOf": [{"type": "number"}]}}}
+    bare = {"type": "object", "properties": {"o": {"type": "object"}}}
+    for schema in (nested, nullable, bare):
+        with pytest.raises(AssertionError):
+            _foxglove_readable(schema, "x")
 
 
 def test_that_the_mission_payload_is_the_dataclass_dict(tmp_path):
