@@ -179,3 +179,17 @@ def test_that_a_closed_link_can_be_opened_again_and_keeps_its_listeners(
 
     assert all(n > 0 for n in per_session)
     assert len(seen) == sum(per_session)  # one listener call per pose, across both sessions
+
+
+def test_that_ten_links_open_in_parallel_and_all_stream(toc_cache) -> None:
+    drones = [SimDroneSpec(start_m=(0.2 + 0.3 * (i % 5), 0.3 + 0.4 * (i // 5), 0.4))
+              for i in range(10)]
+    with SimServer(drones=drones) as server:
+        uavs = [(f"cf{i}", uri) for i, uri in enumerate(server.uris)]
+        with SwarmLinks.open(uavs, timeout_s=10.0, toc_cache_dir=toc_cache) as swarm:
+            poses = [link.wait_for_pose(2.0) for link in swarm]
+            truth = server.ground_truth()
+
+    assert len(poses) == 10
+    for pose, true in zip(poses, truth, strict=True):
+        assert pose.position_m[:2] == pytest.approx(true.position_m[:2], abs=0.02)
