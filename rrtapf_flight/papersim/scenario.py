@@ -55,6 +55,9 @@ class PaperSimParams:
     obstacle_safe_margin_m: float = 1.0
     """Obstacles bounce off the safe zone grown by this margin (a robot disc inside the safe
     zone, which ignores obstacles, can then never touch one)."""
+    equilibrium_force: Literal["unperturbed", "perturbed"] = "unperturbed"
+    """Which force the end-of-run equilibrium test looks at; "perturbed" (eqs. 6-7 included)
+    exists only to show why the unperturbed one is the right choice (docs/method.md)."""
     layout_attempts: int = 5
     """A layout in which the planner finds no path for some robot is redrawn (from the same
     seed's stream) up to this many times; the paper's layouts are all navigable."""

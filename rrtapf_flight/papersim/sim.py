@@ -164,7 +164,12 @@ def run_seed(
         step_times[epochs] = perf() - t0
         d = pos - goal
         near = safe & (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= tol_sq)
-        if np.all(forces.at_equilibrium & near):
+        if sim.equilibrium_force == "perturbed":
+            tot = forces.total
+            at_eq = np.hypot(tot[:, 0], tot[:, 1]) < apf.equilibrium_threshold
+        else:
+            at_eq = forces.at_equilibrium
+        if np.all(at_eq & near):
             success = True
             break
         step = sim.step_rate * forces.total

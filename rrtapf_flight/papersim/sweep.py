@@ -68,8 +68,9 @@ def sweep(
 def format_markdown(scenario: str, rows: list[dict]) -> str:
     lines = [
         f"| {scenario}: setting | success | collisions/run | contacts/run (runs) "
-        "| smoothness median [p5, p95] | epochs median | min clearance median |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| smoothness median [p5, p95] | epochs median | min clearance median "
+        "| min robot distance median [p5] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         sm = r["smoothness_all_rad"]
@@ -78,7 +79,8 @@ def format_markdown(scenario: str, rows: list[dict]) -> str:
             f"| {r['robot_collisions_mean']:.2f} | {r['obstacle_contacts_mean']:.2f} "
             f"({r['runs_with_obstacle_contact']}) | {sm['median']:.3f} "
             f"[{sm['p5']:.3f}, {sm['p95']:.3f}] | {r['epochs']['median']:.0f} "
-            f"| {r['min_obstacle_clearance_m']['median']:.2f} |"
+            f"| {r['min_obstacle_clearance_m']['median']:.2f} "
+            f"| {r['min_robot_distance_m']['median']:.2f} [{r['min_robot_distance_m']['p5']:.2f}] |"
         )
     return "\n".join(lines)
 
