@@ -35,37 +35,58 @@ def test_that_position_streaming_moves_the_drone_with_a_realistic_time_constant(
         truth = server.ground_truth()[0]
         trace.append((time.monotonic() - t0, truth.position_m[0] - x0, truth.velocity_mps[0]))
         time.sleep(0.02)
-    progress_at = {round(t, 1): dx / 0.4 for t, dx, _ in trace}
-    assert 0.05 < progress_at.get(0.2, 0.0) < 0.6, "no teleporting, no sluggishness"
-    assert 0.5 < max(p for t, p in progress_at.items() if t <= 0.8) < 1.0
+    def progress_at(t_s: float) -> float:
+        return next(dx for t, dx, _ in trace if t >= t_s) / 0.4
+
+    assert 0.05 < progress_at(0.2) < 0.6, "no teleporting, no sluggishness"
+    assert 0.5 < progress_at(0.8) < 1.0
     assert trace[-1][1] == pytest.approx(0.4, abs=0.02)
     assert max(abs(v) for *_, v in trace) <= 1.0 + 1e-6
     assert scf.cf.supervisor.is_flying
     assert not scf.cf.supervisor.hl_control_active, "a streamed setpoint stops the HL planner"
 
 
+def _min_jerk(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5
+
+
+def _trace(server, duration_s: float, axis: int) -> list[tuple[float, float]]:
+    """(simulator time, true position on ``axis``) for ``duration_s``."""
+    out = []
+    end = server.time_s() + duration_s
+    while server.time_s() < end:
+        truth = server.ground_truth()[0]
+        out.append((truth.time_s, truth.position_m[axis]))
+        time.sleep(0.02)
+    return out
+
+
 def test_that_high_level_takeoff_go_to_and_land_follow_their_durations(make_server, connect):
     server = make_server(1)
     scf = connect(server.uris[0])
     hl = scf.cf.high_level_commander
+    t0 = server.time_s()
     hl.takeoff(0.6, 2.0)
-    time.sleep(1.0)
-    assert 0.15 < _z(server) < 0.45, "half way through a smooth 2 s takeoff"
-    assert scf.cf.supervisor.hl_control_active
-    time.sleep(1.3)
-    assert _z(server) == pytest.approx(0.6, abs=0.03)
-    hl.go_to(1.0, 0.5, 0.6, 0.0, 2.0)
-    time.sleep(1.0)
-    x, y, _ = server.ground_truth()[0].position_m
-    assert 0.25 < x < 0.75 and 0.1 < y < 0.4
-    time.sleep(1.4)
-    x, y, _ = server.ground_truth()[0].position_m
-    assert (x, y) == (pytest.approx(1.0, abs=0.03), pytest.approx(0.5, abs=0.03))
+    trace = _trace(server, 2.4, axis=2)
+    for t, z in trace:
+        assert z == pytest.approx(0.6 * _min_jerk((t - t0) / 2.0), abs=0.06)
+    assert trace[-1][1] == pytest.approx(0.6, abs=0.02)
+    assert any(0.2 < z < 0.4 for _, z in trace), "smooth, not a jump"
+    x0 = server.ground_truth()[0].position_m[0]
+    t0 = server.time_s()
+    hl.go_to(x0 + 1.0, 0.0, 0.6, 0.0, 2.0)
+    trace = _trace(server, 2.4, axis=0)
+    for t, x in trace:
+        assert x - x0 == pytest.approx(_min_jerk((t - t0) / 2.0), abs=0.08)
+    assert trace[-1][1] - x0 == pytest.approx(1.0, abs=0.02)
+    t0 = server.time_s()
     hl.land(0.0, 1.5)
-    time.sleep(0.75)
-    assert 0.1 < _z(server) < 0.5
-    assert wait_until(lambda: not server.ground_truth()[0].flying, 1.5)
-    assert _z(server) == 0.0
+    trace = _trace(server, 1.8, axis=2)
+    for t, z in trace:
+        assert z == pytest.approx(0.6 * (1 - _min_jerk((t - t0) / 1.5)), abs=0.06)
+    assert wait_until(lambda: not server.ground_truth()[0].flying, 1.0)
+    assert server.ground_truth()[0].position_m[2] == 0.0
 
 
 def test_that_notify_setpoint_stop_hands_control_back_to_the_high_level_commander(
