@@ -265,6 +265,16 @@ def test_that_the_fast_encoder_writes_the_same_bytes_as_the_public_json_encoder(
     assert [encode(p) for p in payloads] == fast
 
 
+def test_that_a_nan_pose_is_logged_and_reads_back_as_nan(tmp_path):
+    path = tmp_path / "nan.mcap"
+    with FlightLogWriter(path, run_info={}) as log:
+        log.pose(1, "cf1", math.nan, 0.5, math.inf, 0, 0, 0, 0, 7)
+    track = read_flight_log(path).poses("cf1")
+    assert np.isnan(track.position_m[0, 0])
+    assert track.position_m[0, 1] == 0.5
+    assert track.position_m[0, 2] == math.inf
+
+
 def test_that_floats_round_trip_bit_for_bit():
     values = np.random.default_rng(1).normal(size=200).astype(np.float32).astype(float)
     assert decode(encode({"v": values}))["v"] == values.tolist()
