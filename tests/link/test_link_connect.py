@@ -193,3 +193,15 @@ def test_that_ten_links_open_in_parallel_and_all_stream(toc_cache) -> None:
     assert len(poses) == 10
     for pose, true in zip(poses, truth, strict=True):
         assert pose.position_m[:2] == pytest.approx(true.position_m[:2], abs=0.02)
+
+
+@pytest.mark.parametrize("uri", ["radio://0/80/2M/E7E7E7E7E7", "usb://0"])
+def test_that_a_hardware_uri_without_its_drone_is_a_link_error_naming_the_uav(uri: str) -> None:
+    link = CrazyflieLink("cf6", uri)
+
+    with pytest.raises(LinkError) as caught:
+        link.open(2.0)  # no Crazyradio here: fails at once; with one but no drone: times out
+
+    assert str(caught.value).startswith(f"UAV cf6 ({uri}): ")
+    assert "Traceback" not in str(caught.value)
+    assert not link.is_open
