@@ -20,7 +20,9 @@ API (used by the flight runner and the tests)::
 
 Other keyword options: ``allow_remote`` (bind a non-loopback host), ``seed``, ``dynamics``
 (:class:`DynamicsParams`), ``estimate`` (:class:`EstimateParams`: pose noise and latency),
-``physics_rate_hz`` (200).  ``server.stats()``, ``server.events(i)`` and
+``physics_rate_hz`` (200), ``closed_loop`` (a :class:`ClosedLoop`: ``CascadedPid`` default,
+``Kinematic``) and ``obstacle_model`` (an :class:`ObstacleModel`: the ``obstacles`` as a
+``CylinderField`` by default, or ``NoObstacles``).  ``server.stats()``, ``server.events(i)`` and
 ``server.cpu_time_s()`` are for tests and benchmarks.
 
 Drones start at rest on the floor below ``start_m`` (its z is the mission's cruise altitude).
@@ -54,6 +56,14 @@ from rrtapf_flight.sim.faults import (
     LowBattery,
     PacketLoss,
 )
+from rrtapf_flight.sim.models import (
+    CascadedPid,
+    ClosedLoop,
+    CylinderField,
+    Kinematic,
+    NoObstacles,
+    ObstacleModel,
+)
 from rrtapf_flight.sim.server import DEFAULT_BASE_PORT, SimServer
 from rrtapf_flight.sim.specs import (
     CylinderSpec,
@@ -64,6 +74,7 @@ from rrtapf_flight.sim.specs import (
 )
 
 __all__ = [
+    "CascadedPid", "ClosedLoop", "CylinderField", "Kinematic", "NoObstacles", "ObstacleModel",
     "DEFAULT_BASE_PORT", "STREAMS", "CylinderSpec", "DroneTruth", "DynamicsParams",
     "EstimateParams", "Fault", "Latency", "LighthouseLoss", "LinkDrop", "LowBattery",
     "PacketLoss", "SimDroneSpec", "SimServer",

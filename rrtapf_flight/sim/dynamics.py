@@ -7,26 +7,24 @@ The firmware layer writes the control references (``motors_on``, modes, ``ref_*`
 
 from __future__ import annotations
 
-from typing import Protocol
-
 import numpy as np
 
+from rrtapf_flight.sim.models import (
+    MODE_ACC,
+    MODE_POS,
+    MODE_VEL,
+    CascadedPid,
+    ClosedLoop,
+    CylinderField,
+    ObstacleModel,
+)
 from rrtapf_flight.sim.specs import CylinderSpec, DynamicsParams, EstimateParams, SimDroneSpec
 from rrtapf_flight.sim.toc import GRAVITY_MPS2
 
-MODE_POS, MODE_VEL, MODE_ACC = 0, 1, 2
-"""Per-axis-group control modes: track a position (with velocity/acceleration feed-forward),
-track a velocity, or apply an acceleration (attitude/thrust commands, level-out)."""
+__all__ = ["MODE_ACC", "MODE_POS", "MODE_VEL", "YAW_ABS", "YAW_RATE", "World"]
+
 YAW_ABS, YAW_RATE = 0, 1
 GROUND_EPS_M = 0.005
-
-
-class Dynamics(Protocol):
-    """The seam between the firmware emulation and the physics."""
-
-    def step(self, dt_s: float) -> list[int]:
-        """Advance by ``dt_s``; returns the indices of drones that collided in this step."""
-        ...
 
 
 class World:
@@ -34,13 +32,16 @@ class World:
 
     def __init__(self, drones: list[SimDroneSpec], obstacles: list[CylinderSpec],
                  dynamics: DynamicsParams, estimate: EstimateParams, dt_s: float,
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, closed_loop: ClosedLoop | None = None,
+                 obstacle_model: ObstacleModel | None = None) -> None:
         n = len(drones)
         self.n = n
         self.p = dynamics
         self.e = estimate
         self.dt_s = dt_s
         self.rng = rng
+        self.closed_loop = closed_loop or CascadedPid()
+        self.obstacles = obstacle_model or CylinderField(obstacles)
         self.pos = np.array([[d.start_m[0], d.start_m[1], 0.0] for d in drones], float)
         self.pos = self.pos.reshape(n, 3)
         self.vel = np.zeros((n, 3))
@@ -65,38 +66,11 @@ class World:
         self.lag_ticks = max(0, int(round(estimate.latency_s / dt_s)))
         self._hist = np.repeat(np.hstack([self.pos, self.vel])[None], self.lag_ticks + 1, axis=0)
         self._tick = 0
-        self.obs_xy = np.array([o.center_m for o in obstacles], float).reshape(-1, 2)
-        self.obs_r = np.array([o.radius_m for o in obstacles], float)
-        self.obs_h = np.array([np.inf if o.height_m is None else o.height_m for o in obstacles],
-                              float)
 
     def step(self, dt_s: float) -> list[int]:
         p = self.p
         on = self.motors_on & ~self.crashed
-        p_ctrl = self.pos + self.est_offset
-        v_ctrl = self.vel + self.est_offset_vel
-        err = self.ref_pos - p_ctrl
-        v_des = self.ref_vel.copy()
-        pos_xy = self.mode_xy == MODE_POS
-        pos_z = self.mode_z == MODE_POS
-        v_des[pos_xy, :2] += p.pos_gain_xy * err[pos_xy, :2]
-        v_des[pos_z, 2] += p.pos_gain_z * err[pos_z, 2]
-        speed_xy = np.hypot(v_des[:, 0], v_des[:, 1])
-        scale = np.minimum(1.0, p.max_speed_xy_mps / np.maximum(speed_xy, 1e-9))
-        v_des[:, :2] *= scale[:, None]
-        np.clip(v_des[:, 2], -p.max_speed_z_mps, p.max_speed_z_mps, out=v_des[:, 2])
-        acc = np.empty((self.n, 3))
-        acc[:, :2] = p.vel_gain_xy * (v_des[:, :2] - v_ctrl[:, :2])
-        acc[:, 2] = p.vel_gain_z * (v_des[:, 2] - v_ctrl[:, 2])
-        acc[pos_xy, :2] += self.ref_acc[pos_xy, :2]
-        acc[pos_z, 2] += self.ref_acc[pos_z, 2]
-        att_xy = self.mode_xy == MODE_ACC
-        acc[att_xy, :2] = self.ref_acc[att_xy, :2] - p.drag_per_s * self.vel[att_xy, :2]
-        att_z = self.mode_z == MODE_ACC
-        acc[att_z, 2] = self.ref_acc[att_z, 2]
-        a_xy = np.hypot(acc[:, 0], acc[:, 1])
-        acc[:, :2] *= np.minimum(1.0, p.max_accel_xy_mps2 / np.maximum(a_xy, 1e-9))[:, None]
-        np.clip(acc[:, 2], -p.max_accel_z_mps2, p.max_accel_z_mps2, out=acc[:, 2])
+        acc = self.closed_loop.acceleration(self, p, dt_s)
         off = ~on
         acc[off, :2] = -p.drag_per_s * self.vel[off, :2]
         acc[off, 2] = -GRAVITY_MPS2
@@ -145,12 +119,7 @@ class World:
     def _collisions(self) -> list[int]:
         r = self.p.drone_radius_m
         airborne = (self.pos[:, 2] > GROUND_EPS_M) | self.motors_on
-        hit = np.zeros(self.n, bool)
-        if len(self.obs_r):
-            d_xy = np.hypot(self.pos[:, None, 0] - self.obs_xy[None, :, 0],
-                            self.pos[:, None, 1] - self.obs_xy[None, :, 1])
-            inside = (d_xy < self.obs_r[None, :] + r) & (self.pos[:, None, 2] < self.obs_h[None, :])
-            hit |= inside.any(axis=1) & airborne
+        hit = self.obstacles.touching(self.pos, r) & airborne
         if self.n > 1:
             diff = self.pos[:, None, :] - self.pos[None, :, :]
             close = np.einsum("ijk,ijk->ij", diff, diff) < (2 * r) ** 2

@@ -32,6 +32,7 @@ from rrtapf_flight.sim.faults import (
     PacketLoss,
 )
 from rrtapf_flight.sim.firmware import SimDrone
+from rrtapf_flight.sim.models import ClosedLoop, ObstacleModel
 from rrtapf_flight.sim.specs import (
     CylinderSpec,
     DroneTruth,
@@ -96,7 +97,9 @@ class SimServer:
                  host: str = "127.0.0.1", base_port: int | None = None, *,
                  allow_remote: bool = False, seed: int = 0,
                  dynamics: DynamicsParams | None = None, estimate: EstimateParams | None = None,
-                 physics_rate_hz: float = PHYSICS_RATE_HZ) -> None:
+                 physics_rate_hz: float = PHYSICS_RATE_HZ,
+                 closed_loop: ClosedLoop | None = None,
+                 obstacle_model: ObstacleModel | None = None) -> None:
         self.specs = list(drones)
         if not self.specs:
             raise UsageError("the simulator needs at least one drone")
@@ -109,7 +112,8 @@ class SimServer:
         self.seed = seed
         self.dt_s = 1.0 / physics_rate_hz
         self.world = World(self.specs, self.obstacles, dynamics or DynamicsParams(),
-                           estimate or EstimateParams(), self.dt_s, np.random.default_rng(seed))
+                           estimate or EstimateParams(), self.dt_s, np.random.default_rng(seed),
+                           closed_loop, obstacle_model)
         self._lock = threading.RLock()
         self._heap: list[tuple[float, int, Callable[[float], None]]] = []
         self._seq = 0

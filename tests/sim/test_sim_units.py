@@ -10,9 +10,10 @@ import pytest
 from cflib.utils.encoding import compress_quaternion as cflib_compress
 
 from rrtapf_flight.sim.dynamics import World
+from rrtapf_flight.sim.models import CascadedPid, CylinderField, Kinematic, NoObstacles
 from rrtapf_flight.sim.planner import FLYING, Planner
 from rrtapf_flight.sim.setpoints import decode_generic
-from rrtapf_flight.sim.specs import DynamicsParams, EstimateParams, SimDroneSpec
+from rrtapf_flight.sim.specs import CylinderSpec, DynamicsParams, EstimateParams, SimDroneSpec
 from rrtapf_flight.sim.toc import (
     LOG_CRC,
     LOG_VARS,
@@ -77,15 +78,20 @@ def test_that_a_planned_segment_starts_and_ends_at_rest_on_its_boundaries():
     assert np.allclose(mid, [0.5, -0.25, 0.4, math.pi / 4])
 
 
-def _world(n: int = 1) -> World:
+CLOSED_LOOPS = [CascadedPid(), Kinematic()]
+OBSTACLE_MODELS = [NoObstacles(), CylinderField([CylinderSpec((3.0, 3.0), 0.2, 1.0)])]
+
+
+def _world(closed_loop, n: int = 1) -> World:
     specs = [SimDroneSpec(start_m=(float(i), 0.0, 0.7)) for i in range(n)]
     return World(specs, [], DynamicsParams(), EstimateParams(position_noise_m=0.0,
                                                              velocity_noise_mps=0.0),
-                 0.005, np.random.default_rng(0))
+                 0.005, np.random.default_rng(0), closed_loop=closed_loop)
 
 
-def test_that_drones_start_on_the_floor_and_fall_back_to_it_with_motors_off():
-    world = _world()
+@pytest.mark.parametrize("closed_loop", CLOSED_LOOPS, ids=lambda c: type(c).__name__)
+def test_that_drones_start_on_the_floor_and_fall_back_to_it_with_motors_off(closed_loop):
+    world = _world(closed_loop)
     assert world.pos[0, 2] == 0.0
     world.motors_on[0] = True
     world.ref_pos[0] = (0.0, 0.0, 1.0)
@@ -98,8 +104,9 @@ def test_that_drones_start_on_the_floor_and_fall_back_to_it_with_motors_off():
     assert world.pos[0, 2] == 0.0 and world.vel[0, 2] == 0.0
 
 
-def test_that_a_long_step_respects_the_speed_and_acceleration_limits():
-    world = _world()
+@pytest.mark.parametrize("closed_loop", CLOSED_LOOPS, ids=lambda c: type(c).__name__)
+def test_that_a_long_step_respects_the_speed_and_acceleration_limits(closed_loop):
+    world = _world(closed_loop)
     world.motors_on[0] = True
     world.ref_pos[0] = (5.0, 0.0, 0.0)
     speeds, accels = [], []
@@ -111,3 +118,15 @@ def test_that_a_long_step_respects_the_speed_and_acceleration_limits():
     assert max(speeds) <= p.max_speed_xy_mps + 1e-9
     assert max(accels) <= p.max_accel_xy_mps2 + 1e-9
     assert speeds[-1] == pytest.approx(p.max_speed_xy_mps, rel=0.01)
+
+
+@pytest.mark.parametrize("model", OBSTACLE_MODELS, ids=lambda m: type(m).__name__)
+def test_that_obstacle_models_never_report_free_space_as_touching(model):
+    free = np.array([[0.0, 0.0, 0.5], [3.0, 3.0, 1.2], [3.3, 3.0, 0.5]])
+    assert not model.touching(free, 0.05).any()
+
+
+def test_that_a_cylinder_is_touched_from_the_side_but_not_from_above():
+    field = CylinderField([CylinderSpec((3.0, 3.0), 0.2, 1.0), CylinderSpec((0.0, 0.0), 0.1)])
+    pos = np.array([[3.24, 3.0, 0.5], [3.0, 3.0, 1.01], [0.0, 0.14, 5.0], [0.0, 0.16, 5.0]])
+    assert field.touching(pos, 0.05).tolist() == [True, False, True, False]
