@@ -15,12 +15,7 @@ from rrtapf_flight.commands.sim import parse_fault
 from rrtapf_flight.errors import UsageError
 from rrtapf_flight.sim import LinkDrop, PacketLoss, SimDroneSpec, SimServer
 
-RUN_SIM = (
-    "import argparse, sys\n"
-    "from rrtapf_flight.commands import sim\n"
-    "p = argparse.ArgumentParser(); sim.add_parser(p.add_subparsers())\n"
-    "a = p.parse_args(sys.argv[1:]); sys.exit(a.func(a))\n"
-)
+RRTAPF = [sys.executable, "-m", "rrtapf_flight.cli"]
 
 
 def _free_base_port(n: int) -> int:
@@ -33,7 +28,7 @@ def _free_base_port(n: int) -> int:
 def test_that_rrtapf_sim_serves_cflib_and_stops_cleanly_on_ctrl_c():
     base = _free_base_port(2)
     proc = subprocess.Popen(
-        [sys.executable, "-c", RUN_SIM, "sim", "--count", "2", "--base-port", str(base),
+        [*RRTAPF, "sim", "--count", "2", "--base-port", str(base),
          "--json", "--fault", "1:loss=0.1"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -48,6 +43,16 @@ def test_that_rrtapf_sim_serves_cflib_and_stops_cleanly_on_ctrl_c():
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+@pytest.mark.parametrize("argv", [["sim"], ["sim", "--count", "0"],
+                                  ["sim", "--count", "1", "--fault", "3:loss=0.5"],
+                                  ["sim", "--count", "1", "--host", "0.0.0.0"],
+                                  ["sim", "no-such-mission.yaml"]])
+def test_that_bad_sim_arguments_are_one_line_errors_with_status_2(argv):
+    done = subprocess.run([*RRTAPF, *argv], capture_output=True, text=True, timeout=30)
+    assert done.returncode == 2
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
 
 
 def test_that_fault_options_parse_into_fault_objects():
