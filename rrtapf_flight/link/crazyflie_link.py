@@ -9,8 +9,9 @@ and waits on its own events with timeouts.
 Threads: cflib delivers every packet on its receive thread; the log callbacks here only build a
 frozen sample and store it under a lock, then call the registered listeners (which must be cheap
 and thread-safe). One small watchdog thread per link declares the link lost when nothing at all
-has arrived for ``silence_timeout_s``: on UDP cflib never notices a drone that stops answering
-(there are no acknowledgements), while cflib pings every 100 ms once connected.
+has arrived for ``silence_timeout_s``, and restored when packets flow again: on UDP cflib never
+notices a drone that stops answering (there are no acknowledgements), while it pings every
+100 ms once connected, so a live drone is never silent for long.
 
 Units follow cflib's two conventions, spelled out in the names: high-level-commander yaw in
 radians (``yaw_rad``), position-setpoint yaw in degrees (``yaw_deg``).
@@ -43,7 +44,9 @@ from rrtapf_flight.link.uri import parse_uri
 logger = logging.getLogger(__name__)
 
 LostListener = Callable[[str, str], None]
-"""Called with (uav_id, reason) once, when the link is lost."""
+"""Called with (uav_id, reason) when the link is lost."""
+RestoredListener = Callable[[str], None]
+"""Called with uav_id when a silent link delivers packets again."""
 
 
 class CrazyflieLink:
@@ -81,8 +84,11 @@ class CrazyflieLink:
         self._listener_errors = 0
         self._link_quality: float | None = None
         self._lost_listeners: tuple[LostListener, ...] = ()
+        self._restored_listeners: tuple[RestoredListener, ...] = ()
+        self._losses = 0
         self.link_lost = threading.Event()
-        """Set once when the link is lost (cflib's ``connection_lost`` or silence)."""
+        """Set while the link is lost: cflib's ``connection_lost`` (final: cflib closed the
+        driver) or ``silence_timeout_s`` without a packet (cleared when packets flow again)."""
         self.link_lost_reason: str | None = None
         self._watch_stop = threading.Event()
         self._watch_thread: threading.Thread | None = None
@@ -139,6 +145,7 @@ class CrazyflieLink:
         self._last_packet_s = None
         self.link_lost.clear()
         self.link_lost_reason = None
+        self._losses = 0
         started_s = self._clock()
         cf.open_link(self.uri)
         self._driver = cf.link  # cflib drops its reference when the driver fails
@@ -221,35 +228,61 @@ class CrazyflieLink:
     # ------------------------------------------------------------------ link loss
 
     def add_link_lost_listener(self, listener: LostListener) -> None:
-        """``listener(uav_id, reason)`` is called once, on cflib's or the watchdog's thread."""
+        """``listener(uav_id, reason)`` is called at each loss, on cflib's or the watchdog's
+        thread (at once if the link is lost now)."""
         self._lost_listeners = (*self._lost_listeners, listener)
         if self.link_lost.is_set():
             listener(self.uav_id, self.link_lost_reason or "link lost")
+
+    def add_link_restored_listener(self, listener: RestoredListener) -> None:
+        """``listener(uav_id)`` is called when packets flow again after a silence (a loss that
+        cflib reported closed the driver, and is final)."""
+        self._restored_listeners = (*self._restored_listeners, listener)
+
+    def _call(self, listeners: tuple, *args: object) -> None:
+        for listener in listeners:
+            try:
+                listener(*args)
+            except Exception:  # a listener must not stop the others
+                self._listener_errors += 1
+                logger.exception("%s: link listener failed", self._who())
 
     def _declare_lost(self, reason: str) -> None:
         with self._lock:
             if self.link_lost.is_set() or self._closing:
                 return
             self.link_lost_reason = reason
+            self._losses += 1
             self.link_lost.set()
         logger.warning("%s: link lost: %s", self._who(), reason)
-        for listener in self._lost_listeners:
-            try:
-                listener(self.uav_id, reason)
-            except Exception:  # a listener must not stop the others
-                self._listener_errors += 1
-                logger.exception("%s: link-lost listener failed", self._who())
+        self._call(self._lost_listeners, self.uav_id, reason)
+
+    def _declare_restored(self) -> None:
+        with self._lock:
+            cf = self._cf
+            if not self.link_lost.is_set() or self._closing or cf is None or cf.link is None:
+                return
+            self.link_lost_reason = None
+            self.link_lost.clear()
+        logger.warning("%s: link restored", self._who())
+        self._call(self._restored_listeners, self.uav_id)
 
     def _on_connection_lost(self, _uri: str, message: str) -> None:
         self._declare_lost(f"cflib: {first_paragraph(message)}")
 
     def _watch_silence(self) -> None:
+        """Declare the link lost after ``silence_timeout_s`` without a packet, and restored
+        when packets arrive again (the drone came back into range)."""
         while not self._watch_stop.wait(0.05):
             last = self._last_packet_s
-            if last is not None and self._clock() - last > self.silence_timeout_s:
+            if last is None:
+                continue
+            silent = self._clock() - last > self.silence_timeout_s
+            if silent and not self.link_lost.is_set():
                 self._declare_lost(
                     f"nothing received for more than {self.silence_timeout_s:g} s")
-                return
+            elif not silent and self.link_lost.is_set():
+                self._declare_restored()
 
     def _on_packet(self, _pk: object) -> None:
         self._last_packet_s = self._clock()
@@ -354,6 +387,7 @@ class CrazyflieLink:
             latency_p95_ms=latency,
             link_quality_pct=self._link_quality,
             listener_errors=self._listener_errors + self._telemetry.listener_errors,
+            losses=self._losses,
         )
 
     # ------------------------------------------------------------------ estimator

@@ -111,7 +111,9 @@ class LinkStats:
     link_quality_pct: float | None
     """Crazyradio ACK rate (radio links only)."""
     listener_errors: int
-    """Exceptions raised by pose/status listeners (the first is logged with its traceback)."""
+    """Exceptions raised by listeners (the first telemetry one is logged with its traceback)."""
+    losses: int
+    """How often the link was declared lost since it was opened."""
 
 
 @dataclass(frozen=True, slots=True)

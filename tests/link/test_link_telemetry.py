@@ -151,3 +151,25 @@ def test_that_a_drone_that_stops_answering_is_declared_lost(
         lost.close()
         sim.clear_faults(2)
     assert len(calls) == 1
+
+
+def test_that_a_link_silent_for_a_while_is_lost_then_restored(
+    sim: SimServer, toc_cache: str,
+) -> None:
+    link = open_link("cf2", sim.uris[2], toc_cache, silence_timeout_s=0.3)
+    events: list[str] = []
+    link.add_link_lost_listener(lambda uav, reason: events.append(f"lost {uav}: {reason}"))
+    link.add_link_restored_listener(lambda uav: events.append(f"restored {uav}"))
+    try:
+        link.wait_for_pose(2.0)
+        sim.inject(2, LinkDrop(duration_s=1.0))
+
+        assert link.link_lost.wait(3.0)
+        assert not link.is_connected
+        assert wait_until(lambda: link.is_connected, timeout_s=5.0)
+        assert link.wait_for_pose(1.0, after_s=link.now()) is not None  # poses flow again
+        assert events == ["lost cf2: nothing received for more than 0.3 s", "restored cf2"]
+        assert link.stats().losses == 1 and link.link_lost_reason is None
+    finally:
+        link.close()
+        sim.clear_faults(2)
