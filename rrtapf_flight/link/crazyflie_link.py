@@ -146,9 +146,19 @@ class CrazyflieLink:
         self.link_lost.clear()
         self.link_lost_reason = None
         self._losses = 0
+        def capture_driver(_pk: object) -> None:
+            # cflib forgets a driver that fails (refused port), possibly before open_link
+            # returns; teardown still needs it to wake cflib's handler thread at once.
+            if self._driver is None and cf.link is not None:
+                self._driver = cf.link
+
+        self._driver = None
+        cf.packet_sent.add_callback(capture_driver)
         started_s = self._clock()
         cf.open_link(self.uri)
-        self._driver = cf.link  # cflib drops its reference when the driver fails
+        capture_driver(None)
+        if self._driver is not None:
+            cf.packet_sent.remove_callback(capture_driver)
         settled.wait(timeout_s)
         failed = stage["failed"]
         if failed is not None or not settled.is_set():
