@@ -16,7 +16,9 @@ What makes it fast, without changing a single result:
 * an exact broad phase skips the segment test when it cannot fail: every node carries a lower
   bound of its clearance (exact where it was computed, minus the lengths of the steps since),
   and clearance is 1-Lipschitz, so a step of length ``l`` from a node with bound ``c >= l +
-  margin`` is free.
+  margin`` is free;
+* the remaining segment tests look only at the few circles that a one-step motion from the
+  node's grid cell can reach (:class:`~rrtapf_flight.planning.broadphase.ShortMotionChecker`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rrtapf_flight.planning.broadphase import ShortMotionChecker
 from rrtapf_flight.planning.params import RrtParams
 from rrtapf_flight.planning.world import World2D
 
@@ -129,7 +132,9 @@ def plan_rrt(
     xs = [sx]
     ys = [sy]
 
-    if _reaches_goal(world, sx, sy, gx, gy, tolerance, margin):
+    checker = ShortMotionChecker(world, margin, max(step, tolerance))
+    tolerance2 = tolerance * tolerance
+    if math.hypot(gx - sx, gy - sy) <= tolerance and _reaches_goal(checker, sx, sy, gx, gy):
         return _finish(result, nodes, parents, 0, gx, gy, 0)
 
     # One draw for the whole call: column 0 decides goal bias, columns 1-2 the uniform sample.
@@ -186,7 +191,7 @@ def plan_rrt(
             py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
             bound = lower[best] - length
             if bound < margin:
-                free, bound = world.extension_check((nx_, ny_), (px, py), margin)
+                free, bound = checker.check(nx_, ny_, px, py, length)
                 if not free:
                     continue
             nodes[n] = (px, py)
@@ -195,22 +200,19 @@ def plan_rrt(
             ys.append(py)
             lower.append(bound)
             n += 1
-            if _reaches_goal(world, px, py, gx, gy, tolerance, margin):
+            ddx = gx - px
+            ddy = gy - py
+            if ddx * ddx + ddy * ddy <= tolerance2 and _reaches_goal(checker, px, py, gx, gy):
                 return _finish(result, nodes, parents, n - 1, gx, gy, c0 + j + 1)
     return result(PlannerStatus.TIMEOUT, n, budget)
 
 
-def _reaches_goal(
-    world: World2D, px: float, py: float, gx: float, gy: float, tolerance: float, margin: float
-) -> bool:
-    """Step 6 of the paper's algorithm: the node is within tolerance and sees the goal."""
-    dx = gx - px
-    dy = gy - py
-    if dx * dx + dy * dy > tolerance * tolerance:
-        return False
-    if dx == 0.0 and dy == 0.0:
+def _reaches_goal(checker: ShortMotionChecker, px: float, py: float, gx: float, gy: float
+                  ) -> bool:
+    """Step 6 of the paper's algorithm, for a node within the tolerance: it sees the goal."""
+    if px == gx and py == gy:
         return True
-    return world.extension_check((px, py), (gx, gy), margin)[0]
+    return checker.check(px, py, gx, gy, math.hypot(gx - px, gy - py))[0]
 
 
 def _finish(result, nodes: np.ndarray, parents: np.ndarray, last: int, gx: float, gy: float,

@@ -147,33 +147,6 @@ class World2D:
             c.segments_invalid += 1
         return free
 
-    def extension_check(
-        self, a_m: tuple[float, float], b_m: tuple[float, float], margin_m: float
-    ) -> tuple[bool, float]:
-        """The RRT's motion check: is a-b free with ``margin_m``, and the clearance of b.
-
-        One counted segment check. The caller guarantees that a and b lie in the zone (the RRT
-        only extends between points of the convex zone); the test itself is the exact one of
-        :meth:`segment_is_free`.
-        """
-        c = self.counters
-        c.segment_checks += 1
-        ax, ay = a_m
-        bx, by = b_m
-        if self.obstacle_count <= _PYTHON_LOOP_MAX_OBSTACLES:
-            seg, end = _extension_loop(self._circles, ax, ay, bx, by)  # type: ignore[attr-defined]
-        else:
-            a = np.array([[ax, ay]])
-            b = np.array([[bx, by]])
-            seg = float(self.segment_clearances(a, b)[0])
-            end = float(self.clearance(b)[0])
-        free = seg >= margin_m
-        if free:
-            c.segments_valid += 1
-        else:
-            c.segments_invalid += 1
-        return free, end
-
     def segment_clearances(self, a_m: np.ndarray, b_m: np.ndarray) -> np.ndarray:
         """(K,) exact clearance of each segment a[k]-b[k] from every obstacle surface (vectorised).
 
@@ -235,31 +208,3 @@ def _segment_clear_loop(
             return False
     return True
 
-
-def _extension_loop(
-    circles: tuple[tuple[float, float, float], ...],
-    ax: float, ay: float, bx: float, by: float,
-) -> tuple[float, float]:
-    """Scalar clearance of segment a-b and of point b, over a handful of circles."""
-    dx = bx - ax
-    dy = by - ay
-    len2 = dx * dx + dy * dy
-    seg = math.inf
-    end = math.inf
-    for cx, cy, r in circles:
-        acx = cx - ax
-        acy = cy - ay
-        bcx = cx - bx
-        bcy = cy - by
-        e = math.sqrt(bcx * bcx + bcy * bcy) - r
-        if e < end:
-            end = e
-        if len2 > 0.0:
-            t = (acx * dx + acy * dy) / len2
-            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-            acx -= t * dx
-            acy -= t * dy
-        d = math.sqrt(acx * acx + acy * acy) - r
-        if d < seg:
-            seg = d
-    return seg, end

@@ -1,0 +1,31 @@
+"""The RRT's grid broad phase answers exactly what the plain segment test answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rrtapf_flight.planning.broadphase import ShortMotionChecker
+from rrtapf_flight.planning.world import World2D
+
+
+@pytest.mark.parametrize("count", [0, 3, 20, 200])
+def test_that_short_motion_checks_agree_with_the_exact_segment_test(count):
+    rng = np.random.default_rng(count)
+    world = World2D(0, 100, 0, 100, rng.uniform(0, 100, (count, 2)), rng.uniform(0.5, 4, count))
+    margin, reach = 1.0, 2.0
+    checker = ShortMotionChecker(world, margin, reach)
+    a = rng.uniform(0, 100, (3000, 2))
+    angle = rng.uniform(0, 2 * np.pi, 3000)
+    length = rng.uniform(0, reach, 3000)
+    b = np.clip(a + length[:, None] * np.column_stack([np.cos(angle), np.sin(angle)]), 0, 100)
+    length = np.hypot(*(b - a).T)
+    expected = world.segment_clearances(a, b) >= margin
+    clearance_b = world.clearance(b)
+    for k in range(a.shape[0]):
+        free, bound = checker.check(a[k, 0], a[k, 1], b[k, 0], b[k, 1], float(length[k]))
+        assert free == expected[k]
+        assert bound <= clearance_b[k] + 1e-9
+    if count:
+        assert 0 < expected.sum() < expected.size
+    assert world.counters.segment_checks == a.shape[0]
