@@ -13,7 +13,7 @@ Write (the flight runner)::
         log.references(t_ns, tick, ids, ref_position_m, ref_velocity_mps)   # (N, 3) each
         log.setpoints(t_ns, tick, ids, setpoint_m)                        # (N, 3)
         log.loop(t_ns, tick, period_s, compute_s, overrun)
-        log.event(t_ns, "stale_pose", "cf1", "no pose for 0.31 s", "land_one")
+        log.monitor_event(t_ns, event)                     # or log.event(t_ns, kind, ...)
         log.outcome("success", "all UAVs landed", duration_s=41.2)
 
 Read (replay)::

@@ -266,12 +266,12 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         "/rrtapf/event", "rrtapf.Event", "when it happens",
         "A safety monitor or mission event and the reaction taken.",
         (
-            _f("kind", "string", "", "geofence, stale_pose, lost_link, separation, clearance, "
-               "low_battery, overrun, interrupt, ..."),
+            _f("kind", "string", "", "The runner's monitor kinds (geofence, stale_pose_hold, "
+               "stale_pose_land, link_lost, positioning_lost, separation, clearance, "
+               "low_battery, loop_overrun, loop_overrun_abort) and others such as interrupt"),
             UAV_OR_NONE,
             _f("message", "string", "", "What happened, with the numbers"),
-            _f("reaction", "string", "", "hold, land_one, land_all, emergency_stop, continue, "
-               "none, ..."),
+            _f("reaction", "string", "", "none, hold, land_uav, land_all, emergency_stop, ..."),
         ),
     ),
     ChannelSpec(

@@ -392,6 +392,10 @@ class FlightLogWriter:
         payload = {"kind": kind, "uav_id": uav_id, "message": message, "reaction": reaction}
         self.write(ch.EVENT, t_ns, payload, flush=True)
 
+    def monitor_event(self, t_ns: int, event: Any) -> None:
+        """:meth:`event` from a :class:`~rrtapf_flight.runner.monitors.MonitorEvent`."""
+        self.event(t_ns, event.kind, event.uav_id, event.message, event.reaction)
+
     def battery(
         self, t_ns: int, uav_id: str, vbat_v: float, *, pm_state: int | None = None,
         low: bool = False,

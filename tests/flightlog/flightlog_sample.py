@@ -102,9 +102,9 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
         expect("/rrtapf/reference", 2_000_000_000, tick=3, uav_id="cf2", x_m=1.0, y_m=1.1,
                z_m=0.5, vx_mps=0.1, vy_mps=0.0, vz_mps=0.0, local_goal_m=[1.05, 1.1],
                path_index=7, waiting=False)
-        log.event(2_000_000_001, "stale_pose", "cf2", "no pose for 0.31 s", "land_one")
-        expect("/rrtapf/event", 2_000_000_001, kind="stale_pose", uav_id="cf2",
-               message="no pose for 0.31 s", reaction="land_one")
+        log.event(2_000_000_001, "stale_pose_land", "cf2", "no pose for 0.51 s", "land_uav")
+        expect("/rrtapf/event", 2_000_000_001, kind="stale_pose_land", uav_id="cf2",
+               message="no pose for 0.51 s", reaction="land_uav")
         log.battery(2_000_000_002, "cf1", 3.9, pm_state=0)
         expect("/rrtapf/battery", 2_000_000_002, uav_id="cf1", vbat_v=3.9, pm_state=0, low=False)
         log.link_stats(2_000_000_003, "cf1", pose_rate_hz=99.5, rx_packets=1000)

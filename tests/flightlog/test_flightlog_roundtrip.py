@@ -28,6 +28,7 @@ from rrtapf_flight.flightlog.channels import BY_TOPIC
 from rrtapf_flight.flightlog.codec import dataclass_to_dict, decode, encode
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
+from rrtapf_flight.runner.monitors import MonitorEvent
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -167,11 +168,23 @@ def test_that_a_tick_with_no_pose_yet_reads_as_minus_one(tmp_path):
     assert ticks.estimator_ts_ms.tolist() == [[1, -1]]
 
 
+def test_that_monitor_events_are_logged_in_order(tmp_path):
+    path = tmp_path / "e.mcap"
+    events = [MonitorEvent("separation", None, "cf1-cf2 0.12 m < 0.15 m", "land_all"),
+              MonitorEvent("low_battery", "cf2", "3.1 V < 3.2 V", "land_uav")]
+    with FlightLogWriter(path, run_info={}) as log:
+        for k, event in enumerate(events):
+            log.monitor_event(100 + k, event)
+    got = read_flight_log(path).events()
+    assert [(e["kind"], e["uav_id"], e["reaction"]) for e in got] == [
+        ("separation", None, "land_all"), ("low_battery", "cf2", "land_uav")]
+
+
 def test_that_the_convenience_accessors_give_plans_events_and_outcome(sample_log):
     path, _ = sample_log
     log = read_flight_log(path)
     assert list(log.plans()) == ["cf1"]
-    assert [e["kind"] for e in log.events()] == ["stale_pose"]
+    assert [e["kind"] for e in log.events()] == ["stale_pose_land"]
     assert log.outcome()["status"] == "success"
 
 
