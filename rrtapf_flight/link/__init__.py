@@ -40,6 +40,7 @@ under a lock; listeners run on cflib's handler thread and must be cheap.
 """
 
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
+from rrtapf_flight.link.kinematic import KinematicLink
 from rrtapf_flight.link.preflight import (
     CHECKS,
     PreflightParams,
@@ -47,6 +48,7 @@ from rrtapf_flight.link.preflight import (
     require_ok,
     run_preflight,
 )
+from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.link.samples import EstimatorReset, LinkStats, PoseSample, StatusSample
 from rrtapf_flight.link.swarm import SwarmLinks
 from rrtapf_flight.link.uri import SCHEMES, LinkUri, parse_uri
@@ -56,6 +58,8 @@ __all__ = [
     "SCHEMES",
     "CrazyflieLink",
     "EstimatorReset",
+    "KinematicLink",
+    "Link",
     "LinkStats",
     "LinkUri",
     "PoseSample",

@@ -31,22 +31,17 @@ from cflib.crazyflie.log import LogConfig
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link.connection import first_paragraph, register_driver, stop_crazyflie
 from rrtapf_flight.link.estimator import wait_for_variance_convergence
-from rrtapf_flight.link.samples import EstimatorReset, LinkStats, PoseSample, StatusSample
-from rrtapf_flight.link.telemetry import (
+from rrtapf_flight.link.protocol import (
+    LostListener,
     PoseListener,
+    RestoredListener,
     StatusListener,
-    Telemetry,
-    check_period_ms,
-    start_log_block,
 )
+from rrtapf_flight.link.samples import EstimatorReset, LinkStats, PoseSample, StatusSample
+from rrtapf_flight.link.telemetry import Telemetry, check_period_ms, start_log_block
 from rrtapf_flight.link.uri import parse_uri
 
 logger = logging.getLogger(__name__)
-
-LostListener = Callable[[str, str], None]
-"""Called with (uav_id, reason) when the link is lost."""
-RestoredListener = Callable[[str], None]
-"""Called with uav_id when a silent link delivers packets again."""
 
 
 class CrazyflieLink:

@@ -35,7 +35,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from rrtapf_flight.errors import PreflightError, RrtapfError
-from rrtapf_flight.link.crazyflie_link import CrazyflieLink
+from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.link.samples import LIGHTHOUSE_STATUS_NAMES, PM_STATE_NAMES
 from rrtapf_flight.mission.model import Box
 
@@ -74,7 +74,7 @@ class PreflightResult:
 
 
 def run_preflight(
-    link: CrazyflieLink,
+    link: Link,
     *,
     expected_start_m: Sequence[float],
     zone: Box,

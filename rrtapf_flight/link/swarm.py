@@ -15,6 +15,7 @@ from types import TracebackType
 from rrtapf_flight.errors import LinkError, RrtapfError
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
 from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, run_preflight
+from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.mission.model import Box
 
 
@@ -34,8 +35,8 @@ def _parallel(fn: Callable, items: Sequence, name: str) -> list:
 class SwarmLinks:
     """The open links of a mission, in mission order. Use :meth:`open` (or ``with``)."""
 
-    def __init__(self, links: Sequence[CrazyflieLink]) -> None:
-        self.links: tuple[CrazyflieLink, ...] = tuple(links)
+    def __init__(self, links: Sequence[Link]) -> None:
+        self.links: tuple[Link, ...] = tuple(links)
         self.connect_duration_s: float | None = None
         """Wall time of the parallel open (all links fully connected, telemetry started)."""
 
@@ -51,19 +52,24 @@ class SwarmLinks:
         silence_timeout_s: float = 1.0,
         toc_cache_dir: str | None = None,
         clock: Callable[[], float] = time.monotonic,
+        link_factory: Callable[..., Link] = CrazyflieLink,
     ) -> SwarmLinks:
         """Open one link per ``(uav_id, uri)`` in parallel, each within ``timeout_s``, and start
-        their telemetry. Raises :class:`LinkError` naming every UAV that failed."""
+        their telemetry. Raises :class:`LinkError` naming every UAV that failed.
+
+        ``link_factory(uav_id, uri, open_timeout_s=, silence_timeout_s=, toc_cache_dir=,
+        clock=)`` builds each link: :class:`CrazyflieLink` (the default) or a stand-in such as
+        :class:`~rrtapf_flight.link.kinematic.KinematicLink` in tests."""
         pairs = list(uavs)
         ids = [uav_id for uav_id, _ in pairs]
         duplicates = sorted({i for i in ids if ids.count(i) > 1})
         if duplicates:
             raise LinkError(f"duplicate UAV ids: {', '.join(duplicates)}")
-        links: list[CrazyflieLink] = []
+        links: list[Link] = []
         problems: list[str] = []
         for uav_id, uri in pairs:  # URI mistakes first: nothing is opened for a typo
             try:
-                links.append(CrazyflieLink(
+                links.append(link_factory(
                     uav_id, uri, open_timeout_s=timeout_s, silence_timeout_s=silence_timeout_s,
                     toc_cache_dir=toc_cache_dir, clock=clock))
             except LinkError as err:
@@ -71,7 +77,7 @@ class SwarmLinks:
         if problems:
             raise LinkError("; ".join(problems))
 
-        def open_one(link: CrazyflieLink) -> None:
+        def open_one(link: Link) -> None:
             link.open(timeout_s)
             if start_telemetry:
                 try:
@@ -97,7 +103,7 @@ class SwarmLinks:
         swarm.connect_duration_s = clock() - started_s
         return swarm
 
-    def __getitem__(self, uav_id: str) -> CrazyflieLink:
+    def __getitem__(self, uav_id: str) -> Link:
         for link in self.links:
             if link.uav_id == uav_id:
                 return link
@@ -118,7 +124,7 @@ class SwarmLinks:
         """:func:`run_preflight` on every link in parallel; results per UAV id, mission order.
         A check that raises unexpectedly becomes a failed result, never a silent gap."""
 
-        def one(link: CrazyflieLink) -> list[PreflightResult]:
+        def one(link: Link) -> list[PreflightResult]:
             return run_preflight(link, expected_start_m=expected_starts_m[link.uav_id],
                                  zone=zone, params=params)
 
@@ -133,7 +139,7 @@ class SwarmLinks:
         return results
 
     def close(self) -> None:
-        """Close every link in parallel (see :meth:`CrazyflieLink.close`: nothing is landed)."""
+        """Close every link in parallel (see :meth:`Link.close`: nothing is landed)."""
         _parallel(lambda link: link.close(), self.links, "rrtapf-close")
 
     def __enter__(self) -> SwarmLinks:

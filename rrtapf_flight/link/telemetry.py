@@ -17,6 +17,7 @@ from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
 
 from rrtapf_flight.errors import LinkError
+from rrtapf_flight.link.protocol import PoseListener, StatusListener
 from rrtapf_flight.link.samples import (
     POSE_VARIABLES,
     STATUS_OPTIONAL,
@@ -27,8 +28,6 @@ from rrtapf_flight.link.samples import (
 
 logger = logging.getLogger(__name__)
 
-PoseListener = Callable[[PoseSample], None]
-StatusListener = Callable[[StatusSample], None]
 
 
 def check_period_ms(period_ms: int, what: str) -> None:
