@@ -10,7 +10,14 @@ import pytest
 from link_helpers import ZONE, open_link, wait_until
 
 from rrtapf_flight.errors import LinkError
-from rrtapf_flight.link import CrazyflieLink, KinematicLink, Link, PoseSample, run_preflight
+from rrtapf_flight.link import (
+    CrazyflieLink,
+    KinematicLink,
+    Link,
+    PoseSample,
+    SwarmLinks,
+    run_preflight,
+)
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
 DRONES = 8
@@ -148,3 +155,18 @@ def test_that_a_closed_link_refuses_commands_naming_the_uav(uav: Uav) -> None:
     assert not uav.link.is_open and not uav.link.is_connected
     with pytest.raises(LinkError, match=rf"UAV {uav.link.uav_id} \(.*\): link is not open"):
         uav.link.takeoff(0.4, 1.0)
+
+
+def test_that_a_swarm_can_be_built_from_any_link_factory() -> None:
+    starts = {"a": (0.5, 0.5, 0.4), "b": (1.0, 0.5, 0.4)}
+
+    def factory(uav_id: str, uri: str, **options: object) -> KinematicLink:
+        return KinematicLink(uav_id, uri, start_m=starts[uav_id], **options)
+
+    with SwarmLinks.open([("a", "radio://0/80/2M/E7E7E7E701"), ("b", "radio://0/80/2M/E7E7E7E702")],
+                         link_factory=factory) as swarm:
+        results = swarm.preflight(starts, ZONE)
+        assert all(link.is_connected for link in swarm)
+
+    assert {uav: all(r.ok for r in rs) for uav, rs in results.items()} == {"a": True, "b": True}
+    assert not any(link.is_open for link in swarm)
