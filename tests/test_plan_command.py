@@ -88,3 +88,29 @@ def test_that_a_plot_file_that_is_not_png_is_a_usage_error(tmp_path):
     result = run(str(TABLE3), "--plot", str(tmp_path / "plan.pdf"))
     assert result.returncode == 2
     assert "PNG" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_that_a_random_layout_scenario_is_drawn_from_the_seed_and_planned():
+    result = run(str(REPO / "missions" / "paper-low.yaml"), "--json", "--seed", "2")
+    assert result.returncode == 0, result.stderr
+    doc = json.loads(result.stdout)
+    assert [u["id"] for u in doc["uavs"]] == ["r1", "r2", "r3"]
+    for uav in doc["uavs"]:
+        start = uav["smooth_path_m"][0]
+        assert 0.0 <= start[0] <= 20.0 and 0.0 <= start[1] <= 20.0
+        assert uav["smooth_path_m"][-1] == pytest.approx([90.0, 90.0])
+        assert uav["min_clearance_m"] >= 1.0 - 1e-9
+
+
+def test_that_plot_without_matplotlib_is_one_line_usage_error(tmp_path):
+    code = (
+        "import sys; sys.modules['matplotlib'] = None\n"
+        "from rrtapf_flight.cli import main\n"
+        f"sys.exit(main(['plan', {str(TABLE3)!r}, '--plot', {str(tmp_path / 'p.png')!r}]))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.strip().count("\n") == 0
+    assert "matplotlib" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "p.png").exists()
