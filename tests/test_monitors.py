@@ -61,6 +61,7 @@ def test_that_each_condition_has_its_reaction():
             ("separation", "cf1/cf2", "land_all"),
         ),
         (dict(consecutive_overruns=1), ("loop_overrun", None, "none")),
+        (dict(positioning_ok=np.array([True, False])), ("positioning_lost", "cf2", "land_uav")),
         (dict(consecutive_overruns=25), ("loop_overrun_abort", None, "land_all")),
     ]
     for overrides, expected in cases:

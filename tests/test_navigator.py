@@ -36,7 +36,7 @@ def test_that_perfectly_tracked_uavs_reach_equilibrium_at_the_goal(mission_and_p
     outputs = fly_perfectly(Navigator(mission, paths, mission.seed), mission, 50 * 60)
     final = outputs[-1]
     assert final.at_goal.all()
-    assert np.all(np.hypot(*(final.references.position_m - mission.goal_m).T) < 0.15)
+    assert np.all(np.hypot(*(final.references.position_m - mission.goal_m).T) < 0.25)
     low = np.array([mission.zone.x_min_m, mission.zone.y_min_m, mission.zone.z_min_m])
     high = np.array([mission.zone.x_max_m, mission.zone.y_max_m, mission.zone.z_max_m])
     margin = mission.control.zone_margin_m

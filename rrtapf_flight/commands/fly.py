@@ -93,6 +93,7 @@ def summarize(report: FlightReport) -> dict[str, Any]:
             "rate_hz": (nav.ticks - 1) / sum(periods) if sum(periods) > 0 else None,
             "period_error_ms": _percentiles_ms(periods, reference=nominal),
             "compute_ms": _percentiles_ms(nav.compute_s),
+            "send_ms": _percentiles_ms(nav.send_s),
             "pose_age_ms": _percentiles_ms(nav.pose_ages_s),
             "overruns": nav.overruns,
         }
@@ -141,9 +142,11 @@ def format_summary(summary: dict[str, Any]) -> str:
     loop = summary["loop"]
     if loop:
         err, cpu, age = loop["period_error_ms"], loop["compute_ms"], loop["pose_age_ms"]
+        send = loop["send_ms"]
         text = (f"loop: {loop['rate_hz']:.2f} Hz over {loop['ticks']} ticks, period error "
                 f"p50 {err['p50']:.2f} / p99 {err['p99']:.2f} / max {err['max']:.2f} ms, compute "
-                f"p50 {cpu['p50']:.2f} / p99 {cpu['p99']:.2f} ms")
+                f"p50 {cpu['p50']:.2f} / p99 {cpu['p99']:.2f} ms, sending p50 {send['p50']:.2f} "
+                f"/ p99 {send['p99']:.2f} ms")
         if age:
             text += f", pose age p50 {age['p50']:.1f} / p99 {age['p99']:.1f} ms"
         lines.append(text + f", {loop['overruns']} overruns")

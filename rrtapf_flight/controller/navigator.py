@@ -65,23 +65,37 @@ class Navigator:
         self._radii = mission.obstacle_radii_m()
         self.ticks = 0
 
-    def tick(self, measured_xy_m: np.ndarray) -> NavigatorTick:
-        """Advance one control period with the latest measured (N, 2) positions (NaN: none)."""
+    def tick(
+        self,
+        measured_xy_m: np.ndarray,
+        active: np.ndarray | None = None,
+        present: np.ndarray | None = None,
+    ) -> NavigatorTick:
+        """Advance one control period with the latest measured (N, 2) positions (NaN: none).
+
+        ``active`` (N,) marks the UAVs under navigation (default: all). The reference of any
+        other UAV is pinned to its last measured position. ``present`` (N,) marks the UAVs the
+        APF counts as robots (default: all; the active ones always): a UAV that is landing
+        still repels the others, one standing on the floor does not.
+        """
         mission = self.mission
         refs = self.references
+        if active is not None and not np.all(active):
+            idle = ~np.asarray(active, dtype=bool) & np.all(np.isfinite(measured_xy_m), axis=1)
+            if idle.any():
+                position = refs.position_m.copy()
+                velocity = refs.velocity_mps.copy()
+                position[idle] = measured_xy_m[idle]
+                velocity[idle] = 0.0
+                refs = References(position, velocity, refs.waiting)
         local_goals = self.follower.advance(refs.position_m)
         zone = mission.safe_zone
         safe = in_box_mask(refs.position_m, zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m)
-        forces = apf_step(
-            refs.position_m,
-            local_goals,
-            self._goal,
-            self._centers,
-            self._radii,
-            safe,
-            mission.apf,
-            self.rng,
-        )
+        counted = None
+        if present is not None:
+            counted = np.asarray(present, dtype=bool) | (
+                True if active is None else np.asarray(active, dtype=bool))
+        forces = self._forces(refs.position_m, local_goals, safe, counted)
         control = mission.control
         refs = step_references(
             refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s
@@ -94,4 +108,31 @@ class Navigator:
             references=refs,
             setpoints_m=setpoints(refs, self.altitudes_m, mission.zone, control.zone_margin_m),
             at_goal=forces.at_equilibrium & safe,
+        )
+
+    def _forces(self, positions: np.ndarray, local_goals: np.ndarray, safe: np.ndarray,
+                counted: np.ndarray | None) -> ApfForces:
+        """The APF over the counted robots; zero force for the others."""
+        apf = self.mission.apf
+        if counted is None or counted.all():
+            return apf_step(positions, local_goals, self._goal, self._centers, self._radii, safe,
+                            apf, self.rng)
+        rows = np.nonzero(counted)[0]
+        some = apf_step(positions[rows], local_goals[rows], self._goal, self._centers,
+                        self._radii, safe[rows], apf, self.rng)
+        n = len(positions)
+
+        def full(values: np.ndarray, fill: float | bool) -> np.ndarray:
+            out = np.full((n, *values.shape[1:]), fill, dtype=values.dtype)
+            out[rows] = values
+            return out
+
+        return ApfForces(
+            total=full(some.total, 0.0),
+            attractive=full(some.attractive, 0.0),
+            repulsive_obstacles=full(some.repulsive_obstacles, 0.0),
+            repulsive_robots=full(some.repulsive_robots, 0.0),
+            perturbation=full(some.perturbation, 0.0),
+            unperturbed_norm=full(some.unperturbed_norm, 0.0),
+            at_equilibrium=full(some.at_equilibrium, False),
         )

@@ -201,6 +201,8 @@ CHANNELS: tuple[ChannelSpec, ...] = (
                "received (null: none yet)"),
             _f("estimator_ts_ms", "integer|null[]", "ms", "Firmware timestamp of each pose"),
             _f("active", "boolean[]", "", "Whether the controller commands this UAV this tick"),
+            _f("present", "boolean[]", "", "Whether this UAV counts as a robot in the APF this "
+               "tick (in the air: navigating, landing or recently lost)"),
         ),
     ),
     ChannelSpec(

@@ -69,7 +69,9 @@ class TickInputs:
     estimator_ts_ms: np.ndarray
     """(T, N) int64 firmware timestamps; -1 where there was none."""
     active: np.ndarray
-    """(T, N) bool."""
+    """(T, N) bool: commanded by the controller."""
+    present: np.ndarray
+    """(T, N) bool: counted as a robot by the APF."""
 
 
 class FlightLog:
@@ -253,6 +255,8 @@ class FlightLog:
             pose_receive_ns=ints("pose_receive_ns"),
             estimator_ts_ms=ints("estimator_ts_ms"),
             active=np.array([m["active"] for m in msgs], bool).reshape(len(msgs), n),
+            present=np.array([m.get("present", [True] * n) for m in msgs],
+                             bool).reshape(len(msgs), n),
         )
 
     def force_series(self, kind: str) -> np.ndarray:

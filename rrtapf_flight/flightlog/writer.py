@@ -231,6 +231,7 @@ class FlightLogWriter:
         pose_receive_ns: Sequence[int | None],
         estimator_ts_ms: Sequence[int | None],
         active: Sequence[bool],
+        present: Sequence[bool] | None = None,
     ) -> None:
         """What the controller read at one tick: per UAV the pose it used and when it arrived.
 
@@ -247,7 +248,8 @@ class FlightLogWriter:
                    "yaw_rad": np.asarray(yaw_rad, dtype=float).reshape(count).tolist(),
                    "pose_receive_ns": _optional_ints(pose_receive_ns),
                    "estimator_ts_ms": _optional_ints(estimator_ts_ms),
-                   "active": [bool(a) for a in active]}
+                   "active": [bool(a) for a in active],
+                   "present": [True] * count if present is None else [bool(p) for p in present]}
         self.write(ch.TICK_INPUT, t_ns, payload)
 
     def forces(

@@ -33,6 +33,9 @@ class Phase(str, Enum):
 
 
 AIRBORNE = (Phase.TAKING_OFF, Phase.FLYING, Phase.LANDING)
+LOST_AIRBORNE_S = 3.0
+"""A lost UAV counts as in the air this long: the firmware's setpoint watchdog stops its motors
+2 s after its last setpoint, and it falls."""
 
 
 @dataclass
@@ -42,6 +45,7 @@ class UavState:
     yaw_deg: float = 0.0
     """Yaw held during the flight (the yaw measured at preflight), in degrees for cflib."""
     landing_since_s: float | None = None
+    lost_since_s: float | None = None
     last_setpoint_m: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
 
@@ -69,11 +73,20 @@ class Crew:
     def mask(self, *phases: Phase) -> np.ndarray:
         return np.array([s.phase in phases for s in self.states], dtype=bool)
 
+    def in_the_air(self, now_s: float) -> np.ndarray:
+        """(N,) bool: UAVs that may be in the air: taking off, flying, landing, or lost less
+        than ``LOST_AIRBORNE_S`` ago (after that the firmware watchdog has stopped them)."""
+        return np.array([s.phase in AIRBORNE or (
+            s.phase is Phase.LOST and s.lost_since_s is not None
+            and now_s - s.lost_since_s < LOST_AIRBORNE_S) for s in self.states], dtype=bool)
+
     def set_phase(self, index: int, phase: Phase, message: str = "") -> None:
         state = self.states[index]
         if state.phase is phase:
             return
         state.phase = phase
+        if phase is Phase.LOST:
+            state.lost_since_s = time.monotonic()
         self.log.phase(phase.value, uav_id=state.uav_id, message=message, t_ns=now_ns())
 
     def event(self, kind: str, uav_id: str | None, message: str, reaction: str) -> None:

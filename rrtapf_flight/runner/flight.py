@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,6 +49,8 @@ class FlightOptions:
     """Print the live status on stderr."""
     sim_options: dict[str, Any] = field(default_factory=dict)
     """Keyword options for :class:`SimServer` (noise, dynamics, ...) in ``--sim`` runs."""
+    on_tick: Callable[[int], None] | None = None
+    """Called after every navigation tick with its number (a hook for tools and tests)."""
 
 
 @dataclass
@@ -91,8 +94,9 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
             from rrtapf_flight.sim import SimServer
 
             sim = stack.enter_context(SimServer.from_mission(mission, **options.sim_options))
-        uris = sim.uris if sim is not None else [
-            options.uri_overrides.get(u.id, u.uri) for u in mission.uavs]
+        default_uris = sim.uris if sim is not None else [u.uri for u in mission.uavs]
+        uris = [options.uri_overrides.get(u.id, uri)
+                for u, uri in zip(mission.uavs, default_uris, strict=True)]
         run_info = {"command": "fly", "version": __version__, "sim": sim is not None,
                     "uris": uris, "seed": seed, "mission_file": mission.source_path}
         log = stack.enter_context(FlightLogWriter(log_path, run_info=run_info))
@@ -138,7 +142,7 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
                 if _take_off(crew, interrupts, truth):
                     log.phase("navigate", t_ns=now_ns())
                     result = navigate(crew, navigator, interrupts, printer, time_limit,
-                                      on_tick=truth.record)
+                                      on_tick=_tick_hooks(truth, options.on_tick))
                     outcome, message = result.reason, result.message
                 else:
                     outcome, message = "aborted", "takeoff did not complete"
@@ -164,6 +168,15 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
         return report
 
 
+def _tick_hooks(truth: _TruthRecorder, extra: Callable[[int], None] | None
+                ) -> Callable[[int], None]:
+    def hooks(tick: int) -> None:
+        truth.record()
+        if extra is not None:
+            extra(tick)
+    return hooks
+
+
 def _pose_logger(log: FlightLogWriter, uav_id: str):
     def record(sample: Any) -> None:
         x, y, z = sample.position_m
@@ -182,8 +195,7 @@ def _preflight(mission: Mission, swarm: SwarmLinks, log: FlightLogWriter) -> Non
     failures = []
     for uav_id, checks in results.items():
         for check in checks:
-            value = check.value if not isinstance(check.value, float) or math.isfinite(
-                check.value) else None
+            value = check.value if isinstance(check.value, (int, float)) else None
             log.preflight(uav_id, check.check, check.ok, value, check.message, t_ns=now_ns())
             if not check.ok and not check.message.startswith("not run"):
                 failures.append(check)

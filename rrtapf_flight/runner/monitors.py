@@ -27,8 +27,8 @@ Reaction = Literal["none", "hold", "land_uav", "land_all"]
 @dataclass(frozen=True)
 class MonitorEvent:
     kind: str
-    """geofence, stale_pose_hold, stale_pose_land, link_lost, separation, clearance, low_battery,
-    loop_overrun, loop_overrun_abort."""
+    """geofence, stale_pose_hold, stale_pose_land, link_lost, positioning_lost, separation,
+    clearance, low_battery, loop_overrun, loop_overrun_abort."""
     uav_id: str | None
     message: str
     reaction: Reaction
@@ -50,6 +50,9 @@ class TickSnapshot:
     link_up: np.ndarray
     """(N,) bool."""
     consecutive_overruns: int
+    positioning_ok: np.ndarray | None = None
+    """(N,) bool: the positioning system feeds the estimator (``lighthouse.status`` 2); None:
+    unknown (the firmware has no such variable)."""
 
 
 def check(
@@ -70,10 +73,38 @@ def check(
 
     flying = snap.flying
     pos = snap.position_m
-    for i, uav in enumerate(snap.uav_ids):
-        if not flying[i]:
-            continue
-        if not snap.link_up[i]:
+    seen = flying & np.all(np.isfinite(pos), axis=1)
+    lost = flying & ~snap.link_up
+    watched = flying & snap.link_up
+    stale_land = watched & (snap.pose_age_s > params.stale_pose_land_s)
+    stale_hold = watched & ~stale_land & (snap.pose_age_s > params.stale_pose_hold_s)
+    low_battery = watched & (snap.battery_v < params.low_battery_v)
+    x, y, z = pos[:, 0], pos[:, 1], pos[:, 2]
+    inside = (
+        (x >= zone.x_min_m)
+        & (x <= zone.x_max_m)
+        & (y >= zone.y_min_m)
+        & (y <= zone.y_max_m)
+        & (z >= zone.z_min_m)
+        & (z <= zone.z_max_m)
+    )
+    outside = watched & seen & ~inside
+    near = np.zeros((len(pos), 0), dtype=bool)
+    if len(obstacle_radii_m):
+        surface = (
+            np.hypot(
+                x[:, None] - obstacle_centers_m[None, :, 0],
+                y[:, None] - obstacle_centers_m[None, :, 1],
+            )
+            - obstacle_radii_m
+        )
+        near = (surface < params.min_obstacle_clearance_m) & (z[:, None] <= obstacle_heights_m)
+        near &= (watched & seen)[:, None]
+    no_fix = watched & (~snap.positioning_ok if snap.positioning_ok is not None else False)
+    flagged = lost | stale_land | stale_hold | low_battery | outside | no_fix | near.any(axis=1)
+    for i in np.nonzero(flagged)[0]:
+        uav = snap.uav_ids[i]
+        if lost[i]:
             reaction: Reaction = "land_all" if params.on_link_loss == "land_all" else "none"
             raise_(
                 "link_lost",
@@ -84,35 +115,31 @@ def check(
             )
             continue
         age = snap.pose_age_s[i]
-        if age > params.stale_pose_land_s:
+        if stale_land[i]:
             raise_("stale_pose_land", uav, f"no pose for {age:.2f} s", "land_uav")
-        elif age > params.stale_pose_hold_s:
+        elif stale_hold[i]:
             raise_("stale_pose_hold", uav, f"no pose for {age:.2f} s", "hold")
-        battery = snap.battery_v[i]
-        if battery < params.low_battery_v:
+        if low_battery[i]:
             raise_(
                 "low_battery",
                 uav,
-                f"battery {battery:.2f} V < {params.low_battery_v} V",
+                f"battery {snap.battery_v[i]:.2f} V < {params.low_battery_v} V",
                 "land_uav",
             )
-        x, y, z = pos[i]
-        if np.isfinite(x) and not zone.contains(x, y, z):
+        if no_fix[i]:
+            raise_("positioning_lost", uav, "the Lighthouse no longer feeds the estimator",
+                   "land_uav")
+        if outside[i]:
             raise_(
                 "geofence",
                 uav,
-                f"pose ({x:.2f}, {y:.2f}, {z:.2f}) m is outside the zone",
+                f"pose ({x[i]:.2f}, {y[i]:.2f}, {z[i]:.2f}) m is outside the zone",
                 "land_uav",
             )
-        if np.isfinite(x) and len(obstacle_radii_m):
-            surface = np.hypot(*(obstacle_centers_m - pos[i, :2]).T) - obstacle_radii_m
-            below_top = z <= obstacle_heights_m
-            near = np.nonzero((surface < params.min_obstacle_clearance_m) & below_top)[0]
-            if len(near):
-                k = int(near[np.argmin(surface[near])])
-                raise_("clearance", uav, f"{surface[k]:.3f} m from obstacle {k}", "land_uav")
+        if near.shape[1] and near[i].any():
+            k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
+            raise_("clearance", uav, f"{surface[i, k]:.3f} m from obstacle {k}", "land_uav")
 
-    seen = flying & np.all(np.isfinite(pos), axis=1)
     index = np.nonzero(seen)[0]
     if len(index) > 1:
         delta = pos[index, None, :] - pos[None, index, :]

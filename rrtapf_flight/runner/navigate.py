@@ -41,6 +41,9 @@ class NavigationResult:
     """Smallest horizontal distance of a measured pose to an obstacle surface."""
     periods_s: list[float] = field(default_factory=list)
     compute_s: list[float] = field(default_factory=list)
+    """Per tick: poses read, monitors, navigator tick (everything before the first send)."""
+    send_s: list[float] = field(default_factory=list)
+    """Per tick: handing the setpoints to cflib (socket or radio writes)."""
     pose_ages_s: list[float] = field(default_factory=list)
     overruns: int = 0
 
@@ -51,10 +54,10 @@ def navigate(
     interrupts: FlightInterrupts,
     status: StatusPrinter | None,
     time_limit_s: float,
-    on_tick: Callable[[], None] | None = None,
+    on_tick: Callable[[int], None] | None = None,
 ) -> NavigationResult:
-    """Run the loop until one of its end conditions; ``on_tick`` runs after each tick's work
-    (the ``--sim`` ground-truth recorder)."""
+    """Run the loop until one of its end conditions; ``on_tick(tick)`` runs after each tick's
+    work (the ``--sim`` ground-truth recorder, and hooks of the caller)."""
     mission = crew.mission
     log = crew.log
     n = len(crew)
@@ -74,6 +77,7 @@ def navigate(
     receive_ns: list[int | None] = [None] * n
     estimator_ms: list[int | None] = [None] * n
     battery = np.full(n, np.nan)
+    positioning = np.ones(n, dtype=bool)
     while True:
         timing = schedule.wait()
         t0 = time.perf_counter()
@@ -92,15 +96,24 @@ def navigate(
             sample = link.latest_status()
             if sample is not None:
                 battery[i] = sample.battery_v
-        flying = crew.mask(Phase.FLYING)
+                positioning[i] = sample.lighthouse_status in (None, 2)
         link_up = np.array([link.is_connected for link in crew.links])
+        land_all_reason = None
+        for i in np.nonzero(crew.mask(Phase.LANDING) & ~link_up)[0]:
+            reaction = "land_all" if mission.safety.on_link_loss == "land_all" else "none"
+            crew.set_phase(i, Phase.LOST, "link lost while landing; left to the firmware")
+            crew.event("link_lost", ids[i], "link lost while landing; the UAV is left to its "
+                       "firmware watchdog", reaction)
+            if reaction == "land_all":
+                land_all_reason = ("land_all", f"link_lost: {ids[i]}")
+        flying = crew.mask(Phase.FLYING)
         overran = timing.overrun
         consecutive_overruns = consecutive_overruns + 1 if overran else 0
         snapshot = monitors.TickSnapshot(ids, flying, position.copy(), ages, battery, link_up,
-                                         consecutive_overruns)
+                                         consecutive_overruns, positioning.copy())
         events, active = monitors.check(snapshot, mission.safety, mission.control.min_separation_m,
                                         mission.zone, centers, radii, heights, active)
-        stop_reason = None
+        stop_reason = land_all_reason
         for event in events:
             crew.event(event.kind, event.uav_id, event.message, event.reaction)
             index = ids.index(event.uav_id) if event.uav_id in ids else None
@@ -115,8 +128,10 @@ def navigate(
         measured_xy = position[:, :2].copy()
         for i in holding:
             measured_xy[i] = np.nan  # the reference waits for a UAV we cannot see
-        out = navigator.tick(measured_xy)
         flying = crew.mask(Phase.FLYING)
+        present = crew.in_the_air(now)
+        out = navigator.tick(measured_xy, flying, present)
+        compute = time.perf_counter() - t0
         for i in np.nonzero(flying)[0]:
             state = crew.states[i]
             target = out.setpoints_m[i]
@@ -126,11 +141,11 @@ def navigate(
                             lambda link, x=x, y=y, z=z, yaw=yaw: link.send_position_setpoint(
                                 x, y, z, yaw)):
                 state.last_setpoint_m = target
-        compute = time.perf_counter() - t0
+        send = time.perf_counter() - t0 - compute
 
         used = np.column_stack([measured_xy, position[:, 2]])
         log.tick_input(t_ns, tick, ids, used, velocity, np.zeros(n), receive_ns, estimator_ms,
-                       flying)
+                       flying, present)
         forces = out.forces
         log.forces(t_ns, tick, ids, forces.attractive, forces.repulsive_obstacles,
                    forces.repulsive_robots, forces.total, perturbation=forces.perturbation,
@@ -149,10 +164,11 @@ def navigate(
         result.ticks = tick + 1
         result.periods_s.append(timing.period_s)
         result.compute_s.append(compute)
+        result.send_s.append(send)
         result.pose_ages_s.extend(seen_ages.tolist())
         _update_minima(result, position, flying, centers, radii)
         if on_tick is not None:
-            on_tick()
+            on_tick(tick)
         if status is not None:
             status.update(now - started, crew, position, velocity, battery, refs.position_m,
                           mission.goal_m, 1.0 / timing.period_s if timing.period_s > 0 else 0.0)

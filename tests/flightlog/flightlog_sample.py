@@ -68,11 +68,12 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
             pos = np.array([[0.1 * k, 0.2, 0.3], [0.1 * k + 1, 0.2, 0.3]])
             vel = np.zeros((2, 3))
             log.tick_input(t, k, ids, pos, vel, np.array([0.5, 0.5]), [t - 5, t - 5],
-                           [100 + k, 100 + k], [True, k < 2])
+                           [100 + k, 100 + k], [True, k < 2], [True, k < 1])
             expect("/rrtapf/tick", t, tick=k, uav_ids=ids, x_m=pos[:, 0].tolist(),
                    y_m=[0.2, 0.2], z_m=[0.3, 0.3], vx_mps=[0.0, 0.0], vy_mps=[0.0, 0.0],
                    vz_mps=[0.0, 0.0], yaw_rad=[0.5, 0.5], pose_receive_ns=[t - 5, t - 5],
-                   estimator_ts_ms=[100 + k, 100 + k], active=[True, k < 2])
+                   estimator_ts_ms=[100 + k, 100 + k], active=[True, k < 2],
+                   present=[True, k < 1])
             f = np.array([[0.1, -0.2], [0.3, 0.4]])
             log.forces(t, k, ids, f, -f, f * 2, f * 0.0, equilibrium=np.array([False, True]))
             expect("/rrtapf/forces", t, tick=k, uav_ids=ids,

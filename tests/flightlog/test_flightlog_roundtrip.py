@@ -155,6 +155,7 @@ def test_that_tick_inputs_come_out_as_arrays_over_ticks_and_uavs(sample_log):
     assert ticks.position_m.shape == (3, 2, 3)
     np.testing.assert_allclose(ticks.position_m[2, 1], [1.2, 0.2, 0.3])
     assert ticks.active.tolist() == [[True, True], [True, True], [True, False]]
+    assert ticks.present.tolist() == [[True, True], [True, False], [True, False]]
     assert (ticks.t_ns[:, None] - ticks.pose_receive_ns == 5).all()
 
 

@@ -1,0 +1,259 @@
+"""``rrtapf fly --sim``: the Table III mission and every safety monitor, through real cflib.
+
+Each flight runs the real mission state machine against the simulated Crazyflies over loopback
+UDP; faults are injected into the simulator mid-flight (at a navigation tick) and the test
+checks what the runner did, what the flight log says, and where the simulator's ground truth
+left each drone.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rrtapf_flight.errors import LinkError, PreflightError
+from rrtapf_flight.flightlog import read_flight_log
+from rrtapf_flight.mission import load_mission
+from rrtapf_flight.runner.flight import FlightOptions, fly_mission
+from rrtapf_flight.sim import LighthouseLoss, LinkDrop, LowBattery, PacketLoss, SimServer
+
+REPO = Path(__file__).resolve().parents[1]
+TABLE3 = str(REPO / "missions" / "table3.yaml")
+RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
+FAULT_TICK = 100  # 2 s into the navigation
+
+
+@pytest.fixture(scope="module")
+def mission():
+    return load_mission(TABLE3)
+
+
+def kinds(log, kind):
+    return [e for e in log.events() if e["kind"] == kind]
+
+
+def assert_down(sim, indices):
+    """The simulator's ground truth: these drones stand on the floor, motors off, intact."""
+    truths = sim.ground_truth()
+    for i in indices:
+        truth = truths[i]
+        assert truth.position_m[2] < 0.05, (i, truth)
+        assert not truth.crashed, (i, truth)
+
+
+def fly_with_fault(mission, tmp_path, index, fault, **options):
+    log_path = str(tmp_path / "flight.mcap")
+    sim = SimServer.from_mission(mission).start()
+
+    def inject(tick):
+        if tick == FAULT_TICK:
+            sim.inject(index, fault)
+
+    try:
+        report = fly_mission(mission, FlightOptions(sim=True, status=False, log_path=log_path,
+                                                    on_tick=inject, **options), sim_server=sim)
+        time.sleep(0.3)
+        return report, read_flight_log(log_path), sim
+    except BaseException:
+        sim.stop()
+        raise
+
+
+def test_that_table3_flies_to_the_goal_and_lands_through_the_console_script(tmp_path, mission):
+    log_path = tmp_path / "table3.mcap"
+    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
+                             str(log_path)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["outcome"] == "completed" and summary["success"]
+    assert {facts["phase"] for facts in summary["uavs"].values()} == {"landed"}
+    assert all(facts["distance_to_goal_m"] < 0.3 for facts in summary["uavs"].values())
+    assert summary["crashed"] == []
+    assert summary["truth_min_separation_m"] > mission.control.min_separation_m
+    assert summary["truth_min_clearance_m"] > 0.0
+    assert summary["loop"]["rate_hz"] == pytest.approx(50.0, abs=0.5)
+
+    log = read_flight_log(log_path)
+    assert not log.truncated
+    assert log.outcome()["status"] == "completed"
+    margin = mission.control.zone_margin_m
+    setpoints = log.messages("/rrtapf/setpoint")
+    assert len(setpoints) > 3 * 50 * 5
+    for sp in setpoints:  # the geofence: no setpoint outside the zone minus the margin, ever
+        assert margin - 1e-9 <= sp["x_m"] <= 2.0 - margin + 1e-9
+        assert margin - 1e-9 <= sp["y_m"] <= 2.0 - margin + 1e-9
+        assert margin - 1e-9 <= sp["z_m"] <= 1.5 - margin + 1e-9
+    for uav in ("cf1", "cf2", "cf3"):
+        poses = log.poses(uav)
+        assert len(poses.position_m) > 50 * 5  # every pose received, ~100 Hz
+        assert np.all(np.diff(poses.t_ns) >= 0)
+        assert log.truth(uav).position_m[-1][2] < 0.05
+    assert [r for r in log.messages("/rrtapf/preflight") if not r["ok"]] == []
+
+
+def test_that_a_lost_link_lands_the_others_and_leaves_the_drone_to_its_watchdog(tmp_path,
+                                                                                mission):
+    report, log, sim = fly_with_fault(mission, tmp_path, 1, LinkDrop())
+    try:
+        lost = kinds(log, "link_lost")
+        assert [(e["uav_id"], e["reaction"]) for e in lost] == [("cf2", "land_all")]
+        assert "firmware watchdog" in lost[0]["message"]
+        assert report.outcome == "land_all"
+        assert report.phases == {"cf1": "landed", "cf2": "lost", "cf3": "landed"}
+        assert_down(sim, [0, 2])
+        deadline = time.monotonic() + 5.0
+        while not sim.ground_truth()[1].locked and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert sim.ground_truth()[1].locked  # the firmware's 2 s setpoint watchdog
+    finally:
+        sim.stop()
+
+
+def test_that_the_continue_policy_flies_on_without_the_lost_uav(tmp_path, mission):
+    from dataclasses import replace
+
+    keep_going = replace(mission, safety=replace(mission.safety, on_link_loss="continue"))
+    report, log, sim = fly_with_fault(keep_going, tmp_path, 0, LinkDrop())
+    try:
+        assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "link_lost")] == [
+            ("cf1", "none")]
+        assert report.outcome == "completed"
+        assert report.phases == {"cf1": "lost", "cf2": "landed", "cf3": "landed"}
+        assert_down(sim, [1, 2])
+    finally:
+        sim.stop()
+
+
+def test_that_lighthouse_loss_lands_that_uav(tmp_path, mission):
+    report, log, sim = fly_with_fault(mission, tmp_path, 0, LighthouseLoss(), time_limit_s=8)
+    try:
+        events = kinds(log, "positioning_lost")
+        assert [(e["uav_id"], e["reaction"]) for e in events] == [("cf1", "land_uav")]
+        assert report.phases["cf1"] == "landed"
+        assert set(report.phases.values()) == {"landed"}
+        assert_down(sim, [0, 1, 2])
+    finally:
+        sim.stop()
+
+
+def test_that_losing_every_pose_packet_holds_then_lands_that_uav(tmp_path, mission):
+    report, log, sim = fly_with_fault(mission, tmp_path, 2, PacketLoss(1.0, streams={"log"}),
+                                      time_limit_s=8)
+    try:
+        order = [(e["kind"], e["reaction"]) for e in log.events() if e["uav_id"] == "cf3"]
+        assert order[:2] == [("stale_pose_hold", "hold"), ("stale_pose_land", "land_uav")]
+        assert set(report.phases.values()) == {"landed"}
+        assert_down(sim, [0, 1, 2])
+    finally:
+        sim.stop()
+
+
+def test_that_moderate_packet_loss_still_reaches_the_goal(tmp_path, mission):
+    sim = SimServer.from_mission(mission).start()
+    try:
+        for index in range(3):
+            sim.inject(index, PacketLoss(0.2))
+        report = fly_mission(mission, FlightOptions(sim=True, status=False,
+                                                    log_path=str(tmp_path / "f.mcap")),
+                             sim_server=sim)
+        assert report.success, report
+        assert_down(sim, [0, 1, 2])
+    finally:
+        sim.stop()
+
+
+def test_that_low_battery_lands_that_uav(tmp_path, mission):
+    report, log, sim = fly_with_fault(mission, tmp_path, 1, LowBattery(3.0), time_limit_s=8)
+    try:
+        assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "low_battery")] == [
+            ("cf2", "land_uav")]
+        assert set(report.phases.values()) == {"landed"}
+        assert_down(sim, [0, 1, 2])
+    finally:
+        sim.stop()
+
+
+def test_that_a_uav_that_never_connects_aborts_before_anything_takes_off(tmp_path, mission):
+    silent = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    silent.bind(("127.0.0.1", 0))  # bound, never answers
+    port = silent.getsockname()[1]
+    log_path = tmp_path / "aborted.mcap"
+    with SimServer.from_mission(mission) as sim:
+        options = FlightOptions(sim=True, status=False, log_path=str(log_path),
+                                connect_timeout_s=2.0,
+                                uri_overrides={"cf2": f"udp://127.0.0.1:{port}"})
+        with pytest.raises(LinkError, match="cf2"):
+            fly_mission(mission, options, sim_server=sim)
+        assert all(not t.flying for t in sim.ground_truth())
+    silent.close()
+    log = read_flight_log(log_path)
+    assert log.outcome()["status"] == "aborted"
+    assert kinds(log, "connect_failed")
+
+
+def test_that_a_failed_preflight_names_the_uav_and_nothing_takes_off(tmp_path, mission):
+    with SimServer.from_mission(mission) as sim:
+        sim.inject(2, LowBattery(3.4))
+        with pytest.raises(PreflightError, match="cf3.*battery"):
+            fly_mission(mission, FlightOptions(sim=True, status=False,
+                                               log_path=str(tmp_path / "p.mcap")),
+                        sim_server=sim)
+        assert all(not t.flying for t in sim.ground_truth())
+    failed = [r for r in read_flight_log(tmp_path / "p.mcap").messages("/rrtapf/preflight")
+              if not r["ok"]]
+    assert [(r["uav_id"], r["check"]) for r in failed] == [("cf3", "battery")]
+
+
+def _start_and_wait_for_navigation(tmp_path):
+    log_path = tmp_path / "interrupted.mcap"
+    process = subprocess.Popen([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
+                                str(log_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        time.sleep(0.5)
+        if log_path.exists():
+            phases = [m["phase"] for m in read_flight_log(log_path).messages("/rrtapf/phase")]
+            if "navigate" in phases:
+                time.sleep(1.0)
+                return process, log_path
+    process.kill()
+    pytest.fail("the flight never reached the navigation phase")
+
+
+def test_that_ctrl_c_lands_every_uav(tmp_path):
+    process, log_path = _start_and_wait_for_navigation(tmp_path)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 130, out + err
+    assert "Traceback" not in err
+    summary = json.loads(out)
+    assert summary["outcome"] == "interrupted"
+    assert {f["phase"] for f in summary["uavs"].values()} == {"landed"}
+    log = read_flight_log(log_path)
+    assert log.outcome()["status"] == "interrupted"
+    for uav in ("cf1", "cf2", "cf3"):
+        assert log.truth(uav).position_m[-1][2] < 0.05
+
+
+def test_that_a_second_ctrl_c_stops_every_motor(tmp_path):
+    process, log_path = _start_and_wait_for_navigation(tmp_path)
+    process.send_signal(signal.SIGINT)
+    time.sleep(0.3)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert "Traceback" not in err
+    summary = json.loads(out)
+    assert {f["phase"] for f in summary["uavs"].values()} == {"stopped"}
+    log = read_flight_log(log_path)
+    assert [e["reaction"] for e in kinds(log, "interrupted")] == ["emergency_stop"]
+    assert os.path.getsize(log_path) > 0
