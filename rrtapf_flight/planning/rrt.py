@@ -78,7 +78,7 @@ def steer(nearest_m: np.ndarray, sample_m: np.ndarray, step_m: float) -> np.ndar
     dist = float(np.hypot(delta[0], delta[1]))
     if dist <= step_m:
         return np.asarray(sample_m, dtype=float).copy()
-    return nearest + step_m * delta / dist
+    return nearest + delta * (step_m / dist)
 
 
 def nearest_node(nodes_m: np.ndarray, sample_m: np.ndarray) -> int:

@@ -45,7 +45,8 @@ def catmull_rom_point(
 
     ``P(t) = 0.5 [2 P_i + (-P_i-1 + P_i+1) t + (2 P_i-1 - 5 P_i + 4 P_i+1 - P_i+2) t^2
     + (-P_i-1 + 3 P_i - 3 P_i+1 + P_i+2) t^3]`` with ``p0..p3 = P_i-1..P_i+2``. A scalar ``t``
-    gives one point (2,); an array of T values gives (T, 2).
+    gives one point (2,); an array of T values gives (T, 2), for one set of control points
+    (each (2,)) or for T sets at once (each (T, 2), one parameter per row).
     """
     p0, p1, p2, p3 = (np.asarray(p, dtype=float) for p in (p0, p1, p2, p3))
     tt = np.asarray(t, dtype=float)
@@ -224,16 +225,10 @@ def _build(
                         max(int(params.samples_per_segment), 1))
     piece = np.repeat(np.arange(k - 1), counts)
     offsets = np.repeat(np.cumsum(counts) - counts, counts)
-    t = ((np.arange(piece.shape[0]) - offsets) / np.repeat(counts, counts))[:, None]
+    t = (np.arange(piece.shape[0]) - offsets) / np.repeat(counts, counts)
     p0, p1, p2, p3 = padded[piece], padded[piece + 1], padded[piece + 2], padded[piece + 3]
-    # Eq. 3 for all pieces at once (catmull_rom_point, vectorised over the pieces).
-    curve = 0.5 * (
-        2.0 * p1
-        + (-p0 + p2) * t
-        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t**2
-        + (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * t**3
-    )
-    line = p1 + t * (p2 - p1)
+    curve = catmull_rom_point(p0, p1, p2, p3, t)  # eq. 3, every piece at once
+    line = p1 + t[:, None] * (p2 - p1)
     dense = np.vstack([np.where(straight[piece][:, None], line, curve), ctrl[-1:]])
     piece = np.concatenate([piece, [k - 2]])
     seg = np.hypot(*np.diff(dense, axis=0).T)

@@ -17,7 +17,7 @@ from planning_worlds import (
 )
 
 from rrtapf_flight.planning.params import RrtParams
-from rrtapf_flight.planning.rrt import PlannerStatus, plan_rrt
+from rrtapf_flight.planning.rrt import PlannerStatus, nearest_node, plan_rrt, steer
 from rrtapf_flight.planning.world import World2D
 
 PAPER_RRT = RrtParams(step_m=1.0, max_iterations=1000, goal_bias=0.1, clearance_m=1.0)
@@ -135,3 +135,41 @@ def test_that_the_broad_phase_saves_segment_tests_without_changing_validity():
     result = plan_rrt(TABLE3_STARTS[2], TABLE3_GOAL, world, TABLE3_RRT, np.random.default_rng(5))
     assert result.solved
     assert 0 < result.segment_checks < result.iterations
+
+
+def reference_rrt(start, goal, world, params, seed):
+    """The paper's loop written plainly with the eq. 1 and eq. 2 helpers (no speed tricks)."""
+    draws = np.random.default_rng(seed).random((params.max_iterations, 3))
+    lo = np.array([world.x_min_m, world.y_min_m])
+    span = np.array([world.x_max_m - world.x_min_m, world.y_max_m - world.y_min_m])
+    nodes, parents = [np.asarray(start, dtype=float)], [-1]
+    for it in range(params.max_iterations):
+        q = goal if draws[it, 0] < params.goal_bias else lo + span * draws[it, 1:]
+        i = nearest_node(np.array(nodes), q)
+        if np.array_equal(nodes[i], q):
+            continue
+        new = steer(nodes[i], q, params.step_m)
+        if not world.segment_is_free(nodes[i], new, params.clearance_m):
+            continue
+        nodes.append(new)
+        parents.append(i)
+        if np.hypot(*(goal - new)) <= params.step_m and world.segment_is_free(
+                new, goal, params.clearance_m):
+            if not np.array_equal(new, goal):
+                nodes.append(goal)
+                parents.append(len(nodes) - 2)
+            return np.array(nodes), np.array(parents), it + 1
+    return np.array(nodes), np.array(parents), params.max_iterations
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("bias", [0.0, 0.1])
+def test_that_the_fast_rrt_grows_exactly_the_tree_of_the_plain_eq1_eq2_loop(seed, bias):
+    world, starts = random_world(seed)
+    params = replace(PAPER_RRT, goal_bias=bias)
+    goal = np.array([85.0, 85.0])
+    result = plan_rrt(starts[0], goal, world, params, np.random.default_rng(seed))
+    nodes, parents, iterations = reference_rrt(starts[0], goal, world, params, seed)
+    assert result.iterations == iterations
+    assert np.array_equal(result.parents, parents)
+    assert np.allclose(result.nodes_m, nodes, rtol=0, atol=1e-12)
