@@ -3,7 +3,8 @@
 :func:`smooth_path` turns a raw RRT path into the path a UAV follows:
 
 1. **Shortcutting** (optional, on by default): from each kept node, jump to the farthest later
-   node that is in line of sight (exact segment test with the clearance margin).
+   node that is in line of sight (exact segment test with the clearance margin); the same
+   backwards from the goal; keep the shorter polygon.
 2. **Catmull-Rom** (eq. 3) through the remaining control points, re-spaced evenly along the
    shortcut polygon (``control_spacing_m``, by default ten RRT steps; graded next to short
    edges), because the uniform parametrisation of eq. 3 forms loops and cusps when
@@ -70,14 +71,23 @@ def path_length(path_m: np.ndarray) -> float:
 
 
 def shortcut_path(path_m: np.ndarray, world: World2D, margin_m: float) -> np.ndarray:
-    """Greedy line-of-sight shortcutting: from each kept node, the farthest visible later node.
+    """Greedy line-of-sight shortcutting, both ways; the shorter result wins.
 
-    A node's successor on the raw path is always kept when nothing farther is visible, so the
-    result is never worse than the raw path.
+    Forwards: from each kept node, the farthest visible later node; backwards: from each kept
+    node, the earliest visible earlier node. (Forwards alone tends to keep a node just before
+    the goal, a hook at the end; backwards alone one just after the start.) A node's neighbour
+    on the raw path is kept when nothing farther is visible, so the result is never longer
+    than the raw path.
     """
     path = np.asarray(path_m, dtype=float).reshape(-1, 2)
     if path.shape[0] <= 2:
         return path.copy()
+    forwards = _greedy_shortcut(path, world, margin_m)
+    backwards = _greedy_shortcut(path[::-1], world, margin_m)[::-1]
+    return forwards if path_length(forwards) <= path_length(backwards) else backwards.copy()
+
+
+def _greedy_shortcut(path: np.ndarray, world: World2D, margin_m: float) -> np.ndarray:
     keep = [0]
     i = 0
     last = path.shape[0] - 1
