@@ -175,3 +175,18 @@ def test_that_smoothed_table3_paths_have_no_cusps(seed):
     for start in TABLE3_STARTS:
         raw = plan_rrt(start, TABLE3_GOAL, world, TABLE3_RRT, np.random.default_rng(seed)).path_m
         assert max_turn_deg(smooth_path(raw, world, SPACING, TABLE3_RRT.clearance_m)) < 90.0
+
+
+def test_that_wide_clearance_table3_paths_have_no_hook_before_the_goal():
+    # With 15 cm clearance the three rings overlap; forwards-only shortcutting then kept a node
+    # just before the goal for some seeds (a 45 degree turn between two 1 cm samples).
+    world = table3_world()
+    params = replace(TABLE3_RRT, clearance_m=0.15)
+    worst = 0.0
+    for seed in range(40):
+        children = np.random.SeedSequence(seed).spawn(3)  # as plan_paths draws (seed 35: a hook)
+        for start, child in zip(TABLE3_STARTS, children, strict=True):
+            raw = plan_rrt(start, TABLE3_GOAL, world, params, np.random.default_rng(child)).path_m
+            smooth = smooth_path(raw, world, SPACING, params.clearance_m)
+            worst = max(worst, max_turn_deg(smooth))
+    assert worst < 20.0
