@@ -17,7 +17,8 @@ from rrtapf_flight.sim import LinkDrop, SimDroneSpec, SimServer
 
 @pytest.fixture(scope="module")
 def sim() -> Iterator[SimServer]:
-    drones = [SimDroneSpec(start_m=(0.4 + 0.5 * i, 0.6, 0.5), battery_v=4.05) for i in range(3)]
+    # drone 2 and 3 each get their own link drop (a cleared drop lingers for one physics tick)
+    drones = [SimDroneSpec(start_m=(0.4 + 0.4 * i, 0.6, 0.5), battery_v=4.05) for i in range(4)]
     with SimServer(drones=drones) as server:
         yield server
 
@@ -156,20 +157,20 @@ def test_that_a_drone_that_stops_answering_is_declared_lost(
 def test_that_a_link_silent_for_a_while_is_lost_then_restored(
     sim: SimServer, toc_cache: str,
 ) -> None:
-    link = open_link("cf2", sim.uris[2], toc_cache, silence_timeout_s=0.3)
+    link = open_link("cf3", sim.uris[3], toc_cache, silence_timeout_s=0.3)
     events: list[str] = []
     link.add_link_lost_listener(lambda uav, reason: events.append(f"lost {uav}: {reason}"))
     link.add_link_restored_listener(lambda uav: events.append(f"restored {uav}"))
     try:
         link.wait_for_pose(2.0)
-        sim.inject(2, LinkDrop(duration_s=1.0))
+        sim.inject(3, LinkDrop(duration_s=1.0))
 
         assert link.link_lost.wait(3.0)
         assert not link.is_connected
         assert wait_until(lambda: link.is_connected, timeout_s=5.0)
         assert link.wait_for_pose(1.0, after_s=link.now()) is not None  # poses flow again
-        assert events == ["lost cf2: nothing received for more than 0.3 s", "restored cf2"]
+        assert events == ["lost cf3: nothing received for more than 0.3 s", "restored cf3"]
         assert link.stats().losses == 1 and link.link_lost_reason is None
     finally:
         link.close()
-        sim.clear_faults(2)
+        sim.clear_faults(3)
