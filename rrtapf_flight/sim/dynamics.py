@@ -90,7 +90,7 @@ class World:
     def _step_yaw(self, on: np.ndarray, dt_s: float) -> None:
         p = self.p
         wrapped = (self.ref_yaw - self.yaw + np.pi) % (2 * np.pi) - np.pi
-        rate = np.where(self.yaw_mode == YAW_ABS, p.yaw_gain * wrapped, self.ref_yaw_rate)
+        rate = self.ref_yaw_rate + np.where(self.yaw_mode == YAW_ABS, p.yaw_gain * wrapped, 0.0)
         rate = np.clip(rate, -p.max_yaw_rate_radps, p.max_yaw_rate_radps)
         rate[~on | (self.pos[:, 2] <= 0.0)] = 0.0
         self.yaw_rate[:] = rate

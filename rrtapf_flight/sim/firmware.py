@@ -161,7 +161,8 @@ class SimDrone:
             else:
                 pos, vel, acc = out
                 self._offer(Setpoint(True, MODE_POS, MODE_POS, tuple(pos[:3]), tuple(vel[:3]),
-                                     tuple(acc[:3]), YAW_ABS, float(pos[3])), 1, now_s)
+                                     tuple(acc[:3]), YAW_ABS, float(pos[3]), float(vel[3])),
+                            1, now_s)
         self.level_out = False
         if self.priority >= 2 and self.setpoint.motors and self.is_flying():
             age = now_s - self.setpoint_time_s

@@ -170,3 +170,44 @@ def test_that_reset_estimator_converges_and_the_battery_drains_in_flight(make_se
     time.sleep(0.3)
     assert rec.latest()["pm.vbat"] < on_ground - 0.1, "voltage sags under load"
     assert server.ground_truth()[0].battery_v < on_ground
+
+
+def test_that_group_masks_select_which_drones_obey_high_level_commands(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    scf.cf.param.set_value("hlCommander.groupmask", 2)
+    assert wait_until(lambda: scf.cf.param.get_value("hlCommander.groupmask") == "2", 2.0)
+    scf.cf.high_level_commander.takeoff(0.5, 0.5, group_mask=1)
+    time.sleep(0.3)
+    assert _z(server) == 0.0, "not in group 1"
+    scf.cf.high_level_commander.takeoff(0.5, 0.5, group_mask=2)
+    assert wait_until(lambda: _z(server) > 0.3, 1.5)
+    scf.cf.high_level_commander.set_group_mask(4)
+    assert wait_until(lambda: scf.cf.param.get_value("hlCommander.groupmask") == "4", 2.0)
+
+
+def test_that_yaw_is_degrees_on_the_stream_and_in_the_log_but_radians_for_the_hl(
+        make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    rec = start_log(scf, ["stateEstimate.yaw"], 20)
+    _take_off(scf, server)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.5:
+        scf.cf.commander.send_position_setpoint(0.0, 0.0, 0.5, 90.0)
+        time.sleep(0.02)
+    assert rec.latest()["stateEstimate.yaw"] == pytest.approx(90.0, abs=2.0)
+    scf.cf.commander.send_notify_setpoint_stop()
+    scf.cf.high_level_commander.go_to(0.0, 0.0, 0.5, -1.0, 1.0)
+    time.sleep(1.3)
+    assert rec.latest()["stateEstimate.yaw"] == pytest.approx(-57.3, abs=2.0)
+
+
+def test_that_writing_stabilizer_stop_is_an_emergency_stop(make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    assert not scf.cf.supervisor.is_locked
+    scf.cf.param.set_value("stabilizer.stop", 1)
+    assert wait_until(lambda: server.ground_truth()[0].locked, 1.0)
+    time.sleep(0.15)
+    assert scf.cf.supervisor.is_locked
