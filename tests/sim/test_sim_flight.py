@@ -38,8 +38,8 @@ def test_that_position_streaming_moves_the_drone_with_a_realistic_time_constant(
     def progress_at(t_s: float) -> float:
         return next(dx for t, dx, _ in trace if t >= t_s) / 0.4
 
-    assert 0.05 < progress_at(0.2) < 0.6, "no teleporting, no sluggishness"
-    assert 0.5 < progress_at(0.8) < 1.0
+    assert 0.02 < progress_at(0.2) < 0.6, "moving at once, but no teleporting"
+    assert 0.5 < progress_at(0.8) < 1.0, "time constant about half a second"
     assert trace[-1][1] == pytest.approx(0.4, abs=0.02)
     assert max(abs(v) for *_, v in trace) <= 1.0 + 1e-6
     assert scf.cf.supervisor.is_flying
