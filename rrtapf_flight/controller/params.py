@@ -10,8 +10,11 @@ from typing import Literal
 class ControlParams:
     rate_hz: float = 50.0
     """Rate of the navigation loop and of the position setpoint stream."""
-    velocity_gain: float = 2.0
-    """Reference velocity per unit APF force (1/s): v_ref = velocity_gain * F_total."""
+    velocity_gain: float = 0.5
+    """Reference velocity per unit APF force (m/s per force unit): v_ref = velocity_gain * F.
+    Following a path the conical attraction is d K_att = 1 force unit, so 0.5 m/s asks for more
+    than ``max_speed_mps``; near the goal a larger gain makes the stiff robot-robot repulsion
+    chatter (explicit integration), and the equilibrium test then never passes (2.0 did)."""
     max_speed_mps: float = 0.3
     """Speed limit of every UAV's reference."""
     max_accel_mps2: float = 1.0
