@@ -211,3 +211,26 @@ def test_that_writing_stabilizer_stop_is_an_emergency_stop(make_server, connect)
     assert wait_until(lambda: server.ground_truth()[0].locked, 1.0)
     time.sleep(0.15)
     assert scf.cf.supervisor.is_locked
+
+
+def test_that_velocity_and_hover_setpoints_move_the_drone_at_the_commanded_speed(
+        make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    _take_off(scf, server)
+    x0, y0, _ = server.ground_truth()[0].position_m
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.0:
+        scf.cf.commander.send_velocity_world_setpoint(0.3, 0.0, 0.0, 0.0)
+        time.sleep(0.02)
+    truth = server.ground_truth()[0]
+    assert truth.velocity_mps[0] == pytest.approx(0.3, abs=0.03)
+    assert truth.position_m[2] == pytest.approx(0.5, abs=0.03), "vz 0 holds the altitude"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.0:
+        scf.cf.commander.send_hover_setpoint(0.0, 0.2, 0.0, 0.7)
+        time.sleep(0.02)
+    truth = server.ground_truth()[0]
+    assert truth.velocity_mps[1] == pytest.approx(0.2, abs=0.03)
+    assert truth.position_m[2] > 0.6
+    assert truth.position_m[0] - x0 > 0.3
