@@ -215,7 +215,11 @@ def _ompl_rows(repetitions: int) -> list[dict[str, Any]]:
 
 
 def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
-    """Runs in the child: OMPL RRT with the same range, goal bias and goal rule as ours."""
+    """Runs in the child: OMPL RRT with the same range, goal bias and goal rule as ours.
+
+    Our RRT (the mission's goal bias) runs on the same problem right after each OMPL call, so
+    the two are timed under the same machine load ("ours interleaved").
+    """
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -229,15 +233,22 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
         for label, rng_range, bias in (("ompl rrt (range = step)", p.step_m, p.goal_bias),
                                        ("ompl rrt (ompl defaults)", 0.0, 0.05)):
             times: list[float] = []
+            ours: list[float] = []
             solved = total = 0
-            for _seed, _uav, _rng, start, world in problems(name, repetitions):
+            for _seed, _uav, rng, start, world in problems(name, repetitions):
                 ok, dt = _ompl_solve(ob, og, world, start, mission.goal_m, p, rng_range, bias)
                 total += 1
                 if ok:
                     solved += 1
                     times.append(dt)
+                t0 = time.perf_counter()
+                mine = plan_rrt(start, np.asarray(mission.goal_m), world, p, rng)
+                if mine.solved:
+                    ours.append(time.perf_counter() - t0)
+            med, p95 = _stats(ours)
             rows.append(_row(case, label, bias, solved, total, times,
-                             {"time_limit_s": OMPL_TIME_LIMIT_S}))
+                             {"time_limit_s": OMPL_TIME_LIMIT_S, "ours_interleaved_median_ms": med,
+                              "ours_interleaved_p95_ms": p95}))
     return rows
 
 
@@ -293,6 +304,9 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
         if "rrt_median_ms" in r:
             line += (f"   rrt {r['rrt_median_ms']:.2f}/{r['rrt_p95_ms']:.2f}, smoothing "
                      f"{r['smoothing_median_ms']:.2f}/{r['smoothing_p95_ms']:.2f}")
+        if "ours_interleaved_median_ms" in r:
+            line += (f"   ours interleaved {r['ours_interleaved_median_ms']:.2f}/"
+                     f"{r['ours_interleaved_p95_ms']:.2f}")
         if "median_iterations" in r:
             line += f"   median iterations {r['median_iterations']:.0f}"
         lines.append(line)

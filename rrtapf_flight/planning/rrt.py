@@ -33,7 +33,7 @@ from rrtapf_flight.planning.broadphase import ShortMotionChecker
 from rrtapf_flight.planning.params import RrtParams
 from rrtapf_flight.planning.world import World2D
 
-_CHUNK = 32
+_CHUNK = 16
 """Samples whose nearest-node search against the existing tree is done in one numpy call."""
 
 
