@@ -30,7 +30,7 @@ apf:
   distance_factor: 2
   lookahead: 2
   follower_window: 4
-  robot_radius: 0.5
+  robot_radius: 1
   min_distance: 0.1
   robot_repulsion: plain
   eta_robot: 0.5

@@ -45,9 +45,9 @@ class ApfForces:
 
 def as_complex(points: np.ndarray) -> np.ndarray:
     """(K, 2) float points as a (K,) complex array (a view when possible)."""
-    if points.dtype != np.float64 or not points.flags.c_contiguous:
-        points = np.ascontiguousarray(points, dtype=np.float64)
-    return points.reshape(-1, 2).view(np.complex128).ravel()
+    if points.dtype != np.float64 or not points.flags.c_contiguous or points.ndim != 2:
+        points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    return points.view(np.complex128).reshape(-1)
 
 
 def as_xy(values: np.ndarray) -> np.ndarray:
@@ -103,6 +103,8 @@ class ApfWorkspace:
         self.self_cols = m + self.self_rows
         self.attraction_lut = np.array([params.k_att, params.k_att * params.safe_attraction_factor])
         """K_att outside / inside the safe zone, indexed by the safe-zone mask."""
+        self.attraction_d_lut = self.attraction_lut * (params.distance_factor_m / u)
+        """K_att d (eq. 5's conical magnitude) outside / inside the safe zone."""
         self.obstacle_lut = np.array([params.eta, 0.0])
         """eta outside the safe zone; obstacle repulsion is ignored inside."""
         self.robot_lut = np.array(
@@ -159,7 +161,7 @@ def _repulsion_sums(
     others: np.ndarray,
     ws: ApfWorkspace,
     rho_min: float,
-    not_safe: np.ndarray,
+    safe: np.ndarray,
     zero_self: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sums of eq. 9's two terms over obstacles (column 0) and robots (column 1).
@@ -168,7 +170,7 @@ def _repulsion_sums(
     a1 the unit vector from other j to robot i) and ``S2[i, k] = sum_j A_ij^2`` with
     ``A = 1/rho - 1/rho_0`` for ``rho <= rho_0`` and 0 beyond (eq. 10), j over the obstacles
     (k = 0) or the other robots (k = 1). The large-scene path skips obstacle pairs of robots in
-    the safe zone (``not_safe`` False); the dense path leaves that to the caller. A robot's pair
+    the safe zone (``safe`` True); the dense path leaves that to the caller. A robot's pair
     with itself adds nothing to S1 (its a1 is 0) and, with ``zero_self``, nothing to S2.
     """
     n = p.shape[0]
@@ -200,7 +202,7 @@ def _repulsion_sums(
     np.multiply(dyb, dyb, out=tmp)
     sqb += tmp
     np.less_equal(sqb, ws.limit_sq, out=inside)
-    inside[:, :m] &= not_safe[:, None]
+    inside[:, :m] &= ~safe[:, None]
     inside[ws.self_rows, ws.self_cols] = False
     idx = np.flatnonzero(inside)
     dx = dxb.ravel()[idx]
@@ -264,12 +266,15 @@ def apf_step(
         centers = centers * inv_u
         goal = goal * inv_u
     safe = np.asarray(in_safe_zone, dtype=bool)
-    not_safe = ~safe
-
     safe_index = safe.view(np.int8)
-    f_att, dist_local = attractive_force(
-        p, lg, ws.attraction_lut[safe_index], params.distance_factor_m / u
-    )
+
+    # eq. 5 (attractive_force inlined, with K_att d looked up per robot for the safe zone)
+    d = params.distance_factor_m / u
+    e = lg - p
+    dist_local = np.abs(e)
+    scale = np.maximum(dist_local, d)
+    np.divide(ws.attraction_d_lut[safe_index], scale, out=scale)
+    f_att = scale * e
 
     # rho(q, q_g) of eqs. 8-9 and a2 = -grad rho(q, q_g), per robot.
     if params.goal_distance == "local":
@@ -287,7 +292,7 @@ def apf_step(
 
     others = np.concatenate((centers, p))
     eq9_robots = params.robot_repulsion == "eq9"
-    s1, s2 = _repulsion_sums(p, others, ws, params.min_distance_m / u, not_safe, eq9_robots)
+    s1, s2 = _repulsion_sums(p, others, ws, params.min_distance_m / u, safe, eq9_robots)
     half_n = 0.5 * nn
     # eq. 9 = eta rho_g^(n-1) (rho_g S1 + n/2 S2 a2); zero in the safe zone.
     f_obs = rho_g * s1[:, 0]
@@ -313,7 +318,7 @@ def apf_step(
         rand *= params.perturbation_amplitude
         f_pert = rand.view(np.complex128).ravel()
         if schedule == "when_stuck":
-            f_pert *= at_eq & not_safe
+            f_pert *= at_eq & ~safe
         total = unperturbed + f_pert
     else:
         f_pert = np.zeros(n_robots, dtype=np.complex128)

@@ -1,7 +1,9 @@
 """Benchmark of one APF step (all robots) against what a user would write instead.
 
 ``python -m rrtapf_flight.bench.apf [--json] [--repeat K]`` prints median and p95 per call for
-N = 3, 6, 30, 100 robots and M = 10, 20, 200 obstacles: :func:`rrtapf_flight.apf.apf_step`, a
+N = 3, 6, 30, 100 robots and M = 10, 20, 200 obstacles: :func:`rrtapf_flight.apf.apf_step`
+with its :class:`ApfWorkspace` (as the simulation and the flight loop call it; the median
+without one is shown too), a
 plain pure-Python loop (:func:`apf_step_python`) and a naive numpy version
 (:func:`apf_step_naive_numpy`). The two reference versions compute the same forces (the tests
 check it) and exist here for comparison only.
@@ -17,7 +19,7 @@ import time
 
 import numpy as np
 
-from rrtapf_flight.apf.forces import apf_step, in_box_mask
+from rrtapf_flight.apf.forces import ApfWorkspace, apf_step, in_box_mask
 from rrtapf_flight.apf.params import ApfParams
 
 ROBOTS = (3, 6, 30, 100)
@@ -183,13 +185,16 @@ def run(repeat: int = 2000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -> 
             rng = np.random.default_rng(seed)
             args = random_inputs(rng, n, m)
             reps = max(20, repeat // max(1, n * m // 600)) if n * m > 600 else repeat
-            fast = _time_calls(lambda a=args: apf_step(*a, params), repeat)
+            ws = ApfWorkspace(n, args[4], params)
+            fast = _time_calls(lambda a=args, w=ws: apf_step(*a, params, None, w), repeat)
+            cold = _time_calls(lambda a=args: apf_step(*a, params), reps)
             naive = _time_calls(lambda a=args: apf_step_naive_numpy(*a, params), reps)
             py_reps = max(5, min(repeat, 200000 // (n * (n + m))))
             loop = _time_calls(lambda a=args: apf_step_python(*a, params), py_reps)
             rows.append({
                 "robots": n, "obstacles": m,
                 "apf_step_median_us": fast[0], "apf_step_p95_us": fast[1],
+                "apf_step_no_workspace_median_us": cold[0],
                 "naive_numpy_median_us": naive[0], "naive_numpy_p95_us": naive[1],
                 "python_loop_median_us": loop[0], "python_loop_p95_us": loop[1],
             })
@@ -197,13 +202,15 @@ def run(repeat: int = 2000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -> 
 
 
 def format_rows(rows: list[dict]) -> str:
-    head = (f"{'N':>4} {'M':>4} | {'apf_step med':>12} {'p95':>8} | {'naive np med':>12} "
-            f"{'p95':>8} | {'py loop med':>11} {'p95':>9}   (microseconds per step)")
+    head = (f"{'N':>4} {'M':>4} | {'apf_step med':>12} {'p95':>8} | {'no ws med':>9} "
+            f"| {'naive np med':>12} {'p95':>8} | {'py loop med':>11} {'p95':>9}"
+            "   (microseconds per step)")
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(
             f"{r['robots']:>4} {r['obstacles']:>4} | {r['apf_step_median_us']:>12.1f} "
-            f"{r['apf_step_p95_us']:>8.1f} | {r['naive_numpy_median_us']:>12.1f} "
+            f"{r['apf_step_p95_us']:>8.1f} | {r['apf_step_no_workspace_median_us']:>9.1f} "
+            f"| {r['naive_numpy_median_us']:>12.1f} "
             f"{r['naive_numpy_p95_us']:>8.1f} | {r['python_loop_median_us']:>11.1f} "
             f"{r['python_loop_p95_us']:>9.1f}"
         )

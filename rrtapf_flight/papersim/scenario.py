@@ -65,6 +65,9 @@ class PaperSimParams:
     """A robot is "near the goal" within this distance of it (and inside the safe zone)."""
     collision_distance_m: float = 1.0
     """Section III-E2: two robots closer than this (centre to centre) collide."""
+    contact_radius_m: float = 0.5
+    """A robot is a disc of this radius for robot-obstacle contacts (half the collision
+    distance); the APF's own ``robot_radius_m`` may add a margin to it."""
 
 
 def missions_dir() -> Path:

@@ -200,7 +200,7 @@ def run_seed(
         smoothness_rad=tuple(float(s) for s in metrics.smoothness_per_robot(traj)),
         robot_collisions=metrics.count_robot_collisions(traj, sim.collision_distance_m),
         obstacle_contacts=metrics.count_obstacle_contacts(traj, obs_traj, radii,
-                                                          apf.robot_radius_m),
+                                                          sim.contact_radius_m),
         min_robot_distance_m=float(pair.min()),
         min_obstacle_clearance_m=float(clear.min()) if clear is not None else float("inf"),
         path_length_m=tuple(metrics.path_length_m(traj[:, i]) for i in range(n)),
