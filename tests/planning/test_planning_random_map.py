@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -42,3 +44,27 @@ def test_that_the_same_generator_state_gives_the_same_layout():
 def test_that_an_impossible_layout_is_a_planning_error_not_a_hang():
     with pytest.raises(PlanningError, match="could not place obstacle"):
         random_obstacles(np.random.default_rng(0), 30, (0, 10, 0, 10), (2.0, 2.0))
+
+
+def test_that_a_random_scenario_follows_the_mission_layout():
+    from rrtapf_flight.mission import load_mission
+    from rrtapf_flight.planning.random_map import random_scenario
+
+    missions = Path(__file__).resolve().parents[2] / "missions"
+    mission = load_mission(str(missions / "paper-high.yaml"))
+    clearance = mission.planner.clearance_m
+    for seed in range(10):
+        starts, centers, radii = random_scenario(mission, np.random.default_rng(seed))
+        assert starts.shape == (6, 2) and centers.shape == (20, 2) and radii.shape == (20,)
+        assert np.all((starts >= 0.0) & (starts <= 30.0))
+        pair = np.hypot(*(starts[:, None] - starts[None]).transpose(2, 0, 1))
+        np.fill_diagonal(pair, np.inf)
+        assert pair.min() >= 2 * clearance
+        to_starts = np.hypot(*(centers[:, None] - starts[None]).transpose(2, 0, 1))
+        assert np.all(to_starts - radii[:, None] >= clearance)
+        # out of the safe zone [70, 100]^2
+        gap = np.hypot(np.maximum(70.0 - centers[:, 0], 0), np.maximum(70.0 - centers[:, 1], 0))
+        assert np.all(gap >= radii)
+    a = random_scenario(mission, np.random.default_rng(3))
+    b = random_scenario(mission, np.random.default_rng(3))
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
