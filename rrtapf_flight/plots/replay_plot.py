@@ -1,0 +1,187 @@
+"""The figures of ``rrtapf replay LOG --plot DIR``, drawn like the paper's.
+
+- ``fig7_trajectories.png``: the flown trajectories over the flight zone, with the obstacles, the
+  safe zone and the planned (RRT and smoothed) paths (the paper's Fig. 7);
+- ``fig2_snapshots.png``: the same at 20, 50 and 80 % of the navigation time (Figs. 2-3);
+- ``fig4_distance_to_goal.png``: the UAVs' average distance to the goal over time (Fig. 4);
+- ``fig5_compute_time.png``: compute time of each loop tick (Fig. 5);
+- ``fig8_tracking_error.png``: tracking error (reference minus pose) in x and in y (Fig. 8).
+
+matplotlib is an optional extra (``pip install 'rrtapf-flight[plot]'``); it is imported only
+inside these functions, with the non-interactive Agg backend.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rrtapf_flight import metrics
+from rrtapf_flight.errors import UsageError
+
+PROGRESS = (0.2, 0.5, 0.8)
+"""Snapshot instants of Figs. 2-3, as fractions of the navigation time."""
+
+
+def require_matplotlib() -> None:
+    """Raise a one-line :class:`UsageError` when matplotlib is not installed."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError as exc:
+        raise UsageError(
+            "--plot needs matplotlib, which is not installed: pip install 'rrtapf-flight[plot]'"
+        ) from exc
+
+
+def _pyplot() -> Any:
+    require_matplotlib()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _scene(ax: Any, mission: Any, plans: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    from matplotlib.patches import Circle, Rectangle
+
+    z, s = mission.zone, mission.safe_zone
+    ax.add_patch(Rectangle((z.x_min_m, z.y_min_m), z.x_max_m - z.x_min_m, z.y_max_m - z.y_min_m,
+                           fill=False, edgecolor="black", linewidth=1.2))
+    ax.add_patch(Rectangle((s.x_min_m, s.y_min_m), s.x_max_m - s.x_min_m, s.y_max_m - s.y_min_m,
+                           facecolor="tab:green", alpha=0.12, edgecolor="tab:green",
+                           linestyle=":"))
+    for obstacle in mission.obstacles:
+        ax.add_patch(Circle(tuple(obstacle.center_m), obstacle.radius_m, color="0.35", alpha=0.8))
+    for i, (raw, smooth) in enumerate(plans):
+        ax.plot(*raw.T, color=f"C{i}", lw=0.6, ls=":", alpha=0.6)
+        ax.plot(*smooth.T, color=f"C{i}", lw=0.8, ls="--", alpha=0.6)
+    ax.plot(*mission.goal_m, "*", color="k", ms=10)
+    margin = 0.05 * max(z.x_max_m - z.x_min_m, z.y_max_m - z.y_min_m)
+    ax.set_xlim(z.x_min_m - margin, z.x_max_m + margin)
+    ax.set_ylim(z.y_min_m - margin, z.y_max_m + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def _flown(series: Any) -> np.ndarray:
+    """(T, N, 2) horizontal poses while navigating, NaN elsewhere."""
+    rows = np.column_stack([series.navigating(i) for i in range(len(series.uav_ids))])
+    return np.where(rows[..., None], series.position_m[..., :2], np.nan)
+
+
+def _save(fig: Any, plt: Any, path: Path) -> str:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return str(path)
+
+
+def plot_trajectories(path: Path, mission: Any, plans: list, series: Any) -> str:
+    """Fig. 7: the flown trajectories, the planned paths, the obstacles."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 6.5))
+    _scene(ax, mission, plans)
+    flown = _flown(series)
+    for i, uav in enumerate(series.uav_ids):
+        ax.plot(*flown[:, i].T, color=f"C{i}", lw=1.4, label=f"{uav} flown")
+        ax.plot(*mission.uavs[i].start_m[:2], "o", color=f"C{i}", ms=5)
+    ax.set_title(f"{mission.name}: flown (solid), smoothed plan (dashed), RRT (dotted)",
+                 fontsize=9)
+    ax.legend(fontsize=8, loc="lower right")
+    return _save(fig, plt, path)
+
+
+def plot_snapshots(path: Path, mission: Any, plans: list, series: Any) -> str:
+    """Figs. 2-3: positions and trajectories so far at 20 / 50 / 80 % of the navigation."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(PROGRESS), figsize=(4.2 * len(PROGRESS), 4.4))
+    flown = _flown(series)
+    t_s = series.t_s
+    for ax, fraction in zip(axes, PROGRESS, strict=True):
+        _scene(ax, mission, plans)
+        upto = int(np.searchsorted(t_s, fraction * t_s[-1])) if len(t_s) else 0
+        for i in range(len(series.uav_ids)):
+            ax.plot(*flown[: upto + 1, i].T, color=f"C{i}", lw=1.2)
+            here = series.position_m[min(upto, len(t_s) - 1), i, :2] if len(t_s) else None
+            if here is not None:
+                ax.plot(*here, "o", color=f"C{i}", ms=5)
+        ax.set_title(f"{fraction:.0%} progress (t = {t_s[upto] if len(t_s) else 0:.1f} s)",
+                     fontsize=9)
+    return _save(fig, plt, path)
+
+
+def plot_distance_to_goal(path: Path, mission: Any, series: Any) -> str:
+    """Fig. 4: the navigating UAVs' average distance to the goal over time."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 4.0))
+    flown = _flown(series)
+    if np.all(np.isfinite(flown)):
+        distance = metrics.mean_distance_to_goal_m(flown, mission.goal_m)
+    else:  # some UAVs not navigating on some ticks: the average over those that are
+        d = flown - np.asarray(mission.goal_m, dtype=float)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            distance = np.nanmean(np.hypot(d[..., 0], d[..., 1]), axis=1)
+    ax.plot(series.t_s, distance, color="tab:blue")
+    ax.set_xlabel("time since navigation start (s)")
+    ax.set_ylabel("average distance to goal (m)")
+    ax.grid(alpha=0.3)
+    return _save(fig, plt, path)
+
+
+def plot_compute_time(path: Path, series: Any) -> str:
+    """Fig. 5: the loop's compute time per tick (poses, monitors, APF, before sending)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 4.0))
+    ax.plot(series.t_s, series.compute_s * 1e3, color="tab:red", lw=0.8)
+    ax.set_xlabel("time since navigation start (s)")
+    ax.set_ylabel("compute time per tick (ms)")
+    ax.grid(alpha=0.3)
+    return _save(fig, plt, path)
+
+
+def plot_tracking_error(path: Path, series: Any) -> str:
+    """Fig. 8: |reference - pose| in x and in y for every UAV over time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.5), sharex=True)
+    flown = _flown(series)
+    error = np.abs(series.reference_m[..., :2] - flown)
+    for axis, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
+        for i, uav in enumerate(series.uav_ids):
+            ax.plot(series.t_s, error[:, i, axis], color=f"C{i}", lw=1.0, label=uav)
+        ax.set_ylabel(f"|error {name}| (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[1].set_xlabel("time since navigation start (s)")
+    return _save(fig, plt, path)
+
+
+def plot_all(directory: str | os.PathLike[str], mission: Any, plans: list,
+             series: Any) -> list[str]:
+    """Write every figure into ``directory`` (created); returns the paths.
+
+    ``plans``: (raw (K, 2), smoothed (P, 2)) per UAV in mission order; ``series``: a
+    :class:`~rrtapf_flight.replay.series.FlightSeries`.
+    """
+    require_matplotlib()
+    out = Path(directory)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--plot: cannot create {out}: {exc.strerror or exc}") from exc
+    if not series.count:
+        raise UsageError("--plot: the log holds no navigation tick to plot")
+    return [
+        plot_trajectories(out / "fig7_trajectories.png", mission, plans, series),
+        plot_snapshots(out / "fig2_snapshots.png", mission, plans, series),
+        plot_distance_to_goal(out / "fig4_distance_to_goal.png", mission, series),
+        plot_compute_time(out / "fig5_compute_time.png", series),
+        plot_tracking_error(out / "fig8_tracking_error.png", series),
+    ]
