@@ -9,7 +9,7 @@ Structure (design.md section 4): the APF is evaluated at each UAV's *reference* 
 total force (eq. 11, plus eqs. 6-7 by the perturbation schedule) moves the reference
 (:func:`step_references`); the reference, at the UAV's altitude and inside the geofence, is the
 position setpoint. A UAV is *at the goal* when its unperturbed force is below the equilibrium
-threshold inside the safe zone (Section III-A).
+threshold inside the safe zone (Section III-A), or when its reference has settled there.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ class NavigatorTick:
     setpoints_m: np.ndarray
     """(N, 3) position setpoints, inside the zone minus the margin."""
     at_goal: np.ndarray
-    """(N,) bool: force equilibrium inside the safe zone."""
+    """(N,) bool: inside the safe zone, at force equilibrium or settled (see ControlParams)."""
 
 
 class Navigator:
@@ -64,6 +64,9 @@ class Navigator:
         self._centers = mission.obstacle_centers_m()
         self._radii = mission.obstacle_radii_m()
         self.ticks = 0
+        window = max(1, int(round(mission.control.settle_window_s * mission.control.rate_hz)))
+        self._history = np.full((window, len(starts), 2), np.nan)
+        """Ring buffer of the last ``window`` reference positions (the settle test)."""
 
     def tick(
         self,
@@ -101,13 +104,18 @@ class Navigator:
             refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s
         )
         self.references = refs
+        slot = self.ticks % len(self._history)
+        oldest = self._history[slot].copy()  # the position one window ago (NaN before that)
+        self._history[slot] = refs.position_m
         self.ticks += 1
+        moved = np.hypot(*(refs.position_m - oldest).T)
+        settled = moved < control.settle_distance_m  # False while the window fills (NaN)
         return NavigatorTick(
             local_goals_m=local_goals,
             forces=forces,
             references=refs,
             setpoints_m=setpoints(refs, self.altitudes_m, mission.zone, control.zone_margin_m),
-            at_goal=forces.at_equilibrium & safe,
+            at_goal=(forces.at_equilibrium | settled) & safe,
         )
 
     def _forces(self, positions: np.ndarray, local_goals: np.ndarray, safe: np.ndarray,

@@ -29,6 +29,11 @@ class ControlParams:
     """The mission ends (and lands) after this long in the navigation phase."""
     min_separation_m: float = 0.15
     """Two UAVs closer than this (3-D) are a safety event."""
+    settle_window_s: float = 2.0
+    settle_distance_m: float = 0.02
+    """A UAV in the safe zone whose reference moved less than ``settle_distance_m`` over the
+    last ``settle_window_s`` counts as at the goal even if its force stays just above the
+    equilibrium threshold (a crowd at the goal creeps instead of settling)."""
 
 
 @dataclass(frozen=True)

@@ -82,8 +82,10 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
                 stream: TextIO | None = None) -> FlightReport:
     """Fly ``mission``; raises for what stops it before takeoff (planning, links, preflight).
 
-    ``sim_server``: an already started :class:`SimServer` to fly against (tests inject faults
-    into it); with ``options.sim`` and no server, one is started here.
+    ``sim_server``: an already started :class:`SimServer` (or :class:`SimProcess`) to fly
+    against (tests inject faults into it); with ``options.sim`` and no server, a
+    :class:`SimProcess` is started here, so that the simulator does not share the loop's
+    interpreter.
     """
     seed = mission.seed if options.seed is None else options.seed
     plans = plan_mission(mission, seed)
@@ -91,9 +93,9 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
     with ExitStack() as stack:
         sim = sim_server
         if sim is None and options.sim:
-            from rrtapf_flight.sim import SimServer
+            from rrtapf_flight.sim import SimProcess
 
-            sim = stack.enter_context(SimServer.from_mission(mission, **options.sim_options))
+            sim = stack.enter_context(SimProcess.from_mission(mission, **options.sim_options))
         default_uris = sim.uris if sim is not None else [u.uri for u in mission.uavs]
         uris = [options.uri_overrides.get(u.id, uri)
                 for u, uri in zip(mission.uavs, default_uris, strict=True)]

@@ -17,6 +17,7 @@ API (used by the flight runner and the tests)::
         server.ground_truth()         # [DroneTruth(time_s, position_m, velocity_mps, ...)]
         server.inject(0, PacketLoss(0.2))
     SimServer.from_mission(mission, base_port=None, **opts)
+    SimProcess.from_mission(mission, **opts)   # the same API, the drones in a child process
 
 Other keyword options: ``allow_remote`` (bind a non-loopback host), ``seed``, ``dynamics``
 (:class:`DynamicsParams`), ``estimate`` (:class:`EstimateParams`: pose noise and latency),
@@ -64,6 +65,7 @@ from rrtapf_flight.sim.models import (
     NoObstacles,
     ObstacleModel,
 )
+from rrtapf_flight.sim.process import SimProcess
 from rrtapf_flight.sim.server import DEFAULT_BASE_PORT, SimServer
 from rrtapf_flight.sim.specs import (
     CylinderSpec,
@@ -77,5 +79,5 @@ __all__ = [
     "CascadedPid", "ClosedLoop", "CylinderField", "Kinematic", "NoObstacles", "ObstacleModel",
     "DEFAULT_BASE_PORT", "STREAMS", "CylinderSpec", "DroneTruth", "DynamicsParams",
     "EstimateParams", "Fault", "Latency", "LighthouseLoss", "LinkDrop", "LowBattery",
-    "PacketLoss", "SimDroneSpec", "SimServer",
+    "PacketLoss", "SimDroneSpec", "SimProcess", "SimServer",
 ]
