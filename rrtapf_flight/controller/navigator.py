@@ -26,6 +26,7 @@ from rrtapf_flight.controller.reference import (
     initial_references,
     setpoints,
     step_references,
+    zone_limits,
 )
 from rrtapf_flight.mission.model import Mission
 
@@ -64,6 +65,7 @@ class Navigator:
         self._centers = mission.obstacle_centers_m()
         self._radii = mission.obstacle_radii_m()
         self.ticks = 0
+        self._limits = zone_limits(mission.zone, mission.control.zone_margin_m)
         window = max(1, int(round(mission.control.settle_window_s * mission.control.rate_hz)))
         self._history = np.full((window, len(starts), 2), np.nan)
         """Ring buffer of the last ``window`` reference positions (the settle test)."""
@@ -97,11 +99,12 @@ class Navigator:
         counted = None
         if present is not None:
             counted = np.asarray(present, dtype=bool) | (
-                True if active is None else np.asarray(active, dtype=bool))
+                True if active is None else np.asarray(active, dtype=bool)
+            )
         forces = self._forces(refs.position_m, local_goals, safe, counted)
         control = mission.control
         refs = step_references(
-            refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s
+            refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s, self._limits
         )
         self.references = refs
         slot = self.ticks % len(self._history)
@@ -114,20 +117,36 @@ class Navigator:
             local_goals_m=local_goals,
             forces=forces,
             references=refs,
-            setpoints_m=setpoints(refs, self.altitudes_m, mission.zone, control.zone_margin_m),
+            setpoints_m=setpoints(
+                refs, self.altitudes_m, mission.zone, control.zone_margin_m, self._limits
+            ),
             at_goal=(forces.at_equilibrium | settled) & safe,
         )
 
-    def _forces(self, positions: np.ndarray, local_goals: np.ndarray, safe: np.ndarray,
-                counted: np.ndarray | None) -> ApfForces:
+    def _forces(
+        self,
+        positions: np.ndarray,
+        local_goals: np.ndarray,
+        safe: np.ndarray,
+        counted: np.ndarray | None,
+    ) -> ApfForces:
         """The APF over the counted robots; zero force for the others."""
         apf = self.mission.apf
         if counted is None or counted.all():
-            return apf_step(positions, local_goals, self._goal, self._centers, self._radii, safe,
-                            apf, self.rng)
+            return apf_step(
+                positions, local_goals, self._goal, self._centers, self._radii, safe, apf, self.rng
+            )
         rows = np.nonzero(counted)[0]
-        some = apf_step(positions[rows], local_goals[rows], self._goal, self._centers,
-                        self._radii, safe[rows], apf, self.rng)
+        some = apf_step(
+            positions[rows],
+            local_goals[rows],
+            self._goal,
+            self._centers,
+            self._radii,
+            safe[rows],
+            apf,
+            self.rng,
+        )
         n = len(positions)
 
         def full(values: np.ndarray, fill: float | bool) -> np.ndarray:

@@ -62,6 +62,7 @@ def step_references(
     params: ControlParams,
     zone: Box,
     dt_s: float,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> References:
     """Advance every reference by one control period ``dt_s``.
 
@@ -70,32 +71,40 @@ def step_references(
     ``max_tracking_error_m`` from its reference gets a held reference (velocity zero) until it
     catches up; the result is clamped into the zone minus ``zone_margin_m`` (and the velocity
     component into a wall is zeroed). Rows of ``measured_xy_m`` that are NaN (no pose) count as
-    lagging, so their references hold.
+    lagging, so their references hold. ``limits``: :func:`zone_limits`, if already computed.
     """
     desired = params.velocity_gain * np.asarray(force, dtype=float)
-    speed = np.hypot(desired[:, 0], desired[:, 1])
-    too_fast = speed > params.max_speed_mps
-    if np.any(too_fast):
-        desired[too_fast] *= (params.max_speed_mps / speed[too_fast])[:, None]
+    speed = np.sqrt(np.einsum("ij,ij->i", desired, desired))
+    desired *= (params.max_speed_mps / np.maximum(speed, params.max_speed_mps))[:, None]
     change = desired - refs.velocity_mps
-    change_norm = np.hypot(change[:, 0], change[:, 1])
+    change_norm = np.sqrt(np.einsum("ij,ij->i", change, change))
     max_change = params.max_accel_mps2 * dt_s
-    too_sharp = change_norm > max_change
-    if np.any(too_sharp):
-        change[too_sharp] *= (max_change / change_norm[too_sharp])[:, None]
+    change *= (max_change / np.maximum(change_norm, max_change))[:, None]
     velocity = refs.velocity_mps + change
 
-    lag = np.hypot(*(refs.position_m - measured_xy_m).T)
-    waiting = ~(lag <= params.max_tracking_error_m)  # NaN (no pose) counts as lagging
+    lag = refs.position_m - measured_xy_m
+    lag_sq = np.einsum("ij,ij->i", lag, lag)
+    waiting = ~(lag_sq <= params.max_tracking_error_m**2)  # NaN (no pose) counts as lagging
     velocity[waiting] = 0.0
 
     position = refs.position_m + velocity * dt_s
-    clamped = clamp_to_zone(position, zone, params.zone_margin_m)
+    low, high = limits if limits is not None else zone_limits(zone, params.zone_margin_m)
+    clamped = np.clip(position, low[:2], high[:2])
     velocity[clamped != position] = 0.0
     return References(position_m=clamped, velocity_mps=velocity, waiting=waiting)
 
 
-def setpoints(refs: References, altitudes_m: np.ndarray, zone: Box, margin_m: float) -> np.ndarray:
+def setpoints(
+    refs: References,
+    altitudes_m: np.ndarray,
+    zone: Box,
+    margin_m: float,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
     """(N, 3) position setpoints: reference x, y at each UAV's altitude, inside the geofence."""
-    points = np.column_stack([refs.position_m, np.asarray(altitudes_m, dtype=float)])
-    return clamp_to_zone(points, zone, margin_m)
+    n = len(refs.position_m)
+    points = np.empty((n, 3))
+    points[:, :2] = refs.position_m
+    points[:, 2] = altitudes_m
+    low, high = limits if limits is not None else zone_limits(zone, margin_m)
+    return np.clip(points, low, high, out=points)

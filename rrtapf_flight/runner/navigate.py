@@ -184,8 +184,8 @@ def navigate(
         if np.all(out.at_goal[flying]):
             goal_since = now if goal_since is None else goal_since
             if now - goal_since >= GOAL_DWELL_S:
-                return _finish(result, "completed", "force equilibrium at the goal", started,
-                               schedule)
+                return _finish(result, "completed", "every UAV at equilibrium (or settled) "
+                               "in the safe zone", started, schedule)
         else:
             goal_since = None
         if now - started > time_limit_s:
