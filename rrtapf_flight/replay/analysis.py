@@ -116,15 +116,21 @@ def time_to_equilibrium_s(t_s: np.ndarray, goal: np.ndarray,
 
 def collisions(xy_m: np.ndarray, threshold_m: float) -> tuple[int, list[dict[str, Any]]]:
     """Collisions by the paper's rule (centre distance < ``threshold_m``) in the horizontal plane,
-    counted per pair and episode (:func:`rrtapf_flight.metrics.count_robot_collisions`), and the
-    count per pair. NaN positions (not navigating) never collide."""
+    counted per pair and episode (:func:`rrtapf_flight.metrics.count_robot_collisions`): the
+    total and the count per pair.
+
+    Each pair is judged on the ticks where both positions are known (NaN: not navigating or no
+    pose), so a tick without a pose neither collides nor splits one episode into two.
+    """
     n = xy_m.shape[1]
     pairs = []
     for a in range(n):
         for b in range(a + 1, n):
+            both = xy_m[:, [a, b]]
+            both = both[np.all(np.isfinite(both), axis=(1, 2))]
             pairs.append({"pair": [a, b],
-                          "count": metrics.count_robot_collisions(xy_m[:, [a, b]], threshold_m)})
-    return metrics.count_robot_collisions(xy_m, threshold_m) if n > 1 else 0, pairs
+                          "count": metrics.count_robot_collisions(both, threshold_m)})
+    return sum(p["count"] for p in pairs), pairs
 
 
 def min_pair_distances_m(position_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
