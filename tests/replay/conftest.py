@@ -7,7 +7,6 @@ stops receiving poses (it is held, then landed) while cf1 and cf2 fly on to the 
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
@@ -18,14 +17,13 @@ from rrtapf_flight.sim import PacketLoss, SimServer
 
 REPO = Path(__file__).resolve().parents[2]
 TABLE3 = REPO / "missions" / "table3.yaml"
-RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
 FAULT_TICK = 100
 
 
 @pytest.fixture(scope="session")
 def sim_flight(tmp_path_factory):
     """(log path, FlightReport) of the faulted Table III flight."""
-    mission = load_mission(TABLE3)
+    mission = load_mission(str(TABLE3))
     path = tmp_path_factory.mktemp("replay") / "table3-fault.mcap"
     sim = SimServer.from_mission(mission).start()
 
