@@ -9,7 +9,8 @@
 - one obstacle at (1.0, 1.0), radius 0.1; the safe zone is x in [0.995, 1.5];
 - cf1's force is at equilibrium at tick 20 and from tick 70 on; cf2's never;
 - tick 40 took 30 ms (period), computed for 25 ms and overran; every other tick 20 ms / 1 ms;
-- two events, written in time order, at ticks 20 and 30; the outcome is "completed".
+- two events, written in time order, at ticks 20 and 30; link statistics of cf1 at ticks 50
+  and 100 (rx 10 k, tx 5 k packets); the outcome is "completed".
 
 ``write_navigator_flight``: a flight whose outputs a real Navigator computed from synthetic
 poses (each UAV exactly at its previous reference), optionally with one setpoint moved.
@@ -89,6 +90,9 @@ def write_known_flight(path: Path) -> None:
                 log.event(t_ns, "separation", None, "first event", "none")
             if k == 30:
                 log.event(t_ns, "stale_pose_hold", "cf2", "second event", "hold")
+            if k in (50, 100):
+                log.link_stats(t_ns, "cf1", pose_rate_hz=50.0, rx_packets=10 * k,
+                               tx_packets=5 * k, link_quality=99.0, latency_ms=4.5)
         log.outcome("completed", "force equilibrium at the goal", duration_s=2.0,
                     uavs={u: {"landed": True, "reached_goal": True, "message": ""} for u in IDS})
 

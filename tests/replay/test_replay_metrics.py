@@ -94,6 +94,14 @@ def test_that_pose_statistics_count_every_pose(report):
     assert poses == {"poses": 101, "rate_hz": pytest.approx(50.0), "max_gap_s": pytest.approx(0.02)}
 
 
+def test_that_packet_statistics_are_the_last_link_report_where_the_log_has_them(report):
+    link = report["uavs"]["cf1"]["link"]
+    assert link["rx_packets"] == 1000 and link["tx_packets"] == 500 and link["reports"] == 2
+    assert link["link_quality"] == 99.0 and link["latency_ms"] == 4.5
+    assert report["uavs"]["cf2"]["link"] is None
+    assert "rx_packets 1000" in format_report(report)
+
+
 def test_that_events_are_listed_in_order_with_times_from_the_navigation_start(report):
     assert [(e["kind"], e["uav_id"], e["reaction"]) for e in report["events"]] == [
         ("separation", None, "none"), ("stale_pose_hold", "cf2", "hold")]
