@@ -87,7 +87,7 @@ def summarize(report: FlightReport) -> dict[str, Any]:
     loop: dict[str, Any] | None = None
     if nav is not None and nav.ticks > 1:
         periods = nav.periods_s[1:]
-        nominal = float(np.median(periods))
+        nominal = nav.nominal_period_s
         loop = {
             "ticks": nav.ticks,
             "rate_hz": (nav.ticks - 1) / sum(periods) if sum(periods) > 0 else None,
@@ -95,6 +95,7 @@ def summarize(report: FlightReport) -> dict[str, Any]:
             "compute_ms": _percentiles_ms(nav.compute_s),
             "send_ms": _percentiles_ms(nav.send_s),
             "pose_age_ms": _percentiles_ms(nav.pose_ages_s),
+            "pose_to_setpoint_ms": _percentiles_ms(nav.latency_s),
             "overruns": nav.overruns,
         }
 

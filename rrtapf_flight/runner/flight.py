@@ -26,6 +26,7 @@ from rrtapf_flight.flightlog import FlightLogWriter
 from rrtapf_flight.link import PreflightParams, SwarmLinks
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
+from rrtapf_flight.runner.board import TelemetryBoard
 from rrtapf_flight.runner.crew import AIRBORNE, Crew, Phase, now_ns
 from rrtapf_flight.runner.interrupts import FlightInterrupts
 from rrtapf_flight.runner.navigate import NavigationResult, navigate
@@ -125,8 +126,10 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
         raise
     with swarm:
-        for link in swarm:
-            link.add_pose_listener(_pose_logger(log, link.uav_id))
+        board = TelemetryBoard(len(ids))
+        for index, link in enumerate(swarm):
+            link.add_pose_listener(board.pose_listener(index, log, link.uav_id))
+            link.add_status_listener(board.status_listener(index, log, link.uav_id))
         _preflight(mission, swarm, log)
         crew = Crew(mission, list(swarm.links), log)
         for state, link in zip(crew.states, crew.links, strict=True):
@@ -141,9 +144,9 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
         with FlightInterrupts() as interrupts:
             try:
                 log.phase("takeoff", t_ns=now_ns())
-                if _take_off(crew, interrupts, truth):
+                if _take_off(crew, board, interrupts, truth):
                     log.phase("navigate", t_ns=now_ns())
-                    result = navigate(crew, navigator, interrupts, printer, time_limit,
+                    result = navigate(crew, board, navigator, interrupts, printer, time_limit,
                                       on_tick=_tick_hooks(truth, options.on_tick))
                     outcome, message = result.reason, result.message
                 else:
@@ -155,10 +158,10 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             finally:
                 log.phase("land", t_ns=now_ns())
                 crew.land_all(outcome)
-                _wait_landed(crew, interrupts, truth)
+                _wait_landed(crew, board, interrupts, truth)
         report = FlightReport(outcome, message, log_path,
                               {s.uav_id: s.phase.value for s in crew.states}, result)
-        positions = _positions(crew)
+        positions = board.snapshot().position_m
         for i, uav in enumerate(ids):
             if math.isfinite(positions[i, 0]):
                 report.final_distance_to_goal_m[uav] = math.dist(positions[i, :2], mission.goal_m)
@@ -177,15 +180,6 @@ def _tick_hooks(truth: _TruthRecorder, extra: Callable[[int], None] | None
         if extra is not None:
             extra(tick)
     return hooks
-
-
-def _pose_logger(log: FlightLogWriter, uav_id: str):
-    def record(sample: Any) -> None:
-        x, y, z = sample.position_m
-        vx, vy, vz = sample.velocity_mps
-        log.pose(int(sample.t_receive_s * 1e9), uav_id, x, y, z, vx, vy, vz, math.nan,
-                 sample.timestamp_ms)
-    return record
 
 
 def _preflight(mission: Mission, swarm: SwarmLinks, log: FlightLogWriter) -> None:
@@ -207,16 +201,8 @@ def _preflight(mission: Mission, swarm: SwarmLinks, log: FlightLogWriter) -> Non
         raise PreflightError(first.uav_id, f"{first.check}: {first.message}{others}")
 
 
-def _positions(crew: Crew) -> np.ndarray:
-    out = np.full((len(crew), 3), np.nan)
-    for i, link in enumerate(crew.links):
-        pose = link.latest_pose()
-        if pose is not None:
-            out[i] = pose.position_m
-    return out
-
-
-def _take_off(crew: Crew, interrupts: FlightInterrupts, truth: _TruthRecorder) -> bool:
+def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
+              truth: _TruthRecorder) -> bool:
     """High-level takeoff of every UAV to its start altitude; True when all are airborne."""
     control = crew.mission.control
     altitudes = crew.mission.starts_m()[:, 2]
@@ -231,7 +217,7 @@ def _take_off(crew: Crew, interrupts: FlightInterrupts, truth: _TruthRecorder) -
         if interrupts.count:
             crew.event("interrupted", None, "Ctrl-C during takeoff", "land_all")
             return False
-        positions = _positions(crew)
+        positions = board.snapshot().position_m
         truth.record()
         for i, state in enumerate(crew.states):
             if state.phase is Phase.TAKING_OFF and positions[i, 2] >= altitudes[i] - 0.05:
@@ -245,7 +231,8 @@ def _take_off(crew: Crew, interrupts: FlightInterrupts, truth: _TruthRecorder) -
     return False
 
 
-def _wait_landed(crew: Crew, interrupts: FlightInterrupts, truth: _TruthRecorder) -> None:
+def _wait_landed(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
+                 truth: _TruthRecorder) -> None:
     """Wait for every landing UAV to be down; a second Ctrl-C stops every motor."""
     deadline = time.monotonic() + crew.mission.control.landing_duration_s + 2 * TAKEOFF_MARGIN_S
     while crew.mask(Phase.LANDING, Phase.TAKING_OFF).any():
@@ -258,7 +245,7 @@ def _wait_landed(crew: Crew, interrupts: FlightInterrupts, truth: _TruthRecorder
                        "emergency_stop")
             crew.emergency_stop_all("landing timeout")
             return
-        crew.update_landing(time.monotonic(), _positions(crew))
+        crew.update_landing(time.monotonic(), board.snapshot().position_m)
         truth.record()
         time.sleep(0.02)
 

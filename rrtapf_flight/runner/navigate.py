@@ -19,6 +19,7 @@ import numpy as np
 
 from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.runner import monitors
+from rrtapf_flight.runner.board import TelemetryBoard
 from rrtapf_flight.runner.crew import Crew, Phase, now_ns
 from rrtapf_flight.runner.interrupts import FlightInterrupts
 from rrtapf_flight.runner.schedule import MonotonicClock, RateSchedule
@@ -35,6 +36,7 @@ class NavigationResult:
     message: str
     ticks: int
     duration_s: float
+    nominal_period_s: float = 0.02
     min_separation_m: float = math.inf
     """Smallest 3-D distance between two measured UAV poses during navigation."""
     min_clearance_m: float = math.inf
@@ -45,11 +47,15 @@ class NavigationResult:
     send_s: list[float] = field(default_factory=list)
     """Per tick: handing the setpoints to cflib (socket or radio writes)."""
     pose_ages_s: list[float] = field(default_factory=list)
+    """Per tick and flying UAV: age of the pose the tick used, at the start of the tick."""
+    latency_s: list[float] = field(default_factory=list)
+    """Per tick and flying UAV: from the pose's arrival to its setpoint handed to cflib."""
     overruns: int = 0
 
 
 def navigate(
     crew: Crew,
+    board: TelemetryBoard,
     navigator: Navigator,
     interrupts: FlightInterrupts,
     status: StatusPrinter | None,
@@ -68,35 +74,21 @@ def navigate(
     heights = np.array([o.height_m if o.height_m is not None else math.inf
                         for o in mission.obstacles])
     active: frozenset = frozenset()
-    result = NavigationResult("time_limit", "", 0, 0.0)
+    result = NavigationResult("time_limit", "", 0, 0.0, schedule.period_s)
     consecutive_overruns = 0
     goal_since: float | None = None
     started = time.monotonic()
-    position = np.full((n, 3), np.nan)
-    velocity = np.full((n, 3), np.nan)
-    receive_ns: list[int | None] = [None] * n
-    estimator_ms: list[int | None] = [None] * n
-    battery = np.full(n, np.nan)
-    positioning = np.ones(n, dtype=bool)
     while True:
         timing = schedule.wait()
         t0 = time.perf_counter()
         now = time.monotonic()
         t_ns = now_ns()
         tick = timing.tick
-        ages = np.full(n, np.inf)
-        for i, link in enumerate(crew.links):
-            pose = link.latest_pose()
-            if pose is not None:
-                position[i] = pose.position_m
-                velocity[i] = pose.velocity_mps
-                receive_ns[i] = int(pose.t_receive_s * 1e9)
-                estimator_ms[i] = pose.timestamp_ms
-                ages[i] = now - pose.t_receive_s
-            sample = link.latest_status()
-            if sample is not None:
-                battery[i] = sample.battery_v
-                positioning[i] = sample.lighthouse_status in (None, 2)
+        telemetry = board.snapshot()
+        position, velocity = telemetry.position_m, telemetry.velocity_mps
+        received = np.isfinite(telemetry.receive_s)
+        ages = np.where(received, now - telemetry.receive_s, np.inf)
+        battery = telemetry.battery_v
         link_up = np.array([link.is_connected for link in crew.links])
         land_all_reason = None
         for i in np.nonzero(crew.mask(Phase.LANDING) & ~link_up)[0]:
@@ -109,8 +101,8 @@ def navigate(
         flying = crew.mask(Phase.FLYING)
         overran = timing.overrun
         consecutive_overruns = consecutive_overruns + 1 if overran else 0
-        snapshot = monitors.TickSnapshot(ids, flying, position.copy(), ages, battery, link_up,
-                                         consecutive_overruns, positioning.copy())
+        snapshot = monitors.TickSnapshot(ids, flying, position, ages, battery, link_up,
+                                         consecutive_overruns, telemetry.positioning_ok)
         events, active = monitors.check(snapshot, mission.safety, mission.control.min_separation_m,
                                         mission.zone, centers, radii, heights, active)
         stop_reason = land_all_reason
@@ -141,9 +133,14 @@ def navigate(
                             lambda link, x=x, y=y, z=z, yaw=yaw: link.send_position_setpoint(
                                 x, y, z, yaw)):
                 state.last_setpoint_m = target
+                if received[i]:
+                    result.latency_s.append(time.monotonic() - telemetry.receive_s[i])
         send = time.perf_counter() - t0 - compute
 
         used = np.column_stack([measured_xy, position[:, 2]])
+        receive_ns = [int(t * 1e9) if ok else None for t, ok in zip(telemetry.receive_s,
+                                                                     received, strict=True)]
+        estimator_ms = [int(ts) if ts >= 0 else None for ts in telemetry.timestamp_ms]
         log.tick_input(t_ns, tick, ids, used, velocity, np.zeros(n), receive_ns, estimator_ms,
                        flying, present)
         forces = out.forces

@@ -6,17 +6,22 @@ drones (cflib's own threads remain, as in a real flight). The child ignores SIGI
 in the terminal reaches only the runner, which lands the simulated drones as it would real
 ones; the child stops when told to, or when its parent goes away (the pipe closes).
 
-Requests travel over a :func:`multiprocessing.Pipe`: ``ground_truth``, ``inject``,
-``clear_faults``, ``time_s``, ``stats`` and ``cpu_time_s`` are round trips of a few tens of
-microseconds.
+The child is a fresh interpreter (``python -m rrtapf_flight.sim.child FD``), not a
+:mod:`multiprocessing` spawn, so a user's script needs no ``if __name__ == "__main__"`` guard.
+Requests travel as pickles over a socket pair (:class:`multiprocessing.connection.Connection`):
+``ground_truth``, ``inject``, ``clear_faults``, ``time_s``, ``stats`` and ``cpu_time_s`` are
+round trips of a few tens of microseconds.
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import signal
+import socket
+import subprocess
+import sys
 import threading
 from collections.abc import Sequence
+from multiprocessing.connection import Connection
 from types import TracebackType
 from typing import Any
 
@@ -49,29 +54,42 @@ class SimProcess:
         return cls(drones, obstacles, **options)
 
     def start(self) -> SimProcess:
-        context = multiprocessing.get_context("spawn")
-        parent, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, *self._args),
-                                         name="rrtapf-sim", daemon=True)
-        self._process.start()
+        parent, child = socket.socketpair()
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", "rrtapf_flight.sim.child", str(child.fileno())],
+            pass_fds=(child.fileno(),), stdin=subprocess.DEVNULL)
         child.close()
-        self._conn = parent
-        if not parent.poll(START_TIMEOUT_S):
-            self.stop()
-            raise RrtapfError(f"the simulator process did not start within {START_TIMEOUT_S} s")
-        status, value = parent.recv()
+        self._conn = Connection(parent.detach())
+        try:
+            self._conn.send(self._args)
+            ready = self._conn.poll(START_TIMEOUT_S)
+            status, value = self._conn.recv() if ready else ("error", "no answer")
+        except (EOFError, OSError) as exc:
+            status, value = "error", f"the process ended ({exc or 'no answer'})"
         if status != "ok":
             self.stop()
-            raise RrtapfError(f"the simulator process failed to start: {value}")
+            raise RrtapfError(f"the simulator process did not start: {value}")
         self.uris = list(value)
         return self
+
+    @property
+    def pid(self) -> int | None:
+        """The child's process id while it runs."""
+        return self._process.pid if self._process is not None else None
+
+    @property
+    def running(self) -> bool:
+        return self._process is not None and self._process.poll() is None
 
     def _call(self, *request: Any) -> Any:
         with self._lock:
             if self._conn is None:
                 raise RrtapfError("the simulator process is not running")
-            self._conn.send(request)
-            status, value = self._conn.recv()
+            try:
+                self._conn.send(request)
+                status, value = self._conn.recv()
+            except (EOFError, OSError) as exc:
+                raise RrtapfError(f"the simulator process is gone ({exc})") from None
         if status != "ok":
             raise RrtapfError(f"simulator: {value}")
         return value
@@ -106,10 +124,11 @@ class SimProcess:
                 pass
             conn.close()
         if process is not None:
-            process.join(5.0)
-            if process.is_alive():
+            try:
+                process.wait(5.0)
+            except subprocess.TimeoutExpired:
                 process.terminate()
-                process.join(2.0)
+                process.wait(2.0)
         self._process = None
 
     def __enter__(self) -> SimProcess:
@@ -120,7 +139,7 @@ class SimProcess:
         self.stop()
 
 
-def _serve(conn: Any, drones: list, obstacles: list, options: dict) -> None:
+def serve(conn: Any, drones: list, obstacles: list, options: dict) -> None:
     """The child: run a SimServer and answer requests until told to stop or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from rrtapf_flight.sim.server import SimServer
@@ -150,3 +169,4 @@ def _serve(conn: Any, drones: list, obstacles: list, options: dict) -> None:
                 conn.send(("error", f"{name}: {type(exc).__name__}: {exc}"))
     finally:
         server.stop()
+

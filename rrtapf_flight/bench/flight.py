@@ -1,0 +1,91 @@
+"""Benchmark of the 50 Hz flight loop: ``rrtapf fly --sim`` with 3 and 10 UAVs.
+
+Flies ``missions/table3.yaml`` (3 UAVs) and ``missions/swarm10.yaml`` (10 UAVs) against the
+simulator in its own process, through real cflib, and prints the loop figures of issue 4:
+achieved rate, period error (|period - 20 ms|: p50 / p99 / max), compute per tick (poses read,
+monitors, APF, references: p50 / p99), the time to hand the setpoints to cflib, the age of the
+pose each tick used, and the pose-to-setpoint latency (pose arrival to its setpoint sent).
+
+    python -m rrtapf_flight.bench.flight [--missions table3 swarm10] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rrtapf_flight.mission import load_mission
+from rrtapf_flight.runner.flight import FlightOptions, fly_mission
+
+MISSIONS = Path(__file__).resolve().parents[2] / "missions"
+
+
+def _ms(values: list[float], *quantiles: float) -> list[float]:
+    if not values:
+        return [float("nan")] * len(quantiles)
+    arr = np.asarray(values) * 1e3
+    return [float(arr.max()) if q == 100 else float(np.percentile(arr, q)) for q in quantiles]
+
+
+def run_one(mission_name: str) -> dict[str, Any]:
+    mission = load_mission(str(MISSIONS / f"{mission_name}.yaml"))
+    with tempfile.TemporaryDirectory() as tmp:
+        report = fly_mission(mission, FlightOptions(sim=True, status=False,
+                                                    log_path=str(Path(tmp) / "bench.mcap")))
+    nav = report.navigation
+    if nav is None or nav.ticks < 2:
+        raise RuntimeError(f"{mission_name}: the flight did not navigate ({report.message})")
+    periods = np.asarray(nav.periods_s[1:])
+    error = np.abs(periods - 1.0 / mission.control.rate_hz)
+    return {
+        "mission": mission_name,
+        "uavs": len(mission.uavs),
+        "outcome": report.outcome,
+        "ticks": nav.ticks,
+        "rate_hz": float(len(periods) / periods.sum()),
+        "period_error_ms": _ms(list(error), 50, 99, 100),
+        "compute_ms": _ms(nav.compute_s, 50, 99),
+        "send_ms": _ms(nav.send_s, 50, 99),
+        "pose_age_ms": _ms(nav.pose_ages_s, 50, 99),
+        "pose_to_setpoint_ms": _ms(nav.latency_s, 50, 99),
+        "overruns": nav.overruns,
+    }
+
+
+def run(missions: tuple[str, ...] = ("table3", "swarm10")) -> list[dict[str, Any]]:
+    return [run_one(name) for name in missions]
+
+
+def format_rows(rows: list[dict[str, Any]]) -> str:
+    head = (f"{'mission':<9} {'UAVs':>4} {'rate Hz':>8} {'period err ms p50/p99/max':>26} "
+            f"{'compute ms p50/p99':>19} {'send ms p50/p99':>16} {'pose age ms p50/p99':>20} "
+            f"{'pose->setpoint ms p50/p99':>26} {'overruns':>8}")
+    lines = [head]
+    for r in rows:
+        def pair(values: list[float]) -> str:
+            return "/".join(f"{v:.2f}" for v in values)
+        lines.append(f"{r['mission']:<9} {r['uavs']:>4} {r['rate_hz']:>8.2f} "
+                     f"{pair(r['period_error_ms']):>26} {pair(r['compute_ms']):>19} "
+                     f"{pair(r['send_ms']):>16} {pair(r['pose_age_ms']):>20} "
+                     f"{pair(r['pose_to_setpoint_ms']):>26} {r['overruns']:>8}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.flight",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--missions", nargs="+", default=["table3", "swarm10"])
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    rows = run(tuple(args.missions))
+    print(json.dumps(rows, indent=2) if args.json else format_rows(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
