@@ -84,10 +84,8 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
                 analysis.decimate_by_distance(poses.position_m, spacing_m)),
             "navigation_distance_m": metrics.path_length_m(
                 analysis.decimate_by_distance(xy, spacing_m)),
-            "path_smoothness_rad": metrics.path_smoothness(
-                analysis.decimate_by_distance(xy, spacing_m)),
-            "reference_smoothness_rad": metrics.path_smoothness(
-                analysis.decimate_by_distance(ref_xy, spacing_m)),
+            "path_smoothness_rad": _smoothness(xy, spacing_m),
+            "reference_smoothness_rad": _smoothness(ref_xy, spacing_m),
             "tracking_error": analysis.tracking_error(series.reference_m[rows, i, :2], xy),
             "min_obstacle_clearance_m": [
                 finite_or_none(v)
@@ -135,6 +133,13 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
     }
 
 
+def _smoothness(xy_m: np.ndarray, spacing_m: float) -> float | None:
+    """Table II's path smoothness on points ``spacing_m`` apart; None without a heading change
+    to measure (fewer than three points)."""
+    points = analysis.decimate_by_distance(xy_m, spacing_m)
+    return metrics.path_smoothness(points) if len(points) >= 3 else None
+
+
 def _last_link_stats(log: FlightLog, uav: str) -> dict[str, Any] | None:
     msgs = [m for m in log.messages(ch.LINK_STATS) if m.get("uav_id") == uav]
     if not msgs:
@@ -151,6 +156,29 @@ def _num(value: float | None, fmt: str = ".3f", unit: str = "") -> str:
 def _spread(d: dict[str, float | None], fmt: str = ".3f", unit: str = " m") -> str:
     return (f"mean {_num(d['mean'], fmt)} / p95 {_num(d['p95'], fmt)} / "
             f"max {_num(d['max'], fmt)}{unit}")
+
+
+def _navigation_lines(report: dict[str, Any], u: dict[str, Any]) -> list[str]:
+    """The lines of one UAV that navigated."""
+    lines = []
+    lines.append(f"  distance flown {u['distance_flown_m']:.2f} m (navigation "
+                 f"{u['navigation_distance_m']:.2f} m horizontal; points "
+                 f"{report['smoothness_spacing_m']:g} m apart), final distance to goal "
+                 f"{_num(u['final_distance_to_goal_m'], '.3f', ' m')}")
+    lines.append(f"  path smoothness {_num(u['path_smoothness_rad'], '.4f', ' rad')} (reference "
+                 f"{_num(u['reference_smoothness_rad'], '.4f', ' rad')})")
+    te = u["tracking_error"]
+    lines.append(f"  tracking error |reference - pose| {_spread(te['norm_m'])}; "
+                 f"x {_spread(te['x_m'], unit='')}; y {_spread(te['y_m'], unit='')}")
+    clear = ", ".join(f"#{k + 1} {_num(v)}" for k, v in
+                      enumerate(u["min_obstacle_clearance_m"])) or "no obstacles"
+    lines.append(f"  min clearance to obstacle surfaces (m): {clear}")
+    near = ", ".join(f"{o} {_num(d['horizontal_m'])} (3-D {_num(d['distance_3d_m'])})"
+                     for o, d in u["min_distance_to_uavs_m"].items()) or "no other UAV"
+    lines.append(f"  min distance to UAVs (m, horizontal): {near}")
+    lines.append("  at equilibrium in the safe zone from "
+                 + _num(u["time_to_equilibrium_s"], ".2f", " s"))
+    return lines
 
 
 def format_report(report: dict[str, Any]) -> str:
@@ -183,23 +211,10 @@ def format_report(report: dict[str, Any]) -> str:
         facts = u["outcome"] or {}
         state = ", ".join(f"{k} {v}" for k, v in facts.items() if k not in ("uav_id", "message"))
         lines.append(f"{uav}: {state or 'no outcome'}")
-        lines.append(f"  distance flown {u['distance_flown_m']:.2f} m (navigation "
-                     f"{u['navigation_distance_m']:.2f} m horizontal; points "
-                     f"{report['smoothness_spacing_m']:g} m apart), final distance to goal "
-                     f"{_num(u['final_distance_to_goal_m'], '.3f', ' m')}")
-        lines.append(f"  path smoothness {u['path_smoothness_rad']:.4f} rad (reference "
-                     f"{u['reference_smoothness_rad']:.4f} rad)")
-        te = u["tracking_error"]
-        lines.append(f"  tracking error |reference - pose| {_spread(te['norm_m'])}; "
-                     f"x {_spread(te['x_m'], unit='')}; y {_spread(te['y_m'], unit='')}")
-        clear = ", ".join(f"#{k + 1} {_num(v)}" for k, v in
-                          enumerate(u["min_obstacle_clearance_m"])) or "no obstacles"
-        lines.append(f"  min clearance to obstacle surfaces (m): {clear}")
-        near = ", ".join(f"{o} {_num(d['horizontal_m'])} (3-D {_num(d['distance_3d_m'])})"
-                         for o, d in u["min_distance_to_uavs_m"].items()) or "no other UAV"
-        lines.append(f"  min distance to UAVs (m, horizontal): {near}")
-        lines.append("  at equilibrium in the safe zone from "
-                     + _num(u["time_to_equilibrium_s"], ".2f", " s"))
+        if u["navigating_ticks"]:
+            lines += _navigation_lines(report, u)
+        else:
+            lines.append("  did not navigate")
         p = u["poses"]
         text = (f"  poses {p['poses']} at {_num(p['rate_hz'], '.1f', ' Hz')}, longest gap "
                 f"{_num(p['max_gap_s'], '.3f', ' s')}")

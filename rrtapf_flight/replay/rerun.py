@@ -73,6 +73,8 @@ class RerunResult:
 def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]:
     """Today's navigator's outputs on the recorded inputs, as (T, N, D) arrays like ``series``'
     (setpoints NaN where the runner sent none: UAVs that were not active)."""
+    if not series.count:
+        raise FlightLogError(f"{log.path}: the log holds no navigation tick to re-run")
     mission = log.mission()
     ids = series.uav_ids
     if ids != [u.id for u in mission.uavs]:

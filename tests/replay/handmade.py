@@ -141,3 +141,15 @@ def write_navigator_flight(path: Path, ticks: int = 60,
         pose = out.setpoints_m.copy()
     log.outcome("completed", "hand-built", duration_s=ticks * 0.02)
     log.close()
+
+
+def write_aborted_flight(path: Path) -> None:
+    """A flight that failed its preflight: mission, plans, one event, the outcome; no tick."""
+    mission = known_mission()
+    with FlightLogWriter(path, run_info={"command": "fly", "sim": False}) as log:
+        log.mission(mission, seed=3, t_ns=5)
+        for uav in IDS:
+            log.plan(uav, np.zeros((2, 2)), np.zeros((2, 2)), t_ns=6)
+        log.preflight("cf1", "battery", False, 3.4, "battery 3.4 V < 3.7 V", t_ns=7)
+        log.event(5 + 500_000_000, "preflight_failed", "cf1", "battery 3.4 V", "abort")
+        log.outcome("aborted", "cf1: battery 3.4 V < 3.7 V")

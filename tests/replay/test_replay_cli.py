@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from handmade import write_navigator_flight
+from handmade import write_aborted_flight, write_navigator_flight
 
 from rrtapf_flight.flightlog import read_flight_log
 
@@ -168,3 +168,13 @@ def test_that_a_missing_file_is_one_line_with_exit_status_2(tmp_path):
     result = replay(tmp_path / "nothing.mcap")
     assert result.returncode == 2
     assert "cannot read flight log" in result.stderr and result.stderr.count("\n") == 1
+
+
+def test_that_a_log_without_ticks_reports_but_has_nothing_to_rerun_or_plot(tmp_path):
+    write_aborted_flight(tmp_path / "aborted.mcap")
+    assert replay(tmp_path / "aborted.mcap").returncode == 0
+    rerun = replay(tmp_path / "aborted.mcap", "--rerun")
+    assert rerun.returncode == 2 and "no navigation tick to re-run" in rerun.stderr
+    pytest.importorskip("matplotlib")
+    plot = replay(tmp_path / "aborted.mcap", "--plot", tmp_path / "figs")
+    assert plot.returncode == 2 and "no navigation tick to plot" in plot.stderr

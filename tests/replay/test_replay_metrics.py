@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from handmade import write_known_flight
+from handmade import write_aborted_flight, write_known_flight
 
 from rrtapf_flight.flightlog import read_flight_log
 from rrtapf_flight.replay.analysis import decimate_by_distance, final_run_start
@@ -138,3 +138,15 @@ def test_that_the_final_run_start_is_found_or_none():
     assert final_run_start(np.array([True, True])) == 0
     assert final_run_start(np.array([True, False])) is None
     assert final_run_start(np.zeros(0, dtype=bool)) is None
+
+
+def test_that_a_flight_aborted_before_navigation_reports_its_event_and_no_metrics(tmp_path):
+    write_aborted_flight(tmp_path / "aborted.mcap")
+    report = build_report(read_flight_log(tmp_path / "aborted.mcap"))
+    assert report["outcome"]["status"] == "aborted" and report["navigation"]["ticks"] == 0
+    assert report["uavs"]["cf1"]["path_smoothness_rad"] is None
+    assert report["uavs"]["cf1"]["tracking_error"]["norm_m"]["mean"] is None
+    assert [(e["kind"], e["t_s"]) for e in report["events"]] == [
+        ("preflight_failed", pytest.approx(0.5))]
+    text = format_report(report)
+    assert "did not navigate" in text and "preflight_failed  cf1: battery 3.4 V -> abort" in text
