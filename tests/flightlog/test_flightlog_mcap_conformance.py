@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import struct
 import subprocess
 import sys
 import zlib
@@ -145,7 +146,7 @@ def test_that_the_reference_non_seeking_reader_yields_a_truncated_logs_messages(
         try:
             for _ in NonSeekingReader(f).iter_messages(log_time_order=False):
                 got += 1
-        except EndOfFile:
-            pass
+        except (EndOfFile, struct.error):
+            pass  # the reference reader raises either, depending on where the cut falls
     assert ours.truncated
     assert got == sum(ours.message_count(c.topic) for c in CHANNELS)
