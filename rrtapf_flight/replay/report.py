@@ -57,9 +57,9 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
     navigating = np.column_stack([series.navigating(i) for i in range(len(ids))]) \
         if series.count else np.zeros((0, len(ids)), dtype=bool)
     flown = np.where(navigating[..., None], series.position_m, np.nan)
-    starts = mission.starts_m()[:, :2]
-    goal = analysis.at_goal(series, mission.safe_zone, starts)
-    per_uav_eq, swarm_eq = analysis.time_to_equilibrium_s(t_s, goal, series.active)
+    equilibrium, at_goal = analysis.goal_tests(series, mission)
+    per_uav_eq, swarm_eq = analysis.time_to_equilibrium_s(t_s, equilibrium, series.active)
+    per_uav_goal, swarm_goal = analysis.time_to_equilibrium_s(t_s, at_goal, series.active)
     horizontal, spatial = analysis.min_pair_distances_m(flown)
     total_collisions, pair_counts = analysis.collisions(flown[..., :2], collision_m)
     outcome = log.outcome()
@@ -94,6 +94,7 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
             "final_distance_to_goal_m": (float(np.hypot(*(xy[-1] - goal_xy))) if len(xy)
                                          else None),
             "time_to_equilibrium_s": per_uav_eq[i],
+            "time_to_goal_s": per_uav_goal[i],
             "poses": analysis.pose_stats(poses.t_ns),
             "link": _last_link_stats(log, uav),
         }
@@ -118,6 +119,7 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
             "ticks": series.count,
             "duration_s": float(t_s[-1]) if series.count else None,
             "time_to_equilibrium_s": swarm_eq,
+            "time_to_goal_s": swarm_goal,
         },
         "collision_distance_m": collision_m,
         "smoothness_spacing_m": spacing_m,
@@ -176,8 +178,9 @@ def _navigation_lines(report: dict[str, Any], u: dict[str, Any]) -> list[str]:
     near = ", ".join(f"{o} {_num(d['horizontal_m'])} (3-D {_num(d['distance_3d_m'])})"
                      for o, d in u["min_distance_to_uavs_m"].items()) or "no other UAV"
     lines.append(f"  min distance to UAVs (m, horizontal): {near}")
-    lines.append("  at equilibrium in the safe zone from "
-                 + _num(u["time_to_equilibrium_s"], ".2f", " s"))
+    lines.append("  at force equilibrium in the safe zone from "
+                 f"{_num(u['time_to_equilibrium_s'], '.2f', ' s')}, at the goal from "
+                 f"{_num(u['time_to_goal_s'], '.2f', ' s')}")
     return lines
 
 
@@ -201,10 +204,10 @@ def format_report(report: dict[str, Any]) -> str:
         lines.append(f"outcome: {out['status']} ({out['message']}), duration "
                      f"{_num(out['duration_s'], '.2f', ' s')}")
     nav = report["navigation"]
-    eq = nav["time_to_equilibrium_s"]
     lines.append(f"navigation: {nav['ticks']} ticks over {_num(nav['duration_s'], '.2f', ' s')}; "
-                 + ("swarm at equilibrium in the safe zone from "
-                    f"{eq:.2f} s" if eq is not None else "the swarm did not end at equilibrium"))
+                 "swarm at force equilibrium in the safe zone from "
+                 f"{_num(nav['time_to_equilibrium_s'], '.2f', ' s')}, at the goal (equilibrium "
+                 f"or settled) from {_num(nav['time_to_goal_s'], '.2f', ' s')}")
     lines.append(f"collisions (horizontal centre distance < {report['collision_distance_m']:g} m, "
                  f"the paper's rule): {report['collisions']}")
     for uav, u in report["uavs"].items():

@@ -72,7 +72,8 @@ class RerunResult:
 
 def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]:
     """Today's navigator's outputs on the recorded inputs, as (T, N, D) arrays like ``series``'
-    (setpoints NaN where the runner sent none: UAVs that were not active)."""
+    (setpoints NaN where the runner sent none: UAVs that were not active), and its goal test
+    ``at_goal`` (T, N), which the log does not record."""
     if not series.count:
         raise FlightLogError(f"{log.path}: the log holds no navigation tick to re-run")
     mission = log.mission()
@@ -90,6 +91,7 @@ def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]
     t, n = series.count, len(ids)
     out = {name: np.full((t, n, 3), np.nan) for name in COMPARED[:3]}
     out["total_force"] = np.full((t, n, 2), np.nan)
+    out["at_goal"] = np.zeros((t, n), dtype=bool)
     for k in range(t):
         active = series.active[k]
         result = navigator.tick(series.position_m[k][:, :2], active, series.present[k])
@@ -98,6 +100,7 @@ def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]
         out["reference_velocity_mps"][k] = np.column_stack([refs.velocity_mps, np.zeros(n)])
         out["setpoint_m"][k, active] = result.setpoints_m[active]
         out["total_force"][k] = result.forces.total
+        out["at_goal"][k] = result.at_goal
     return out
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,8 +10,9 @@ import pytest
 from handmade import write_aborted_flight, write_known_flight
 
 from rrtapf_flight.flightlog import read_flight_log
-from rrtapf_flight.replay.analysis import decimate_by_distance, final_run_start
+from rrtapf_flight.replay.analysis import decimate_by_distance, final_run_start, goal_tests
 from rrtapf_flight.replay.report import ReplayOptions, build_report, format_report
+from rrtapf_flight.replay.series import flight_series
 
 
 @pytest.fixture(scope="module")
@@ -77,6 +79,22 @@ def test_that_time_to_equilibrium_starts_the_final_run_at_the_goal(report):
     assert report["uavs"]["cf2"]["time_to_equilibrium_s"] is None
     # the swarm: cf1 alone is commanded from tick 90
     assert report["navigation"]["time_to_equilibrium_s"] == pytest.approx(90 * 0.02)
+
+
+def test_that_a_reference_that_stopped_in_the_safe_zone_counts_as_settled_at_the_goal(known):
+    """The navigator's goal test also accepts a reference that moved less than
+    control.settle_distance_m over control.settle_window_s (here 10 ticks)."""
+    mission = known.mission()
+    mission = dataclasses.replace(mission, control=dataclasses.replace(
+        mission.control, settle_window_s=0.2, settle_distance_m=0.005))
+    series = flight_series(known)
+    reference = series.reference_m.copy()
+    reference[60:, 1] = (1.2, 1.0, 0.6)  # cf2's reference parks in the safe zone at tick 60
+    series = dataclasses.replace(series, reference_m=reference)
+    equilibrium, at_goal = goal_tests(series, mission)
+    assert not equilibrium[:, 1].any()  # cf2's force never reached equilibrium
+    assert np.nonzero(at_goal[:, 1])[0].tolist() == list(range(70, 101))
+    assert np.array_equal(at_goal[:, 0], equilibrium[:, 0])  # cf1 moves 1 cm per tick
 
 
 def test_that_loop_statistics_show_the_one_slow_tick(report):

@@ -7,7 +7,8 @@ import pytest
 from handmade import write_navigator_flight
 
 from rrtapf_flight.flightlog import read_flight_log
-from rrtapf_flight.replay.rerun import rerun
+from rrtapf_flight.replay.analysis import goal_tests
+from rrtapf_flight.replay.rerun import rerun, rerun_outputs
 from rrtapf_flight.replay.series import flight_series
 
 
@@ -23,6 +24,13 @@ def test_that_a_real_sim_flight_with_a_fault_re_runs_exactly(sim_flight):
     for uav in result.uavs:
         assert uav.max_difference == {"reference_m": 0.0, "reference_velocity_mps": 0.0,
                                       "setpoint_m": 0.0, "total_force": 0.0}
+
+
+def test_that_the_reports_goal_test_is_the_navigators_on_every_tick(sim_flight):
+    log = read_flight_log(sim_flight[0])
+    series = flight_series(log)
+    _, at_goal = goal_tests(series, log.mission())
+    assert np.array_equal(at_goal, rerun_outputs(log, series)["at_goal"])
 
 
 def test_that_a_hand_built_navigator_flight_re_runs_exactly(tmp_path):
