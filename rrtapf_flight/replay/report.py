@@ -97,6 +97,7 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
             "time_to_goal_s": per_uav_goal[i],
             "poses": analysis.pose_stats(poses.t_ns),
             "link": _last_link_stats(log, uav),
+            "battery": _battery(log, uav),
         }
     pairs = [{"uavs": [ids[p["pair"][0]], ids[p["pair"][1]]], "collisions": p["count"],
               "min_horizontal_m": finite_or_none(horizontal[p["pair"][0], p["pair"][1]]),
@@ -140,6 +141,15 @@ def _smoothness(xy_m: np.ndarray, spacing_m: float) -> float | None:
     to measure (fewer than three points)."""
     points = analysis.decimate_by_distance(xy_m, spacing_m)
     return metrics.path_smoothness(points) if len(points) >= 3 else None
+
+
+def _battery(log: FlightLog, uav: str) -> dict[str, Any] | None:
+    """First, lowest and last battery voltage of a UAV (None when the log has none)."""
+    volts = [m["vbat_v"] for m in log.messages(ch.BATTERY)
+             if m.get("uav_id") == uav and m.get("vbat_v") is not None]
+    if not volts:
+        return None
+    return {"first_v": volts[0], "min_v": min(volts), "last_v": volts[-1], "samples": len(volts)}
 
 
 def _last_link_stats(log: FlightLog, uav: str) -> dict[str, Any] | None:
@@ -221,6 +231,10 @@ def format_report(report: dict[str, Any]) -> str:
         p = u["poses"]
         text = (f"  poses {p['poses']} at {_num(p['rate_hz'], '.1f', ' Hz')}, longest gap "
                 f"{_num(p['max_gap_s'], '.3f', ' s')}")
+        battery = u["battery"]
+        if battery:
+            text += (f"; battery {battery['first_v']:.2f} V -> {battery['last_v']:.2f} V "
+                     f"(min {battery['min_v']:.2f} V)")
         link = u["link"]
         if link:
             text += "; link " + ", ".join(f"{k} {v}" for k, v in link.items() if v is not None)

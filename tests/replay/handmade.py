@@ -10,7 +10,7 @@
 - cf1's force is at equilibrium at tick 20 and from tick 70 on; cf2's never;
 - tick 40 took 30 ms (period), computed for 25 ms and overran; every other tick 20 ms / 1 ms;
 - two events, written in time order, at ticks 20 and 30; link statistics of cf1 at ticks 50
-  and 100 (rx 10 k, tx 5 k packets); the outcome is "completed".
+  and 100 (rx 10 k, tx 5 k packets); cf2's battery at 4.1, 3.7, 3.8 V; the outcome is "completed".
 
 ``write_navigator_flight``: a flight whose outputs a real Navigator computed from synthetic
 poses (each UAV exactly at its previous reference), optionally with one setpoint moved.
@@ -90,6 +90,8 @@ def write_known_flight(path: Path) -> None:
                 log.event(t_ns, "separation", None, "first event", "none")
             if k == 30:
                 log.event(t_ns, "stale_pose_hold", "cf2", "second event", "hold")
+            if k in (0, 40, 100):
+                log.battery(t_ns, "cf2", {0: 4.1, 40: 3.7, 100: 3.8}[k])
             if k in (50, 100):
                 log.link_stats(t_ns, "cf1", pose_rate_hz=50.0, rx_packets=10 * k,
                                tx_packets=5 * k, link_quality=99.0, latency_ms=4.5)

@@ -120,6 +120,12 @@ def test_that_packet_statistics_are_the_last_link_report_where_the_log_has_them(
     assert "rx_packets 1000" in format_report(report)
 
 
+def test_that_battery_voltages_are_first_lowest_and_last(report):
+    assert report["uavs"]["cf2"]["battery"] == {"first_v": 4.1, "min_v": 3.7, "last_v": 3.8,
+                                                "samples": 3}
+    assert report["uavs"]["cf1"]["battery"] is None
+
+
 def test_that_events_are_listed_in_order_with_times_from_the_navigation_start(report):
     assert [(e["kind"], e["uav_id"], e["reaction"]) for e in report["events"]] == [
         ("separation", None, "none"), ("stale_pose_hold", "cf2", "hold")]
