@@ -178,3 +178,13 @@ def test_that_a_log_without_ticks_reports_but_has_nothing_to_rerun_or_plot(tmp_p
     pytest.importorskip("matplotlib")
     plot = replay(tmp_path / "aborted.mcap", "--plot", tmp_path / "figs")
     assert plot.returncode == 2 and "no navigation tick to plot" in plot.stderr
+
+
+def test_that_json_lists_the_files_written_beside_the_rerun(tmp_path):
+    write_navigator_flight(tmp_path / "f.mcap")
+    result = replay(tmp_path / "f.mcap", "--rerun", "--json", "--export", "csv", tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    document = json.loads(result.stdout)
+    assert document["matches"] is True
+    assert sorted(Path(p).name for p in document["files"]) == sorted(
+        p.name for p in (tmp_path / "out").iterdir())
