@@ -46,6 +46,10 @@ class FlightOptions:
     seed: int | None = None
     time_limit_s: float | None = None
     connect_timeout_s: float = 10.0
+    toc_cache_dir: str | None = field(
+        default_factory=lambda: str(Path.home() / ".cache" / "rrtapf" / "toc"))
+    """cflib's TOC cache (keyed by the TOC's CRC): a radio link skips the TOC download after
+    the first connect. None: no cache."""
     status: bool = True
     """Print the live status on stderr."""
     sim_options: dict[str, Any] = field(default_factory=dict)
@@ -121,7 +125,14 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
     try:
-        swarm = SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s)
+        cache = options.toc_cache_dir
+        if cache is not None:
+            try:
+                Path(cache).mkdir(parents=True, exist_ok=True)
+            except OSError:
+                cache = None  # not writable: connect without the cache
+        swarm = SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s,
+                                toc_cache_dir=cache)
     except LinkError as err:
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
         raise
