@@ -200,7 +200,8 @@ def test_that_yaw_is_degrees_on_the_stream_and_in_the_log_but_radians_for_the_hl
     scf.cf.commander.send_notify_setpoint_stop()
     scf.cf.high_level_commander.go_to(0.0, 0.0, 0.5, -1.0, 1.0)
     # -1 rad is -57.3 degrees; the 1 s trajectory ends, give a loaded machine time to show it
-    assert wait_until(lambda: abs(rec.latest()["stateEstimate.yaw"] + 57.3) < 2.0, 3.0), rec.latest()
+    reached = wait_until(lambda: abs(rec.latest()["stateEstimate.yaw"] + 57.3) < 2.0, 3.0)
+    assert reached, rec.latest()
 
 
 def test_that_writing_stabilizer_stop_is_an_emergency_stop(make_server, connect):
