@@ -189,9 +189,9 @@ def _repulsion_sums(
         rho *= rho
         rho *= dc
         np.divide(a, rho, out=rho)
-        s1 = (rho * delta) @ ws.indicator_c
+        s1 = np.dot(rho * delta, ws.indicator_c)
         a *= a
-        s2 = a @ ws.indicator
+        s2 = np.dot(a, ws.indicator)
         return s1, s2
     # Large scene: squared distances into preallocated buffers, then eq. 9 only for the pairs
     # inside the influence / sensing distance.

@@ -103,3 +103,16 @@ def test_that_the_progress_bar_draws_only_on_a_terminal():
         bar.close()
     assert "2/4" in tty.text and "#" in tty.text
     assert pipe.text == ""
+
+
+def test_that_the_sweep_sets_apf_sim_and_speed_fields(low):
+    from rrtapf_flight.papersim.sweep import apply
+
+    mission, sim = apply(low, PaperSimParams(), "lookahead_m+distance_factor_m", "3")
+    assert (mission.apf.lookahead_m, mission.apf.distance_factor_m) == (3.0, 3.0)
+    mission, sim = apply(low, PaperSimParams(), "sim.max_epochs", "7")
+    assert sim.max_epochs == 7 and isinstance(sim.max_epochs, int)
+    mission, _ = apply(low, PaperSimParams(), "speed", "0.1:0.2")
+    assert mission.random_layout.obstacle_speed_mps == (0.1, 0.2)
+    mission, _ = apply(low, PaperSimParams(), "goal_distance", "local")
+    assert mission.apf.goal_distance == "local" and low.apf.goal_distance == "final_scaled"
