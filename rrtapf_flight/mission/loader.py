@@ -24,6 +24,7 @@ The schema (see README "Mission files"):
 from __future__ import annotations
 
 import math
+import os
 
 from rrtapf_flight.apf.params import ApfParams
 from rrtapf_flight.controller.params import ControlParams, SafetyParams
@@ -49,8 +50,9 @@ URI_SCHEMES = ("radio://", "udp://", "usb://", "tcp://")
 """URI schemes a UAV may use: cflib's drivers (``--sim`` replaces them with the simulator's)."""
 
 
-def load_mission(path: str) -> Mission:
+def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read, validate and convert the mission file at ``path``."""
+    path = os.fspath(path)
     root = compose_file(path)
     items = f.mapping(root, _TOP_REQUIRED, _TOP_OPTIONAL)
     name = f.string(items["name"])

@@ -46,6 +46,8 @@ class UavState:
     """Yaw held during the flight (the yaw measured at preflight), in degrees for cflib."""
     landing_since_s: float | None = None
     lost_since_s: float | None = None
+    pose_samples_logged: int | None = None
+    """Pose count at the last link-statistics record (for the pose rate)."""
     last_setpoint_m: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
 

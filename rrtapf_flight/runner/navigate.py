@@ -25,6 +25,8 @@ from rrtapf_flight.runner.interrupts import FlightInterrupts
 from rrtapf_flight.runner.schedule import MonotonicClock, RateSchedule
 from rrtapf_flight.runner.status import StatusPrinter
 
+LINK_STATS_EVERY = 50
+"""Ticks between two /rrtapf/link_stats records per UAV (1 s at 50 Hz)."""
 GOAL_DWELL_S = 0.5
 """Every flying UAV must stay at equilibrium in the safe zone this long to end the mission."""
 
@@ -164,6 +166,8 @@ def navigate(
         result.send_s.append(send)
         result.pose_ages_s.extend(seen_ages.tolist())
         _update_minima(result, position, flying, centers, radii)
+        if tick % LINK_STATS_EVERY == 0:
+            _log_link_stats(crew, t_ns)
         if on_tick is not None:
             on_tick(tick)
         if status is not None:
@@ -188,6 +192,20 @@ def navigate(
         if now - started > time_limit_s:
             return _finish(result, "time_limit", f"time limit of {time_limit_s:g} s", started,
                            schedule)
+
+
+def _log_link_stats(crew: Crew, t_ns: int) -> None:
+    for link, uav, state in zip(crew.links, crew.ids, crew.states, strict=True):
+        stats = link.stats()
+        previous = state.pose_samples_logged
+        state.pose_samples_logged = stats.pose_samples
+        rate = None
+        if previous is not None:
+            window_s = LINK_STATS_EVERY / crew.mission.control.rate_hz
+            rate = (stats.pose_samples - previous) / window_s
+        crew.log.link_stats(t_ns, uav, connected=link.is_connected, pose_rate_hz=rate,
+                            rx_packets=stats.packets_received,
+                            link_quality=stats.link_quality_pct, latency_ms=stats.latency_p95_ms)
 
 
 def _finish(result: NavigationResult, reason: str, message: str, started: float,
