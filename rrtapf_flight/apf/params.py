@@ -50,8 +50,10 @@ class ApfParams:
     path, of the path point nearest the robot."""
     follower_window_m: float = 0.04
     """How far ahead along the path the follower searches for the nearest point each step."""
-    robot_radius_m: float = 0.005
-    """Robot radius: distances to obstacles and robots are measured surface to surface."""
+    robot_radius_m: float = 0.01
+    """Robot radius used by the APF: distances to obstacles and robots are measured surface to
+    surface. paper-sim uses 1 unit: the robot's disc (0.5, half the collision distance) plus a
+    0.5 margin (docs/method.md)."""
     min_distance_m: float = 0.001
     """Surface distances are clamped to at least this (eq. 9 is singular at contact)."""
     robot_repulsion: RobotRepulsion = "plain"
