@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rrtapf_flight.apf.follower import PathFollower
-from rrtapf_flight.apf.forces import ApfForces, apf_step, in_box_mask
+from rrtapf_flight.apf.forces import ApfForces, ApfWorkspace, apf_step, in_box_mask
 from rrtapf_flight.controller.reference import (
     References,
     initial_references,
@@ -65,6 +65,8 @@ class Navigator:
         self._centers = mission.obstacle_centers_m()
         self._radii = mission.obstacle_radii_m()
         self.ticks = 0
+        self._workspaces: dict[int, ApfWorkspace] = {}
+        """APF constants per number of robots counted (the count drops as UAVs land)."""
         self._limits = zone_limits(mission.zone, mission.control.zone_margin_m)
         window = max(1, int(round(mission.control.settle_window_s * mission.control.rate_hz)))
         self._history = np.full((window, len(starts), 2), np.nan)
@@ -133,9 +135,8 @@ class Navigator:
         """The APF over the counted robots; zero force for the others."""
         apf = self.mission.apf
         if counted is None or counted.all():
-            return apf_step(
-                positions, local_goals, self._goal, self._centers, self._radii, safe, apf, self.rng
-            )
+            return apf_step(positions, local_goals, self._goal, self._centers, self._radii,
+                            safe, apf, self.rng, self._workspace(len(positions)))
         rows = np.nonzero(counted)[0]
         some = apf_step(
             positions[rows],
@@ -146,6 +147,7 @@ class Navigator:
             safe[rows],
             apf,
             self.rng,
+            self._workspace(len(rows)),
         )
         n = len(positions)
 
@@ -163,3 +165,10 @@ class Navigator:
             unperturbed_norm=full(some.unperturbed_norm, 0.0),
             at_equilibrium=full(some.at_equilibrium, False),
         )
+
+    def _workspace(self, count: int) -> ApfWorkspace:
+        workspace = self._workspaces.get(count)
+        if workspace is None:
+            workspace = ApfWorkspace(count, self._radii, self.mission.apf)
+            self._workspaces[count] = workspace
+        return workspace
