@@ -6,6 +6,10 @@ achieved rate, period error (|period - 20 ms|: p50 / p99 / max), compute per tic
 monitors, APF, references: p50 / p99), the time to hand the setpoints to cflib, the age of the
 pose each tick used, and the pose-to-setpoint latency (pose arrival to its setpoint sent).
 
+It also times one navigator tick (the pure controller: follower, APF, references, setpoints)
+for the same missions, in a tight loop and with a 19 ms sleep before each call, as the flight
+loop sleeps: the difference is what cold caches cost after a sleep on the machine.
+
     python -m rrtapf_flight.bench.flight [--missions table3 swarm10] [--json]
 """
 
@@ -14,12 +18,15 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.mission import load_mission
+from rrtapf_flight.planning.plan import plan_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
@@ -57,8 +64,32 @@ def run_one(mission_name: str) -> dict[str, Any]:
     }
 
 
+def navigator_tick_us(mission_name: str, repetitions: int = 300, sleep_s: float = 0.0
+                      ) -> list[float]:
+    """Median and p95 (microseconds) of one Navigator.tick, perfectly tracked UAVs."""
+    mission = load_mission(str(MISSIONS / f"{mission_name}.yaml"))
+    navigator = Navigator(mission, [p.smooth_path_m for p in plan_mission(mission)], mission.seed)
+    measured = mission.starts_m()[:, :2].copy()
+    everyone = np.ones(len(mission.uavs), dtype=bool)
+    times = []
+    for _ in range(repetitions):
+        if sleep_s:
+            time.sleep(sleep_s)
+        started = time.perf_counter()
+        out = navigator.tick(measured, everyone, everyone)
+        times.append(time.perf_counter() - started)
+        measured = out.references.position_m.copy()
+    return [float(np.percentile(times, q) * 1e6) for q in (50, 95)]
+
+
 def run(missions: tuple[str, ...] = ("table3", "swarm10")) -> list[dict[str, Any]]:
-    return [run_one(name) for name in missions]
+    rows = []
+    for name in missions:
+        row = run_one(name)
+        row["tick_hot_us"] = navigator_tick_us(name)
+        row["tick_after_sleep_us"] = navigator_tick_us(name, sleep_s=0.019)
+        rows.append(row)
+    return rows
 
 
 def format_rows(rows: list[dict[str, Any]]) -> str:
@@ -73,6 +104,12 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
                      f"{pair(r['period_error_ms']):>26} {pair(r['compute_ms']):>19} "
                      f"{pair(r['send_ms']):>16} {pair(r['pose_age_ms']):>20} "
                      f"{pair(r['pose_to_setpoint_ms']):>26} {r['overruns']:>8}")
+    lines.append("")
+    lines.append("navigator tick alone, us p50/p95: tight loop | after a 19 ms sleep")
+    for r in rows:
+        hot = "/".join(f"{v:.0f}" for v in r["tick_hot_us"])
+        cold = "/".join(f"{v:.0f}" for v in r["tick_after_sleep_us"])
+        lines.append(f"  {r['mission']:<9} {r['uavs']:>3} UAVs: {hot} | {cold}")
     return "\n".join(lines)
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import platform
 import sys
@@ -82,6 +83,9 @@ def _section(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    # cflib warns through logging (e.g. the sim benchmark's clients have no TOC cache); without
+    # a handler Python would print every warning on stderr between the tables
+    logging.getLogger("cflib").addHandler(logging.NullHandler())
     info = machine()
     results: dict[str, Any] = {"machine": info}
     if not args.json:
