@@ -26,13 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"rrtapf {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(f"rrtapf_flight.commands.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"rrtapf_flight.commands.{name}":
-                raise
-            continue
-        module.add_parser(subparsers)
+        importlib.import_module(f"rrtapf_flight.commands.{name}").add_parser(subparsers)
     return parser
 
 
