@@ -80,7 +80,8 @@ def format_summary(s: dict) -> str:
                  f"{paper['collisions_mean']:.2f}")
     lines.append(f"{'robot-obstacle contacts / run':<34} {s['obstacle_contacts_mean']:<30.2f} "
                  f"- ({s['runs_with_obstacle_contact']} runs with a contact)")
-    lines.append(f"{'runs at equilibrium near goal':<34} {100 * s['success_share']:<29.1f}% -")
+    share = f"{100 * s['success_share']:.1f} %"
+    lines.append(f"{'runs at equilibrium near goal':<34} {share:<30} -")
     lines.append(f"{'epochs used':<34} {_dist(s['epochs'], 0):<30} <= 10000")
     lines.append(f"{'min robot-robot distance':<34} {_dist(s['min_robot_distance_m'], 2):<30} "
                  f"> 1 (collision rule)")
