@@ -259,3 +259,28 @@ def test_that_a_second_ctrl_c_stops_every_motor(tmp_path):
     log = read_flight_log(log_path)
     assert [e["reaction"] for e in kinds(log, "interrupted")] == ["emergency_stop"]
     assert os.path.getsize(log_path) > 0
+
+
+def test_that_a_flight_log_that_fails_mid_flight_lands_every_uav(tmp_path, mission, capsys):
+    log_path = tmp_path / "failing.mcap"
+
+    def break_the_log_file(tick):
+        if tick == FAULT_TICK:  # as if the disk went away: the log's file descriptor closes
+            for fd in os.listdir("/proc/self/fd"):
+                try:
+                    if os.readlink(f"/proc/self/fd/{fd}") == str(log_path):
+                        os.close(int(fd))
+                except OSError:
+                    pass
+
+    with SimServer.from_mission(mission) as sim:
+        report = fly_mission(mission, FlightOptions(sim=True, status=False,
+                                                    log_path=str(log_path),
+                                                    on_tick=break_the_log_file), sim_server=sim)
+        time.sleep(0.3)
+        assert report.outcome == "land_all" and "flight log failed" in report.message
+        assert set(report.phases.values()) == {"landed"}
+        assert_down(sim, [0, 1, 2])
+    assert "the flight log failed" in capsys.readouterr().err
+    log = read_flight_log(log_path)  # readable up to the failure
+    assert log.truncated and len(log.messages("/rrtapf/setpoint")) >= 3 * FAULT_TICK

@@ -111,7 +111,10 @@ class JsonMcapFile:
             except OSError as exc:
                 raise FlightLogError(f"{self.path}: cannot finish flight log: {exc}") from exc
             finally:
-                self._file.close()
+                try:
+                    self._file.close()
+                except OSError:
+                    pass  # the error that matters was raised above
 
     def _append(self, data: bytes) -> None:
         try:

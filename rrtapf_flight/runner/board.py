@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from rrtapf_flight.flightlog import FlightLogWriter
+from rrtapf_flight.runner.guarded_log import GuardedLog
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,7 @@ class TelemetryBoard:
         self._battery = np.full(count, np.nan)
         self._positioning = np.ones(count, dtype=bool)
 
-    def pose_listener(self, index: int, log: FlightLogWriter | None = None,
+    def pose_listener(self, index: int, log: GuardedLog | None = None,
                       uav_id: str = "") -> Callable[[Any], None]:
         """A pose listener for link ``index`` (cheap: runs on cflib's receive thread)."""
         def on_pose(sample: Any) -> None:
@@ -59,7 +59,7 @@ class TelemetryBoard:
                          sample.timestamp_ms)
         return on_pose
 
-    def status_listener(self, index: int, log: FlightLogWriter | None = None,
+    def status_listener(self, index: int, log: GuardedLog | None = None,
                         uav_id: str = "") -> Callable[[Any], None]:
         def on_status(sample: Any) -> None:
             with self._lock:

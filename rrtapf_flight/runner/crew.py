@@ -15,9 +15,9 @@ from enum import Enum
 
 import numpy as np
 
-from rrtapf_flight.flightlog import FlightLogWriter
 from rrtapf_flight.link import CrazyflieLink
 from rrtapf_flight.mission.model import Mission
+from rrtapf_flight.runner.guarded_log import GuardedLog
 
 
 class Phase(str, Enum):
@@ -59,7 +59,7 @@ def now_ns() -> int:
 class Crew:
     """The links and states of all UAVs of a mission, in mission order."""
 
-    def __init__(self, mission: Mission, links: list[CrazyflieLink], log: FlightLogWriter):
+    def __init__(self, mission: Mission, links: list[CrazyflieLink], log: GuardedLog):
         self.mission = mission
         self.links = links
         self.log = log

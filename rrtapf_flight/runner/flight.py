@@ -28,6 +28,7 @@ from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
 from rrtapf_flight.runner.board import TelemetryBoard
 from rrtapf_flight.runner.crew import AIRBORNE, Crew, Phase, now_ns
+from rrtapf_flight.runner.guarded_log import GuardedLog
 from rrtapf_flight.runner.interrupts import FlightInterrupts
 from rrtapf_flight.runner.navigate import NavigationResult, navigate
 from rrtapf_flight.runner.status import StatusPrinter
@@ -106,7 +107,9 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
                 for u, uri in zip(mission.uavs, default_uris, strict=True)]
         run_info = {"command": "fly", "version": __version__, "sim": sim is not None,
                     "uris": uris, "seed": seed, "mission_file": mission.source_path}
-        log = stack.enter_context(FlightLogWriter(log_path, run_info=run_info))
+        writer = FlightLogWriter(log_path, run_info=run_info)
+        log = GuardedLog(writer, stream)
+        stack.callback(_close_log, writer, log)
         log.mission(mission, seed=seed)
         for plan in plans:
             log.plan(plan.uav_id, plan.raw_path_m, plan.smooth_path_m,
@@ -117,10 +120,22 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
         except RrtapfError as err:
             log.outcome("aborted", str(err), t_ns=now_ns())
             raise
+        except KeyboardInterrupt:
+            log.outcome("interrupted", "Ctrl-C before takeoff: nothing flew", t_ns=now_ns())
+            raise
+
+
+def _close_log(writer: FlightLogWriter, log: GuardedLog) -> None:
+    """Finish the log; after a failure already reported, a failing close is not news."""
+    try:
+        writer.close()
+    except RrtapfError:
+        if log.failure is None:
+            raise
 
 
 def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],
-            log: FlightLogWriter, log_path: str, sim: Any, seed: int,
+            log: GuardedLog, log_path: str, sim: Any, seed: int,
             stream: TextIO | None) -> FlightReport:
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
@@ -193,7 +208,7 @@ def _tick_hooks(truth: _TruthRecorder, extra: Callable[[int], None] | None
     return hooks
 
 
-def _preflight(mission: Mission, swarm: SwarmLinks, log: FlightLogWriter) -> None:
+def _preflight(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> None:
     log.phase("preflight", t_ns=now_ns())
     params = PreflightParams(min_battery_v=mission.safety.min_battery_preflight_v,
                              start_tolerance_m=mission.safety.start_tolerance_m)
@@ -264,7 +279,7 @@ def _wait_landed(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts
 class _TruthRecorder:
     """Logs the simulator's ground truth (``--sim`` only) and keeps its worst figures."""
 
-    def __init__(self, sim: Any, log: FlightLogWriter, ids: list[str], mission: Mission):
+    def __init__(self, sim: Any, log: GuardedLog, ids: list[str], mission: Mission):
         self.sim = sim
         self.log = log
         self.ids = ids

@@ -159,6 +159,8 @@ def navigate(
         log.loop(t_ns, tick, timing.period_s, compute, overran,
                  lateness_s=timing.start_s - timing.due_s, max_pose_age_s=max_age)
         log.flush()
+        if log.failure is not None and stop_reason is None:
+            stop_reason = ("land_all", f"the flight log failed: {log.failure}")
 
         result.ticks = tick + 1
         result.periods_s.append(timing.period_s)

@@ -1,0 +1,40 @@
+"""The flight log as the runner uses it: a failed write never interrupts flight control.
+
+A full disk or an I/O error raises from whichever write hit it. In flight that write may sit in
+the landing path, so the runner writes through :class:`GuardedLog`: the first failure is kept in
+:attr:`GuardedLog.failure` and said once on stderr, later writes do nothing, and the 50 Hz loop
+reacts to the failure by landing every UAV (a flight that can no longer be recorded ends).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any, TextIO
+
+from rrtapf_flight.flightlog import FlightLogWriter
+
+
+class GuardedLog:
+    def __init__(self, log: FlightLogWriter, stream: TextIO | None = None) -> None:
+        self._log = log
+        self._stream = stream
+        self.failure: str | None = None
+        self.path = log.path
+
+    def __getattr__(self, name: str) -> Callable[..., Any]:
+        method = getattr(self._log, name)
+
+        def guarded(*args: Any, **kwargs: Any) -> Any:
+            if self.failure is not None:
+                return None
+            try:
+                return method(*args, **kwargs)
+            except Exception as exc:  # noqa: BLE001 - flight control must go on
+                self.failure = f"{type(exc).__name__}: {exc}"
+                print(f"rrtapf: the flight log failed, nothing more is written: {self.failure}",
+                      file=self._stream or sys.stderr)
+                return None
+
+        setattr(self, name, guarded)  # later calls skip __getattr__
+        return guarded
