@@ -143,6 +143,11 @@ def test_that_lighthouse_loss_lands_that_uav(tmp_path, mission):
         assert_down(sim, [1, 2])
         # cf1 lands on a drifting estimate: it comes down, though not always gently
         assert sim.ground_truth()[0].position_m[2] < 0.05
+        # ... while the others hold their positions
+        lost_at = events[0]["log_time_ns"]
+        held = [r["waiting"] for r in log.messages("/rrtapf/reference")
+                if r["uav_id"] == "cf2" and r["log_time_ns"] > lost_at]
+        assert held[:50] == [True] * 50
     finally:
         sim.stop()
 

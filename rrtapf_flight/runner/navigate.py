@@ -78,6 +78,8 @@ def navigate(
     active: frozenset = frozenset()
     result = NavigationResult("time_limit", "", 0, 0.0, schedule.period_s)
     consecutive_overruns = 0
+    blind: set[int] = set()
+    """UAVs that lost their positioning (they land on a drifting estimate)."""
     goal_since: float | None = None
     started = time.monotonic()
     while True:
@@ -111,6 +113,8 @@ def navigate(
         for event in events:
             crew.event(event.kind, event.uav_id, event.message, event.reaction)
             index = ids.index(event.uav_id) if event.uav_id in ids else None
+            if event.kind == "positioning_lost" and index is not None:
+                blind.add(index)
             if event.kind == "link_lost" and index is not None:
                 crew.set_phase(index, Phase.LOST, "link lost; left to the firmware watchdog")
             if event.reaction == "land_uav" and index is not None:
@@ -118,6 +122,11 @@ def navigate(
             elif event.reaction == "land_all":
                 stop_reason = ("land_all", f"{event.kind}: {event.message}")
         holding = {ids.index(k[1]) for k in active if k[0] == "stale_pose_hold" and k[1] in ids}
+        landing = crew.mask(Phase.LANDING)
+        if any(landing[i] for i in blind):
+            # a UAV without positioning lands where its drifting estimate says: the others
+            # hold their positions until it is down, rather than fly past it
+            holding.update(np.nonzero(crew.mask(Phase.FLYING))[0].tolist())
 
         measured_xy = position[:, :2].copy()
         for i in holding:
