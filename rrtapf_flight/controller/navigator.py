@@ -45,6 +45,8 @@ class NavigatorTick:
     """(N, 3) position setpoints, inside the zone minus the margin."""
     at_goal: np.ndarray
     """(N,) bool: inside the safe zone, at force equilibrium or settled (see ControlParams)."""
+    in_safe_zone: np.ndarray
+    """(N,) bool: the reference was inside the safe zone when the forces were computed."""
 
 
 class Navigator:
@@ -123,6 +125,7 @@ class Navigator:
                 refs, self.altitudes_m, mission.zone, control.zone_margin_m, self._limits
             ),
             at_goal=(forces.at_equilibrium | settled) & safe,
+            in_safe_zone=safe,
         )
 
     def _forces(

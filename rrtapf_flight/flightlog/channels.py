@@ -220,6 +220,10 @@ CHANNELS: tuple[ChannelSpec, ...] = (
             _f("unperturbed_norm", "number[]|null", "force", "|total - perturbation| per UAV, "
                "the quantity of the equilibrium test"),
             _f("equilibrium", "boolean[]|null", "", "Force-equilibrium test per UAV"),
+            _f("in_safe_zone", "boolean[]|null", "", "The UAV's reference was inside the safe "
+               "zone for this tick's forces"),
+            _f("at_goal", "boolean[]|null", "", "The navigator's goal test per UAV: in the safe "
+               "zone, at equilibrium or settled (the runner's end condition)"),
         ),
     ),
     ChannelSpec(

@@ -265,8 +265,11 @@ class FlightLogWriter:
         perturbation: Any = None,
         unperturbed_norm: Any = None,
         equilibrium: Any = None,
+        in_safe_zone: Any = None,
+        at_goal: Any = None,
     ) -> None:
-        """APF forces of one tick: (N, 2) arrays in ``uav_ids`` order, (N,) for the last two."""
+        """APF forces of one tick: (N, 2) arrays in ``uav_ids`` order, (N,) for the keywords
+        after ``perturbation``."""
         count = len(uav_ids)
         payload: dict[str, Any] = {"tick": tick, "uav_ids": list(uav_ids)}
         arrays = (attractive, repulsive_obstacles, repulsive_robots, perturbation, total)
@@ -280,13 +283,15 @@ class FlightLogWriter:
         payload["unperturbed_norm"] = (
             None if unperturbed_norm is None else np.asarray(unperturbed_norm, float).tolist()
         )
-        payload["equilibrium"] = (
-            None if equilibrium is None else [bool(e) for e in equilibrium]
-        )
+        for key, flags in (("equilibrium", equilibrium), ("in_safe_zone", in_safe_zone),
+                           ("at_goal", at_goal)):
+            payload[key] = None if flags is None else [bool(f) for f in flags]
         self.write(ch.FORCES, t_ns, payload)
 
-    def apf_forces(self, t_ns: int, tick: int, uav_ids: Sequence[str], forces: Any) -> None:
-        """:meth:`forces` from an :class:`~rrtapf_flight.apf.forces.ApfForces` (duck-typed)."""
+    def apf_forces(self, t_ns: int, tick: int, uav_ids: Sequence[str], forces: Any, *,
+                   in_safe_zone: Any = None, at_goal: Any = None) -> None:
+        """:meth:`forces` from an :class:`~rrtapf_flight.apf.forces.ApfForces` (duck-typed),
+        with the navigator's safe-zone mask and goal test."""
         self.forces(
             t_ns,
             tick,
@@ -298,6 +303,8 @@ class FlightLogWriter:
             perturbation=forces.perturbation,
             unperturbed_norm=forces.unperturbed_norm,
             equilibrium=forces.at_equilibrium,
+            in_safe_zone=in_safe_zone,
+            at_goal=at_goal,
         )
 
     def reference(

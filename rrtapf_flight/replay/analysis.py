@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 
 from rrtapf_flight import metrics
-from rrtapf_flight.mission.model import Box, Mission
 from rrtapf_flight.replay.series import FlightSeries
 
 
@@ -78,42 +77,11 @@ def final_run_start(flags: np.ndarray) -> int | None:
     return int(false[-1] + 1) if len(false) else 0
 
 
-def in_safe_zone_before(series: FlightSeries, safe_zone: Box,
-                        starts_xy_m: np.ndarray) -> np.ndarray:
-    """(T, N) whether the reference each tick started from was in the safe zone.
-
-    The navigator tests the reference it starts the tick from, which is the previous tick's
-    recorded reference (the start point for the first tick).
-    """
-    before = np.empty((series.count, len(series.uav_ids), 2))
-    if series.count:
-        before[0] = starts_xy_m
-        before[1:] = series.reference_m[:-1, :, :2]
-    x, y = before[..., 0], before[..., 1]
-    return ((x >= safe_zone.x_min_m) & (x <= safe_zone.x_max_m)
-            & (y >= safe_zone.y_min_m) & (y <= safe_zone.y_max_m))
-
-
-def settled(series: FlightSeries, window_ticks: int, distance_m: float) -> np.ndarray:
-    """(T, N) the navigator's settle test: the reference moved less than ``distance_m`` over the
-    last ``window_ticks`` ticks (False for the first ``window_ticks``)."""
-    out = np.zeros((series.count, len(series.uav_ids)), dtype=bool)
-    if series.count > window_ticks:
-        ref = series.reference_m[..., :2]
-        moved = np.hypot(*(ref[window_ticks:] - ref[:-window_ticks]).transpose(2, 0, 1))
-        out[window_ticks:] = moved < distance_m
-    return out
-
-
-def goal_tests(series: FlightSeries, mission: Mission) -> tuple[np.ndarray, np.ndarray]:
-    """(T, N) twice: force equilibrium in the safe zone (the paper's test, Section III-A), and
-    the navigator's goal test, which also accepts a reference settled in the safe zone
-    (``control.settle_window_s``, ``control.settle_distance_m``)."""
-    safe = in_safe_zone_before(series, mission.safe_zone, mission.starts_m()[:, :2])
-    control = mission.control
-    window = max(1, int(round(control.settle_window_s * control.rate_hz)))
-    still = settled(series, window, control.settle_distance_m)
-    return series.equilibrium & safe, (series.equilibrium | still) & safe
+def goal_tests(series: FlightSeries) -> tuple[np.ndarray, np.ndarray]:
+    """(T, N) twice, as the navigator logged them: force equilibrium in the safe zone (the
+    paper's test, Section III-A), and its goal test, which also accepts a reference settled in
+    the safe zone (``control.settle_window_s``, ``control.settle_distance_m``)."""
+    return series.equilibrium & series.in_safe_zone, series.at_goal
 
 
 def time_to_equilibrium_s(t_s: np.ndarray, goal: np.ndarray,

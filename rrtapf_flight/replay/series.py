@@ -45,6 +45,10 @@ class FlightSeries:
     """(T, N, 2) total APF force (eq. 11)."""
     equilibrium: np.ndarray
     """(T, N) force-equilibrium test of the tick."""
+    in_safe_zone: np.ndarray
+    """(T, N) the reference was in the safe zone for the tick's forces (as logged)."""
+    at_goal: np.ndarray
+    """(T, N) the navigator's goal test of the tick (as logged)."""
     period_s: np.ndarray
     """(T,) from ``/rrtapf/loop``; NaN where the loop record is missing (so are the next)."""
     compute_s: np.ndarray
@@ -92,18 +96,23 @@ def _per_tick(log: FlightLog, topic: str, rows: dict[int, int],
     return out
 
 
-def _forces(log: FlightLog, rows: dict[int, int], ids: list[str]) -> tuple[np.ndarray,
-                                                                          np.ndarray]:
+FLAGS = ("equilibrium", "in_safe_zone", "at_goal")
+"""Per-UAV booleans of ``/rrtapf/forces`` (False where a record lacks them)."""
+
+
+def _forces(log: FlightLog, rows: dict[int, int], ids: list[str]
+            ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     total = np.full((len(rows), len(ids), 2), np.nan)
-    equilibrium = np.zeros((len(rows), len(ids)), dtype=bool)
+    flags = {key: np.zeros((len(rows), len(ids)), dtype=bool) for key in FLAGS}
     for m in log.messages(ch.FORCES):
         row = rows.get(m.get("tick"))
         if row is None or list(m["uav_ids"]) != ids:
             continue
         total[row] = np.column_stack([m["total_x"], m["total_y"]])
-        if m.get("equilibrium") is not None:
-            equilibrium[row] = np.asarray(m["equilibrium"], dtype=bool)
-    return total, equilibrium
+        for key in FLAGS:
+            if m.get(key) is not None:
+                flags[key][row] = np.asarray(m[key], dtype=bool)
+    return total, flags
 
 
 def flight_series(log: FlightLog) -> FlightSeries:
@@ -116,7 +125,7 @@ def flight_series(log: FlightLog) -> FlightSeries:
     setpoint = _per_uav(log, ch.SETPOINT, rows, ids, ("x_m", "y_m", "z_m"))
     loop = _per_tick(log, ch.LOOP, rows,
                      ("period_s", "compute_s", "overrun", "lateness_s", "max_pose_age_s"))
-    total, equilibrium = _forces(log, rows, ids)
+    total, flags = _forces(log, rows, ids)
     n = len(ids)
     position = inputs.position_m if inputs.position_m.size else np.empty((0, n, 3))
     return FlightSeries(
@@ -131,7 +140,9 @@ def flight_series(log: FlightLog) -> FlightSeries:
         waiting=reference[..., 6] == 1.0,
         setpoint_m=setpoint,
         total_force=total,
-        equilibrium=equilibrium,
+        equilibrium=flags["equilibrium"],
+        in_safe_zone=flags["in_safe_zone"],
+        at_goal=flags["at_goal"],
         period_s=loop[:, 0],
         compute_s=loop[:, 1],
         overrun=loop[:, 2] == 1.0,

@@ -155,9 +155,8 @@ def navigate(
         log.tick_input(t_ns, tick, ids, used, velocity, np.zeros(n), receive_ns, estimator_ms,
                        flying, present)
         forces = out.forces
-        log.forces(t_ns, tick, ids, forces.attractive, forces.repulsive_obstacles,
-                   forces.repulsive_robots, forces.total, perturbation=forces.perturbation,
-                   unperturbed_norm=forces.unperturbed_norm, equilibrium=forces.at_equilibrium)
+        log.apf_forces(t_ns, tick, ids, forces, in_safe_zone=out.in_safe_zone,
+                       at_goal=out.at_goal)
         refs = out.references
         log.references(t_ns, tick, ids, np.column_stack([refs.position_m, navigator.altitudes_m]),
                        np.column_stack([refs.velocity_mps, np.zeros(n)]), waiting=refs.waiting)

@@ -75,14 +75,16 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
                    estimator_ts_ms=[100 + k, 100 + k], active=[True, k < 2],
                    present=[True, k < 1])
             f = np.array([[0.1, -0.2], [0.3, 0.4]])
-            log.forces(t, k, ids, f, -f, f * 2, f * 0.0, equilibrium=np.array([False, True]))
+            log.forces(t, k, ids, f, -f, f * 2, f * 0.0, equilibrium=np.array([False, True]),
+                       in_safe_zone=[True, True], at_goal=[False, k == 2])
             expect("/rrtapf/forces", t, tick=k, uav_ids=ids,
                    attractive_x=[0.1, 0.3], attractive_y=[-0.2, 0.4],
                    repulsive_obstacles_x=[-0.1, -0.3], repulsive_obstacles_y=[0.2, -0.4],
                    repulsive_robots_x=[0.2, 0.6], repulsive_robots_y=[-0.4, 0.8],
                    perturbation_x=None, perturbation_y=None,
                    total_x=[0.0, 0.0], total_y=[-0.0, 0.0],
-                   unperturbed_norm=None, equilibrium=[False, True])
+                   unperturbed_norm=None, equilibrium=[False, True], in_safe_zone=[True, True],
+                   at_goal=[False, k == 2])
             log.references(t, k, ids, pos, vel, waiting=[False, True])
             for i, uav in enumerate(ids):
                 expect("/rrtapf/reference", t, tick=k, uav_id=uav, x_m=pos[i, 0], y_m=0.2,

@@ -7,7 +7,9 @@
 - cf2 flies along y = 0.8 from x = 0.2 to 0.7 (ticks 0-50), turns 90 degrees and flies along
   x = 0.7 to y = 1.3, at 0.6 m; it is commanded until tick 89 (landed from tick 90);
 - one obstacle at (1.0, 1.0), radius 0.1; the safe zone is x in [0.995, 1.5];
-- cf1's force is at equilibrium at tick 20 and from tick 70 on; cf2's never;
+- cf1's force is at equilibrium at tick 20 and from tick 70 on; cf2's never, but the navigator
+  logged cf2 at the goal (settled) from tick 60 to 80; "in the safe zone" is logged as the
+  navigator computes it: the reference before the tick inside the safe zone;
 - tick 40 took 30 ms (period), computed for 25 ms and overran; every other tick 20 ms / 1 ms;
 - two events, written in time order, at ticks 20 and 30; link statistics of cf1 at ticks 50
   and 100 (rx 10 k, tx 5 k packets); cf2's battery at 4.1, 3.7, 3.8 V; the outcome is "completed".
@@ -79,8 +81,12 @@ def write_known_flight(path: Path) -> None:
             reference = positions[k].copy()
             reference[:, :2] += LEAD_M
             equilibrium = [k == 20 or k >= 70, False]
+            before = positions[k - 1, :, :2] + LEAD_M if k else positions[0, :, :2]
+            safe = [mission.safe_zone.contains_xy(x, y) for x, y in before]
+            at_goal = [equilibrium[0] and safe[0], 60 <= k <= 80]
             zeros = np.zeros((2, 2))
-            log.forces(t_ns, k, IDS, zeros, zeros, zeros, zeros, equilibrium=equilibrium)
+            log.forces(t_ns, k, IDS, zeros, zeros, zeros, zeros, equilibrium=equilibrium,
+                       in_safe_zone=safe, at_goal=at_goal)
             log.references(t_ns, k, IDS, reference, np.zeros((2, 3)))
             sent = np.nonzero(active)[0]
             log.setpoints(t_ns, k, [IDS[i] for i in sent], reference[sent])
@@ -131,7 +137,8 @@ def write_navigator_flight(path: Path, ticks: int = 60,
         out = navigator.tick(pose[:, :2], active, active)
         log.tick_input(t_ns, k, IDS, pose, np.zeros((2, 3)), np.zeros(2), [t_ns, t_ns],
                        [k, k], active, active)
-        log.apf_forces(t_ns, k, IDS, out.forces)
+        log.apf_forces(t_ns, k, IDS, out.forces, in_safe_zone=out.in_safe_zone,
+                       at_goal=out.at_goal)
         refs = out.references
         log.references(t_ns, k, IDS, np.column_stack([refs.position_m, navigator.altitudes_m]),
                        np.column_stack([refs.velocity_mps, np.zeros(2)]), waiting=refs.waiting)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -81,20 +80,13 @@ def test_that_time_to_equilibrium_starts_the_final_run_at_the_goal(report):
     assert report["navigation"]["time_to_equilibrium_s"] == pytest.approx(90 * 0.02)
 
 
-def test_that_a_reference_that_stopped_in_the_safe_zone_counts_as_settled_at_the_goal(known):
-    """The navigator's goal test also accepts a reference that moved less than
-    control.settle_distance_m over control.settle_window_s (here 10 ticks)."""
-    mission = known.mission()
-    mission = dataclasses.replace(mission, control=dataclasses.replace(
-        mission.control, settle_window_s=0.2, settle_distance_m=0.005))
-    series = flight_series(known)
-    reference = series.reference_m.copy()
-    reference[60:, 1] = (1.2, 1.0, 0.6)  # cf2's reference parks in the safe zone at tick 60
-    series = dataclasses.replace(series, reference_m=reference)
-    equilibrium, at_goal = goal_tests(series, mission)
+def test_that_the_goal_tests_are_the_ones_the_navigator_logged(known):
+    """The paper's test is logged equilibrium within the logged safe zone; the navigator's goal
+    test (which also accepts a settled reference) is read as logged, not recomputed."""
+    equilibrium, at_goal = goal_tests(flight_series(known))
+    assert np.nonzero(equilibrium[:, 0])[0].tolist() == list(range(78, 101))
     assert not equilibrium[:, 1].any()  # cf2's force never reached equilibrium
-    assert np.nonzero(at_goal[:, 1])[0].tolist() == list(range(70, 101))
-    assert np.array_equal(at_goal[:, 0], equilibrium[:, 0])  # cf1 moves 1 cm per tick
+    assert np.nonzero(at_goal[:, 1])[0].tolist() == list(range(60, 81))
 
 
 def test_that_loop_statistics_show_the_one_slow_tick(report):

@@ -29,7 +29,7 @@ def test_that_a_real_sim_flight_with_a_fault_re_runs_exactly(sim_flight):
 def test_that_the_reports_goal_test_is_the_navigators_on_every_tick(sim_flight):
     log = read_flight_log(sim_flight[0])
     series = flight_series(log)
-    _, at_goal = goal_tests(series, log.mission())
+    _, at_goal = goal_tests(series)
     assert np.array_equal(at_goal, rerun_outputs(log, series)["at_goal"])
 
 
