@@ -178,15 +178,28 @@ def test_that_moderate_packet_loss_still_reaches_the_goal(tmp_path, mission):
         sim.stop()
 
 
-def test_that_low_battery_lands_that_uav(tmp_path, mission):
-    report, log, sim = fly_with_fault(mission, tmp_path, 1, LowBattery(3.0), time_limit_s=8)
-    try:
-        assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "low_battery")] == [
-            ("cf2", "land_uav")]
-        assert set(report.phases.values()) == {"landed"}
-        assert_down(sim, [0, 1, 2])
-    finally:
-        sim.stop()
+def test_that_low_battery_injected_from_the_command_line_lands_that_uav(tmp_path):
+    log_path = tmp_path / "battery.mcap"
+    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
+                             str(log_path), "--sim-fault", "1:low-battery=3.0@2"],
+                            capture_output=True, text=True, timeout=120)
+    summary = json.loads(result.stdout)
+    assert {f["phase"] for f in summary["uavs"].values()} == {"landed"}
+    assert summary["crashed"] == []
+    log = read_flight_log(log_path)
+    assert [e["uav_id"] for e in kinds(log, "sim_fault")] == ["cf2"]
+    assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "low_battery")] == [
+        ("cf2", "land_uav")]
+    for uav in ("cf1", "cf2", "cf3"):
+        assert log.truth(uav).position_m[-1][2] < 0.05
+
+
+def test_that_a_bad_sim_fault_is_a_one_line_usage_error():
+    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--sim-fault", "7:drop"],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "rrtapf: --sim-fault 7:drop: drone index must be in 0..2"]
 
 
 def test_that_a_uav_that_never_connects_aborts_before_anything_takes_off(tmp_path, mission):

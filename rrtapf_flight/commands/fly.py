@@ -38,6 +38,11 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--time-limit", type=float, default=None, metavar="S",
                         help="navigation time limit in seconds (default: the mission's)")
     parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="S")
+    parser.add_argument("--sim-fault", action="append", default=[],
+                        metavar="INDEX:KIND[=VALUE][@S]",
+                        help="--sim only: inject a fault into simulated UAV INDEX, S seconds into "
+                        "the navigation (default 0), e.g. 1:drop@3, 0:loss=0.5@2, "
+                        "2:lighthouse-loss@4, 0:low-battery=3.0 (kinds as for rrtapf sim)")
     parser.add_argument("--quiet", action="store_true", help="no live status")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
@@ -58,9 +63,13 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--uri and --sim exclude each other")
     if args.time_limit is not None and not args.time_limit > 0:
         raise UsageError("--time-limit must be > 0")
+    faults = tuple(_sim_fault(text, mission) for text in args.sim_fault)
+    if faults and not args.sim:
+        raise UsageError("--sim-fault needs --sim")
     options = FlightOptions(sim=args.sim, uri_overrides=overrides, log_path=args.log,
                             seed=args.seed, time_limit_s=args.time_limit,
-                            connect_timeout_s=args.connect_timeout, status=not args.quiet)
+                            connect_timeout_s=args.connect_timeout, status=not args.quiet,
+                            sim_faults=faults)
     report = fly_mission(mission, options)
     summary = summarize(report)
     if args.json:
@@ -70,6 +79,21 @@ def run(args: argparse.Namespace) -> int:
     if report.outcome == "interrupted":
         return 130
     return 0 if report.success else 1
+
+
+def _sim_fault(text: str, mission: Any) -> tuple[int, int, Any]:
+    """``INDEX:KIND[=VALUE][@S]`` -> (navigation tick, index, fault)."""
+    from rrtapf_flight.commands.sim import parse_fault
+
+    spec, _, at = text.partition("@")
+    try:
+        at_s = float(at) if at else 0.0
+    except ValueError:
+        raise UsageError(f"--sim-fault {text}: @S must be seconds, not {at!r}") from None
+    if at_s < 0:
+        raise UsageError(f"--sim-fault {text}: @S must be >= 0")
+    index, fault = parse_fault(spec, len(mission.uavs), option="--sim-fault")
+    return int(round(at_s * mission.control.rate_hz)), index, fault
 
 
 def _percentiles_ms(values: list[float], reference: float = 0.0) -> dict[str, float] | None:

@@ -39,8 +39,8 @@ def add_parser(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
-def parse_fault(text: str, count: int) -> tuple[int, Any]:
-    """``INDEX:KIND[=VALUE]`` -> (index, fault)."""
+def parse_fault(text: str, count: int, option: str = "--fault") -> tuple[int, Any]:
+    """``INDEX:KIND[=VALUE]`` -> (index, fault); errors name ``option``."""
     from rrtapf_flight.sim import Latency, LighthouseLoss, LinkDrop, LowBattery, PacketLoss
 
     index_text, _, spec = text.partition(":")
@@ -49,14 +49,14 @@ def parse_fault(text: str, count: int) -> tuple[int, Any]:
         index = int(index_text)
         value = float(value_text) if value_text else None
     except ValueError:
-        raise UsageError(f"--fault {text}: expected INDEX:KIND[=VALUE]") from None
+        raise UsageError(f"{option} {text}: expected INDEX:KIND[=VALUE]") from None
     if not 0 <= index < count:
-        raise UsageError(f"--fault {text}: drone index must be in 0..{count - 1}")
+        raise UsageError(f"{option} {text}: drone index must be in 0..{count - 1}")
     needs_value = {"loss", "latency", "low-battery"}
     if kind not in FAULT_KINDS:
-        raise UsageError(f"--fault {text}: unknown kind {kind!r}; valid: {', '.join(FAULT_KINDS)}")
+        raise UsageError(f"{option} {text}: unknown kind {kind!r}; valid: {', '.join(FAULT_KINDS)}")
     if kind in needs_value and value is None:
-        raise UsageError(f"--fault {text}: {kind} needs a value ({kind}=...)")
+        raise UsageError(f"{option} {text}: {kind} needs a value ({kind}=...)")
     try:
         fault = {
             "loss": lambda: PacketLoss(value),
@@ -66,7 +66,7 @@ def parse_fault(text: str, count: int) -> tuple[int, Any]:
             "low-battery": lambda: LowBattery(value),
         }[kind]()
     except ValueError as err:
-        raise UsageError(f"--fault {text}: {err}") from None
+        raise UsageError(f"{option} {text}: {err}") from None
     return index, fault
 
 

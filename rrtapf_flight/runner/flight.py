@@ -57,6 +57,8 @@ class FlightOptions:
     """Keyword options for :class:`SimServer` (noise, dynamics, ...) in ``--sim`` runs."""
     on_tick: Callable[[int], None] | None = None
     """Called after every navigation tick with its number (a hook for tools and tests)."""
+    sim_faults: tuple[tuple[int, int, Any], ...] = ()
+    """``--sim`` only: (navigation tick, UAV index, fault) to inject into the simulator."""
 
 
 @dataclass
@@ -173,7 +175,7 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
                 if _take_off(crew, board, interrupts, truth):
                     log.phase("navigate", t_ns=now_ns())
                     result = navigate(crew, board, navigator, interrupts, printer, time_limit,
-                                      on_tick=_tick_hooks(truth, options.on_tick))
+                                      on_tick=_tick_hooks(truth, options, sim))
                     outcome, message = result.reason, result.message
                 else:
                     outcome, message = "aborted", "takeoff did not complete"
@@ -199,12 +201,20 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
         return report
 
 
-def _tick_hooks(truth: _TruthRecorder, extra: Callable[[int], None] | None
+def _tick_hooks(truth: _TruthRecorder, options: FlightOptions, sim: Any
                 ) -> Callable[[int], None]:
+    faults: dict[int, list[tuple[int, Any]]] = {}
+    for tick, index, fault in options.sim_faults if sim is not None else ():
+        faults.setdefault(tick, []).append((index, fault))
+
     def hooks(tick: int) -> None:
         truth.record()
-        if extra is not None:
-            extra(tick)
+        for index, fault in faults.get(tick, ()):
+            sim.inject(index, fault)
+            truth.log.event(now_ns(), "sim_fault", truth.ids[index],
+                            f"injected {fault} into the simulator", "none")
+        if options.on_tick is not None:
+            options.on_tick(tick)
     return hooks
 
 
