@@ -10,7 +10,7 @@ It also times one navigator tick (the pure controller: follower, APF, references
 for the same missions, in a tight loop and with a 19 ms sleep before each call, as the flight
 loop sleeps: the difference is what cold caches cost after a sleep on the machine.
 
-    python -m rrtapf_flight.bench.flight [--missions table3 swarm10] [--json]
+    python -m rrtapf_flight.bench.flight [--missions table3 swarm10] [--in-process] [--json]
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
+from rrtapf_flight.sim import SimServer
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
@@ -39,11 +40,17 @@ def _ms(values: list[float], *quantiles: float) -> list[float]:
     return [float(arr.max()) if q == 100 else float(np.percentile(arr, q)) for q in quantiles]
 
 
-def run_one(mission_name: str) -> dict[str, Any]:
+def run_one(mission_name: str, in_process: bool = False) -> dict[str, Any]:
+    """One ``--sim`` flight; ``in_process``: the simulator as a thread of this process (what
+    ``fly --sim`` avoids), for comparison."""
     mission = load_mission(str(MISSIONS / f"{mission_name}.yaml"))
     with tempfile.TemporaryDirectory() as tmp:
-        report = fly_mission(mission, FlightOptions(sim=True, status=False,
-                                                    log_path=str(Path(tmp) / "bench.mcap")))
+        options = FlightOptions(sim=True, status=False, log_path=str(Path(tmp) / "bench.mcap"))
+        if in_process:
+            with SimServer.from_mission(mission) as sim:
+                report = fly_mission(mission, options, sim_server=sim)
+        else:
+            report = fly_mission(mission, options)
     nav = report.navigation
     if nav is None or nav.ticks < 2:
         raise RuntimeError(f"{mission_name}: the flight did not navigate ({report.message})")
@@ -82,10 +89,11 @@ def navigator_tick_us(mission_name: str, repetitions: int = 300, sleep_s: float 
     return [float(np.percentile(times, q) * 1e6) for q in (50, 95)]
 
 
-def run(missions: tuple[str, ...] = ("table3", "swarm10")) -> list[dict[str, Any]]:
+def run(missions: tuple[str, ...] = ("table3", "swarm10"), in_process: bool = False
+        ) -> list[dict[str, Any]]:
     rows = []
     for name in missions:
-        row = run_one(name)
+        row = run_one(name, in_process)
         row["tick_hot_us"] = navigator_tick_us(name)
         row["tick_after_sleep_us"] = navigator_tick_us(name, sleep_s=0.019)
         rows.append(row)
@@ -118,8 +126,10 @@ def main(argv: list[str] | None = None) -> int:
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--missions", nargs="+", default=["table3", "swarm10"])
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--in-process", action="store_true",
+                        help="run the simulator as a thread of this process (for comparison)")
     args = parser.parse_args(argv)
-    rows = run(tuple(args.missions))
+    rows = run(tuple(args.missions), args.in_process)
     print(json.dumps(rows, indent=2) if args.json else format_rows(rows))
     return 0
 
