@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -48,8 +48,6 @@ class UavState:
     lost_since_s: float | None = None
     pose_samples_logged: int | None = None
     """Pose count at the last link-statistics record (for the pose rate)."""
-    last_setpoint_m: np.ndarray | None = None
-    notes: list[str] = field(default_factory=list)
 
 
 def now_ns() -> int:

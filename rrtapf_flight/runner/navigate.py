@@ -75,7 +75,8 @@ def navigate(
     radii = mission.obstacle_radii_m()
     heights = np.array([o.height_m if o.height_m is not None else math.inf
                         for o in mission.obstacles])
-    active: frozenset = frozenset()
+    conditions: frozenset = frozenset()
+    """The monitor conditions in force (each is reported when it starts)."""
     result = NavigationResult("time_limit", "", 0, 0.0, schedule.period_s)
     consecutive_overruns = 0
     blind: set[int] = set()
@@ -107,8 +108,8 @@ def navigate(
         consecutive_overruns = consecutive_overruns + 1 if overran else 0
         snapshot = monitors.TickSnapshot(ids, flying, position, ages, battery, link_up,
                                          consecutive_overruns, telemetry.positioning_ok)
-        events, active = monitors.check(snapshot, mission.safety, mission.control.min_separation_m,
-                                        mission.zone, centers, radii, heights, active)
+        events, conditions = monitors.check(snapshot, mission.safety, mission.control.min_separation_m,
+                                        mission.zone, centers, radii, heights, conditions)
         stop_reason = land_all_reason
         for event in events:
             crew.event(event.kind, event.uav_id, event.message, event.reaction)
@@ -121,7 +122,8 @@ def navigate(
                 crew.land(index, event.kind)
             elif event.reaction == "land_all":
                 stop_reason = ("land_all", f"{event.kind}: {event.message}")
-        holding = {ids.index(k[1]) for k in active if k[0] == "stale_pose_hold" and k[1] in ids}
+        holding = {ids.index(uav) for kind, uav in conditions
+                   if kind == "stale_pose_hold" and uav in ids}
         landing = crew.mask(Phase.LANDING)
         if any(landing[i] for i in blind):
             # a UAV without positioning lands where its drifting estimate says: the others
@@ -143,7 +145,6 @@ def navigate(
             if crew.command(i, "send_position_setpoint",
                             lambda link, x=x, y=y, z=z, yaw=yaw: link.send_position_setpoint(
                                 x, y, z, yaw)):
-                state.last_setpoint_m = target
                 if received[i]:
                     result.latency_s.append(time.monotonic() - telemetry.receive_s[i])
         send = time.perf_counter() - t0 - compute
