@@ -108,8 +108,9 @@ def navigate(
         consecutive_overruns = consecutive_overruns + 1 if overran else 0
         snapshot = monitors.TickSnapshot(ids, flying, position, ages, battery, link_up,
                                          consecutive_overruns, telemetry.positioning_ok)
-        events, conditions = monitors.check(snapshot, mission.safety, mission.control.min_separation_m,
-                                        mission.zone, centers, radii, heights, conditions)
+        events, conditions = monitors.check(
+            snapshot, mission.safety, mission.control.min_separation_m, mission.zone, centers,
+            radii, heights, conditions)
         stop_reason = land_all_reason
         for event in events:
             crew.event(event.kind, event.uav_id, event.message, event.reaction)
