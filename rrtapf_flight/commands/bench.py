@@ -7,7 +7,8 @@ Sections (each also runs alone as ``python -m rrtapf_flight.bench.<name>``):
 - ``planner``: RRT + smoothing per Table III UAV, success rates, OMPL's RRT when installed;
 - ``papersim``: paper-sim runs (low and high density);
 - ``sim``: the simulator's achieved log rate and CPU with 3 and 10 drones;
-- ``flight``: the 50 Hz loop of ``rrtapf fly --sim`` with 3 and 10 UAVs.
+- ``flight``: the 50 Hz loop of ``rrtapf fly --sim`` with 3 and 10 UAVs;
+- ``flightlog``: the cost of writing each kind of flight-log record (10 UAVs).
 
 Figures are printed, never asserted; ``--quick`` uses fewer repetitions.
 """
@@ -23,7 +24,7 @@ import sys
 import time
 from typing import Any
 
-SECTIONS = ("apf", "planner", "papersim", "sim", "flight")
+SECTIONS = ("apf", "planner", "papersim", "sim", "flight", "flightlog")
 
 
 def add_parser(subparsers: Any) -> None:
@@ -76,6 +77,14 @@ def _section(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
 
         rows = sim.run(duration_s=3.0 if quick else 10.0)
         return rows, sim.format_table(rows)
+    if name == "flightlog":
+        from rrtapf_flight.flightlog import bench as log_bench
+
+        results = log_bench.run(2000 if quick else 20000, 10)
+        table = "\n".join([f"{'record':<40} {'median us':>10} {'p95 us':>10}"] + [
+            f"{record:<40} {s['median_us']:>10.2f} {s['p95_us']:>10.2f}"
+            for record, s in results.items()])
+        return [{"record": k, **v} for k, v in results.items()], table
     from rrtapf_flight.bench import flight
 
     rows = flight.run()
