@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from rrtapf_flight.commands.fly import summarize
 from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
@@ -31,13 +32,6 @@ from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 from rrtapf_flight.sim import SimServer
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
-
-
-def _ms(values: list[float], *quantiles: float) -> list[float]:
-    if not values:
-        return [float("nan")] * len(quantiles)
-    arr = np.asarray(values) * 1e3
-    return [float(arr.max()) if q == 100 else float(np.percentile(arr, q)) for q in quantiles]
 
 
 def run_one(mission_name: str, in_process: bool = False) -> dict[str, Any]:
@@ -51,23 +45,25 @@ def run_one(mission_name: str, in_process: bool = False) -> dict[str, Any]:
                 report = fly_mission(mission, options, sim_server=sim)
         else:
             report = fly_mission(mission, options)
-    nav = report.navigation
-    if nav is None or nav.ticks < 2:
+    loop = summarize(report)["loop"]
+    if loop is None:
         raise RuntimeError(f"{mission_name}: the flight did not navigate ({report.message})")
-    periods = np.asarray(nav.periods_s[1:])
-    error = np.abs(periods - 1.0 / mission.control.rate_hz)
+
+    def quantiles(key: str, *names: str) -> list[float]:
+        return [loop[key][name] for name in names]
+
     return {
         "mission": mission_name,
         "uavs": len(mission.uavs),
         "outcome": report.outcome,
-        "ticks": nav.ticks,
-        "rate_hz": float(len(periods) / periods.sum()),
-        "period_error_ms": _ms(list(error), 50, 99, 100),
-        "compute_ms": _ms(nav.compute_s, 50, 99),
-        "send_ms": _ms(nav.send_s, 50, 99),
-        "pose_age_ms": _ms(nav.pose_ages_s, 50, 99),
-        "pose_to_setpoint_ms": _ms(nav.latency_s, 50, 99),
-        "overruns": nav.overruns,
+        "ticks": loop["ticks"],
+        "rate_hz": loop["rate_hz"],
+        "period_error_ms": quantiles("period_error_ms", "p50", "p99", "max"),
+        "compute_ms": quantiles("compute_ms", "p50", "p99"),
+        "send_ms": quantiles("send_ms", "p50", "p99"),
+        "pose_age_ms": quantiles("pose_age_ms", "p50", "p99"),
+        "pose_to_setpoint_ms": quantiles("pose_to_setpoint_ms", "p50", "p99"),
+        "overruns": loop["overruns"],
     }
 
 
