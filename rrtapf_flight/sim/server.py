@@ -369,6 +369,10 @@ def _drain_wake(sock: Any) -> None:
         pass
 
 
+RECEIVE_BUFFER_BYTES = 1 << 20
+"""Receive buffer of each drone's socket."""
+
+
 def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | None:
     socks: list[socket.socket] = []
     for i in range(n):
@@ -381,6 +385,9 @@ def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | None:
                 s.close()
             return None
         sock.setblocking(False)
+        # cflib never resends on UDP: a request the kernel drops for a full buffer hangs it,
+        # so leave room for bursts (the kernel caps this at net.core.rmem_max)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
         socks.append(sock)
     return socks
 

@@ -6,6 +6,7 @@ import os
 import random
 import socket
 import threading
+import time
 
 import cflib.crtp
 import pytest
@@ -156,6 +157,19 @@ def test_that_malformed_packets_are_survived_and_the_drone_still_connects(make_s
                                  0x7D, 0x8C, 0x9C, 0x9D, 0xDC, 0xDD, 0xFD, rng.randrange(256)])
             body = bytes(rng.randrange(256) for _ in range(rng.randrange(0, 31)))
             sock.sendto(bytes((header,)) + body, ("127.0.0.1", port))
+        # the scan probe is answered in order: once its reply is here, the burst is processed
+        # (cflib's first request must not arrive while the burst still fills the socket)
+        sock.settimeout(0.2)
+        deadline = time.monotonic() + 10.0
+        answered = False
+        while not answered and time.monotonic() < deadline:
+            sock.sendto(b"\xff", ("127.0.0.1", port))
+            try:
+                while not answered:
+                    answered = sock.recv(64) == b"\xff"
+            except TimeoutError:
+                pass
+        assert answered
     scf = connect(server.uris[0])
     assert scf.cf.param.get_value("stabilizer.controller") in {str(v) for v in range(256)}
     assert server.internal_errors == 0
