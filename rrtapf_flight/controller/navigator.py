@@ -73,6 +73,8 @@ class Navigator:
         window = max(1, int(round(mission.control.settle_window_s * mission.control.rate_hz)))
         self._history = np.full((window, len(starts), 2), np.nan)
         """Ring buffer of the last ``window`` reference positions (the settle test)."""
+        self._held = np.zeros((window, len(starts)), dtype=bool)
+        """Ring buffer of the ``waiting`` flags: a held reference has not settled."""
 
     def tick(
         self,
@@ -114,9 +116,11 @@ class Navigator:
         slot = self.ticks % len(self._history)
         oldest = self._history[slot].copy()  # the position one window ago (NaN before that)
         self._history[slot] = refs.position_m
+        self._held[slot] = refs.waiting
         self.ticks += 1
         moved = np.hypot(*(refs.position_m - oldest).T)
-        settled = moved < control.settle_distance_m  # False while the window fills (NaN)
+        # False while the window fills (NaN), and for a reference held in the window
+        settled = (moved < control.settle_distance_m) & ~self._held.any(axis=0)
         return NavigatorTick(
             local_goals_m=local_goals,
             forces=forces,

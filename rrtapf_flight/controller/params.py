@@ -32,8 +32,9 @@ class ControlParams:
     settle_window_s: float = 2.0
     settle_distance_m: float = 0.02
     """A UAV in the safe zone whose reference moved less than ``settle_distance_m`` over the
-    last ``settle_window_s`` counts as at the goal even if its force stays just above the
-    equilibrium threshold (a crowd at the goal creeps instead of settling)."""
+    last ``settle_window_s``, and was not held for its UAV in that time, counts as at the goal
+    even if its force stays just above the equilibrium threshold (a crowd at the goal creeps
+    instead of settling)."""
 
 
 @dataclass(frozen=True)

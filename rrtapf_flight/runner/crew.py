@@ -112,9 +112,11 @@ class Crew:
         state = self.states[index]
         if state.phase not in (Phase.TAKING_OFF, Phase.FLYING):
             return
-        if not self.links[index].is_connected:
-            self.set_phase(index, Phase.LOST, "link lost; left to the firmware watchdog")
+        if not self.links[index].is_open:
+            self.set_phase(index, Phase.LOST, "link closed; left to the firmware watchdog")
             return
+        # a link that is only silent may still carry the land command: try it (a drone under
+        # the high-level commander would otherwise hover on, no watchdog ends that)
         duration = self.mission.control.landing_duration_s
         state.landing_since_s = time.monotonic()
         self.set_phase(index, Phase.LANDING, reason)
@@ -127,20 +129,26 @@ class Crew:
 
     def emergency_stop_all(self, reason: str) -> None:
         for index, state in enumerate(self.states):
-            if state.phase in AIRBORNE and self.links[index].is_connected:
+            if state.phase in AIRBORNE and self.links[index].is_open:
                 self.command(index, "emergency_stop", lambda link: link.emergency_stop())
                 self.set_phase(index, Phase.STOPPED, reason)
 
-    def update_landing(self, now_s: float, positions_m: np.ndarray) -> None:
-        """Landing UAVs that are down (or whose landing has surely ended) become landed."""
+    def update_landing(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray
+                       ) -> None:
+        """Landing UAVs that are down become landed. Without a fresh pose (older than
+        ``safety.stale_pose_land``) a UAV counts as landed once its landing has surely ended;
+        with one that still shows it in the air it stays landing (the caller's deadline then
+        stops its motors)."""
         duration = self.mission.control.landing_duration_s
         floor = self.mission.zone.z_min_m
+        blind_after_s = self.mission.safety.stale_pose_land_s
         for index, state in enumerate(self.states):
             if state.phase is not Phase.LANDING:
                 continue
             z = positions_m[index, 2]
             elapsed = now_s - (state.landing_since_s or now_s)
             down = math.isfinite(z) and z < floor + 0.05 and elapsed >= 0.5 * duration
-            if down or elapsed > duration + 3.0:
-                note = "down" if down else "landing time over (no pose shows it down)"
+            unseen = not pose_age_s[index] <= blind_after_s
+            if down or (unseen and elapsed > duration + 3.0):
+                note = "down" if down else "landing time over (no fresh pose shows it)"
                 self.set_phase(index, Phase.LANDED, note)

@@ -21,6 +21,7 @@ import numpy as np
 
 from rrtapf_flight import __version__
 from rrtapf_flight.controller.navigator import Navigator
+from rrtapf_flight.controller.reference import zone_limits
 from rrtapf_flight.errors import LinkError, PreflightError, RrtapfError
 from rrtapf_flight.flightlog import FlightLogWriter
 from rrtapf_flight.link import PreflightParams, SwarmLinks
@@ -241,7 +242,8 @@ def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
               truth: _TruthRecorder) -> bool:
     """High-level takeoff of every UAV to its start altitude; True when all are airborne."""
     control = crew.mission.control
-    altitudes = crew.mission.starts_m()[:, 2]
+    low, high = zone_limits(crew.mission.zone, control.zone_margin_m)
+    altitudes = np.clip(crew.mission.starts_m()[:, 2], low[2], high[2])  # the geofence
     for i in range(len(crew)):
         crew.set_phase(i, Phase.TAKING_OFF, f"to {altitudes[i]:.2f} m")
         yaw_rad = math.radians(crew.states[i].yaw_deg)
@@ -281,7 +283,9 @@ def _wait_landed(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts
                        "emergency_stop")
             crew.emergency_stop_all("landing timeout")
             return
-        crew.update_landing(time.monotonic(), board.snapshot().position_m)
+        now = time.monotonic()
+        telemetry = board.snapshot()
+        crew.update_landing(now, telemetry.position_m, now - telemetry.receive_s)
         truth.record()
         time.sleep(0.02)
 

@@ -53,6 +53,9 @@ class TickSnapshot:
     positioning_ok: np.ndarray | None = None
     """(N,) bool: the positioning system feeds the estimator (``lighthouse.status`` 2); None:
     unknown (the firmware has no such variable)."""
+    in_air: np.ndarray | None = None
+    """(N,) bool: UAVs that may be in the air (flying, landing, just lost); the separation
+    monitor checks every pair of them with at least one flying. None: the flying ones."""
 
 
 def check(
@@ -140,11 +143,14 @@ def check(
             k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
             raise_("clearance", uav, f"{surface[i, k]:.3f} m from obstacle {k}", "land_uav")
 
-    index = np.nonzero(seen)[0]
+    in_air = flying if snap.in_air is None else (snap.in_air | flying)
+    fresh = snap.pose_age_s <= params.stale_pose_land_s
+    index = np.nonzero(in_air & np.all(np.isfinite(pos), axis=1) & (fresh | flying))[0]
     if len(index) > 1:
         delta = pos[index, None, :] - pos[None, index, :]
         distance = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
-        upper = np.triu(distance < min_separation_m, k=1)
+        some_flying = flying[index][:, None] | flying[index][None, :]
+        upper = np.triu((distance < min_separation_m) & some_flying, k=1)
         for a, b in zip(*np.nonzero(upper), strict=True):
             pair = f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}"
             raise_(

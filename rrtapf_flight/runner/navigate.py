@@ -95,6 +95,7 @@ def navigate(
         ages = np.where(received, now - telemetry.receive_s, np.inf)
         battery = telemetry.battery_v
         link_up = np.array([link.is_connected for link in crew.links])
+        crew.update_landing(now, position, ages)
         land_all_reason = None
         for i in np.nonzero(crew.mask(Phase.LANDING) & ~link_up)[0]:
             reaction = "land_all" if mission.safety.on_link_loss == "land_all" else "none"
@@ -107,7 +108,8 @@ def navigate(
         overran = timing.overrun
         consecutive_overruns = consecutive_overruns + 1 if overran else 0
         snapshot = monitors.TickSnapshot(ids, flying, position, ages, battery, link_up,
-                                         consecutive_overruns, telemetry.positioning_ok)
+                                         consecutive_overruns, telemetry.positioning_ok,
+                                         crew.in_the_air(now))
         events, conditions = monitors.check(
             snapshot, mission.safety, mission.control.min_separation_m, mission.zone, centers,
             radii, heights, conditions)
@@ -149,6 +151,12 @@ def navigate(
                 if received[i]:
                     result.latency_s.append(time.monotonic() - telemetry.receive_s[i])
         send = time.perf_counter() - t0 - compute
+        for i in np.nonzero(flying & crew.mask(Phase.LOST))[0]:  # the link went while sending
+            reaction = "land_all" if mission.safety.on_link_loss == "land_all" else "none"
+            crew.event("link_lost", ids[i], "link lost while sending its setpoint; the UAV is "
+                       "left to its firmware watchdog", reaction)
+            if reaction == "land_all" and stop_reason is None:
+                stop_reason = ("land_all", f"link_lost: {ids[i]}")
 
         used = np.column_stack([measured_xy, position[:, 2]])
         receive_ns = [int(t * 1e9) if ok else None for t, ok in zip(telemetry.receive_s,
