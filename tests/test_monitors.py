@@ -105,3 +105,13 @@ def test_that_a_lasting_condition_is_reported_once_and_again_after_it_clears():
 def test_that_uavs_not_flying_are_not_monitored():
     events, _ = run(snapshot(flying=np.array([False, True]), battery_v=np.array([1.0, 3.9])))
     assert events == []
+
+
+def test_that_a_landing_uav_too_close_to_a_flying_one_is_a_separation_event():
+    close = np.array([[0.3, 0.3, 0.5], [0.3, 0.4, 0.5]])
+    snap = snapshot(flying=np.array([True, False]), position_m=close,
+                    in_air=np.array([True, True]))
+    assert kinds(run(snap)[0]) == [("separation", "cf1/cf2", "land_all")]
+    grounded = snapshot(flying=np.array([True, False]), position_m=close,
+                        in_air=np.array([True, False]))
+    assert run(grounded)[0] == []

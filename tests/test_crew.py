@@ -1,0 +1,42 @@
+"""When the runner believes a landing UAV is down."""
+
+import numpy as np
+import pytest
+
+from rrtapf_flight.flightlog import FlightLogWriter
+from rrtapf_flight.mission.model import Box, Mission, Uav
+from rrtapf_flight.runner.crew import Crew, Phase
+from rrtapf_flight.runner.guarded_log import GuardedLog
+
+MISSION = Mission(
+    name="crew", source_path="hand-built", zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
+    goal_m=(1.7, 1.7), safe_zone=Box(1.4, 2.0, 1.4, 2.0),
+    uavs=(Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.2, 0.5)),), obstacles=())
+
+
+@pytest.fixture
+def crew(tmp_path):
+    writer = FlightLogWriter(tmp_path / "crew.mcap", run_info={})
+    crew = Crew(MISSION, [None], GuardedLog(writer))
+    crew.states[0].phase = Phase.LANDING
+    crew.states[0].landing_since_s = 100.0
+    yield crew
+    writer.close()
+
+
+def test_that_a_uav_seen_on_the_floor_is_landed(crew):
+    crew.update_landing(102.0, np.array([[0.2, 0.2, 0.01]]), np.array([0.01]))
+    assert crew.states[0].phase is Phase.LANDED
+
+
+def test_that_a_uav_still_seen_in_the_air_stays_landing_past_the_landing_time(crew):
+    crew.update_landing(120.0, np.array([[0.2, 0.2, 0.8]]), np.array([0.01]))
+    assert crew.states[0].phase is Phase.LANDING
+
+
+def test_that_a_uav_without_a_fresh_pose_counts_as_landed_once_its_landing_has_ended(crew):
+    duration = MISSION.control.landing_duration_s
+    crew.update_landing(100.0 + duration + 1.0, np.array([[0.2, 0.2, 0.8]]), np.array([5.0]))
+    assert crew.states[0].phase is Phase.LANDING
+    crew.update_landing(100.0 + duration + 3.5, np.array([[0.2, 0.2, 0.8]]), np.array([5.0]))
+    assert crew.states[0].phase is Phase.LANDED
