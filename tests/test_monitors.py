@@ -1,6 +1,7 @@
 """Safety monitors: each condition gives one event with its reaction, once per occurrence."""
 
 import numpy as np
+import pytest
 
 from rrtapf_flight.controller.params import SafetyParams
 from rrtapf_flight.mission.model import Box
@@ -115,3 +116,13 @@ def test_that_a_landing_uav_too_close_to_a_flying_one_is_a_separation_event():
     grounded = snapshot(flying=np.array([True, False]), position_m=close,
                         in_air=np.array([True, False]))
     assert run(grounded)[0] == []
+
+
+def test_that_the_closest_approach_is_3d_between_uavs_and_horizontal_to_obstacle_surfaces():
+    from rrtapf_flight.runner.navigate import closest_approach_m
+
+    points = np.array([[0.0, 0.0, 0.2], [0.3, 0.4, 0.2], [0.0, 0.0, 1.2]])
+    separation, clearance = closest_approach_m(points, CENTERS, RADII)
+    assert separation == pytest.approx(0.5)
+    assert clearance == pytest.approx(np.hypot(0.7, 0.6) - 0.1)
+    assert closest_approach_m(points[:1], CENTERS[:0], RADII[:0]) == (np.inf, np.inf)

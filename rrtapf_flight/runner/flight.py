@@ -31,7 +31,7 @@ from rrtapf_flight.runner.board import TelemetryBoard
 from rrtapf_flight.runner.crew import AIRBORNE, Crew, Phase, now_ns
 from rrtapf_flight.runner.guarded_log import GuardedLog
 from rrtapf_flight.runner.interrupts import FlightInterrupts
-from rrtapf_flight.runner.navigate import NavigationResult, navigate
+from rrtapf_flight.runner.navigate import NavigationResult, closest_approach_m, navigate
 from rrtapf_flight.runner.status import StatusPrinter
 
 TAKEOFF_MARGIN_S = 3.0
@@ -314,16 +314,9 @@ class _TruthRecorder:
             if truth.crashed:
                 self.crashed.add(uav)
         airborne = np.array([t.flying and t.position_m[2] > 0.05 for t in truths])
-        seen = position[airborne]
-        if len(seen) > 1:
-            delta = seen[:, None, :] - seen[None, :, :]
-            distance = np.sqrt((delta**2).sum(axis=2))
-            distance[np.diag_indices(len(seen))] = np.inf
-            self.min_separation_m = min(self.min_separation_m, float(distance.min()))
-        if len(seen) and len(self.radii):
-            surface = np.hypot(seen[:, None, 0] - self.centers[None, :, 0],
-                               seen[:, None, 1] - self.centers[None, :, 1]) - self.radii
-            self.min_clearance_m = min(self.min_clearance_m, float(surface.min()))
+        separation, clearance = closest_approach_m(position[airborne], self.centers, self.radii)
+        self.min_separation_m = min(self.min_separation_m, separation)
+        self.min_clearance_m = min(self.min_clearance_m, clearance)
 
     def fill(self, report: FlightReport) -> None:
         if self.sim is None:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rrtapf_flight.controller.navigator import Navigator
+from rrtapf_flight.metrics import obstacle_clearances_m
 from rrtapf_flight.runner import monitors
 from rrtapf_flight.runner.board import TelemetryBoard
 from rrtapf_flight.runner.crew import Crew, Phase, now_ns
@@ -105,11 +106,12 @@ def navigate(
             if reaction == "land_all":
                 land_all_reason = ("land_all", f"link_lost: {ids[i]}")
         flying = crew.mask(Phase.FLYING)
+        in_air = crew.in_the_air(now)
         overran = timing.overrun
         consecutive_overruns = consecutive_overruns + 1 if overran else 0
         snapshot = monitors.TickSnapshot(ids, flying, position, ages, battery, link_up,
                                          consecutive_overruns, telemetry.positioning_ok,
-                                         crew.in_the_air(now))
+                                         in_air)
         events, conditions = monitors.check(
             snapshot, mission.safety, mission.control.min_separation_m, mission.zone, centers,
             radii, heights, conditions)
@@ -137,7 +139,7 @@ def navigate(
         for i in holding:
             measured_xy[i] = np.nan  # the reference waits for a UAV we cannot see
         flying = crew.mask(Phase.FLYING)
-        present = crew.in_the_air(now)
+        present = in_air  # this tick's events only move UAVs between phases in the air
         out = navigator.tick(measured_xy, flying, present)
         compute = time.perf_counter() - t0
         for i in np.nonzero(flying)[0]:
@@ -237,15 +239,23 @@ def _finish(result: NavigationResult, reason: str, message: str, started: float,
     return result
 
 
+def closest_approach_m(points_m: np.ndarray, centers_m: np.ndarray, radii_m: np.ndarray
+                       ) -> tuple[float, float]:
+    """(smallest 3-D distance between two of the (K, 3) points, smallest horizontal distance
+    of a point to an obstacle surface); inf where there is nothing to measure."""
+    separation = clearance = math.inf
+    if len(points_m) > 1:
+        delta = points_m[:, None, :] - points_m[None, :, :]
+        distance = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
+        separation = float(distance[np.triu_indices(len(points_m), k=1)].min())
+    if len(points_m) and len(radii_m):
+        clearance = float(obstacle_clearances_m(points_m[None, :, :2], centers_m, radii_m).min())
+    return separation, clearance
+
+
 def _update_minima(result: NavigationResult, position: np.ndarray, flying: np.ndarray,
                    centers: np.ndarray, radii: np.ndarray) -> None:
     seen = position[flying & np.all(np.isfinite(position), axis=1)]
-    if len(seen) > 1:
-        delta = seen[:, None, :] - seen[None, :, :]
-        distance = np.sqrt((delta**2).sum(axis=2))
-        distance[np.diag_indices(len(seen))] = np.inf
-        result.min_separation_m = min(result.min_separation_m, float(distance.min()))
-    if len(seen) and len(radii):
-        surface = np.hypot(seen[:, None, 0] - centers[None, :, 0],
-                           seen[:, None, 1] - centers[None, :, 1]) - radii[None, :]
-        result.min_clearance_m = min(result.min_clearance_m, float(surface.min()))
+    separation, clearance = closest_approach_m(seen, centers, radii)
+    result.min_separation_m = min(result.min_separation_m, separation)
+    result.min_clearance_m = min(result.min_clearance_m, clearance)
