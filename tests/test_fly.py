@@ -129,8 +129,9 @@ def test_that_the_continue_policy_flies_on_without_the_lost_uav(tmp_path, missio
     try:
         assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "link_lost")] == [
             ("cf1", "none")]
-        assert report.outcome == "completed"
+        assert report.outcome == "partial"  # the others completed; cf1 never got there
         assert report.phases == {"cf1": "lost", "cf2": "landed", "cf3": "landed"}
+        assert [u for u, facts in report.uavs.items() if facts.reached_goal] == ["cf2", "cf3"]
         assert_down(sim, [1, 2])
     finally:
         sim.stop()
@@ -159,7 +160,8 @@ def test_that_losing_every_pose_packet_holds_then_lands_that_uav(tmp_path, missi
     report, log, sim = fly_with_fault(mission, tmp_path, 2, PacketLoss(1.0, streams={"log"}),
                                       time_limit_s=8)
     try:
-        order = [(e["kind"], e["reaction"]) for e in log.events() if e["uav_id"] == "cf3"]
+        order = [(e["kind"], e["reaction"]) for e in log.events()
+                 if e["uav_id"] == "cf3" and e["kind"].startswith("stale_pose")]
         assert order[:2] == [("stale_pose_hold", "hold"), ("stale_pose_land", "land_uav")]
         assert set(report.phases.values()) == {"landed"}
         assert_down(sim, [0, 1, 2])

@@ -126,3 +126,14 @@ def test_that_the_closest_approach_is_3d_between_uavs_and_horizontal_to_obstacle
     assert separation == pytest.approx(0.5)
     assert clearance == pytest.approx(np.hypot(0.7, 0.6) - 0.1)
     assert closest_approach_m(points[:1], CENTERS[:0], RADII[:0]) == (np.inf, np.inf)
+
+
+@pytest.mark.parametrize("centre_to_surface_m, fires", [(0.09, True), (0.094, True),
+                                                         (0.096, False), (0.2, False)])
+def test_that_the_clearance_monitor_counts_the_uavs_radius(centre_to_surface_m, fires):
+    """The default radius 0.065 m plus the 0.03 m clearance: it fires 9.5 cm from the surface,
+    while the propellers are still 3 cm away (it used to fire at 3 cm, after contact)."""
+    y = 1.0 - RADII[0] - centre_to_surface_m
+    snap = snapshot(position_m=np.array([[1.0, y, 0.5], [1.5, 0.3, 0.5]]))
+    events, _ = run(snap)
+    assert [e.kind for e in events] == (["clearance"] if fires else [])

@@ -24,11 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from rrtapf_flight.commands.fly import summarize
 from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
+from rrtapf_flight.runner.summary import summarize
 from rrtapf_flight.sim import SimServer
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"

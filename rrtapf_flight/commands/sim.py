@@ -2,7 +2,9 @@
 
 Faults from the command line: ``--fault INDEX:KIND[=VALUE]`` (repeatable), KIND one of
 ``loss=P`` (packet loss on streams), ``latency=S``, ``drop[=AT_S]`` (link drop at simulator
-time AT_S, default now), ``lighthouse-loss[=AT_S]``, ``low-battery=V``.
+time AT_S, default now), ``stall=S`` (the drone neither hears nor answers for S seconds: over
+``simradio://`` the client's sends block, as on a radio that gets no ACK),
+``lighthouse-loss[=AT_S]``, ``low-battery=V``.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from typing import Any
 
 from rrtapf_flight.errors import UsageError
 
-FAULT_KINDS = ("loss", "latency", "drop", "lighthouse-loss", "low-battery")
+FAULT_KINDS = ("loss", "latency", "drop", "stall", "lighthouse-loss", "low-battery")
 
 
 def add_parser(subparsers: Any) -> None:
@@ -52,7 +54,7 @@ def parse_fault(text: str, count: int, option: str = "--fault") -> tuple[int, An
         raise UsageError(f"{option} {text}: expected INDEX:KIND[=VALUE]") from None
     if not 0 <= index < count:
         raise UsageError(f"{option} {text}: drone index must be in 0..{count - 1}")
-    needs_value = {"loss", "latency", "low-battery"}
+    needs_value = {"loss", "latency", "low-battery", "stall"}
     if kind not in FAULT_KINDS:
         raise UsageError(f"{option} {text}: unknown kind {kind!r}; valid: {', '.join(FAULT_KINDS)}")
     if kind in needs_value and value is None:
@@ -62,6 +64,7 @@ def parse_fault(text: str, count: int, option: str = "--fault") -> tuple[int, An
             "loss": lambda: PacketLoss(value),
             "latency": lambda: Latency(value),
             "drop": lambda: LinkDrop(at_s=value),
+            "stall": lambda: LinkDrop(duration_s=value),
             "lighthouse-loss": lambda: LighthouseLoss(at_s=value),
             "low-battery": lambda: LowBattery(value),
         }[kind]()

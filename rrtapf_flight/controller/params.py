@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 
@@ -21,6 +21,12 @@ class ControlParams:
     """Acceleration limit of every UAV's reference."""
     zone_margin_m: float = 0.1
     """References and setpoints stay this far inside the flight zone."""
+    onboard_controller: Literal["mellinger", "pid", "keep"] = "mellinger"
+    """The Crazyflie's own controller, set in preflight (``stabilizer.controller``). Every
+    setpoint is full-state (reference position with its velocity and acceleration as
+    feed-forward); the Mellinger controller uses the feed-forward, the PID controller does not
+    (firmware ``position_controller_pid.c``) and lags its reference by about speed / 2 1/s
+    (15 cm at 0.3 m/s). ``keep`` leaves the drone's setting alone."""
     max_tracking_error_m: float = 0.3
     """A reference waits for its UAV when the UAV lags behind it by more than this."""
     takeoff_duration_s: float = 2.0
@@ -49,10 +55,23 @@ class SafetyParams:
     """Battery below this (in flight, under load) lands the UAV."""
     min_battery_preflight_v: float = 3.7
     """Preflight refuses a UAV whose battery is below this on the ground."""
+    uav_radius_m: float = field(default=0.065, metadata={"min": 0.0, "min_exclusive": True})
+    """Radius of a UAV with its propellers (a Crazyflie 2.x is 92 mm motor to motor, about
+    13 cm across the propeller tips). Clearance monitors count it."""
     min_obstacle_clearance_m: float = 0.03
-    """A UAV closer than this to an obstacle's surface (3-D) is a clearance violation."""
+    """A UAV whose edge (centre minus ``uav_radius_m``) is closer than this to an obstacle's
+    surface is a clearance violation: the monitor fires before contact."""
     on_link_loss: Literal["land_all", "continue"] = "land_all"
     """Mission policy when a UAV's link is lost: land the others, or fly on without it."""
+    on_positioning_loss: Literal["continue", "land_all"] = "continue"
+    """Mission policy when a UAV loses its positioning: it comes down blind; the others hold
+    (for at most ``blind_hold_s``) and then fly on, or land as well."""
+    blind_descent_speed_mps: float = field(default=0.5,
+                                           metadata={"min": 0.0, "min_exclusive": True})
+    """A UAV without positioning descends level at this speed, with no horizontal position
+    control (its drifting estimate cannot steer it), then its motors stop."""
+    blind_hold_s: float = 3.0
+    """The others hold their positions at most this long while a blind UAV comes down."""
     max_consecutive_overruns: int = 25
     """This many loop overruns in a row land all UAVs."""
     start_tolerance_m: float = 0.15

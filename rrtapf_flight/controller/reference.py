@@ -28,6 +28,9 @@ class References:
     """(N, 2) reference velocities."""
     waiting: np.ndarray
     """(N,) bool: the reference is held because its UAV lags behind it."""
+    acceleration_mps2: np.ndarray | None = None
+    """(N, 2) the velocity change of the last step over the period, capped at
+    ``max_accel_mps2`` (the feed-forward sent with the setpoint); None before the first step."""
 
 
 def zone_limits(zone: Box, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -91,7 +94,13 @@ def step_references(
     low, high = limits if limits is not None else zone_limits(zone, params.zone_margin_m)
     clamped = np.clip(position, low[:2], high[:2])
     velocity[clamped != position] = 0.0
-    return References(position_m=clamped, velocity_mps=velocity, waiting=waiting)
+    acceleration = (velocity - refs.velocity_mps) / dt_s
+    # a held or clamped reference stops at once: its feed-forward says only max_accel of that
+    accel_norm = np.sqrt(np.einsum("ij,ij->i", acceleration, acceleration))
+    acceleration *= (params.max_accel_mps2 / np.maximum(accel_norm, params.max_accel_mps2)
+                     )[:, None]
+    return References(position_m=clamped, velocity_mps=velocity, waiting=waiting,
+                      acceleration_mps2=acceleration)
 
 
 def setpoints(

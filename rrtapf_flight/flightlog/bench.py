@@ -57,7 +57,7 @@ def run(reps: int, uavs: int) -> dict[str, dict[str, float]]:
             log.reference(i * TICK_NS, i, "cf0", (x, y, z), (0.1, 0.2, 0.0))
 
         def setpoint(i: int) -> None:
-            log.setpoint(i * TICK_NS, "cf0", x, y, z, 0.0, tick=i)
+            log.setpoint(i * TICK_NS, "cf0", (x, y, z), 0.0, tick=i)
 
         def loop(i: int) -> None:
             log.loop(i * TICK_NS, i, 0.02, 0.0004, False, lateness_s=0.0001)
@@ -77,7 +77,7 @@ def run(reps: int, uavs: int) -> dict[str, dict[str, float]]:
                 log.pose(t - 10_000_000, uav, px, py, pz, 0.01, -0.02, 0.0, 0.1, i * 20)
                 log.pose(t, uav, px, py, pz, 0.01, -0.02, 0.0, 0.1, i * 20 + 10)
                 log.reference(t, i, uav, (px, py, pz), (0.1, 0.2, 0.0))
-                log.setpoint(t, uav, px, py, pz, 0.0, tick=i)
+                log.setpoint(t, uav, (px, py, pz), 0.0, tick=i)
                 log.truth(t, uav, (px, py, pz), (0.1, 0.2, 0.0), False)
             tick_input(i)
             forces(i)

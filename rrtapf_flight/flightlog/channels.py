@@ -23,7 +23,7 @@ from typing import Any
 
 from rrtapf_flight.flightlog.codec import dataclass_json_schema
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 """Bumped whenever a change would make an older reader misread a log."""
 METADATA_NAME = "rrtapf"
 """Name of the MCAP Metadata record that follows the Header: format_version and run_info."""
@@ -245,14 +245,23 @@ CHANNELS: tuple[ChannelSpec, ...] = (
     ),
     ChannelSpec(
         "/rrtapf/setpoint", "rrtapf.Setpoint", "every loop tick (50 Hz) per UAV",
-        "A position setpoint as sent with cflib send_position_setpoint.",
+        "A setpoint as handed to the UAV's sender: full_state (cflib send_full_state_setpoint: "
+        "position, velocity and acceleration feed-forward, yaw as the orientation quaternion) "
+        "or blind_descent (a UAV without positioning brought straight down).",
         (
             _f("tick", "integer|null", "", "Loop tick that computed it (null outside the loop)"),
             UAV,
+            _f("kind", "string", "", "full_state or blind_descent"),
             _f("x_m", "number", "m", "Setpoint x"),
             _f("y_m", "number", "m", "Setpoint y"),
             _f("z_m", "number", "m", "Setpoint z"),
-            _f("yaw_deg", "number", "deg", "Setpoint yaw (cflib takes degrees)"),
+            _f("vx_mps", "number", "m/s", "Velocity feed-forward x"),
+            _f("vy_mps", "number", "m/s", "Velocity feed-forward y"),
+            _f("vz_mps", "number", "m/s", "Velocity feed-forward z"),
+            _f("ax_mps2", "number", "m/s^2", "Acceleration feed-forward x"),
+            _f("ay_mps2", "number", "m/s^2", "Acceleration feed-forward y"),
+            _f("az_mps2", "number", "m/s^2", "Acceleration feed-forward z"),
+            _f("yaw_rad", "number", "rad", "Setpoint yaw"),
             _f("clamped", "boolean", "", "The geofence clamp moved it"),
         ),
     ),

@@ -351,30 +351,49 @@ class FlightLogWriter:
         uav_ids: Sequence[str],
         position_m: Any,
         *,
-        yaw_deg: float = 0.0,
+        velocity_mps: Any = None,
+        acceleration_mps2: Any = None,
+        yaw_rad: Sequence[float] | None = None,
+        kind: str = "full_state",
         clamped: Any = None,
     ) -> None:
-        """:meth:`setpoint` for all UAVs: an (N, 3) array in ``uav_ids`` order."""
-        positions = _rows(position_m, len(uav_ids), "position_m")
-        flags = [False] * len(uav_ids) if clamped is None else [bool(c) for c in clamped]
-        for uav_id, (x, y, z), c in zip(uav_ids, positions, flags, strict=True):
-            self.setpoint(t_ns, uav_id, x, y, z, yaw_deg, tick=tick, clamped=c)
+        """:meth:`setpoint` for all UAVs: (N, 3) arrays in ``uav_ids`` order (velocity and
+        acceleration None: zero)."""
+        count = len(uav_ids)
+        positions = _rows(position_m, count, "position_m")
+        zeros = [[0.0, 0.0, 0.0]] * count
+        velocities = zeros if velocity_mps is None else _rows(velocity_mps, count, "velocity")
+        accels = (zeros if acceleration_mps2 is None
+                  else _rows(acceleration_mps2, count, "acceleration"))
+        yaws = [0.0] * count if yaw_rad is None else [float(y) for y in yaw_rad]
+        flags = [False] * count if clamped is None else [bool(c) for c in clamped]
+        for uav_id, p, v, a, yaw, c in zip(uav_ids, positions, velocities, accels, yaws, flags,
+                                           strict=True):
+            self.setpoint(t_ns, uav_id, p, yaw, velocity_mps=v, acceleration_mps2=a, tick=tick,
+                          kind=kind, clamped=c)
 
     def setpoint(
         self,
         t_ns: int,
         uav_id: str,
-        x_m: float,
-        y_m: float,
-        z_m: float,
-        yaw_deg: float,
+        position_m: Sequence[float],
+        yaw_rad: float,
         *,
+        velocity_mps: Sequence[float] = (0.0, 0.0, 0.0),
+        acceleration_mps2: Sequence[float] = (0.0, 0.0, 0.0),
         tick: int | None = None,
+        kind: str = "full_state",
         clamped: bool = False,
     ) -> None:
-        """A position setpoint as passed to cflib's ``send_position_setpoint``."""
-        payload = {"tick": tick, "uav_id": uav_id, "x_m": x_m, "y_m": y_m, "z_m": z_m,
-                   "yaw_deg": yaw_deg, "clamped": clamped}
+        """A setpoint as handed to the link's sender: ``full_state`` (position with velocity and
+        acceleration feed-forward), or ``blind_descent`` (a full-state setpoint that brings a UAV
+        without positioning straight down)."""
+        x, y, z = position_m
+        vx, vy, vz = velocity_mps
+        ax, ay, az = acceleration_mps2
+        payload = {"tick": tick, "uav_id": uav_id, "kind": kind, "x_m": x, "y_m": y, "z_m": z,
+                   "vx_mps": vx, "vy_mps": vy, "vz_mps": vz, "ax_mps2": ax, "ay_mps2": ay,
+                   "az_mps2": az, "yaw_rad": yaw_rad, "clamped": clamped}
         self.write(ch.SETPOINT, t_ns, payload)
 
     def loop(

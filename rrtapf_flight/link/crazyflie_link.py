@@ -20,6 +20,7 @@ radians (``yaw_rad``), position-setpoint yaw in degrees (``yaw_deg``).
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -27,6 +28,7 @@ from types import TracebackType
 
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
+from cflib.crtp.crtpstack import CRTPPort
 
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link.connection import first_paragraph, register_driver, stop_crazyflie
@@ -436,6 +438,30 @@ class CrazyflieLink:
         if config.cf is not None and self._cf is not None and self._cf.link is not None:
             config.delete()
 
+    def arm(self, timeout_s: float = 1.0) -> tuple[bool, bool]:
+        """Send the supervisor's arming request and wait (bounded) for its answer:
+        (success, is_armed). Needed on builds that require arming (Bolt, brushless; cflib's
+        swarm examples send it too); an auto-arming Crazyflie answers (True, True)."""
+        cf = self._require_cf()
+        answered = threading.Event()
+        answer: dict[str, bool] = {}
+
+        def on_supervisor(pk: object) -> None:
+            data = bytes(getattr(pk, "data", b""))
+            if getattr(pk, "channel", None) == 1 and len(data) >= 3 and data[0] == 0x81:
+                answer["success"], answer["armed"] = bool(data[1]), bool(data[2])
+                answered.set()
+
+        cf.add_port_callback(CRTPPort.SUPERVISOR, on_supervisor)
+        try:
+            cf.supervisor.send_arming_request(True)
+            if not answered.wait(timeout_s):
+                raise LinkError(f"{self._who()}: no answer to the arming request within "
+                                f"{timeout_s:g} s")
+        finally:
+            cf.remove_port_callback(CRTPPort.SUPERVISOR, on_supervisor)
+        return answer["success"], answer["armed"]
+
     # ------------------------------------------------------------------ commands
 
     def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None:
@@ -460,6 +486,19 @@ class CrazyflieLink:
         """Low-level absolute position setpoint (world frame); yaw in **degrees**. It pre-empts
         the high-level commander; the firmware levels out after 0.5 s without a new one."""
         self._require_cf().commander.send_position_setpoint(x_m, y_m, z_m, yaw_deg)
+
+    def send_full_state_setpoint(
+        self, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+    ) -> None:
+        """Low-level full-state setpoint (world frame): position, velocity and acceleration
+        feed-forward, level attitude at heading ``yaw_rad`` (sent as the quaternion, zero body
+        rates). The firmware's PID controller tracks the position only; the Mellinger (and
+        Lee, Brescianini) controllers use the feed-forward terms too."""
+        half = 0.5 * yaw_rad
+        orientation = (0.0, 0.0, math.sin(half), math.cos(half))
+        self._require_cf().commander.send_full_state_setpoint(
+            position_m, velocity_mps, acceleration_mps2, orientation, 0.0, 0.0, 0.0)
 
     def notify_setpoint_stop(self, remain_valid_ms: int = 0) -> None:
         """Hand control back to the high-level commander; send a high-level land (or go_to) at

@@ -77,6 +77,8 @@ class KinematicLink:
         self._losses = 0
         self.link_lost = threading.Event()
         self.link_lost_reason: str | None = None
+        self.params: dict[str, float | int] = {}
+        """Parameters written (a point has no firmware: they change nothing)."""
 
     def __repr__(self) -> str:
         return f"KinematicLink({self.uav_id!r})"
@@ -218,6 +220,26 @@ class KinematicLink:
                 self._motors_on = True
                 self._yaw_rad = math.radians(yaw_deg)
                 self._motion = ("track", (x_m, y_m, z_m))
+
+    def send_full_state_setpoint(
+        self, position_m: Sequence[float], velocity_mps: Sequence[float],
+        acceleration_mps2: Sequence[float], yaw_rad: float,
+    ) -> None:
+        with self._lock:
+            if self._command() and not self._locked:
+                self._motors_on = True
+                self._yaw_rad = yaw_rad
+                self._motion = ("track", tuple(position_m))
+
+    def arm(self, timeout_s: float = 1.0) -> tuple[bool, bool]:
+        with self._lock:
+            self._command()
+        return True, True
+
+    def set_param(self, name: str, value: float | int, timeout_s: float = 2.0) -> None:
+        with self._lock:
+            self._command()
+            self.params[name] = value
 
     def notify_setpoint_stop(self, remain_valid_ms: int = 0) -> None:
         with self._lock:

@@ -23,6 +23,14 @@ order (every sample used is one received after the preflight started, never an o
     Horizontal distance of that pose to the mission's start point <= ``start_tolerance_m``. Only
     x, y are compared: the drone stands on the floor below its start point, whose z is the
     altitude it will fly at.
+``controller``
+    ``stabilizer.controller`` set to ``onboard_controller`` and echoed (skipped when None). The
+    feed-forward of full-state setpoints is used by the Mellinger controller (2), not by the
+    PID controller (1), which tracks the position alone.
+``arming``
+    Where ``supervisor.info`` says the drone is not armed (builds that require arming: Bolt,
+    brushless), an arming request is sent and its answer logged; then a fresh status must show
+    the drone armed. An auto-arming Crazyflie passes at once.
 
 Any failure means: do not take off. :func:`require_ok` turns the first failure into
 :class:`PreflightError` naming the UAV and the reason.
@@ -39,7 +47,10 @@ from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.link.samples import LIGHTHOUSE_STATUS_NAMES, PM_STATE_NAMES
 from rrtapf_flight.mission.model import Box
 
-CHECKS = ("battery", "supervisor", "lighthouse", "estimator", "zone", "start")
+CHECKS = ("battery", "supervisor", "lighthouse", "estimator", "zone", "start", "controller",
+          "arming")
+SUPERVISOR_CAN_ARM = 0x0001
+SUPERVISOR_ARMED = 0x0002
 
 
 @dataclass(frozen=True)
@@ -60,6 +71,10 @@ class PreflightParams:
     start_tolerance_m: float = 0.15
     floor_tolerance_m: float = 0.10
     """A drone on the floor may read slightly below the zone's ``z_min``."""
+    onboard_controller: int | None = None
+    """``stabilizer.controller`` to set (1 PID, 2 Mellinger); None leaves it as it is."""
+    arm: bool = True
+    """Send an arming request where the drone reports it is not armed."""
 
 
 @dataclass(frozen=True)
@@ -104,11 +119,25 @@ def run_preflight(
     else:
         lighthouse = None
 
+    _check_position(link, add, lighthouse, expected_start_m, zone, params)
+    if status is None:
+        add("controller", False, None, "not run: the drone sends no status")
+        add("arming", False, None, "not run: the drone sends no status")
+    else:
+        _check_controller(link, add, params)
+        _check_arming(link, add, params)
+    return results
+
+
+def _check_position(link: Link, add, lighthouse: PreflightResult | None,
+                    expected_start_m: Sequence[float], zone: Box,
+                    params: PreflightParams) -> None:
+    """``estimator``, then ``zone`` and ``start`` on a pose received after the reset."""
     if lighthouse is None or not lighthouse.ok:
         add("estimator", False, None, "not run: needs a working Lighthouse fix first")
         add("zone", False, None, "not run: needs a converged estimator")
         add("start", False, None, "not run: needs a converged estimator")
-        return results
+        return
     try:
         reset = link.reset_estimator(
             params.estimator_timeout_s, period_ms=params.estimator_period_ms,
@@ -117,7 +146,7 @@ def run_preflight(
         add("estimator", False, None, str(err))
         add("zone", False, None, "not run: needs a converged estimator")
         add("start", False, None, "not run: needs a converged estimator")
-        return results
+        return
     add("estimator", True, reset.duration_s,
         f"converged {reset.duration_s:.1f} s after the reset ({reset.samples} samples)")
     try:
@@ -125,9 +154,58 @@ def run_preflight(
     except RrtapfError as err:
         add("zone", False, None, str(err))
         add("start", False, None, str(err))
-        return results
+        return
     _check_zone_and_start(add, pose.position_m, expected_start_m, zone, params)
-    return results
+
+
+def _check_controller(link: Link, add, params: PreflightParams) -> None:
+    wanted = params.onboard_controller
+    if wanted is None:
+        add("controller", True, None, "stabilizer.controller left as it is")
+        return
+    try:
+        link.set_param("stabilizer.controller", wanted)
+    except RrtapfError as err:
+        add("controller", False, wanted, f"cannot set stabilizer.controller = {wanted}: {err}")
+        return
+    add("controller", True, wanted, f"stabilizer.controller = {wanted} "
+        f"({CONTROLLER_NAMES.get(wanted, 'other')})")
+
+
+CONTROLLER_NAMES = {0: "auto", 1: "PID", 2: "Mellinger", 3: "INDI", 4: "Brescianini", 5: "Lee"}
+
+
+def _check_arming(link: Link, add, params: PreflightParams) -> None:
+    try:
+        status = link.wait_for_status(params.status_timeout_s, after_s=link.now())
+    except RrtapfError as err:
+        add("arming", False, None, f"no status from the drone: {err}")
+        return
+    info = status.supervisor_info
+    if info is None:
+        add("arming", True, None, "no supervisor.info (old firmware); not checked")
+        return
+    if info & SUPERVISOR_ARMED:
+        add("arming", True, info, f"armed (supervisor 0x{info:04X})")
+        return
+    if not params.arm or not info & SUPERVISOR_CAN_ARM:
+        why = "arming not requested" if not params.arm else "the supervisor cannot arm it"
+        add("arming", False, info, f"not armed (supervisor 0x{info:04X}): {why}")
+        return
+    try:
+        success, armed = link.arm(params.status_timeout_s)
+        after = link.wait_for_status(params.status_timeout_s, after_s=link.now())
+    except RrtapfError as err:
+        add("arming", False, info, f"arming request failed: {err}")
+        return
+    now_armed = bool((after.supervisor_info or 0) & SUPERVISOR_ARMED)
+    answer = f"arming request answered success={success}, armed={armed}"
+    if now_armed:
+        add("arming", True, after.supervisor_info, f"{answer}; supervisor "
+            f"0x{after.supervisor_info:04X}")
+    else:
+        add("arming", False, after.supervisor_info, f"{answer}, but the supervisor reports "
+            f"0x{after.supervisor_info or 0:04X}: not armed")
 
 
 def _check_battery(add, battery_v: float, pm_state: int, params: PreflightParams) -> None:

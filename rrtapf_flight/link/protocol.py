@@ -90,6 +90,14 @@ class Link(Protocol):
         """Reset the estimator and wait (bounded) until it settles; ``LinkError`` if not."""
         ...
 
+    def set_param(self, name: str, value: float | int, timeout_s: float = 2.0) -> None:
+        """Write a parameter and wait (bounded) for the drone's echo; ``LinkError`` if not."""
+        ...
+
+    def arm(self, timeout_s: float = 1.0) -> tuple[bool, bool]:
+        """The supervisor's arming request: (success, is_armed) as the drone answered."""
+        ...
+
     def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None:
         ...
 
@@ -102,6 +110,13 @@ class Link(Protocol):
     ) -> None: ...
 
     def send_position_setpoint(self, x_m: float, y_m: float, z_m: float, yaw_deg: float) -> None:
+        ...
+
+    def send_full_state_setpoint(
+        self, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+    ) -> None:
+        """Position with velocity and acceleration feed-forward; yaw in radians."""
         ...
 
     def notify_setpoint_stop(self, remain_valid_ms: int = 0) -> None: ...

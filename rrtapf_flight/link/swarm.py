@@ -3,6 +3,10 @@
 Opening is all or nothing: if any UAV does not answer (or refuses, or its URI is malformed)
 within the timeout, every link that did open is closed again and one :class:`LinkError` names
 each UAV that failed and why, before anything has taken off.
+
+Each open link gets its own :class:`~rrtapf_flight.link.sender.LinkSender` (``swarm.senders``,
+in the same order): commands in flight are posted there, so that a link whose sends block never
+holds up another. Closing drains every sender (bounded) before the links close.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from rrtapf_flight.errors import LinkError, RrtapfError
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
 from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, run_preflight
 from rrtapf_flight.link.protocol import Link
+from rrtapf_flight.link.sender import LinkSender
 from rrtapf_flight.mission.model import Box
 
 
@@ -35,8 +40,13 @@ def _parallel(fn: Callable, items: Sequence, name: str) -> list:
 class SwarmLinks:
     """The open links of a mission, in mission order. Use :meth:`open` (or ``with``)."""
 
+    SENDER_DRAIN_S = 1.0
+    """Closing waits at most this long for the senders to send what is pending."""
+
     def __init__(self, links: Sequence[Link]) -> None:
         self.links: tuple[Link, ...] = tuple(links)
+        self.senders: tuple[LinkSender, ...] = tuple(
+            LinkSender(link, link.uav_id) for link in self.links)
         self.connect_duration_s: float | None = None
         """Wall time of the parallel open (all links fully connected, telemetry started)."""
 
@@ -139,7 +149,13 @@ class SwarmLinks:
         return results
 
     def close(self) -> None:
-        """Close every link in parallel (see :meth:`Link.close`: nothing is landed)."""
+        """Send what the senders still hold (at most ``SENDER_DRAIN_S``), then close every
+        link in parallel (see :meth:`Link.close`: nothing is landed)."""
+        for sender in self.senders:
+            sender.stop()
+        deadline = time.monotonic() + self.SENDER_DRAIN_S
+        for sender in self.senders:
+            sender.join(max(0.0, deadline - time.monotonic()))
         _parallel(lambda link: link.close(), self.links, "rrtapf-close")
 
     def __enter__(self) -> SwarmLinks:

@@ -5,7 +5,8 @@ cflib picks a driver by trying every registered driver class until one accepts t
 Here the scheme alone selects the transport: :data:`SCHEMES` maps each scheme to its cflib driver
 class and to a validator of the rest of the URI, so a mistake is a :class:`LinkError` that names
 the UAV, before anything is opened. Nothing above ``link`` knows simulator from hardware: a
-simulated drone is just a ``udp://`` URI.
+simulated drone is just a ``udp://`` URI, or a ``simradio://`` one for the radio's acknowledged
+uplink (:mod:`rrtapf_flight.link.simradio`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from cflib.crtp.udpdriver import UdpDriver
 from cflib.crtp.usbdriver import UsbDriver
 
 from rrtapf_flight.errors import LinkError
+from rrtapf_flight.link.simradio import SimRadioDriver, uri_options
 
 RADIO_CHANNELS = range(0, 126)
 """nRF24 channels a Crazyradio can use (2400 + n MHz)."""
@@ -61,6 +63,17 @@ def _host_port_problem(uri: str) -> str | None:
         return "port must be an integer 1..65535"
     if port is None or not 1 <= port <= 65535:
         return "port must be an integer 1..65535"
+    return None
+
+
+def _simradio_problem(uri: str) -> str | None:
+    problem = _host_port_problem(uri.split("?", 1)[0])
+    if problem is not None:
+        return problem
+    try:
+        uri_options(uri)
+    except ValueError as err:
+        return str(err)
     return None
 
 
@@ -103,6 +116,8 @@ SCHEMES: Mapping[str, UriScheme] = MappingProxyType({
         UriScheme("udp", "udp://HOST:PORT", UdpDriver, _host_port_problem),
         UriScheme("usb", "usb://N", UsbDriver, _usb_problem),
         UriScheme("tcp", "tcp://HOST:PORT", TcpDriver, _host_port_problem),
+        UriScheme("simradio", "simradio://HOST:PORT[?ack_timeout_ms=MS&retries=N]",
+                  SimRadioDriver, _simradio_problem),
     )
 })
 """Every scheme we accept, in the order they are listed in error messages."""

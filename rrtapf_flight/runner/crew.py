@@ -1,21 +1,40 @@
 """What the runner knows about each UAV during a flight, and the actions that change it.
 
-A :class:`Crew` holds the links in mission order and one :class:`UavState` per UAV. Every
-command to a drone goes through :meth:`Crew.command`, which turns an exception into a logged
-event and a defined reaction, so a fault in one UAV never silently stops the others.
+A :class:`Crew` holds the links in mission order, one :class:`UavState` per UAV and the links'
+senders (:class:`~rrtapf_flight.link.sender.LinkSender`). Every command to a drone is *posted*
+to its sender, so no command can block the caller; a command that fails comes back through
+:meth:`Crew.react_to_failures` as a logged event with a defined reaction, so a fault in one UAV
+never silently stops the others.
+
+Landing is one of two kinds. A UAV that can see where it is lands with the high-level commander
+(:meth:`Crew.land`). A UAV that lost its positioning lands *blind* (:meth:`Crew.land_blind`): its
+estimate drifts (its error grows with the cube of time's square root), and the drone follows
+its estimate, so the landing must be short: it holds the (x, y) its estimate had when the
+positioning went, descends at ``safety.blind_descent_speed`` with streamed full-state setpoints,
+and its motors stop when the descent is over. (Holding it level without position control
+instead lets it coast on with its speed: 17 cm at 0.3 m/s in the same test.) Every landing has a
+deadline: a UAV still landing after it has its motors stopped (:meth:`Crew.tick_landings`).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum
+from typing import Any
 
 import numpy as np
 
-from rrtapf_flight.link import CrazyflieLink
+from rrtapf_flight.link.commands import (
+    Command,
+    EmergencyStop,
+    FullState,
+    Land,
+    StopMotors,
+)
+from rrtapf_flight.link.sender import LinkSender
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.runner.guarded_log import GuardedLog
 
@@ -36,39 +55,63 @@ AIRBORNE = (Phase.TAKING_OFF, Phase.FLYING, Phase.LANDING)
 LOST_AIRBORNE_S = 3.0
 """A lost UAV counts as in the air this long: the firmware's setpoint watchdog stops its motors
 2 s after its last setpoint, and it falls."""
+LANDING_MARGIN_S = 3.0
+"""A landing may take this much longer than its commanded duration before its motors are
+stopped."""
+BLIND_FLOOR_M = -0.2
+"""A blind descent commands this far below the floor, so the thrust comes down on touchdown."""
+BLIND_SETTLE_S = 0.5
+"""After the blind descent's altitude reaches the floor, this long before the motors stop."""
 
 
 @dataclass
 class UavState:
     uav_id: str
     phase: Phase = Phase.GROUND
-    yaw_deg: float = 0.0
-    """Yaw held during the flight (the yaw measured at preflight), in degrees for cflib."""
+    yaw_rad: float = 0.0
+    """Yaw held during the flight (the yaw measured at preflight)."""
     landing_since_s: float | None = None
+    landing_reason: str | None = None
+    """Why the UAV was landed (the event kind), None while it has not landed."""
+    blind_from_m: tuple[float, float, float] | None = None
+    """A blind landing's start: the estimate's (x, y) and the altitude (None: high-level)."""
     lost_since_s: float | None = None
     pose_samples_logged: int | None = None
     """Pose count at the last link-statistics record (for the pose rate)."""
+
+    @property
+    def blind(self) -> bool:
+        return self.blind_from_m is not None
 
 
 def now_ns() -> int:
     return time.monotonic_ns()
 
 
-class Crew:
-    """The links and states of all UAVs of a mission, in mission order."""
+def link_loss_reaction(on_link_loss: str) -> str:
+    """The mission's reaction to a lost link: ``land_all`` or ``none`` (fly on)."""
+    return "land_all" if on_link_loss == "land_all" else "none"
 
-    def __init__(self, mission: Mission, links: list[CrazyflieLink], log: GuardedLog):
+
+class Crew:
+    """The links, senders and states of all UAVs of a mission, in mission order."""
+
+    def __init__(self, mission: Mission, links: Sequence[Any], log: GuardedLog,
+                 senders: Sequence[LinkSender] = ()) -> None:
         self.mission = mission
-        self.links = links
+        self.links = list(links)
+        self.senders = list(senders)
         self.log = log
         self.ids = tuple(u.id for u in mission.uavs)
         self.states = [UavState(uav_id) for uav_id in self.ids]
+        self.stop_request: tuple[str, str] | None = None
+        """Set by a reaction that ends the mission (``land_all``): (reason, message)."""
 
     def __len__(self) -> int:
         return len(self.links)
 
-    def phases(self) -> list[Phase]:
-        return [s.phase for s in self.states]
+    def index(self, uav_id: str | None) -> int | None:
+        return self.ids.index(uav_id) if uav_id in self.ids else None
 
     def mask(self, *phases: Phase) -> np.ndarray:
         return np.array([s.phase in phases for s in self.states], dtype=bool)
@@ -92,63 +135,158 @@ class Crew:
     def event(self, kind: str, uav_id: str | None, message: str, reaction: str) -> None:
         self.log.event(now_ns(), kind, uav_id, message, reaction)
 
-    def command(self, index: int, what: str, action: Callable[[CrazyflieLink], None]) -> bool:
-        """Run ``action(link)`` for one UAV; an exception is logged and lands that UAV."""
-        try:
-            action(self.links[index])
-            return True
-        except Exception as exc:  # noqa: BLE001 - one UAV's fault must not stop the others
-            uav = self.ids[index]
-            self.event("uav_error", uav, f"{what} failed: {type(exc).__name__}: {exc}",
-                       "land_uav")
-            if what not in ("land", "notify_setpoint_stop"):
-                self.land(index, f"after a failed {what}")
-            else:
-                self.set_phase(index, Phase.LOST, f"{what} failed; left to the firmware")
-            return False
+    def request_stop(self, reason: str, message: str) -> None:
+        """Ask the mission to end (the first request wins)."""
+        if self.stop_request is None:
+            self.stop_request = (reason, message)
 
-    def land(self, index: int, reason: str) -> None:
-        """Hand one UAV back to the high-level commander and land it where it is."""
+    # ---- commands (posted: never blocking the caller)
+
+    def _open(self, index: int) -> bool:
+        link = self.links[index]
+        return link is not None and link.is_open
+
+    def command(self, index: int, command: Command, *, urgent: bool = False) -> bool:
+        """Post ``command`` to one UAV's sender; False when its link is closed."""
+        if not self._open(index) or not self.senders:
+            return False
+        self.senders[index].post(command, urgent=urgent)
+        return True
+
+    def send_setpoint(self, index: int, setpoint: FullState) -> None:
+        if self.senders and self._open(index):
+            self.senders[index].post_setpoint(setpoint)
+
+    def react_to_failures(self) -> None:
+        """Turn every failed command since the last call into an event and its reaction: a
+        failed land or stop leaves the UAV to its firmware; anything else lands that UAV."""
+        for index, sender in enumerate(self.senders):
+            for failure in sender.take_failures():
+                uav = self.ids[index]
+                final = failure.command in (Land.name, StopMotors.name, EmergencyStop.name)
+                self.event("uav_error", uav, f"{failure.command} failed: {failure.error}",
+                           "left_to_firmware" if final else "land_uav")
+                if final:
+                    self.lose(index, f"{failure.command} failed; left to the firmware")
+                else:
+                    self.land(index, f"after a failed {failure.command}")
+
+    def lose(self, index: int, message: str) -> None:
+        """The one reaction to a lost link: the UAV is left to its firmware watchdog, and the
+        mission's ``safety.on_link_loss`` decides whether the others land."""
+        state = self.states[index]
+        if state.phase in (Phase.LOST, Phase.LANDED, Phase.STOPPED, Phase.GROUND):
+            return
+        reaction = link_loss_reaction(self.mission.safety.on_link_loss)
+        self.set_phase(index, Phase.LOST, message)
+        self.event("link_lost", state.uav_id, f"{message}; the UAV is left to its firmware "
+                   "watchdog (level out after 0.5 s, motors off after 2 s)", reaction)
+        if reaction == "land_all":
+            self.request_stop("land_all", f"link_lost: {state.uav_id}")
+
+    def _start_landing(self, index: int, reason: str) -> bool:
         state = self.states[index]
         if state.phase not in (Phase.TAKING_OFF, Phase.FLYING):
-            return
-        if not self.links[index].is_open:
-            self.set_phase(index, Phase.LOST, "link closed; left to the firmware watchdog")
-            return
-        # a link that is only silent may still carry the land command: try it (a drone under
-        # the high-level commander would otherwise hover on, no watchdog ends that)
-        duration = self.mission.control.landing_duration_s
+            return False
+        if not self._open(index):
+            self.lose(index, "link closed")
+            return False
         state.landing_since_s = time.monotonic()
+        state.landing_reason = reason
+        return True
+
+    def land(self, index: int, reason: str) -> None:
+        """Land one UAV where it is with the high-level commander (after the hand-over).
+        A link that is only silent may still carry the command: it is tried (a drone under
+        the high-level commander would otherwise hover on: no watchdog ends that)."""
+        if not self._start_landing(index, reason):
+            return
         self.set_phase(index, Phase.LANDING, reason)
-        self.command(index, "notify_setpoint_stop", lambda link: link.notify_setpoint_stop())
-        self.command(index, "land", lambda link: link.land(0.0, duration))
+        self.command(index, Land(self.mission.control.landing_duration_s))
+
+    def land_blind(self, index: int, reason: str, from_m: tuple[float, float, float]) -> None:
+        """Bring one UAV straight down from ``from_m`` (its estimate's x, y and its altitude:
+        see the module docstring); :meth:`tick_landings` streams the descent."""
+        if not self._start_landing(index, reason):
+            return
+        self.states[index].blind_from_m = from_m
+        self.set_phase(index, Phase.LANDING, f"{reason} (blind descent)")
+        self._stream_descent(index, time.monotonic())
 
     def land_all(self, reason: str) -> None:
         for index in range(len(self.links)):
             self.land(index, reason)
 
+    def emergency_stop(self, index: int, reason: str) -> None:
+        if self.states[index].phase in AIRBORNE and self.command(index, EmergencyStop(),
+                                                                 urgent=True):
+            self.set_phase(index, Phase.STOPPED, reason)
+
     def emergency_stop_all(self, reason: str) -> None:
+        for index in range(len(self.links)):
+            self.emergency_stop(index, reason)
+
+    # ---- landings in progress
+
+    def landing_deadline_s(self, state: UavState) -> float:
+        return ((state.landing_since_s or 0.0) + self._landing_time_s(state)
+                + LANDING_MARGIN_S)
+
+    def _landing_time_s(self, state: UavState) -> float:
+        if state.blind_from_m is None:
+            return self.mission.control.landing_duration_s
+        speed = self.mission.safety.blind_descent_speed_mps
+        return (state.blind_from_m[2] - BLIND_FLOOR_M) / speed + BLIND_SETTLE_S
+
+    def _stream_descent(self, index: int, now_s: float) -> None:
+        """One setpoint of a blind descent (logged); its motors stop once the descent is over."""
+        state = self.states[index]
+        assert state.blind_from_m is not None
+        x, y, z0 = state.blind_from_m
+        elapsed = now_s - (state.landing_since_s or now_s)
+        speed = self.mission.safety.blind_descent_speed_mps
+        z = max(BLIND_FLOOR_M, z0 - speed * elapsed)
+        if elapsed >= self._landing_time_s(state):
+            self.command(index, StopMotors())
+            self.set_phase(index, Phase.LANDED, "blind descent over, motors stopped")
+            return
+        vz = -speed if z > BLIND_FLOOR_M else 0.0
+        self.send_setpoint(index, FullState((x, y, z), (0.0, 0.0, vz), (0.0, 0.0, 0.0),
+                                            state.yaw_rad))
+        self.log.setpoint(now_ns(), state.uav_id, (x, y, z), state.yaw_rad,
+                          velocity_mps=(0.0, 0.0, vz), kind="blind_descent")
+
+    def tick_landings(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray
+                      ) -> None:
+        """Advance every landing: blind descents stream their next setpoint; a UAV seen on the
+        floor is landed (:meth:`update_landing`); one past its deadline has its motors stopped."""
         for index, state in enumerate(self.states):
-            if state.phase in AIRBORNE and self.links[index].is_open:
-                self.command(index, "emergency_stop", lambda link: link.emergency_stop())
-                self.set_phase(index, Phase.STOPPED, reason)
+            if state.phase is Phase.LANDING and state.blind:
+                self._stream_descent(index, now_s)
+        self.update_landing(now_s, positions_m, pose_age_s)
+        for index, state in enumerate(self.states):
+            if state.phase is Phase.LANDING and now_s > self.landing_deadline_s(state):
+                self.event("landing_timeout", state.uav_id,
+                           f"still landing {now_s - state.landing_since_s:.1f} s after it "
+                           "began", "emergency_stop")
+                self.emergency_stop(index, "landing timeout")
 
     def update_landing(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray
                        ) -> None:
-        """Landing UAVs that are down become landed. Without a fresh pose (older than
+        """High-level landings that are down become landed. Without a fresh pose (older than
         ``safety.stale_pose_land``) a UAV counts as landed once its landing has surely ended;
-        with one that still shows it in the air it stays landing (the caller's deadline then
-        stops its motors)."""
+        with one that still shows it in the air it stays landing (the deadline of
+        :meth:`tick_landings` then stops its motors)."""
         duration = self.mission.control.landing_duration_s
         floor = self.mission.zone.z_min_m
         blind_after_s = self.mission.safety.stale_pose_land_s
         for index, state in enumerate(self.states):
-            if state.phase is not Phase.LANDING:
+            if state.phase is not Phase.LANDING or state.blind:
                 continue
             z = positions_m[index, 2]
             elapsed = now_s - (state.landing_since_s or now_s)
             down = math.isfinite(z) and z < floor + 0.05 and elapsed >= 0.5 * duration
             unseen = not pose_age_s[index] <= blind_after_s
-            if down or (unseen and elapsed > duration + 3.0):
+            if down or (unseen and elapsed > duration + LANDING_MARGIN_S):
                 note = "down" if down else "landing time over (no fresh pose shows it)"
                 self.set_phase(index, Phase.LANDED, note)

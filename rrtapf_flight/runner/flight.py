@@ -1,10 +1,16 @@
 """Fly a mission: plan -> connect -> preflight -> take off -> navigate -> land.
 
 :func:`fly_mission` is the mission state machine of ``rrtapf fly``. Real and simulated drones
-take the same path: ``--sim`` only starts the simulator in-process and uses its ``udp://`` URIs.
-Every way out after takeoff goes through the landing phase (the ``finally`` of
-:func:`_flight`): flying UAVs are landed with the high-level commander, a second Ctrl-C stops
-every motor, and a UAV whose link is gone is left to its firmware watchdog (the log says so).
+take the same path: ``--sim`` only starts the simulator and uses its ``udp://`` URIs. Every way
+out after takeoff goes through the landing phase (the ``finally`` of :func:`_flight`): flying
+UAVs are landed with the high-level commander, a second signal stops every motor, and a UAV whose
+link is gone is left to its firmware watchdog (the log says so). Every way out, from the first
+step on, writes the outcome to the flight log.
+
+The outcome tells no more than the measurements show: ``completed`` only when every UAV reached
+the goal (the navigator's goal test held for it when the mission ended) and landed; a UAV that
+landed en route makes the run ``partial``. Distances are the drones' own estimates, labelled as
+such; in ``--sim`` runs the simulator's ground truth is reported beside them.
 """
 
 from __future__ import annotations
@@ -25,23 +31,28 @@ from rrtapf_flight.controller.reference import zone_limits
 from rrtapf_flight.errors import LinkError, PreflightError, RrtapfError
 from rrtapf_flight.flightlog import FlightLogWriter
 from rrtapf_flight.link import PreflightParams, SwarmLinks
+from rrtapf_flight.link.commands import Takeoff
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
 from rrtapf_flight.runner.board import TelemetryBoard
-from rrtapf_flight.runner.crew import AIRBORNE, Crew, Phase, now_ns
+from rrtapf_flight.runner.crew import AIRBORNE, LANDING_MARGIN_S, Crew, Phase, now_ns
 from rrtapf_flight.runner.guarded_log import GuardedLog
-from rrtapf_flight.runner.interrupts import FlightInterrupts
+from rrtapf_flight.runner.interrupts import FlightInterrupts, FlightSignal
 from rrtapf_flight.runner.navigate import NavigationResult, closest_approach_m, navigate
 from rrtapf_flight.runner.status import StatusPrinter
 
 TAKEOFF_MARGIN_S = 3.0
-"""Takeoff (and landing) may take this much longer than its commanded duration."""
+"""Takeoff may take this much longer than its commanded duration."""
+ONBOARD_CONTROLLERS = {"pid": 1, "mellinger": 2, "keep": None}
+"""``control.onboard_controller`` -> the ``stabilizer.controller`` value preflight sets."""
+MISSION_END = "mission_end"
+"""``landing_reason`` of a UAV landed because the navigation ended (not en route)."""
 
 
 @dataclass(frozen=True)
 class FlightOptions:
     sim: bool = False
-    """Fly the simulated Crazyflies (started in-process at the mission's start points)."""
+    """Fly the simulated Crazyflies (started in a child process at the mission's starts)."""
     uri_overrides: dict[str, str] = field(default_factory=dict)
     log_path: str | None = None
     """Default: logs/<mission>-<UTC time>.mcap."""
@@ -60,26 +71,61 @@ class FlightOptions:
     """Called after every navigation tick with its number (a hook for tools and tests)."""
     sim_faults: tuple[tuple[int, int, Any], ...] = ()
     """``--sim`` only: (navigation tick, UAV index, fault) to inject into the simulator."""
+    sim_link: str = "udp"
+    """``--sim`` only: ``udp`` (cflib's UDP driver) or ``radio`` (``simradio://``: the
+    acknowledged uplink of a Crazyradio, whose sends block while the drone is silent)."""
+
+
+@dataclass
+class UavOutcome:
+    """What became of one UAV, as far as the measurements show."""
+
+    phase: str
+    """Final phase: landed, lost, stopped, ground, ..."""
+    reached_goal: bool
+    """The navigator's goal test held for it when the mission ended, and it landed."""
+    landing_reason: str | None
+    """``mission_end``, or the event that landed it en route (low_battery, ...)."""
+    distance_to_goal_m: float | None
+    """From its last pose estimate (None without one)."""
+    estimate_reliable: bool = True
+    """False when the estimate drifted (its positioning was lost)."""
+    truth_distance_to_goal_m: float | None = None
+    """``--sim``: from the simulator's ground truth."""
+    crashed: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"phase": self.phase, "reached_goal": self.reached_goal,
+                "landing_reason": self.landing_reason,
+                "distance_to_goal_m": self.distance_to_goal_m, "distance_source": "estimate",
+                "estimate_reliable": self.estimate_reliable,
+                "truth_distance_to_goal_m": self.truth_distance_to_goal_m,
+                "crashed": self.crashed}
 
 
 @dataclass
 class FlightReport:
     outcome: str
-    """completed, time_limit, interrupted, aborted, land_all, no_uav_flying, error."""
+    """completed, partial, crashed, time_limit, interrupted, aborted, land_all,
+    no_uav_flying, error."""
     message: str
     log_path: str
-    phases: dict[str, str]
-    """Final phase of every UAV (landed, lost, stopped, ground, ...)."""
+    uavs: dict[str, UavOutcome]
     navigation: NavigationResult | None = None
-    final_distance_to_goal_m: dict[str, float] = field(default_factory=dict)
     truth_min_separation_m: float | None = None
     truth_min_clearance_m: float | None = None
     crashed: list[str] = field(default_factory=list)
+    signal_name: str | None = None
+    """The signal that interrupted the run (``interrupted`` only)."""
+
+    @property
+    def phases(self) -> dict[str, str]:
+        return {uav: facts.phase for uav, facts in self.uavs.items()}
 
     @property
     def success(self) -> bool:
-        every_uav_down = all(p in ("landed", "ground") for p in self.phases.values())
-        return self.outcome == "completed" and every_uav_down and not self.crashed
+        return (self.outcome == "completed" and not self.crashed
+                and all(u.reached_goal for u in self.uavs.values()))
 
 
 def default_log_path(mission: Mission) -> str:
@@ -89,7 +135,8 @@ def default_log_path(mission: Mission) -> str:
 
 def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = None,
                 stream: TextIO | None = None) -> FlightReport:
-    """Fly ``mission``; raises for what stops it before takeoff (planning, links, preflight).
+    """Fly ``mission``; raises for what stops it before takeoff (planning, links, preflight,
+    a signal: :class:`FlightSignal`). Whatever happens, the log gets an outcome.
 
     ``sim_server``: an already started :class:`SimServer` (or :class:`SimProcess`) to fly
     against (tests inject faults into it); with ``options.sim`` and no server, a
@@ -97,34 +144,50 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
     interpreter.
     """
     seed = mission.seed if options.seed is None else options.seed
-    plans = plan_mission(mission, seed)
     log_path = options.log_path or default_log_path(mission)
     with ExitStack() as stack:
-        sim = sim_server
-        if sim is None and options.sim:
-            from rrtapf_flight.sim import SimProcess
-
-            sim = stack.enter_context(SimProcess.from_mission(mission, **options.sim_options))
-        default_uris = sim.uris if sim is not None else [u.uri for u in mission.uavs]
-        uris = [options.uri_overrides.get(u.id, uri)
-                for u, uri in zip(mission.uavs, default_uris, strict=True)]
-        run_info = {"command": "fly", "version": __version__, "sim": sim is not None,
-                    "uris": uris, "seed": seed, "mission_file": mission.source_path}
+        interrupts = stack.enter_context(FlightInterrupts())
+        simulated = bool(options.sim or sim_server is not None)
+        run_info = {"command": "fly", "version": __version__, "sim": simulated,
+                    "sim_link": options.sim_link if simulated else None, "seed": seed,
+                    "mission_file": mission.source_path}
         writer = FlightLogWriter(log_path, run_info=run_info)
         log = GuardedLog(writer, stream)
         stack.callback(_close_log, writer, log)
         log.mission(mission, seed=seed)
-        for plan in plans:
-            log.plan(plan.uav_id, plan.raw_path_m, plan.smooth_path_m,
-                     iterations=plan.iterations, nodes=len(plan.nodes_m),
-                     planning_time_s=plan.planning_time_s, min_clearance_m=plan.min_clearance_m)
         try:
-            return _flight(mission, options, plans, uris, log, log_path, sim, seed, stream)
+            plans = plan_mission(mission, seed)
+            for plan in plans:
+                log.plan(plan.uav_id, plan.raw_path_m, plan.smooth_path_m,
+                         iterations=plan.iterations, nodes=len(plan.nodes_m),
+                         planning_time_s=plan.planning_time_s,
+                         min_clearance_m=plan.min_clearance_m)
+            sim = sim_server
+            if sim is None and options.sim:
+                from rrtapf_flight.sim import SimProcess
+
+                sim = stack.enter_context(SimProcess.from_mission(mission,
+                                                                  **options.sim_options))
+            default_uris = sim.uris if sim is not None else [u.uri for u in mission.uavs]
+            if sim is not None and options.sim_link == "radio":
+                default_uris = [u.replace("udp://", "simradio://", 1) for u in default_uris]
+            uris = [options.uri_overrides.get(u.id, uri)
+                    for u, uri in zip(mission.uavs, default_uris, strict=True)]
+            log.event(now_ns(), "links", None, "URIs: " + ", ".join(
+                f"{u.id}={uri}" for u, uri in zip(mission.uavs, uris, strict=True)), "none")
+            return _flight(mission, options, plans, uris, log, log_path, sim, seed, stream,
+                           interrupts)
         except RrtapfError as err:
             log.outcome("aborted", str(err), t_ns=now_ns())
             raise
+        except FlightSignal as sig:
+            log.outcome("interrupted", f"{sig} before takeoff: nothing flew", t_ns=now_ns())
+            raise
         except KeyboardInterrupt:
-            log.outcome("interrupted", "Ctrl-C before takeoff: nothing flew", t_ns=now_ns())
+            log.outcome("interrupted", "SIGINT before takeoff: nothing flew", t_ns=now_ns())
+            raise
+        except BaseException as exc:
+            log.outcome("error", f"{type(exc).__name__}: {exc}", t_ns=now_ns())
             raise
 
 
@@ -137,69 +200,114 @@ def _close_log(writer: FlightLogWriter, log: GuardedLog) -> None:
             raise
 
 
-def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],
-            log: GuardedLog, log_path: str, sim: Any, seed: int,
-            stream: TextIO | None) -> FlightReport:
-    ids = [u.id for u in mission.uavs]
-    log.phase("connect", t_ns=now_ns())
+def _open_swarm(ids: list[str], uris: list[str], options: FlightOptions,
+                log: GuardedLog) -> SwarmLinks:
+    cache = options.toc_cache_dir
+    if cache is not None:
+        try:
+            Path(cache).mkdir(parents=True, exist_ok=True)
+        except OSError:
+            cache = None  # not writable: connect without the cache
     try:
-        cache = options.toc_cache_dir
-        if cache is not None:
-            try:
-                Path(cache).mkdir(parents=True, exist_ok=True)
-            except OSError:
-                cache = None  # not writable: connect without the cache
-        swarm = SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s,
-                                toc_cache_dir=cache)
+        return SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s,
+                               toc_cache_dir=cache)
     except LinkError as err:
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
         raise
-    with swarm:
+
+
+def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],
+            log: GuardedLog, log_path: str, sim: Any, seed: int, stream: TextIO | None,
+            interrupts: FlightInterrupts) -> FlightReport:
+    ids = [u.id for u in mission.uavs]
+    log.phase("connect", t_ns=now_ns())
+    with _open_swarm(ids, uris, options, log) as swarm:
         board = TelemetryBoard(len(ids))
         for index, link in enumerate(swarm):
             link.add_pose_listener(board.pose_listener(index, log, link.uav_id))
             link.add_status_listener(board.status_listener(index, log, link.uav_id))
         _preflight(mission, swarm, log)
-        crew = Crew(mission, list(swarm.links), log)
+        crew = Crew(mission, list(swarm.links), log, swarm.senders)
         for state, link in zip(crew.states, crew.links, strict=True):
             status = link.latest_status()
-            state.yaw_deg = math.degrees(status.yaw_rad) if status is not None else 0.0
+            state.yaw_rad = status.yaw_rad if status is not None else 0.0
         navigator = Navigator(mission, [p.smooth_path_m for p in plans], seed)
         printer = StatusPrinter(stream) if options.status else None
         time_limit = options.time_limit_s or mission.control.time_limit_s
         result: NavigationResult | None = None
         outcome, message = "error", "the flight ended before navigation"
         truth = _TruthRecorder(sim, log, ids, mission)
-        with FlightInterrupts() as interrupts:
-            try:
-                log.phase("takeoff", t_ns=now_ns())
-                if _take_off(crew, board, interrupts, truth):
-                    log.phase("navigate", t_ns=now_ns())
-                    result = navigate(crew, board, navigator, interrupts, printer, time_limit,
-                                      on_tick=_tick_hooks(truth, options, sim))
-                    outcome, message = result.reason, result.message
-                else:
-                    outcome, message = "aborted", "takeoff did not complete"
-            except BaseException as exc:
-                outcome, message = "error", f"{type(exc).__name__}: {exc}"
-                crew.event("runner_error", None, message, "land_all")
-                raise
-            finally:
-                log.phase("land", t_ns=now_ns())
-                crew.land_all(outcome)
-                _wait_landed(crew, board, interrupts, truth)
-        report = FlightReport(outcome, message, log_path,
-                              {s.uav_id: s.phase.value for s in crew.states}, result)
-        positions = board.snapshot().position_m
-        for i, uav in enumerate(ids):
-            if math.isfinite(positions[i, 0]):
-                report.final_distance_to_goal_m[uav] = math.dist(positions[i, :2], mission.goal_m)
-        truth.fill(report)
-        log.outcome(outcome, message, duration_s=result.duration_s if result else None,
-                    uavs={s.uav_id: {"phase": s.phase.value,
-                                     "landed": s.phase is Phase.LANDED} for s in crew.states},
+        interrupts.count_from_now()
+        try:
+            log.phase("takeoff", t_ns=now_ns())
+            if _take_off(crew, board, interrupts, truth):
+                log.phase("navigate", t_ns=now_ns())
+                result = navigate(crew, board, navigator, interrupts, printer, time_limit,
+                                  on_tick=_tick_hooks(truth, options, sim))
+                outcome, message = result.reason, result.message
+            else:
+                outcome, message = "aborted", "takeoff did not complete"
+        except BaseException as exc:
+            outcome, message = "error", f"{type(exc).__name__}: {exc}"
+            crew.event("runner_error", None, message, "land_all")
+            raise
+        finally:
+            log.phase("land", t_ns=now_ns())
+            for index, state in enumerate(crew.states):
+                crew.land(index, MISSION_END if state.phase is Phase.FLYING else outcome)
+            _wait_landed(crew, board, interrupts, truth)
+        report = _report(crew, board, truth, result, outcome, message, log_path, interrupts)
+        log.outcome(report.outcome, report.message,
+                    duration_s=result.duration_s if result else None,
+                    uavs={uav: {"phase": u.phase, "landed": u.phase == "landed",
+                                "reached_goal": u.reached_goal,
+                                "landing_reason": u.landing_reason,
+                                "message": _uav_message(u)} for uav, u in report.uavs.items()},
                     t_ns=now_ns())
         return report
+
+
+def _report(crew: Crew, board: TelemetryBoard, truth: _TruthRecorder,
+            result: NavigationResult | None, outcome: str, message: str, log_path: str,
+            interrupts: FlightInterrupts) -> FlightReport:
+    """Per-UAV facts and the run's outcome, no more than the measurements show."""
+    mission = crew.mission
+    positions = board.snapshot().position_m
+    at_goal = result.at_goal if result is not None else {}
+    truth_xy = truth.final_positions_xy()
+    uavs: dict[str, UavOutcome] = {}
+    for i, state in enumerate(crew.states):
+        landed = state.phase is Phase.LANDED
+        reached = (landed and state.landing_reason == MISSION_END and outcome == "completed"
+                   and at_goal.get(state.uav_id, False))
+        seen = math.isfinite(positions[i, 0])
+        uavs[state.uav_id] = UavOutcome(
+            phase=state.phase.value, reached_goal=bool(reached),
+            landing_reason=state.landing_reason,
+            distance_to_goal_m=math.dist(positions[i, :2], mission.goal_m) if seen else None,
+            estimate_reliable=not state.blind,
+            truth_distance_to_goal_m=(math.dist(truth_xy[i], mission.goal_m)
+                                      if truth_xy is not None else None),
+            crashed=state.uav_id in truth.crashed)
+    if outcome == "completed" and not all(u.reached_goal for u in uavs.values()):
+        missed = [uav for uav, u in uavs.items() if not u.reached_goal]
+        outcome = "partial"
+        message = f"{message}; not at the goal: {', '.join(missed)}"
+    if truth.crashed:
+        outcome, message = "crashed", f"{message}; crashed (ground truth): " + ", ".join(
+            sorted(truth.crashed))
+    report = FlightReport(outcome, message, log_path, uavs, result,
+                          signal_name=interrupts.name if outcome == "interrupted" else None)
+    truth.fill(report)
+    return report
+
+
+def _uav_message(u: UavOutcome) -> str:
+    if u.reached_goal:
+        return "reached the goal and landed"
+    if u.phase == "landed":
+        return f"landed en route ({u.landing_reason})"
+    return u.phase
 
 
 def _tick_hooks(truth: _TruthRecorder, options: FlightOptions, sim: Any
@@ -222,7 +330,9 @@ def _tick_hooks(truth: _TruthRecorder, options: FlightOptions, sim: Any
 def _preflight(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> None:
     log.phase("preflight", t_ns=now_ns())
     params = PreflightParams(min_battery_v=mission.safety.min_battery_preflight_v,
-                             start_tolerance_m=mission.safety.start_tolerance_m)
+                             start_tolerance_m=mission.safety.start_tolerance_m,
+                             onboard_controller=ONBOARD_CONTROLLERS[
+                                 mission.control.onboard_controller])
     starts = {u.id: u.start_m for u in mission.uavs}
     results = swarm.preflight(starts, mission.zone, params)
     failures = []
@@ -240,21 +350,24 @@ def _preflight(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> None:
 
 def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
               truth: _TruthRecorder) -> bool:
-    """High-level takeoff of every UAV to its start altitude; True when all are airborne."""
+    """High-level takeoff of every UAV to its start altitude, after handing each commander
+    to the high-level commander; True when all are airborne."""
     control = crew.mission.control
     low, high = zone_limits(crew.mission.zone, control.zone_margin_m)
     altitudes = np.clip(crew.mission.starts_m()[:, 2], low[2], high[2])  # the geofence
-    for i in range(len(crew)):
+    for i, state in enumerate(crew.states):
         crew.set_phase(i, Phase.TAKING_OFF, f"to {altitudes[i]:.2f} m")
-        yaw_rad = math.radians(crew.states[i].yaw_deg)
-        crew.command(i, "takeoff",
-                     lambda link, h=float(altitudes[i]), y=yaw_rad: link.takeoff(
-                         h, control.takeoff_duration_s, yaw_rad=y))
+        crew.event("commander_handover", state.uav_id, "notify_setpoint_stop before the "
+                   "high-level takeoff: a low-level priority left by an earlier session would "
+                   "make the firmware drop it", "none")
+        crew.command(i, Takeoff(float(altitudes[i]), control.takeoff_duration_s,
+                                yaw_rad=state.yaw_rad))
     deadline = time.monotonic() + control.takeoff_duration_s + TAKEOFF_MARGIN_S
     while time.monotonic() < deadline:
         if interrupts.count:
-            crew.event("interrupted", None, "Ctrl-C during takeoff", "land_all")
+            crew.event("interrupted", None, f"{interrupts.name} during takeoff", "land_all")
             return False
+        crew.react_to_failures()
         positions = board.snapshot().position_m
         truth.record()
         for i, state in enumerate(crew.states):
@@ -271,21 +384,26 @@ def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
 
 def _wait_landed(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
                  truth: _TruthRecorder) -> None:
-    """Wait for every landing UAV to be down; a second Ctrl-C stops every motor."""
-    deadline = time.monotonic() + crew.mission.control.landing_duration_s + 2 * TAKEOFF_MARGIN_S
-    while crew.mask(Phase.LANDING, Phase.TAKING_OFF).any():
+    """Wait for every landing UAV to be down (each landing has its own deadline, then its
+    motors stop); a second signal stops every motor."""
+    landing_s = max((crew.landing_deadline_s(s) for s in crew.states
+                     if s.phase is Phase.LANDING), default=time.monotonic())
+    deadline = landing_s + LANDING_MARGIN_S
+    while crew.mask(*AIRBORNE).any():
         if interrupts.count >= 2:
-            crew.event("interrupted", None, "second Ctrl-C: emergency stop", "emergency_stop")
-            crew.emergency_stop_all("second Ctrl-C")
+            crew.event("interrupted", None, f"second {interrupts.name}: emergency stop",
+                       "emergency_stop")
+            crew.emergency_stop_all(f"second {interrupts.name}")
             return
-        if time.monotonic() > deadline:
+        now = time.monotonic()
+        if now > deadline:
             crew.event("landing_timeout", None, "landing did not finish in time",
                        "emergency_stop")
             crew.emergency_stop_all("landing timeout")
             return
-        now = time.monotonic()
+        crew.react_to_failures()
         telemetry = board.snapshot()
-        crew.update_landing(now, telemetry.position_m, now - telemetry.receive_s)
+        crew.tick_landings(now, telemetry.position_m, now - telemetry.receive_s)
         truth.record()
         time.sleep(0.02)
 
@@ -302,6 +420,7 @@ class _TruthRecorder:
         self.min_separation_m = math.inf
         self.min_clearance_m = math.inf
         self.crashed: set[str] = set()
+        self._last: np.ndarray | None = None
 
     def record(self) -> None:
         if self.sim is None:
@@ -309,6 +428,7 @@ class _TruthRecorder:
         t_ns = now_ns()
         truths = self.sim.ground_truth()
         position = np.array([t.position_m for t in truths])
+        self._last = position
         for uav, truth in zip(self.ids, truths, strict=True):
             self.log.truth(t_ns, uav, truth.position_m, truth.velocity_mps, truth.crashed)
             if truth.crashed:
@@ -318,6 +438,13 @@ class _TruthRecorder:
         self.min_separation_m = min(self.min_separation_m, separation)
         self.min_clearance_m = min(self.min_clearance_m, clearance)
 
+    def final_positions_xy(self) -> np.ndarray | None:
+        """The last ground truth (x, y) of every UAV (None outside ``--sim``)."""
+        if self.sim is None:
+            return None
+        self.record()
+        return None if self._last is None else self._last[:, :2]
+
     def fill(self, report: FlightReport) -> None:
         if self.sim is None:
             return
@@ -326,4 +453,5 @@ class _TruthRecorder:
         report.crashed = sorted(self.crashed)
 
 
-__all__ = ["AIRBORNE", "FlightOptions", "FlightReport", "default_log_path", "fly_mission"]
+__all__ = ["AIRBORNE", "FlightOptions", "FlightReport", "FlightSignal", "UavOutcome",
+           "default_log_path", "fly_mission"]

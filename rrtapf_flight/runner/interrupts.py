@@ -1,9 +1,15 @@
-"""Ctrl-C during a flight: the first lands every UAV, the second stops every motor.
+"""Signals during a flight: before takeoff they stop the run; from takeoff on they are counted.
 
-Before takeoff Ctrl-C keeps Python's default (KeyboardInterrupt: nothing flies, the links
-close). From takeoff on, :class:`FlightInterrupts` replaces the handlers of SIGINT, SIGTERM
-(``kill``) and SIGHUP (the terminal or ssh session went away) with one that only counts; the
-runner's loops read the count and react. The old handlers come back on exit.
+SIGINT (Ctrl-C), SIGTERM (``kill``) and SIGHUP (the terminal or ssh session went away) are
+handled alike, from the moment :class:`FlightInterrupts` is entered (before connecting):
+
+- while nothing flies, a signal raises :class:`FlightSignal` (a ``KeyboardInterrupt``), so the
+  run unwinds, closes its links and writes its outcome; the command exits with 128 + the signal
+  number, as a process killed by it would;
+- after :meth:`FlightInterrupts.count_from_now` (takeoff) the handler only counts; the runner's
+  loops read the count and react (first: land every UAV; second: stop every motor).
+
+The old handlers come back on exit.
 """
 
 from __future__ import annotations
@@ -15,15 +21,37 @@ from types import FrameType, TracebackType
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
+class FlightSignal(KeyboardInterrupt):
+    """A signal arrived while nothing was flying."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
 class FlightInterrupts:
-    """Counts SIGINTs while active; usable only from the main thread (else it counts nothing)."""
+    """Usable only from the main thread (elsewhere it changes no handler and counts nothing)."""
 
     def __init__(self) -> None:
         self.count = 0
+        self.last_signum: int | None = None
+        self._counting = False
         self._previous: dict[int, object] = {}
 
-    def _handle(self, _signum: int, _frame: FrameType | None) -> None:
+    def _handle(self, signum: int, _frame: FrameType | None) -> None:
+        self.last_signum = signum
+        if not self._counting:
+            raise FlightSignal(signum)
         self.count += 1
+
+    def count_from_now(self) -> None:
+        """From now on a signal is counted, never raised (something may be flying)."""
+        self._counting = True
+
+    @property
+    def name(self) -> str:
+        """The last signal's name ('SIGINT' when none came)."""
+        return signal.Signals(self.last_signum or signal.SIGINT).name
 
     def __enter__(self) -> FlightInterrupts:
         if threading.current_thread() is threading.main_thread():

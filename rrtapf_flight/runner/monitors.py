@@ -3,16 +3,21 @@
 Pure: a :class:`TickSnapshot` (what the runner knows at one tick) and the set of conditions that
 were already active go in; the new events and the updated set come out. Conditions are
 edge-triggered, so a UAV that stays too close to an obstacle is reported once, and again only
-after it has cleared.
+after it has cleared. Each monitor is one function of :data:`MONITORS`.
 
 Reactions (what the runner does): ``hold`` (the UAV keeps its last setpoint), ``land_uav``,
 ``land_all``, ``none`` (logged only). The geofence itself is not a monitor but a clamp applied to
 every setpoint (:func:`rrtapf_flight.controller.reference.clamp_to_zone`); a *measured* pose
 outside the zone is a monitor event.
+
+Distances to obstacles count the UAV's own size: a UAV's centre within
+``safety.uav_radius + safety.min_obstacle_clearance`` of an obstacle's surface is a clearance
+event, so the monitor fires while the propellers are still ``min_obstacle_clearance`` away.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Literal
 
@@ -56,6 +61,133 @@ class TickSnapshot:
     in_air: np.ndarray | None = None
     """(N,) bool: UAVs that may be in the air (flying, landing, just lost); the separation
     monitor checks every pair of them with at least one flying. None: the flying ones."""
+    landing: np.ndarray | None = None
+    """(N,) bool: UAVs landing under our command (their lost link is a ``link_lost`` too)."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The thresholds and the world the monitors compare a snapshot with."""
+
+    params: SafetyParams
+    min_separation_m: float
+    zone: Box
+    obstacle_centers_m: np.ndarray
+    obstacle_radii_m: np.ndarray
+    obstacle_heights_m: np.ndarray
+
+
+Monitor = Callable[[TickSnapshot, Limits], Iterator[MonitorEvent]]
+
+
+def _watched(snap: TickSnapshot) -> np.ndarray:
+    """Flying UAVs whose link is up: the per-UAV monitors look at these."""
+    return snap.flying & snap.link_up
+
+
+def _seen(snap: TickSnapshot) -> np.ndarray:
+    return _watched(snap) & np.all(np.isfinite(snap.position_m), axis=1)
+
+
+def link_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    """A UAV under our command (flying or landing) whose link is down."""
+    commanded = snap.flying | (snap.landing if snap.landing is not None else False)
+    for i in np.nonzero(commanded & ~snap.link_up)[0]:
+        yield MonitorEvent("link_lost", snap.uav_ids[i], "link lost",
+                           "land_all" if limits.params.on_link_loss == "land_all" else "none")
+
+
+def stale_pose(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    """No pose for ``stale_pose_hold`` (hold the reference) or ``stale_pose_land`` (land)."""
+    p = limits.params
+    watched = _watched(snap)
+    ages = snap.pose_age_s
+    for i in np.nonzero(watched & (ages > p.stale_pose_hold_s))[0]:
+        land = ages[i] > p.stale_pose_land_s
+        yield MonitorEvent("stale_pose_land" if land else "stale_pose_hold", snap.uav_ids[i],
+                           f"no pose for {ages[i]:.2f} s", "land_uav" if land else "hold")
+
+
+def low_battery(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    threshold = limits.params.low_battery_v
+    for i in np.nonzero(_watched(snap) & (snap.battery_v < threshold))[0]:
+        yield MonitorEvent("low_battery", snap.uav_ids[i],
+                           f"battery {snap.battery_v[i]:.2f} V < {threshold} V", "land_uav")
+
+
+def positioning_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    if snap.positioning_ok is None:
+        return
+    for i in np.nonzero(_watched(snap) & ~snap.positioning_ok)[0]:
+        yield MonitorEvent("positioning_lost", snap.uav_ids[i],
+                           "the Lighthouse no longer feeds the estimator", "land_uav")
+
+
+def geofence(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    """A measured pose outside the flight zone (every edge inclusive)."""
+    zone = limits.zone
+    x, y, z = snap.position_m.T
+    inside = ((x >= zone.x_min_m) & (x <= zone.x_max_m) & (y >= zone.y_min_m)
+              & (y <= zone.y_max_m) & (z >= zone.z_min_m) & (z <= zone.z_max_m))
+    for i in np.nonzero(_seen(snap) & ~inside)[0]:
+        yield MonitorEvent("geofence", snap.uav_ids[i],
+                           f"pose ({x[i]:.2f}, {y[i]:.2f}, {z[i]:.2f}) m is outside the zone",
+                           "land_uav")
+
+
+def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    """A UAV's edge (centre minus ``uav_radius``) closer than ``min_obstacle_clearance`` to an
+    obstacle's surface, below the obstacle's top."""
+    radii = limits.obstacle_radii_m
+    if not len(radii):
+        return
+    p = limits.params
+    pos = snap.position_m
+    centers = limits.obstacle_centers_m
+    surface = np.hypot(pos[:, None, 0] - centers[None, :, 0],
+                       pos[:, None, 1] - centers[None, :, 1]) - radii
+    near = (surface < p.uav_radius_m + p.min_obstacle_clearance_m)
+    near &= (pos[:, None, 2] <= limits.obstacle_heights_m) & _seen(snap)[:, None]
+    for i in np.nonzero(near.any(axis=1))[0]:
+        k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
+        gap = surface[i, k] - p.uav_radius_m
+        yield MonitorEvent("clearance", snap.uav_ids[i],
+                           f"centre {surface[i, k]:.3f} m from obstacle {k}'s surface (edge "
+                           f"{gap:.3f} m with a {p.uav_radius_m:g} m radius)", "land_uav")
+
+
+def separation(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    """Two UAVs in the air closer than ``min_separation`` (3-D, centre to centre), at least
+    one of them flying; a landing or just-lost UAV counts while its pose is fresh."""
+    flying = snap.flying
+    pos = snap.position_m
+    in_air = flying if snap.in_air is None else (snap.in_air | flying)
+    fresh = snap.pose_age_s <= limits.params.stale_pose_land_s
+    index = np.nonzero(in_air & np.all(np.isfinite(pos), axis=1) & (fresh | flying))[0]
+    if len(index) < 2:
+        return
+    delta = pos[index, None, :] - pos[None, index, :]
+    distance = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
+    some_flying = flying[index][:, None] | flying[index][None, :]
+    close = np.triu((distance < limits.min_separation_m) & some_flying, k=1)
+    for a, b in zip(*np.nonzero(close), strict=True):
+        yield MonitorEvent("separation", f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}",
+                           f"{distance[a, b]:.3f} m apart (< {limits.min_separation_m} m)",
+                           "land_all")
+
+
+def overruns(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
+    count = snap.consecutive_overruns
+    if count >= limits.params.max_consecutive_overruns:
+        yield MonitorEvent("loop_overrun_abort", None, f"{count} loop overruns in a row",
+                           "land_all")
+    elif count:
+        yield MonitorEvent("loop_overrun", None, "the loop missed its deadline", "none")
+
+
+MONITORS: tuple[Monitor, ...] = (link_lost, stale_pose, low_battery, positioning_lost, geofence,
+                                 clearance, separation, overruns)
+"""Every monitor, in the order their events are reported within a tick."""
 
 
 def check(
@@ -69,102 +201,11 @@ def check(
     active: frozenset[tuple[str, str | None]],
 ) -> tuple[list[MonitorEvent], frozenset[tuple[str, str | None]]]:
     """Evaluate every monitor; returns the events that started now and the active set."""
+    limits = Limits(params, min_separation_m, zone, obstacle_centers_m, obstacle_radii_m,
+                    obstacle_heights_m)
     conditions: dict[tuple[str, str | None], MonitorEvent] = {}
-
-    def raise_(kind: str, uav: str | None, message: str, reaction: Reaction) -> None:
-        conditions[(kind, uav)] = MonitorEvent(kind, uav, message, reaction)
-
-    flying = snap.flying
-    pos = snap.position_m
-    seen = flying & np.all(np.isfinite(pos), axis=1)
-    lost = flying & ~snap.link_up
-    watched = flying & snap.link_up
-    stale_land = watched & (snap.pose_age_s > params.stale_pose_land_s)
-    stale_hold = watched & ~stale_land & (snap.pose_age_s > params.stale_pose_hold_s)
-    low_battery = watched & (snap.battery_v < params.low_battery_v)
-    x, y, z = pos[:, 0], pos[:, 1], pos[:, 2]
-    inside = (
-        (x >= zone.x_min_m)
-        & (x <= zone.x_max_m)
-        & (y >= zone.y_min_m)
-        & (y <= zone.y_max_m)
-        & (z >= zone.z_min_m)
-        & (z <= zone.z_max_m)
-    )
-    outside = watched & seen & ~inside
-    near = np.zeros((len(pos), 0), dtype=bool)
-    if len(obstacle_radii_m):
-        surface = (
-            np.hypot(
-                x[:, None] - obstacle_centers_m[None, :, 0],
-                y[:, None] - obstacle_centers_m[None, :, 1],
-            )
-            - obstacle_radii_m
-        )
-        near = (surface < params.min_obstacle_clearance_m) & (z[:, None] <= obstacle_heights_m)
-        near &= (watched & seen)[:, None]
-    no_fix = watched & (~snap.positioning_ok if snap.positioning_ok is not None else False)
-    flagged = lost | stale_land | stale_hold | low_battery | outside | no_fix | near.any(axis=1)
-    for i in np.nonzero(flagged)[0]:
-        uav = snap.uav_ids[i]
-        if lost[i]:
-            reaction: Reaction = "land_all" if params.on_link_loss == "land_all" else "none"
-            raise_(
-                "link_lost",
-                uav,
-                "link lost; the UAV is left to its firmware watchdog "
-                "(level out after 0.5 s, motors off after 2 s)",
-                reaction,
-            )
-            continue
-        age = snap.pose_age_s[i]
-        if stale_land[i]:
-            raise_("stale_pose_land", uav, f"no pose for {age:.2f} s", "land_uav")
-        elif stale_hold[i]:
-            raise_("stale_pose_hold", uav, f"no pose for {age:.2f} s", "hold")
-        if low_battery[i]:
-            raise_(
-                "low_battery",
-                uav,
-                f"battery {snap.battery_v[i]:.2f} V < {params.low_battery_v} V",
-                "land_uav",
-            )
-        if no_fix[i]:
-            raise_("positioning_lost", uav, "the Lighthouse no longer feeds the estimator",
-                   "land_uav")
-        if outside[i]:
-            raise_(
-                "geofence",
-                uav,
-                f"pose ({x[i]:.2f}, {y[i]:.2f}, {z[i]:.2f}) m is outside the zone",
-                "land_uav",
-            )
-        if near.shape[1] and near[i].any():
-            k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
-            raise_("clearance", uav, f"{surface[i, k]:.3f} m from obstacle {k}", "land_uav")
-
-    in_air = flying if snap.in_air is None else (snap.in_air | flying)
-    fresh = snap.pose_age_s <= params.stale_pose_land_s
-    index = np.nonzero(in_air & np.all(np.isfinite(pos), axis=1) & (fresh | flying))[0]
-    if len(index) > 1:
-        delta = pos[index, None, :] - pos[None, index, :]
-        distance = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
-        some_flying = flying[index][:, None] | flying[index][None, :]
-        upper = np.triu((distance < min_separation_m) & some_flying, k=1)
-        for a, b in zip(*np.nonzero(upper), strict=True):
-            pair = f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}"
-            raise_(
-                "separation",
-                pair,
-                f"{distance[a, b]:.3f} m apart (< {min_separation_m} m)",
-                "land_all",
-            )
-
-    overruns = snap.consecutive_overruns
-    if overruns >= params.max_consecutive_overruns:
-        raise_("loop_overrun_abort", None, f"{overruns} loop overruns in a row", "land_all")
-    elif overruns:
-        raise_("loop_overrun", None, "the loop missed its deadline", "none")
-
+    for monitor in MONITORS:
+        for event in monitor(snap, limits):
+            conditions.setdefault((event.kind, event.uav_id), event)
     started = [event for key, event in conditions.items() if key not in active]
     return started, frozenset(conditions)

@@ -1,11 +1,14 @@
 """The 50 Hz navigation loop: poses -> monitors -> one APF tick for all UAVs -> setpoints.
 
-Each tick, on an absolute schedule (:class:`RateSchedule`): read the latest pose of every UAV
-(kept by the links' log callbacks), run the safety monitors and apply their reactions, run one
-:class:`Navigator` tick, send a position setpoint to every flying UAV, and log the inputs,
-forces, references, setpoints and loop timing. The loop ends on force equilibrium of every
-flying UAV inside the safe zone (held for ``GOAL_DWELL_S``), on the time limit, on Ctrl-C, on a
-``land_all`` reaction, or when no UAV is left flying; the caller lands whatever still flies.
+Each tick, on an absolute schedule (:class:`RateSchedule`), :class:`NavigationLoop` runs five
+named steps: **read** the latest pose of every UAV (kept by the links' log callbacks),
+**monitor** (the safety monitors, failed commands, landings in progress) and react, one
+:class:`Navigator` tick (**navigate**), **command** (post a full-state setpoint, position with
+velocity and acceleration feed-forward, to every flying UAV's sender: never a blocking call), and
+**log** the inputs, forces, references, setpoints and loop timing. The loop ends on force
+equilibrium of every flying UAV inside the safe zone (held for ``GOAL_DWELL_S``), on the time
+limit, on Ctrl-C, on a ``land_all`` reaction, or when no UAV is left flying; the caller lands
+whatever still flies.
 """
 
 from __future__ import annotations
@@ -17,19 +20,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rrtapf_flight.controller.navigator import Navigator
+from rrtapf_flight.controller.navigator import Navigator, NavigatorTick
+from rrtapf_flight.link.commands import FullState
 from rrtapf_flight.metrics import obstacle_clearances_m
 from rrtapf_flight.runner import monitors
-from rrtapf_flight.runner.board import TelemetryBoard
+from rrtapf_flight.runner.board import Telemetry, TelemetryBoard
 from rrtapf_flight.runner.crew import Crew, Phase, now_ns
 from rrtapf_flight.runner.interrupts import FlightInterrupts
-from rrtapf_flight.runner.schedule import MonotonicClock, RateSchedule
+from rrtapf_flight.runner.schedule import MonotonicClock, RateSchedule, TickTiming
 from rrtapf_flight.runner.status import StatusPrinter
 
 LINK_STATS_EVERY = 50
 """Ticks between two /rrtapf/link_stats records per UAV (1 s at 50 Hz)."""
 GOAL_DWELL_S = 0.5
 """Every flying UAV must stay at equilibrium in the safe zone this long to end the mission."""
+SEND_BLOCKED_S = 0.1
+"""A send that has waited this long is reported (``send_blocked``): the link is stalling."""
 
 
 @dataclass
@@ -43,177 +49,287 @@ class NavigationResult:
     min_separation_m: float = math.inf
     """Smallest 3-D distance between two measured UAV poses during navigation."""
     min_clearance_m: float = math.inf
-    """Smallest horizontal distance of a measured pose to an obstacle surface."""
+    """Smallest horizontal distance of a measured UAV centre to an obstacle surface."""
     periods_s: list[float] = field(default_factory=list)
     compute_s: list[float] = field(default_factory=list)
-    """Per tick: poses read, monitors, navigator tick (everything before the first send)."""
+    """Per tick: poses read, monitors, navigator tick (everything before the first post)."""
     send_s: list[float] = field(default_factory=list)
-    """Per tick: handing the setpoints to cflib (socket or radio writes)."""
+    """Per tick: posting the setpoints to the links' senders."""
     pose_ages_s: list[float] = field(default_factory=list)
     """Per tick and flying UAV: age of the pose the tick used, at the start of the tick."""
     latency_s: list[float] = field(default_factory=list)
-    """Per tick and flying UAV: from the pose's arrival to its setpoint handed to cflib."""
+    """Per tick and flying UAV: from the pose's arrival to its setpoint posted."""
     overruns: int = 0
+    at_goal: dict[str, bool] = field(default_factory=dict)
+    """Per UAV: at the goal (the navigator's test) at the last tick it was flying."""
 
 
-def navigate(
-    crew: Crew,
-    board: TelemetryBoard,
-    navigator: Navigator,
-    interrupts: FlightInterrupts,
-    status: StatusPrinter | None,
-    time_limit_s: float,
-    on_tick: Callable[[int], None] | None = None,
-) -> NavigationResult:
-    """Run the loop until one of its end conditions; ``on_tick(tick)`` runs after each tick's
-    work (the ``--sim`` ground-truth recorder, and hooks of the caller)."""
-    mission = crew.mission
-    log = crew.log
-    n = len(crew)
-    ids = crew.ids
-    schedule = RateSchedule(mission.control.rate_hz, MonotonicClock())
-    centers = mission.obstacle_centers_m()
-    radii = mission.obstacle_radii_m()
-    heights = np.array([o.height_m if o.height_m is not None else math.inf
-                        for o in mission.obstacles])
-    conditions: frozenset = frozenset()
-    """The monitor conditions in force (each is reported when it starts)."""
-    result = NavigationResult("time_limit", "", 0, 0.0, schedule.period_s)
-    consecutive_overruns = 0
-    blind: set[int] = set()
-    """UAVs that lost their positioning (they land on a drifting estimate)."""
-    goal_since: float | None = None
-    started = time.monotonic()
-    while True:
-        timing = schedule.wait()
+@dataclass(frozen=True)
+class TickInputs:
+    """What one tick read, at its start."""
+
+    timing: TickTiming
+    t0_perf_s: float
+    now_s: float
+    t_ns: int
+    telemetry: Telemetry
+    received: np.ndarray
+    """(N,) bool: a pose ever arrived."""
+    ages_s: np.ndarray
+    link_up: np.ndarray
+    in_air: np.ndarray
+    """(N,) bool: :meth:`Crew.in_the_air` at the start of the tick (the APF's robots)."""
+
+
+class NavigationLoop:
+    """The loop of one navigation phase; :meth:`run` returns when one end condition holds."""
+
+    def __init__(self, crew: Crew, board: TelemetryBoard, navigator: Navigator,
+                 interrupts: FlightInterrupts, status: StatusPrinter | None,
+                 time_limit_s: float, on_tick: Callable[[int], None] | None = None) -> None:
+        mission = crew.mission
+        self.crew, self.board, self.navigator = crew, board, navigator
+        self.interrupts, self.status, self.on_tick = interrupts, status, on_tick
+        self.time_limit_s = time_limit_s
+        self.schedule = RateSchedule(mission.control.rate_hz, MonotonicClock())
+        self.centers = mission.obstacle_centers_m()
+        self.radii = mission.obstacle_radii_m()
+        self.heights = np.array([o.height_m if o.height_m is not None else math.inf
+                                 for o in mission.obstacles])
+        self.conditions: frozenset = frozenset()
+        """The monitor conditions in force (each is reported when it starts)."""
+        self.result = NavigationResult("time_limit", "", 0, 0.0, self.schedule.period_s)
+        self.consecutive_overruns = 0
+        self.blind_since: dict[int, float] = {}
+        """UAVs coming down blind (positioning lost), and since when the others hold."""
+        self.blocked: set[int] = set()
+        self.goal_since: float | None = None
+        self.started = time.monotonic()
+
+    def run(self) -> NavigationResult:
+        self.started = time.monotonic()
+        while True:
+            inputs = self._read(self.schedule.wait())
+            holding = self._monitor(inputs)
+            out, measured_xy = self._navigate(inputs, holding)
+            compute = time.perf_counter() - inputs.t0_perf_s
+            self._command(inputs, out)
+            send = time.perf_counter() - inputs.t0_perf_s - compute
+            self._log(inputs, out, measured_xy, compute)
+            self._record(inputs, out, compute, send)
+            end = self._end(inputs, out)
+            if end is not None:
+                return self._finish(*end)
+
+    # ---- read
+
+    def _read(self, timing: TickTiming) -> TickInputs:
         t0 = time.perf_counter()
         now = time.monotonic()
-        t_ns = now_ns()
-        tick = timing.tick
-        telemetry = board.snapshot()
-        position, velocity = telemetry.position_m, telemetry.velocity_mps
+        telemetry = self.board.snapshot()
         received = np.isfinite(telemetry.receive_s)
         ages = np.where(received, now - telemetry.receive_s, np.inf)
-        battery = telemetry.battery_v
-        link_up = np.array([link.is_connected for link in crew.links])
-        crew.update_landing(now, position, ages)
-        land_all_reason = None
-        for i in np.nonzero(crew.mask(Phase.LANDING) & ~link_up)[0]:
-            reaction = "land_all" if mission.safety.on_link_loss == "land_all" else "none"
-            crew.set_phase(i, Phase.LOST, "link lost while landing; left to the firmware")
-            crew.event("link_lost", ids[i], "link lost while landing; the UAV is left to its "
-                       "firmware watchdog", reaction)
-            if reaction == "land_all":
-                land_all_reason = ("land_all", f"link_lost: {ids[i]}")
-        flying = crew.mask(Phase.FLYING)
-        in_air = crew.in_the_air(now)
+        link_up = np.array([link.is_connected for link in self.crew.links])
         overran = timing.overrun
-        consecutive_overruns = consecutive_overruns + 1 if overran else 0
-        snapshot = monitors.TickSnapshot(ids, flying, position, ages, battery, link_up,
-                                         consecutive_overruns, telemetry.positioning_ok,
-                                         in_air)
-        events, conditions = monitors.check(
-            snapshot, mission.safety, mission.control.min_separation_m, mission.zone, centers,
-            radii, heights, conditions)
-        stop_reason = land_all_reason
-        for event in events:
-            crew.event(event.kind, event.uav_id, event.message, event.reaction)
-            index = ids.index(event.uav_id) if event.uav_id in ids else None
-            if event.kind == "positioning_lost" and index is not None:
-                blind.add(index)
-            if event.kind == "link_lost" and index is not None:
-                crew.set_phase(index, Phase.LOST, "link lost; left to the firmware watchdog")
-            if event.reaction == "land_uav" and index is not None:
-                crew.land(index, event.kind)
-            elif event.reaction == "land_all":
-                stop_reason = ("land_all", f"{event.kind}: {event.message}")
-        holding = {ids.index(uav) for kind, uav in conditions
-                   if kind == "stale_pose_hold" and uav in ids}
-        landing = crew.mask(Phase.LANDING)
-        if any(landing[i] for i in blind):
-            # a UAV without positioning lands where its drifting estimate says: the others
-            # hold their positions until it is down, rather than fly past it
-            holding.update(np.nonzero(crew.mask(Phase.FLYING))[0].tolist())
+        self.consecutive_overruns = self.consecutive_overruns + 1 if overran else 0
+        return TickInputs(timing, t0, now, now_ns(), telemetry, received, ages, link_up,
+                          self.crew.in_the_air(now))
 
-        measured_xy = position[:, :2].copy()
+    # ---- monitor and react
+
+    def _monitor(self, inputs: TickInputs) -> set[int]:
+        """Failed commands, landings in progress, the safety monitors and their reactions;
+        returns the UAVs whose references hold this tick."""
+        crew, mission = self.crew, self.crew.mission
+        telemetry = inputs.telemetry
+        crew.react_to_failures()
+        crew.tick_landings(inputs.now_s, telemetry.position_m, inputs.ages_s)
+        self._watch_senders()
+        snapshot = monitors.TickSnapshot(
+            crew.ids, crew.mask(Phase.FLYING), telemetry.position_m, inputs.ages_s,
+            telemetry.battery_v, inputs.link_up, self.consecutive_overruns,
+            telemetry.positioning_ok, inputs.in_air, crew.mask(Phase.LANDING))
+        events, self.conditions = monitors.check(
+            snapshot, mission.safety, mission.control.min_separation_m, mission.zone,
+            self.centers, self.radii, self.heights, self.conditions)
+        for event in events:
+            self._react(event, inputs)
+        holding = {crew.index(uav) for kind, uav in self.conditions
+                   if kind == "stale_pose_hold" and uav in crew.ids}
+        return holding | self._held_for_blind(inputs.now_s)
+
+    def _react(self, event: monitors.MonitorEvent, inputs: TickInputs) -> None:
+        crew = self.crew
+        index = crew.index(event.uav_id)
+        if event.kind == "link_lost" and index is not None:
+            crew.lose(index, event.message)
+            return
+        crew.event(event.kind, event.uav_id, event.message, event.reaction)
+        if event.kind == "positioning_lost" and index is not None:
+            x, y = inputs.telemetry.position_m[index, :2]
+            crew.land_blind(index, event.kind,
+                            (float(x), float(y), float(self.navigator.altitudes_m[index])))
+            self.blind_since[index] = inputs.now_s
+            if crew.mission.safety.on_positioning_loss == "land_all":
+                crew.request_stop("land_all", f"positioning_lost: {event.uav_id}")
+        elif event.reaction == "land_uav" and index is not None:
+            crew.land(index, event.kind)
+        elif event.reaction == "land_all":
+            crew.request_stop("land_all", f"{event.kind}: {event.message}")
+
+    def _held_for_blind(self, now_s: float) -> set[int]:
+        """While a blind UAV comes down (at most ``safety.blind_hold_s``), the others hold:
+        its estimate, which they avoid, drifts."""
+        crew = self.crew
+        limit = crew.mission.safety.blind_hold_s
+        waiting = [i for i, since in self.blind_since.items()
+                   if crew.states[i].phase is Phase.LANDING and now_s - since < limit]
+        if not waiting:
+            self.blind_since = {i: s for i, s in self.blind_since.items()
+                                if crew.states[i].phase is Phase.LANDING}
+            return set()
+        return set(np.nonzero(crew.mask(Phase.FLYING))[0].tolist())
+
+    def _watch_senders(self) -> None:
+        """Report a link whose send has been blocked for ``SEND_BLOCKED_S`` (once per stall)."""
+        crew = self.crew
+        for index, sender in enumerate(crew.senders):
+            blocked = sender.blocked_for_s()
+            if blocked >= SEND_BLOCKED_S and index not in self.blocked:
+                self.blocked.add(index)
+                crew.event("send_blocked", crew.ids[index], f"a send has waited {blocked:.2f} "
+                           "s: the link is stalling (the other UAVs are not held up)", "none")
+            elif blocked < SEND_BLOCKED_S:
+                self.blocked.discard(index)
+
+    # ---- navigate and command
+
+    def _navigate(self, inputs: TickInputs, holding: set[int]
+                  ) -> tuple[NavigatorTick, np.ndarray]:
+        measured_xy = inputs.telemetry.position_m[:, :2].copy()
         for i in holding:
             measured_xy[i] = np.nan  # the reference waits for a UAV we cannot see
-        flying = crew.mask(Phase.FLYING)
-        present = in_air  # this tick's events only move UAVs between phases in the air
-        out = navigator.tick(measured_xy, flying, present)
-        compute = time.perf_counter() - t0
-        for i in np.nonzero(flying)[0]:
-            state = crew.states[i]
-            target = out.setpoints_m[i]
-            x, y, z = (float(v) for v in target)
-            yaw = state.yaw_deg
-            if crew.command(i, "send_position_setpoint",
-                            lambda link, x=x, y=y, z=z, yaw=yaw: link.send_position_setpoint(
-                                x, y, z, yaw)):
-                if received[i]:
-                    result.latency_s.append(time.monotonic() - telemetry.receive_s[i])
-        send = time.perf_counter() - t0 - compute
-        for i in np.nonzero(flying & crew.mask(Phase.LOST))[0]:  # the link went while sending
-            reaction = "land_all" if mission.safety.on_link_loss == "land_all" else "none"
-            crew.event("link_lost", ids[i], "link lost while sending its setpoint; the UAV is "
-                       "left to its firmware watchdog", reaction)
-            if reaction == "land_all" and stop_reason is None:
-                stop_reason = ("land_all", f"link_lost: {ids[i]}")
+        out = self.navigator.tick(measured_xy, self.crew.mask(Phase.FLYING), inputs.in_air)
+        return out, measured_xy
 
-        used = np.column_stack([measured_xy, position[:, 2]])
-        receive_ns = [int(t * 1e9) if ok else None for t, ok in zip(telemetry.receive_s,
-                                                                     received, strict=True)]
+    def _command(self, inputs: TickInputs, out: NavigatorTick) -> None:
+        """Post one full-state setpoint per flying UAV (reference position at its altitude,
+        reference velocity and acceleration as feed-forward, the held yaw)."""
+        crew = self.crew
+        refs = out.references
+        accel = refs.acceleration_mps2 if refs.acceleration_mps2 is not None else (
+            np.zeros_like(refs.velocity_mps))
+        for i in np.nonzero(crew.mask(Phase.FLYING))[0]:
+            x, y, z = (float(v) for v in out.setpoints_m[i])
+            vx, vy = (float(v) for v in refs.velocity_mps[i])
+            ax, ay = (float(v) for v in accel[i])
+            crew.send_setpoint(i, FullState((x, y, z), (vx, vy, 0.0), (ax, ay, 0.0),
+                                            crew.states[i].yaw_rad))
+            if inputs.received[i]:
+                self.result.latency_s.append(time.monotonic() - inputs.telemetry.receive_s[i])
+
+    # ---- log and record
+
+    def _log(self, inputs: TickInputs, out: NavigatorTick, measured_xy: np.ndarray,
+             compute_s: float) -> None:
+        crew, log, ids = self.crew, self.crew.log, self.crew.ids
+        n, t_ns, tick = len(crew), inputs.t_ns, inputs.timing.tick
+        telemetry = inputs.telemetry
+        flying = crew.mask(Phase.FLYING)
+        used = np.column_stack([measured_xy, telemetry.position_m[:, 2]])
+        receive_ns = [int(t * 1e9) if ok else None
+                      for t, ok in zip(telemetry.receive_s, inputs.received, strict=True)]
         estimator_ms = [int(ts) if ts >= 0 else None for ts in telemetry.timestamp_ms]
-        log.tick_input(t_ns, tick, ids, used, velocity, np.zeros(n), receive_ns, estimator_ms,
-                       flying, present)
-        forces = out.forces
-        log.apf_forces(t_ns, tick, ids, forces, in_safe_zone=out.in_safe_zone,
+        log.tick_input(t_ns, tick, ids, used, telemetry.velocity_mps, np.zeros(n), receive_ns,
+                       estimator_ms, flying, inputs.in_air)
+        log.apf_forces(t_ns, tick, ids, out.forces, in_safe_zone=out.in_safe_zone,
                        at_goal=out.at_goal)
         refs = out.references
-        log.references(t_ns, tick, ids, np.column_stack([refs.position_m, navigator.altitudes_m]),
+        log.references(t_ns, tick, ids,
+                       np.column_stack([refs.position_m, self.navigator.altitudes_m]),
                        np.column_stack([refs.velocity_mps, np.zeros(n)]), waiting=refs.waiting)
         sent = np.nonzero(flying)[0]
-        log.setpoints(t_ns, tick, [ids[i] for i in sent], out.setpoints_m[sent])
-        seen_ages = ages[flying & np.isfinite(ages)]
-        max_age = float(seen_ages.max()) if len(seen_ages) else None
-        log.loop(t_ns, tick, timing.period_s, compute, overran,
-                 lateness_s=timing.start_s - timing.due_s, max_pose_age_s=max_age)
+        accel = refs.acceleration_mps2 if refs.acceleration_mps2 is not None else (
+            np.zeros_like(refs.velocity_mps))
+        log.setpoints(t_ns, tick, [ids[i] for i in sent], out.setpoints_m[sent],
+                      velocity_mps=np.column_stack([refs.velocity_mps, np.zeros(n)])[sent],
+                      acceleration_mps2=np.column_stack([accel, np.zeros(n)])[sent],
+                      yaw_rad=[crew.states[i].yaw_rad for i in sent])
+        seen_ages = inputs.ages_s[flying & np.isfinite(inputs.ages_s)]
+        timing = inputs.timing
+        log.loop(t_ns, tick, timing.period_s, compute_s, timing.overrun,
+                 lateness_s=timing.start_s - timing.due_s,
+                 max_pose_age_s=float(seen_ages.max()) if len(seen_ages) else None)
         log.flush()
-        if log.failure is not None and stop_reason is None:
-            stop_reason = ("land_all", f"the flight log failed: {log.failure}")
+        if log.failure is not None:
+            crew.request_stop("land_all", f"the flight log failed: {log.failure}")
 
+    def _record(self, inputs: TickInputs, out: NavigatorTick, compute_s: float,
+                send_s: float) -> None:
+        result, crew, tick = self.result, self.crew, inputs.timing.tick
+        flying = crew.mask(Phase.FLYING)
         result.ticks = tick + 1
-        result.periods_s.append(timing.period_s)
-        result.compute_s.append(compute)
-        result.send_s.append(send)
-        result.pose_ages_s.extend(seen_ages.tolist())
-        _update_minima(result, position, flying, centers, radii)
+        result.periods_s.append(inputs.timing.period_s)
+        result.compute_s.append(compute_s)
+        result.send_s.append(send_s)
+        ages = inputs.ages_s[flying & np.isfinite(inputs.ages_s)]
+        result.pose_ages_s.extend(ages.tolist())
+        for i in np.nonzero(flying)[0]:
+            result.at_goal[crew.ids[i]] = bool(out.at_goal[i])
+        position = inputs.telemetry.position_m
+        seen = position[flying & np.all(np.isfinite(position), axis=1)]
+        separation, clearance = closest_approach_m(seen, self.centers, self.radii)
+        result.min_separation_m = min(result.min_separation_m, separation)
+        result.min_clearance_m = min(result.min_clearance_m, clearance)
         if tick % LINK_STATS_EVERY == 0:
-            _log_link_stats(crew, t_ns)
-        if on_tick is not None:
-            on_tick(tick)
-        if status is not None:
-            status.update(now - started, crew, position, velocity, battery, refs.position_m,
-                          mission.goal_m, 1.0 / timing.period_s if timing.period_s > 0 else 0.0)
+            _log_link_stats(crew, inputs.t_ns)
+        if self.on_tick is not None:
+            self.on_tick(tick)
+        if self.status is not None:
+            period = inputs.timing.period_s
+            telemetry = inputs.telemetry
+            self.status.update(inputs.now_s - self.started, crew, position,
+                               telemetry.velocity_mps, telemetry.battery_v,
+                               out.references.position_m, crew.mission.goal_m,
+                               1.0 / period if period > 0 else 0.0)
 
-        if interrupts.count:
-            return _finish(result, "interrupted", "Ctrl-C: landing every UAV", started,
-                           schedule)
-        if stop_reason is not None:
-            return _finish(result, *stop_reason, started, schedule)
+    # ---- end
+
+    def _end(self, inputs: TickInputs, out: NavigatorTick) -> tuple[str, str] | None:
+        crew, now = self.crew, inputs.now_s
+        if self.interrupts.count:
+            return "interrupted", "Ctrl-C: landing every UAV"
+        if crew.stop_request is not None:
+            return crew.stop_request
         flying = crew.mask(Phase.FLYING)
         if not flying.any():
-            return _finish(result, "no_uav_flying", "no UAV is left flying", started, schedule)
+            return "no_uav_flying", "no UAV is left flying"
         if np.all(out.at_goal[flying]):
-            goal_since = now if goal_since is None else goal_since
-            if now - goal_since >= GOAL_DWELL_S:
-                return _finish(result, "completed", "every UAV at equilibrium (or settled) "
-                               "in the safe zone", started, schedule)
+            self.goal_since = now if self.goal_since is None else self.goal_since
+            if now - self.goal_since >= GOAL_DWELL_S:
+                return "completed", "every flying UAV at equilibrium (or settled) in the safe zone"
         else:
-            goal_since = None
-        if now - started > time_limit_s:
-            return _finish(result, "time_limit", f"time limit of {time_limit_s:g} s", started,
-                           schedule)
+            self.goal_since = None
+        if now - self.started > self.time_limit_s:
+            return "time_limit", f"time limit of {self.time_limit_s:g} s"
+        return None
+
+    def _finish(self, reason: str, message: str) -> NavigationResult:
+        result = self.result
+        result.reason = reason
+        result.message = message
+        result.duration_s = time.monotonic() - self.started
+        result.overruns = self.schedule.overruns
+        return result
+
+
+def navigate(crew: Crew, board: TelemetryBoard, navigator: Navigator,
+             interrupts: FlightInterrupts, status: StatusPrinter | None, time_limit_s: float,
+             on_tick: Callable[[int], None] | None = None) -> NavigationResult:
+    """Run the loop until one of its end conditions; ``on_tick(tick)`` runs after each tick's
+    work (the ``--sim`` ground-truth recorder, and hooks of the caller)."""
+    return NavigationLoop(crew, board, navigator, interrupts, status, time_limit_s,
+                          on_tick).run()
 
 
 def _log_link_stats(crew: Crew, t_ns: int) -> None:
@@ -230,15 +346,6 @@ def _log_link_stats(crew: Crew, t_ns: int) -> None:
                             link_quality=stats.link_quality_pct, latency_ms=stats.latency_p95_ms)
 
 
-def _finish(result: NavigationResult, reason: str, message: str, started: float,
-            schedule: RateSchedule) -> NavigationResult:
-    result.reason = reason
-    result.message = message
-    result.duration_s = time.monotonic() - started
-    result.overruns = schedule.overruns
-    return result
-
-
 def closest_approach_m(points_m: np.ndarray, centers_m: np.ndarray, radii_m: np.ndarray
                        ) -> tuple[float, float]:
     """(smallest 3-D distance between two of the (K, 3) points, smallest horizontal distance
@@ -251,11 +358,3 @@ def closest_approach_m(points_m: np.ndarray, centers_m: np.ndarray, radii_m: np.
     if len(points_m) and len(radii_m):
         clearance = float(obstacle_clearances_m(points_m[None, :, :2], centers_m, radii_m).min())
     return separation, clearance
-
-
-def _update_minima(result: NavigationResult, position: np.ndarray, flying: np.ndarray,
-                   centers: np.ndarray, radii: np.ndarray) -> None:
-    seen = position[flying & np.all(np.isfinite(position), axis=1)]
-    separation, clearance = closest_approach_m(seen, centers, radii)
-    result.min_separation_m = min(result.min_separation_m, separation)
-    result.min_clearance_m = min(result.min_clearance_m, clearance)

@@ -58,6 +58,8 @@ class World:
         self.ref_yaw = self.yaw.copy()
         self.ref_yaw_rate = np.zeros(n)
         self.crashed = np.zeros(n, bool)
+        self.feedforward = np.zeros(n, bool)
+        """Per drone: its ``stabilizer.controller`` uses velocity/acceleration feed-forward."""
         self.lighthouse_ok = np.ones(n, bool)
         self.est_offset = np.zeros((n, 3))
         self.est_offset_vel = np.zeros((n, 3))

@@ -18,6 +18,7 @@ from rrtapf_flight.sim.battery import Battery
 from rrtapf_flight.sim.dynamics import MODE_ACC, MODE_POS, MODE_VEL, YAW_ABS, YAW_RATE, World
 from rrtapf_flight.sim.highlevel import high_level_command
 from rrtapf_flight.sim.logblocks import LogBlocks
+from rrtapf_flight.sim.models import FEEDFORWARD_CONTROLLERS
 from rrtapf_flight.sim.params import ParamTable
 from rrtapf_flight.sim.planner import Planner
 from rrtapf_flight.sim.setpoints import STOP, Setpoint, decode_generic, decode_rpyt
@@ -35,6 +36,9 @@ WATCHDOG_LEVEL_S = 0.5
 WATCHDOG_SHUTDOWN_S = 2.0
 ESTOP_WATCHDOG_S = 1.0
 FLYING_HYSTERESIS_S = 2.0
+PREFLIGHT_TIMEOUT_S = 30.0
+"""supervisor.c: armed and ready this long without flying, a drone that requires arming is
+disarmed again."""
 KALMAN_INIT_VAR = 0.1
 KALMAN_SETTLED_POS_VAR = 1e-4
 KALMAN_SETTLED_VEL_VAR = 2e-4
@@ -48,7 +52,8 @@ class SimDrone:
     """Firmware state of drone ``index`` of ``world``."""
 
     def __init__(self, index: int, world: World, battery: Battery, schedule: Schedule,
-                 reply: Callable[[bytes], None], stream: Callable[[bytes], None]) -> None:
+                 reply: Callable[[bytes], None], stream: Callable[[bytes], None],
+                 require_arming: bool = False) -> None:
         self.index = index
         self.world = world
         self.est_pos = world.est_pos[index]
@@ -64,7 +69,12 @@ class SimDrone:
         self.priority = 0
         self.setpoint_time_s = 0.0
         self.level_out = False
-        self.armed = True
+        self.require_arming = require_arming
+        """A build with ``CONFIG_MOTORS_REQUIRE_ARMING`` (Bolt, brushless): no auto-arming, an
+        arming request is needed before every flight (landing disarms)."""
+        self.armed = not require_arming
+        self._armed_s = 0.0
+        self._was_flying = False
         self.locked = False
         self.motors_on = False
         self._motors_last_on_s = -math.inf
@@ -109,7 +119,7 @@ class SimDrone:
         return self.armed and not self.locked and not self.crashed
 
     def supervisor_bits(self) -> int:
-        bits = 0x0004
+        bits = 0 if self.require_arming else 0x0004
         if not self.armed and not self.locked and not self.crashed:
             bits |= 0x0001
         if self.armed and not self.locked:
@@ -174,7 +184,24 @@ class SimDrone:
         self._apply_controls()
         if self.motors_on:
             self._motors_last_on_s = now_s
+        self._update_arming(now_s)
         self.battery.update(dt_s, self.motors_on)
+
+    def _update_arming(self, now_s: float) -> None:
+        """supervisor.c: Landed -> Reset disarms (an auto-arming build re-arms at once); a drone
+        armed by request that does not fly within ``PREFLIGHT_TIMEOUT_S`` is disarmed."""
+        flying = self.is_flying()
+        if not self.require_arming:
+            self._was_flying = flying
+            return
+        if self._was_flying and not flying and self.armed:
+            self.armed = False
+            self.events.append((now_s, "landed: disarmed"))
+        elif (self.armed and not flying and not self._was_flying
+              and now_s - self._armed_s > PREFLIGHT_TIMEOUT_S):
+            self.armed = False
+            self.events.append((now_s, "preflight timeout: disarmed"))
+        self._was_flying = flying
 
     def _offer(self, sp: Setpoint, priority: int, now_s: float) -> None:
         """commander.c: accept iff priority >= the current one; > 1 stops the HL planner."""
@@ -258,12 +285,17 @@ class SimDrone:
                 self._reply(h)
 
     def _arm(self, do_arm: bool) -> tuple[int, int]:
+        """supervisorRequestArming: success if already in the requested state; arming only
+        while the pre-flight checks pass (not locked, not crashed); disarming always."""
         if not do_arm:
             self.armed = False
             return 1, 0
+        if self.armed:
+            return 1, 1
         if self.locked or self.crashed:
             return 0, int(self.armed)
         self.armed = True
+        self._armed_s = self.now_s
         return 1, 1
 
     def _recover(self) -> tuple[int, int]:
@@ -312,6 +344,8 @@ class SimDrone:
                 self.world.est_offset_vel[self.index] = 0.0
         elif (group, name) == ("stabilizer", "stop") and value:
             self.emergency_stop("stabilizer.stop")
+        elif (group, name) == ("stabilizer", "controller"):
+            self.world.feedforward[self.index] = int(value) in FEEDFORWARD_CONTROLLERS
 
     def _mem(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         if channel == 0 and payload and payload[0] == 0x01:

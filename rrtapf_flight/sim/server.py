@@ -45,6 +45,8 @@ LOG = logging.getLogger(__name__)
 DEFAULT_BASE_PORT = 19850
 PHYSICS_RATE_HZ = 200.0
 NULL_PROBE = b"\xff"
+RADIO_FRAME = 0xA3
+"""First byte of a ``simradio://`` uplink frame (rrtapf_flight.link.simradio.FRAME)."""
 
 
 def _stream_of(data: bytes) -> str | None:
@@ -77,6 +79,8 @@ class _Endpoint:
         self.lighthouse_losses: list[tuple[float, float]] = []
         self.link_up = True
         self.rng = random.Random(seed)
+        self.radio_seq: int | None = None
+        """Sequence bit of the last ``simradio://`` frame handled (None: none yet)."""
         self.packets_in = 0
         self.packets_out = 0
         self.dropped = 0
@@ -99,7 +103,8 @@ class SimServer:
                  dynamics: DynamicsParams | None = None, estimate: EstimateParams | None = None,
                  physics_rate_hz: float = PHYSICS_RATE_HZ,
                  closed_loop: ClosedLoop | None = None,
-                 obstacle_model: ObstacleModel | None = None) -> None:
+                 obstacle_model: ObstacleModel | None = None,
+                 require_arming: bool = False) -> None:
         self.specs = list(drones)
         if not self.specs:
             raise UsageError("the simulator needs at least one drone")
@@ -110,6 +115,7 @@ class SimServer:
             raise UsageError(f"refusing to bind {host}: not a loopback address "
                              "(pass allow_remote=True / --allow-remote to expose the simulator)")
         self.seed = seed
+        self.require_arming = require_arming
         self.dt_s = 1.0 / physics_rate_hz
         self.world = World(self.specs, self.obstacles, dynamics or DynamicsParams(),
                            estimate or EstimateParams(), self.dt_s, np.random.default_rng(seed),
@@ -152,7 +158,8 @@ class SimServer:
             battery = Battery(open_v=self.specs[i].battery_v)
             drone = SimDrone(i, self.world, battery, self._schedule,
                              reply=lambda d, ep=ep: self._send(ep, d, None),
-                             stream=lambda d, ep=ep: self._send(ep, d, "log"))
+                             stream=lambda d, ep=ep: self._send(ep, d, "log"),
+                             require_arming=self.require_arming)
             self.drones.append(drone)
             self._sel.register(sock, selectors.EVENT_READ, ep)
         self._running = True
@@ -255,6 +262,8 @@ class SimServer:
                 end = math.inf if fault.duration_s is None else start + fault.duration_s
                 target = ep.drops if isinstance(fault, LinkDrop) else ep.lighthouse_losses
                 target.append((start, end))
+                if isinstance(fault, LinkDrop) and start <= now < end:
+                    ep.link_up = False  # at once, not at the next physics step
             elif isinstance(fault, LowBattery):
                 drone.battery.open_v = fault.voltage_v
             else:
@@ -321,7 +330,11 @@ class SimServer:
                 _sendto(ep.sock, NULL_PROBE, addr)
                 continue
             ep.client = addr
-            if ep.lose(_stream_of(data)):
+            if data[0] == RADIO_FRAME:
+                data = self._radio_frame(ep, data, addr)
+                if not data:
+                    continue
+            elif ep.lose(_stream_of(data)):
                 continue
             ep.packets_in += 1
             drone = self.drones[ep.index]
@@ -330,6 +343,19 @@ class SimServer:
                                lambda t, d=data, dr=drone: dr.handle(d, t))
             else:
                 self._guarded(lambda t, d=data, dr=drone: dr.handle(d, t), self.time_s())
+
+    def _radio_frame(self, ep: _Endpoint, frame: bytes, addr: Any) -> bytes:
+        """A ``simradio://`` uplink frame: acknowledged at once (a lost frame is not, and the
+        client sends it again), handled once (a repeated sequence bit is a resend whose ACK
+        was lost). Returns the CRTP packet to handle, or b"" for none."""
+        crtp = frame[2:]
+        if len(frame) < 2 or (crtp and ep.lose(_stream_of(crtp))):
+            return b""
+        _sendto(ep.sock, frame[:2], addr)
+        if frame[1] == ep.radio_seq:
+            return b""
+        ep.radio_seq = frame[1]
+        return crtp
 
     def _guarded(self, fn: Callable[[float], None], t_s: float) -> None:
         """Run one event; a bug or a malformed packet must not stop the other drones."""

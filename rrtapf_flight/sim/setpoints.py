@@ -92,13 +92,40 @@ def decode_generic(payload: bytes) -> Setpoint | None:
         f = struct.unpack("<hhhhhhhhhIhhh", body)
         return Setpoint(True, MODE_POS, MODE_POS, pos=tuple(v / 1000.0 for v in f[0:3]),
                         vel=tuple(v / 1000.0 for v in f[3:6]),
-                        acc=tuple(v / 1000.0 for v in f[6:9]), yaw_rate_radps=f[12] / 1000.0)
+                        acc=tuple(v / 1000.0 for v in f[6:9]), yaw_mode=YAW_ABS,
+                        yaw_rad=quaternion_yaw_rad(decompress_quaternion(f[9])))
     if kind == 11:
         roll, pitch, rate, thrust, _rate_mode = struct.unpack("<fffHB", body)
         return attitude_thrust(roll, pitch, rate, thrust)
     if kind == 3:
         return None
     return STOP
+
+
+def decompress_quaternion(comp: int) -> tuple[float, float, float, float]:
+    """(x, y, z, w) from the firmware's 32-bit "smallest three" quaternion (``quatcompress.h``):
+    2 bits name the largest component, 10 bits each (sign, 9-bit magnitude over 1/sqrt 2)
+    the other three, the last of them in the lowest bits."""
+    largest = comp >> 30
+    q = [0.0, 0.0, 0.0, 0.0]
+    squares = 0.0
+    for i in (3, 2, 1, 0):
+        if i == largest:
+            continue
+        magnitude = comp & 0x1FF
+        negative = (comp >> 9) & 1
+        comp >>= 10
+        q[i] = math.sqrt(0.5) * magnitude / 0x1FF * (-1.0 if negative else 1.0)
+        squares += q[i] * q[i]
+    q[largest] = math.sqrt(max(0.0, 1.0 - squares))
+    return q[0], q[1], q[2], q[3]
+
+
+def quaternion_yaw_rad(q: tuple[float, float, float, float]) -> float:
+    """Yaw of (x, y, z, w), as the firmware's ``quat2rpy`` gives it (the controllers' yaw
+    reference in full-state mode)."""
+    x, y, z, w = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def attitude_thrust(roll_deg: float, pitch_deg: float, yaw_rate_dps: float,

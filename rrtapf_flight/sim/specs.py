@@ -31,10 +31,12 @@ class CylinderSpec:
 
 @dataclass(frozen=True)
 class DynamicsParams:
-    """Closed-loop response of a Crazyflie 2.x with its PID position controller.
+    """Closed-loop response of a Crazyflie 2.x with its PID position controller (and, for
+    drones set to it, the Mellinger controller).
 
-    Cascaded like the firmware: ``v_des = pos_gain * (p_ref - p) + v_ff`` (clipped to the speed
-    limits), ``a = vel_gain * (v_des - v)`` (clipped to the acceleration limits).  With the
+    PID, cascaded like the firmware: ``v_des = pos_gain * (p_ref - p)`` (the setpoint's velocity
+    is not used: clipped to the speed limits), ``a = vel_gain * (v_des - v)`` (clipped to the
+    acceleration limits).  With the
     defaults the horizontal step response is second order with poles at -2.8 and -7.2 1/s
     (dominant time constant about 0.36 s, 63 % of a small step after about 0.5 s).
     """
@@ -47,6 +49,12 @@ class DynamicsParams:
     max_speed_z_mps: float = 1.0
     max_accel_xy_mps2: float = 5.0
     max_accel_z_mps2: float = 5.0
+    mellinger_kp_xy: float = 0.4 / 0.027
+    """Mellinger gains as accelerations: the firmware's ``ctrlMel`` kp_xy 0.4 N/m, kd_xy
+    0.2 N s/m, kp_z 1.25, kd_z 0.4, over the Crazyflie 2.1's 27 g."""
+    mellinger_kd_xy: float = 0.2 / 0.027
+    mellinger_kp_z: float = 1.25 / 0.027
+    mellinger_kd_z: float = 0.4 / 0.027
     drag_per_s: float = 0.4
     """Linear drag used when roll and pitch are levelled (watchdog level-out, attitude modes)."""
     yaw_gain: float = 4.0

@@ -92,8 +92,9 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
                        path_index=None, waiting=i == 1)
             log.setpoints(t + 1, k, ids, pos, clamped=[True, False])
             for i, uav in enumerate(ids):
-                expect("/rrtapf/setpoint", t + 1, tick=k, uav_id=uav, x_m=pos[i, 0], y_m=0.2,
-                       z_m=0.3, yaw_deg=0.0, clamped=i == 0)
+                expect("/rrtapf/setpoint", t + 1, tick=k, uav_id=uav, kind="full_state",
+                       x_m=pos[i, 0], y_m=0.2, z_m=0.3, vx_mps=0.0, vy_mps=0.0, vz_mps=0.0,
+                       ax_mps2=0.0, ay_mps2=0.0, az_mps2=0.0, yaw_rad=0.0, clamped=i == 0)
             log.truth(t + 2, "cf1", pos[0], (0.0, 0.0, 0.0), False)
             expect("/rrtapf/truth", t + 2, uav_id="cf1", x_m=pos[0, 0], y_m=0.2, z_m=0.3,
                    vx_mps=0.0, vy_mps=0.0, vz_mps=0.0, crashed=False)

@@ -10,8 +10,17 @@ import pytest
 from mcap.writer import Writer
 
 from rrtapf_flight.errors import FlightLogError
-from rrtapf_flight.flightlog import CHANNELS, FlightLogWriter, parse_flight_log, read_flight_log
+from rrtapf_flight.flightlog import (
+    CHANNELS,
+    FORMAT_VERSION,
+    FlightLogWriter,
+    parse_flight_log,
+    read_flight_log,
+)
 from rrtapf_flight.flightlog import records as rec
+
+CURRENT = str(FORMAT_VERSION)
+NEWER = str(FORMAT_VERSION + 1)
 
 
 def _small_log(path: Path) -> bytes:
@@ -19,7 +28,7 @@ def _small_log(path: Path) -> bytes:
         log.phase("navigate", t_ns=1)
         for k in range(3):
             log.pose(10 + k, "cf1", 0.1 * k, 0.2, 0.3, 0, 0, 0, 0, k)
-            log.setpoint(10 + k, "cf1", 0.1 * k, 0.2, 0.3, 0.0, tick=k)
+            log.setpoint(10 + k, "cf1", (0.1 * k, 0.2, 0.3), 0.0, tick=k)
         log.event(20, "interrupt", None, "Ctrl-C", "land_all")
     return path.read_bytes()
 
@@ -60,7 +69,7 @@ def test_that_a_truncated_log_keeps_its_run_info_and_version(tmp_path):
     log = parse_flight_log(raw[: len(raw) - 100])
     assert log.truncated
     assert log.run_info == {"command": "fly"}
-    assert log.format_version == 1
+    assert log.format_version == FORMAT_VERSION
     assert log.outcome() is None
 
 
@@ -86,7 +95,7 @@ def _written_by_mcap_library(metadata: dict[str, str] | None) -> bytes:
         (rec.MAGIC + b"\x05" + bytes(8), "no Header record"),
         (_written_by_mcap_library(None), "not an rrtapf flight log"),
         (_written_by_mcap_library({"format_version": "x", "run_info": "{}"}), "corrupt rrtapf"),
-        (_written_by_mcap_library({"format_version": "2", "run_info": "{}"}), "newer"),
+        (_written_by_mcap_library({"format_version": NEWER, "run_info": "{}"}), "newer"),
     ],
     ids=["empty", "text", "partial-magic", "no-header", "foreign-mcap", "bad-version", "newer"],
 )
@@ -100,11 +109,13 @@ def test_that_a_file_that_is_not_a_readable_flight_log_is_one_line_naming_it(dat
 
 def test_that_a_newer_format_version_names_both_versions(tmp_path):
     raw = _small_log(tmp_path / "small.mcap")
-    newer = raw.replace(b"format_version\x01\x00\x00\x001", b"format_version\x01\x00\x00\x002")
+    newer = raw.replace(b"format_version\x01\x00\x00\x00" + CURRENT.encode(),
+                        b"format_version\x01\x00\x00\x00" + NEWER.encode())
     assert newer != raw
     path = tmp_path / "newer.mcap"
     path.write_bytes(newer)
-    with pytest.raises(FlightLogError, match=r"newer.mcap: .*version 2 is newer.*up to 1"):
+    with pytest.raises(FlightLogError,
+                       match=rf"newer.mcap: .*version {NEWER} is newer.*up to {CURRENT}"):
         read_flight_log(path)
 
 

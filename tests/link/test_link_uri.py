@@ -18,6 +18,8 @@ from rrtapf_flight.link import SCHEMES, parse_uri
     "udp://localhost:19859",
     "usb://0",
     "tcp://192.168.4.1:5000",
+    "simradio://127.0.0.1:19850",
+    "simradio://127.0.0.1:19850?ack_timeout_ms=2.5&retries=100",
 ])
 def test_that_well_formed_uris_of_every_scheme_are_accepted(uri: str) -> None:
     parsed = parse_uri(uri, "cf1")
@@ -26,8 +28,8 @@ def test_that_well_formed_uris_of_every_scheme_are_accepted(uri: str) -> None:
     assert parsed.scheme is SCHEMES[uri.split("://")[0]]
 
 
-def test_that_the_table_holds_exactly_the_four_transports() -> None:
-    assert list(SCHEMES) == ["radio", "udp", "usb", "tcp"]
+def test_that_the_table_holds_exactly_the_five_transports() -> None:
+    assert list(SCHEMES) == ["radio", "udp", "usb", "tcp", "simradio"]
 
 
 def test_that_an_unknown_scheme_names_the_uav_and_lists_the_valid_forms() -> None:
@@ -58,6 +60,9 @@ def test_that_a_uri_without_a_scheme_is_refused() -> None:
     ("udp://127.0.0.1:19850/x", "only host:port"),
     ("usb://first", "expected usb://N"),
     ("tcp://host:port", "port must be"),
+    ("simradio://127.0.0.1:19850?speed=1", "unknown option"),
+    ("simradio://127.0.0.1:19850?retries=0", "retries >= 1"),
+    ("simradio://127.0.0.1", "port must be"),
 ])
 def test_that_a_malformed_uri_says_what_is_wrong_and_shows_the_form(uri: str, problem: str) -> None:
     with pytest.raises(LinkError) as caught:

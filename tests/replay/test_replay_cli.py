@@ -11,10 +11,12 @@ from pathlib import Path
 import pytest
 from handmade import write_aborted_flight, write_navigator_flight
 
-from rrtapf_flight.flightlog import read_flight_log
+from rrtapf_flight.flightlog import FORMAT_VERSION, read_flight_log
 
 REPO = Path(__file__).resolve().parents[2]
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
+CURRENT = str(FORMAT_VERSION).encode()
+NEWER = str(FORMAT_VERSION + 1).encode()
 
 
 def replay(*args, cwd=None):
@@ -46,9 +48,10 @@ def test_that_json_is_one_document_with_the_reports_facts(log_path, sim_flight):
     assert report["truncated"] is False and report["mission"]["name"] == "table3"
     assert report["outcome"]["status"] == sim_flight[1].outcome
     assert set(report["uavs"]) == {"cf1", "cf2", "cf3"}
-    kinds = [(e["kind"], e["uav_id"]) for e in report["events"]]
+    monitored = [e for e in report["events"] if e["kind"].startswith("stale_pose")]
+    kinds = [(e["kind"], e["uav_id"]) for e in monitored]
     assert kinds[:2] == [("stale_pose_hold", "cf3"), ("stale_pose_land", "cf3")]
-    assert 1.9 < report["events"][0]["t_s"] < 3.0  # the fault came 2 s into the navigation
+    assert 1.9 < monitored[0]["t_s"] < 3.0  # the fault came 2 s into the navigation
     assert report["collisions"] == 0
     for uav in report["uavs"].values():
         assert 0 < uav["tracking_error"]["norm_m"]["mean"] < uav["tracking_error"]["norm_m"]["max"]
@@ -118,7 +121,7 @@ def test_that_export_writes_one_csv_per_channel_with_the_logs_numbers(log_path, 
     assert rows[0]["active.cf3"] == "1"
     with (tmp_path / "csv" / "setpoint.csv").open() as f:
         header = next(csv.reader(f))
-    assert header[:5] == ["log_time_ns", "t_s", "tick", "uav_id", "x_m"]
+    assert header[:6] == ["log_time_ns", "t_s", "tick", "uav_id", "kind", "x_m"]
 
 
 def test_that_export_needs_the_csv_format(log_path, tmp_path):
@@ -146,8 +149,9 @@ def test_that_a_truncated_log_replays_up_to_its_last_record_and_says_so(log_path
 @pytest.mark.parametrize("make, message", [
     (lambda data: b"this is a text file\n", "not an MCAP file, so not a flight log"),
     (lambda data: data[:20], "flight log truncated inside its header"),
-    (lambda data: data.replace(b"format_version\x01\x00\x00\x001",
-                               b"format_version\x01\x00\x00\x002"), "is newer than this program"),
+    (lambda data: data.replace(b"format_version\x01\x00\x00\x00" + CURRENT,
+                               b"format_version\x01\x00\x00\x00" + NEWER),
+     "is newer than this program"),
     (lambda data: data[:5000] + bytes(b ^ 0xFF for b in data[5000:5010]) + data[5010:],
      "corrupt flight log"),
 ], ids=["text", "header-cut", "newer", "corrupted"])

@@ -63,8 +63,10 @@ def _trace(server, duration_s: float, axis: int) -> list[tuple[float, float]]:
 
 
 def test_that_high_level_takeoff_go_to_and_land_follow_their_durations(make_server, connect):
+    """With the Mellinger controller, which uses the trajectory's velocity and acceleration."""
     server = make_server(1)
     scf = connect(server.uris[0])
+    scf.cf.param.set_value("stabilizer.controller", 2)
     hl = scf.cf.high_level_commander
     t0 = server.time_s()
     hl.takeoff(0.6, 2.0)
@@ -87,6 +89,25 @@ def test_that_high_level_takeoff_go_to_and_land_follow_their_durations(make_serv
         assert z == pytest.approx(0.6 * (1 - _min_jerk((t - t0) / 1.5)), abs=0.06)
     assert wait_until(lambda: not server.ground_truth()[0].flying, 1.0)
     assert server.ground_truth()[0].position_m[2] == 0.0
+
+
+def test_that_the_pid_controller_lags_a_trajectory_it_gets_no_feed_forward_for(
+        make_server, connect):
+    """Firmware ``position_controller_pid.c``: an absolute-position setpoint's velocity is
+    replaced by the position loop's own (k_p 2 1/s), so the drone trails the trajectory by
+    about speed / k_p and arrives after it has ended."""
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    _take_off(scf, server)
+    x0 = server.ground_truth()[0].position_m[0]
+    t0 = server.time_s()
+    scf.cf.high_level_commander.go_to(x0 + 1.0, 0.0, 0.5, 0.0, 2.0)
+    trace = _trace(server, 2.0, axis=0)
+    lags = [_min_jerk((t - t0) / 2.0) - (x - x0) for t, x in trace]
+    assert max(lags) > 0.15, "the peak speed is 0.94 m/s: about 0.4 m behind"
+    assert min(lags) > -0.02, "never ahead of the trajectory"
+    assert wait_until(lambda: abs(server.ground_truth()[0].position_m[0] - x0 - 1.0) < 0.02,
+                      3.0)
 
 
 def test_that_notify_setpoint_stop_hands_control_back_to_the_high_level_commander(
@@ -234,4 +255,23 @@ def test_that_velocity_and_hover_setpoints_move_the_drone_at_the_commanded_speed
     truth = server.ground_truth()[0]
     assert truth.velocity_mps[1] == pytest.approx(0.2, abs=0.03)
     assert truth.position_m[2] > 0.6
-    assert truth.position_m[0] - x0 > 0.3
+    assert truth.position_m[0] - x0 > 0.27  # 0.3 m/s for 1 s, then braking
+
+
+def test_that_a_full_state_setpoint_sets_the_yaw_from_its_quaternion(make_server, connect):
+    """crtp_commander_generic.c decodes the orientation of a full-state setpoint; the
+    controllers take their yaw reference from it (controller_pid.c, controller_mellinger.c)."""
+    import math
+
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    _take_off(scf, server)
+    x, y, _ = server.ground_truth()[0].position_m
+    yaw = 0.7
+    orientation = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.5:
+        scf.cf.commander.send_full_state_setpoint((x, y, 0.5), (0, 0, 0), (0, 0, 0),
+                                                  orientation, 0.0, 0.0, 0.0)
+        time.sleep(0.02)
+    assert server.ground_truth()[0].yaw_rad == pytest.approx(yaw, abs=0.03)

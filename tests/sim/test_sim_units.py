@@ -130,3 +130,18 @@ def test_that_a_cylinder_is_touched_from_the_side_but_not_from_above():
     field = CylinderField([CylinderSpec((3.0, 3.0), 0.2, 1.0), CylinderSpec((0.0, 0.0), 0.1)])
     pos = np.array([[3.24, 3.0, 0.5], [3.0, 3.0, 1.01], [0.0, 0.14, 5.0], [0.0, 0.16, 5.0]])
     assert field.touching(pos, 0.05).tolist() == [True, False, True, False]
+
+
+@pytest.mark.parametrize("yaw_rad", [0.0, 0.7, -2.5, 3.1, -0.01])
+def test_that_the_full_state_quaternion_decodes_as_cflib_encoded_it(yaw_rad):
+    import math
+
+    from cflib.utils.encoding import compress_quaternion
+
+    from rrtapf_flight.sim.setpoints import decompress_quaternion, quaternion_yaw_rad
+
+    q = (0.0, 0.0, math.sin(yaw_rad / 2), math.cos(yaw_rad / 2))
+    decoded = decompress_quaternion(compress_quaternion(q))
+    sign = 1.0 if sum(a * b for a, b in zip(q, decoded, strict=True)) >= 0 else -1.0  # -q: same
+    assert decoded == pytest.approx(tuple(sign * v for v in q), abs=2e-3)
+    assert quaternion_yaw_rad(decoded) == pytest.approx(yaw_rad, abs=2e-3)

@@ -1,0 +1,174 @@
+"""One sender thread per link: every command to a drone leaves from its own thread, in order.
+
+On a Crazyradio, cflib's ``send_packet`` blocks while the radio has not delivered the previous
+packet (the radio driver's out-queue holds one packet; ``put`` waits up to 2 s, holding the
+``Crazyflie``'s send lock). Called from the 50 Hz loop, one link that stops acknowledging would
+stall every other UAV's setpoint. So the loop never calls cflib to command a drone: it posts.
+
+- **Setpoints** go to a mailbox that holds only the latest one: a link that was blocked resumes
+  with the freshest setpoint, never with a backlog (a mailbox, not a queue).
+- **Commands** (takeoff, land, stop, ...) are kept in order; a command and the setpoints around
+  it leave in the order they were posted, so "last setpoint, then notify-stop and land" is what
+  the drone receives. An urgent command (emergency stop) goes before everything pending.
+
+A command that raises is recorded as a :class:`SendFailure`; the runner drains them each tick
+and reacts (the exception never reaches the loop). :meth:`LinkSender.blocked_for_s` says how long
+the send in progress has been waiting, so a stalled link can be reported.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from rrtapf_flight.link.commands import Command, FullState
+
+
+@dataclass(frozen=True)
+class SendFailure:
+    t_s: float
+    """When the command failed (the sender's clock)."""
+    command: str
+    error: str
+    """``ExceptionType: message``."""
+
+
+@dataclass(frozen=True)
+class SenderStats:
+    setpoints_posted: int
+    setpoints_sent: int
+    setpoints_replaced: int
+    """Setpoints overwritten in the mailbox before they could leave (a slow or blocked link)."""
+    commands_sent: int
+    failures: int
+    longest_send_s: float
+    """The longest single send so far (a blocked radio shows here)."""
+
+
+class LinkSender:
+    """Sends the commands posted for one link from a thread of its own."""
+
+    def __init__(self, link: Any, name: str = "", clock: Callable[[], float] = time.monotonic
+                 ) -> None:
+        self.link = link
+        self._clock = clock
+        self._cond = threading.Condition()
+        self._setpoint: tuple[int, FullState] | None = None
+        self._commands: deque[tuple[int, Command]] = deque()
+        self._seq = 0
+        self._failures: list[SendFailure] = []
+        self._busy_since: float | None = None
+        self._stopping = False
+        self._last_setpoint_sent_s: float | None = None
+        self._counts = {"posted": 0, "sent": 0, "replaced": 0, "commands": 0, "failures": 0}
+        self._longest_s = 0.0
+        self._thread = threading.Thread(target=self._run, name=f"rrtapf-send-{name}",
+                                        daemon=True)
+        self._thread.start()
+
+    # ---- the caller's side (the 50 Hz loop): never blocks on the link
+
+    def post_setpoint(self, setpoint: FullState) -> None:
+        """Replace the pending setpoint with ``setpoint``."""
+        with self._cond:
+            self._seq += 1
+            if self._setpoint is not None:
+                self._counts["replaced"] += 1
+            self._setpoint = (self._seq, setpoint)
+            self._counts["posted"] += 1
+            self._cond.notify()
+
+    def post(self, command: Command, *, urgent: bool = False) -> None:
+        """Queue ``command`` after everything posted so far (``urgent``: before all of it)."""
+        with self._cond:
+            if urgent:
+                self._commands.appendleft((-1, command))
+            else:
+                self._seq += 1
+                self._commands.append((self._seq, command))
+            self._cond.notify()
+
+    def take_failures(self) -> list[SendFailure]:
+        """The failures since the last call."""
+        with self._cond:
+            failures, self._failures = self._failures, []
+            return failures
+
+    def blocked_for_s(self) -> float:
+        """How long the send in progress has been running (0 when idle)."""
+        since = self._busy_since
+        return 0.0 if since is None else max(0.0, self._clock() - since)
+
+    def last_setpoint_sent_s(self) -> float | None:
+        """When the last setpoint was handed to the link (the sender's clock)."""
+        return self._last_setpoint_sent_s
+
+    def pending(self) -> int:
+        with self._cond:
+            return len(self._commands) + (self._setpoint is not None)
+
+    def stats(self) -> SenderStats:
+        c = self._counts
+        return SenderStats(c["posted"], c["sent"], c["replaced"], c["commands"], c["failures"],
+                           self._longest_s)
+
+    def stop(self) -> None:
+        """Finish what is pending, then end the thread (see :meth:`join`)."""
+        with self._cond:
+            self._stopping = True
+            self._cond.notify()
+
+    def join(self, timeout_s: float) -> bool:
+        """Wait for the thread to end; False when a send was still blocked at the deadline
+        (the thread is a daemon: it ends with the process, or when the link's close wakes it)."""
+        self._thread.join(timeout_s)
+        return not self._thread.is_alive()
+
+    def close(self, drain_timeout_s: float = 1.0) -> bool:
+        """:meth:`stop`, then :meth:`join` for at most ``drain_timeout_s``."""
+        self.stop()
+        return self.join(drain_timeout_s)
+
+    # ---- the sender's thread
+
+    def _next(self) -> Command | None:
+        """The next thing to send, in posting order; None when stopping with nothing left."""
+        with self._cond:
+            while self._setpoint is None and not self._commands:
+                if self._stopping:
+                    return None
+                self._cond.wait()
+            setpoint = self._setpoint
+            if self._commands and (setpoint is None or self._commands[0][0] < setpoint[0]):
+                return self._commands.popleft()[1]
+            assert setpoint is not None
+            self._setpoint = None
+            return setpoint[1]
+
+    def _run(self) -> None:
+        while True:
+            item = self._next()
+            if item is None:
+                return
+            started = self._clock()
+            self._busy_since = started
+            try:
+                item.apply(self.link)
+            except Exception as exc:  # noqa: BLE001 - reported to the runner, which reacts
+                with self._cond:
+                    self._failures.append(SendFailure(self._clock(), item.name,
+                                                      f"{type(exc).__name__}: {exc}"))
+                    self._counts["failures"] += 1
+            else:
+                if isinstance(item, FullState):
+                    self._counts["sent"] += 1
+                    self._last_setpoint_sent_s = self._clock()
+                else:
+                    self._counts["commands"] += 1
+            finally:
+                self._busy_since = None
+                self._longest_s = max(self._longest_s, self._clock() - started)

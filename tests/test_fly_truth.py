@@ -1,0 +1,278 @@
+"""``rrtapf fly --sim`` where real firmware, real faults and real operators differ from the
+happy path (issue 8): each test reproduces a failure through the real cflib first.
+
+Every flight runs the real mission state machine against the simulated Crazyflies over loopback
+UDP; the simulator's ground truth says where each drone ended.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from cflib.crazyflie import Crazyflie
+from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
+
+from rrtapf_flight.flightlog import read_flight_log
+from rrtapf_flight.link.connection import register_driver
+from rrtapf_flight.link.uri import parse_uri
+from rrtapf_flight.mission import load_mission
+from rrtapf_flight.runner.flight import FlightOptions, fly_mission
+from rrtapf_flight.sim import SimServer
+
+REPO = Path(__file__).resolve().parents[1]
+TABLE3 = str(REPO / "missions" / "table3.yaml")
+RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
+
+
+@pytest.fixture(scope="module")
+def mission():
+    return load_mission(TABLE3)
+
+
+def kinds(log, kind):
+    return [e for e in log.events() if e["kind"] == kind]
+
+
+def test_that_takeoff_works_after_a_plain_cflib_session_closed_the_link(tmp_path, mission):
+    """cflib's ``close_link`` sends a zero setpoint that keeps the low-level commander's
+    priority (firmware ``commander.c``): the high-level takeoff that follows is ignored unless
+    the runner hands the commander over first."""
+    with SimServer.from_mission(mission) as sim:
+        uri = sim.uris[0]
+        register_driver(parse_uri(uri))
+        with SyncCrazyflie(uri, cf=Crazyflie(rw_cache=str(tmp_path / "cache"))) as scf:
+            scf.wait_for_params()
+        log_path = tmp_path / "after-session.mcap"
+        report = fly_mission(mission, FlightOptions(sim=True, status=False,
+                                                    log_path=str(log_path)), sim_server=sim)
+        assert report.outcome == "completed", report.message
+        assert set(report.phases.values()) == {"landed"}
+        assert not any(t.crashed for t in sim.ground_truth())
+    handovers = kinds(read_flight_log(log_path), "commander_handover")
+    assert {e["uav_id"] for e in handovers} >= {"cf1", "cf2", "cf3"}
+
+
+def _wait_for_phase(log_path: Path, phase: str, process: subprocess.Popen) -> None:
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and process.poll() is None:
+        if log_path.exists():
+            try:
+                phases = [m["phase"] for m in
+                          read_flight_log(log_path).messages("/rrtapf/phase")]
+            except Exception:  # noqa: BLE001 - the file is being written
+                phases = []
+            if phase in phases:
+                return
+        time.sleep(0.05)
+    process.kill()
+    pytest.fail(f"the flight never reached the {phase} phase")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_that_a_signal_during_preflight_writes_the_outcome(tmp_path, signum):
+    log_path = tmp_path / "preflight-signal.mcap"
+    process = subprocess.Popen([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
+                                str(log_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    _wait_for_phase(log_path, "preflight", process)
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=60)
+    assert "Traceback" not in err, err
+    assert process.returncode == 128 + signum, (process.returncode, out, err)
+    outcome = read_flight_log(log_path).outcome()
+    assert outcome is not None and outcome["status"] == "interrupted", outcome
+    assert "before takeoff" in outcome["message"]
+
+
+def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
+    log_path = tmp_path / "battery.mcap"
+    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
+                             str(log_path), "--sim-fault", "0:low-battery=3.0@0.5"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1, result.stdout + result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["outcome"] == "partial" and not summary["success"]
+    cf1 = summary["uavs"]["cf1"]
+    assert cf1["phase"] == "landed" and cf1["reached_goal"] is False
+    assert cf1["distance_source"] == "estimate"
+    assert cf1["truth_distance_to_goal_m"] > 0.3  # --sim: the ground truth beside it
+    assert all(summary["uavs"][u]["reached_goal"] for u in ("cf2", "cf3"))
+    outcome = read_flight_log(log_path).outcome()
+    assert outcome["status"] == "partial"
+    assert {u["uav_id"]: u["reached_goal"] for u in outcome["uavs"]} == {
+        "cf1": False, "cf2": True, "cf3": True}
+
+
+def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path):
+    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--log",
+                             str(tmp_path / "f.mcap"), "--sim-fault", "0:low-battery=3.0@0.5"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1
+    cf1 = next(line for line in result.stdout.splitlines() if line.strip().startswith("cf1"))
+    assert "en route" in cf1 and "(estimate" in cf1 and "ground truth" in cf1, cf1
+    assert result.stdout.startswith("outcome: partial")
+
+
+def test_that_a_drone_that_requires_arming_is_armed_in_preflight(tmp_path, mission):
+    """Bolt and brushless builds (``CONFIG_MOTORS_REQUIRE_ARMING``) refuse to fly unarmed: the
+    high-level commander answers EBUSY and the takeoff never starts."""
+    log_path = tmp_path / "arming.mcap"
+    with SimServer.from_mission(mission, require_arming=True) as sim:
+        report = fly_mission(mission, FlightOptions(sim=True, status=False,
+                                                    log_path=str(log_path)), sim_server=sim)
+        assert report.outcome == "completed", report.message
+        assert not any(t.crashed for t in sim.ground_truth())
+    arming = [r for r in read_flight_log(log_path).messages("/rrtapf/preflight")
+              if r["check"] == "arming"]
+    assert len(arming) == 3 and all(r["ok"] for r in arming)
+    assert all("arming request answered success=True, armed=True" in r["message"]
+               for r in arming)
+
+
+def test_that_full_state_feedforward_tracks_the_reference_closely(tmp_path, mission):
+    """The Mellinger controller uses the velocity and acceleration of a full-state setpoint;
+    the PID controller does not (firmware ``position_controller_pid.c``) and lags ~15 cm at
+    0.3 m/s. Tracking error here is reference minus ground truth, horizontally."""
+    import numpy as np
+
+    log_path = tmp_path / "tracking.mcap"
+    with SimServer.from_mission(mission) as sim:
+        report = fly_mission(mission, FlightOptions(sim=True, status=False,
+                                                    log_path=str(log_path)), sim_server=sim)
+    assert report.outcome == "completed", report.message
+    log = read_flight_log(log_path)
+    errors = []
+    for uav in ("cf1", "cf2", "cf3"):
+        truth = log.truth(uav)
+        refs = [r for r in log.messages("/rrtapf/reference") if r["uav_id"] == uav]
+        t_ref = np.array([r["log_time_ns"] for r in refs])
+        xy_ref = np.array([[r["x_m"], r["y_m"]] for r in refs])
+        t_truth = np.asarray(truth.t_ns)
+        xy_truth = np.asarray(truth.position_m)[:, :2]
+        k = np.clip(np.searchsorted(t_truth, t_ref), 0, len(t_truth) - 1)
+        errors.extend(np.hypot(*(xy_ref - xy_truth[k]).T).tolist())
+    errors = np.array(errors)
+    assert errors.mean() <= 0.04, errors.mean()
+    assert np.percentile(errors, 95) <= 0.07, np.percentile(errors, 95)
+    controllers = [r for r in log.messages("/rrtapf/preflight") if r["check"] == "controller"]
+    assert [r["value"] for r in controllers] == [2, 2, 2]
+
+
+def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, mission):
+    """Its estimate drifts: a landing that tracks it wanders (into a pole, in swarm10). The
+    blind UAV descends level with no horizontal position control; the others hold, then go
+    on without it."""
+    import numpy as np
+
+    from rrtapf_flight.sim import LighthouseLoss
+
+    log_path = tmp_path / "blind.mcap"
+    with SimServer.from_mission(mission) as sim:
+        def inject(tick):
+            if tick == 100:
+                sim.inject(0, LighthouseLoss())
+
+        report = fly_mission(mission, FlightOptions(sim=True, status=False, on_tick=inject,
+                                                    log_path=str(log_path)), sim_server=sim)
+        assert not any(t.crashed for t in sim.ground_truth())
+        assert all(t.position_m[2] < 0.05 for t in sim.ground_truth())
+    log = read_flight_log(log_path)
+    lost = kinds(log, "positioning_lost")
+    assert [(e["uav_id"], e["reaction"]) for e in lost] == [("cf1", "land_uav")]
+    truth = log.truth("cf1")
+    t_ns, position = np.asarray(truth.t_ns), np.asarray(truth.position_m)
+    at_loss = position[np.searchsorted(t_ns, lost[0]["log_time_ns"])]
+    down = np.nonzero((t_ns > lost[0]["log_time_ns"]) & (position[:, 2] < 0.05))[0][0]
+    assert np.hypot(*(position[down, :2] - at_loss[:2])) < 0.15  # straight down, by truth
+    descent = [r for r in log.messages("/rrtapf/setpoint")
+               if r["uav_id"] == "cf1" and r["kind"] == "blind_descent"]
+    assert descent and descent[-1]["z_m"] < 0.0
+    cf1 = report.uavs["cf1"]
+    assert cf1.phase == "landed" and not cf1.reached_goal and not cf1.estimate_reliable
+    assert report.outcome == "partial"
+    assert report.uavs["cf2"].reached_goal and report.uavs["cf3"].reached_goal
+    held = [r["waiting"] for r in log.messages("/rrtapf/reference")
+            if r["uav_id"] == "cf2" and r["log_time_ns"] > lost[0]["log_time_ns"]]
+    assert held[:25] == [True] * 25 and not all(held)  # held while cf1 came down, then on
+
+
+def test_that_the_runner_holds_each_uavs_yaw_through_its_full_state_quaternion(tmp_path,
+                                                                             mission):
+    """The drones stand at yaw 0.5 rad; the full-state setpoints carry that yaw as their
+    orientation, so it holds (a quaternion of the wrong yaw would turn them)."""
+    from rrtapf_flight.sim import CylinderSpec, SimDroneSpec
+
+    drones = [SimDroneSpec(start_m=tuple(u.start_m), start_yaw_rad=0.5) for u in mission.uavs]
+    obstacles = [CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m)
+                 for o in mission.obstacles]
+    yaws = []
+    with SimServer(drones, obstacles) as sim:
+        def watch(tick):
+            yaws.extend(t.yaw_rad for t in sim.ground_truth())
+
+        report = fly_mission(mission, FlightOptions(sim=True, status=False, on_tick=watch,
+                                                    log_path=str(tmp_path / "yaw.mcap")),
+                             sim_server=sim)
+    assert report.outcome == "completed", report.message
+    assert max(abs(y - 0.5) for y in yaws) < 0.05
+
+
+def test_that_a_send_over_a_radio_that_gets_no_ack_blocks_the_caller(mission):
+    """The failure the senders exist for: over ``simradio://`` (a Crazyradio's acknowledged
+    uplink) cflib's send_packet blocks while the drone does not answer."""
+    import threading
+
+    from rrtapf_flight.sim import LinkDrop
+
+    with SimServer.from_mission(mission) as sim:
+        uri = sim.uris[0].replace("udp://", "simradio://")
+        register_driver(parse_uri(uri))
+        with SyncCrazyflie(uri, cf=Crazyflie()) as scf:
+            scf.wait_for_params()
+            sim.inject(0, LinkDrop(duration_s=0.8))
+            sent = []
+
+            def stream():
+                for _ in range(5):
+                    scf.cf.commander.send_notify_setpoint_stop()
+                    sent.append(sim.time_s())
+
+            thread = threading.Thread(target=stream, daemon=True)
+            thread.start()
+            thread.join(0.5)
+            # one frame in flight, one queued (cflib's pings compete for both): then it blocks
+            assert len(sent) <= 2, sent
+            thread.join(3.0)
+            assert len(sent) == 5, "and goes on once the drone answers again"
+
+
+def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
+    """One UAV's radio stops acknowledging for 0.3 s: its sends block on its own sender
+    thread; the others get their setpoints on time all along, and the flight completes."""
+    from rrtapf_flight.sim import LinkDrop
+
+    samples = []
+    with SimServer.from_mission(mission) as sim:
+        def inject(tick):
+            if tick == 100:
+                sim.inject(0, LinkDrop(duration_s=0.3))
+            if 100 <= tick <= 114:
+                samples.append((sim.time_s(), [s["setpoints_received"] for s in sim.stats()]))
+
+        log_path = tmp_path / "stall.mcap"
+        report = fly_mission(mission, FlightOptions(sim=True, status=False, on_tick=inject,
+                                                    sim_link="radio", log_path=str(log_path)),
+                             sim_server=sim)
+    assert report.outcome == "completed", report.message
+    (t0, first), (t1, last) = samples[0], samples[-1]
+    rates = [(b - a) / (t1 - t0) for a, b in zip(first, last, strict=True)]
+    assert rates[0] < 10, rates              # the stalled drone heard (almost) nothing
+    assert min(rates[1:]) > 40, rates        # the others: their 50 Hz stream all along
+    blocked = kinds(read_flight_log(log_path), "send_blocked")
+    assert [e["uav_id"] for e in blocked] == ["cf1"]
