@@ -14,7 +14,8 @@ import sys
 from rrtapf_flight import __version__
 from rrtapf_flight.errors import MissionError, RrtapfError
 
-COMMAND_MODULES: tuple[str, ...] = ("plan", "fly", "sim", "replay", "paper_sim", "bench")
+COMMAND_MODULES: tuple[str, ...] = ("plan", "fly", "rehearse", "sim", "replay", "paper_sim",
+                                    "bench")
 """Subcommands, in the order the help lists them (module names under rrtapf_flight.commands)."""
 
 

@@ -35,7 +35,14 @@ from rrtapf_flight.link.commands import Takeoff
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
 from rrtapf_flight.runner.board import TelemetryBoard
-from rrtapf_flight.runner.crew import AIRBORNE, LANDING_MARGIN_S, Crew, Phase, now_ns
+from rrtapf_flight.runner.crew import (
+    AIRBORNE,
+    LANDING_MARGIN_S,
+    LOST_AIRBORNE_S,
+    Crew,
+    Phase,
+    now_ns,
+)
 from rrtapf_flight.runner.guarded_log import GuardedLog
 from rrtapf_flight.runner.interrupts import FlightInterrupts, FlightSignal
 from rrtapf_flight.runner.navigate import NavigationResult, closest_approach_m, navigate
@@ -385,25 +392,40 @@ def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
 def _wait_landed(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
                  truth: _TruthRecorder) -> None:
     """Wait for every landing UAV to be down (each landing has its own deadline, then its
-    motors stop); a second signal stops every motor."""
+    motors stop), and for every lost one to have been stopped by its firmware watchdog
+    (``LOST_AIRBORNE_S``); a second signal stops every motor."""
     landing_s = max((crew.landing_deadline_s(s) for s in crew.states
                      if s.phase is Phase.LANDING), default=time.monotonic())
-    deadline = landing_s + LANDING_MARGIN_S
-    while crew.mask(*AIRBORNE).any():
-        if interrupts.count >= 2:
+    deadline = max(landing_s, time.monotonic() + LOST_AIRBORNE_S) + LANDING_MARGIN_S
+    while crew.in_the_air(time.monotonic()).any():
+        if interrupts.count >= 2 and crew.mask(*AIRBORNE).any():
             crew.event("interrupted", None, f"second {interrupts.name}: emergency stop",
                        "emergency_stop")
             crew.emergency_stop_all(f"second {interrupts.name}")
-            return
+            break
         now = time.monotonic()
         if now > deadline:
             crew.event("landing_timeout", None, "landing did not finish in time",
                        "emergency_stop")
             crew.emergency_stop_all("landing timeout")
-            return
+            break
         crew.react_to_failures()
         telemetry = board.snapshot()
         crew.tick_landings(now, telemetry.position_m, now - telemetry.receive_s)
+        truth.record()
+        time.sleep(0.02)
+    if crew.mask(Phase.STOPPED).any():
+        _watch_fall(truth)
+
+
+FALL_S = 1.0
+"""After stopping the motors, the runner stays this long (a fall from a 1.5 m ceiling takes
+0.55 s), so that the log holds the drones' ends (and, in ``--sim``, their ground truth)."""
+
+
+def _watch_fall(truth: _TruthRecorder) -> None:
+    end = time.monotonic() + FALL_S
+    while time.monotonic() < end:
         truth.record()
         time.sleep(0.02)
 

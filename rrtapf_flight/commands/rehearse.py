@@ -1,0 +1,55 @@
+"""``rrtapf rehearse MISSION... [--quick] [--jobs K] [--json]``: every fault, on the simulator.
+
+Before flying a mission on real Crazyflies, fly it on the simulated ones under every fault kind
+the simulator injects (at several times, on several UAVs) and under every signal in every phase,
+and check that each run ends with every UAV on the floor (ground truth), no crash, no traceback,
+a readable log with its outcome, and an exit status that says what happened
+(:mod:`rrtapf_flight.rehearsal`). Exit status 0 when every run passed, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from rrtapf_flight.errors import UsageError
+
+
+def add_parser(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "rehearse", help="fly a mission on the simulator under every fault and signal",
+        description="Fly MISSION with rrtapf fly --sim once per fault (link drop, radio stall, "
+        "packet loss, latency, Lighthouse loss, low battery; several times and UAVs) and per "
+        "signal and phase, and check that every run lands every UAV (ground truth), without "
+        "a crash or a traceback, with a readable log whose outcome the exit status matches.")
+    parser.add_argument("missions", nargs="+", metavar="MISSION", help="mission YAML file(s)")
+    parser.add_argument("--quick", action="store_true",
+                        help="six cases on the first mission (what CI runs)")
+    parser.add_argument("--jobs", type=int, default=2, metavar="K",
+                        help="flights at a time (default 2)")
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rrtapf_flight.mission import load_mission
+    from rrtapf_flight.rehearsal import rehearse, table
+
+    if args.jobs < 1:
+        raise UsageError("--jobs must be >= 1")
+    for mission in args.missions:
+        load_mission(mission)  # a bad file is one line, exit 2, before anything runs
+
+    def progress(result: Any) -> None:
+        verdict = "ok" if result.ok else "FAIL " + "; ".join(result.problems)
+        print(f"{result.case.label}: exit {result.exit_status}, {result.outcome}, "
+              f"{result.duration_s:.0f} s: {verdict}", file=sys.stderr)
+
+    results = rehearse(args.missions, quick=args.quick, jobs=args.jobs, progress=progress)
+    if args.json:
+        print(json.dumps([r.as_dict() for r in results], indent=2))
+    else:
+        print(table(results))
+    return 0 if all(r.ok for r in results) else 1
