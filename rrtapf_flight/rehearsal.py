@@ -70,6 +70,7 @@ class CaseResult:
     case: Case
     exit_status: int | None
     outcome: str | None
+    log_path: str | None = None
     problems: list[str] = field(default_factory=list)
     duration_s: float = 0.0
     uavs_down: int = 0
@@ -80,7 +81,7 @@ class CaseResult:
         return not self.problems
 
     def as_dict(self) -> dict[str, Any]:
-        return {"case": self.case.label, "exit_status": self.exit_status,
+        return {"case": self.case.label, "log": self.log_path, "exit_status": self.exit_status,
                 "outcome": self.outcome, "ok": self.ok, "problems": self.problems,
                 "duration_s": self.duration_s, "uavs_down": self.uavs_down, "uavs": self.uavs}
 
@@ -149,7 +150,7 @@ def run_case(case: Case, workdir: Path) -> CaseResult:
     """Fly one case and check it (see the module docstring)."""
     from rrtapf_flight.flightlog import read_flight_log
 
-    log_path = workdir / f"{abs(hash(case.label))}.mcap"
+    log_path = workdir / (case.label.replace(" ", "_").replace(":", "-") + ".mcap")
     command = [sys.executable, "-m", "rrtapf_flight.cli", "fly", case.mission, "--sim",
                "--quiet", "--json", "--log", str(log_path)]
     if case.fault:
@@ -168,7 +169,7 @@ def run_case(case: Case, workdir: Path) -> CaseResult:
         process.kill()
         out, err = process.communicate()
         problems.append(f"no exit within {RUN_TIMEOUT_S:g} s")
-    result = CaseResult(case, process.returncode, None, problems,
+    result = CaseResult(case, process.returncode, None, str(log_path), problems,
                         time.monotonic() - started)
     if "Traceback" in err:
         problems.append("traceback: " + err.strip().splitlines()[-1])
@@ -223,13 +224,16 @@ def _check_truth(log: Any, result: CaseResult) -> None:
 
 
 def rehearse(missions: Sequence[str], quick: bool = False, jobs: int = 2,
-             progress: Any = None) -> list[CaseResult]:
-    """Run every case, ``jobs`` at a time; ``progress(result)`` after each."""
+             progress: Any = None, logs_dir: str | None = None) -> list[CaseResult]:
+    """Run every case, ``jobs`` at a time; ``progress(result)`` after each. ``logs_dir``
+    keeps every run's flight log there (named after its case); None: a temporary directory."""
     todo = cases(missions, quick)
     with tempfile.TemporaryDirectory(prefix="rrtapf-rehearse-") as tmp:
+        where = Path(logs_dir) if logs_dir is not None else Path(tmp)
+        where.mkdir(parents=True, exist_ok=True)
         with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
             results = []
-            for result in pool.map(lambda c: run_case(c, Path(tmp)), todo):
+            for result in pool.map(lambda c: run_case(c, where), todo):
                 results.append(result)
                 if progress is not None:
                     progress(result)

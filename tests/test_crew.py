@@ -1,5 +1,7 @@
 """When the runner believes a landing UAV is down."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -40,3 +42,37 @@ def test_that_a_uav_without_a_fresh_pose_counts_as_landed_once_its_landing_has_e
     assert crew.states[0].phase is Phase.LANDING
     crew.update_landing(100.0 + duration + 3.5, np.array([[0.2, 0.2, 0.8]]), np.array([5.0]))
     assert crew.states[0].phase is Phase.LANDED
+
+
+def _two_uav_crew(tmp_path):
+    mission = Mission(
+        name="crew2", source_path="hand-built", zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
+        goal_m=(1.7, 1.7), safe_zone=Box(1.4, 2.0, 1.4, 2.0),
+        uavs=(Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.2, 0.5)),
+              Uav("cf2", "udp://127.0.0.1:2", (0.6, 0.2, 0.5))), obstacles=())
+    writer = FlightLogWriter(tmp_path / "crew2.mcap", run_info={})
+    return Crew(mission, [None, None], GuardedLog(writer)), writer
+
+
+def test_that_a_uav_landing_on_top_of_a_downed_one_first_moves_clear(tmp_path):
+    crew, writer = _two_uav_crew(tmp_path)
+    crew.states[0].phase = Phase.LANDED
+    crew.states[1].phase = Phase.FLYING
+    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.0], [1.1, 1.0, 0.5]]), np.zeros(2))
+    (x, y), below = crew.landing_spot(1)
+    assert below == "cf1"
+    assert math.dist((x, y), (1.0, 1.0)) == pytest.approx(0.25 * 1.01)
+    assert y == pytest.approx(1.0) and x > 1.1  # pushed straight away from cf1
+    writer.close()
+
+
+def test_that_a_uav_clear_of_the_downed_ones_lands_where_it_is(tmp_path):
+    crew, writer = _two_uav_crew(tmp_path)
+    crew.states[0].phase = Phase.LANDED
+    crew.states[1].phase = Phase.FLYING
+    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.0], [1.3, 1.0, 0.5]]), np.zeros(2))
+    assert crew.landing_spot(1) is None
+    crew.states[0].phase = Phase.FLYING  # a flying UAV is not on the floor
+    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.5], [1.05, 1.0, 0.5]]), np.zeros(2))
+    assert crew.landing_spot(1) is None
+    writer.close()

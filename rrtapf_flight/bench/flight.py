@@ -10,7 +10,15 @@ It also times one navigator tick (the pure controller: follower, APF, references
 for the same missions, in a tight loop and with a 19 ms sleep before each call, as the flight
 loop sleeps: the difference is what cold caches cost after a sleep on the machine.
 
-    python -m rrtapf_flight.bench.flight [--missions table3 swarm10] [--in-process] [--json]
+Two experiments of issue 8 follow. **Tracking**: Table III flown with the Crazyflie's PID
+controller (which ignores the full-state setpoint's feed-forward, firmware
+``position_controller_pid.c``: what position-only setpoints get) and with the Mellinger
+controller (which uses it); the horizontal tracking error is reference minus ground truth.
+**Stall**: swarm10 over ``simradio://`` with one UAV's radio silent for 0.3 s: the period
+error of the setpoints handed to cflib for the nine others (their senders are not held up).
+
+    python -m rrtapf_flight.bench.flight [--missions table3 swarm10] [--in-process]
+        [--skip-experiments] [--json]
 """
 
 from __future__ import annotations
@@ -25,11 +33,12 @@ from typing import Any
 import numpy as np
 
 from rrtapf_flight.controller.navigator import Navigator
+from rrtapf_flight.flightlog import read_flight_log
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 from rrtapf_flight.runner.summary import summarize
-from rrtapf_flight.sim import SimServer
+from rrtapf_flight.sim import LinkDrop, SimServer
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
@@ -96,6 +105,86 @@ def run(missions: tuple[str, ...] = ("table3", "swarm10"), in_process: bool = Fa
     return rows
 
 
+def tracking_error_m(log_path: Path) -> np.ndarray:
+    """Horizontal |reference - ground truth| of every UAV at every logged reference."""
+    log = read_flight_log(log_path)
+    errors = []
+    for uav in {r["uav_id"] for r in log.messages("/rrtapf/reference")}:
+        truth = log.truth(uav)
+        refs = [r for r in log.messages("/rrtapf/reference") if r["uav_id"] == uav]
+        t_ref = np.array([r["log_time_ns"] for r in refs])
+        xy_ref = np.array([[r["x_m"], r["y_m"]] for r in refs])
+        k = np.clip(np.searchsorted(truth.t_ns, t_ref), 0, len(truth.t_ns) - 1)
+        errors.append(np.hypot(*(xy_ref - np.asarray(truth.position_m)[k, :2]).T))
+    return np.concatenate(errors)
+
+
+def tracking(controllers: tuple[str, ...] = ("pid", "mellinger")) -> list[dict[str, Any]]:
+    """Table III with each onboard controller: tracking error mean and p95 (cm)."""
+    from dataclasses import replace
+
+    mission = load_mission(str(MISSIONS / "table3.yaml"))
+    rows = []
+    for controller in controllers:
+        flown = replace(mission, control=replace(mission.control, onboard_controller=controller))
+        with tempfile.TemporaryDirectory() as tmp:
+            log_path = Path(tmp) / "tracking.mcap"
+            report = fly_mission(flown, FlightOptions(sim=True, status=False,
+                                                      log_path=str(log_path)))
+            errors = tracking_error_m(log_path)
+        rows.append({"controller": controller, "outcome": report.outcome,
+                     "mean_cm": float(errors.mean() * 100),
+                     "p95_cm": float(np.percentile(errors, 95) * 100),
+                     "max_cm": float(errors.max() * 100)})
+    return rows
+
+
+def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[str, Any]:
+    """swarm10 over simradio:// with UAV ``stalled`` silent for ``duration_s``."""
+    mission = load_mission(str(MISSIONS / "swarm10.yaml"))
+    fault = (int(at_s * mission.control.rate_hz), stalled, LinkDrop(duration_s=duration_s))
+    with tempfile.TemporaryDirectory() as tmp:
+        report = fly_mission(mission, FlightOptions(
+            sim=True, status=False, sim_link="radio", sim_faults=(fault,),
+            log_path=str(Path(tmp) / "stall.mcap")))
+    nav = report.navigation
+    if nav is None:
+        raise RuntimeError(f"stall: the flight did not navigate ({report.message})")
+    ids = [u.id for u in mission.uavs]
+    nominal = nav.nominal_period_s
+
+    def errors_ms(uavs: list[str]) -> np.ndarray:
+        return np.array([abs(b - a - nominal) * 1e3 for uav in uavs
+                         for a, b in zip(nav.setpoint_sent_s[uav], nav.setpoint_sent_s[uav][1:],
+                                         strict=False)])
+
+    others = errors_ms([u for k, u in enumerate(ids) if k != stalled])
+    stalled_gap = errors_ms([ids[stalled]]).max() + nominal * 1e3
+    loop = summarize(report)["loop"]
+    return {"uavs": len(ids), "stalled": ids[stalled], "stall_s": duration_s,
+            "outcome": report.outcome,
+            "others_period_error_ms": [float(np.percentile(others, q)) for q in (50, 99)]
+            + [float(others.max())],
+            "stalled_longest_gap_ms": float(stalled_gap),
+            "loop_period_error_ms": [loop["period_error_ms"][k] for k in ("p50", "p99", "max")]}
+
+
+def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> str:
+    lines = ["", "tracking error |reference - ground truth|, Table III --sim (cm):"]
+    for r in track:
+        lines.append(f"  {r['controller']:<10} mean {r['mean_cm']:.1f}  p95 {r['p95_cm']:.1f}  "
+                     f"max {r['max_cm']:.1f}  ({r['outcome']})")
+    others = "/".join(f"{v:.2f}" for v in stalled["others_period_error_ms"])
+    loop = "/".join(f"{v:.2f}" for v in stalled["loop_period_error_ms"])
+    lines += ["", f"stall: swarm10 over simradio://, {stalled['stalled']} silent for "
+              f"{stalled['stall_s']:g} s ({stalled['outcome']}):",
+              f"  setpoint period error of the other {stalled['uavs'] - 1}, ms p50/p99/max: "
+              f"{others}",
+              f"  longest gap of {stalled['stalled']}: {stalled['stalled_longest_gap_ms']:.0f} ms;"
+              f" loop period error ms p50/p99/max: {loop}"]
+    return "\n".join(lines)
+
+
 def format_rows(rows: list[dict[str, Any]]) -> str:
     head = (f"{'mission':<9} {'UAVs':>4} {'rate Hz':>8} {'period err ms p50/p99/max':>26} "
             f"{'compute ms p50/p99':>19} {'send ms p50/p99':>16} {'pose age ms p50/p99':>20} "
@@ -124,9 +213,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--in-process", action="store_true",
                         help="run the simulator as a thread of this process (for comparison)")
+    parser.add_argument("--skip-experiments", action="store_true",
+                        help="only the loop figures (no tracking and stall flights)")
     args = parser.parse_args(argv)
     rows = run(tuple(args.missions), args.in_process)
-    print(json.dumps(rows, indent=2) if args.json else format_rows(rows))
+    if args.skip_experiments:
+        print(json.dumps(rows, indent=2) if args.json else format_rows(rows))
+        return 0
+    track, stalled = tracking(), stall()
+    if args.json:
+        print(json.dumps({"loop": rows, "tracking": track, "stall": stalled}, indent=2))
+    else:
+        print(format_rows(rows) + format_experiments(track, stalled))
     return 0
 
 

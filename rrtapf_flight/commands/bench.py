@@ -7,7 +7,8 @@ Sections (each also runs alone as ``python -m rrtapf_flight.bench.<name>``):
 - ``planner``: RRT + smoothing per Table III UAV, success rates, OMPL's RRT when installed;
 - ``papersim``: paper-sim runs (low and high density);
 - ``sim``: the simulator's achieved log rate and CPU with 3 and 10 drones;
-- ``flight``: the 50 Hz loop of ``rrtapf fly --sim`` with 3 and 10 UAVs;
+- ``flight``: the 50 Hz loop of ``rrtapf fly --sim`` with 3 and 10 UAVs, the tracking error
+  with and without feed-forward, and a stalled radio link among ten (not with ``--quick``);
 - ``flightlog``: the cost of writing each kind of flight-log record (10 UAVs).
 
 Figures are printed, never asserted; ``--quick`` uses fewer repetitions.
@@ -88,7 +89,11 @@ def _section(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
     from rrtapf_flight.bench import flight
 
     rows = flight.run()
-    return rows, flight.format_rows(rows)
+    if quick:
+        return rows, flight.format_rows(rows)
+    track, stalled = flight.tracking(), flight.stall()
+    return ([*rows, {"tracking": track, "stall": stalled}],
+            flight.format_rows(rows) + flight.format_experiments(track, stalled))
 
 
 def run(args: argparse.Namespace) -> int:

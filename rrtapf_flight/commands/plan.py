@@ -59,12 +59,23 @@ def run(args: argparse.Namespace) -> int:
 
         plot_plans(args.plot, world, mission.goal_m, plans, mission.planner.clearance_m,
                    safe_zone=mission.safe_zone, title=f"{mission.name}, seed {seed}")
+    loads = _radio_budget(mission)
     if args.json:
-        json.dump(report(mission, seed, plans, args.plot), sys.stdout, allow_nan=False)
+        document = report(mission, seed, plans, args.plot)
+        document["radio_budget"] = [load.as_dict() for load in loads]
+        json.dump(document, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
         sys.stdout.write(format_table(mission, seed, plans, args.plot))
+        for load in loads:
+            sys.stdout.write(f"radio budget: {load.line()}\n")
     return 0
+
+
+def _radio_budget(mission: Any) -> list[Any]:
+    from rrtapf_flight.runner.flight import radio_budget
+
+    return radio_budget(mission, [u.uri for u in mission.uavs]) if mission.uavs else []
 
 
 def planning_problem(mission: Any, seed: int) -> tuple[list[str], np.ndarray, World2D]:

@@ -29,6 +29,8 @@ def add_parser(subparsers: Any) -> None:
                         help="six cases on the first mission (what CI runs)")
     parser.add_argument("--jobs", type=int, default=2, metavar="K",
                         help="flights at a time (default 2)")
+    parser.add_argument("--keep-logs", metavar="DIR", default=None,
+                        help="keep every run's flight log in DIR (default: discarded)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.set_defaults(func=run)
 
@@ -47,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{result.case.label}: exit {result.exit_status}, {result.outcome}, "
               f"{result.duration_s:.0f} s: {verdict}", file=sys.stderr)
 
-    results = rehearse(args.missions, quick=args.quick, jobs=args.jobs, progress=progress)
+    results = rehearse(args.missions, quick=args.quick, jobs=args.jobs, progress=progress,
+                       logs_dir=args.keep_logs)
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))
     else:

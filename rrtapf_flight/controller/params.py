@@ -21,6 +21,10 @@ class ControlParams:
     """Acceleration limit of every UAV's reference."""
     zone_margin_m: float = 0.1
     """References and setpoints stay this far inside the flight zone."""
+    pose_rate_hz: float = field(default=100.0, metadata={"min": 0.0, "min_exclusive": True,
+                                                          "max": 100.0})
+    """Rate of the pose log block (rounded to the firmware's 10 ms steps). Each pose is a
+    radio packet: a Crazyradio's budget counts it (``rrtapf plan`` prints the budget)."""
     onboard_controller: Literal["mellinger", "pid", "keep"] = "mellinger"
     """The Crazyflie's own controller, set in preflight (``stabilizer.controller``). Every
     setpoint is full-state (reference position with its velocity and acceleration as
@@ -70,6 +74,9 @@ class SafetyParams:
                                            metadata={"min": 0.0, "min_exclusive": True})
     """A UAV without positioning descends level at this speed, with no horizontal position
     control (its drifting estimate cannot steer it), then its motors stop."""
+    landing_clearance_m: float = 0.25
+    """A UAV landing closer than this (horizontally) to one lying on the floor first moves
+    clear of it (a go_to at its altitude), then lands."""
     blind_hold_s: float = 3.0
     """The others hold their positions at most this long while a blind UAV comes down."""
     max_consecutive_overruns: int = 25

@@ -106,6 +106,18 @@ class FullState:
 
 
 @dataclass(frozen=True)
+class Pause:
+    """Let ``duration_s`` pass before the next command (a go_to flown before a landing). The
+    sender waits on its own thread; an urgent command (emergency stop) ends the pause."""
+
+    duration_s: float
+    name = "pause"
+
+    def apply(self, link: Commandable) -> None:
+        raise TypeError("a Pause is carried out by the sender, not by the link")
+
+
+@dataclass(frozen=True)
 class StopMotors:
     """Motors off now (high-level stop and a generic stop setpoint): the drone falls."""
 
@@ -125,4 +137,4 @@ class EmergencyStop:
         link.emergency_stop()
 
 
-Command = Takeoff | Land | GoTo | FullState | StopMotors | EmergencyStop
+Command = Takeoff | Land | GoTo | FullState | Pause | StopMotors | EmergencyStop

@@ -25,7 +25,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from rrtapf_flight.link.commands import Command, FullState
+from rrtapf_flight.link.commands import Command, FullState, Pause
+
+SEND_TIMES_KEPT = 15_000
+"""Send times a sender keeps (5 minutes of a 50 Hz stream)."""
 
 
 @dataclass(frozen=True)
@@ -63,7 +66,7 @@ class LinkSender:
         self._failures: list[SendFailure] = []
         self._busy_since: float | None = None
         self._stopping = False
-        self._last_setpoint_sent_s: float | None = None
+        self._sent_s: deque[float] = deque(maxlen=SEND_TIMES_KEPT)
         self._counts = {"posted": 0, "sent": 0, "replaced": 0, "commands": 0, "failures": 0}
         self._longest_s = 0.0
         self._thread = threading.Thread(target=self._run, name=f"rrtapf-send-{name}",
@@ -103,9 +106,10 @@ class LinkSender:
         since = self._busy_since
         return 0.0 if since is None else max(0.0, self._clock() - since)
 
-    def last_setpoint_sent_s(self) -> float | None:
-        """When the last setpoint was handed to the link (the sender's clock)."""
-        return self._last_setpoint_sent_s
+    def setpoint_send_times_s(self) -> list[float]:
+        """When each of the last setpoints was handed to the link (the sender's clock; the
+        latest ``SEND_TIMES_KEPT``): their periods show a link that stalled."""
+        return list(self._sent_s)
 
     def pending(self) -> int:
         with self._cond:
@@ -149,11 +153,20 @@ class LinkSender:
             self._setpoint = None
             return setpoint[1]
 
+    def _pause(self, duration_s: float) -> None:
+        """Wait ``duration_s``, or until an urgent command (or the stop) comes."""
+        with self._cond:
+            self._cond.wait_for(lambda: self._stopping or (
+                bool(self._commands) and self._commands[0][0] < 0), duration_s)
+
     def _run(self) -> None:
         while True:
             item = self._next()
             if item is None:
                 return
+            if isinstance(item, Pause):
+                self._pause(item.duration_s)
+                continue
             started = self._clock()
             self._busy_since = started
             try:
@@ -166,7 +179,7 @@ class LinkSender:
             else:
                 if isinstance(item, FullState):
                     self._counts["sent"] += 1
-                    self._last_setpoint_sent_s = self._clock()
+                    self._sent_s.append(self._clock())
                 else:
                     self._counts["commands"] += 1
             finally:

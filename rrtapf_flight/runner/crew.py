@@ -31,7 +31,9 @@ from rrtapf_flight.link.commands import (
     Command,
     EmergencyStop,
     FullState,
+    GoTo,
     Land,
+    Pause,
     StopMotors,
 )
 from rrtapf_flight.link.sender import LinkSender
@@ -62,6 +64,8 @@ BLIND_FLOOR_M = -0.2
 """A blind descent commands this far below the floor, so the thrust comes down on touchdown."""
 BLIND_SETTLE_S = 0.5
 """After the blind descent's altitude reaches the floor, this long before the motors stop."""
+CLEARING_SPEED_MPS = 0.3
+"""Speed of the go_to that takes a landing UAV clear of a downed one."""
 
 
 @dataclass
@@ -76,6 +80,10 @@ class UavState:
     blind_from_m: tuple[float, float, float] | None = None
     """A blind landing's start: the estimate's (x, y) and the altitude (None: high-level)."""
     lost_since_s: float | None = None
+    clearing_s: float = 0.0
+    """How long the go_to before its landing takes (0: it lands where it is)."""
+    last_xy_m: tuple[float, float] | None = None
+    """Its last measured horizontal position (where it lies once it is down)."""
     pose_samples_logged: int | None = None
     """Pose count at the last link-statistics record (for the pose rate)."""
 
@@ -196,13 +204,72 @@ class Crew:
         return True
 
     def land(self, index: int, reason: str) -> None:
-        """Land one UAV where it is with the high-level commander (after the hand-over).
-        A link that is only silent may still carry the command: it is tried (a drone under
-        the high-level commander would otherwise hover on: no watchdog ends that)."""
+        """Land one UAV with the high-level commander (after the hand-over), where it is, or
+        first clear of a UAV lying on the floor below it (:meth:`landing_spot`). A link that is
+        only silent may still carry the commands: they are tried (a drone under the high-level
+        commander would otherwise hover on: no watchdog ends that)."""
         if not self._start_landing(index, reason):
             return
+        state = self.states[index]
         self.set_phase(index, Phase.LANDING, reason)
+        spot = self.landing_spot(index)
+        if spot is not None and state.last_xy_m is not None:
+            (x, y), below = spot
+            distance = math.dist((x, y), state.last_xy_m)
+            state.clearing_s = max(1.0, distance / CLEARING_SPEED_MPS)
+            z = self._altitude_m(index)
+            self.event("landing_spot", state.uav_id, f"moves {distance:.2f} m clear of "
+                       f"{below} (on the floor below it) before landing", "go_to")
+            self.command(index, GoTo((x, y, z), state.yaw_rad, state.clearing_s))
+            self.command(index, Pause(state.clearing_s))
         self.command(index, Land(self.mission.control.landing_duration_s))
+
+    def _altitude_m(self, index: int) -> float:
+        start = self.mission.starts_m()[index, 2]
+        low, high = self.mission.zone.z_min_m, self.mission.zone.z_max_m
+        margin = self.mission.control.zone_margin_m
+        return float(min(max(start, low + margin), high - margin))
+
+    def downed_xy(self) -> dict[str, tuple[float, float]]:
+        """Where the UAVs that came down lie (landed, stopped, or lost: at their last known
+        position; a blind one at the spot its descent held)."""
+        out = {}
+        for state in self.states:
+            if state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LOST):
+                where = (state.blind_from_m[:2] if state.blind_from_m is not None
+                         else state.last_xy_m)
+                if where is not None:
+                    out[state.uav_id] = (float(where[0]), float(where[1]))
+        return out
+
+    def landing_spot(self, index: int) -> tuple[tuple[float, float], str] | None:
+        """A spot clear of every downed UAV (``safety.landing_clearance``) near where UAV
+        ``index`` is, and the UAV it clears; None when it can land where it is."""
+        here = self.states[index].last_xy_m
+        downed = {uav: xy for uav, xy in self.downed_xy().items()
+                  if uav != self.ids[index]}
+        if here is None or not downed:
+            return None
+        clearance = self.mission.safety.landing_clearance_m
+        zone, margin = self.mission.zone, self.mission.control.zone_margin_m
+        spot = np.array(here, dtype=float)
+        cleared = None
+        for _ in range(5):
+            blocking = [(uav, np.array(xy)) for uav, xy in downed.items()
+                        if math.dist(spot, xy) < clearance]
+            if not blocking:
+                break
+            uav, xy = blocking[0]
+            away = spot - xy
+            norm = float(np.hypot(*away))
+            direction = away / norm if norm > 1e-6 else np.array([1.0, 0.0])
+            spot = xy + direction * clearance * 1.01
+            spot = np.clip(spot, [zone.x_min_m + margin, zone.y_min_m + margin],
+                           [zone.x_max_m - margin, zone.y_max_m - margin])
+            cleared = uav if cleared is None else cleared
+        if cleared is None:
+            return None
+        return (float(spot[0]), float(spot[1])), cleared
 
     def land_blind(self, index: int, reason: str, from_m: tuple[float, float, float]) -> None:
         """Bring one UAV straight down from ``from_m`` (its estimate's x, y and its altitude:
@@ -234,7 +301,7 @@ class Crew:
 
     def _landing_time_s(self, state: UavState) -> float:
         if state.blind_from_m is None:
-            return self.mission.control.landing_duration_s
+            return state.clearing_s + self.mission.control.landing_duration_s
         speed = self.mission.safety.blind_descent_speed_mps
         return (state.blind_from_m[2] - BLIND_FLOOR_M) / speed + BLIND_SETTLE_S
 
@@ -259,7 +326,13 @@ class Crew:
     def tick_landings(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray
                       ) -> None:
         """Advance every landing: blind descents stream their next setpoint; a UAV seen on the
-        floor is landed (:meth:`update_landing`); one past its deadline has its motors stopped."""
+        floor is landed (:meth:`update_landing`); one past its deadline has its motors stopped.
+        Also keeps every UAV's last measured position (where it lies once down)."""
+        for index, state in enumerate(self.states):
+            x, y = positions_m[index, :2]
+            if math.isfinite(x) and math.isfinite(y) and state.blind_from_m is None and (
+                    state.phase is not Phase.LOST):
+                state.last_xy_m = (float(x), float(y))
         for index, state in enumerate(self.states):
             if state.phase is Phase.LANDING and state.blind:
                 self._stream_descent(index, now_s)
@@ -284,7 +357,7 @@ class Crew:
             if state.phase is not Phase.LANDING or state.blind:
                 continue
             z = positions_m[index, 2]
-            elapsed = now_s - (state.landing_since_s or now_s)
+            elapsed = now_s - (state.landing_since_s or now_s) - state.clearing_s
             down = math.isfinite(z) and z < floor + 0.05 and elapsed >= 0.5 * duration
             unseen = not pose_age_s[index] <= blind_after_s
             if down or (unseen and elapsed > duration + LANDING_MARGIN_S):

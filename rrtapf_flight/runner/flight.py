@@ -16,6 +16,7 @@ such; in ``--sim`` runs the simulator's ground truth is reported beside them.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from contextlib import ExitStack
@@ -31,6 +32,7 @@ from rrtapf_flight.controller.reference import zone_limits
 from rrtapf_flight.errors import LinkError, PreflightError, RrtapfError
 from rrtapf_flight.flightlog import FlightLogWriter
 from rrtapf_flight.link import PreflightParams, SwarmLinks
+from rrtapf_flight.link.budget import WARN_FRACTION, RadioLoad, link_demand, radio_loads
 from rrtapf_flight.link.commands import Takeoff
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
@@ -182,6 +184,10 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
                     for u, uri in zip(mission.uavs, default_uris, strict=True)]
             log.event(now_ns(), "links", None, "URIs: " + ", ".join(
                 f"{u.id}={uri}" for u, uri in zip(mission.uavs, uris, strict=True)), "none")
+            for load in radio_budget(mission, uris):
+                log.event(now_ns(), "radio_budget", None, load.line(), "none")
+                if load.fraction > WARN_FRACTION:
+                    print(f"rrtapf: {load.line()}", file=stream or sys.stderr)
             return _flight(mission, options, plans, uris, log, log_path, sim, seed, stream,
                            interrupts)
         except RrtapfError as err:
@@ -207,8 +213,8 @@ def _close_log(writer: FlightLogWriter, log: GuardedLog) -> None:
             raise
 
 
-def _open_swarm(ids: list[str], uris: list[str], options: FlightOptions,
-                log: GuardedLog) -> SwarmLinks:
+def _open_swarm(ids: list[str], uris: list[str], options: FlightOptions, log: GuardedLog,
+                pose_period_ms: int) -> SwarmLinks:
     cache = options.toc_cache_dir
     if cache is not None:
         try:
@@ -217,10 +223,21 @@ def _open_swarm(ids: list[str], uris: list[str], options: FlightOptions,
             cache = None  # not writable: connect without the cache
     try:
         return SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s,
-                               toc_cache_dir=cache)
+                               toc_cache_dir=cache, pose_period_ms=pose_period_ms)
     except LinkError as err:
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
         raise
+
+
+def pose_period_ms(mission: Mission) -> int:
+    """``control.pose_rate_hz`` as a log period: a multiple of 10 ms in 10..2540."""
+    return int(min(2540, max(10, round(100.0 / mission.control.pose_rate_hz) * 10)))
+
+
+def radio_budget(mission: Mission, uris: list[str]) -> list[RadioLoad]:
+    """The load of every Crazyradio the mission's URIs use (:mod:`rrtapf_flight.link.budget`)."""
+    demand = link_demand(mission.control.rate_hz, 1000.0 / pose_period_ms(mission))
+    return radio_loads(zip((u.id for u in mission.uavs), uris, strict=True), demand)
 
 
 def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],
@@ -228,7 +245,7 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             interrupts: FlightInterrupts) -> FlightReport:
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
-    with _open_swarm(ids, uris, options, log) as swarm:
+    with _open_swarm(ids, uris, options, log, pose_period_ms(mission)) as swarm:
         board = TelemetryBoard(len(ids))
         for index, link in enumerate(swarm):
             link.add_pose_listener(board.pose_listener(index, log, link.uav_id))

@@ -60,6 +60,9 @@ class NavigationResult:
     latency_s: list[float] = field(default_factory=list)
     """Per tick and flying UAV: from the pose's arrival to its setpoint posted."""
     overruns: int = 0
+    setpoint_sent_s: dict[str, list[float]] = field(default_factory=dict)
+    """Per UAV: when each of its setpoints was handed to cflib during the navigation (its
+    sender's clock); the periods between them show a link that stalled."""
     at_goal: dict[str, bool] = field(default_factory=dict)
     """Per UAV: at the goal (the navigator's test) at the last tick it was flying."""
 
@@ -114,6 +117,7 @@ class NavigationLoop:
             out, measured_xy = self._navigate(inputs, holding)
             compute = time.perf_counter() - inputs.t0_perf_s
             self._command(inputs, out)
+            time.sleep(0)  # let the senders take the GIL now, before the logging
             send = time.perf_counter() - inputs.t0_perf_s - compute
             self._log(inputs, out, measured_xy, compute)
             self._record(inputs, out, compute, send)
@@ -206,10 +210,17 @@ class NavigationLoop:
 
     def _navigate(self, inputs: TickInputs, holding: set[int]
                   ) -> tuple[NavigatorTick, np.ndarray]:
+        """One navigator tick; the UAVs in the air count as robots (a blind one at the spot
+        its descent holds, not at its drifting estimate). UAVs on the floor do not: the others
+        fly over them, and land clear of them (:meth:`Crew.land`)."""
+        crew = self.crew
         measured_xy = inputs.telemetry.position_m[:, :2].copy()
         for i in holding:
             measured_xy[i] = np.nan  # the reference waits for a UAV we cannot see
-        out = self.navigator.tick(measured_xy, self.crew.mask(Phase.FLYING), inputs.in_air)
+        for i, state in enumerate(crew.states):
+            if state.blind_from_m is not None:
+                measured_xy[i] = state.blind_from_m[:2]
+        out = self.navigator.tick(measured_xy, crew.mask(Phase.FLYING), inputs.in_air)
         return out, measured_xy
 
     def _command(self, inputs: TickInputs, out: NavigatorTick) -> None:
@@ -316,6 +327,9 @@ class NavigationLoop:
 
     def _finish(self, reason: str, message: str) -> NavigationResult:
         result = self.result
+        for uav, sender in zip(self.crew.ids, self.crew.senders, strict=True):
+            result.setpoint_sent_s[uav] = [t for t in sender.setpoint_send_times_s()
+                                           if t >= self.started]
         result.reason = reason
         result.message = message
         result.duration_s = time.monotonic() - self.started

@@ -36,6 +36,8 @@ def loop_summary(report: FlightReport) -> dict[str, Any] | None:
     if nav is None or nav.ticks <= 1:
         return None
     periods = nav.periods_s[1:]
+    setpoint_periods = [float(b - a) for times in nav.setpoint_sent_s.values()
+                        for a, b in zip(times, times[1:], strict=False)]
     return {
         "ticks": nav.ticks,
         "rate_hz": (nav.ticks - 1) / sum(periods) if sum(periods) > 0 else None,
@@ -44,6 +46,8 @@ def loop_summary(report: FlightReport) -> dict[str, Any] | None:
         "send_ms": _percentiles_ms(nav.send_s),
         "pose_age_ms": _percentiles_ms(nav.pose_ages_s),
         "pose_to_setpoint_ms": _percentiles_ms(nav.latency_s),
+        "setpoint_period_error_ms": _percentiles_ms(setpoint_periods,
+                                                    reference=nav.nominal_period_s),
         "overruns": nav.overruns,
     }
 
@@ -116,6 +120,10 @@ def format_summary(summary: dict[str, Any]) -> str:
         if age:
             text += f", pose age p50 {age['p50']:.1f} / p99 {age['p99']:.1f} ms"
         lines.append(text + f", {loop['overruns']} overruns")
+        sent = loop["setpoint_period_error_ms"]
+        if sent:
+            lines.append(f"setpoints handed to cflib, per UAV: period error p50 "
+                         f"{sent['p50']:.2f} / p99 {sent['p99']:.2f} / max {sent['max']:.2f} ms")
     lines.append(f"log: {summary['log']}")
     return "\n".join(lines)
 

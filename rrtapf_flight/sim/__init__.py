@@ -3,8 +3,20 @@
 Unmodified cflib 0.1.34 connects to ``udp://127.0.0.1:PORT`` as to a real drone (firmware
 protocol version 12): TOCs with CRCs (cache-friendly), parameters with their effects, log
 blocks with the firmware's error codes, the generic and high-level commanders with the
-firmware's priority rule, the setpoint and emergency-stop watchdogs and the supervisor.  The
-byte-level reference is ``shared/docs/crtp-firmware-side.md``.
+firmware's priority rule, the setpoint and emergency-stop watchdogs and the supervisor (with
+arming for builds that require it: ``require_arming=True``).  The byte-level reference is
+``shared/docs/crtp-firmware-side.md``.
+
+Controllers (``stabilizer.controller``): the PID position controller (1, and 0 "auto", the
+default) replaces an absolute-position setpoint's velocity by its own position loop and ignores
+its acceleration (firmware ``position_controller_pid.c``), so it trails a moving reference; the
+Mellinger controller (2; Brescianini 4 and Lee 5 alike) tracks position, velocity and
+acceleration (``controller_mellinger.c``) and levels out for any other setpoint mode. A
+full-state setpoint's orientation quaternion sets the yaw reference.
+
+The same port also answers ``simradio://`` clients (:mod:`rrtapf_flight.link.simradio`): each
+uplink frame is acknowledged, a resent one handled once; while a drone is dropped or stalled it
+acknowledges nothing, so such a client's sends block as over a Crazyradio.
 
 API (used by the flight runner and the tests)::
 
@@ -37,7 +49,8 @@ Faults (``server.inject(index, fault)``; ``server.clear_faults(index)`` removes 
 - ``LinkDrop(at_s=None, duration_s=None)``: the drone stops answering (and hearing) from
   simulator time ``at_s`` (None: now); it keeps flying on its last setpoint, so the firmware
   watchdogs act (level out after 0.5 s, motors off and locked after 2 s on a setpoint stream).
-  Log blocks survive the drop, as in the SITL firmware.
+  Log blocks survive the drop, as in the SITL firmware. A short one is a *stall* (``rrtapf fly
+  --sim-fault I:stall=S``): over ``simradio://`` the client's sends block meanwhile.
 - ``LighthouseLoss(at_s=None, duration_s=None)``: ``lighthouse.status`` 0, ``bsReceive`` and
   ``bsActive`` 0, the estimate drifts as a random walk (the true drone follows the drifting
   estimate) and the Kalman variances grow, so ``reset_estimator`` never converges.
