@@ -12,6 +12,7 @@ import importlib
 import sys
 
 from rrtapf_flight import __version__
+from rrtapf_flight.commands.args import OneLineParser
 from rrtapf_flight.errors import MissionError, RrtapfError
 
 COMMAND_MODULES: tuple[str, ...] = ("plan", "fly", "rehearse", "sim", "replay", "paper_sim",
@@ -20,12 +21,13 @@ COMMAND_MODULES: tuple[str, ...] = ("plan", "fly", "rehearse", "sim", "replay", 
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="rrtapf",
         description="Plan and fly Crazyflie swarms with RRT + Catmull-Rom + improved APF.",
     )
     parser.add_argument("--version", action="version", version=f"rrtapf {__version__}")
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True,
+                                       parser_class=OneLineParser)
     for name in COMMAND_MODULES:
         importlib.import_module(f"rrtapf_flight.commands.{name}").add_parser(subparsers)
     return parser

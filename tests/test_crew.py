@@ -76,3 +76,18 @@ def test_that_a_uav_clear_of_the_downed_ones_lands_where_it_is(tmp_path):
     crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.5], [1.05, 1.0, 0.5]]), np.zeros(2))
     assert crew.landing_spot(1) is None
     writer.close()
+
+
+@pytest.mark.parametrize("phase", [Phase.LANDING, Phase.LOST])
+def test_that_a_uav_still_coming_down_counts_where_it_will_lie(tmp_path, phase):
+    """A lost UAV falls when its watchdog stops it; a landing one lands below itself: a UAV
+    landing next to either must move clear (a swarm10 rehearsal had cf2 land 9 cm from cf1,
+    lost and falling)."""
+    crew, writer = _two_uav_crew(tmp_path)
+    crew.states[0].phase = Phase.FLYING
+    crew.states[1].phase = Phase.FLYING
+    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.4], [1.05, 1.0, 0.5]]), np.zeros(2))
+    crew.states[0].phase = phase
+    spot = crew.landing_spot(1)
+    assert spot is not None and spot[1] == "cf1"
+    writer.close()

@@ -82,7 +82,7 @@ def test_that_table3_matches_the_paper():
 
 # (description, old text, new text, expected line, expected field, words in the message)
 MISTAKES = [
-    ("syntax", "goal: [170, 170]", "goal: [170, 170", 5, "", "YAML syntax error"),
+    ("syntax", "goal: [170, 170]", "goal: [170, 170", 5, "(top level)", "YAML syntax error"),
     ("unknown top key", "seed: 3", "sede: 3", 3, "sede", "unknown key"),
     ("missing key", "goal: [170, 170]\n", "", 1, "goal", "missing required key"),
     (
@@ -119,7 +119,10 @@ MISTAKES = [
         "must be > 0",
     ),
     ("zero radius", "radius: 10}", "radius: 0}", 12, "obstacles[1].radius", "must be > 0"),
-    ("negative parameter", "max_speed: 30", "max_speed: -30", 14, "control.max_speed", ">= 0"),
+    ("negative parameter", "max_speed: 30", "max_speed: -30", 14, "control.max_speed", "> 0"),
+    ("parameter too large", "max_speed: 30", "max_speed: 3000", 14, "control.max_speed", "must be <= 500"),
+    ("iteration budget", "max_iterations: 800", "max_iterations: 999999999", 13, "planner.max_iterations", "must be <= 100000"),
+    ("zone too large", "x: [0, 200], y: [0, 200]", "x: [0, 200000], y: [0, 200]", 4, "flight_zone", "at most 100000 cm across"),
     ("unknown unit", "units: cm", "units: inch", 2, "units", "must be one of m, cm, mm"),
     (
         "wrong point length",
@@ -195,8 +198,21 @@ MISTAKES = [
         "bluetooth://cf1",
         8,
         "uavs[0].uri",
-        "unknown URI scheme",
+        "unknown scheme 'bluetooth'",
     ),
+    ("radio data rate", "radio://0/80/2M/E7E7E7E701", "radio://0/80/3M/E7E7E7E701", 8, "uavs[0].uri", "data rate '3M'"),
+    ("udp port", "radio://0/80/2M/E7E7E7E701", "udp://127.0.0.1:99999", 8, "uavs[0].uri", "port must be"),
+    ("start on the floor", "start: [18, 42, 20]", "start: [18, 42, 0]", 8, "uavs[0].start", "below safety.min_altitude"),
+    ("start under the margin", "start: [18, 42, 20]}\n", "start: [18, 42, 5]}\n", 8, "uavs[0].start", "below safety.min_altitude"),
+    ("start above the margin", "start: [14, 10, 50]", "start: [14, 10, 145]", 9, "uavs[1].start", "minus control.zone_margin"),
+    ("yaw out of range", "start: [18, 42, 20]}", "start: [18, 42, 20], yaw_deg: 270}", 8, "uavs[0].yaw_deg", "must be <= 180"),
+    ("anchor", "start: [18, 42, 20]}", "start: &s [18, 42, 20]}", 8, "uavs[0].start", "anchors and aliases"),
+    ("alias", "start: [14, 10, 50]", "start: *s", 9, "uavs[1].start", "anchors and aliases"),
+    ("recursive alias", "seed: 3", "seed: &a [*a, *a]", 3, "seed", "anchors and aliases"),
+    ("deep nesting", "seed: 3", "seed: " + "[" * 40 + "]" * 40, 3, "seed" + "[0]" * 12 + "...", "nested more than 32"),
+    ("huge integer", "seed: 3", "seed: " + "9" * 5000, 3, "seed", "too many digits"),
+    ("python tag", "seed: 3", "seed: !!python/object:os.system ls", 3, "seed", "cannot read this value"),
+    ("second document", "control: {max_speed: 30}\n", "control: {max_speed: 30}\n---\nname: x\n", 15, "(top level)", "second YAML document"),
     (
         "goal outside safe zone",
         "x: [145, 195], y",
@@ -215,7 +231,8 @@ MISTAKES = [
         "must be a mapping",
     ),
     ("top level not a mapping", VALID, "- just\n- a list\n", 1, "(top level)", "must be a mapping"),
-    ("empty file", VALID, "", 1, "", "empty"),
+    ("empty file", VALID, "", 1, "(top level)", "empty"),
+    ("only a comment", VALID, "# nothing here\n", 1, "(top level)", "empty"),
     ("bad literal", "seed: 3", "seed: 3.5", 3, "seed", "must be an integer"),
 ]
 
@@ -235,6 +252,53 @@ def test_that_a_missing_file_is_a_mission_error(tmp_path):
     with pytest.raises(MissionError) as caught:
         load_mission(str(tmp_path / "nope.yaml"))
     assert "cannot read" in str(caught.value)
+    assert (caught.value.line, caught.value.field) == (1, "(file)")
+
+
+def test_that_binary_garbage_names_the_line_of_the_first_bad_byte(tmp_path):
+    path = tmp_path / "garbage.yaml"
+    path.write_bytes(b"name: x\nunits: cm\n" + bytes(range(128, 256)))
+    with pytest.raises(MissionError) as caught:
+        load_mission(str(path))
+    assert (caught.value.line, caught.value.field) == (3, "(file)")
+    assert "not a text file" in caught.value.message
+
+
+def test_that_an_alias_bomb_is_refused_at_once_and_small(tmp_path):
+    """Nine nested aliases of nine: 9**9 strings if expanded (gigabytes). Refused unexpanded."""
+    import resource
+    import time
+
+    lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
+    for prev, name in zip("abcdefgh", "bcdefghi", strict=True):
+        lines.append(f"{name}: &{name} [" + ",".join([f"*{prev}"] * 9) + "]")
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    started = time.process_time()
+    error = load_error(tmp_path, "\n".join(lines) + "\n")
+    assert "anchors and aliases" in error.message and error.line == 1
+    assert time.process_time() - started < 1.0  # CPU time of the refusal, not wall time
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 100_000  # KiB
+
+
+def test_that_a_file_too_large_is_refused_unread(tmp_path):
+    path = tmp_path / "large.yaml"
+    path.write_text("# " + "x" * (2 << 20) + "\n")
+    with pytest.raises(MissionError) as caught:
+        load_mission(str(path))
+    assert "larger than 1024 KiB" in caught.value.message
+
+
+def test_that_a_yaw_is_read_in_degrees_and_held_in_radians(tmp_path):
+    mission = load_mission(write(tmp_path, VALID.replace("start: [18, 42, 20]}",
+                                                         "start: [18, 42, 20], yaw_deg: 90}")))
+    assert mission.uavs[0].yaw_rad == pytest.approx(math.pi / 2)
+    assert mission.uavs[1].yaw_rad is None
+
+
+def test_that_a_low_start_is_accepted_with_an_explicit_lower_minimum(tmp_path):
+    text = VALID.replace("start: [18, 42, 20]", "start: [18, 42, 12]") + (
+        "safety: {min_altitude: 10}\n")
+    assert load_mission(write(tmp_path, text)).uavs[0].start_m[2] == pytest.approx(0.12)
 
 
 def test_that_metres_and_centimetres_give_the_same_mission(tmp_path):

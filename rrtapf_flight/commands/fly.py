@@ -16,7 +16,9 @@ import signal
 import sys
 from typing import Any
 
+from rrtapf_flight.commands import args
 from rrtapf_flight.errors import UsageError
+from rrtapf_flight.mission.uris import uri_problem
 from rrtapf_flight.runner.flight import FlightOptions, FlightSignal, fly_mission
 from rrtapf_flight.runner.summary import format_summary, summarize
 
@@ -33,18 +35,23 @@ def add_parser(subparsers: Any) -> None:
                         help="fly simulated Crazyflies (started here, at the start points)")
     parser.add_argument("--uri", action="append", default=[], metavar="ID=URI",
                         help="override one UAV's URI, e.g. cf1=radio://0/80/2M/E7E7E7E701")
-    parser.add_argument("--log", metavar="FILE.mcap", default=None,
-                        help="flight log path (default: logs/<mission>-<UTC time>.mcap)")
-    parser.add_argument("--seed", type=int, default=None, help="default: the mission's seed")
-    parser.add_argument("--time-limit", type=float, default=None, metavar="S",
+    parser.add_argument("--log", metavar="FILE.mcap", default=None, type=args.new_file,
+                        help="flight log path, in an existing directory (default: "
+                        "logs/<mission>-<UTC time>.mcap, logs/ created if needed)")
+    parser.add_argument("--seed", type=args.non_negative_int, default=None,
+                        help="random seed, >= 0 (default: the mission's seed)")
+    parser.add_argument("--time-limit", type=args.positive_seconds, default=None, metavar="S",
                         help="navigation time limit in seconds (default: the mission's)")
-    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="S")
-    parser.add_argument("--sim-fault", action="append", default=[],
+    parser.add_argument("--connect-timeout", type=args.positive_seconds, default=10.0,
+                        metavar="S", help="how long each UAV may take to connect, in seconds "
+                        "(default 10); a UAV that has not connected by then is named and "
+                        "nothing takes off")
+    parser.add_argument("--sim-fault", action="append", default=[], type=args.fault_spec,
                         metavar="INDEX:KIND[=VALUE][@S]",
                         help="--sim only: inject a fault into simulated UAV INDEX, S seconds into "
                         "the navigation (default 0), e.g. 1:drop@3, 0:loss=0.5@2, "
-                        "2:lighthouse-loss@4, 0:low-battery=3.0, 1:stall=0.3@2 (kinds as for "
-                        "rrtapf sim)")
+                        "2:lighthouse-loss@4, 0:low-battery=3.0, 1:stall=0.3@2. Kinds: "
+                        + args.fault_help())
     parser.add_argument("--sim-link", choices=("udp", "radio"), default=None,
                         help="--sim only: reach the simulated drones over cflib's udp:// driver, "
                         "or over simradio:// (a Crazyradio's acknowledged uplink: sends block "
@@ -54,31 +61,36 @@ def add_parser(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
+def run(ns: argparse.Namespace) -> int:
     from rrtapf_flight.mission import load_mission
 
-    mission = load_mission(args.mission)
+    mission = load_mission(ns.mission)
+    if not mission.uavs:
+        raise UsageError(f"{ns.mission}: the mission has no UAVs to fly (a random_layout is "
+                         "for rrtapf paper-sim)")
     overrides = {}
     known = {u.id for u in mission.uavs}
-    for item in args.uri:
+    for item in ns.uri:
         uav_id, sep, uri = item.partition("=")
         if not sep or uav_id not in known:
             raise UsageError(f"--uri {item}: expected ID=URI with ID one of {sorted(known)}")
+        problem = uri_problem(uri)
+        if problem is not None:
+            raise UsageError(f"--uri {item}: {problem}")
         overrides[uav_id] = uri
-    if args.sim and overrides:
+    if ns.sim and overrides:
         raise UsageError("--uri and --sim exclude each other")
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise UsageError("--time-limit must be > 0")
-    faults = tuple(_sim_fault(text, mission) for text in args.sim_fault)
-    if faults and not args.sim:
+    time_limit = ns.time_limit or mission.control.time_limit_s
+    faults = tuple(_sim_fault(spec, mission, time_limit) for spec in ns.sim_fault)
+    if faults and not ns.sim:
         raise UsageError("--sim-fault needs --sim")
-    if args.sim_link is not None and not args.sim:
+    if ns.sim_link is not None and not ns.sim:
         raise UsageError("--sim-link needs --sim")
-    stalls = any("stall" in text.partition("@")[0] for text in args.sim_fault)
-    sim_link = args.sim_link or ("radio" if stalls else "udp")
-    options = FlightOptions(sim=args.sim, uri_overrides=overrides, log_path=args.log,
-                            seed=args.seed, time_limit_s=args.time_limit,
-                            connect_timeout_s=args.connect_timeout, status=not args.quiet,
+    stalls = any(spec.kind == "stall" for spec in ns.sim_fault)
+    sim_link = ns.sim_link or ("radio" if stalls else "udp")
+    options = FlightOptions(sim=ns.sim, uri_overrides=overrides, log_path=ns.log,
+                            seed=ns.seed, time_limit_s=ns.time_limit,
+                            connect_timeout_s=ns.connect_timeout, status=not ns.quiet,
                             sim_faults=faults, sim_link=sim_link)
     try:
         report = fly_mission(mission, options)
@@ -86,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"rrtapf: {sig} before takeoff: nothing flew", file=sys.stderr)
         return 128 + sig.signum
     summary = summarize(report)
-    if args.json:
+    if ns.json:
         print(json.dumps(summary, indent=2))
     else:
         print(format_summary(summary))
@@ -95,16 +107,11 @@ def run(args: argparse.Namespace) -> int:
     return 0 if report.success else 1
 
 
-def _sim_fault(text: str, mission: Any) -> tuple[int, int, Any]:
-    """``INDEX:KIND[=VALUE][@S]`` -> (navigation tick, index, fault)."""
-    from rrtapf_flight.commands.sim import parse_fault
-
-    spec, _, at = text.partition("@")
-    try:
-        at_s = float(at) if at else 0.0
-    except ValueError:
-        raise UsageError(f"--sim-fault {text}: @S must be seconds, not {at!r}") from None
-    if at_s < 0:
-        raise UsageError(f"--sim-fault {text}: @S must be >= 0")
-    index, fault = parse_fault(spec, len(mission.uavs), option="--sim-fault")
-    return int(round(at_s * mission.control.rate_hz)), index, fault
+def _sim_fault(spec: args.FaultSpec, mission: Any, time_limit_s: float
+               ) -> tuple[int, int, Any]:
+    """A parsed ``--sim-fault`` -> (navigation tick, index, fault)."""
+    fault = spec.build(len(mission.uavs), "--sim-fault")
+    if spec.at_s > time_limit_s:
+        raise UsageError(f"--sim-fault {spec.text}: @{spec.at_s:g} s is after the navigation's "
+                         f"time limit ({time_limit_s:g} s): it would never be injected")
+    return int(round(spec.at_s * mission.control.rate_hz)), spec.index, fault

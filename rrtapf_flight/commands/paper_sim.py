@@ -13,6 +13,7 @@ import os
 import sys
 from typing import Any
 
+from rrtapf_flight.commands import args as arg_types
 from rrtapf_flight.errors import UsageError
 
 
@@ -29,13 +30,13 @@ def add_parser(subparsers: Any) -> None:
                         help="Table I scenario (missions/paper-<scenario>.yaml; default low)")
     parser.add_argument("--mission", metavar="FILE", default=None,
                         help="use this mission file (with a random_layout) instead")
-    parser.add_argument("--seeds", type=int, default=10, metavar="N",
+    parser.add_argument("--seeds", type=arg_types.positive_int, default=10, metavar="N",
                         help="number of random layouts (default 10)")
-    parser.add_argument("--first-seed", type=int, default=0, metavar="S",
+    parser.add_argument("--first-seed", type=arg_types.non_negative_int, default=0, metavar="S",
                         help="first seed (default 0)")
-    parser.add_argument("--workers", type=int, default=None, metavar="K",
+    parser.add_argument("--workers", type=arg_types.positive_int, default=None, metavar="K",
                         help="worker processes (default: the number of CPUs)")
-    parser.add_argument("--max-epochs", type=int, default=None, metavar="E",
+    parser.add_argument("--max-epochs", type=arg_types.positive_int, default=None, metavar="E",
                         help="epoch budget per run (default: Table I's 10000)")
     parser.add_argument("--plot", metavar="DIR", default=None,
                         help="write Fig. 2/4/5-like PNGs for the first seed into DIR")
@@ -52,10 +53,6 @@ def run(args: argparse.Namespace) -> int:
     from rrtapf_flight.papersim.scenario import PaperSimParams, load_scenario
     from rrtapf_flight.papersim.sim import run_seed
 
-    if args.seeds < 1:
-        raise UsageError(f"--seeds must be >= 1, not {args.seeds}")
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, not {args.workers}")
     if args.plot is not None:
         from rrtapf_flight.plots.papersim_plot import require_matplotlib
 
@@ -70,8 +67,6 @@ def run(args: argparse.Namespace) -> int:
         scenario = args.scenario
     params = PaperSimParams()
     if args.max_epochs is not None:
-        if args.max_epochs < 1:
-            raise UsageError(f"--max-epochs must be >= 1, not {args.max_epochs}")
         params = dataclasses.replace(params, max_epochs=args.max_epochs)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     bar = ProgressBar(len(seeds), f"paper-sim {scenario}")

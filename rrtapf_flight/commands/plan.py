@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from rrtapf_flight.commands import args as arg_types
 from rrtapf_flight.errors import UsageError
 from rrtapf_flight.planning.plan import UavPlan, plan_paths
 from rrtapf_flight.planning.random_map import random_scenario
@@ -32,10 +33,10 @@ def add_parser(subparsers: Any) -> None:
         "minimum clearance and planning time.",
     )
     parser.add_argument("mission", metavar="MISSION", help="mission YAML file")
-    parser.add_argument("--seed", type=int, default=None,
+    parser.add_argument("--seed", type=arg_types.non_negative_int, default=None,
                         help="random seed (default: the mission's seed)")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
-    parser.add_argument("--plot", metavar="FILE.png", default=None,
+    parser.add_argument("--plot", metavar="FILE.png", default=None, type=arg_types.new_file,
                         help="draw zone, obstacles, trees and paths to this PNG (matplotlib)")
     parser.set_defaults(func=run)
 

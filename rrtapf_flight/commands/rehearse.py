@@ -14,7 +14,7 @@ import json
 import sys
 from typing import Any
 
-from rrtapf_flight.errors import UsageError
+from rrtapf_flight.commands import args as arg_types
 
 
 def add_parser(subparsers: Any) -> None:
@@ -27,7 +27,7 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("missions", nargs="+", metavar="MISSION", help="mission YAML file(s)")
     parser.add_argument("--quick", action="store_true",
                         help="six cases on the first mission (what CI runs)")
-    parser.add_argument("--jobs", type=int, default=2, metavar="K",
+    parser.add_argument("--jobs", type=arg_types.positive_int, default=2, metavar="K",
                         help="flights at a time (default 2)")
     parser.add_argument("--keep-logs", metavar="DIR", default=None,
                         help="keep every run's flight log in DIR (default: discarded)")
@@ -39,8 +39,6 @@ def run(args: argparse.Namespace) -> int:
     from rrtapf_flight.mission import load_mission
     from rrtapf_flight.rehearsal import rehearse, table
 
-    if args.jobs < 1:
-        raise UsageError("--jobs must be >= 1")
     for mission in args.missions:
         load_mission(mission)  # a bad file is one line, exit 2, before anything runs
 

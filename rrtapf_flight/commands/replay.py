@@ -15,6 +15,7 @@ import math
 import sys
 from typing import Any
 
+from rrtapf_flight.commands import args as arg_types
 from rrtapf_flight.errors import UsageError
 
 
@@ -35,23 +36,17 @@ def add_parser(subparsers: Any) -> None:
                         help="write one file per channel into DIR (FORMAT: csv)")
     parser.add_argument("--rerun", action="store_true",
                         help="re-run today's controller on the recorded inputs and compare")
-    parser.add_argument("--tolerance", type=float, default=0.0, metavar="X",
+    parser.add_argument("--tolerance", type=arg_types.non_negative_number, default=0.0,
+                        metavar="X",
                         help="--rerun: largest difference that still matches (default 0: exact)")
-    parser.add_argument("--collision-distance", type=float, default=None, metavar="M",
+    parser.add_argument("--collision-distance", type=arg_types.positive_number, default=None,
+                        metavar="M",
                         help="collision rule: horizontal centre distance below M metres "
                         "(default: the mission's control.min_separation)")
-    parser.add_argument("--spacing", type=float, default=None, metavar="M",
+    parser.add_argument("--spacing", type=arg_types.non_negative_number, default=None, metavar="M",
                         help="measure path smoothness and distance flown on points M metres "
                         "apart (default 0.05; 0: every sample)")
     parser.set_defaults(func=run)
-
-
-def _positive_or_none(value: float | None, option: str, allow_zero: bool = False) -> None:
-    if value is None:
-        return
-    ok = math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        raise UsageError(f"{option} must be {'>= 0' if allow_zero else '> 0'}, got {value:g}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,9 +60,6 @@ def run(args: argparse.Namespace) -> int:
     )
     from rrtapf_flight.replay.series import flight_series
 
-    _positive_or_none(args.collision_distance, "--collision-distance")
-    _positive_or_none(args.spacing, "--spacing", allow_zero=True)
-    _positive_or_none(args.tolerance, "--tolerance", allow_zero=True)
     if args.export is not None and args.export[0].lower() != "csv":
         raise UsageError(f"--export {args.export[0]}: the only format is csv")
     if args.plot is not None:

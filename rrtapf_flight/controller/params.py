@@ -8,16 +8,18 @@ from typing import Literal
 
 @dataclass(frozen=True)
 class ControlParams:
-    rate_hz: float = 50.0
+    rate_hz: float = field(default=50.0, metadata={"min": 1.0, "max": 500.0})
     """Rate of the navigation loop and of the position setpoint stream."""
-    velocity_gain: float = 0.5
+    velocity_gain: float = field(default=0.5, metadata={"min": 0.0, "min_exclusive": True})
     """Reference velocity per unit APF force (m/s per force unit): v_ref = velocity_gain * F.
     Following a path the conical attraction is d K_att = 1 force unit, so 0.5 m/s asks for more
     than ``max_speed_mps``; near the goal a larger gain makes the stiff robot-robot repulsion
     chatter (explicit integration), and the equilibrium test then never passes (2.0 did)."""
-    max_speed_mps: float = 0.3
+    max_speed_mps: float = field(default=0.3, metadata={"min": 0.0, "min_exclusive": True,
+                                                         "max": 5.0})
     """Speed limit of every UAV's reference."""
-    max_accel_mps2: float = 1.0
+    max_accel_mps2: float = field(default=1.0, metadata={"min": 0.0, "min_exclusive": True,
+                                                          "max": 20.0})
     """Acceleration limit of every UAV's reference."""
     zone_margin_m: float = 0.1
     """References and setpoints stay this far inside the flight zone."""
@@ -33,13 +35,15 @@ class ControlParams:
     (15 cm at 0.3 m/s). ``keep`` leaves the drone's setting alone."""
     max_tracking_error_m: float = 0.3
     """A reference waits for its UAV when the UAV lags behind it by more than this."""
-    takeoff_duration_s: float = 2.0
-    landing_duration_s: float = 2.5
-    time_limit_s: float = 120.0
+    takeoff_duration_s: float = field(default=2.0, metadata={"min": 0.5, "max": 60.0})
+    landing_duration_s: float = field(default=2.5, metadata={"min": 0.5, "max": 60.0})
+    time_limit_s: float = field(default=120.0, metadata={"min": 0.0, "min_exclusive": True,
+                                                         "max": 86400.0})
     """The mission ends (and lands) after this long in the navigation phase."""
     min_separation_m: float = 0.15
     """Two UAVs closer than this (3-D) are a safety event."""
-    settle_window_s: float = 2.0
+    settle_window_s: float = field(default=2.0, metadata={"min": 0.0, "min_exclusive": True,
+                                                           "max": 60.0})
     settle_distance_m: float = 0.02
     """A UAV in the safe zone whose reference moved less than ``settle_distance_m`` over the
     last ``settle_window_s``, and was not held for its UAV in that time, counts as at the goal
@@ -51,12 +55,15 @@ class ControlParams:
 class SafetyParams:
     """Thresholds and reactions of the in-flight safety monitors (see README "Safety")."""
 
-    stale_pose_hold_s: float = 0.1
+    stale_pose_hold_s: float = field(default=0.1, metadata={"min": 0.0, "min_exclusive": True})
     """A pose older than this holds the UAV's reference (it keeps its last setpoint)."""
-    stale_pose_land_s: float = 0.5
+    stale_pose_land_s: float = field(default=0.5, metadata={"min": 0.0, "min_exclusive": True})
     """A pose older than this lands the UAV."""
     low_battery_v: float = 3.2
     """Battery below this (in flight, under load) lands the UAV."""
+    min_altitude_m: float = 0.15
+    """Lowest start altitude (the altitude a UAV flies at) the loader accepts: below about
+    15 cm a Crazyflie flies in its own ground effect. Lower it to fly that low on purpose."""
     min_battery_preflight_v: float = 3.7
     """Preflight refuses a UAV whose battery is below this on the ground."""
     uav_radius_m: float = field(default=0.065, metadata={"min": 0.0, "min_exclusive": True})
@@ -77,9 +84,9 @@ class SafetyParams:
     landing_clearance_m: float = 0.25
     """A UAV landing closer than this (horizontally) to one lying on the floor first moves
     clear of it (a go_to at its altitude), then lands."""
-    blind_hold_s: float = 3.0
+    blind_hold_s: float = field(default=3.0, metadata={"max": 60.0})
     """The others hold their positions at most this long while a blind UAV comes down."""
-    max_consecutive_overruns: int = 25
+    max_consecutive_overruns: int = field(default=25, metadata={"min": 1})
     """This many loop overruns in a row land all UAVs."""
     start_tolerance_m: float = 0.15
     """Preflight: the pose must be this close to the mission's start point."""

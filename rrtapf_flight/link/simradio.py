@@ -26,32 +26,22 @@ from __future__ import annotations
 import queue
 import socket
 import threading
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import urlsplit
 
 from cflib.crtp.crtpstack import CRTPPacket
 from cflib.crtp.exceptions import WrongUriType
 from cflib.crtp.udpdriver import UdpDriver
 
+from rrtapf_flight.mission.uris import (
+    SIMRADIO_ACK_TIMEOUT_MS,
+    SIMRADIO_RETRIES,
+    simradio_options,
+)
+
 FRAME = 0xA3
 """First byte of an uplink frame and of its ACK (port 10, channel 3, reserved bits clear)."""
-DEFAULT_ACK_TIMEOUT_MS = 10.0
-DEFAULT_RETRIES = 100
 SEND_QUEUE_TIMEOUT_S = 2.0
 """cflib's RadioDriver.send_packet waits this long for room in its one-packet queue."""
-
-
-def uri_options(uri: str) -> tuple[float, int]:
-    """(ack timeout in s, retries) of a ``simradio://`` URI; ValueError when malformed."""
-    query = parse_qs(urlsplit(uri).query)
-    unknown = set(query) - {"ack_timeout_ms", "retries"}
-    if unknown:
-        raise ValueError(f"unknown option(s) {', '.join(sorted(unknown))} "
-                         "(valid: ack_timeout_ms, retries)")
-    timeout_ms = float(query.get("ack_timeout_ms", [DEFAULT_ACK_TIMEOUT_MS])[0])
-    retries = int(query.get("retries", [DEFAULT_RETRIES])[0])
-    if not timeout_ms > 0 or retries < 1:
-        raise ValueError("ack_timeout_ms must be > 0 and retries >= 1")
-    return timeout_ms / 1000.0, retries
 
 
 class SimRadioDriver(UdpDriver):
@@ -66,8 +56,8 @@ class SimRadioDriver(UdpDriver):
         self._stop = threading.Event()
         self._sender: threading.Thread | None = None
         self._receiver: threading.Thread | None = None
-        self._ack_timeout_s = DEFAULT_ACK_TIMEOUT_MS / 1000.0
-        self._retries = DEFAULT_RETRIES
+        self._ack_timeout_s = SIMRADIO_ACK_TIMEOUT_MS / 1000.0
+        self._retries = SIMRADIO_RETRIES
         self.failed_attempts = 0
         """Unacknowledged attempts so far (all of them, for statistics)."""
 
@@ -76,7 +66,7 @@ class SimRadioDriver(UdpDriver):
             raise WrongUriType("Not a simradio URI")
         if self.socket is not None:
             raise Exception("Link already open!")
-        self._ack_timeout_s, self._retries = uri_options(uri)
+        self._ack_timeout_s, self._retries = simradio_options(uri)
         parts = urlsplit(uri)
         self.uri = uri
         self.link_error_callback = link_error_callback

@@ -162,9 +162,10 @@ def _parameter_value(node: Node, hint: Any, spec: dataclasses.Field, scale_m: fl
             raise node.error(f"must be <= {maximum}, not {value}")
         return value
     if hint is float:
-        raw = number(
-            node, minimum=minimum, exclusive=meta.get("min_exclusive", False), maximum=maximum
-        )
+        # bounds are SI: compared in the file's units (a cm mission's max_speed 30 is 0.3 m/s)
+        low = None if minimum is None else minimum / scale
+        high = None if maximum is None else maximum / scale
+        raw = number(node, minimum=low, exclusive=meta.get("min_exclusive", False), maximum=high)
         return raw * scale
     if origin is tuple:
         return tuple(

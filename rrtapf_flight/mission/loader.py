@@ -31,6 +31,7 @@ from rrtapf_flight.controller.params import ControlParams, SafetyParams
 from rrtapf_flight.errors import MissionError
 from rrtapf_flight.mission import fields as f
 from rrtapf_flight.mission.model import Box, Mission, Obstacle, ObstacleMotion, RandomLayout, Uav
+from rrtapf_flight.mission.uris import FORMS, uri_problem
 from rrtapf_flight.mission.yamlnodes import Node, compose_file
 from rrtapf_flight.planning.params import RrtParams, SmoothingParams
 
@@ -46,8 +47,8 @@ _TOP_OPTIONAL = (
     "safety",
     "description",
 )
-URI_SCHEMES = ("radio://", "udp://", "usb://", "tcp://")
-"""URI schemes a UAV may use: cflib's drivers (``--sim`` replaces them with the simulator's)."""
+URI_SCHEMES = tuple(f"{scheme}://" for scheme in FORMS)
+"""URI schemes a UAV may use (``--sim`` replaces them with the simulator's)."""
 
 
 def load_mission(path: str | os.PathLike[str]) -> Mission:
@@ -108,13 +109,12 @@ def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
     ids: dict[str, Node] = {}
     uris: dict[str, Node] = {}
     for entry in entries:
-        items = f.mapping(entry, ("id", "uri", "start"))
+        items = f.mapping(entry, ("id", "uri", "start"), ("yaw_deg",))
         uav_id = f.string(items["id"])
         uri = f.string(items["uri"])
-        if not uri.startswith(URI_SCHEMES):
-            raise items["uri"].error(
-                f"unknown URI scheme in {uri!r} (known: {', '.join(URI_SCHEMES)})"
-            )
+        problem = uri_problem(uri)
+        if problem is not None:
+            raise items["uri"].error(problem)
         if uav_id in ids:
             raise items["id"].error(
                 f"duplicate UAV id {uav_id!r} (first on line {ids[uav_id].line})"
@@ -124,7 +124,11 @@ def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
         ids[uav_id] = items["id"]
         uris[uri] = items["uri"]
         start = f.point(items["start"], 3, scale)
-        uavs.append(Uav(id=uav_id, uri=uri, start_m=(start[0], start[1], start[2])))
+        yaw = None
+        if "yaw_deg" in items:
+            yaw = math.radians(f.number(items["yaw_deg"], minimum=-180.0, maximum=180.0))
+        uavs.append(Uav(id=uav_id, uri=uri, start_m=(start[0], start[1], start[2]),
+                        yaw_rad=yaw))
         start_nodes.append(items["start"])
     return tuple(uavs), start_nodes
 
@@ -176,8 +180,10 @@ def _random_layout(node: Node, scale: float) -> RandomLayout:
 def _check_geometry(
     mission: Mission, items: dict[str, Node], start_nodes: list[Node], scale: float
 ) -> None:
-    """Starts and goal inside the zone and clear of obstacles; starts apart from each other."""
+    """Starts and goal inside the zone and clear of obstacles; starts apart from each other;
+    a zone and a path resolution that a planning run can hold."""
     zone = mission.zone
+    _check_extent(mission, items, scale)
     goal_node = items["goal"]
     gx, gy = mission.goal_m
     if not zone.contains_xy(gx, gy):
@@ -199,6 +205,7 @@ def _check_geometry(
         where = _pt(uav.start_m, scale, mission.units)
         if not zone.contains(x, y, z):
             raise start_node.error(f"start {where} of {uav.id} is outside the flight zone")
+        _check_altitude(mission, uav, start_node, scale)
         for obstacle in mission.obstacles:
             gap = math.dist(obstacle.center_m, (x, y)) - obstacle.radius_m
             if gap < clearance:
@@ -216,6 +223,48 @@ def _check_geometry(
                 )
     if not mission.uavs and mission.random_layout is None:
         raise items["uavs"].error("a mission needs at least one UAV (or a random_layout)")
+
+
+MAX_ZONE_M = 1000.0
+"""Largest extent of a flight zone (the paper's simulation study uses 100)."""
+MAX_PATH_POINTS = 500_000
+"""A smoothed path across the zone's diagonal may have at most this many points."""
+
+
+def _check_extent(mission: Mission, items: dict[str, Node], scale: float) -> None:
+    zone = mission.zone
+    for axis, low, high in (("x", zone.x_min_m, zone.x_max_m), ("y", zone.y_min_m, zone.y_max_m),
+                            ("z", zone.z_min_m, zone.z_max_m)):
+        if high - low > MAX_ZONE_M:
+            raise items["flight_zone"].error(
+                f"{axis} spans {(high - low) / scale:g} {mission.units}: a flight zone is at "
+                f"most {MAX_ZONE_M / scale:g} {mission.units} across")
+    diagonal = math.hypot(zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m)
+    spacing = mission.smoothing.spacing_m
+    if diagonal / spacing > MAX_PATH_POINTS:
+        node = items.get("smoothing", items["flight_zone"])
+        raise node.error(f"spacing {spacing / scale:g} {mission.units} is too fine for this zone: "
+                         f"a path across it would have {diagonal / spacing:.0f} points (at most "
+                         f"{MAX_PATH_POINTS})")
+
+
+def _check_altitude(mission: Mission, uav: Uav, node: Node, scale: float) -> None:
+    """A start's z is the altitude the UAV flies at: it must be a safe flying height
+    (``safety.min_altitude``, the explicit opt-in for lower) and inside the geofence, which
+    would otherwise clamp it silently."""
+    z = uav.start_m[2]
+    units = mission.units
+    low = mission.zone.z_min_m + mission.control.zone_margin_m
+    high = mission.zone.z_max_m - mission.control.zone_margin_m
+    if z < mission.safety.min_altitude_m:
+        raise node.error(f"start altitude {z / scale:g} {units} of {uav.id} is below "
+                         f"safety.min_altitude ({mission.safety.min_altitude_m / scale:g} "
+                         f"{units}): its z is the altitude it flies at (lower "
+                         "safety.min_altitude to fly that low on purpose)")
+    if not low <= z <= high:
+        raise node.error(f"start altitude {z / scale:g} {units} of {uav.id} is outside the "
+                         f"flight zone minus control.zone_margin ({low / scale:g} to "
+                         f"{high / scale:g} {units}): the geofence would move it")
 
 
 def _pt(point_m: tuple[float, ...], scale: float, units: str) -> str:

@@ -61,6 +61,8 @@ class Uav:
     uri: str
     start_m: tuple[float, float, float]
     """Start point; its z is the altitude the UAV holds while navigating (Table III)."""
+    yaw_rad: float | None = None
+    """Heading to take off to and hold; None: the yaw the drone has on the floor."""
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,18 @@
 PyYAML's composer keeps a start mark on every node; :func:`compose_file` walks that tree into
 :class:`Node` objects (mapping, sequence or scalar) whose ``line`` is 1-based and whose ``path`` is
 the dotted field name (``uavs[1].start``). Every failure raises :class:`MissionError`.
+
+A mission file may come from anyone, so nothing in it may take long or much memory to reject.
+Before anything is composed, the file's event stream (linear in its size) is checked:
+
+- size at most :data:`MAX_FILE_BYTES`, UTF-8 text (a bad byte is named by its line);
+- no anchors or aliases: a mission has no use for them, and nine nested aliases in 450 bytes
+  expand to gigabytes (an "alias bomb"), a recursive one to an endless tree;
+- nesting at most :data:`MAX_DEPTH` deep (PyYAML's composer recurses);
+- one document.
+
+Scalars that do not construct (a 5000-digit integer, an unknown ``!!`` tag) are errors on their
+line too.
 """
 
 from __future__ import annotations
@@ -14,6 +26,13 @@ from typing import Any
 import yaml
 
 from rrtapf_flight.errors import MissionError
+
+MAX_FILE_BYTES = 1 << 20
+"""A mission file is a few kilobytes; anything above 1 MiB is refused unread."""
+MAX_DEPTH = 32
+"""Deepest nesting of mappings and lists a mission file may have (it needs 4)."""
+TOP = "(top level)"
+FILE = "(file)"
 
 
 @dataclass
@@ -32,7 +51,7 @@ class Node:
     def error(self, message: str, *, child: str | None = None) -> MissionError:
         """A MissionError at this node (or naming one of its keys that is not there)."""
         name = self.path if child is None else join_path(self.path, child)
-        return MissionError(self.source, self.line, name or "(top level)", message)
+        return MissionError(self.source, self.line, name or TOP, message)
 
     def describe(self) -> str:
         if self.kind == "map":
@@ -60,37 +79,137 @@ def type_name(value: Any) -> str:
     return type(value).__name__
 
 
-def compose_file(path: str) -> Node:
-    """Parse ``path`` into a :class:`Node` tree; syntax errors name their line."""
+def read_text(path: str) -> str:
+    """The file's text, or a MissionError naming the file (too large, unreadable, not UTF-8)."""
     try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise MissionError(path, None, "", f"cannot read mission file: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise MissionError(path, None, "", "not a text file (UTF-8 expected)") from None
+        raise MissionError(path, 1, FILE, f"cannot read mission file: {exc.strerror}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise MissionError(path, 1, FILE, f"larger than {MAX_FILE_BYTES // 1024} KiB: not a "
+                           "mission file") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise MissionError(path, line, FILE, "not a text file (byte 0x"
+                           f"{data[exc.start]:02X} is not UTF-8)") from None
+
+
+class _Position:
+    """The field path of each event of a YAML event stream (``uavs[0].start``)."""
+
+    def __init__(self) -> None:
+        self._stack: list[list[Any]] = []
+        """Per open collection: [kind, its path, expecting a key?, last key, last index]."""
+
+    def path(self, event: yaml.Event) -> str:
+        """The path of the node ``event`` starts (call once per node event, in order)."""
+        if not self._stack:
+            return ""
+        top = self._stack[-1]
+        kind, parent = top[0], top[1]
+        if kind == "seq":
+            top[4] += 1
+            return f"{parent}[{top[4]}]"
+        if top[2]:  # a key
+            top[2] = False
+            top[3] = str(getattr(event, "value", "?"))
+            return parent
+        top[2] = True
+        return join_path(parent, top[3])
+
+    def open(self, event: yaml.Event, path: str) -> None:
+        kind = "map" if isinstance(event, yaml.MappingStartEvent) else "seq"
+        self._stack.append([kind, path, True, "?", -1])
+
+    def close(self) -> None:
+        self._stack.pop()
+
+    @property
+    def depth(self) -> int:
+        return len(self._stack)
+
+
+def _check_events(text: str, path: str) -> None:
+    """Refuse anchors, aliases, deep nesting and extra documents, from the event stream."""
+    position = _Position()
+    documents = 0
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        line = event.start_mark.line + 1
+        if isinstance(event, yaml.DocumentStartEvent):
+            documents += 1
+            if documents > 1:
+                raise MissionError(path, line, TOP, "a second YAML document: a mission file "
+                                   "holds one")
+        if isinstance(event, yaml.CollectionEndEvent):
+            position.close()
+            continue
+        if not isinstance(event, yaml.NodeEvent):
+            continue
+        where = position.path(event) or TOP
+        if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
+            name = event.anchor
+            raise MissionError(path, line, where, f"YAML anchors and aliases (&{name}, "
+                               f"*{name}) are not allowed in a mission file: write the value out")
+        if isinstance(event, yaml.CollectionStartEvent):
+            position.open(event, "" if where == TOP else where)
+            if position.depth > MAX_DEPTH:
+                shown = where if len(where) <= 40 else where[:40] + "..."
+                raise MissionError(path, line, shown, f"nested more than {MAX_DEPTH} levels "
+                                   "deep: not a mission file")
+
+
+def _syntax_error(path: str, exc: yaml.YAMLError, text: str) -> MissionError:
+    if isinstance(exc, yaml.reader.ReaderError):  # a character YAML does not allow
+        line = text.count("\n", 0, max(0, exc.position)) + 1
+        return MissionError(path, line, TOP, f"character #x{exc.character:04X} is not allowed "
+                            "in YAML")
+    if not isinstance(exc, yaml.MarkedYAMLError):
+        return MissionError(path, 1, TOP, "YAML error: " + " ".join(str(exc).split()))
+    # The context mark is where the broken construct began (an unclosed bracket's line); the
+    # problem mark is where the parser noticed, named in the message when it differs.
+    mark = exc.context_mark or exc.problem_mark
+    line = mark.line + 1 if mark is not None else 1
+    problem = " ".join((exc.problem or "invalid YAML").split())
+    if exc.context:
+        problem = f"{' '.join(exc.context.split())}: {problem}"
+    noticed = exc.problem_mark
+    if noticed is not None and noticed.line + 1 != line:
+        problem += f" (noticed on line {noticed.line + 1})"
+    return MissionError(path, line, TOP, f"YAML syntax error: {problem}")
+
+
+def compose_file(path: str) -> Node:
+    """Parse ``path`` into a :class:`Node` tree; every problem names its line."""
+    text = read_text(path)
+    try:
+        _check_events(text, path)
+    except yaml.YAMLError as exc:
+        raise _syntax_error(path, exc, text) from None
     loader = yaml.SafeLoader(text)
     try:
         root = loader.get_single_node()
         if root is None:
-            raise MissionError(path, 1, "", "the file is empty; a mission mapping is expected")
+            raise MissionError(path, 1, TOP, "the file is empty; a mission mapping is expected")
         return _walk(root, "", path, loader)
-    except yaml.MarkedYAMLError as exc:
-        # The context mark is where the broken construct began (an unclosed bracket's line);
-        # the problem mark is where the parser noticed, named in the message when it differs.
-        mark = exc.context_mark or exc.problem_mark
-        line = mark.line + 1 if mark is not None else None
-        problem = exc.problem or "invalid YAML"
-        if exc.context:
-            problem = f"{exc.context}: {problem}"
-        noticed = exc.problem_mark
-        if noticed is not None and line is not None and noticed.line + 1 != line:
-            problem += f" (noticed on line {noticed.line + 1})"
-        raise MissionError(path, line, "", f"YAML syntax error: {problem}") from None
     except yaml.YAMLError as exc:
-        raise MissionError(path, None, "", f"YAML error: {exc}") from None
+        raise _syntax_error(path, exc, text) from None
     finally:
         loader.dispose()
+
+
+def _construct(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> Any:
+    line = node.start_mark.line + 1
+    try:
+        return loader.construct_object(node)
+    except yaml.constructor.ConstructorError as exc:
+        raise MissionError(source, line, path or TOP,
+                           f"cannot read this value: {exc.problem}") from None
+    except (ValueError, OverflowError, TypeError) as exc:
+        why = "a number with too many digits" if "digits" in str(exc) else str(exc)
+        raise MissionError(source, line, path or TOP, f"cannot read this value: {why}") from None
 
 
 def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> Node:
@@ -100,8 +219,8 @@ def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> N
         for key_node, value_node in node.value:
             key_line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
-                raise MissionError(source, key_line, path or "(top level)", "keys must be names")
-            key = str(loader.construct_object(key_node))
+                raise MissionError(source, key_line, path or TOP, "keys must be names")
+            key = str(_construct(key_node, path, source, loader))
             if key in children:
                 raise MissionError(source, key_line, join_path(path, key), "duplicate key")
             child = _walk(value_node, join_path(path, key), source, loader)
@@ -113,7 +232,7 @@ def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> N
             _walk(item, f"{path}[{index}]", source, loader) for index, item in enumerate(node.value)
         ]
         return Node("seq", line, path, source, items=elements)
-    value = loader.construct_object(node)
+    value = _construct(node, path, source, loader)
     if isinstance(value, float) and not math.isfinite(value):
-        raise MissionError(source, line, path, f"must be a finite number, not {value}")
+        raise MissionError(source, line, path or TOP, f"must be a finite number, not {value}")
     return Node("scalar", line, path, source, value=value)

@@ -6,18 +6,21 @@ suffix, in the mission's units (``planner: {step: 5}`` in a ``cm`` mission is ``
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+MAX_ITERATIONS = 100_000
+"""The largest iteration budget a mission may ask for (a planning run stays bounded)."""
 
 
 @dataclass(frozen=True)
 class RrtParams:
     """RRT of the paper's Section II-A; defaults are Table I (1000 iterations) with a goal bias."""
 
-    step_m: float = 0.05
+    step_m: float = field(default=0.05, metadata={"min": 0.0, "min_exclusive": True})
     """epsilon of eq. 1: how far the tree grows towards each sample."""
-    max_iterations: int = 1000
+    max_iterations: int = field(default=1000, metadata={"min": 1, "max": MAX_ITERATIONS})
     """Iteration budget; the planner fails (naming the UAV) when it is used up."""
-    goal_bias: float = 0.1
+    goal_bias: float = field(default=0.1, metadata={"max": 1.0})
     """Probability of sampling the goal instead of a uniform point (the paper: none; 0.1 plans
     almost always within the budget, see docs/planning.md)."""
     clearance_m: float = 0.05
@@ -32,9 +35,9 @@ class RrtParams:
 class SmoothingParams:
     """Catmull-Rom smoothing (eq. 3) and arc-length resampling of the smoothed path."""
 
-    samples_per_segment: int = 10
+    samples_per_segment: int = field(default=10, metadata={"min": 1, "max": 1000})
     """Points evaluated on each spline segment (t in [0, 1) of eq. 3)."""
-    spacing_m: float = 0.02
+    spacing_m: float = field(default=0.02, metadata={"min": 0.0, "min_exclusive": True})
     """Arc-length spacing of the resampled smoothed path."""
     shortcut: bool = True
     """Remove redundant RRT nodes (line-of-sight shortcutting) before smoothing."""
@@ -43,7 +46,7 @@ class SmoothingParams:
     (uniform Catmull-Rom, eq. 3, needs evenly spaced points, or it forms loops and cusps).
     0 (the default): ten times the raw path's median edge, i.e. ten RRT steps (the paper's raw
     path has one step between nodes; ten rounds the corners more widely, docs/planning.md)."""
-    repair_rounds: int = 6
+    repair_rounds: int = field(default=6, metadata={"max": 100})
     """Clearance repair: rounds of control-point insertion where the spline cuts a corner into
     an obstacle's clearance ring, before the offending spline pieces fall back to straight lines
     (docs/planning.md)."""

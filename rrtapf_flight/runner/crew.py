@@ -82,6 +82,8 @@ class UavState:
     lost_since_s: float | None = None
     clearing_s: float = 0.0
     """How long the go_to before its landing takes (0: it lands where it is)."""
+    land_xy_m: tuple[float, float] | None = None
+    """Where a high-level landing puts it down (the spot it was moved to, or where it was)."""
     last_xy_m: tuple[float, float] | None = None
     """Its last measured horizontal position (where it lies once it is down)."""
     pose_samples_logged: int | None = None
@@ -211,8 +213,9 @@ class Crew:
         if not self._start_landing(index, reason):
             return
         state = self.states[index]
-        self.set_phase(index, Phase.LANDING, reason)
         spot = self.landing_spot(index)
+        self.set_phase(index, Phase.LANDING, reason)
+        state.land_xy_m = spot[0] if spot is not None else state.last_xy_m
         if spot is not None and state.last_xy_m is not None:
             (x, y), below = spot
             distance = math.dist((x, y), state.last_xy_m)
@@ -231,20 +234,22 @@ class Crew:
         return float(min(max(start, low + margin), high - margin))
 
     def downed_xy(self) -> dict[str, tuple[float, float]]:
-        """Where the UAVs that came down lie (landed, stopped, or lost: at their last known
-        position; a blind one at the spot its descent held)."""
+        """Where the UAVs that are down, or coming down, lie or will lie: landed, stopped or
+        lost at their last known position (a lost one falls when its watchdog stops it),
+        landing at the spot they land on, a blind one where its descent holds."""
         out = {}
         for state in self.states:
-            if state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LOST):
+            if state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LOST, Phase.LANDING):
                 where = (state.blind_from_m[:2] if state.blind_from_m is not None
-                         else state.last_xy_m)
+                         else state.land_xy_m or state.last_xy_m)
                 if where is not None:
                     out[state.uav_id] = (float(where[0]), float(where[1]))
         return out
 
     def landing_spot(self, index: int) -> tuple[tuple[float, float], str] | None:
-        """A spot clear of every downed UAV (``safety.landing_clearance``) near where UAV
-        ``index`` is, and the UAV it clears; None when it can land where it is."""
+        """A spot clear of every UAV down or coming down (:meth:`downed_xy`, by
+        ``safety.landing_clearance``) near where UAV ``index`` is, and the UAV it clears;
+        None when it can land where it is."""
         here = self.states[index].last_xy_m
         downed = {uav: xy for uav, xy in self.downed_xy().items()
                   if uav != self.ids[index]}

@@ -126,6 +126,8 @@ class FlightReport:
     crashed: list[str] = field(default_factory=list)
     signal_name: str | None = None
     """The signal that interrupted the run (``interrupted`` only)."""
+    notes: list[str] = field(default_factory=list)
+    """What the operator should know besides (a rehearsed fault that was never injected)."""
 
     @property
     def phases(self) -> dict[str, str]:
@@ -252,22 +254,26 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             link.add_status_listener(board.status_listener(index, log, link.uav_id))
         _preflight(mission, swarm, log)
         crew = Crew(mission, list(swarm.links), log, swarm.senders)
-        for state, link in zip(crew.states, crew.links, strict=True):
+        for state, link, uav in zip(crew.states, crew.links, mission.uavs, strict=True):
             status = link.latest_status()
-            state.yaw_rad = status.yaw_rad if status is not None else 0.0
+            measured = status.yaw_rad if status is not None else 0.0
+            state.yaw_rad = uav.yaw_rad if uav.yaw_rad is not None else measured
         navigator = Navigator(mission, [p.smooth_path_m for p in plans], seed)
         printer = StatusPrinter(stream) if options.status else None
         time_limit = options.time_limit_s or mission.control.time_limit_s
         result: NavigationResult | None = None
         outcome, message = "error", "the flight ended before navigation"
         truth = _TruthRecorder(sim, log, ids, mission)
+        notes: list[str] = []
         interrupts.count_from_now()
         try:
             log.phase("takeoff", t_ns=now_ns())
             if _take_off(crew, board, interrupts, truth):
                 log.phase("navigate", t_ns=now_ns())
+                hooks = _TickHooks(truth, options, sim)
                 result = navigate(crew, board, navigator, interrupts, printer, time_limit,
-                                  on_tick=_tick_hooks(truth, options, sim))
+                                  on_tick=hooks)
+                notes.extend(hooks.report_missed(mission.control.rate_hz))
                 outcome, message = result.reason, result.message
             else:
                 outcome, message = "aborted", "takeoff did not complete"
@@ -281,6 +287,7 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
                 crew.land(index, MISSION_END if state.phase is Phase.FLYING else outcome)
             _wait_landed(crew, board, interrupts, truth)
         report = _report(crew, board, truth, result, outcome, message, log_path, interrupts)
+        report.notes = notes
         log.outcome(report.outcome, report.message,
                     duration_s=result.duration_s if result else None,
                     uavs={uav: {"phase": u.phase, "landed": u.phase == "landed",
@@ -334,21 +341,36 @@ def _uav_message(u: UavOutcome) -> str:
     return u.phase
 
 
-def _tick_hooks(truth: _TruthRecorder, options: FlightOptions, sim: Any
-                ) -> Callable[[int], None]:
-    faults: dict[int, list[tuple[int, Any]]] = {}
-    for tick, index, fault in options.sim_faults if sim is not None else ():
-        faults.setdefault(tick, []).append((index, fault))
+class _TickHooks:
+    """What runs after every navigation tick: the ground truth, the ``--sim`` faults due at
+    that tick, and the caller's hook. Faults whose tick never came are reported."""
 
-    def hooks(tick: int) -> None:
-        truth.record()
-        for index, fault in faults.get(tick, ()):
-            sim.inject(index, fault)
-            truth.log.event(now_ns(), "sim_fault", truth.ids[index],
-                            f"injected {fault} into the simulator", "none")
-        if options.on_tick is not None:
-            options.on_tick(tick)
-    return hooks
+    def __init__(self, truth: _TruthRecorder, options: FlightOptions, sim: Any) -> None:
+        self.truth, self.options, self.sim = truth, options, sim
+        self.pending: dict[int, list[tuple[int, Any]]] = {}
+        for tick, index, fault in options.sim_faults if sim is not None else ():
+            self.pending.setdefault(tick, []).append((index, fault))
+
+    def __call__(self, tick: int) -> None:
+        self.truth.record()
+        for index, fault in self.pending.pop(tick, ()):
+            self.sim.inject(index, fault)
+            self.truth.log.event(now_ns(), "sim_fault", self.truth.ids[index],
+                                 f"injected {fault} into the simulator", "none")
+        if self.options.on_tick is not None:
+            self.options.on_tick(tick)
+
+    def report_missed(self, rate_hz: float) -> list[str]:
+        """Log (and return) every fault the navigation ended before."""
+        missed = []
+        for tick, faults in sorted(self.pending.items()):
+            for index, fault in faults:
+                text = (f"{fault} on {self.truth.ids[index]} at {tick / rate_hz:g} s was never "
+                        "injected: the navigation had ended")
+                self.truth.log.event(now_ns(), "sim_fault_missed", self.truth.ids[index], text,
+                                     "none")
+                missed.append(text)
+        return missed
 
 
 def _preflight(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> None:

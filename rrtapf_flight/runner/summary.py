@@ -67,6 +67,7 @@ def summarize(report: FlightReport) -> dict[str, Any]:
         "truth_min_clearance_m": _finite(report.truth_min_clearance_m),
         "crashed": report.crashed,
         "loop": loop_summary(report),
+        "notes": report.notes,
         "log": report.log_path,
     }
 
@@ -124,6 +125,7 @@ def format_summary(summary: dict[str, Any]) -> str:
         if sent:
             lines.append(f"setpoints handed to cflib, per UAV: period error p50 "
                          f"{sent['p50']:.2f} / p99 {sent['p99']:.2f} / max {sent['max']:.2f} ms")
+    lines += [f"note: {note}" for note in summary["notes"]]
     lines.append(f"log: {summary['log']}")
     return "\n".join(lines)
 

@@ -48,7 +48,10 @@ def test_that_rrtapf_sim_serves_cflib_and_stops_cleanly_on_ctrl_c():
 @pytest.mark.parametrize("argv", [["sim"], ["sim", "--count", "0"],
                                   ["sim", "--count", "1", "--fault", "3:loss=0.5"],
                                   ["sim", "--count", "1", "--host", "0.0.0.0"],
-                                  ["sim", "no-such-mission.yaml"]])
+                                  ["sim", "no-such-mission.yaml"],
+                                  ["sim", "--count", "1", "--fault", "0:drop@inf"],
+                                  ["sim", "--count", "1", "--base-port", "70000"],
+                                  ["sim", "--count", "1", "--seed", "-1"]])
 def test_that_bad_sim_arguments_are_one_line_errors_with_status_2(argv):
     done = subprocess.run([*RRTAPF, *argv], capture_output=True, text=True, timeout=30)
     assert done.returncode == 2
@@ -57,8 +60,10 @@ def test_that_bad_sim_arguments_are_one_line_errors_with_status_2(argv):
 
 def test_that_fault_options_parse_into_fault_objects():
     assert parse_fault("0:loss=0.25", 2) == (0, PacketLoss(0.25))
-    assert parse_fault("1:drop=3", 2) == (1, LinkDrop(at_s=3.0))
+    assert parse_fault("1:drop=3", 2) == (1, LinkDrop(duration_s=3.0))
     assert parse_fault("1:drop", 2) == (1, LinkDrop())
-    for bad in ("5:loss=0.1", "0:loss", "0:melt=1", "x:loss=1", "0:loss=2"):
+    assert parse_fault("1:stall=0.3@2", 2) == (1, LinkDrop(duration_s=0.3))
+    for bad in ("5:loss=0.1", "0:loss", "0:melt=1", "x:loss=1", "0:loss=2", "0:drop@nan",
+                "0:latency=nan", "0:drop@-1", "0:stall=0", "0:low-battery=9"):
         with pytest.raises(UsageError):
             parse_fault(bad, 2)
