@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from rrtapf_flight.controller.params import SafetyParams
 from rrtapf_flight.mission.model import Box
+from rrtapf_flight.params.control import SafetyParams
 from rrtapf_flight.runner.monitors import TickSnapshot, check
 
 ZONE = Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5)

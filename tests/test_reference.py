@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from rrtapf_flight.controller.params import ControlParams
 from rrtapf_flight.controller.reference import (
     clamp_to_zone,
     initial_references,
@@ -11,6 +10,7 @@ from rrtapf_flight.controller.reference import (
     step_references,
 )
 from rrtapf_flight.mission.model import Box
+from rrtapf_flight.params.control import ControlParams
 
 ZONE = Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5)
 PARAMS = ControlParams(velocity_gain=2.0, max_speed_mps=0.3, max_accel_mps2=1.0, zone_margin_m=0.1)

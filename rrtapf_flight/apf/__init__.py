@@ -8,7 +8,7 @@ from rrtapf_flight.apf.forces import (
     attractive_force,
     in_box_mask,
 )
-from rrtapf_flight.apf.params import ApfParams
+from rrtapf_flight.params.apf import ApfParams
 
 __all__ = [
     "ApfForces",

@@ -3,7 +3,7 @@
 Pure and vectorised: numpy arrays in, arrays out; no loop over robots or pairs. Internally a 2-D
 point is a complex number (x + iy), so a difference is one operation and ``abs`` is its length.
 Lengths are divided by ``params.length_unit_m`` before the equations are evaluated (see
-:mod:`rrtapf_flight.apf.params`); the forces returned are in paper force units.
+:mod:`rrtapf_flight.params.apf`); the forces returned are in paper force units.
 
 Distances to obstacles and to other robots are measured surface to surface: centre distance
 minus the obstacle's radius and ``robot_radius_m`` (minus twice ``robot_radius_m`` between
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrtapf_flight.apf.params import ApfParams
+from rrtapf_flight.params.apf import ApfParams
 
 _TINY = 1e-12
 DENSE_MAX_PAIRS = 1024

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from rrtapf_flight.apf.forces import ApfWorkspace, apf_step, in_box_mask
-from rrtapf_flight.apf.params import ApfParams
+from rrtapf_flight.params.apf import ApfParams
 
 ROBOTS = (3, 6, 30, 100)
 OBSTACLES = (10, 20, 200)

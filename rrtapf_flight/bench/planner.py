@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from rrtapf_flight.planning.params import RrtParams
+from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.random_map import random_scenario
 from rrtapf_flight.planning.rrt import plan_rrt
 from rrtapf_flight.planning.spline import smooth_path

@@ -1,1 +1,3 @@
-"""Turns APF forces into a speed- and acceleration-limited reference per UAV (design.md 4)."""
+"""Turns APF forces into a speed- and acceleration-limited reference per UAV.
+
+The control structure of docs/architecture.md."""

@@ -5,11 +5,12 @@ perturbation RNG (seeded from the mission's seed), and every input of :meth:`Nav
 logged by the runner, so a replay that feeds the recorded inputs to a new Navigator reproduces
 the recorded outputs exactly (issue 5, ``rrtapf replay --rerun``).
 
-Structure (design.md section 4): the APF is evaluated at each UAV's *reference* position; its
-total force (eq. 11, plus eqs. 6-7 by the perturbation schedule) moves the reference
-(:func:`step_references`); the reference, at the UAV's altitude and inside the geofence, is the
-position setpoint. A UAV is *at the goal* when its unperturbed force is below the equilibrium
-threshold inside the safe zone (Section III-A), or when its reference has settled there.
+Structure (docs/architecture.md, control structure): the APF is evaluated at each UAV's
+*reference* position; its total force (eq. 11, plus eqs. 6-7 by the perturbation schedule) moves
+the reference (:func:`step_references`); the reference, at the UAV's altitude and inside the
+geofence, is the setpoint. A UAV is *at the goal* when its unperturbed force is below the
+equilibrium threshold inside the safe zone (Section III-A), or when its reference has settled
+there.
 """
 
 from __future__ import annotations

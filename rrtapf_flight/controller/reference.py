@@ -1,7 +1,8 @@
 """The reference each UAV is told to fly to: APF force in, limited position reference out.
 
-design.md section 4: the APF integrates a *reference position* per UAV; the reference moves with a
-velocity proportional to the APF force (the paper's "step rate": displacement = rate x force),
+docs/architecture.md (control structure): the APF integrates a *reference position* per UAV;
+the reference moves with a velocity proportional to the APF force (the paper's "step rate":
+displacement = rate x force),
 limited in speed and acceleration, held when the UAV lags behind it, and clamped to the flight
 zone minus a margin. The Crazyflie's onboard controller tracks the reference.
 
@@ -14,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrtapf_flight.controller.params import ControlParams
 from rrtapf_flight.mission.model import Box
+from rrtapf_flight.params.control import ControlParams
 
 
 @dataclass(frozen=True)

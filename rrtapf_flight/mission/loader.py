@@ -26,14 +26,14 @@ from __future__ import annotations
 import math
 import os
 
-from rrtapf_flight.apf.params import ApfParams
-from rrtapf_flight.controller.params import ControlParams, SafetyParams
 from rrtapf_flight.errors import MissionError
 from rrtapf_flight.mission import fields as f
 from rrtapf_flight.mission.model import Box, Mission, Obstacle, ObstacleMotion, RandomLayout, Uav
 from rrtapf_flight.mission.uris import FORMS, uri_problem
 from rrtapf_flight.mission.yamlnodes import Node, compose_file
-from rrtapf_flight.planning.params import RrtParams, SmoothingParams
+from rrtapf_flight.params.apf import ApfParams
+from rrtapf_flight.params.control import ControlParams, SafetyParams
+from rrtapf_flight.params.planning import RrtParams, SmoothingParams
 
 _TOP_REQUIRED = ("name", "units", "flight_zone", "goal", "safe_zone", "uavs")
 _TOP_OPTIONAL = (

@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rrtapf_flight.apf.params import ApfParams
-from rrtapf_flight.controller.params import ControlParams, SafetyParams
-from rrtapf_flight.planning.params import RrtParams, SmoothingParams
+from rrtapf_flight.params.apf import ApfParams
+from rrtapf_flight.params.control import ControlParams, SafetyParams
+from rrtapf_flight.params.planning import RrtParams, SmoothingParams
 
 
 @dataclass(frozen=True)

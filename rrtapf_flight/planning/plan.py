@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from rrtapf_flight.errors import PlanningError
-from rrtapf_flight.planning.params import RrtParams, SmoothingParams
+from rrtapf_flight.params.planning import RrtParams, SmoothingParams
 from rrtapf_flight.planning.rrt import PlannerStatus, RrtResult, plan_rrt
 from rrtapf_flight.planning.spline import path_length, smooth_path
 from rrtapf_flight.planning.world import World2D

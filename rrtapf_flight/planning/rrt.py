@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.broadphase import ShortMotionChecker
-from rrtapf_flight.planning.params import RrtParams
 from rrtapf_flight.planning.world import World2D
 
 _CHUNK = 16

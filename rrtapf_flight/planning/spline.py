@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rrtapf_flight.planning.params import SmoothingParams
+from rrtapf_flight.params.planning import SmoothingParams
 from rrtapf_flight.planning.world import World2D
 
 AUTO_CONTROL_STEPS = 10.0

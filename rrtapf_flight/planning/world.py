@@ -1,7 +1,7 @@
 """The planner's 2-D world: a rectangular flight zone with circular obstacles (OMPL-style checks).
 
-Planning acts in the horizontal plane (design.md section 3): every obstacle is a vertical
-cylinder, seen from above as a circle. The checks are split the way OMPL splits them:
+Planning acts in the horizontal plane (docs/architecture.md, section 3): every obstacle is a
+vertical cylinder, seen from above as a circle. The checks are split the way OMPL splits them:
 
 * :meth:`World2D.clearance` / :meth:`World2D.is_free` for points (a *state validity checker*),
 * :meth:`World2D.segment_is_free` for straight motions (a *motion validator*), an exact

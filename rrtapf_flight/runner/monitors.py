@@ -23,8 +23,8 @@ from typing import Literal
 
 import numpy as np
 
-from rrtapf_flight.controller.params import SafetyParams
 from rrtapf_flight.mission.model import Box
+from rrtapf_flight.params.control import SafetyParams
 
 Reaction = Literal["none", "hold", "land_uav", "land_all"]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rrtapf_flight.planning.params import RrtParams
+from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.random_map import random_obstacles
 from rrtapf_flight.planning.world import World2D
 

@@ -10,7 +10,7 @@ from planning_worlds import TABLE3_GOAL, TABLE3_RRT, TABLE3_STARTS, table3_world
 
 from rrtapf_flight.errors import PlanningError
 from rrtapf_flight.mission import Box, Mission, Obstacle, Uav
-from rrtapf_flight.planning.params import SmoothingParams
+from rrtapf_flight.params.planning import SmoothingParams
 from rrtapf_flight.planning.plan import plan_mission, plan_paths
 from rrtapf_flight.planning.rrt import PlannerStatus, plan_rrt
 from rrtapf_flight.planning.spline import path_length

@@ -16,7 +16,7 @@ from planning_worlds import (
     table3_world,
 )
 
-from rrtapf_flight.planning.params import RrtParams
+from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.rrt import PlannerStatus, nearest_node, plan_rrt, steer
 from rrtapf_flight.planning.world import World2D
 

@@ -16,7 +16,7 @@ from planning_worlds import (
     table3_world,
 )
 
-from rrtapf_flight.planning.params import RrtParams, SmoothingParams
+from rrtapf_flight.params.planning import RrtParams, SmoothingParams
 from rrtapf_flight.planning.rrt import plan_rrt
 from rrtapf_flight.planning.spline import (
     catmull_rom_point,

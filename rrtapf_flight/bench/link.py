@@ -1,6 +1,6 @@
 """Link figures against the simulator: connect time, telemetry rate, pose age, reset, close.
 
-    python -m rrtapf_flight.link.bench [--counts 1 3 10] [--repeats 5] [--window-s 3]
+    python -m rrtapf_flight.bench.link [--counts 1 3 10] [--repeats 5] [--window-s 3]
 
 Prints medians and p95 (never asserted anywhere). Connect time is the parallel open of all links
 (both TOCs, every parameter value, and the start of the pose and status blocks), with and without
