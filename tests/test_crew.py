@@ -58,7 +58,7 @@ def test_that_a_uav_landing_on_top_of_a_downed_one_first_moves_clear(tmp_path):
     crew, writer = _two_uav_crew(tmp_path)
     crew.states[0].phase = Phase.LANDED
     crew.states[1].phase = Phase.FLYING
-    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.0], [1.1, 1.0, 0.5]]), np.zeros(2))
+    crew.observe(np.array([[1.0, 1.0, 0.0], [1.1, 1.0, 0.5]]), np.zeros((2, 3)))
     (x, y), below = crew.landing_spot(1)
     assert below == "cf1"
     assert math.dist((x, y), (1.0, 1.0)) == pytest.approx(0.25 * 1.01)
@@ -70,10 +70,10 @@ def test_that_a_uav_clear_of_the_downed_ones_lands_where_it_is(tmp_path):
     crew, writer = _two_uav_crew(tmp_path)
     crew.states[0].phase = Phase.LANDED
     crew.states[1].phase = Phase.FLYING
-    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.0], [1.3, 1.0, 0.5]]), np.zeros(2))
+    crew.observe(np.array([[1.0, 1.0, 0.0], [1.3, 1.0, 0.5]]), np.zeros((2, 3)))
     assert crew.landing_spot(1) is None
     crew.states[0].phase = Phase.FLYING  # a flying UAV is not on the floor
-    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.5], [1.05, 1.0, 0.5]]), np.zeros(2))
+    crew.observe(np.array([[1.0, 1.0, 0.5], [1.05, 1.0, 0.5]]), np.zeros((2, 3)))
     assert crew.landing_spot(1) is None
     writer.close()
 
@@ -86,8 +86,26 @@ def test_that_a_uav_still_coming_down_counts_where_it_will_lie(tmp_path, phase):
     crew, writer = _two_uav_crew(tmp_path)
     crew.states[0].phase = Phase.FLYING
     crew.states[1].phase = Phase.FLYING
-    crew.tick_landings(10.0, np.array([[1.0, 1.0, 0.4], [1.05, 1.0, 0.5]]), np.zeros(2))
-    crew.states[0].phase = phase
+    crew.observe(np.array([[1.0, 1.0, 0.4], [1.05, 1.0, 0.5]]), np.zeros((2, 3)))
+    if phase is Phase.LOST:
+        crew.lose(0, "link lost")
+    else:
+        crew.states[0].phase = phase
     spot = crew.landing_spot(1)
     assert spot is not None and spot[1] == "cf1"
+    writer.close()
+
+
+def test_that_a_lost_uav_counts_along_the_way_it_coasts(tmp_path):
+    """Lost at (1, 1) flying +x at 0.2 m/s: it may come down anywhere up to 0.5 m further on
+    (swarm10: cf6 coasted 0.3 m under cf7, then fell through it as cf7 landed)."""
+    crew, writer = _two_uav_crew(tmp_path)
+    crew.states[0].phase = Phase.FLYING
+    crew.states[1].phase = Phase.FLYING
+    crew.observe(np.array([[1.0, 1.0, 0.4], [1.4, 1.05, 0.5]]),
+                 np.array([[0.2, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    crew.lose(0, "link lost")
+    (x, y), below = crew.landing_spot(1)
+    assert below == "cf1" and y > 1.05 + 0.15  # pushed off the coasting path, sideways
+    assert crew.predicted_xy(0, crew.states[0].lost_since_s + 1.25) == pytest.approx((1.25, 1.0))
     writer.close()

@@ -38,6 +38,7 @@ from rrtapf_flight.link.commands import (
 )
 from rrtapf_flight.link.sender import LinkSender
 from rrtapf_flight.mission.model import Mission
+from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, Spot, clear_spot
 from rrtapf_flight.runner.guarded_log import GuardedLog
 
 
@@ -86,6 +87,10 @@ class UavState:
     """Where a high-level landing puts it down (the spot it was moved to, or where it was)."""
     last_xy_m: tuple[float, float] | None = None
     """Its last measured horizontal position (where it lies once it is down)."""
+    last_vxy_mps: tuple[float, float] = (0.0, 0.0)
+    """Its last measured horizontal velocity (a lost UAV coasts on with it)."""
+    footprint: Footprint | None = None
+    """Where a lost UAV may come down (set when its link is lost)."""
     pose_samples_logged: int | None = None
     """Pose count at the last link-statistics record (for the pose rate)."""
 
@@ -188,6 +193,9 @@ class Crew:
         if state.phase in (Phase.LOST, Phase.LANDED, Phase.STOPPED, Phase.GROUND):
             return
         reaction = link_loss_reaction(self.mission.safety.on_link_loss)
+        if state.last_xy_m is not None:
+            state.footprint = Footprint.coasting(state.uav_id, state.last_xy_m,
+                                                 state.last_vxy_mps)
         self.set_phase(index, Phase.LOST, message)
         self.event("link_lost", state.uav_id, f"{message}; the UAV is left to its firmware "
                    "watchdog (level out after 0.5 s, motors off after 2 s)", reaction)
@@ -233,48 +241,56 @@ class Crew:
         margin = self.mission.control.zone_margin_m
         return float(min(max(start, low + margin), high - margin))
 
-    def downed_xy(self) -> dict[str, tuple[float, float]]:
-        """Where the UAVs that are down, or coming down, lie or will lie: landed, stopped or
-        lost at their last known position (a lost one falls when its watchdog stops it),
-        landing at the spot they land on, a blind one where its descent holds."""
-        out = {}
-        for state in self.states:
-            if state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LOST, Phase.LANDING):
+    def footprints(self, but: int | None = None) -> list[Footprint]:
+        """Where the UAVs that are down, or coming down, lie or will lie (not UAV ``but``):
+        landed or stopped at their last known position, lost along the way they coast
+        (:mod:`rrtapf_flight.runner.footprints`), landing at the spot they land on, a blind one
+        where its descent holds."""
+        out = []
+        for index, state in enumerate(self.states):
+            if index == but:
+                continue
+            if state.phase is Phase.LOST and state.footprint is not None:
+                out.append(state.footprint)
+            elif state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LANDING):
                 where = (state.blind_from_m[:2] if state.blind_from_m is not None
                          else state.land_xy_m or state.last_xy_m)
                 if where is not None:
-                    out[state.uav_id] = (float(where[0]), float(where[1]))
+                    out.append(Footprint.point(state.uav_id, where))
         return out
 
-    def landing_spot(self, index: int) -> tuple[tuple[float, float], str] | None:
-        """A spot clear of every UAV down or coming down (:meth:`downed_xy`, by
+    def landing_spot(self, index: int) -> Spot | None:
+        """A spot clear of every UAV down or coming down (:meth:`footprints`, by
         ``safety.landing_clearance``) near where UAV ``index`` is, and the UAV it clears;
         None when it can land where it is."""
         here = self.states[index].last_xy_m
-        downed = {uav: xy for uav, xy in self.downed_xy().items()
-                  if uav != self.ids[index]}
-        if here is None or not downed:
+        footprints = self.footprints(but=index)
+        if here is None or not footprints:
             return None
-        clearance = self.mission.safety.landing_clearance_m
         zone, margin = self.mission.zone, self.mission.control.zone_margin_m
-        spot = np.array(here, dtype=float)
-        cleared = None
-        for _ in range(5):
-            blocking = [(uav, np.array(xy)) for uav, xy in downed.items()
-                        if math.dist(spot, xy) < clearance]
-            if not blocking:
-                break
-            uav, xy = blocking[0]
-            away = spot - xy
-            norm = float(np.hypot(*away))
-            direction = away / norm if norm > 1e-6 else np.array([1.0, 0.0])
-            spot = xy + direction * clearance * 1.01
-            spot = np.clip(spot, [zone.x_min_m + margin, zone.y_min_m + margin],
-                           [zone.x_max_m - margin, zone.y_max_m - margin])
-            cleared = uav if cleared is None else cleared
-        if cleared is None:
+        return clear_spot(here, footprints, self.mission.safety.landing_clearance_m,
+                          (zone.x_min_m + margin, zone.y_min_m + margin),
+                          (zone.x_max_m - margin, zone.y_max_m - margin))
+
+    def predicted_xy(self, index: int, now_s: float) -> tuple[float, float] | None:
+        """Where a lost UAV may be now: along its coasting footprint (None for the others)."""
+        state = self.states[index]
+        if state.phase is not Phase.LOST or state.footprint is None:
             return None
-        return (float(spot[0]), float(spot[1])), cleared
+        f = min(1.0, (now_s - (state.lost_since_s or now_s)) / LOST_COAST_S)
+        (ax, ay), (bx, by) = state.footprint.a_m, state.footprint.b_m
+        return ax + f * (bx - ax), ay + f * (by - ay)
+
+    def observe(self, positions_m: np.ndarray, velocities_mps: np.ndarray) -> None:
+        """Keep every UAV's last measured position and velocity (not a lost one's: its poses
+        stopped; not a blind one's: its estimate drifts)."""
+        for state, position, velocity in zip(self.states, positions_m, velocities_mps,
+                                             strict=True):
+            if (np.all(np.isfinite(position[:2])) and state.blind_from_m is None
+                    and state.phase is not Phase.LOST):
+                state.last_xy_m = (float(position[0]), float(position[1]))
+                if np.all(np.isfinite(velocity[:2])):
+                    state.last_vxy_mps = (float(velocity[0]), float(velocity[1]))
 
     def land_blind(self, index: int, reason: str, from_m: tuple[float, float, float]) -> None:
         """Bring one UAV straight down from ``from_m`` (its estimate's x, y and its altitude:
@@ -331,13 +347,7 @@ class Crew:
     def tick_landings(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray
                       ) -> None:
         """Advance every landing: blind descents stream their next setpoint; a UAV seen on the
-        floor is landed (:meth:`update_landing`); one past its deadline has its motors stopped.
-        Also keeps every UAV's last measured position (where it lies once down)."""
-        for index, state in enumerate(self.states):
-            x, y = positions_m[index, :2]
-            if math.isfinite(x) and math.isfinite(y) and state.blind_from_m is None and (
-                    state.phase is not Phase.LOST):
-                state.last_xy_m = (float(x), float(y))
+        floor is landed (:meth:`update_landing`); one past its deadline has its motors stopped."""
         for index, state in enumerate(self.states):
             if state.phase is Phase.LANDING and state.blind:
                 self._stream_descent(index, now_s)

@@ -450,6 +450,7 @@ def _wait_landed(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts
             break
         crew.react_to_failures()
         telemetry = board.snapshot()
+        crew.observe(telemetry.position_m, telemetry.velocity_mps)
         crew.tick_landings(now, telemetry.position_m, now - telemetry.receive_s)
         truth.record()
         time.sleep(0.02)

@@ -147,6 +147,7 @@ class NavigationLoop:
         crew, mission = self.crew, self.crew.mission
         telemetry = inputs.telemetry
         crew.react_to_failures()
+        crew.observe(telemetry.position_m, telemetry.velocity_mps)
         crew.tick_landings(inputs.now_s, telemetry.position_m, inputs.ages_s)
         self._watch_senders()
         snapshot = monitors.TickSnapshot(
@@ -211,8 +212,9 @@ class NavigationLoop:
     def _navigate(self, inputs: TickInputs, holding: set[int]
                   ) -> tuple[NavigatorTick, np.ndarray]:
         """One navigator tick; the UAVs in the air count as robots (a blind one at the spot
-        its descent holds, not at its drifting estimate). UAVs on the floor do not: the others
-        fly over them, and land clear of them (:meth:`Crew.land`)."""
+        its descent holds, not at its drifting estimate; a lost one where it coasts to). UAVs
+        on the floor do not: the others fly over them, and land clear of them
+        (:meth:`Crew.land`)."""
         crew = self.crew
         measured_xy = inputs.telemetry.position_m[:, :2].copy()
         for i in holding:
@@ -220,6 +222,9 @@ class NavigationLoop:
         for i, state in enumerate(crew.states):
             if state.blind_from_m is not None:
                 measured_xy[i] = state.blind_from_m[:2]
+            predicted = crew.predicted_xy(i, inputs.now_s)
+            if predicted is not None:  # a lost UAV coasts on, then falls
+                measured_xy[i] = predicted
         out = self.navigator.tick(measured_xy, crew.mask(Phase.FLYING), inputs.in_air)
         return out, measured_xy
 
