@@ -140,33 +140,37 @@ def tracking(controllers: tuple[str, ...] = ("pid", "mellinger")) -> list[dict[s
 
 
 def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[str, Any]:
-    """swarm10 over simradio:// with UAV ``stalled`` silent for ``duration_s``."""
+    """swarm10 over simradio:// with UAV ``stalled`` silent for ``duration_s``, and the same
+    flight without the stall: the setpoint period error of the others in both."""
     mission = load_mission(str(MISSIONS / "swarm10.yaml"))
-    fault = (int(at_s * mission.control.rate_hz), stalled, LinkDrop(duration_s=duration_s))
-    with tempfile.TemporaryDirectory() as tmp:
-        report = fly_mission(mission, FlightOptions(
-            sim=True, status=False, sim_link="radio", sim_faults=(fault,),
-            log_path=str(Path(tmp) / "stall.mcap")))
-    nav = report.navigation
-    if nav is None:
-        raise RuntimeError(f"stall: the flight did not navigate ({report.message})")
     ids = [u.id for u in mission.uavs]
-    nominal = nav.nominal_period_s
+    others = [u for k, u in enumerate(ids) if k != stalled]
+    fault = (int(at_s * mission.control.rate_hz), stalled, LinkDrop(duration_s=duration_s))
+    out: dict[str, Any] = {"uavs": len(ids), "stalled": ids[stalled], "stall_s": duration_s}
+    for name, faults in (("with_stall", (fault,)), ("without", ())):
+        with tempfile.TemporaryDirectory() as tmp:
+            report = fly_mission(mission, FlightOptions(
+                sim=True, status=False, sim_link="radio", sim_faults=faults,
+                log_path=str(Path(tmp) / "stall.mcap")))
+        nav = report.navigation
+        if nav is None:
+            raise RuntimeError(f"stall: the flight did not navigate ({report.message})")
 
-    def errors_ms(uavs: list[str]) -> np.ndarray:
-        return np.array([abs(b - a - nominal) * 1e3 for uav in uavs
-                         for a, b in zip(nav.setpoint_sent_s[uav], nav.setpoint_sent_s[uav][1:],
-                                         strict=False)])
+        def errors_ms(uavs: list[str], nav: Any = nav) -> np.ndarray:
+            return np.array([abs(b - a - nav.nominal_period_s) * 1e3 for uav in uavs
+                             for a, b in zip(nav.setpoint_sent_s[uav],
+                                             nav.setpoint_sent_s[uav][1:], strict=False)])
 
-    others = errors_ms([u for k, u in enumerate(ids) if k != stalled])
-    stalled_gap = errors_ms([ids[stalled]]).max() + nominal * 1e3
-    loop = summarize(report)["loop"]
-    return {"uavs": len(ids), "stalled": ids[stalled], "stall_s": duration_s,
+        errors = errors_ms(others)
+        loop = summarize(report)["loop"]
+        out[name] = {
             "outcome": report.outcome,
-            "others_period_error_ms": [float(np.percentile(others, q)) for q in (50, 99)]
-            + [float(others.max())],
-            "stalled_longest_gap_ms": float(stalled_gap),
+            "others_period_error_ms": [float(np.percentile(errors, q)) for q in (50, 99)]
+            + [float(errors.max())],
+            "stalled_longest_gap_ms": float(errors_ms([ids[stalled]]).max()
+                                            + nav.nominal_period_s * 1e3),
             "loop_period_error_ms": [loop["period_error_ms"][k] for k in ("p50", "p99", "max")]}
+    return out
 
 
 def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> str:
@@ -174,14 +178,16 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
     for r in track:
         lines.append(f"  {r['controller']:<10} mean {r['mean_cm']:.1f}  p95 {r['p95_cm']:.1f}  "
                      f"max {r['max_cm']:.1f}  ({r['outcome']})")
-    others = "/".join(f"{v:.2f}" for v in stalled["others_period_error_ms"])
-    loop = "/".join(f"{v:.2f}" for v in stalled["loop_period_error_ms"])
     lines += ["", f"stall: swarm10 over simradio://, {stalled['stalled']} silent for "
-              f"{stalled['stall_s']:g} s ({stalled['outcome']}):",
-              f"  setpoint period error of the other {stalled['uavs'] - 1}, ms p50/p99/max: "
-              f"{others}",
-              f"  longest gap of {stalled['stalled']}: {stalled['stalled_longest_gap_ms']:.0f} ms;"
-              f" loop period error ms p50/p99/max: {loop}"]
+              f"{stalled['stall_s']:g} s, and the same flight without it:"]
+    for name in ("with_stall", "without"):
+        run = stalled[name]
+        others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
+        loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])
+        lines.append(f"  {name.replace('_', ' '):<10}: setpoint period error of the other "
+                     f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
+                     f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
+                     f"error ms p50/p99/max {loop} ({run['outcome']})")
     return "\n".join(lines)
 
 

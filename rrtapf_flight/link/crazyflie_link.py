@@ -21,14 +21,20 @@ from __future__ import annotations
 
 import logging
 import math
+import queue
+import struct
 import threading
 import time
 from collections.abc import Callable
 from types import TracebackType
 
 from cflib.crazyflie import Crazyflie
+from cflib.crazyflie.commander import SET_SETPOINT_CHANNEL, TYPE_FULL_STATE
 from cflib.crazyflie.log import LogConfig
-from cflib.crtp.crtpstack import CRTPPort
+from cflib.crtp.crtpstack import CRTPPacket, CRTPPort
+from cflib.crtp.radiodriver import RadioDriver
+from cflib.crtp.udpdriver import UdpDriver
+from cflib.utils.encoding import compress_quaternion
 
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link.connection import first_paragraph, register_driver, stop_crazyflie
@@ -40,6 +46,7 @@ from rrtapf_flight.link.protocol import (
     StatusListener,
 )
 from rrtapf_flight.link.samples import EstimatorReset, LinkStats, PoseSample, StatusSample
+from rrtapf_flight.link.simradio import SimRadioDriver
 from rrtapf_flight.link.telemetry import Telemetry, check_period_ms, start_log_block
 from rrtapf_flight.link.uri import parse_uri
 
@@ -500,6 +507,32 @@ class CrazyflieLink:
         self._require_cf().commander.send_full_state_setpoint(
             position_m, velocity_mps, acceleration_mps2, orientation, 0.0, 0.0, 0.0)
 
+    def try_send_full_state_setpoint(
+        self, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+    ) -> bool:
+        """:meth:`send_full_state_setpoint`, only if it cannot block; False: nothing was sent.
+
+        cflib's ``send_packet`` may wait up to 2 s (a radio's one-packet queue is full while
+        its previous packet has no ACK). This hands the same packet to the driver directly,
+        and only where that returns at once: the UDP driver sends at once, a radio driver
+        (``radio://``, ``simradio://``) takes it if its queue has room. Other drivers: False."""
+        cf = self._cf
+        driver = cf.link if cf is not None else None
+        if driver is None:
+            return False
+        pk = full_state_packet(position_m, velocity_mps, acceleration_mps2, yaw_rad)
+        if type(driver) is UdpDriver:
+            driver.send_packet(pk)
+            return True
+        if isinstance(driver, RadioDriver | SimRadioDriver):
+            try:
+                driver.out_queue.put_nowait(pk)
+            except queue.Full:
+                return False
+            return True
+        return False
+
     def notify_setpoint_stop(self, remain_valid_ms: int = 0) -> None:
         """Hand control back to the high-level commander; send a high-level land (or go_to) at
         once, or the firmware's idle high-level commander switches the motors off."""
@@ -519,3 +552,23 @@ class CrazyflieLink:
         """Ping the firmware's emergency-stop watchdog. After the first ping the drone stops its
         motors unless the next one arrives within 1 s: send it at >= 2 Hz, or never."""
         self._require_cf().supervisor.send_emergency_stop_watchdog()
+
+
+def full_state_packet(
+    position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
+    acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+) -> CRTPPacket:
+    """The packet cflib's ``Commander.send_full_state_setpoint`` sends (generic commander
+    type 6: mm, mm/s, mm/s^2 as int16, the compressed quaternion of a level attitude at
+    ``yaw_rad``, zero body rates); tests/link compare the two byte for byte."""
+    def mm(vector: tuple[float, float, float]) -> tuple[int, int, int]:
+        return int(vector[0] * 1000), int(vector[1] * 1000), int(vector[2] * 1000)
+
+    half = 0.5 * yaw_rad
+    quaternion = compress_quaternion((0.0, 0.0, math.sin(half), math.cos(half)))
+    pk = CRTPPacket()
+    pk.port = CRTPPort.COMMANDER_GENERIC
+    pk.channel = SET_SETPOINT_CHANNEL
+    pk.data = struct.pack("<BhhhhhhhhhIhhh", TYPE_FULL_STATE, *mm(position_m), *mm(velocity_mps),
+                          *mm(acceleration_mps2), quaternion, 0, 0, 0)
+    return pk

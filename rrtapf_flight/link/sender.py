@@ -5,8 +5,12 @@ packet (the radio driver's out-queue holds one packet; ``put`` waits up to 2 s, 
 ``Crazyflie``'s send lock). Called from the 50 Hz loop, one link that stops acknowledging would
 stall every other UAV's setpoint. So the loop never calls cflib to command a drone: it posts.
 
-- **Setpoints** go to a mailbox that holds only the latest one: a link that was blocked resumes
-  with the freshest setpoint, never with a backlog (a mailbox, not a queue).
+- **Setpoints** leave at once, on the poster's thread, when the link can take them without
+  blocking and nothing else is pending (:meth:`CrazyflieLink.try_send_full_state_setpoint`: a
+  UDP driver, or a radio driver whose one-packet queue has room), so their period is the loop's
+  (a thread hand-off per setpoint made them up to 7 ms late with ten UAVs). Otherwise they go to
+  a mailbox that holds only the latest one: a link that was blocked resumes with the freshest
+  setpoint, never with a backlog (a mailbox, not a queue).
 - **Commands** (takeoff, land, stop, ...) are kept in order; a command and the setpoints around
   it leave in the order they were posted, so "last setpoint, then notify-stop and land" is what
   the drone receives. An urgent command (emergency stop) goes before everything pending.
@@ -44,6 +48,8 @@ class SendFailure:
 class SenderStats:
     setpoints_posted: int
     setpoints_sent: int
+    setpoints_inline: int
+    """Sent on the poster's thread (the link could take them without blocking)."""
     setpoints_replaced: int
     """Setpoints overwritten in the mailbox before they could leave (a slow or blocked link)."""
     commands_sent: int
@@ -67,7 +73,8 @@ class LinkSender:
         self._busy_since: float | None = None
         self._stopping = False
         self._sent_s: deque[float] = deque(maxlen=SEND_TIMES_KEPT)
-        self._counts = {"posted": 0, "sent": 0, "replaced": 0, "commands": 0, "failures": 0}
+        self._counts = {"posted": 0, "sent": 0, "inline": 0, "replaced": 0, "commands": 0,
+                        "failures": 0}
         self._longest_s = 0.0
         self._thread = threading.Thread(target=self._run, name=f"rrtapf-send-{name}",
                                         daemon=True)
@@ -76,14 +83,38 @@ class LinkSender:
     # ---- the caller's side (the 50 Hz loop): never blocks on the link
 
     def post_setpoint(self, setpoint: FullState) -> None:
-        """Replace the pending setpoint with ``setpoint``."""
+        """Send ``setpoint`` now if the link can take it without blocking and nothing else is
+        pending (the caller's thread, so the period stays the loop's); otherwise replace the
+        pending setpoint with it (the sender's thread sends it)."""
         with self._cond:
+            self._counts["posted"] += 1
+            if self._setpoint is None and not self._commands and self._busy_since is None:
+                if self._send_inline(setpoint):
+                    return
             self._seq += 1
             if self._setpoint is not None:
                 self._counts["replaced"] += 1
             self._setpoint = (self._seq, setpoint)
-            self._counts["posted"] += 1
             self._cond.notify()
+
+    def _send_inline(self, setpoint: FullState) -> bool:
+        """The link's non-blocking send, where it has one (``try_send_full_state_setpoint``)."""
+        try_send = getattr(self.link, "try_send_full_state_setpoint", None)
+        if try_send is None:
+            return False
+        try:
+            sent = try_send(setpoint.position_m, setpoint.velocity_mps,
+                            setpoint.acceleration_mps2, setpoint.yaw_rad)
+        except Exception as exc:  # noqa: BLE001 - reported like a failed send
+            self._failures.append(SendFailure(self._clock(), setpoint.name,
+                                              f"{type(exc).__name__}: {exc}"))
+            self._counts["failures"] += 1
+            return True
+        if sent:
+            self._counts["sent"] += 1
+            self._counts["inline"] += 1
+            self._sent_s.append(self._clock())
+        return sent
 
     def post(self, command: Command, *, urgent: bool = False) -> None:
         """Queue ``command`` after everything posted so far (``urgent``: before all of it)."""
@@ -117,8 +148,8 @@ class LinkSender:
 
     def stats(self) -> SenderStats:
         c = self._counts
-        return SenderStats(c["posted"], c["sent"], c["replaced"], c["commands"], c["failures"],
-                           self._longest_s)
+        return SenderStats(c["posted"], c["sent"], c["inline"], c["replaced"], c["commands"],
+                           c["failures"], self._longest_s)
 
     def stop(self) -> None:
         """Finish what is pending, then end the thread (see :meth:`join`)."""
