@@ -61,8 +61,8 @@ def test_that_a_uav_landing_on_top_of_a_downed_one_first_moves_clear(tmp_path):
     crew.observe(np.array([[1.0, 1.0, 0.0], [1.1, 1.0, 0.5]]), np.zeros((2, 3)))
     (x, y), below = crew.landing_spot(1)
     assert below == "cf1"
-    assert math.dist((x, y), (1.0, 1.0)) == pytest.approx(0.25 * 1.01)
-    assert y == pytest.approx(1.0) and x > 1.1  # pushed straight away from cf1
+    assert math.dist((x, y), (1.0, 1.0)) >= 0.25  # safety.landing_clearance
+    assert math.dist((x, y), (1.1, 1.0)) <= 0.175  # no further than it must
     writer.close()
 
 

@@ -57,27 +57,31 @@ Spot = tuple[tuple[float, float], str]
 """A landing spot (x, y) and the UAV it keeps clear of."""
 
 
+def _gap_m(xy_m: np.ndarray, footprints: Sequence[Footprint]) -> float:
+    return min(math.dist(xy_m, f.nearest_m(xy_m)) for f in footprints)
+
+
 def clear_spot(here_m: Sequence[float], footprints: Sequence[Footprint], clearance_m: float,
                low_m: Sequence[float], high_m: Sequence[float]) -> Spot | None:
-    """A spot at least ``clearance_m`` from every footprint, found by pushing ``here_m`` away
-    from the nearest blocking one (a few rounds), kept inside [``low_m``, ``high_m``]; and the
-    first UAV it cleared. None when ``here_m`` is clear already."""
-    spot = np.array(here_m[:2], dtype=float)
-    cleared = None
-    for _ in range(6):
-        blocking = [(f, f.nearest_m(spot)) for f in footprints
-                    if math.dist(spot, f.nearest_m(spot)) < clearance_m]
-        if not blocking:
-            break
-        footprint, nearest = min(blocking, key=lambda item: math.dist(spot, item[1]))
-        away = spot - nearest
-        norm = float(np.hypot(*away))
-        if norm < 1e-6:  # right on it: away from the segment's direction, or along +x
-            ab = np.subtract(footprint.b_m, footprint.a_m)
-            away = np.array([-ab[1], ab[0]]) if np.hypot(*ab) > 1e-6 else np.array([1.0, 0.0])
-            norm = float(np.hypot(*away))
-        spot = np.clip(nearest + away / norm * clearance_m * 1.01, low_m[:2], high_m[:2])
-        cleared = cleared or footprint.uav_id
-    if cleared is None:
+    """The spot nearest ``here_m`` that is at least ``clearance_m`` from every footprint and
+    inside [``low_m``, ``high_m``] (searched on rings of 16 directions, a tenth of the
+    clearance apart, out to four clearances; failing that, the candidate with the widest gap),
+    and the UAV nearest ``here_m`` that it clears. None when ``here_m`` is clear already."""
+    here = np.array(here_m[:2], dtype=float)
+    if not footprints or _gap_m(here, footprints) >= clearance_m:
         return None
-    return (float(spot[0]), float(spot[1])), cleared
+    nearest = min(footprints, key=lambda f: math.dist(here, f.nearest_m(here)))
+    angles = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
+    best, best_gap = here, _gap_m(here, footprints)
+    for radius in np.arange(1, 41) * clearance_m / 10:
+        ring = np.clip(here + radius * np.column_stack([np.cos(angles), np.sin(angles)]),
+                       low_m[:2], high_m[:2])
+        gaps = [_gap_m(point, footprints) for point in ring]
+        k = int(np.argmax(gaps))
+        if gaps[k] >= clearance_m:
+            clear = [point for point, gap in zip(ring, gaps, strict=True) if gap >= clearance_m]
+            spot = min(clear, key=lambda point: math.dist(point, here))
+            return (float(spot[0]), float(spot[1])), nearest.uav_id
+        if gaps[k] > best_gap:
+            best, best_gap = ring[k], gaps[k]
+    return (float(best[0]), float(best[1])), nearest.uav_id
