@@ -102,7 +102,3 @@ class PathFollower:
         """Move the progress indices for these (N, 2) positions; return (N, 2) local goals."""
         self.indices, goals = follow_step(self.track, self.indices, positions_m)
         return goals
-
-    def at_end(self) -> np.ndarray:
-        """(N,) bool: which robots' progress index has reached the last point of their path."""
-        return self.indices >= self.track.last

@@ -166,21 +166,6 @@ def read_string_map(buf: bytes | memoryview, pos: int, end: int) -> tuple[dict[s
     return items, map_end
 
 
-def parse_schema(buf: bytes | memoryview, pos: int, end: int) -> tuple[int, str, str, bytes]:
-    """(id, name, encoding, data) of a Schema record's content at [pos, end)."""
-    if pos + 2 > end:
-        raise RecordError("schema record too short")
-    (schema_id,) = _U16.unpack_from(buf, pos)
-    name, pos = read_string(buf, pos + 2, end)
-    encoding, pos = read_string(buf, pos, end)
-    if pos + 4 > end:
-        raise RecordError("schema data length runs past the record")
-    (n,) = _U32.unpack_from(buf, pos)
-    if pos + 4 + n > end:
-        raise RecordError("schema data runs past the record")
-    return schema_id, name, encoding, bytes(buf[pos + 4 : pos + 4 + n])
-
-
 def parse_channel(
     buf: bytes | memoryview, pos: int, end: int
 ) -> tuple[int, int, str, str, dict[str, str]]:

@@ -15,11 +15,11 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from datetime import datetime
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import numpy as np
 
+from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import channels as ch
 from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode
@@ -52,7 +52,7 @@ def _rows(values: Any, count: int, name: str) -> list[list[float]]:
     return rows
 
 
-class FlightLogWriter:
+class FlightLogWriter(ClosedOnExit):
     """Writes one flight log; use as a context manager so that it is always finalised.
 
     :param path: file to create (parent directories are created; an existing file is replaced).
@@ -96,14 +96,6 @@ class FlightLogWriter:
 
     def __enter__(self) -> FlightLogWriter:
         return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     @property
     def closed(self) -> bool:

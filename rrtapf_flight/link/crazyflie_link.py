@@ -26,7 +26,6 @@ import struct
 import threading
 import time
 from collections.abc import Callable
-from types import TracebackType
 
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.commander import SET_SETPOINT_CHANNEL, TYPE_FULL_STATE
@@ -36,9 +35,11 @@ from cflib.crtp.radiodriver import RadioDriver
 from cflib.crtp.udpdriver import UdpDriver
 from cflib.utils.encoding import compress_quaternion
 
+from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link.connection import first_paragraph, register_driver, stop_crazyflie
 from rrtapf_flight.link.estimator import wait_for_variance_convergence
+from rrtapf_flight.link.listeners import Listeners
 from rrtapf_flight.link.protocol import (
     LostListener,
     PoseListener,
@@ -53,7 +54,7 @@ from rrtapf_flight.link.uri import parse_uri
 logger = logging.getLogger(__name__)
 
 
-class CrazyflieLink:
+class CrazyflieLink(ClosedOnExit):
     """The link to one Crazyflie, identified by ``uav_id`` in every message.
 
     Lifetime: ``open`` → ``start_telemetry`` → commands → ``close`` (or use ``with``, which opens
@@ -85,10 +86,9 @@ class CrazyflieLink:
         self._telemetry = Telemetry(clock, self._who())
         self._packet_count = 0
         self._last_packet_s: float | None = None
-        self._listener_errors = 0
         self._link_quality: float | None = None
-        self._lost_listeners: tuple[LostListener, ...] = ()
-        self._restored_listeners: tuple[RestoredListener, ...] = ()
+        self._lost_listeners = Listeners(f"{self._who()}: link lost")
+        self._restored_listeners = Listeners(f"{self._who()}: link restored")
         self._losses = 0
         self.link_lost = threading.Event()
         """Set while the link is lost: cflib's ``connection_lost`` (final: cflib closed the
@@ -215,14 +215,6 @@ class CrazyflieLink:
             self.open()
         return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
     @property
     def is_open(self) -> bool:
         """``open`` succeeded and ``close`` has not been called (the link may be lost)."""
@@ -244,22 +236,14 @@ class CrazyflieLink:
     def add_link_lost_listener(self, listener: LostListener) -> None:
         """``listener(uav_id, reason)`` is called at each loss, on cflib's or the watchdog's
         thread (at once if the link is lost now)."""
-        self._lost_listeners = (*self._lost_listeners, listener)
+        self._lost_listeners.add(listener)
         if self.link_lost.is_set():
             listener(self.uav_id, self.link_lost_reason or "link lost")
 
     def add_link_restored_listener(self, listener: RestoredListener) -> None:
         """``listener(uav_id)`` is called when packets flow again after a silence (a loss that
         cflib reported closed the driver, and is final)."""
-        self._restored_listeners = (*self._restored_listeners, listener)
-
-    def _call(self, listeners: tuple, *args: object) -> None:
-        for listener in listeners:
-            try:
-                listener(*args)
-            except Exception:  # a listener must not stop the others
-                self._listener_errors += 1
-                logger.exception("%s: link listener failed", self._who())
+        self._restored_listeners.add(listener)
 
     def _declare_lost(self, reason: str) -> None:
         with self._lock:
@@ -269,7 +253,7 @@ class CrazyflieLink:
             self._losses += 1
             self.link_lost.set()
         logger.warning("%s: link lost: %s", self._who(), reason)
-        self._call(self._lost_listeners, self.uav_id, reason)
+        self._lost_listeners(self.uav_id, reason)
 
     def _declare_restored(self) -> None:
         with self._lock:
@@ -279,7 +263,7 @@ class CrazyflieLink:
             self.link_lost_reason = None
             self.link_lost.clear()
         logger.warning("%s: link restored", self._who())
-        self._call(self._restored_listeners, self.uav_id)
+        self._restored_listeners(self.uav_id)
 
     def _on_connection_lost(self, _uri: str, message: str) -> None:
         self._declare_lost(f"cflib: {first_paragraph(message)}")
@@ -344,10 +328,6 @@ class CrazyflieLink:
         except KeyError as err:
             raise LinkError(f"{self._who()}: no parameter {name}") from err
 
-    def has_log_variable(self, name: str) -> bool:
-        cf = self._require_cf()
-        return cf.log.toc is not None and cf.log.toc.get_element_by_complete_name(name) is not None
-
     # ------------------------------------------------------------------ telemetry
 
     def start_telemetry(
@@ -400,7 +380,8 @@ class CrazyflieLink:
             last_packet_age_s=None if last is None else self._clock() - last,
             latency_p95_ms=latency,
             link_quality_pct=self._link_quality,
-            listener_errors=self._listener_errors + self._telemetry.listener_errors,
+            listener_errors=(self._lost_listeners.errors + self._restored_listeners.errors
+                             + self._telemetry.listener_errors),
             losses=self._losses,
         )
 

@@ -19,7 +19,9 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 
+from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import LinkError
+from rrtapf_flight.link.listeners import Listeners
 from rrtapf_flight.link.protocol import (
     LostListener,
     PoseListener,
@@ -33,7 +35,7 @@ _READY_BITS = 0x0001 | 0x0002 | 0x0004 | 0x0008 | 0x0200
 """supervisor.info of an idle, auto-armed drone on the floor (can fly, HL trajectory done)."""
 
 
-class KinematicLink:
+class KinematicLink(ClosedOnExit):
     def __init__(
         self,
         uav_id: str,
@@ -70,10 +72,10 @@ class KinematicLink:
         self._status: StatusSample | None = None
         self._pose_count = 0
         self._status_count = 0
-        self._pose_listeners: tuple[PoseListener, ...] = ()
-        self._status_listeners: tuple[StatusListener, ...] = ()
-        self._lost_listeners: tuple[LostListener, ...] = ()
-        self._restored_listeners: tuple[RestoredListener, ...] = ()
+        self._pose_listeners = Listeners(f"{uav_id}: pose")
+        self._status_listeners = Listeners(f"{uav_id}: status")
+        self._lost_listeners = Listeners(f"{uav_id}: link lost")
+        self._restored_listeners = Listeners(f"{uav_id}: link restored")
         self._losses = 0
         self.link_lost = threading.Event()
         self.link_lost_reason: str | None = None
@@ -106,9 +108,6 @@ class KinematicLink:
             self.open()
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     @property
     def is_open(self) -> bool:
         return self._open
@@ -126,8 +125,7 @@ class KinematicLink:
             self.link_lost_reason = reason
             self._losses += 1
             self.link_lost.set()
-        for listener in self._lost_listeners:
-            listener(self.uav_id, reason)
+        self._lost_listeners(self.uav_id, reason)
 
     def restore_link(self) -> None:
         with self._lock:
@@ -136,16 +134,15 @@ class KinematicLink:
                 return
             self.link_lost_reason = None
             self.link_lost.clear()
-        for listener in self._restored_listeners:
-            listener(self.uav_id)
+        self._restored_listeners(self.uav_id)
 
     def add_link_lost_listener(self, listener: LostListener) -> None:
-        self._lost_listeners = (*self._lost_listeners, listener)
+        self._lost_listeners.add(listener)
         if self.link_lost.is_set():
             listener(self.uav_id, self.link_lost_reason or "link lost")
 
     def add_link_restored_listener(self, listener: RestoredListener) -> None:
-        self._restored_listeners = (*self._restored_listeners, listener)
+        self._restored_listeners.add(listener)
 
     # ---- motion (lazy: advanced to the clock on every query and command)
 
@@ -309,23 +306,21 @@ class KinematicLink:
                     now, stamp, self.battery_v, 0, self._yaw_rad, bits, 2, 0x3, 0x3)
                 self._status_count += 1
         if new_pose is not None:
-            for listener in self._pose_listeners:
-                listener(new_pose)
+            self._pose_listeners(new_pose)
         if new_status is not None:
-            for listener in self._status_listeners:
-                listener(new_status)
+            self._status_listeners(new_status)
 
     def add_pose_listener(self, listener: PoseListener) -> None:
-        self._pose_listeners = (*self._pose_listeners, listener)
+        self._pose_listeners.add(listener)
 
     def remove_pose_listener(self, listener: PoseListener) -> None:
-        self._pose_listeners = tuple(x for x in self._pose_listeners if x != listener)
+        self._pose_listeners.remove(listener)
 
     def add_status_listener(self, listener: StatusListener) -> None:
-        self._status_listeners = (*self._status_listeners, listener)
+        self._status_listeners.add(listener)
 
     def remove_status_listener(self, listener: StatusListener) -> None:
-        self._status_listeners = tuple(x for x in self._status_listeners if x != listener)
+        self._status_listeners.remove(listener)
 
     def latest_pose(self) -> PoseSample | None:
         self._produce()
@@ -358,7 +353,10 @@ class KinematicLink:
             packets_received=self._pose_count + self._status_count,
             pose_samples=self._pose_count, status_samples=self._status_count,
             last_packet_age_s=None, latency_p95_ms=None, link_quality_pct=None,
-            listener_errors=0, losses=self._losses)
+            listener_errors=sum(x.errors for x in (self._pose_listeners, self._status_listeners,
+                                                   self._lost_listeners,
+                                                   self._restored_listeners)),
+            losses=self._losses)
 
     # ---- for tests: the true state (what a simulator's ground truth would say)
 

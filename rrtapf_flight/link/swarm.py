@@ -14,8 +14,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from types import TracebackType
 
+from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import LinkError, RrtapfError
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
 from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, run_preflight
@@ -37,7 +37,7 @@ def _parallel(fn: Callable, items: Sequence, name: str) -> list:
         return out
 
 
-class SwarmLinks:
+class SwarmLinks(ClosedOnExit):
     """The open links of a mission, in mission order. Use :meth:`open` (or ``with``)."""
 
     SENDER_DRAIN_S = 1.0
@@ -160,12 +160,4 @@ class SwarmLinks:
 
     def __enter__(self) -> SwarmLinks:
         return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 

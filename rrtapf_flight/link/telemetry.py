@@ -17,6 +17,7 @@ from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
 
 from rrtapf_flight.errors import LinkError
+from rrtapf_flight.link.listeners import Listeners
 from rrtapf_flight.link.protocol import PoseListener, StatusListener
 from rrtapf_flight.link.samples import (
     POSE_VARIABLES,
@@ -75,10 +76,9 @@ class Telemetry:
         self._status: StatusSample | None = None
         self.pose_count = 0
         self.status_count = 0
-        self.listener_errors = 0
         self.started = False
-        self._pose_listeners: tuple[PoseListener, ...] = ()
-        self._status_listeners: tuple[StatusListener, ...] = ()
+        self._pose_listeners = Listeners(f"{who}: pose")
+        self._status_listeners = Listeners(f"{who}: status")
 
     def reset(self) -> None:
         """Forget samples and counters (a new connection); listeners stay registered."""
@@ -128,7 +128,7 @@ class Telemetry:
             self._pose = sample
             self.pose_count += 1
             self._lock.notify_all()
-        self._notify(self._pose_listeners, sample)
+        self._pose_listeners(sample)
 
     def on_status_data(self, timestamp_ms: int, data: dict, _conf: object) -> None:
         sample = StatusSample(
@@ -146,30 +146,25 @@ class Telemetry:
             self._status = sample
             self.status_count += 1
             self._lock.notify_all()
-        self._notify(self._status_listeners, sample)
+        self._status_listeners(sample)
 
-    def _notify(self, listeners: tuple, sample: object) -> None:
-        for listener in listeners:
-            try:
-                listener(sample)
-            except Exception:  # one bad listener must not starve the others or the link
-                self.listener_errors += 1
-                if self.listener_errors == 1:
-                    logger.exception("%s: telemetry listener failed", self._who)
+    @property
+    def listener_errors(self) -> int:
+        return self._pose_listeners.errors + self._status_listeners.errors
 
-    # ---- listeners (tuples replaced whole, so the receive thread iterates a stable one)
+    # ---- listeners (:class:`Listeners`: safe to add while cflib's thread calls them)
 
     def add_pose_listener(self, listener: PoseListener) -> None:
-        self._pose_listeners = (*self._pose_listeners, listener)
+        self._pose_listeners.add(listener)
 
     def remove_pose_listener(self, listener: PoseListener) -> None:
-        self._pose_listeners = tuple(x for x in self._pose_listeners if x != listener)
+        self._pose_listeners.remove(listener)
 
     def add_status_listener(self, listener: StatusListener) -> None:
-        self._status_listeners = (*self._status_listeners, listener)
+        self._status_listeners.add(listener)
 
     def remove_status_listener(self, listener: StatusListener) -> None:
-        self._status_listeners = tuple(x for x in self._status_listeners if x != listener)
+        self._status_listeners.remove(listener)
 
     # ---- readers (any thread)
 

@@ -12,8 +12,6 @@ import math
 import struct
 from collections.abc import Callable
 
-import numpy as np
-
 from rrtapf_flight.sim.battery import Battery
 from rrtapf_flight.sim.dynamics import MODE_ACC, MODE_POS, MODE_VEL, YAW_ABS, YAW_RATE, World
 from rrtapf_flight.sim.highlevel import high_level_command
@@ -414,9 +412,6 @@ class SimDrone:
                 self.emergency_stop("supervisor port")
             elif cmd == 0x04:
                 self._estop_ping_s = now_s
-
-    def hl_start_point(self) -> np.ndarray:
-        return self.planner.current_setpoint()
 
 
 _PORTS = {
