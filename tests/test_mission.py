@@ -82,7 +82,13 @@ def test_that_table3_matches_the_paper():
 
 # (description, old text, new text, expected line, expected field, words in the message)
 MISTAKES = [
-    ("syntax", "goal: [170, 170]", "goal: [170, 170", 5, "(top level)", "YAML syntax error"),
+    ("syntax", "goal: [170, 170]", "goal: [170, 170", 5, "(top level)", "YAML syntax error: while parsing a flow sequence: expected ',' or ']', but got ':' (noticed on line 6)"),
+    ("syntax on one line", "seed: 3", "seed: [3", 3, "(top level)", "YAML syntax error"),
+    ("null for a mapping", "control: {max_speed: 30}", "control: null", 14, "control", "must be a mapping, not null"),
+    ("boolean for an integer", "seed: 3", "seed: true", 3, "seed", "must be an integer, not boolean True"),
+    ("list for a string", "name: test", "name: [a]", 1, "name", "not a list"),
+    ("number for a unit", "units: cm", "units: 5", 2, "units", "not number 5"),
+    ("NUL character", "seed: 3", "seed: 3\x00", 3, "(top level)", "character #x0000 is not allowed"),
     ("unknown top key", "seed: 3", "sede: 3", 3, "sede", "unknown key"),
     ("missing key", "goal: [170, 170]\n", "", 1, "goal", "missing required key"),
     (
@@ -122,6 +128,7 @@ MISTAKES = [
     ("negative parameter", "max_speed: 30", "max_speed: -30", 14, "control.max_speed", "> 0"),
     ("parameter too large", "max_speed: 30", "max_speed: 3000", 14, "control.max_speed", "must be <= 500"),
     ("iteration budget", "max_iterations: 800", "max_iterations: 999999999", 13, "planner.max_iterations", "must be <= 100000"),
+    ("margin leaves no zone", "control: {max_speed: 30}", "control: {max_speed: 30, zone_margin: 75}", 14, "control", "leaves no flight zone"),
     ("zone too large", "x: [0, 200], y: [0, 200]", "x: [0, 200000], y: [0, 200]", 4, "flight_zone", "at most 100000 cm across"),
     ("unknown unit", "units: cm", "units: inch", 2, "units", "must be one of m, cm, mm"),
     (
@@ -281,11 +288,29 @@ def test_that_an_alias_bomb_is_refused_at_once_and_small(tmp_path):
 
 
 def test_that_a_file_too_large_is_refused_unread(tmp_path):
+    from rrtapf_flight.mission.yamlnodes import MAX_FILE_BYTES
+
     path = tmp_path / "large.yaml"
-    path.write_text("# " + "x" * (2 << 20) + "\n")
+    path.write_text("# " + "x" * (MAX_FILE_BYTES - 3) + "\n")  # exactly the limit: read
+    assert path.stat().st_size == MAX_FILE_BYTES
+    with pytest.raises(MissionError) as caught:
+        load_mission(str(path))
+    assert "the file is empty" in caught.value.message
+    path.write_text("# " + "x" * (MAX_FILE_BYTES - 2) + "\n")  # one byte more: refused
     with pytest.raises(MissionError) as caught:
         load_mission(str(path))
     assert "larger than 1024 KiB" in caught.value.message
+    assert (caught.value.line, caught.value.field) == (1, "(file)")
+
+
+def test_that_nesting_exactly_as_deep_as_allowed_gets_past_the_depth_check(tmp_path):
+    from rrtapf_flight.mission.yamlnodes import MAX_DEPTH
+
+    deep = VALID.replace("seed: 3", "seed: " + "[" * (MAX_DEPTH - 1) + "]" * (MAX_DEPTH - 1))
+    error = load_error(tmp_path, deep)  # the mapping itself is level 1
+    assert "nested more than" not in error.message and error.field == "seed"
+    deeper = VALID.replace("seed: 3", "seed: " + "[" * MAX_DEPTH + "]" * MAX_DEPTH)
+    assert "nested more than" in load_error(tmp_path, deeper).message
 
 
 def test_that_a_yaw_is_read_in_degrees_and_held_in_radians(tmp_path):

@@ -137,3 +137,98 @@ def test_that_the_clearance_monitor_counts_the_uavs_radius(centre_to_surface_m, 
     snap = snapshot(position_m=np.array([[1.0, y, 0.5], [1.5, 0.3, 0.5]]))
     events, _ = run(snap)
     assert [e.kind for e in events] == (["clearance"] if fires else [])
+
+
+# ---- the edges of every threshold (mutation testing found each of them untested)
+
+
+def test_that_a_pose_exactly_as_old_as_a_threshold_is_not_yet_past_it():
+    p = SafetyParams(stale_pose_hold_s=0.125, stale_pose_land_s=0.5)
+    at_hold = snapshot(pose_age_s=np.array([0.125, 0.01]))
+    assert run(at_hold, p)[0] == []
+    at_land = run(snapshot(pose_age_s=np.array([0.5, 0.01])), p)[0]
+    assert kinds(at_land) == [("stale_pose_hold", "cf1", "hold")]
+    past_land = run(snapshot(pose_age_s=np.array([0.5001, 0.01])), p)[0]
+    assert kinds(past_land) == [("stale_pose_land", "cf1", "land_uav")]
+
+
+def test_that_a_battery_exactly_at_the_threshold_is_not_low():
+    p = SafetyParams(low_battery_v=3.25)
+    assert run(snapshot(battery_v=np.array([3.25, 3.9])), p)[0] == []
+    assert kinds(run(snapshot(battery_v=np.array([3.2499, 3.9])), p)[0]) == [
+        ("low_battery", "cf1", "land_uav")]
+
+
+EDGE = 2**-10
+"""Just past an edge (a binary fraction: the comparison is exact)."""
+
+
+@pytest.mark.parametrize("edge, past", [
+    ((0.0, 1.0, 0.5), (-EDGE, 1.0, 0.5)), ((2.0, 1.0, 0.5), (2.0 + EDGE, 1.0, 0.5)),
+    ((1.5, 0.0, 0.5), (1.5, -EDGE, 0.5)), ((1.5, 2.0, 0.5), (1.5, 2.0 + EDGE, 0.5)),
+    ((1.5, 1.5, 0.0), (1.5, 1.5, -EDGE)), ((1.5, 1.5, 1.5), (1.5, 1.5, 1.5 + EDGE))])
+def test_that_every_edge_of_the_flight_zone_is_inside(edge, past):
+    def kinds_at(point):
+        return [e.kind for e in run(snapshot(position_m=np.array([point, [1.5, 0.3, 0.5]])))[0]]
+
+    assert kinds_at(edge) == []
+    assert kinds_at(past) == ["geofence"]
+
+
+EXACT = SafetyParams(uav_radius_m=0.0625, min_obstacle_clearance_m=0.03125)
+"""Binary fractions: the clearance threshold is exactly 0.09375 m from the surface."""
+
+
+def _clearance_events(y: float, z: float = 0.5, params: SafetyParams = EXACT) -> list:
+    centers, radii, heights = np.array([[1.0, 1.0]]), np.array([0.125]), np.array([0.5])
+    snap = snapshot(position_m=np.array([[1.0, y, z], [1.5, 0.3, 0.5]]))
+    return check(snap, params, 0.15, ZONE, centers, radii, heights, frozenset())[0]
+
+
+def test_that_a_uav_exactly_at_the_clearance_threshold_is_not_too_close():
+    assert _clearance_events(1.0 - 0.125 - 0.09375) == []
+    [event] = _clearance_events(1.0 - 0.125 - 0.09375 + EDGE)
+    assert event.kind == "clearance"
+    assert "centre 0.093 m" in event.message and "edge 0.030 m" in event.message
+
+
+def test_that_the_clearance_is_measured_in_x_and_y():
+    centers, radii, heights = np.array([[0.5, 1.0]]), np.array([0.1]), np.array([1.5])
+    snap = snapshot(position_m=np.array([[0.65, 1.0, 0.5], [1.5, 0.3, 0.5]]))
+    events = check(snap, SafetyParams(), 0.15, ZONE, centers, radii, heights, frozenset())[0]
+    assert [e.kind for e in events] == ["clearance"]  # 5 cm from the surface along x
+
+
+def test_that_an_obstacle_counts_up_to_and_including_its_top():
+    assert [e.kind for e in _clearance_events(0.8, z=0.5)] == ["clearance"]  # at the top
+    assert _clearance_events(0.8, z=0.5 + EDGE) == []  # just above it
+
+
+def test_that_two_uavs_exactly_at_the_minimum_separation_are_not_too_close():
+    at = np.array([[0.5, 0.5, 0.5], [0.5, 0.625, 0.5]])
+    assert check(snapshot(position_m=at), SafetyParams(), 0.125, ZONE, CENTERS, RADII,
+                 HEIGHTS, frozenset())[0] == []
+    inside = np.array([[0.5, 0.5, 0.5], [0.5, 0.625 - EDGE, 0.5]])
+    assert [e.kind for e in check(snapshot(position_m=inside), SafetyParams(), 0.125, ZONE,
+                                  CENTERS, RADII, HEIGHTS, frozenset())[0]] == ["separation"]
+
+
+def test_that_a_landing_uav_counts_for_separation_while_its_pose_is_no_older_than_the_limit():
+    close = np.array([[0.3, 0.3, 0.5], [0.3, 0.4, 0.5]])
+    p = SafetyParams(stale_pose_land_s=0.5)
+
+    def events(age: float) -> list:
+        snap = snapshot(flying=np.array([True, False]), position_m=close,
+                        pose_age_s=np.array([0.01, age]), in_air=np.array([True, True]))
+        return run(snap, p)[0]
+
+    assert [e.kind for e in events(0.5)] == ["separation"]
+    assert events(0.5001) == []
+
+
+def test_that_a_uav_neither_flying_nor_landing_has_no_link_to_lose():
+    grounded = snapshot(flying=np.array([False, True]), link_up=np.array([False, True]))
+    assert run(grounded)[0] == []  # landing=None: only the flying ones are commanded
+    landing = snapshot(flying=np.array([False, True]), link_up=np.array([False, True]),
+                       landing=np.array([True, False]))
+    assert kinds(run(landing)[0]) == [("link_lost", "cf1", "land_all")]

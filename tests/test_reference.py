@@ -59,3 +59,44 @@ def test_that_setpoints_are_clamped_in_three_dimensions():
     assert points[0] == pytest.approx([0.1, 1.9, 1.4])
     refs = initial_references(np.array([[1.0, 1.0]]))
     assert setpoints(refs, np.array([5.0]), ZONE, 0.1)[0] == pytest.approx([1.0, 1.0, 1.4])
+
+
+def test_that_a_margin_of_half_the_zone_leaves_no_zone():
+    from rrtapf_flight.controller.reference import zone_limits
+
+    box = Box(0.0, 1.0, 0.0, 2.0, 0.0, 1.5)
+    low, high = zone_limits(box, 0.5 - 2**-10)
+    assert high[0] - low[0] == pytest.approx(2**-9)
+    with pytest.raises(ValueError, match="leaves no flight zone"):
+        zone_limits(box, 0.5)
+
+
+def test_that_a_uav_exactly_at_the_tracking_bound_does_not_hold_its_reference():
+    params = ControlParams(velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=100.0,
+                           max_tracking_error_m=0.25)
+    refs = initial_references(np.array([[1.0, 1.0]]))
+    force = np.array([[0.5, 0.0]])
+    at_bound = step_references(refs, force, np.array([[1.0, 0.75]]), params, ZONE, DT)
+    assert not at_bound.waiting[0] and at_bound.velocity_mps[0, 0] > 0
+    past = step_references(refs, force, np.array([[1.0, 0.75 - 2**-10]]), params, ZONE, DT)
+    assert past.waiting[0] and past.velocity_mps[0, 0] == 0.0
+
+
+def test_that_the_acceleration_feed_forward_is_the_velocity_change_over_the_period():
+    params = ControlParams(velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0)
+    refs = initial_references(np.array([[1.0, 1.0]]))
+    refs = step_references(refs, np.array([[0.01, -0.02]]), refs.position_m, params, ZONE, DT)
+    np.testing.assert_allclose(refs.acceleration_mps2[0], [0.01 / DT, -0.02 / DT])
+
+
+def test_that_the_feed_forward_of_a_reference_stopped_at_once_is_capped_at_max_accel():
+    params = ControlParams(velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0,
+                           max_tracking_error_m=0.1)
+    moving = initial_references(np.array([[1.0, 1.0]]))
+    for _ in range(30):  # up to 0.6 m/s
+        moving = step_references(moving, np.array([[0.6, 0.0]]), moving.position_m, params,
+                                 ZONE, DT)
+    held = step_references(moving, np.array([[0.6, 0.0]]), moving.position_m - [0.5, 0.0],
+                           params, ZONE, DT)
+    assert held.waiting[0] and held.velocity_mps[0, 0] == 0.0
+    np.testing.assert_allclose(held.acceleration_mps2[0], [-2.0, 0.0])

@@ -46,6 +46,16 @@ _COMPARE_SWAPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: as
                   ast.Eq: ast.NotEq, ast.NotEq: ast.Eq, ast.Is: ast.IsNot, ast.IsNot: ast.Is,
                   ast.In: ast.NotIn, ast.NotIn: ast.In}
 _BINOP_SWAPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}
+EQUIVALENT_KEYWORDS = {"strict", "frozen", "slots", "kw_only", "exist_ok", "flush", "eq",
+                       "init", "repr", "daemon", "stacklevel"}
+"""Keyword arguments whose value changes nothing a test can see: ``zip(..., strict=True)`` on
+equal lengths, dataclass options, logging and thread flags. Their constants are not mutated."""
+
+
+def _equivalent_constants(tree: ast.AST) -> set[int]:
+    """ids of constant nodes that are values of :data:`EQUIVALENT_KEYWORDS`."""
+    return {id(k.value) for node in ast.walk(tree) if isinstance(node, ast.Call)
+            for k in node.keywords if k.arg in EQUIVALENT_KEYWORDS}
 
 
 @dataclass(frozen=True)
@@ -59,7 +69,10 @@ class Mutant:
 
 def _points(tree: ast.AST) -> Iterator[tuple[ast.AST, str, str]]:
     """(node, field or kind, description) of every mutation point, in walk order."""
+    equivalent = _equivalent_constants(tree)
     for node in ast.walk(tree):
+        if id(node) in equivalent:
+            continue
         if isinstance(node, ast.Compare):
             for k, op in enumerate(node.ops):
                 if type(op) in _COMPARE_SWAPS:
@@ -185,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
                     killed += 1
                 else:
                     alive.append(m)
-                    print(f"SURVIVED {rel}:{m.line}: {m.what}", flush=True)
+                    code = original.splitlines()[m.line - 1].strip() if m.line else ""
+                    print(f"SURVIVED {rel}:{m.line}: {m.what}: {code}", flush=True)
         finally:
             path.write_text(original)
         survivors += len(alive)

@@ -35,10 +35,11 @@ class References:
 
 
 def zone_limits(zone: Box, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper (x, y, z) corners of the zone shrunk by ``margin_m`` on every side."""
+    """Lower and upper (x, y, z) corners of the zone shrunk by ``margin_m`` on every side; a
+    margin that leaves no room (half the zone's smallest extent, or more) is a ValueError."""
     low = np.array([zone.x_min_m, zone.y_min_m, zone.z_min_m]) + margin_m
     high = np.array([zone.x_max_m, zone.y_max_m, zone.z_max_m]) - margin_m
-    if np.any(high < low):
+    if np.any(high <= low):
         raise ValueError(f"control.zone_margin {margin_m} m leaves no flight zone")
     return low, high
 

@@ -239,6 +239,13 @@ def _check_extent(mission: Mission, items: dict[str, Node], scale: float) -> Non
             raise items["flight_zone"].error(
                 f"{axis} spans {(high - low) / scale:g} {mission.units}: a flight zone is at "
                 f"most {MAX_ZONE_M / scale:g} {mission.units} across")
+    margin = mission.control.zone_margin_m
+    smallest = min(zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m,
+                   zone.z_max_m - zone.z_min_m)
+    if 2 * margin >= smallest:
+        node = items.get("control", items["flight_zone"])
+        raise node.error(f"zone_margin {margin / scale:g} {mission.units} leaves no flight zone "
+                         f"(the zone's smallest extent is {smallest / scale:g} {mission.units})")
     diagonal = math.hypot(zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m)
     spacing = mission.smoothing.spacing_m
     if diagonal / spacing > MAX_PATH_POINTS:

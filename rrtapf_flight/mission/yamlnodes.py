@@ -62,8 +62,6 @@ class Node:
 
 
 def join_path(parent: str, key: str) -> str:
-    if key.startswith("["):
-        return parent + key
     return f"{parent}.{key}" if parent else key
 
 
@@ -166,17 +164,16 @@ def _syntax_error(path: str, exc: yaml.YAMLError, text: str) -> MissionError:
         line = text.count("\n", 0, max(0, exc.position)) + 1
         return MissionError(path, line, TOP, f"character #x{exc.character:04X} is not allowed "
                             "in YAML")
-    if not isinstance(exc, yaml.MarkedYAMLError):
-        return MissionError(path, 1, TOP, "YAML error: " + " ".join(str(exc).split()))
     # The context mark is where the broken construct began (an unclosed bracket's line); the
     # problem mark is where the parser noticed, named in the message when it differs.
-    mark = exc.context_mark or exc.problem_mark
-    line = mark.line + 1 if mark is not None else 1
-    problem = " ".join((exc.problem or "invalid YAML").split())
-    if exc.context:
-        problem = f"{' '.join(exc.context.split())}: {problem}"
-    noticed = exc.problem_mark
-    if noticed is not None and noticed.line + 1 != line:
+    began = getattr(exc, "context_mark", None)
+    noticed = getattr(exc, "problem_mark", None)
+    line = (began or noticed).line + 1 if (began or noticed) is not None else 1
+    problem = " ".join((getattr(exc, "problem", None) or str(exc) or "invalid YAML").split())
+    context = getattr(exc, "context", None)
+    if context:
+        problem = f"{' '.join(context.split())}: {problem}"
+    if began is not None and noticed is not None and noticed.line != began.line:
         problem += f" (noticed on line {noticed.line + 1})"
     return MissionError(path, line, TOP, f"YAML syntax error: {problem}")
 

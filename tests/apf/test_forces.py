@@ -90,18 +90,17 @@ def test_that_distances_are_measured_to_the_surface_including_the_robot_radius()
     assert forces.repulsive_obstacles[0, 0] == pytest.approx(0.5 * a * 1.0)
 
 
-def test_that_eq11_total_is_the_sum_of_attraction_and_repulsions():
-    rng = np.random.default_rng(3)
-    args = random_inputs(rng, 6, 20)
-    params = dataclasses.replace(UNIT, perturbation="every_step")
-    forces = apf_step(*args, params, np.random.default_rng(0))
-    np.testing.assert_allclose(
-        forces.total,
-        forces.attractive
-        + forces.repulsive_obstacles
-        + forces.repulsive_robots
-        + forces.perturbation,
-    )
+def test_that_eq11_total_adds_attraction_and_both_repulsions_computed_by_hand():
+    """Robot A at the origin: local goal (1, 0) (eq. 5, within d), the obstacle's surface 1 to
+    its left, final goal (0, 10) (eq. 9, final_scaled), robot B 3 below it (plain law)."""
+    positions = np.array([[0.0, 0.0], [0.0, -3.0]])
+    forces = apf_step(positions, np.array([[1.0, 0.0], [0.0, -3.0]]), np.array([0.0, 10.0]),
+                      np.array([[-2.0, 0.0]]), np.array([1.0]), np.array([False, False]), UNIT)
+    attraction = np.array([0.5 * 1.0, 0.0])
+    a, rho_g = 1.0 - 1.0 / 25.0, 10.0 / 25.0
+    obstacle = np.array([0.5 * a * rho_g**2, 0.5 * a**2 * rho_g])
+    robot = np.array([0.0, 0.5 * (1 / 3.0 - 1 / 10.0) / 3.0**2])
+    np.testing.assert_allclose(forces.total[0], attraction + obstacle + robot, rtol=1e-12)
 
 
 def two_robots(gap, safe=False, params=UNIT):

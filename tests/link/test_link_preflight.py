@@ -165,3 +165,17 @@ def test_that_a_swarm_runs_preflight_on_every_uav_in_parallel(sim: SimServer, to
     assert list(results) == ["cf0", "cf1", "cf3"]
     failed = {uav: [r.check for r in rs if not r.ok] for uav, rs in results.items()}
     assert failed == {"cf0": [], "cf1": ["battery"], "cf3": []}
+
+
+@pytest.mark.parametrize("battery_v, ok", [(3.7, True), (3.7001, True), (3.6999, False),
+                                            (3.0, False)])
+def test_that_the_battery_check_passes_at_its_threshold_and_fails_just_below(battery_v, ok):
+    from rrtapf_flight.link import KinematicLink
+
+    link = KinematicLink("k0", start_m=(0.5, 0.5, 0.0), battery_v=battery_v)
+    with link:
+        link.start_telemetry()
+        results = {r.check: r for r in run_preflight(
+            link, expected_start_m=(0.5, 0.5, 0.3), zone=ZONE,
+            params=PreflightParams(min_battery_v=3.7))}
+    assert results["battery"].ok is ok, results["battery"].message

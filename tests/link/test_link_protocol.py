@@ -3,6 +3,7 @@ and the trivial kinematic link. Each test gets a fresh UAV on the floor below ``
 
 from __future__ import annotations
 
+import inspect
 import itertools
 from collections.abc import Iterator
 
@@ -76,9 +77,27 @@ def uav(request, sim: SimServer, fresh_index, toc_cache) -> Iterator[Uav]:
     link.close()
 
 
-def test_that_every_implementation_satisfies_the_protocol() -> None:
-    assert isinstance(CrazyflieLink("cf0", "udp://127.0.0.1:19850"), Link)
-    assert isinstance(KinematicLink("k0"), Link)
+def _protocol_members() -> dict[str, object]:
+    return {name: member for name, member in vars(Link).items()
+            if not name.startswith("_") and (callable(member) or isinstance(member, property))}
+
+
+@pytest.mark.parametrize("implementation", [CrazyflieLink, KinematicLink])
+def test_that_every_implementation_satisfies_the_protocol(implementation) -> None:
+    """Every method of the Link seam, with the same parameters (names, order, kinds and
+    defaults) and the same return annotation; every property as a property."""
+    assert isinstance(implementation("cf0", "udp://127.0.0.1:19850"), Link)
+    for name, member in _protocol_members().items():
+        theirs = getattr(implementation, name)
+        if isinstance(member, property):
+            assert isinstance(theirs, property), name
+            continue
+        ours = inspect.signature(member)
+        actual = inspect.signature(theirs)
+        assert list(actual.parameters) == list(ours.parameters), name
+        for p, q in zip(actual.parameters.values(), ours.parameters.values(), strict=True):
+            assert (p.kind, p.default) == (q.kind, q.default), (name, p.name)
+        assert str(actual.return_annotation) == str(ours.return_annotation), name
 
 
 def test_that_a_new_link_reports_its_uav_on_the_floor_below_the_start(uav: Uav) -> None:

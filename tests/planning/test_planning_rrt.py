@@ -45,15 +45,21 @@ def test_that_every_table3_path_is_collision_free_inside_the_zone_from_start_to_
         assert 0 < result.iterations <= TABLE3_RRT.max_iterations
 
 
-@pytest.mark.parametrize("seed", range(15))
-def test_that_every_path_on_a_random_paper_map_keeps_the_clearance(seed):
-    world, starts = random_world(seed)
+def test_that_every_path_on_a_random_paper_map_keeps_the_clearance():
+    """A timeout is allowed (rare: the benchmark reports the rate); a test that every plan
+    times out would pass is not, so most must succeed."""
     goal = np.array([85.0, 85.0])
-    for start in starts:
-        result = plan_rrt(start, goal, world, PAPER_RRT, np.random.default_rng(seed))
-        if result.status is PlannerStatus.TIMEOUT:
-            continue  # allowed (rare); the benchmark reports the rate
-        assert_valid_path(result, world, start, goal, PAPER_RRT)
+    solved = attempts = 0
+    for seed in range(15):
+        world, starts = random_world(seed)
+        for start in starts:
+            attempts += 1
+            result = plan_rrt(start, goal, world, PAPER_RRT, np.random.default_rng(seed))
+            if result.status is PlannerStatus.TIMEOUT:
+                continue
+            solved += 1
+            assert_valid_path(result, world, start, goal, PAPER_RRT)
+    assert solved >= 0.9 * attempts, (solved, attempts)
 
 
 def test_that_the_tree_itself_is_a_valid_rrt():

@@ -29,11 +29,11 @@ def test_that_position_streaming_moves_the_drone_with_a_realistic_time_constant(
     x0 = server.ground_truth()[0].position_m[0]
     target = (x0 + 0.4, 0.0, 0.5)
     trace = []
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < 2.5:
+    t0 = server.time_s()  # the simulator's clock: how the drone moved, not how fast we asked
+    while server.time_s() - t0 < 2.5:
         scf.cf.commander.send_position_setpoint(*target, 0.0)
         truth = server.ground_truth()[0]
-        trace.append((time.monotonic() - t0, truth.position_m[0] - x0, truth.velocity_mps[0]))
+        trace.append((truth.time_s - t0, truth.position_m[0] - x0, truth.velocity_mps[0]))
         time.sleep(0.02)
     def progress_at(t_s: float) -> float:
         return next(dx for t, dx, _ in trace if t >= t_s) / 0.4
