@@ -7,7 +7,9 @@ processes exactly as an operator would, and checks what a real flight must guara
 - no traceback, whatever happened;
 - the log is readable and holds an outcome, the printed summary says the same outcome, and the
   exit status matches it (0 only for ``completed``; 128 + N after signal N; 1 otherwise);
-- ``completed`` only when every UAV reached the goal.
+- ``completed`` only when every UAV reached the goal;
+- a signal before the landing is reported as ``interrupted`` (during the landing it changes
+  nothing: the UAVs are already coming down, and the outcome stays that of the navigation).
 
 Cases: each fault kind (link drop, a 0.3 s radio stall, 50 % packet loss, 50 ms latency,
 Lighthouse loss, low battery) at several times and UAV indices, and SIGINT, SIGTERM, SIGHUP and a
@@ -184,6 +186,9 @@ def run_case(case: Case, workdir: Path) -> CaseResult:
         problems.append("the log has no outcome")
     _check_summary(out, result)
     _check_truth(log, result)
+    if case.signal_name and case.phase != "land" and result.outcome != "interrupted":
+        problems.append(f"{case.signal_name} in {case.phase} ended {result.outcome}, "
+                        "not interrupted")
     if process.returncode not in expected_exit(result.outcome, case.signal_name):
         problems.append(f"exit status {process.returncode} for outcome {result.outcome}")
     return result

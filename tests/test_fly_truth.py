@@ -90,6 +90,22 @@ def test_that_a_signal_during_preflight_writes_the_outcome(tmp_path, signum):
     assert "before takeoff" in outcome["message"]
 
 
+def test_that_a_signal_during_takeoff_is_an_interruption_not_a_failed_takeoff(tmp_path):
+    log_path = tmp_path / "takeoff-signal.mcap"
+    process = subprocess.Popen([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
+                                str(log_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    _wait_for_phase(log_path, "takeoff", process)
+    process.send_signal(signal.SIGTERM)
+    out, err = process.communicate(timeout=90)
+    assert "Traceback" not in err, err
+    assert process.returncode == 128 + signal.SIGTERM, (process.returncode, out, err)
+    outcome = read_flight_log(log_path).outcome()
+    assert outcome["status"] == "interrupted", outcome
+    assert outcome["message"].startswith("SIGTERM during takeoff"), outcome
+    assert all(u["landed"] for u in outcome["uavs"]), outcome
+
+
 def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
     log_path = tmp_path / "battery.mcap"
     result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",

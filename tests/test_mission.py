@@ -88,6 +88,9 @@ MISTAKES = [
     ("boolean for an integer", "seed: 3", "seed: true", 3, "seed", "must be an integer, not boolean True"),
     ("list for a string", "name: test", "name: [a]", 1, "name", "not a list"),
     ("number for a unit", "units: cm", "units: 5", 2, "units", "not number 5"),
+    ("string for a number", "seed: 3", "seed: three", 3, "seed", "must be an integer, not string 'three'"),
+    ("block list under its key", "control: {max_speed: 30}", "control:\n  - 30", 14, "control", "must be a mapping"),
+    ("scalar under its key", "seed: 3", "seed:\n  3.5", 4, "seed", "must be an integer"),
     ("NUL character", "seed: 3", "seed: 3\x00", 3, "(top level)", "character #x0000 is not allowed"),
     ("unknown top key", "seed: 3", "sede: 3", 3, "sede", "unknown key"),
     ("missing key", "goal: [170, 170]\n", "", 1, "goal", "missing required key"),
@@ -253,6 +256,32 @@ def test_that_each_mistake_names_file_line_and_field(tmp_path, old, new, line, f
     assert error.line == line, str(error)
     assert error.field == field, str(error)
     assert words in error.message, str(error)
+
+
+@pytest.mark.parametrize(("text", "line", "message"), [
+    ("a: 1\nb: c: d\n", 2, "YAML syntax error: mapping values are not allowed here"),
+    ('a: 1\nb: "\\q"\n', 2, "YAML syntax error: while scanning a double-quoted scalar: found "
+     "unknown escape character 'q'"),
+    ("a: 1\nb: [1, 2\n", 2, "YAML syntax error: while parsing a flow sequence: expected ',' or "
+     "']', but got '<stream end>' (noticed on line 3)"),
+])
+def test_that_a_syntax_error_names_where_the_construct_began(tmp_path, text, line, message):
+    error = load_error(tmp_path, text)
+    assert (error.line, error.field, error.message) == (line, "(top level)", message)
+
+
+@pytest.mark.parametrize(("data", "line"), [(b"\n\xff", 2), (b"a: 1\n\nb: \xc3(", 3)])
+def test_that_a_bad_byte_after_blank_lines_names_its_own_line(tmp_path, data, line):
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(data)
+    with pytest.raises(MissionError) as caught:
+        load_mission(str(path))
+    assert (caught.value.line, caught.value.field) == (line, "(file)")
+
+
+def test_that_a_character_yaml_refuses_after_a_blank_first_line_names_its_line(tmp_path):
+    error = load_error(tmp_path, "\nname: x\x01\n")
+    assert (error.line, error.message) == (2, "character #x0001 is not allowed in YAML")
 
 
 def test_that_a_missing_file_is_a_mission_error(tmp_path):

@@ -5,7 +5,6 @@ from rrtapf_flight.apf.forces import (
     ApfForces,
     ApfWorkspace,
     apf_step,
-    attractive_force,
     in_box_mask,
 )
 from rrtapf_flight.params.apf import ApfParams
@@ -17,7 +16,6 @@ __all__ = [
     "PathFollower",
     "PathTrack",
     "apf_step",
-    "attractive_force",
     "follow_step",
     "in_box_mask",
 ]

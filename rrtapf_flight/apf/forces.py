@@ -139,23 +139,6 @@ class ApfWorkspace:
         )
 
 
-def attractive_force(
-    p: np.ndarray, q_goal: np.ndarray, k_att: float | np.ndarray, d: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 5 for complex positions ``p`` and local goals ``q_goal`` (lengths in units).
-
-    ``k_att`` may be an (N,) array (K_att scaled per robot, e.g. in the safe zone). Returns
-    ``(F_att, ||q - q_g||)``: K_att (q_g - q) within d, d K_att (q_g - q)/||q - q_g|| beyond
-    (the gradient of eq. 4).
-    """
-    e = q_goal - p
-    dist = np.abs(e)
-    scale = np.maximum(dist, d)
-    np.divide(d, scale, out=scale)
-    scale *= k_att
-    return scale * e, dist
-
-
 def _repulsion_sums(
     p: np.ndarray,
     others: np.ndarray,
@@ -268,7 +251,8 @@ def apf_step(
     safe = np.asarray(in_safe_zone, dtype=bool)
     safe_index = safe.view(np.int8)
 
-    # eq. 5 (attractive_force inlined, with K_att d looked up per robot for the safe zone)
+    # eq. 5, the gradient of eq. 4: K_att (q_g - q) within d, d K_att (q_g - q)/||q - q_g||
+    # beyond, with K_att d looked up per robot (scaled in the safe zone).
     d = params.distance_factor_m / u
     e = lg - p
     dist_local = np.abs(e)

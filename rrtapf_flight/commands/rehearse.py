@@ -11,10 +11,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from typing import Any
 
 from rrtapf_flight.commands import args as arg_types
+
+DEFAULT_JOBS = max(1, (os.cpu_count() or 2) // 2)
+"""A flight uses about two CPUs (its loop, cflib's threads, the simulated drones): on a 2-CPU
+machine two at a time made swarm10's loop overrun 25 times in a row and abort (land_all)."""
 
 
 def add_parser(subparsers: Any) -> None:
@@ -27,8 +32,9 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("missions", nargs="+", metavar="MISSION", help="mission YAML file(s)")
     parser.add_argument("--quick", action="store_true",
                         help="six cases on the first mission (what CI runs)")
-    parser.add_argument("--jobs", type=arg_types.positive_int, default=2, metavar="K",
-                        help="flights at a time (default 2)")
+    parser.add_argument("--jobs", type=arg_types.positive_int, default=DEFAULT_JOBS,
+                        metavar="K", help="flights at a time (default: one per two CPUs, "
+                        f"{DEFAULT_JOBS} here; more starve each flight's 50 Hz loop)")
     parser.add_argument("--keep-logs", metavar="DIR", default=None,
                         help="keep every run's flight log in DIR (default: discarded)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")

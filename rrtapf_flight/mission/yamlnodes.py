@@ -154,7 +154,7 @@ def _check_events(text: str, path: str) -> None:
         if isinstance(event, yaml.CollectionStartEvent):
             position.open(event, "" if where == TOP else where)
             if position.depth > MAX_DEPTH:
-                shown = where if len(where) <= 40 else where[:40] + "..."
+                shown = where[:40] + "..."  # 32 levels make a path of 63+ characters
                 raise MissionError(path, line, shown, f"nested more than {MAX_DEPTH} levels "
                                    "deep: not a mission file")
 

@@ -275,6 +275,9 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
                                   on_tick=hooks)
                 notes.extend(hooks.report_missed(mission.control.rate_hz))
                 outcome, message = result.reason, result.message
+            elif interrupts.count:
+                outcome = "interrupted"
+                message = f"{interrupts.name} during takeoff: landing every UAV"
             else:
                 outcome, message = "aborted", "takeoff did not complete"
         except BaseException as exc:

@@ -314,7 +314,7 @@ class NavigationLoop:
     def _end(self, inputs: TickInputs, out: NavigatorTick) -> tuple[str, str] | None:
         crew, now = self.crew, inputs.now_s
         if self.interrupts.count:
-            return "interrupted", "Ctrl-C: landing every UAV"
+            return "interrupted", f"{self.interrupts.name}: landing every UAV"
         if crew.stop_request is not None:
             return crew.stop_request
         flying = crew.mask(Phase.FLYING)

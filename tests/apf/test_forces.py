@@ -225,3 +225,68 @@ def test_that_the_same_rng_seed_gives_the_same_perturbed_forces():
     a = apf_step(*args, params, np.random.default_rng(9))
     b = apf_step(*args, params, np.random.default_rng(9))
     np.testing.assert_array_equal(a.total, b.total)
+
+
+def test_that_in_box_mask_includes_the_edges_and_tells_x_from_y():
+    points = np.array([[1.0, 5.0], [3.0, 5.0], [0.999, 5.0], [3.001, 5.0],
+                       [2.0, 4.0], [2.0, 8.0], [2.0, 3.999], [2.0, 8.001], [5.0, 2.0]])
+    mask = in_box_mask(points, 1.0, 3.0, 4.0, 8.0)
+    assert mask.tolist() == [True, True, False, False, True, True, False, False, False]
+
+
+def test_that_the_step_accepts_integer_and_strided_arrays():
+    rng = np.random.default_rng(3)
+    positions, local_goals, goal, centers, radii, safe = random_inputs(rng, 6, 20)
+    positions = np.round(positions)
+    expected = apf_step(positions, local_goals, goal, centers, radii, safe, UNIT)
+    wide = np.zeros((6, 4))
+    wide[:, ::2] = positions
+    strided = wide[:, ::2]
+    assert not strided.flags.c_contiguous
+    for given in (positions.astype(np.int64), strided, np.asfortranarray(positions)):
+        got = apf_step(given, local_goals, goal, centers, radii, safe, UNIT)
+        np.testing.assert_array_equal(got.total, expected.total)
+
+
+def test_that_a_workspace_for_another_scene_is_never_reused():
+    rng = np.random.default_rng(5)
+    scene = random_inputs(rng, 6, 20)
+    expected = apf_step(*scene, UNIT).total
+    other_radii = scene[4] * 2.0
+    other_params = dataclasses.replace(UNIT, influence_m=5.0)
+    for stale in (ApfWorkspace(6, other_radii, UNIT), ApfWorkspace(6, scene[4], other_params),
+                  ApfWorkspace(5, scene[4], UNIT)):
+        np.testing.assert_allclose(apf_step(*scene, UNIT, None, stale).total, expected)
+
+
+def test_that_the_length_unit_divides_every_length_before_the_equations():
+    """A 2 m unit halves the scene: the force on a robot equals the one in the half-size scene."""
+    rng = np.random.default_rng(8)
+    positions, local_goals, goal, centers, radii, safe = random_inputs(rng, 6, 20)
+    lengths = {f.name: getattr(UNIT, f.name) for f in dataclasses.fields(UNIT)
+               if f.name.endswith("_m") and f.name != "length_unit_m"}
+    half = dataclasses.replace(UNIT, robot_radius_m=0.3, **{
+        k: v * 0.5 for k, v in lengths.items() if k != "robot_radius_m"})
+    doubled = dataclasses.replace(UNIT, length_unit_m=2.0, robot_radius_m=0.6)
+    small = apf_step(positions * 0.5, local_goals * 0.5, goal * 0.5, centers * 0.5,
+                     radii * 0.5, safe, half)
+    big = apf_step(positions, local_goals, goal, centers, radii, safe, doubled)
+    np.testing.assert_allclose(big.total, small.total, rtol=1e-9, atol=1e-12)
+    assert np.abs(big.repulsive_obstacles).max() > 0.0
+
+
+def test_that_the_equilibrium_threshold_itself_is_not_equilibrium():
+    # Binary fractions, so |F_att| = K_att * 0.0625 equals the threshold exactly.
+    params = dataclasses.replace(UNIT, equilibrium_threshold=0.5 * 0.0625)
+    at_threshold = one_robot((5, 5), (5.0625, 5), (5, 5), [], [], params)
+    assert at_threshold.unperturbed_norm[0] == params.equilibrium_threshold
+    assert not at_threshold.at_equilibrium[0]
+    assert one_robot((5, 5), (5.0624, 5), (5, 5), [], [], params).at_equilibrium[0]
+
+
+def test_that_the_perturbation_is_eq6_centred_rand_minus_a_half_times_the_amplitude():
+    params = dataclasses.replace(UNIT, perturbation="every_step")
+    forces = one_robot((5, 5), (5, 5), (5, 5), [], [], params, rng=np.random.default_rng(11))
+    draw = np.random.default_rng(11).random((1, 2))
+    np.testing.assert_allclose(forces.perturbation, (draw - 0.5) * params.perturbation_amplitude)
+    np.testing.assert_allclose(forces.total, forces.perturbation)  # at the goal: eq. 6 alone
