@@ -121,6 +121,36 @@ def test_that_a_lost_link_lands_the_others_and_leaves_the_drone_to_its_watchdog(
         sim.stop()
 
 
+def link_worker_pid(uav_id: str) -> int:
+    """The link worker process (a child of this one) that owns ``uav_id``'s link."""
+    for pid in Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").read_text().split():
+        cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        if b"rrtapf_flight.link.worker" in cmdline and f'"{uav_id}"'.encode() in cmdline[-2]:
+            return int(pid)
+    raise AssertionError(f"no link worker owns {uav_id}")
+
+
+def test_that_a_dead_link_worker_is_a_lost_link_and_the_others_land(tmp_path, mission):
+    sim = SimServer.from_mission(mission).start()
+
+    def kill_cf2_worker(tick):
+        if tick == FAULT_TICK:
+            os.kill(link_worker_pid("cf2"), signal.SIGKILL)
+
+    try:
+        report = fly_mission(mission, FlightOptions(
+            sim=True, status=False, log_path=str(tmp_path / "flight.mcap"), link_workers=3,
+            on_tick=kill_cf2_worker), sim_server=sim)
+        lost = kinds(read_flight_log(tmp_path / "flight.mcap"), "link_lost")
+        assert [(e["uav_id"], e["reaction"]) for e in lost] == [("cf2", "land_all")]
+        assert "link worker exited (exit code -9)" in lost[0]["message"]
+        assert report.outcome == "land_all"
+        assert report.phases == {"cf1": "landed", "cf2": "lost", "cf3": "landed"}
+        assert_down(sim, [0, 2])
+    finally:
+        sim.stop()
+
+
 def test_that_the_continue_policy_flies_on_without_the_lost_uav(tmp_path, mission):
     from dataclasses import replace
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "rrtapf_flight"
 LAYERS = (
-    ("errors", "params", "closing"),
+    ("errors", "params", "closing", "child"),
     ("mission",),
     ("planning",),
     ("apf",),

@@ -1,7 +1,9 @@
-"""Benchmark of the 50 Hz flight loop: ``rrtapf fly --sim`` with 3 and 10 UAVs.
+"""Benchmark of the 50 Hz flight loop: ``rrtapf fly --sim`` with 3, 10, 20 and 30 UAVs.
 
-Flies ``missions/table3.yaml`` (3 UAVs) and ``missions/swarm10.yaml`` (10 UAVs) against the
-simulator in its own process, through real cflib, and prints the loop figures of issue 4:
+Flies ``missions/table3.yaml`` (3 UAVs), ``missions/swarm10.yaml`` (10), the first 20 UAVs of
+``missions/swarm30.yaml`` (``swarm30:20``) and all 30 against the simulator in its own process,
+through real cflib in the link worker processes (``--link-workers``, default one per five UAVs;
+0: the links in the flight process), and prints the loop figures of issues 4 and 13:
 achieved rate, period error (|period - 20 ms|: p50 / p99 / max), compute per tick (poses read,
 monitors, APF, references: p50 / p99), the time to hand the setpoints to cflib, the age of the
 pose each tick used, and the pose-to-setpoint latency (pose arrival to its setpoint sent).
@@ -17,8 +19,8 @@ controller (which uses it); the horizontal tracking error is reference minus gro
 **Stall**: swarm10 over ``simradio://`` with one UAV's radio silent for 0.3 s: the period
 error of the setpoints handed to cflib for the nine others (their senders are not held up).
 
-    python -m rrtapf_flight.bench.flight [--missions table3 swarm10] [--in-process]
-        [--skip-experiments] [--json]
+    python -m rrtapf_flight.bench.flight [--missions table3 swarm10 swarm30:20 swarm30]
+        [--link-workers N] [--in-process] [--skip-experiments] [--json]
 """
 
 from __future__ import annotations
@@ -43,12 +45,34 @@ from rrtapf_flight.sim import LinkDrop, SimServer
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
 
-def run_one(mission_name: str, in_process: bool = False) -> dict[str, Any]:
+DEFAULT_MISSIONS = ("table3", "swarm10", "swarm30:20", "swarm30")
+
+
+def load_bench_mission(spec: str) -> Any:
+    """``NAME`` (``missions/NAME.yaml``) or ``NAME:N`` (its first N UAVs), optionally
+    ``@HZ``: poses at HZ (``swarm30@100``: what the loop does with 100 Hz poses, which 30
+    real UAVs get only from ten Crazyradios)."""
+    from dataclasses import replace
+
+    spec, _, pose_hz = spec.partition("@")
+    name, _, count = spec.partition(":")
+    mission = load_mission(str(MISSIONS / f"{name}.yaml"))
+    if count:
+        mission = replace(mission, uavs=mission.uavs[:int(count)])
+    if pose_hz:
+        mission = replace(mission, control=replace(mission.control,
+                                                   pose_rate_hz=float(pose_hz)))
+    return mission
+
+
+def run_one(mission_name: str, in_process: bool = False, link_workers: int | None = None
+            ) -> dict[str, Any]:
     """One ``--sim`` flight; ``in_process``: the simulator as a thread of this process (what
     ``fly --sim`` avoids), for comparison."""
-    mission = load_mission(str(MISSIONS / f"{mission_name}.yaml"))
+    mission = load_bench_mission(mission_name)
     with tempfile.TemporaryDirectory() as tmp:
-        options = FlightOptions(sim=True, status=False, log_path=str(Path(tmp) / "bench.mcap"))
+        options = FlightOptions(sim=True, status=False, log_path=str(Path(tmp) / "bench.mcap"),
+                                link_workers=link_workers)
         if in_process:
             with SimServer.from_mission(mission) as sim:
                 report = fly_mission(mission, options, sim_server=sim)
@@ -73,13 +97,14 @@ def run_one(mission_name: str, in_process: bool = False) -> dict[str, Any]:
         "pose_age_ms": quantiles("pose_age_ms", "p50", "p99"),
         "pose_to_setpoint_ms": quantiles("pose_to_setpoint_ms", "p50", "p99"),
         "overruns": loop["overruns"],
+        "pose_period_ms": 1000.0 / mission.control.pose_rate_hz,
     }
 
 
 def navigator_tick_us(mission_name: str, repetitions: int = 300, sleep_s: float = 0.0
                       ) -> list[float]:
     """Median and p95 (microseconds) of one Navigator.tick, perfectly tracked UAVs."""
-    mission = load_mission(str(MISSIONS / f"{mission_name}.yaml"))
+    mission = load_bench_mission(mission_name)
     navigator = Navigator(mission, [p.smooth_path_m for p in plan_mission(mission)], mission.seed)
     measured = mission.starts_m()[:, :2].copy()
     everyone = np.ones(len(mission.uavs), dtype=bool)
@@ -94,11 +119,11 @@ def navigator_tick_us(mission_name: str, repetitions: int = 300, sleep_s: float 
     return [float(np.percentile(times, q) * 1e6) for q in (50, 95)]
 
 
-def run(missions: tuple[str, ...] = ("table3", "swarm10"), in_process: bool = False
-        ) -> list[dict[str, Any]]:
+def run(missions: tuple[str, ...] = DEFAULT_MISSIONS, in_process: bool = False,
+        link_workers: int | None = None) -> list[dict[str, Any]]:
     rows = []
     for name in missions:
-        row = run_one(name, in_process)
+        row = run_one(name, in_process, link_workers)
         row["tick_hot_us"] = navigator_tick_us(name)
         row["tick_after_sleep_us"] = navigator_tick_us(name, sleep_s=0.019)
         rows.append(row)
@@ -192,17 +217,18 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
 
 
 def format_rows(rows: list[dict[str, Any]]) -> str:
-    head = (f"{'mission':<9} {'UAVs':>4} {'rate Hz':>8} {'period err ms p50/p99/max':>26} "
+    head = (f"{'mission':<14} {'UAVs':>4} {'rate Hz':>8} {'period err ms p50/p99/max':>26} "
             f"{'compute ms p50/p99':>19} {'send ms p50/p99':>16} {'pose age ms p50/p99':>20} "
-            f"{'pose->setpoint ms p50/p99':>26} {'overruns':>8}")
+            f"{'pose->setpoint ms p50/p99':>26} {'overruns':>8} {'pose period ms':>14}")
     lines = [head]
     for r in rows:
         def pair(values: list[float]) -> str:
             return "/".join(f"{v:.2f}" for v in values)
-        lines.append(f"{r['mission']:<9} {r['uavs']:>4} {r['rate_hz']:>8.2f} "
+        lines.append(f"{r['mission']:<14} {r['uavs']:>4} {r['rate_hz']:>8.2f} "
                      f"{pair(r['period_error_ms']):>26} {pair(r['compute_ms']):>19} "
                      f"{pair(r['send_ms']):>16} {pair(r['pose_age_ms']):>20} "
-                     f"{pair(r['pose_to_setpoint_ms']):>26} {r['overruns']:>8}")
+                     f"{pair(r['pose_to_setpoint_ms']):>26} {r['overruns']:>8} "
+                     f"{r['pose_period_ms']:>14.0f}")
     lines.append("")
     lines.append("navigator tick alone, us p50/p95: tight loop | after a 19 ms sleep")
     for r in rows:
@@ -215,14 +241,18 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.flight",
                                      description=__doc__.splitlines()[0])
-    parser.add_argument("--missions", nargs="+", default=["table3", "swarm10"])
+    parser.add_argument("--missions", nargs="+", default=list(DEFAULT_MISSIONS),
+                        metavar="NAME[:N][@HZ]",
+                        help="missions/NAME.yaml, or its first N UAVs; @HZ: poses at HZ")
+    parser.add_argument("--link-workers", type=int, default=None, metavar="N",
+                        help="link worker processes (default one per 5 UAVs; 0: none)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--in-process", action="store_true",
                         help="run the simulator as a thread of this process (for comparison)")
     parser.add_argument("--skip-experiments", action="store_true",
                         help="only the loop figures (no tracking and stall flights)")
     args = parser.parse_args(argv)
-    rows = run(tuple(args.missions), args.in_process)
+    rows = run(tuple(args.missions), args.in_process, args.link_workers)
     if args.skip_experiments:
         print(json.dumps(rows, indent=2) if args.json else format_rows(rows))
         return 0

@@ -56,6 +56,10 @@ def add_parser(subparsers: Any) -> None:
                         help="--sim only: reach the simulated drones over cflib's udp:// driver, "
                         "or over simradio:// (a Crazyradio's acknowledged uplink: sends block "
                         "while a drone does not answer); default udp, radio with a stall fault")
+    parser.add_argument("--link-workers", type=args.non_negative_int, default=None, metavar="N",
+                        help="processes that own the cflib links (every UAV of one Crazyradio "
+                        "in the same one); default one per 5 UAVs; 0: the links run in the "
+                        "flight process, beside the 50 Hz loop")
     parser.add_argument("--quiet", action="store_true", help="no live status")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
@@ -91,7 +95,8 @@ def run(ns: argparse.Namespace) -> int:
     options = FlightOptions(sim=ns.sim, uri_overrides=overrides, log_path=ns.log,
                             seed=ns.seed, time_limit_s=ns.time_limit,
                             connect_timeout_s=ns.connect_timeout, status=not ns.quiet,
-                            sim_faults=faults, sim_link=sim_link)
+                            sim_faults=faults, sim_link=sim_link,
+                            link_workers=ns.link_workers)
     try:
         report = fly_mission(mission, options)
     except FlightSignal as sig:

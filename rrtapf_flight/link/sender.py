@@ -116,6 +116,10 @@ class LinkSender:
             self._sent_s.append(self._clock())
         return sent
 
+    def flush(self) -> None:
+        """Setpoints posted so far are on their way (here at once: nothing to do; a link
+        worker's sender wakes its worker)."""
+
     def post(self, command: Command, *, urgent: bool = False) -> None:
         """Queue ``command`` after everything posted so far (``urgent``: before all of it)."""
         with self._cond:

@@ -7,6 +7,12 @@ each UAV that failed and why, before anything has taken off.
 Each open link gets its own :class:`~rrtapf_flight.link.sender.LinkSender` (``swarm.senders``,
 in the same order): commands in flight are posted there, so that a link whose sends block never
 holds up another. Closing drains every sender (bounded) before the links close.
+
+With ``link_workers=K`` the cflib links live in K worker processes
+(:mod:`rrtapf_flight.link.workerpool`): ``swarm.links`` are then
+:class:`~rrtapf_flight.link.workerpool.WorkerLink` proxies and ``swarm.senders`` their
+mailboxes, with the same interfaces, and :meth:`SwarmLinks.board` is the telemetry the
+workers write into shared memory. Nothing above this module needs to know which it got.
 """
 
 from __future__ import annotations
@@ -17,10 +23,13 @@ from concurrent.futures import ThreadPoolExecutor
 
 from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import LinkError, RrtapfError
+from rrtapf_flight.link.board import TelemetryBoard
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
 from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, run_preflight
 from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.link.sender import LinkSender
+from rrtapf_flight.link.uri import parse_uri
+from rrtapf_flight.link.workerpool import LinkWorkerPool
 from rrtapf_flight.mission.model import Box
 
 
@@ -43,12 +52,15 @@ class SwarmLinks(ClosedOnExit):
     SENDER_DRAIN_S = 1.0
     """Closing waits at most this long for the senders to send what is pending."""
 
-    def __init__(self, links: Sequence[Link]) -> None:
+    def __init__(self, links: Sequence[Link], pool: LinkWorkerPool | None = None) -> None:
         self.links: tuple[Link, ...] = tuple(links)
-        self.senders: tuple[LinkSender, ...] = tuple(
+        self.pool = pool
+        """The worker processes that own the links (None: they live in this process)."""
+        self.senders: tuple = tuple(pool.senders) if pool is not None else tuple(
             LinkSender(link, link.uav_id) for link in self.links)
         self.connect_duration_s: float | None = None
         """Wall time of the parallel open (all links fully connected, telemetry started)."""
+        self._board: TelemetryBoard | None = None
 
     @classmethod
     def open(
@@ -63,29 +75,43 @@ class SwarmLinks(ClosedOnExit):
         toc_cache_dir: str | None = None,
         clock: Callable[[], float] = time.monotonic,
         link_factory: Callable[..., Link] = CrazyflieLink,
+        link_workers: int = 0,
     ) -> SwarmLinks:
         """Open one link per ``(uav_id, uri)`` in parallel, each within ``timeout_s``, and start
         their telemetry. Raises :class:`LinkError` naming every UAV that failed.
 
         ``link_factory(uav_id, uri, open_timeout_s=, silence_timeout_s=, toc_cache_dir=,
         clock=)`` builds each link: :class:`CrazyflieLink` (the default) or a stand-in such as
-        :class:`~rrtapf_flight.link.kinematic.KinematicLink` in tests."""
+        :class:`~rrtapf_flight.link.kinematic.KinematicLink` in tests. ``link_workers`` > 0:
+        ``CrazyflieLink`` links in that many worker processes (the clock is then
+        ``time.monotonic``, the one clock all processes share)."""
         pairs = list(uavs)
         ids = [uav_id for uav_id, _ in pairs]
         duplicates = sorted({i for i in ids if ids.count(i) > 1})
         if duplicates:
             raise LinkError(f"duplicate UAV ids: {', '.join(duplicates)}")
+        if link_workers and (link_factory is not CrazyflieLink or clock is not time.monotonic):
+            raise ValueError("link workers run CrazyflieLink on time.monotonic only")
         links: list[Link] = []
         problems: list[str] = []
         for uav_id, uri in pairs:  # URI mistakes first: nothing is opened for a typo
             try:
-                links.append(link_factory(
-                    uav_id, uri, open_timeout_s=timeout_s, silence_timeout_s=silence_timeout_s,
-                    toc_cache_dir=toc_cache_dir, clock=clock))
+                if link_workers:
+                    parse_uri(uri, uav_id)
+                else:
+                    links.append(link_factory(
+                        uav_id, uri, open_timeout_s=timeout_s,
+                        silence_timeout_s=silence_timeout_s, toc_cache_dir=toc_cache_dir,
+                        clock=clock))
             except LinkError as err:
                 problems.append(str(err))
         if problems:
             raise LinkError("; ".join(problems))
+        pool = None
+        if link_workers:
+            pool = LinkWorkerPool(pairs, link_workers, silence_timeout_s=silence_timeout_s,
+                                  toc_cache_dir=toc_cache_dir, open_timeout_s=timeout_s)
+            links = list(pool.links)
 
         def open_one(link: Link) -> None:
             link.open(timeout_s)
@@ -97,11 +123,19 @@ class SwarmLinks(ClosedOnExit):
                     raise
 
         started_s = clock()
-        outcomes = _parallel(open_one, links, "rrtapf-open")
+        try:
+            outcomes = _parallel(open_one, links, "rrtapf-open")
+        except BaseException:  # a signal while connecting: leave nothing open behind
+            _parallel(lambda link: link.close(), links, "rrtapf-close")
+            if pool is not None:
+                pool.close()
+            raise
         failed = [(link, err) for link, err in zip(links, outcomes, strict=True)
                   if isinstance(err, BaseException)]
         if failed:
             _parallel(lambda link: link.close(), links, "rrtapf-close")
+            if pool is not None:
+                pool.close()
             for _, err in failed:
                 if not isinstance(err, RrtapfError):
                     raise err
@@ -109,9 +143,21 @@ class SwarmLinks(ClosedOnExit):
             details = "; ".join(str(err) for _, err in failed)
             raise LinkError(f"{len(failed)} of {len(links)} UAVs did not connect ({names}): "
                             f"{details}")
-        swarm = cls(links)
+        swarm = cls(links, pool)
         swarm.connect_duration_s = clock() - started_s
         return swarm
+
+    def board(self) -> TelemetryBoard:
+        """The latest telemetry of every link, in mission order (one board per swarm)."""
+        if self._board is None:
+            if self.pool is not None:
+                self._board = self.pool.board()
+            else:
+                self._board = TelemetryBoard(len(self.links))
+                for index, link in enumerate(self.links):
+                    link.add_pose_listener(self._board.pose_listener(index))
+                    link.add_status_listener(self._board.status_listener(index))
+        return self._board
 
     def __getitem__(self, uav_id: str) -> Link:
         for link in self.links:
@@ -157,6 +203,8 @@ class SwarmLinks(ClosedOnExit):
         for sender in self.senders:
             sender.join(max(0.0, deadline - time.monotonic()))
         _parallel(lambda link: link.close(), self.links, "rrtapf-close")
+        if self.pool is not None:
+            self.pool.close()
 
     def __enter__(self) -> SwarmLinks:
         return self

@@ -169,8 +169,14 @@ class Crew:
         return True
 
     def send_setpoint(self, index: int, setpoint: FullState) -> None:
+        """Post a setpoint; it leaves at :meth:`flush_setpoints` at the latest."""
         if self.senders and self._open(index):
             self.senders[index].post_setpoint(setpoint)
+
+    def flush_setpoints(self) -> None:
+        """Send what :meth:`send_setpoint` posted (a link worker is woken once per tick)."""
+        for sender in self.senders:
+            sender.flush()
 
     def react_to_failures(self) -> None:
         """Turn every failed command since the last call into an event and its reaction: a
@@ -351,6 +357,7 @@ class Crew:
         for index, state in enumerate(self.states):
             if state.phase is Phase.LANDING and state.blind:
                 self._stream_descent(index, now_s)
+        self.flush_setpoints()
         self.update_landing(now_s, positions_m, pose_age_s)
         for index, state in enumerate(self.states):
             if state.phase is Phase.LANDING and now_s > self.landing_deadline_s(state):

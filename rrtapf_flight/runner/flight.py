@@ -32,11 +32,12 @@ from rrtapf_flight.controller.reference import zone_limits
 from rrtapf_flight.errors import LinkError, PreflightError, RrtapfError
 from rrtapf_flight.flightlog import FlightLogWriter
 from rrtapf_flight.link import PreflightParams, SwarmLinks
+from rrtapf_flight.link.board import TelemetryBoard
 from rrtapf_flight.link.budget import WARN_FRACTION, RadioLoad, link_demand, radio_loads
 from rrtapf_flight.link.commands import Takeoff
+from rrtapf_flight.link.workerpool import default_workers
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
-from rrtapf_flight.runner.board import TelemetryBoard
 from rrtapf_flight.runner.crew import (
     AIRBORNE,
     LANDING_MARGIN_S,
@@ -80,6 +81,9 @@ class FlightOptions:
     """Called after every navigation tick with its number (a hook for tools and tests)."""
     sim_faults: tuple[tuple[int, int, Any], ...] = ()
     """``--sim`` only: (navigation tick, UAV index, fault) to inject into the simulator."""
+    link_workers: int | None = None
+    """Worker processes that own the cflib links (:mod:`rrtapf_flight.link.workerpool`);
+    None: one per ``LINKS_PER_WORKER`` UAVs; 0: the links live in the flight process."""
     sim_link: str = "udp"
     """``--sim`` only: ``udp`` (cflib's UDP driver) or ``radio`` (``simradio://``: the
     acknowledged uplink of a Crazyradio, whose sends block while the drone is silent)."""
@@ -224,11 +228,31 @@ def _open_swarm(ids: list[str], uris: list[str], options: FlightOptions, log: Gu
         except OSError:
             cache = None  # not writable: connect without the cache
     try:
+        workers = (default_workers(len(ids)) if options.link_workers is None
+                   else options.link_workers)
         return SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s,
-                               toc_cache_dir=cache, pose_period_ms=pose_period_ms)
+                               toc_cache_dir=cache, pose_period_ms=pose_period_ms,
+                               link_workers=workers)
     except LinkError as err:
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
         raise
+
+
+def _pose_logger(log: GuardedLog, uav_id: str) -> Callable[[Any], None]:
+    """Every pose into the log (on cflib's thread, or a link worker pool's post office)."""
+    def on_pose(sample: Any) -> None:
+        x, y, z = sample.position_m
+        vx, vy, vz = sample.velocity_mps
+        log.pose(int(sample.t_receive_s * 1e9), uav_id, x, y, z, vx, vy, vz, math.nan,
+                 sample.timestamp_ms)
+    return on_pose
+
+
+def _status_logger(log: GuardedLog, uav_id: str) -> Callable[[Any], None]:
+    def on_status(sample: Any) -> None:
+        log.battery(int(sample.t_receive_s * 1e9), uav_id, sample.battery_v,
+                    pm_state=sample.pm_state, low=sample.pm_state == 3)
+    return on_status
 
 
 def pose_period_ms(mission: Mission) -> int:
@@ -248,10 +272,10 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
     with _open_swarm(ids, uris, options, log, pose_period_ms(mission)) as swarm:
-        board = TelemetryBoard(len(ids))
-        for index, link in enumerate(swarm):
-            link.add_pose_listener(board.pose_listener(index, log, link.uav_id))
-            link.add_status_listener(board.status_listener(index, log, link.uav_id))
+        board = swarm.board()
+        for link in swarm:
+            link.add_pose_listener(_pose_logger(log, link.uav_id))
+            link.add_status_listener(_status_logger(log, link.uav_id))
         _preflight(mission, swarm, log)
         crew = Crew(mission, list(swarm.links), log, swarm.senders)
         for state, link, uav in zip(crew.states, crew.links, mission.uavs, strict=True):

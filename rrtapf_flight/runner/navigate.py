@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rrtapf_flight.controller.navigator import Navigator, NavigatorTick
+from rrtapf_flight.link.board import Telemetry, TelemetryBoard
 from rrtapf_flight.link.commands import FullState
 from rrtapf_flight.metrics import obstacle_clearances_m
 from rrtapf_flight.runner import monitors
-from rrtapf_flight.runner.board import Telemetry, TelemetryBoard
 from rrtapf_flight.runner.crew import Crew, Phase, now_ns
 from rrtapf_flight.runner.interrupts import FlightInterrupts
 from rrtapf_flight.runner.schedule import MonotonicClock, RateSchedule, TickTiming
@@ -167,7 +167,8 @@ class NavigationLoop:
         crew = self.crew
         index = crew.index(event.uav_id)
         if event.kind == "link_lost" and index is not None:
-            crew.lose(index, event.message)
+            reason = crew.links[index].link_lost_reason
+            crew.lose(index, f"link lost ({reason})" if reason else event.message)
             return
         crew.event(event.kind, event.uav_id, event.message, event.reaction)
         if event.kind == "positioning_lost" and index is not None:
@@ -243,6 +244,7 @@ class NavigationLoop:
                                             crew.states[i].yaw_rad))
             if inputs.received[i]:
                 self.result.latency_s.append(time.monotonic() - inputs.telemetry.receive_s[i])
+        crew.flush_setpoints()
 
     # ---- log and record
 

@@ -16,15 +16,13 @@ round trips of a few tens of microseconds.
 from __future__ import annotations
 
 import signal
-import socket
 import subprocess
-import sys
 import threading
 from collections.abc import Sequence
-from multiprocessing.connection import Connection
 from types import TracebackType
 from typing import Any
 
+from rrtapf_flight.child import start_child
 from rrtapf_flight.errors import RrtapfError
 from rrtapf_flight.sim.faults import Fault
 from rrtapf_flight.sim.specs import CylinderSpec, DroneTruth, SimDroneSpec
@@ -54,12 +52,7 @@ class SimProcess:
         return cls(drones, obstacles, **options)
 
     def start(self) -> SimProcess:
-        parent, child = socket.socketpair()
-        self._process = subprocess.Popen(
-            [sys.executable, "-m", "rrtapf_flight.sim.child", str(child.fileno())],
-            pass_fds=(child.fileno(),), stdin=subprocess.DEVNULL)
-        child.close()
-        self._conn = Connection(parent.detach())
+        self._process, self._conn = start_child("rrtapf_flight.sim.child")
         try:
             self._conn.send(self._args)
             ready = self._conn.poll(START_TIMEOUT_S)

@@ -1,5 +1,6 @@
 """One suite for every implementation of the Link seam: the cflib link against the simulator,
-and the trivial kinematic link. Each test gets a fresh UAV on the floor below ``uav.start``."""
+the same link in a link worker process, and the trivial kinematic link. Each test gets a fresh
+UAV on the floor below ``uav.start``."""
 
 from __future__ import annotations
 
@@ -19,10 +20,14 @@ from rrtapf_flight.link import (
     SwarmLinks,
     run_preflight,
 )
+from rrtapf_flight.link.workerpool import LinkWorkerPool, WorkerLink
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
-DRONES = 8
-STARTS = [(0.3 + 0.2 * i, 0.7, 0.4) for i in range(DRONES)]
+PER_KIND = 8
+"""Simulated drones per kind of link (one fresh drone per test)."""
+DRONES = 2 * PER_KIND
+STARTS = [(0.3 + 0.2 * (i % PER_KIND), 0.7 + 0.7 * (i // PER_KIND), 0.4)
+          for i in range(DRONES)]
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +37,16 @@ def sim() -> Iterator[SimServer]:
 
 
 @pytest.fixture(scope="module")
-def fresh_index() -> Iterator[int]:
-    return itertools.count()
+def fresh_index() -> dict[str, Iterator[int]]:
+    return {"crazyflie": itertools.count(), "worker": itertools.count(PER_KIND)}
+
+
+@pytest.fixture(scope="module")
+def pool(sim: SimServer, toc_cache) -> Iterator[LinkWorkerPool]:
+    """The second half of the drones, their links in two worker processes."""
+    uavs = [(f"w{i}", sim.uris[i]) for i in range(PER_KIND, DRONES)]
+    with LinkWorkerPool(uavs, 2, toc_cache_dir=toc_cache) as workers:
+        yield workers
 
 
 class Uav:
@@ -54,13 +67,19 @@ class Uav:
         return self._truth()[2]
 
 
-@pytest.fixture(params=["crazyflie", "kinematic"])
+@pytest.fixture(params=["crazyflie", "worker", "kinematic"])
 def uav(request, sim: SimServer, fresh_index, toc_cache) -> Iterator[Uav]:
-    index = next(fresh_index) if request.param == "crazyflie" else 0
-    assert index < DRONES, "add drones to the module's simulator"
+    index = next(fresh_index[request.param]) if request.param != "kinematic" else 0
     start = STARTS[index]
-    if request.param == "crazyflie":
-        link: Link = open_link(f"cf{index}", sim.uris[index], toc_cache)
+    if request.param != "kinematic":
+        if request.param == "crazyflie":
+            assert index < PER_KIND, "raise PER_KIND"
+            link: Link = open_link(f"cf{index}", sim.uris[index], toc_cache)
+        else:
+            assert index < DRONES, "raise PER_KIND"
+            link = request.getfixturevalue("pool").links[index - PER_KIND]
+            link.open(5.0)
+            link.start_telemetry()
 
         def truth():
             t = sim.ground_truth()[index]
@@ -82,11 +101,12 @@ def _protocol_members() -> dict[str, object]:
             if not name.startswith("_") and (callable(member) or isinstance(member, property))}
 
 
-@pytest.mark.parametrize("implementation", [CrazyflieLink, KinematicLink])
+@pytest.mark.parametrize("implementation", [CrazyflieLink, WorkerLink, KinematicLink])
 def test_that_every_implementation_satisfies_the_protocol(implementation) -> None:
     """Every method of the Link seam, with the same parameters (names, order, kinds and
     defaults) and the same return annotation; every property as a property."""
-    assert isinstance(implementation("cf0", "udp://127.0.0.1:19850"), Link)
+    if implementation is not WorkerLink:  # a worker link is made by its pool
+        assert isinstance(implementation("cf0", "udp://127.0.0.1:19850"), Link)
     for name, member in _protocol_members().items():
         theirs = getattr(implementation, name)
         if isinstance(member, property):

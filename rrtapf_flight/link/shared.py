@@ -1,0 +1,244 @@
+"""Memory the flight process shares with its link workers: latest values, never queues.
+
+Per UAV (index ``i`` in mission order), four fixed-size areas of float64:
+
+- **telemetry** ``(N, board.ROW)``: the latest pose and status (the rows of a
+  :class:`~rrtapf_flight.link.board.TelemetryBoard`), written by the worker's cflib callbacks,
+  read by the 50 Hz loop;
+- **poses** ``(N, RING, 8)`` with a count per UAV: the last ``RING`` poses, so that the flight
+  process logs every pose without cflib in its interpreter (a reader that falls more than
+  ``RING`` behind loses the oldest, and counts them);
+- **link** ``(N, LINK_ROW)``: link state, link and sender counters, published by the worker;
+- **setpoints** ``(N, SETPOINT_ROW)``: the latest full-state setpoint per UAV with its sequence
+  number, written by the loop, sent by the worker (a mailbox: the newest replaces the older).
+
+Every row has one writer process, and no reader ever waits for it: rows are *seqlocked*. The
+writer makes the row's version odd, writes, and makes it even again; a reader copies the row
+between two reads of the version and keeps the copy only if both are the same even number
+(else it reads again, and after ``READ_TRIES`` keeps the last good copy). A lock would let a
+worker that the scheduler preempts while holding it stall the loop for a whole time slice: on a
+two-CPU machine with six workers that made posting thirty setpoints take 5 ms. Stores and loads
+are ordered by a memory fence (a lock acquired and released) on both sides. Within a process,
+the writers of one area take a thread lock.
+
+The areas live in one memory-mapped file (in ``/dev/shm`` where it exists) that the flight
+process creates and removes; each worker maps it by its path.
+"""
+
+from __future__ import annotations
+
+import math
+import mmap
+import os
+import tempfile
+import threading
+from typing import Any
+
+import numpy as np
+
+from rrtapf_flight.link import board
+from rrtapf_flight.link.samples import LinkStats, PoseSample
+
+RING = 128
+"""Poses kept per UAV: 1.28 s at 100 Hz."""
+POSE_FIELDS = 8
+"""t_receive_s, timestamp_ms, x, y, z, vx, vy, vz."""
+READ_TRIES = 200
+"""Reads of a row that a writer is changing before the last good copy is used."""
+
+# link row (column 0 of every area is the row's version)
+STATE = 1
+"""Bit flags: OPEN, CONNECTED (open, cflib connected, not lost), LOST."""
+BLOCKED_SINCE_S = 2
+"""When the sender's send in progress started (NaN: idle)."""
+PACKETS, POSE_SAMPLES, STATUS_SAMPLES, LAST_PACKET_S, LATENCY_MS, QUALITY_PCT = 3, 4, 5, 6, 7, 8
+LISTENER_ERRORS, LOSSES = 9, 10
+SENT, INLINE, REPLACED, COMMANDS, FAILURES, LONGEST_SEND_S = 11, 12, 13, 14, 15, 16
+LINK_ROW = 17
+OPEN, CONNECTED, LOST = 1, 2, 4
+
+SETPOINT_SEQ = 1
+SETPOINT_ROW = 12
+"""version, seq, x, y, z, vx, vy, vz, ax, ay, az, yaw_rad."""
+
+SIZES = (1 + board.ROW, RING * POSE_FIELDS + 1, LINK_ROW, SETPOINT_ROW)
+"""float64 values per UAV in each area, in file order (the ring's last value is its count)."""
+
+_FENCE = threading.Lock()
+
+
+def fence() -> None:
+    """A full memory barrier (an atomic acquire and release): orders the stores (or loads)
+    before it with those after it, on every architecture."""
+    _FENCE.acquire()
+    _FENCE.release()
+
+
+class SeqRows:
+    """Rows with a version in column 0: one writer process, readers that never wait."""
+
+    def __init__(self, rows: np.ndarray) -> None:
+        self.rows = rows
+        self.data = rows[:, 1:]
+        """The rows without their version: what writers and readers see."""
+        self._write_lock = threading.Lock()
+        self._good = self.data.copy()
+
+    def write(self, index: int, items: Any) -> None:
+        """``data[index][key] = value`` for each ``(key, value)`` in ``items``, as one change."""
+        row = self.rows[index]
+        with self._write_lock:
+            row[0] += 1.0
+            fence()
+            data = self.data[index]
+            for key, value in items:
+                data[key] = value
+            fence()
+            row[0] += 1.0
+
+    def read(self) -> np.ndarray:
+        """A consistent copy of every row's data (shape ``(N, width)``)."""
+        versions = self.rows[:, 0].copy()
+        fence()
+        data = self.data.copy()
+        fence()
+        changed = (self.rows[:, 0] != versions) | (versions % 2.0 == 1.0)
+        for index in np.flatnonzero(changed):
+            data[index] = self.read_row(int(index))
+        self._good = data
+        return data
+
+    def read_row(self, index: int) -> np.ndarray:
+        row, data = self.rows[index], self.data[index]
+        for _ in range(READ_TRIES):
+            version = row[0]
+            fence()
+            copy = data.copy()
+            fence()
+            if version == row[0] and version % 2.0 == 0.0:
+                return copy
+            os.sched_yield()
+        return self._good[index].copy()
+
+
+def _nan_to_none(value: float) -> float | None:
+    return None if math.isnan(value) else float(value)
+
+
+class SharedArrays:
+    """The shared areas of ``count`` UAVs (see the module docstring): :meth:`create` in the
+    flight process, :meth:`attach` in a worker."""
+
+    def __init__(self, path: str, count: int, fd: int, owner: bool) -> None:
+        self.path, self.count, self._fd, self._owner = path, count, fd, owner
+        self._map = mmap.mmap(fd, 8 * count * sum(SIZES))
+        flat = np.frombuffer(self._map, dtype=np.float64)
+        areas, start = [], 0
+        for size in SIZES:
+            areas.append(flat[start:start + count * size].reshape(count, size))
+            start += count * size
+        self.telemetry = SeqRows(areas[0])
+        self.poses = areas[1][:, :-1].reshape(count, RING, POSE_FIELDS)
+        self.poses_written = areas[1][:, -1]
+        self.link = SeqRows(areas[2])
+        self.setpoints = SeqRows(areas[3])
+
+    @classmethod
+    def create(cls, count: int) -> SharedArrays:
+        folder = "/dev/shm" if os.path.isdir("/dev/shm") else None
+        fd, path = tempfile.mkstemp(prefix="rrtapf-links-", dir=folder)
+        os.ftruncate(fd, 8 * count * sum(SIZES))
+        arrays = cls(path, count, fd, owner=True)
+        board.empty_rows(count, out=arrays.telemetry.data)
+        arrays.link.data[:, [c - 1 for c in (BLOCKED_SINCE_S, LAST_PACKET_S, LATENCY_MS,
+                                             QUALITY_PCT)]] = math.nan
+        return arrays
+
+    @classmethod
+    def attach(cls, path: str, count: int) -> SharedArrays:
+        return cls(path, count, os.open(path, os.O_RDWR), owner=False)
+
+    def close(self) -> None:
+        """Unmap (the owner also removes the file). The arrays must not be used after."""
+        try:
+            self._map.close()
+        except BufferError:
+            pass  # a view is still referenced somewhere: the mapping goes with the process
+        os.close(self._fd)
+        if self._owner:
+            try:
+                os.unlink(self.path)
+            except FileNotFoundError:
+                pass
+
+    def board(self) -> board.TelemetryBoard:
+        return board.TelemetryBoard(self.count, rows=self.telemetry)
+
+    # ---- the worker's side
+
+    def pose_recorder(self, index: int):
+        """A pose listener that appends each pose to UAV ``index``'s ring (one thread, cflib's
+        receive thread of that link, calls it)."""
+        ring, written = self.poses[index], self.poses_written
+
+        def record(sample: PoseSample) -> None:
+            n = int(written[index])
+            ring[n % RING] = (sample.t_receive_s, sample.timestamp_ms, *sample.position_m,
+                              *sample.velocity_mps)
+            fence()
+            written[index] = n + 1
+        return record
+
+    def take_setpoint(self, index: int, after_seq: int) -> tuple[int, np.ndarray] | None:
+        """UAV ``index``'s setpoint if its sequence number is above ``after_seq``: (seq,
+        [x, y, z, vx, vy, vz, ax, ay, az, yaw_rad])."""
+        row = self.setpoints.read_row(index)
+        seq = int(row[0])
+        return (seq, row[1:]) if seq > after_seq else None
+
+    def publish(self, index: int, values: dict[int, float]) -> None:
+        self.link.write(index, [(column - 1, value) for column, value in values.items()])
+
+    # ---- the flight process's side
+
+    def put_setpoint(self, index: int, seq: int, position_m: Any, velocity_mps: Any,
+                     acceleration_mps2: Any, yaw_rad: float) -> None:
+        self.setpoints.write(index, ((slice(1, 4), position_m), (slice(4, 7), velocity_mps),
+                                     (slice(7, 10), acceleration_mps2), (10, yaw_rad),
+                                     (0, seq)))
+
+    def poses_since(self, index: int, seen: int) -> tuple[int, np.ndarray, int]:
+        """(poses written so far, the records after the first ``seen``, how many records were
+        overwritten before they could be read)."""
+        written = int(self.poses_written[index])
+        fence()
+        first = max(seen, written - RING)
+        records = self.poses[index, np.arange(first, written) % RING].copy()
+        fence()
+        safe_from = int(self.poses_written[index]) - RING  # slots below may have been rewritten
+        drop = max(0, safe_from - first)
+        return written, records[drop:], (first - seen) + drop
+
+    def link_value(self, index: int, column: int) -> float:
+        """One value of a link row (an aligned 8-byte load: never torn)."""
+        return float(self.link.data[index, column - 1])
+
+    def link_row(self, index: int) -> np.ndarray:
+        """A consistent copy of a link row, indexed by the column constants above."""
+        return np.concatenate(([0.0], self.link.read_row(index)))
+
+    def stats(self, index: int, now_s: float) -> LinkStats:
+        row = self.link_row(index)
+        last = float(row[LAST_PACKET_S])
+        return LinkStats(
+            packets_received=int(row[PACKETS]), pose_samples=int(row[POSE_SAMPLES]),
+            status_samples=int(row[STATUS_SAMPLES]),
+            last_packet_age_s=None if math.isnan(last) else max(0.0, now_s - last),
+            latency_p95_ms=_nan_to_none(row[LATENCY_MS]),
+            link_quality_pct=_nan_to_none(row[QUALITY_PCT]),
+            listener_errors=int(row[LISTENER_ERRORS]), losses=int(row[LOSSES]))
+
+
+def pose_from_record(record: np.ndarray) -> PoseSample:
+    r = record.tolist()
+    return PoseSample(r[0], int(r[1]), (r[2], r[3], r[4]), (r[5], r[6], r[7]))

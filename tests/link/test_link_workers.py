@@ -1,0 +1,208 @@
+"""Link worker processes (issue 13): the grouping, the shared memory they exchange through, the
+order of what they send, and what happens when a worker or the flight process dies. Every
+flight here is the real cflib in a worker against the simulator over loopback UDP."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from link_helpers import wait_until
+
+from rrtapf_flight.errors import LinkError
+from rrtapf_flight.link import shared as sh
+from rrtapf_flight.link.commands import FullState, Land
+from rrtapf_flight.link.workerpool import LinkWorkerPool, default_workers, worker_groups
+from rrtapf_flight.sim import SimDroneSpec, SimServer
+
+STARTS = [(0.5, 0.5, 0.4), (1.0, 0.5, 0.4), (1.5, 0.5, 0.4)]
+
+
+@pytest.fixture
+def sim() -> Iterator[SimServer]:
+    with SimServer(drones=[SimDroneSpec(start_m=s) for s in STARTS]) as server:
+        yield server
+
+
+def open_pool(sim: SimServer, toc_cache: str, workers: int, count: int = 2) -> LinkWorkerPool:
+    pool = LinkWorkerPool([(f"cf{i}", sim.uris[i]) for i in range(count)], workers,
+                          toc_cache_dir=toc_cache)
+    try:
+        for link in pool.links:
+            link.open(5.0)
+            link.start_telemetry()
+    except BaseException:
+        pool.close()
+        raise
+    return pool
+
+
+def hover_setpoint(position_m: tuple[float, float, float]) -> FullState:
+    return FullState(position_m, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0)
+
+
+# ---- grouping
+
+
+def test_that_each_crazyradio_stays_in_one_worker_and_groups_are_even():
+    uris = ([f"radio://0/80/2M/E7E7E7E70{i}" for i in range(3)]
+            + [f"radio://1/90/2M/E7E7E7E70{i}" for i in range(2)]
+            + [f"udp://127.0.0.1:{19850 + i}" for i in range(3)])
+
+    groups = worker_groups(uris, 3)
+
+    assert sorted(i for g in groups for i in g) == list(range(8))
+    assert [0, 1, 2] in groups and any({3, 4} <= set(g) for g in groups)
+    assert sorted(len(g) for g in groups) == [2, 3, 3]
+    assert worker_groups(uris[:3], 4) == [[0, 1, 2]]  # one dongle: one process
+    assert worker_groups(uris[5:], 9) == [[0], [1], [2]]  # a UDP link is its own unit
+
+
+@pytest.mark.parametrize(("count", "workers"), [(1, 1), (5, 1), (6, 2), (30, 6)])
+def test_that_the_default_gives_each_worker_at_most_five_links(count, workers):
+    assert default_workers(count) == workers
+
+
+# ---- shared memory
+
+
+WRITER = textwrap.dedent("""
+    import sys
+    from rrtapf_flight.link import shared as sh
+    arrays = sh.SharedArrays.attach(sys.argv[1], 1)
+    for k in range(1, 20001):
+        arrays.put_setpoint(0, k, (k, k, k), (k, k, k), (k, k, k), k)
+    arrays.close()
+""")
+
+
+def test_that_a_reader_never_sees_half_of_a_setpoint_written_by_another_process():
+    arrays = sh.SharedArrays.create(1)
+    try:
+        writer = subprocess.Popen([sys.executable, "-c", WRITER, arrays.path])
+        seen, last = 0, 0
+        while writer.poll() is None or seen == 0:
+            taken = arrays.take_setpoint(0, 0)
+            if taken is not None:
+                seq, values = taken
+                assert seq >= last
+                assert np.all(values == seq), (seq, values)  # one write, whole
+                seen, last = seen + 1, seq
+        assert writer.wait(30) == 0
+        assert arrays.take_setpoint(0, 0)[0] == 20000
+        assert arrays.take_setpoint(0, 20000) is None  # nothing newer than what was taken
+    finally:
+        arrays.close()
+
+
+def test_that_the_pose_ring_hands_on_every_pose_and_counts_what_it_overwrote():
+    from rrtapf_flight.link.samples import PoseSample
+
+    arrays = sh.SharedArrays.create(2)
+    try:
+        record = arrays.pose_recorder(1)
+        for k in range(10):
+            record(PoseSample(float(k), k, (k, 0.0, 0.0), (0.0, 0.0, 0.0)))
+        written, records, overwritten = arrays.poses_since(1, 0)
+        assert (written, overwritten) == (10, 0)
+        assert [sh.pose_from_record(r).timestamp_ms for r in records] == list(range(10))
+        for k in range(10, 10 + sh.RING + 7):
+            record(PoseSample(float(k), k, (k, 0.0, 0.0), (0.0, 0.0, 0.0)))
+        written, records, overwritten = arrays.poses_since(1, 10)
+        assert overwritten == 7 and len(records) == sh.RING
+        assert sh.pose_from_record(records[-1]).timestamp_ms == 10 + sh.RING + 6
+        assert arrays.poses_since(0, 0)[1].size == 0  # the other UAV's ring is untouched
+    finally:
+        arrays.close()
+
+
+# ---- order and deaths, against the simulator
+
+
+def test_that_a_landing_is_never_overtaken_by_the_setpoint_posted_before_it(sim, toc_cache):
+    """The loop posts a setpoint, then a landing: the worker sends the setpoint first and
+    nothing after the landing (a setpoint after it would take the commander back and hold
+    the drone in the air until the watchdog cuts its motors)."""
+    with open_pool(sim, toc_cache, workers=1, count=1) as pool:
+        link, sender = pool.links[0], pool.senders[0]
+        link.takeoff(0.5, 1.0)
+        assert wait_until(lambda: sim.ground_truth()[0].position_m[2] > 0.45, timeout_s=4.0)
+        for _ in range(3):
+            for k in range(5):  # no flush: the pump or the landing's order sends the last
+                sender.post_setpoint(hover_setpoint((0.5 + 0.02 * k, 0.5, 0.5)))
+            sender.post(Land(1.0))
+            assert wait_until(lambda: not sim.ground_truth()[0].flying, timeout_s=5.0)
+            link.takeoff(0.5, 1.0)
+            assert wait_until(lambda: sim.ground_truth()[0].position_m[2] > 0.45,
+                              timeout_s=4.0)
+        assert wait_until(lambda: pool.senders[0].stats().setpoints_sent >= 3, timeout_s=1.0)
+        assert not any("watchdog" in text for _, text in sim.events(0))
+
+
+def test_that_a_killed_worker_takes_only_its_own_links_down(sim, toc_cache):
+    with open_pool(sim, toc_cache, workers=2) as pool:
+        lost: list[tuple[str, str]] = []
+        for link in pool.links:
+            link.add_link_lost_listener(lambda uav, reason: lost.append((uav, reason)))
+        os.kill(pool.pids()[0], signal.SIGKILL)
+
+        assert wait_until(lambda: bool(lost), timeout_s=3.0)
+        assert lost == [("cf0", "link worker exited (exit code -9)")]
+        assert not pool.links[0].is_connected
+        with pytest.raises(LinkError, match=r"UAV cf0 \(.*\): link worker exited"):
+            pool.links[0].takeoff(0.4, 1.0)
+        assert pool.links[1].is_connected
+        assert pool.links[1].wait_for_pose(1.0).position_m[0] == pytest.approx(1.0, abs=0.02)
+
+
+def test_that_a_worker_ignores_the_signals_the_flight_process_handles(sim, toc_cache):
+    with open_pool(sim, toc_cache, workers=1, count=1) as pool:
+        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            os.kill(pool.pids()[0], signum)
+        time.sleep(0.2)
+        assert pool.links[0].get_param("stabilizer.controller") is not None
+        assert pool.links[0].is_connected
+
+
+ORPHAN = textwrap.dedent("""
+    import sys, time
+    from rrtapf_flight.link.commands import FullState
+    from rrtapf_flight.link.workerpool import LinkWorkerPool
+    pool = LinkWorkerPool([("cf0", sys.argv[1])], 1, toc_cache_dir=sys.argv[2])
+    link, sender = pool.links[0], pool.senders[0]
+    link.open(5.0)
+    link.start_telemetry()
+    link.takeoff(0.5, 1.0)
+    time.sleep(1.5)
+    while True:
+        sender.post_setpoint(FullState((0.5, 0.5, 0.6), (0, 0, 0), (0, 0, 0), 0.0))
+        sender.flush()
+        print("streaming", flush=True)
+        time.sleep(0.02)
+""")
+
+
+def test_that_a_worker_lands_its_uavs_when_the_flight_process_dies(sim, toc_cache):
+    flight = subprocess.Popen([sys.executable, "-c", ORPHAN, sim.uris[0], toc_cache],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert flight.stdout.readline().strip() == "streaming"
+        assert wait_until(lambda: sim.ground_truth()[0].position_m[2] > 0.55, timeout_s=5.0)
+        flight.kill()
+        flight.wait(5)
+
+        assert wait_until(lambda: not sim.ground_truth()[0].flying, timeout_s=8.0)
+    finally:
+        flight.kill()
+    truth = sim.ground_truth()[0]
+    assert not truth.locked and not truth.crashed, sim.events(0)
+    assert math.dist(truth.position_m[:2], (0.5, 0.5)) < 0.05  # landed where it was
+    assert not any("watchdog" in text for _, text in sim.events(0)), sim.events(0)
