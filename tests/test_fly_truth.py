@@ -286,9 +286,12 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
                                                     sim_link="radio", log_path=str(log_path)),
                              sim_server=sim)
     assert report.outcome == "completed", report.message
-    (t0, first), (t1, last) = samples[0], samples[-1]
-    rates = [(b - a) / (t1 - t0) for a, b in zip(first, last, strict=True)]
-    assert rates[0] < 10, rates              # the stalled drone heard (almost) nothing
-    assert min(rates[1:]) > 40, rates        # the others: their 50 Hz stream all along
+    (_, first), (_, last) = samples[0], samples[-1]
+    ticks = len(samples) - 1
+    received = [b - a for a, b in zip(first, last, strict=True)]
+    assert received[0] <= 2, received  # the stalled drone heard (almost) nothing
+    # the others: a setpoint for (nearly) every tick of the loop all along (a newer setpoint
+    # may replace one not yet sent when the machine is loaded; a stall would cost them 14)
+    assert min(received[1:]) >= 0.8 * ticks, (received, ticks)
     blocked = kinds(read_flight_log(log_path), "send_blocked")
     assert [e["uav_id"] for e in blocked] == ["cf1"]

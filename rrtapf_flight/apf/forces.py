@@ -1,15 +1,19 @@
 """The improved APF of Section II-B for all robots at once (eqs. 4-11, perturbation eqs. 6-7).
 
-Pure and vectorised: numpy arrays in, arrays out; no loop over robots or pairs. Internally a 2-D
-point is a complex number (x + iy), so a difference is one operation and ``abs`` is its length.
+Pure: numpy arrays in, arrays out. Internally a 2-D point is a complex number (x + iy), so a
+difference is one operation and ``abs`` is its length.
 Lengths are divided by ``params.length_unit_m`` before the equations are evaluated (see
 :mod:`rrtapf_flight.params.apf`); the forces returned are in paper force units.
 
 Distances to obstacles and to other robots are measured surface to surface: centre distance
 minus the obstacle's radius and ``robot_radius_m`` (minus twice ``robot_radius_m`` between
 robots), clamped to at least ``min_distance_m``. Obstacles and the other robots are handled as
-one list of K = M + N "others", so a step costs one pass over the (N, K) pairs: densely for
-small scenes, and for large ones only over the pairs inside the influence or sensing distance.
+one list of K = M + N "others". Three evaluations give the same forces, chosen by the number of
+(robot, other) pairs (:attr:`ApfWorkspace.path`): a small scene robot by robot in plain Python
+(:mod:`rrtapf_flight.apf.scalar`: numpy's cost per call would dominate), a medium one as one
+pass over the dense (N, K) pairs, a large one only over the pairs within the influence or
+sensing distance, found with k-d trees, so that its cost grows with the pairs that push and
+not with N (M + N).
 """
 
 from __future__ import annotations
@@ -17,7 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
+from rrtapf_flight.apf.scalar import SCALAR_MAX_PAIRS, scalar_forces
 from rrtapf_flight.params.apf import ApfParams
 
 _TINY = 1e-12
@@ -110,26 +116,23 @@ class ApfWorkspace:
         self.robot_lut = np.array(
             [params.eta_robot, params.eta_robot * params.safe_robot_repulsion_factor]
         )
-        self.dense = n_robots * (m + n_robots) <= DENSE_MAX_PAIRS
-        self._buffers: tuple[np.ndarray, ...] | None = None
-        k = m + n_robots
-        if not self.dense:
-            self.col_of = np.tile(np.arange(k), n_robots)
-            """Flat pair index -> column (other) index."""
-            self.key_of = np.repeat(self.self_rows, k) + n_robots * np.tile(self.column_kind,
-                                                                            n_robots)
-            """Flat pair index -> accumulator slot: robot row, + N for robot columns."""
-
-    def buffers(self) -> tuple[np.ndarray, ...]:
-        """(N, K) scratch arrays of the large-scene path: dx, dy, squared distance, temp, mask.
-
-        Contents are overwritten by every step (a workspace is not shared between threads).
-        """
-        if self._buffers is None:
-            shape = (self.n_robots, self.m_obstacles + self.n_robots)
-            self._buffers = (np.empty(shape), np.empty(shape), np.empty(shape), np.empty(shape),
-                             np.empty(shape, dtype=bool))
-        return self._buffers
+        pairs = n_robots * (m + n_robots)
+        self.path = "scalar" if pairs <= SCALAR_MAX_PAIRS else \
+            "dense" if pairs <= DENSE_MAX_PAIRS else "sparse"
+        """Which evaluation :func:`apf_step` uses: ``scalar`` (pure Python,
+        :mod:`rrtapf_flight.apf.scalar`), ``dense`` (every pair at once) or ``sparse`` (only
+        the pairs within reach). All give the same forces; the choice is speed only."""
+        goal_factor = u / params.goal_scale_m if params.goal_distance == "final_scaled" else 1.0
+        self.scalar_constants = (
+            params.distance_factor_m / u, self.attraction_d_lut.tolist(),
+            self.obstacle_lut.tolist(), self.robot_lut.tolist(), params.goal_distance,
+            goal_factor, float(params.n), 0.5 * params.n, params.robot_repulsion == "eq9")
+        self.offset_list = self.offset.tolist()
+        self.inv_influence_list = self.inv_influence.tolist()
+        self.obstacle_limit = float(limit[:m].max()) if m else 0.0
+        """The farthest centre distance at which an obstacle still pushes (eq. 10)."""
+        self.robot_limit = 2 * rr + sensing
+        """The farthest centre distance at which another robot still pushes."""
 
     def matches(self, n_robots: int, obstacle_radii_m: np.ndarray, params: ApfParams) -> bool:
         return (
@@ -158,7 +161,7 @@ def _repulsion_sums(
     """
     n = p.shape[0]
     m = ws.m_obstacles
-    if ws.dense:
+    if ws.path != "sparse":
         delta = p[:, None] - others
         dc = np.abs(delta)
         rho = dc - ws.offset
@@ -176,38 +179,44 @@ def _repulsion_sums(
         a *= a
         s2 = np.dot(a, ws.indicator)
         return s1, s2
-    # Large scene: squared distances into preallocated buffers, then eq. 9 only for the pairs
-    # inside the influence / sensing distance.
-    dxb, dyb, sqb, tmp, inside = ws.buffers()
-    np.subtract(p.real[:, None], others.real, out=dxb)
-    np.subtract(p.imag[:, None], others.imag, out=dyb)
-    np.multiply(dxb, dxb, out=sqb)
-    np.multiply(dyb, dyb, out=tmp)
-    sqb += tmp
-    np.less_equal(sqb, ws.limit_sq, out=inside)
-    inside[:, :m] &= ~safe[:, None]
-    inside[ws.self_rows, ws.self_cols] = False
-    idx = np.flatnonzero(inside)
-    dx = dxb.ravel()[idx]
-    dy = dyb.ravel()[idx]
-    dc = np.sqrt(sqb.ravel()[idx])
-    j = ws.col_of[idx]
-    rho = dc - ws.offset[j]
+    # Large scene: only the pairs within reach, found with k-d trees (scipy's cKDTree), so
+    # the cost grows with the pairs that push, not with N (M + N).
+    xy = np.column_stack((p.real, p.imag))
+    tree = cKDTree(xy)
+    s1 = np.zeros((2, n), dtype=np.complex128)
+    s2 = np.zeros((2, n))
+    if m:
+        near = tree.sparse_distance_matrix(cKDTree(np.column_stack((others.real[:m],
+                                                                   others.imag[:m]))),
+                                           ws.obstacle_limit, output_type="ndarray")
+        near = near[~safe[near["i"]]]
+        _accumulate(near["i"], p[near["i"]] - others[near["j"]], near["v"],
+                    ws.offset[near["j"]], ws.inv_influence[near["j"]], rho_min, s1[0], s2[0])
+    pairs = tree.query_pairs(ws.robot_limit, output_type="ndarray")
+    if pairs.size:
+        i, j = pairs[:, 0], pairs[:, 1]
+        delta = p[i] - p[j]
+        both = np.concatenate((i, j))
+        _accumulate(both, np.concatenate((delta, -delta)), np.tile(np.abs(delta), 2),
+                    ws.offset[m], ws.inv_influence[m], rho_min, s1[1], s2[1])
+    return s1.T, s2.T
+
+
+def _accumulate(rows: np.ndarray, delta: np.ndarray, dc: np.ndarray, offset, inv_influence,
+                rho_min: float, s1: np.ndarray, s2: np.ndarray) -> None:
+    """Adds eq. 9's two pair terms (see :func:`_repulsion_sums`) of each pair to its row."""
+    rho = dc - offset
     np.maximum(rho, rho_min, out=rho)
     a = np.reciprocal(rho)
-    a -= ws.inv_influence[j]
+    a -= inv_influence
     np.maximum(a, 0.0, out=a)
-    np.maximum(dc, _TINY, out=dc)
+    dc = np.maximum(dc, _TINY)
     rho *= rho
     rho *= dc
-    w1 = np.divide(a, rho, out=rho)
-    key = ws.key_of[idx]
-    s1x = np.bincount(key, w1 * dx, 2 * n)
-    s1y = np.bincount(key, w1 * dy, 2 * n)
-    a *= a
-    s2 = np.bincount(key, a, 2 * n)
-    s1 = (s1x + 1j * s1y).reshape(2, n).T
-    return s1, s2.reshape(2, n).T
+    w1 = np.divide(a, rho, out=rho) * delta
+    n = s1.shape[0]
+    s1 += np.bincount(rows, w1.real, n) + 1j * np.bincount(rows, w1.imag, n)
+    s2 += np.bincount(rows, a * a, n)
 
 
 def apf_step(
@@ -237,6 +246,9 @@ def apf_step(
     ws = workspace
     if ws is None or not ws.matches(n_robots, obstacle_radii_m, params):
         ws = ApfWorkspace(n_robots, obstacle_radii_m, params)
+    if ws.path == "scalar":
+        return _scalar_step(positions_m, local_goals_m, final_goal_m, obstacle_centers_m,
+                            in_safe_zone, params, rng, ws)
     u = params.length_unit_m
     p = as_complex(positions_m)
     lg = as_complex(local_goals_m)
@@ -317,3 +329,43 @@ def apf_step(
         unperturbed_norm=norm,
         at_equilibrium=at_eq,
     )
+
+
+def _complex_list(points: np.ndarray, inv_u: float) -> list[complex]:
+    return [complex(x * inv_u, y * inv_u) for x, y in np.asarray(points).tolist()]
+
+
+def _scalar_step(
+    positions_m: np.ndarray, local_goals_m: np.ndarray, final_goal_m: np.ndarray,
+    obstacle_centers_m: np.ndarray, in_safe_zone: np.ndarray, params: ApfParams,
+    rng: np.random.Generator | None, ws: ApfWorkspace,
+) -> ApfForces:
+    """:func:`apf_step` for a small scene, through :func:`scalar_forces` (same results)."""
+    inv_u = 1.0 / params.length_unit_m
+    safe = np.asarray(in_safe_zone, dtype=bool)
+    gx, gy = np.asarray(final_goal_m, dtype=np.float64).tolist()
+    total, f_att, f_obs, f_rob = scalar_forces(
+        _complex_list(positions_m, inv_u), _complex_list(local_goals_m, inv_u),
+        complex(gx * inv_u, gy * inv_u), _complex_list(obstacle_centers_m, inv_u),
+        ws.offset_list, ws.inv_influence_list, safe.tolist(), params.min_distance_m * inv_u,
+        ws.scalar_constants)
+    n = len(total)
+    rows = np.array(total + f_att + f_obs + f_rob, dtype=np.complex128).reshape(4, n)
+    unperturbed = rows[0]
+    norm = np.abs(unperturbed)
+    at_eq = norm < params.equilibrium_threshold
+    schedule = params.perturbation
+    if rng is not None and schedule != "never":
+        rand = rng.random((n, 2))
+        rand -= 0.5
+        rand *= params.perturbation_amplitude
+        f_pert = rand.view(np.complex128).ravel()
+        if schedule == "when_stuck":
+            f_pert *= at_eq & ~safe
+        total_c = unperturbed + f_pert
+    else:
+        f_pert = np.zeros(n, dtype=np.complex128)
+        total_c = unperturbed
+    return ApfForces(total=as_xy(total_c), attractive=as_xy(rows[1]),
+                     repulsive_obstacles=as_xy(rows[2]), repulsive_robots=as_xy(rows[3]),
+                     perturbation=as_xy(f_pert), unperturbed_norm=norm, at_equilibrium=at_eq)

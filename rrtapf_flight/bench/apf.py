@@ -201,6 +201,39 @@ def run(repeat: int = 2000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -> 
     return rows
 
 
+CURVE_ROBOTS = (1, 2, 3, 5, 8, 12, 20, 30, 50, 100, 200, 300)
+CURVE_OBSTACLES = 10
+
+
+def curve(repeat: int = 1000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -> list[dict]:
+    """apf_step (with its workspace) against the faster of the two references at every N
+    (``CURVE_OBSTACLES`` obstacles), and the path the step took."""
+    rows = []
+    for n in CURVE_ROBOTS:
+        args = random_inputs(np.random.default_rng(seed + n), n, CURVE_OBSTACLES)
+        ws = ApfWorkspace(n, args[4], params)
+        reps = max(50, repeat // max(1, n // 20))
+        ours = _time_calls(lambda a=args, w=ws: apf_step(*a, params, None, w), reps)
+        naive = _time_calls(lambda a=args: apf_step_naive_numpy(*a, params), reps)
+        loop = _time_calls(lambda a=args: apf_step_python(*a, params),
+                           max(5, min(reps, 100000 // (n * (n + CURVE_OBSTACLES)))))
+        best = min(naive[0], loop[0])
+        rows.append({"robots": n, "obstacles": CURVE_OBSTACLES, "path": ws.path,
+                     "apf_step_median_us": ours[0], "naive_numpy_median_us": naive[0],
+                     "python_loop_median_us": loop[0], "ratio_to_best": ours[0] / best})
+    return rows
+
+
+def format_curve(rows: list[dict]) -> str:
+    lines = ["", f"APF step by N ({CURVE_OBSTACLES} obstacles), median us: ours (path) | naive "
+             "numpy | Python loop | ours / faster reference"]
+    for r in rows:
+        lines.append(f"  N {r['robots']:>3}: {r['apf_step_median_us']:>8.1f} ({r['path']:<6}) | "
+                     f"{r['naive_numpy_median_us']:>8.1f} | {r['python_loop_median_us']:>9.1f} "
+                     f"| {r['ratio_to_best']:.2f}")
+    return "\n".join(lines)
+
+
 def format_rows(rows: list[dict]) -> str:
     head = (f"{'N':>4} {'M':>4} | {'apf_step med':>12} {'p95':>8} | {'no ws med':>9} "
             f"| {'naive np med':>12} {'p95':>8} | {'py loop med':>11} {'p95':>9}"
@@ -223,11 +256,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     rows = run(repeat=args.repeat)
+    by_n = curve(repeat=args.repeat)
     if args.json:
-        json.dump(rows, sys.stdout, indent=1)
+        json.dump({"scenes": rows, "curve": by_n}, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(format_rows(rows))
+        print(format_rows(rows) + "\n" + format_curve(by_n))
     return 0
 
 

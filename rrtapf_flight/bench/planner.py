@@ -6,12 +6,17 @@ p95 over N seeds (time.perf_counter around each call):
 * RRT + smoothing for each Table III UAV (``missions/table3.yaml``, its own budget), and the
   planner's success rate there, with the mission's goal bias and with none (the paper);
 * success rates and times on random 100 x 100 maps drawn from the ``random_layout`` of
-  ``missions/paper-low.yaml`` (10 obstacles) and ``paper-high.yaml`` (20), step 1, 1000
-  iterations, goal bias 0 and the mission's (0.1);
+  ``missions/paper-low.yaml`` (10 obstacles) and ``paper-high.yaml`` (20, and the same layout
+  with 80), step 1, 1000 iterations, goal bias 0 and the mission's (0.1), and RRT-Connect;
 * the same problems solved by a plain numpy RRT (what one writes first: the tree as a list,
   ``np.array(nodes)`` and ``np.linalg.norm`` each iteration, sampled collision checks), and by
-  OMPL's RRT with a Python validity checker when ``import ompl`` works (an optional comparison,
-  never a dependency; it runs in a child process so that its bindings' exit noise stays there).
+  OMPL's RRT and RRTConnect with a Python validity checker when ``import ompl`` works (an
+  optional comparison, never a dependency; it runs in a child process so that its bindings' exit
+  noise stays there). Matched: the same maps, starts and goals, OMPL's range = our step, the
+  same goal bias; different: OMPL checks motions by sampling states at its own resolution (1 %
+  of the space's extent) where ours tests segments exactly, OMPL's goal region is a circle of
+  one step (ours: within one step and the segment to the goal free), and OMPL stops on a time
+  limit where ours stops on the iteration budget.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ import numpy as np
 from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.random_map import random_scenario
 from rrtapf_flight.planning.rrt import plan_rrt
+from rrtapf_flight.planning.rrt_connect import plan_rrt_connect
 from rrtapf_flight.planning.spline import smooth_path
 from rrtapf_flight.planning.world import World2D
 
@@ -41,9 +47,21 @@ OMPL_TIME_LIMIT_S = 1.0
 
 
 def _load(name: str) -> Any:
+    """``missions/NAME.yaml``; ``NAME@K``: its random layout with K obstacles."""
     from rrtapf_flight.mission import load_mission
 
-    return load_mission(str(MISSIONS / f"{name}.yaml"))
+    name, _, obstacles = name.partition("@")
+    mission = load_mission(str(MISSIONS / f"{name}.yaml"))
+    if obstacles:
+        mission = replace(mission, random_layout=replace(mission.random_layout,
+                                                         obstacles=int(obstacles)))
+    return mission
+
+
+CASES = (("table3", "table3"), ("paper-low", "random 10 obstacles"),
+         ("paper-high", "random 20 obstacles"), ("paper-high@80", "random 80 obstacles"))
+"""(mission, label) of every planner case: Table III at its step, random 100 x 100 maps at
+step 1 with 10, 20 and 80 obstacles."""
 
 
 def problems(
@@ -114,17 +132,20 @@ def naive_rrt(
     return False, params.max_iterations
 
 
-def _ours(name: str, repetitions: int, goal_bias: float | None, smooth: bool) -> dict[str, Any]:
+def _ours(name: str, repetitions: int, goal_bias: float | None, smooth: bool,
+          algorithm: str = "rrt") -> dict[str, Any]:
     mission = _load(name)
     params = mission.planner if goal_bias is None else replace(mission.planner,
                                                                goal_bias=goal_bias)
+    params = replace(params, algorithm=algorithm)
+    planner = plan_rrt_connect if algorithm == "rrt-connect" else plan_rrt
     per_uav: dict[str, dict[str, list[float]]] = {}
     solved = total = 0
     iterations: list[int] = []
     for _seed, uav_id, rng, start, world in problems(name, repetitions):
         rec = per_uav.setdefault(uav_id, {"rrt": [], "smooth": [], "total": []})
         t0 = time.perf_counter()
-        result = plan_rrt(start, np.asarray(mission.goal_m), world, params, rng)
+        result = planner(start, np.asarray(mission.goal_m), world, params, rng)
         t1 = time.perf_counter()
         total += 1
         if not result.solved:
@@ -181,13 +202,15 @@ def run(repetitions: int = 100, ompl: bool = True, naive: bool = True) -> list[d
                          len(rec["total"]), repetitions, rec["total"],
                          {"rrt_median_ms": rrt_med, "rrt_p95_ms": rrt_p95,
                           "smoothing_median_ms": sm_med, "smoothing_p95_ms": sm_p95}))
-    for name, case in (("table3", "table3"), ("paper-low", "random 10 obstacles"),
-                       ("paper-high", "random 20 obstacles")):
+    for name, case in CASES:
         for bias in (0.0, None):
             r = t3 if (name == "table3" and bias is None) else _ours(name, repetitions, bias,
                                                                    smooth=False)
             rows.append(_row(case, "rrt (ours)", r["goal_bias"], r["solved"], r["plans"],
                              r["rrt_times"], {"median_iterations": r["median_iterations"]}))
+        r = _ours(name, repetitions, None, smooth=False, algorithm="rrt-connect")
+        rows.append(_row(case, "rrt-connect (ours)", 0.0, r["solved"], r["plans"],
+                         r["rrt_times"], {"median_iterations": r["median_iterations"]}))
         if naive:
             nv = _naive(name, repetitions)
             rows.append(_row(case, "plain numpy rrt", _load(name).planner.goal_bias,
@@ -226,23 +249,27 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
 
     ou.setLogLevel(ou.LOG_NONE)
     rows = []
-    for name, case in (("table3", "table3"), ("paper-low", "random 10 obstacles"),
-                       ("paper-high", "random 20 obstacles")):
+    for name, case in CASES:
         mission = _load(name)
         p = mission.planner
-        for label, rng_range, bias in (("ompl rrt (range = step)", p.step_m, p.goal_bias),
-                                       ("ompl rrt (ompl defaults)", 0.0, 0.05)):
+        for label, rng_range, bias, kind in (
+                ("ompl rrt (range = step)", p.step_m, p.goal_bias, "rrt"),
+                ("ompl rrt (ompl defaults)", 0.0, 0.05, "rrt"),
+                ("ompl rrtconnect (range = step)", p.step_m, 0.0, "rrt-connect")):
             times: list[float] = []
             ours: list[float] = []
             solved = total = 0
+            mine_params = replace(p, algorithm=kind)
+            planner = plan_rrt_connect if kind == "rrt-connect" else plan_rrt
             for _seed, _uav, rng, start, world in problems(name, repetitions):
-                ok, dt = _ompl_solve(ob, og, world, start, mission.goal_m, p, rng_range, bias)
+                ok, dt = _ompl_solve(ob, og, world, start, mission.goal_m, p, rng_range, bias,
+                                     kind)
                 total += 1
                 if ok:
                     solved += 1
                     times.append(dt)
                 t0 = time.perf_counter()
-                mine = plan_rrt(start, np.asarray(mission.goal_m), world, p, rng)
+                mine = planner(start, np.asarray(mission.goal_m), world, mine_params, rng)
                 if mine.solved:
                     ours.append(time.perf_counter() - t0)
             med, p95 = _stats(ours)
@@ -253,7 +280,8 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
 
 
 def _ompl_solve(ob: Any, og: Any, world: World2D, start: np.ndarray, goal: Any,
-                p: RrtParams, rng_range: float, bias: float) -> tuple[bool, float]:
+                p: RrtParams, rng_range: float, bias: float, kind: str = "rrt"
+                ) -> tuple[bool, float]:
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
     bounds.setLow(0, world.x_min_m)
@@ -281,10 +309,11 @@ def _ompl_solve(ob: Any, og: Any, world: World2D, start: np.ndarray, goal: Any,
     g = space.allocState()
     g[0], g[1] = float(goal[0]), float(goal[1])
     ss.setStartAndGoalStates(s, g, p.step_m)
-    planner = og.RRT(si)
+    planner = og.RRTConnect(si) if kind == "rrt-connect" else og.RRT(si)
     if rng_range > 0.0:
         planner.setRange(rng_range)
-    planner.setGoalBias(bias)
+    if kind == "rrt":
+        planner.setGoalBias(bias)
     ss.setPlanner(planner)
     ss.setup()
     t0 = time.perf_counter()

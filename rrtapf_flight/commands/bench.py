@@ -3,11 +3,11 @@
 Sections (each also runs alone as ``python -m rrtapf_flight.bench.<name>``):
 
 - ``apf``: one APF step for N = 3, 6, 30, 100 robots and M = 10, 20, 200 obstacles, beside a
-  plain Python loop and a naive numpy version;
+  plain Python loop and a naive numpy version, and the curve over N = 1 to 300;
 - ``planner``: RRT + smoothing per Table III UAV, success rates, OMPL's RRT when installed;
 - ``papersim``: paper-sim runs (low and high density);
 - ``sim``: the simulator's achieved log rate and CPU with 3 and 10 drones;
-- ``flight``: the 50 Hz loop of ``rrtapf fly --sim`` with 3 and 10 UAVs, the tracking error
+- ``flight``: the 50 Hz loop of ``rrtapf fly --sim`` with 3, 10, 20 and 30 UAVs, the tracking error
   with and without feed-forward, and a stalled radio link among ten (not with ``--quick``);
 - ``flightlog``: the cost of writing each kind of flight-log record (10 UAVs).
 
@@ -62,7 +62,8 @@ def _section(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
         from rrtapf_flight.bench import apf
 
         rows = apf.run(repeat=300 if quick else 2000)
-        return rows, apf.format_rows(rows)
+        by_n = apf.curve(repeat=300 if quick else 1000)
+        return [*rows, {"curve": by_n}], apf.format_rows(rows) + "\n" + apf.format_curve(by_n)
     if name == "planner":
         from rrtapf_flight.bench import planner
 

@@ -37,6 +37,13 @@ def _plain(obj: Any) -> Any:
     raise TypeError(f"cannot write a {type(obj).__name__} to the flight log")
 
 
+def tagged(value: float) -> Any:
+    """A float as :func:`encode` writes it: itself when finite, else ``{"$float": repr}``.
+    For a field that is often non-finite (a pose's unknown yaw): the payload then encodes in
+    one pass instead of two."""
+    return value if math.isfinite(value) else {FLOAT_TAG: repr(float(value))}
+
+
 def _tag_non_finite(obj: Any) -> Any:
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else {FLOAT_TAG: repr(obj)}

@@ -22,7 +22,7 @@ import numpy as np
 from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import channels as ch
-from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode
+from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode, tagged
 from rrtapf_flight.flightlog.mcapfile import JsonMcapFile
 
 DEFAULT_FLUSH_PERIOD_NS = 100_000_000
@@ -208,7 +208,7 @@ class FlightLogWriter(ClosedOnExit):
     ) -> None:
         """One pose as received; ``t_ns`` is the receive time on the runner's clock."""
         payload = {"uav_id": uav_id, "x_m": x_m, "y_m": y_m, "z_m": z_m, "vx_mps": vx_mps,
-                   "vy_mps": vy_mps, "vz_mps": vz_mps, "yaw_rad": yaw_rad,
+                   "vy_mps": vy_mps, "vz_mps": vz_mps, "yaw_rad": tagged(yaw_rad),
                    "estimator_ts_ms": estimator_ts_ms}
         self.write(ch.POSE, t_ns, payload)
 
@@ -237,7 +237,8 @@ class FlightLogWriter(ClosedOnExit):
                    "x_m": pos[:, 0].tolist(), "y_m": pos[:, 1].tolist(), "z_m": pos[:, 2].tolist(),
                    "vx_mps": vel[:, 0].tolist(), "vy_mps": vel[:, 1].tolist(),
                    "vz_mps": vel[:, 2].tolist(),
-                   "yaw_rad": np.asarray(yaw_rad, dtype=float).reshape(count).tolist(),
+                   "yaw_rad": [tagged(y) for y in
+                               np.asarray(yaw_rad, dtype=float).reshape(count).tolist()],
                    "pose_receive_ns": _optional_ints(pose_receive_ns),
                    "estimator_ts_ms": _optional_ints(estimator_ts_ms),
                    "active": [bool(a) for a in active],

@@ -37,6 +37,16 @@ setpoints, e-stop           truth
 Threads: cflib runs a receive thread, a packet handler, a ping thread and a parameter thread per
 link; this package adds one silence watchdog per link. Callbacks only store the latest sample
 under a lock; listeners run on cflib's handler thread and must be cheap.
+
+Processes: ``SwarmLinks.open(..., link_workers=K)`` (what ``rrtapf fly`` does, K = one per five
+UAVs by default) puts the links in K worker processes (:mod:`rrtapf_flight.link.worker`, every
+UAV of one Crazyradio in the same one), so that cflib's threads do not share the flight loop's
+interpreter. The flight process holds a :class:`~rrtapf_flight.link.workerpool.WorkerLink` per
+UAV (the same :class:`Link` seam, tested by the same suite) and exchanges the latest poses,
+status and setpoints with the workers through shared memory (:mod:`rrtapf_flight.link.shared`,
+seqlocked rows: neither side ever waits on the other); method calls and commands go through a
+pipe, in order. A worker that dies is a lost link; a flight process that dies leaves each worker
+to land what it was streaming to.
 """
 
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink

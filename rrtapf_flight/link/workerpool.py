@@ -46,7 +46,7 @@ from rrtapf_flight.link.protocol import (
 from rrtapf_flight.link.samples import EstimatorReset, LinkStats, PoseSample, StatusSample
 from rrtapf_flight.link.sender import SenderStats, SendFailure
 
-DRAIN_PERIOD_S = 0.01
+DRAIN_PERIOD_S = 0.05
 """Recorded poses reach the pose listeners at most this late."""
 CALL_MARGIN_S = 5.0
 """A call waits for its answer this much longer than its own timeout."""

@@ -7,6 +7,9 @@ suffix, in the mission's units (``planner: {step: 5}`` in a ``cm`` mission is ``
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
+
+PlannerAlgorithm = Literal["rrt", "rrt-connect"]
 
 MAX_ITERATIONS = 100_000
 """The largest iteration budget a mission may ask for (a planning run stays bounded)."""
@@ -29,6 +32,10 @@ class RrtParams:
     """The tree has reached the goal when a new node is this close and the segment to the goal is
     free; the goal is then added as the last node. 0 (the default) means one step, ``step_m``: the
     goal is one more eq. 1 extension away (the usual RRT stopping rule)."""
+    algorithm: PlannerAlgorithm = "rrt"
+    """``rrt``: the paper's RRT (:mod:`rrtapf_flight.planning.rrt`). ``rrt-connect``: two trees,
+    from the start and from the goal (:mod:`rrtapf_flight.planning.rrt_connect`): far fewer
+    iterations on cluttered maps; ``goal_bias`` and ``goal_tolerance`` do not apply to it."""
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ import numpy as np
 from rrtapf_flight.errors import PlanningError
 from rrtapf_flight.params.planning import RrtParams, SmoothingParams
 from rrtapf_flight.planning.rrt import PlannerStatus, RrtResult, plan_rrt
+from rrtapf_flight.planning.rrt_connect import plan_rrt_connect
 from rrtapf_flight.planning.spline import path_length, smooth_path
 from rrtapf_flight.planning.world import World2D
 
@@ -57,7 +58,8 @@ def plan_one(
 ) -> UavPlan:
     """RRT + smoothing for one UAV; raises :class:`PlanningError` naming the UAV on failure."""
     t0 = time.perf_counter()
-    result = plan_rrt(start_m, goal_m, world, rrt, rng)
+    planner = plan_rrt_connect if rrt.algorithm == "rrt-connect" else plan_rrt
+    result = planner(start_m, goal_m, world, rrt, rng)
     if result.status is not PlannerStatus.EXACT_SOLUTION:
         raise PlanningError(_failure_message(uav_id, result, start_m, goal_m, rrt))
     smooth = smooth_path(result.path_m, world, smoothing, rrt.clearance_m)

@@ -10,9 +10,12 @@ segment to the goal is free; the goal is then the last node.
 
 What makes it fast, without changing a single result:
 
-* all random numbers of a call are drawn at once, before the loop (one ``rng.random`` call);
-* nodes live in preallocated arrays, and the nearest-node search (eq. 2) is one vectorised
-  argmin over the filled slice; while the tree is small, a plain Python scan is cheaper;
+* random numbers are drawn a block of iterations at a time (the same stream as one draw per
+  iteration, with no start-up cost that grows with the iteration budget);
+* nodes live in arrays that double when full; the nearest-node search (eq. 2) for a chunk of
+  samples is one k-d tree query (scipy's cKDTree, rebuilt as the tree doubles) over the older
+  nodes, one vectorised argmin over the nodes added since the last rebuild and a plain Python
+  scan over those added during the chunk, so its cost per node stays flat as the tree grows;
 * an exact broad phase skips the segment test when it cannot fail: every node carries a lower
   bound of its clearance (exact where it was computed, minus the lengths of the steps since),
   and clearance is 1-Lipschitz, so a step of length ``l`` from a node with bound ``c >= l +
@@ -28,6 +31,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.broadphase import ShortMotionChecker
@@ -35,6 +39,10 @@ from rrtapf_flight.planning.world import World2D
 
 _CHUNK = 16
 """Samples whose nearest-node search against the existing tree is done in one numpy call."""
+_DRAW_BLOCK = 1024
+"""Iterations whose random numbers are drawn in one ``rng.random`` call."""
+_TREE_MIN_NODES = 512
+"""Below this many nodes the nearest-node search is a plain argmin (no k-d tree)."""
 
 
 class PlannerStatus(enum.Enum):
@@ -108,103 +116,145 @@ def plan_rrt(
     budget = max(int(params.max_iterations), 0)
     checks_before = world.counters.segment_checks
 
-    def result(status: PlannerStatus, n: int, it: int, path: np.ndarray | None = None) -> RrtResult:
-        return RrtResult(
-            status=status,
-            path_m=np.zeros((0, 2)) if path is None else path,
-            nodes_m=nodes[:n].copy(),
-            parents=parents[:n].copy(),
-            iterations=it,
-            segment_checks=world.counters.segment_checks - checks_before,
-        )
-
-    nodes = np.empty((budget + 2, 2))
-    parents = np.full(budget + 2, -1, dtype=np.intp)
-    nodes[0] = (sx, sy)
+    tree = _Tree(sx, sy)
     if not world.is_free(np.array([sx, sy]), margin):
-        return result(PlannerStatus.INVALID_START, 1, 0)
+        return _result(tree, PlannerStatus.INVALID_START, 0, world, checks_before)
     if not world.is_free(np.array([gx, gy]), margin):
-        return result(PlannerStatus.INVALID_GOAL, 1, 0)
+        return _result(tree, PlannerStatus.INVALID_GOAL, 0, world, checks_before)
 
-    start_clearance = float(world.clearance(nodes[:1])[0])
+    start_clearance = float(world.clearance(tree.nodes[:1])[0])
     # lower[i] <= clearance of node i (exact where computed; see the module docstring).
     lower = [start_clearance]
-    xs = [sx]
-    ys = [sy]
+    xs = tree.xs
+    ys = tree.ys
 
     checker = ShortMotionChecker(world, margin, max(step, tolerance))
     tolerance2 = tolerance * tolerance
     if math.hypot(gx - sx, gy - sy) <= tolerance and _reaches_goal(checker, sx, sy, gx, gy):
-        return _finish(result, nodes, parents, 0, gx, gy, 0)
+        return _finish(tree, 0, gx, gy, 0, world, checks_before)
 
-    # One draw for the whole call: column 0 decides goal bias, columns 1-2 the uniform sample.
-    draws = rng.random((budget, 3))
-    goal_drawn = (draws[:, 0] < params.goal_bias).tolist()
-    sample_x = (world.x_min_m + (world.x_max_m - world.x_min_m) * draws[:, 1]).tolist()
-    sample_y = (world.y_min_m + (world.y_max_m - world.y_min_m) * draws[:, 2]).tolist()
     x_lo, x_hi, y_lo, y_hi = world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m
-
-    n = 1
     chunk = _CHUNK
-    for c0 in range(0, budget, chunk):
-        c1 = min(c0 + chunk, budget)
-        # Eq. 2 for the whole chunk against the nodes that exist now (one numpy call);
-        # nodes added during the chunk are compared in Python below. Same argmin, in order.
-        n0 = n
-        qx_chunk = [gx if goal_drawn[j] else sample_x[j] for j in range(c0, c1)]
-        qy_chunk = [gy if goal_drawn[j] else sample_y[j] for j in range(c0, c1)]
-        dxm = np.subtract.outer(qx_chunk, nodes[:n0, 0])
-        dym = np.subtract.outer(qy_chunk, nodes[:n0, 1])
-        d2m = dxm * dxm + dym * dym
-        best_old = d2m.argmin(axis=1)
-        best_old_d2 = d2m[np.arange(c1 - c0), best_old].tolist()
-        best_old = best_old.tolist()
-        for j in range(c1 - c0):
-            qx = qx_chunk[j]
-            qy = qy_chunk[j]
-            best = best_old[j]
-            best_d2 = best_old_d2[j]
-            for i in range(n0, n):
-                ddx = xs[i] - qx
-                ddy = ys[i] - qy
-                d2 = ddx * ddx + ddy * ddy
-                if d2 < best_d2:
-                    best_d2 = d2
-                    best = i
-            nx_, ny_ = xs[best], ys[best]
-            # Eq. 1: step towards the sample (the sample itself when it is closer than a step).
-            dx = qx - nx_
-            dy = qy - ny_
-            dist = math.hypot(dx, dy)
-            if dist == 0.0:
-                continue
-            if dist > step:
-                scale = step / dist
-                px = nx_ + dx * scale
-                py = ny_ + dy * scale
-                length = step
-            else:
-                px, py = qx, qy
-                length = dist
-            # Rounding must not leave the (convex) zone.
-            px = x_lo if px < x_lo else (x_hi if px > x_hi else px)
-            py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
-            bound = lower[best] - length
-            if bound < margin:
-                free, bound = checker.check(nx_, ny_, px, py, length)
-                if not free:
+    for b0 in range(0, budget, _DRAW_BLOCK):
+        # Column 0 decides goal bias, columns 1-2 the uniform sample.
+        draws = rng.random((min(_DRAW_BLOCK, budget - b0), 3))
+        goal_drawn = (draws[:, 0] < params.goal_bias).tolist()
+        sample_x = (x_lo + (x_hi - x_lo) * draws[:, 1]).tolist()
+        sample_y = (y_lo + (y_hi - y_lo) * draws[:, 2]).tolist()
+        for c0 in range(0, len(goal_drawn), chunk):
+            c1 = min(c0 + chunk, len(goal_drawn))
+            # Eq. 2 for the whole chunk against the nodes that exist now (one call); nodes
+            # added during the chunk are compared in Python below. Same argmin, in order.
+            n0 = tree.n
+            qx_chunk = [gx if goal_drawn[j] else sample_x[j] for j in range(c0, c1)]
+            qy_chunk = [gy if goal_drawn[j] else sample_y[j] for j in range(c0, c1)]
+            best_old, best_old_d2 = tree.nearest(qx_chunk, qy_chunk)
+            for j in range(c1 - c0):
+                qx = qx_chunk[j]
+                qy = qy_chunk[j]
+                best = best_old[j]
+                best_d2 = best_old_d2[j]
+                for i in range(n0, tree.n):
+                    ddx = xs[i] - qx
+                    ddy = ys[i] - qy
+                    d2 = ddx * ddx + ddy * ddy
+                    if d2 < best_d2:
+                        best_d2 = d2
+                        best = i
+                nx_, ny_ = xs[best], ys[best]
+                # Eq. 1: step towards the sample (the sample itself when closer than a step).
+                dx = qx - nx_
+                dy = qy - ny_
+                dist = math.hypot(dx, dy)
+                if dist == 0.0:
                     continue
-            nodes[n] = (px, py)
-            parents[n] = best
-            xs.append(px)
-            ys.append(py)
-            lower.append(bound)
-            n += 1
-            ddx = gx - px
-            ddy = gy - py
-            if ddx * ddx + ddy * ddy <= tolerance2 and _reaches_goal(checker, px, py, gx, gy):
-                return _finish(result, nodes, parents, n - 1, gx, gy, c0 + j + 1)
-    return result(PlannerStatus.TIMEOUT, n, budget)
+                if dist > step:
+                    scale = step / dist
+                    px = nx_ + dx * scale
+                    py = ny_ + dy * scale
+                    length = step
+                else:
+                    px, py = qx, qy
+                    length = dist
+                # Rounding must not leave the (convex) zone.
+                px = x_lo if px < x_lo else (x_hi if px > x_hi else px)
+                py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
+                bound = lower[best] - length
+                if bound < margin:
+                    free, bound = checker.check(nx_, ny_, px, py, length)
+                    if not free:
+                        continue
+                tree.add(px, py, best)
+                lower.append(bound)
+                ddx = gx - px
+                ddy = gy - py
+                if ddx * ddx + ddy * ddy <= tolerance2 and _reaches_goal(checker, px, py, gx,
+                                                                          gy):
+                    return _finish(tree, tree.n - 1, gx, gy, b0 + c0 + j + 1, world,
+                                   checks_before)
+    return _result(tree, PlannerStatus.TIMEOUT, budget, world, checks_before)
+
+
+class _Tree:
+    """The RRT's nodes: arrays that double when full, Python lists of the coordinates for the
+    scalar loop, and a k-d tree over the older nodes for eq. 2's nearest-node search."""
+
+    def __init__(self, sx: float, sy: float) -> None:
+        self.nodes = np.empty((1024, 2))
+        self.parents = np.full(1024, -1, dtype=np.intp)
+        self.nodes[0] = (sx, sy)
+        self.xs = [sx]
+        self.ys = [sy]
+        self.n = 1
+        self._kd: cKDTree | None = None
+        self._kd_size = 0
+        """Nodes [0, _kd_size) are in the k-d tree."""
+
+    def add(self, x: float, y: float, parent: int) -> None:
+        n = self.n
+        if n == self.nodes.shape[0]:
+            self.nodes = np.concatenate((self.nodes, np.empty_like(self.nodes)))
+            self.parents = np.concatenate((self.parents, np.full(n, -1, dtype=np.intp)))
+        self.nodes[n] = (x, y)
+        self.parents[n] = parent
+        self.xs.append(x)
+        self.ys.append(y)
+        self.n = n + 1
+
+    def nearest(self, qx: list[float], qy: list[float]) -> tuple[list[int], list[float]]:
+        """Per sample, the nearest node (lowest index on a tie) and its squared distance."""
+        n = self.n
+        if n >= _TREE_MIN_NODES and n >= 2 * self._kd_size:
+            self._kd = cKDTree(self.nodes[:n])
+            self._kd_size = n
+        k = self._kd_size if self._kd is not None else 0
+        best = np.zeros(len(qx), dtype=np.intp)
+        best_d2 = np.full(len(qx), np.inf)
+        if k:
+            dist, best = self._kd.query(np.column_stack((qx, qy)))
+            best_d2 = dist * dist
+        if n > k:
+            dxm = np.subtract.outer(qx, self.nodes[k:n, 0])
+            dym = np.subtract.outer(qy, self.nodes[k:n, 1])
+            d2m = dxm * dxm + dym * dym
+            recent = d2m.argmin(axis=1)
+            recent_d2 = d2m[np.arange(len(qx)), recent]
+            closer = recent_d2 < best_d2
+            best = np.where(closer, recent + k, best)
+            best_d2 = np.where(closer, recent_d2, best_d2)
+        return best.tolist(), best_d2.tolist()
+
+
+def _result(tree: _Tree, status: PlannerStatus, iterations: int, world: World2D,
+            checks_before: int, path: np.ndarray | None = None) -> RrtResult:
+    return RrtResult(
+        status=status,
+        path_m=np.zeros((0, 2)) if path is None else path,
+        nodes_m=tree.nodes[:tree.n].copy(),
+        parents=tree.parents[:tree.n].copy(),
+        iterations=iterations,
+        segment_checks=world.counters.segment_checks - checks_before,
+    )
 
 
 def _reaches_goal(checker: ShortMotionChecker, px: float, py: float, gx: float, gy: float
@@ -215,17 +265,14 @@ def _reaches_goal(checker: ShortMotionChecker, px: float, py: float, gx: float, 
     return checker.check(px, py, gx, gy, math.hypot(gx - px, gy - py))[0]
 
 
-def _finish(result, nodes: np.ndarray, parents: np.ndarray, last: int, gx: float, gy: float,
-            iterations: int) -> RrtResult:
+def _finish(tree: _Tree, last: int, gx: float, gy: float, iterations: int, world: World2D,
+            checks_before: int) -> RrtResult:
     """Append the goal after node ``last`` (unless it is the goal) and read the path back."""
-    n = last + 1
-    if last == 0 or (nodes[last, 0], nodes[last, 1]) != (gx, gy):
-        nodes[n] = (gx, gy)
-        parents[n] = last
-        last = n
-        n += 1
+    if last == 0 or (tree.xs[last], tree.ys[last]) != (gx, gy):
+        tree.add(gx, gy, last)
+        last = tree.n - 1
     chain = [last]
-    while parents[chain[-1]] >= 0:
-        chain.append(int(parents[chain[-1]]))
-    path = nodes[chain[::-1]].copy()
-    return result(PlannerStatus.EXACT_SOLUTION, n, iterations, path)
+    while tree.parents[chain[-1]] >= 0:
+        chain.append(int(tree.parents[chain[-1]]))
+    path = tree.nodes[chain[::-1]].copy()
+    return _result(tree, PlannerStatus.EXACT_SOLUTION, iterations, world, checks_before, path)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 from collections.abc import Callable
 from contextlib import ExitStack
@@ -379,7 +380,7 @@ class _TickHooks:
             self.pending.setdefault(tick, []).append((index, fault))
 
     def __call__(self, tick: int) -> None:
-        self.truth.record()
+        self.truth.record_soon()
         for index, fault in self.pending.pop(tick, ()):
             self.sim.inject(index, fault)
             self.truth.log.event(now_ns(), "sim_fault", self.truth.ids[index],
@@ -510,10 +511,40 @@ class _TruthRecorder:
         self.min_clearance_m = math.inf
         self.crashed: set[str] = set()
         self._last: np.ndarray | None = None
+        self._lock = threading.Lock()
+        self._wanted = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._stopped = False
+
+    def record_soon(self) -> None:
+        """Record on the recorder's own thread (the 50 Hz loop does not wait for the
+        simulator's answer); a request made while one is pending is one request."""
+        if self.sim is None:
+            return
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._serve, daemon=True,
+                                            name="rrtapf-truth")
+            self._thread.start()
+        self._wanted.set()
+
+    def _serve(self) -> None:
+        while True:
+            self._wanted.wait()
+            self._wanted.clear()
+            if self._stopped:
+                return
+            try:
+                self.record()
+            except Exception:  # noqa: BLE001 - the simulator has stopped: nothing to record
+                return
 
     def record(self) -> None:
         if self.sim is None:
             return
+        with self._lock:
+            self._record()
+
+    def _record(self) -> None:
         t_ns = now_ns()
         truths = self.sim.ground_truth()
         position = np.array([t.position_m for t in truths])
@@ -537,6 +568,10 @@ class _TruthRecorder:
     def fill(self, report: FlightReport) -> None:
         if self.sim is None:
             return
+        self._stopped = True
+        self._wanted.set()
+        if self._thread is not None:
+            self._thread.join(2.0)
         report.truth_min_separation_m = self.min_separation_m
         report.truth_min_clearance_m = self.min_clearance_m
         report.crashed = sorted(self.crashed)

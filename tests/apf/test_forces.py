@@ -290,3 +290,38 @@ def test_that_the_perturbation_is_eq6_centred_rand_minus_a_half_times_the_amplit
     draw = np.random.default_rng(11).random((1, 2))
     np.testing.assert_allclose(forces.perturbation, (draw - 0.5) * params.perturbation_amplitude)
     np.testing.assert_allclose(forces.total, forces.perturbation)  # at the goal: eq. 6 alone
+
+
+PATH_SCENES = [(1, 0), (2, 3), (3, 10), (6, 20), (30, 200), (120, 60)]
+
+
+@pytest.mark.parametrize("params", VARIANTS)
+@pytest.mark.parametrize(("n", "m"), PATH_SCENES)
+def test_that_the_scalar_dense_and_tree_paths_give_the_same_forces(params, n, m):
+    """Every field of the result, perturbation included, whichever path a scene takes."""
+    params = dataclasses.replace(params, perturbation="when_stuck")
+    rng = np.random.default_rng(n * 31 + m)
+    positions, local_goals, goal, centers, radii, _ = random_inputs(rng, n, m)
+    positions[: n // 2] = rng.uniform(65.0, 100.0, (n // 2, 2))
+    if n > 2:
+        positions[1] = positions[2] + 0.3  # robots within reach of each other
+        local_goals[1] = positions[1]  # one robot at rest: at equilibrium, perturbed
+    safe = in_box_mask(positions, 70.0, 100.0, 70.0, 100.0)
+    results = {}
+    for path in ("scalar", "dense", "sparse"):
+        ws = ApfWorkspace(n, radii, params)
+        ws.path = path
+        results[path] = apf_step(positions, local_goals, goal, centers, radii, safe, params,
+                                 np.random.default_rng(3), ws)
+    reference = results["dense"]
+    scale = max(1.0, np.abs(reference.total).max())
+    for path, got in results.items():
+        for field in dataclasses.fields(got):
+            np.testing.assert_allclose(getattr(got, field.name), getattr(reference, field.name),
+                                       atol=1e-12 * scale, rtol=1e-12, err_msg=(path, field.name))
+
+
+@pytest.mark.parametrize(("n", "m", "path"), [(1, 0, "scalar"), (3, 10, "scalar"),
+                                              (6, 20, "dense"), (100, 200, "sparse")])
+def test_that_a_scene_takes_the_path_its_size_calls_for(n, m, path):
+    assert ApfWorkspace(n, np.ones(m), UNIT).path == path

@@ -129,7 +129,7 @@ def test_that_a_drone_far_from_its_start_point_fails_the_start_check(links) -> N
     start = results["start"]
     assert results["zone"].ok and not start.ok
     assert start.value == pytest.approx(1.0, abs=0.03)
-    assert "1.00 m from the start point" in start.message
+    assert f"{start.value:.2f} m from the start point" in start.message  # noisy pose: ~1 m
     assert "tolerance 0.15 m" in start.message
 
 

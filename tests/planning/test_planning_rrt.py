@@ -148,24 +148,28 @@ def reference_rrt(start, goal, world, params, seed):
     draws = np.random.default_rng(seed).random((params.max_iterations, 3))
     lo = np.array([world.x_min_m, world.y_min_m])
     span = np.array([world.x_max_m - world.x_min_m, world.y_max_m - world.y_min_m])
-    nodes, parents = [np.asarray(start, dtype=float)], [-1]
+    nodes = np.empty((params.max_iterations + 2, 2))
+    nodes[0] = start
+    parents, n = [-1], 1
     for it in range(params.max_iterations):
         q = goal if draws[it, 0] < params.goal_bias else lo + span * draws[it, 1:]
-        i = nearest_node(np.array(nodes), q)
+        i = nearest_node(nodes[:n], q)
         if np.array_equal(nodes[i], q):
             continue
         new = steer(nodes[i], q, params.step_m)
         if not world.segment_is_free(nodes[i], new, params.clearance_m):
             continue
-        nodes.append(new)
+        nodes[n] = new
         parents.append(i)
+        n += 1
         if np.hypot(*(goal - new)) <= params.step_m and world.segment_is_free(
                 new, goal, params.clearance_m):
             if not np.array_equal(new, goal):
-                nodes.append(goal)
-                parents.append(len(nodes) - 2)
-            return np.array(nodes), np.array(parents), it + 1
-    return np.array(nodes), np.array(parents), params.max_iterations
+                nodes[n] = goal
+                parents.append(n - 1)
+                n += 1
+            return nodes[:n], np.array(parents), it + 1
+    return nodes[:n], np.array(parents), params.max_iterations
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -177,5 +181,20 @@ def test_that_the_fast_rrt_grows_exactly_the_tree_of_the_plain_eq1_eq2_loop(seed
     result = plan_rrt(starts[0], goal, world, params, np.random.default_rng(seed))
     nodes, parents, iterations = reference_rrt(starts[0], goal, world, params, seed)
     assert result.iterations == iterations
+    assert np.array_equal(result.parents, parents)
+    assert np.allclose(result.nodes_m, nodes, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(("seed", "iterations"), [(1, 2500), (2, 5000)])
+def test_that_a_tree_of_thousands_of_nodes_is_still_exactly_the_plain_loops(seed, iterations):
+    """Past the k-d tree's rebuilds and the arrays' doublings: the goal far behind the
+    obstacles, no goal bias, a half step."""
+    world, _ = random_world(seed)
+    params = replace(PAPER_RRT, max_iterations=iterations, goal_bias=0.0, step_m=0.5)
+    start, goal = np.array([2.0, 2.0]), np.array([98.0, 98.0])
+    assert world.is_free(start, 1.0) and world.is_free(goal, 1.0)
+    result = plan_rrt(start, goal, world, params, np.random.default_rng(seed))
+    nodes, parents, used = reference_rrt(start, goal, world, params, seed)
+    assert len(nodes) > 1000 and result.iterations == used
     assert np.array_equal(result.parents, parents)
     assert np.allclose(result.nodes_m, nodes, rtol=0, atol=1e-12)

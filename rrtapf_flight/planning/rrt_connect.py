@@ -1,0 +1,144 @@
+"""RRT-Connect (Kuffner and LaValle, ICRA 2000): two trees, one from the start and one from the
+goal, that take turns to grow towards a sample and to connect to the other's newest node.
+
+``planner.algorithm: rrt-connect``. The paper uses the plain RRT (:mod:`rrtapf_flight.planning.rrt`,
+the default); this bidirectional variant finds a path in far fewer iterations on cluttered
+maps, which is what a re-plan in flight needs. Each iteration draws one uniform sample from the
+flight zone (no goal bias: the goal tree plays that part), EXTENDs the active tree one step
+``step_m`` towards it (eq. 1 from the nearest node, eq. 2), and if that worked CONNECTs the other
+tree to the new node by repeated steps until it reaches it or an obstacle stops it; then the
+trees swap roles. Every edge keeps ``clearance_m`` (exact segment test) and lies in the zone.
+The same seed gives the same path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rrtapf_flight.params.planning import RrtParams
+from rrtapf_flight.planning.broadphase import ShortMotionChecker
+from rrtapf_flight.planning.rrt import PlannerStatus, RrtResult, _Tree
+from rrtapf_flight.planning.world import World2D
+
+_DRAW_BLOCK = 1024
+"""Iterations whose random numbers are drawn in one ``rng.random`` call."""
+
+
+def plan_rrt_connect(
+    start_m: np.ndarray,
+    goal_m: np.ndarray,
+    world: World2D,
+    params: RrtParams,
+    rng: np.random.Generator,
+) -> RrtResult:
+    """A path from ``start_m`` to ``goal_m`` grown from both ends; the status says what
+    happened (never raises for "no path"). ``nodes_m`` / ``parents``: the start tree, then the
+    goal tree (its root, the goal, has parent -1 too)."""
+    sx, sy = (float(v) for v in np.asarray(start_m, dtype=float).reshape(2))
+    gx, gy = (float(v) for v in np.asarray(goal_m, dtype=float).reshape(2))
+    margin = float(params.clearance_m)
+    step = float(params.step_m)
+    if not step > 0.0:
+        raise ValueError(f"RRT step must be positive, got {step}")
+    budget = max(int(params.max_iterations), 0)
+    checks_before = world.counters.segment_checks
+    trees = (_Tree(sx, sy), _Tree(gx, gy))
+
+    def result(status: PlannerStatus, iterations: int, path: np.ndarray | None = None
+               ) -> RrtResult:
+        a, b = trees
+        nodes = np.concatenate((a.nodes[:a.n], b.nodes[:b.n]))
+        parents = np.concatenate((a.parents[:a.n],
+                                  np.where(b.parents[:b.n] >= 0, b.parents[:b.n] + a.n, -1)))
+        return RrtResult(status, np.zeros((0, 2)) if path is None else path, nodes, parents,
+                         iterations, world.counters.segment_checks - checks_before)
+
+    if not world.is_free(np.array([sx, sy]), margin):
+        return result(PlannerStatus.INVALID_START, 0)
+    if not world.is_free(np.array([gx, gy]), margin):
+        return result(PlannerStatus.INVALID_GOAL, 0)
+    checker = ShortMotionChecker(world, margin, step)
+    distance = math.hypot(gx - sx, gy - sy)
+    if distance == 0.0 or (distance <= step and checker.check(sx, sy, gx, gy, distance)[0]):
+        return result(PlannerStatus.EXACT_SOLUTION, 0, np.array([[sx, sy], [gx, gy]])
+                      if distance else np.array([[sx, sy]]))
+
+    zone = (world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m)
+    active = 0
+    for b0 in range(0, budget, _DRAW_BLOCK):
+        draws = rng.random((min(_DRAW_BLOCK, budget - b0), 2))
+        xs = (zone[0] + (zone[1] - zone[0]) * draws[:, 0]).tolist()
+        ys = (zone[2] + (zone[3] - zone[2]) * draws[:, 1]).tolist()
+        for k in range(len(xs)):
+            grown, other = trees[active], trees[1 - active]
+            new = _extend(grown, xs[k], ys[k], step, checker, zone)
+            joint = None if new is None else _connect(other, grown.xs[new], grown.ys[new],
+                                                      step, checker, zone)
+            if joint is not None:
+                start_tree, goal_tree = trees
+                joint_start, joint_goal = (new, joint) if active == 0 else (joint, new)
+                path = np.concatenate((_chain(start_tree, joint_start)[::-1],
+                                       _chain(goal_tree, joint_goal)[1:]))
+                return result(PlannerStatus.EXACT_SOLUTION, b0 + k + 1, path)
+            active = 1 - active
+    return result(PlannerStatus.TIMEOUT, budget)
+
+
+def _step_towards(tree: _Tree, near: int, qx: float, qy: float, step: float,
+                  zone: tuple[float, float, float, float]) -> tuple[float, float, float] | None:
+    """Eq. 1 from node ``near`` towards (qx, qy): the new point and the step's length."""
+    nx, ny = tree.xs[near], tree.ys[near]
+    dx, dy = qx - nx, qy - ny
+    dist = math.hypot(dx, dy)
+    if dist == 0.0:
+        return None
+    if dist > step:
+        px, py, length = nx + dx * (step / dist), ny + dy * (step / dist), step
+    else:
+        px, py, length = qx, qy, dist
+    px = min(max(px, zone[0]), zone[1])  # rounding must not leave the (convex) zone
+    py = min(max(py, zone[2]), zone[3])
+    return px, py, length
+
+
+def _extend(tree: _Tree, qx: float, qy: float, step: float, checker: ShortMotionChecker,
+            zone: tuple[float, float, float, float]) -> int | None:
+    """One step of ``tree`` from its nearest node (eq. 2) towards the sample; the new node's
+    index, or None when the step is blocked."""
+    near = tree.nearest([qx], [qy])[0][0]
+    stepped = _step_towards(tree, near, qx, qy, step, zone)
+    if stepped is None:
+        return None
+    px, py, length = stepped
+    if not checker.check(tree.xs[near], tree.ys[near], px, py, length)[0]:
+        return None
+    tree.add(px, py, near)
+    return tree.n - 1
+
+
+def _connect(tree: _Tree, qx: float, qy: float, step: float, checker: ShortMotionChecker,
+             zone: tuple[float, float, float, float]) -> int | None:
+    """Steps of ``tree`` towards (qx, qy) until a node of it is that point (its index) or a
+    step is blocked (None)."""
+    near = tree.nearest([qx], [qy])[0][0]
+    while True:
+        stepped = _step_towards(tree, near, qx, qy, step, zone)
+        if stepped is None:
+            return near  # the node is the point itself
+        px, py, length = stepped
+        if not checker.check(tree.xs[near], tree.ys[near], px, py, length)[0]:
+            return None
+        tree.add(px, py, near)
+        near = tree.n - 1
+        if px == qx and py == qy:
+            return near
+
+
+def _chain(tree: _Tree, last: int) -> np.ndarray:
+    """Nodes from ``last`` back to the tree's root."""
+    chain = [last]
+    while tree.parents[chain[-1]] >= 0:
+        chain.append(int(tree.parents[chain[-1]]))
+    return tree.nodes[chain]
