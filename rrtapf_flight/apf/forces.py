@@ -27,7 +27,7 @@ from rrtapf_flight.apf.scalar import SCALAR_MAX_PAIRS, scalar_forces
 from rrtapf_flight.params.apf import ApfParams
 
 _TINY = 1e-12
-DENSE_MAX_PAIRS = 1024
+DENSE_MAX_PAIRS = 16384
 """Scenes with at most this many (robot, other) pairs are evaluated densely."""
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-SCALAR_MAX_PAIRS = 48
+SCALAR_MAX_PAIRS = 128
 """Scenes with at most this many (robot, obstacle or other robot) pairs take this path
 (measured crossover with the dense numpy path: ``rrtapf bench --only apf``)."""
 _TINY = 1e-12

@@ -207,20 +207,26 @@ CURVE_OBSTACLES = 10
 
 def curve(repeat: int = 1000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -> list[dict]:
     """apf_step (with its workspace) against the faster of the two references at every N
-    (``CURVE_OBSTACLES`` obstacles), and the path the step took."""
+    (``CURVE_OBSTACLES`` obstacles), and the path the step took. The three are timed in turn
+    within each repetition, so that a change of the machine's load hits all three alike."""
     rows = []
     for n in CURVE_ROBOTS:
         args = random_inputs(np.random.default_rng(seed + n), n, CURVE_OBSTACLES)
         ws = ApfWorkspace(n, args[4], params)
-        reps = max(50, repeat // max(1, n // 20))
-        ours = _time_calls(lambda a=args, w=ws: apf_step(*a, params, None, w), reps)
-        naive = _time_calls(lambda a=args: apf_step_naive_numpy(*a, params), reps)
-        loop = _time_calls(lambda a=args: apf_step_python(*a, params),
-                           max(5, min(reps, 100000 // (n * (n + CURVE_OBSTACLES)))))
-        best = min(naive[0], loop[0])
+        reps = max(30, min(repeat, 200000 // (n * (n + CURVE_OBSTACLES))))
+        calls = (lambda a=args, w=ws: apf_step(*a, params, None, w),
+                 lambda a=args: apf_step_naive_numpy(*a, params),
+                 lambda a=args: apf_step_python(*a, params))
+        times = np.empty((reps, len(calls)))
+        for k in range(reps):
+            for j, call in enumerate(calls):
+                t0 = time.perf_counter()
+                call()
+                times[k, j] = time.perf_counter() - t0
+        ours, naive, loop = (np.median(times, axis=0) * 1e6).tolist()
         rows.append({"robots": n, "obstacles": CURVE_OBSTACLES, "path": ws.path,
-                     "apf_step_median_us": ours[0], "naive_numpy_median_us": naive[0],
-                     "python_loop_median_us": loop[0], "ratio_to_best": ours[0] / best})
+                     "apf_step_median_us": ours, "naive_numpy_median_us": naive,
+                     "python_loop_median_us": loop, "ratio_to_best": ours / min(naive, loop)})
     return rows
 
 

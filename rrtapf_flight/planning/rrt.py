@@ -221,6 +221,32 @@ class _Tree:
         self.ys.append(y)
         self.n = n + 1
 
+    def nearest_one(self, qx: float, qy: float) -> int:
+        """:meth:`nearest` for one point, with less overhead (RRT-Connect's single queries)."""
+        n = self.n
+        if n >= _TREE_MIN_NODES and n >= 2 * self._kd_size:
+            self._kd = cKDTree(self.nodes[:n])
+            self._kd_size = n
+        k = self._kd_size if self._kd is not None else 0
+        best, best_d2 = 0, math.inf
+        if k:
+            dist, found = self._kd.query((qx, qy))
+            best, best_d2 = int(found), float(dist) ** 2
+        if n - k <= 64:
+            xs, ys = self.xs, self.ys
+            for i in range(k, n):
+                dx = xs[i] - qx
+                dy = ys[i] - qy
+                d2 = dx * dx + dy * dy
+                if d2 < best_d2:
+                    best, best_d2 = i, d2
+            return best
+        dx = self.nodes[k:n, 0] - qx
+        dy = self.nodes[k:n, 1] - qy
+        d2 = dx * dx + dy * dy
+        j = int(np.argmin(d2))
+        return j + k if d2[j] < best_d2 else best
+
     def nearest(self, qx: list[float], qy: list[float]) -> tuple[list[int], list[float]]:
         """Per sample, the nearest node (lowest index on a tie) and its squared distance."""
         n = self.n

@@ -45,6 +45,10 @@ def plan_rrt_connect(
     budget = max(int(params.max_iterations), 0)
     checks_before = world.counters.segment_checks
     trees = (_Tree(sx, sy), _Tree(gx, gy))
+    lower: tuple[list[float], list[float]] = ([], [])
+    """Per tree, a lower bound of each node's clearance (exact where computed, minus the
+    steps since; clearance is 1-Lipschitz): a step that cannot reach an obstacle needs no
+    segment test (as in :mod:`rrtapf_flight.planning.rrt`)."""
 
     def result(status: PlannerStatus, iterations: int, path: np.ndarray | None = None
                ) -> RrtResult:
@@ -59,6 +63,8 @@ def plan_rrt_connect(
         return result(PlannerStatus.INVALID_START, 0)
     if not world.is_free(np.array([gx, gy]), margin):
         return result(PlannerStatus.INVALID_GOAL, 0)
+    lower[0].append(float(world.clearance(np.array([[sx, sy]]))[0]))
+    lower[1].append(float(world.clearance(np.array([[gx, gy]]))[0]))
     checker = ShortMotionChecker(world, margin, step)
     distance = math.hypot(gx - sx, gy - sy)
     if distance == 0.0 or (distance <= step and checker.check(sx, sy, gx, gy, distance)[0]):
@@ -73,9 +79,10 @@ def plan_rrt_connect(
         ys = (zone[2] + (zone[3] - zone[2]) * draws[:, 1]).tolist()
         for k in range(len(xs)):
             grown, other = trees[active], trees[1 - active]
-            new = _extend(grown, xs[k], ys[k], step, checker, zone)
-            joint = None if new is None else _connect(other, grown.xs[new], grown.ys[new],
-                                                      step, checker, zone)
+            new = _extend(grown, lower[active], xs[k], ys[k], step, checker, zone, margin)
+            joint = None if new is None else _connect(other, lower[1 - active], grown.xs[new],
+                                                      grown.ys[new], step, checker, zone,
+                                                      world, margin)
             if joint is not None:
                 start_tree, goal_tree = trees
                 joint_start, joint_goal = (new, joint) if active == 0 else (joint, new)
@@ -103,36 +110,58 @@ def _step_towards(tree: _Tree, near: int, qx: float, qy: float, step: float,
     return px, py, length
 
 
-def _extend(tree: _Tree, qx: float, qy: float, step: float, checker: ShortMotionChecker,
-            zone: tuple[float, float, float, float]) -> int | None:
+def _free_step(tree: _Tree, lower: list[float], near: int, px: float, py: float,
+               length: float, checker: ShortMotionChecker, margin: float) -> bool:
+    """Adds the step from node ``near`` to (px, py) when it keeps the margin."""
+    bound = lower[near] - length
+    if bound < margin:
+        free, bound = checker.check(tree.xs[near], tree.ys[near], px, py, length)
+        if not free:
+            return False
+    tree.add(px, py, near)
+    lower.append(bound)
+    return True
+
+
+def _extend(tree: _Tree, lower: list[float], qx: float, qy: float, step: float,
+            checker: ShortMotionChecker, zone: tuple[float, float, float, float],
+            margin: float) -> int | None:
     """One step of ``tree`` from its nearest node (eq. 2) towards the sample; the new node's
     index, or None when the step is blocked."""
-    near = tree.nearest([qx], [qy])[0][0]
+    near = tree.nearest_one(qx, qy)
     stepped = _step_towards(tree, near, qx, qy, step, zone)
-    if stepped is None:
+    if stepped is None or not _free_step(tree, lower, near, *stepped, checker, margin):
         return None
-    px, py, length = stepped
-    if not checker.check(tree.xs[near], tree.ys[near], px, py, length)[0]:
-        return None
-    tree.add(px, py, near)
     return tree.n - 1
 
 
-def _connect(tree: _Tree, qx: float, qy: float, step: float, checker: ShortMotionChecker,
-             zone: tuple[float, float, float, float]) -> int | None:
+def _connect(tree: _Tree, lower: list[float], qx: float, qy: float, step: float,
+             checker: ShortMotionChecker, zone: tuple[float, float, float, float],
+             world: World2D, margin: float) -> int | None:
     """Steps of ``tree`` towards (qx, qy) until a node of it is that point (its index) or a
-    step is blocked (None)."""
-    near = tree.nearest([qx], [qy])[0][0]
+    step is blocked (None). When the whole straight line is free (one exact segment test), its
+    steps are added at once; the same nodes as stepping along it."""
+    near = tree.nearest_one(qx, qy)
+    nx, ny = tree.xs[near], tree.ys[near]
+    dist = math.hypot(qx - nx, qy - ny)
+    if dist > step and world.segment_is_free(np.array([nx, ny]), np.array([qx, qy]), margin):
+        while True:
+            stepped = _step_towards(tree, near, qx, qy, step, zone)
+            if stepped is None:
+                return near
+            tree.add(stepped[0], stepped[1], near)
+            lower.append(margin)  # free along the tested line: at least the margin
+            near = tree.n - 1
+            if stepped[0] == qx and stepped[1] == qy:
+                return near
     while True:
         stepped = _step_towards(tree, near, qx, qy, step, zone)
         if stepped is None:
             return near  # the node is the point itself
-        px, py, length = stepped
-        if not checker.check(tree.xs[near], tree.ys[near], px, py, length)[0]:
+        if not _free_step(tree, lower, near, *stepped, checker, margin):
             return None
-        tree.add(px, py, near)
         near = tree.n - 1
-        if px == qx and py == qy:
+        if stepped[0] == qx and stepped[1] == qy:
             return near
 
 
