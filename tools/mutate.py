@@ -36,6 +36,7 @@ TARGETS = {
                           "tests/planning/test_planning_broadphase.py"],
     "mission/yamlnodes.py": ["tests/test_mission.py", "tests/test_fuzz_inputs.py"],
     "apf/forces.py": ["tests/apf"],
+    "apf/scalar.py": ["tests/apf"],
     "flightlog/scan.py": ["tests/flightlog"],
     "runner/footprints.py": ["tests/test_crew.py", "tests/test_footprints.py"],
 }
@@ -163,8 +164,8 @@ def run_tests(tests: list[str]) -> bool:
     """True when the tests fail (the mutant is killed)."""
     try:
         done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
-                               "no:cacheprovider", *tests], cwd=ROOT, capture_output=True,
-                              timeout=TIMEOUT_S)
+                               "no:cacheprovider", "-o", "addopts=", *tests], cwd=ROOT,
+                              capture_output=True, timeout=TIMEOUT_S)
     except subprocess.TimeoutExpired:
         return True  # a hang is noticed too
     return done.returncode != 0

@@ -290,13 +290,16 @@ class Crew:
     def observe(self, positions_m: np.ndarray, velocities_mps: np.ndarray) -> None:
         """Keep every UAV's last measured position and velocity (not a lost one's: its poses
         stopped; not a blind one's: its estimate drifts)."""
-        for state, position, velocity in zip(self.states, positions_m, velocities_mps,
-                                             strict=True):
-            if (np.all(np.isfinite(position[:2])) and state.blind_from_m is None
-                    and state.phase is not Phase.LOST):
-                state.last_xy_m = (float(position[0]), float(position[1]))
-                if np.all(np.isfinite(velocity[:2])):
-                    state.last_vxy_mps = (float(velocity[0]), float(velocity[1]))
+        xy = np.asarray(positions_m, dtype=float)[:, :2]
+        vxy = np.asarray(velocities_mps, dtype=float)[:, :2]
+        xy_ok = np.isfinite(xy).all(axis=1).tolist()
+        vxy_ok = np.isfinite(vxy).all(axis=1).tolist()
+        for state, seen, (x, y), moving, (vx, vy) in zip(
+                self.states, xy_ok, xy.tolist(), vxy_ok, vxy.tolist(), strict=True):
+            if seen and state.blind_from_m is None and state.phase is not Phase.LOST:
+                state.last_xy_m = (x, y)
+                if moving:
+                    state.last_vxy_mps = (vx, vy)
 
     def land_blind(self, index: int, reason: str, from_m: tuple[float, float, float]) -> None:
         """Bring one UAV straight down from ``from_m`` (its estimate's x, y and its altitude:

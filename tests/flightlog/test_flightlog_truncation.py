@@ -147,3 +147,77 @@ def test_that_garbage_after_the_footer_is_a_flight_log_error(tmp_path):
     raw = _small_log(tmp_path / "small.mcap")
     with pytest.raises(FlightLogError, match="after the Footer"):
         parse_flight_log(raw[:-8] + b"NOTMAGIC", "tail.mcap")
+
+
+def _header_end(raw: bytes) -> int:
+    (length,) = struct.unpack_from("<Q", raw, len(rec.MAGIC) + 1)
+    return len(rec.MAGIC) + 9 + length
+
+
+@pytest.mark.parametrize("extra", [0, 4, 9, 12])
+def test_that_our_log_cut_right_after_its_header_is_truncated_not_foreign(tmp_path, extra):
+    raw = _small_log(tmp_path / "small.mcap")
+    with pytest.raises(FlightLogError, match="truncated inside its header"):
+        parse_flight_log(raw[:_header_end(raw) + extra], "cut.mcap")
+
+
+def test_that_a_foreign_mcap_cut_right_after_its_header_is_foreign_not_truncated():
+    raw = _written_by_mcap_library(None)
+    with pytest.raises(FlightLogError, match="not an rrtapf flight log .*someone-else"):
+        parse_flight_log(raw[:_header_end(raw)], "foreign.mcap")
+
+
+@pytest.mark.parametrize(("version", "ok"), [("0", False), ("1", True), (CURRENT, True)])
+def test_that_format_versions_below_one_are_corrupt_and_older_ones_read(tmp_path, version, ok):
+    raw = _small_log(tmp_path / "small.mcap")
+    assert len(version) == len(CURRENT)  # the records' lengths stay right
+    changed = raw.replace(b"format_version\x01\x00\x00\x00" + CURRENT.encode(),
+                          b"format_version\x01\x00\x00\x00" + version.encode())
+    changed = changed[:-60]  # cut inside the summary: no data CRC to disagree
+    if ok:
+        assert parse_flight_log(changed, "v.mcap").format_version == int(version)
+    else:
+        with pytest.raises(FlightLogError, match=rf"corrupt rrtapf metadata record: "
+                                                 rf"format_version {version}"):
+            parse_flight_log(changed, "v.mcap")
+
+
+def test_that_a_data_end_without_a_crc_is_not_checked(tmp_path):
+    """MCAP: a DataEnd CRC of 0 means "not computed"; a reader must not compare it."""
+    raw = bytearray(_small_log(tmp_path / "small.mcap"))
+    at = raw.rindex(bytes([rec.OP_DATA_END]) + struct.pack("<Q", 4))
+    raw[at + 9:at + 13] = bytes(4)
+    log = parse_flight_log(bytes(raw), "nocrc.mcap")
+    assert not log.truncated and len(log.messages("/rrtapf/pose")) == 3
+
+
+def test_that_short_garbage_after_the_footer_is_an_error_not_a_cut_magic(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    with pytest.raises(FlightLogError, match="after the Footer"):
+        parse_flight_log(raw[:-8] + b"xx", "tail.mcap")
+    assert parse_flight_log(raw[:-3], "cut.mcap").truncated  # a cut magic is a cut
+
+
+def test_that_a_message_record_too_short_for_its_fields_is_corrupt_even_at_the_end(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    _, ends = _record_ends(raw)
+    last = max(end for _, end in ends)
+    for length in (0, rec.MESSAGE_FIXED_LEN - 1):
+        data = raw[:last] + struct.pack("<BQ", rec.OP_MESSAGE, length) + bytes(length)
+        with pytest.raises(FlightLogError, match="corrupt message record"):
+            parse_flight_log(data, "short.mcap")
+
+
+def test_that_a_message_with_an_empty_payload_is_indexed(tmp_path):
+    """MCAP allows empty message data: the scan indexes it (reading it is the reader's
+    business), it does not call the record corrupt."""
+    raw = _small_log(tmp_path / "small.mcap")
+    _, ends = _record_ends(raw)
+    last = max(end for _, end in ends)
+    full = parse_flight_log(raw)
+    channel = full._topics["/rrtapf/pose"]
+    fields = struct.pack("<HIQQ", channel, 99, 30, 30)
+    data = raw[:last] + struct.pack("<BQ", rec.OP_MESSAGE, len(fields)) + fields
+    log = parse_flight_log(data, "empty.mcap")
+    index = log._index[channel]
+    assert len(index.starts) == 4 and index.starts[-1] == index.ends[-1]
