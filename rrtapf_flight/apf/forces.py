@@ -96,10 +96,6 @@ class ApfWorkspace:
             [np.full(m, 1.0 / rho0), np.full(n_robots, 1.0 / sensing)]
         )
         limit = self.offset + np.concatenate([np.full(m, rho0), np.full(n_robots, sensing)])
-        self.limit_sq = limit * limit
-        self.column_kind = np.concatenate(
-            [np.zeros(m, dtype=np.intp), np.ones(n_robots, dtype=np.intp)]
-        )
         indicator = np.zeros((m + n_robots, 2))
         indicator[:m, 0] = 1.0
         indicator[m:, 1] = 1.0
@@ -304,9 +300,16 @@ def apf_step(
 
     unperturbed = f_att + f_obs
     unperturbed += f_rob
+    return _finish(unperturbed, f_att, f_obs, f_rob, safe, params, rng)
+
+
+def _finish(unperturbed: np.ndarray, f_att: np.ndarray, f_obs: np.ndarray, f_rob: np.ndarray,
+            safe: np.ndarray, params: ApfParams, rng: np.random.Generator | None) -> ApfForces:
+    """Equilibrium test on the unperturbed force, then eqs. 6-7's perturbation (complex (N,)
+    arrays in); the same for every path of :func:`apf_step`."""
+    n_robots = unperturbed.shape[0]
     norm = np.abs(unperturbed)
     at_eq = norm < params.equilibrium_threshold
-
     schedule = params.perturbation
     if rng is not None and schedule != "never":
         rand = rng.random((n_robots, 2))
@@ -319,7 +322,6 @@ def apf_step(
     else:
         f_pert = np.zeros(n_robots, dtype=np.complex128)
         total = unperturbed
-
     return ApfForces(
         total=as_xy(total),
         attractive=as_xy(f_att),
@@ -351,21 +353,4 @@ def _scalar_step(
         ws.scalar_constants)
     n = len(total)
     rows = np.array(total + f_att + f_obs + f_rob, dtype=np.complex128).reshape(4, n)
-    unperturbed = rows[0]
-    norm = np.abs(unperturbed)
-    at_eq = norm < params.equilibrium_threshold
-    schedule = params.perturbation
-    if rng is not None and schedule != "never":
-        rand = rng.random((n, 2))
-        rand -= 0.5
-        rand *= params.perturbation_amplitude
-        f_pert = rand.view(np.complex128).ravel()
-        if schedule == "when_stuck":
-            f_pert *= at_eq & ~safe
-        total_c = unperturbed + f_pert
-    else:
-        f_pert = np.zeros(n, dtype=np.complex128)
-        total_c = unperturbed
-    return ApfForces(total=as_xy(total_c), attractive=as_xy(rows[1]),
-                     repulsive_obstacles=as_xy(rows[2]), repulsive_robots=as_xy(rows[3]),
-                     perturbation=as_xy(f_pert), unperturbed_norm=norm, at_equilibrium=at_eq)
+    return _finish(rows[0], rows[1], rows[2], rows[3], safe, params, rng)

@@ -303,6 +303,10 @@ def test_that_the_scalar_dense_and_tree_paths_give_the_same_forces(params, n, m)
     rng = np.random.default_rng(n * 31 + m)
     positions, local_goals, goal, centers, radii, _ = random_inputs(rng, n, m)
     positions[: n // 2] = rng.uniform(65.0, 100.0, (n // 2, 2))
+    # local goals from on the robot to well beyond eq. 5's distance d (the cone's edge)
+    heading = rng.uniform(0.0, 2 * np.pi, n)
+    reach = rng.uniform(0.0, 3.0 * params.distance_factor_m, n)
+    local_goals = positions + reach[:, None] * np.stack([np.cos(heading), np.sin(heading)], 1)
     if n > 2:
         positions[1] = positions[2] + 0.3  # robots within reach of each other
         local_goals[1] = positions[1]  # one robot at rest: at equilibrium, perturbed
