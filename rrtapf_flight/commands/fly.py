@@ -20,6 +20,7 @@ from rrtapf_flight.commands import args
 from rrtapf_flight.errors import UsageError
 from rrtapf_flight.mission.uris import uri_problem
 from rrtapf_flight.runner.flight import FlightOptions, FlightSignal, fly_mission
+from rrtapf_flight.runner.interrupts import SIGNALS
 from rrtapf_flight.runner.summary import format_summary, summarize
 
 
@@ -97,6 +98,11 @@ def run(ns: argparse.Namespace) -> int:
                             connect_timeout_s=ns.connect_timeout, status=not ns.quiet,
                             sim_faults=faults, sim_link=sim_link,
                             link_workers=ns.link_workers)
+    # Outside the flight, a signal has nothing left to stop: the flight's own handlers (see
+    # rrtapf_flight/runner/interrupts.py) give way to "ignore" on their exit, so that a late
+    # second Ctrl-C cannot turn the exit status and the summary into a traceback.
+    for signum in SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
     try:
         report = fly_mission(mission, options)
     except FlightSignal as sig:

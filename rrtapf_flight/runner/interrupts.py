@@ -5,7 +5,8 @@ handled alike, from the moment :class:`FlightInterrupts` is entered (before conn
 
 - while nothing flies, a signal raises :class:`FlightSignal` (a ``KeyboardInterrupt``), so the
   run unwinds, closes its links and writes its outcome; the command exits with 128 + the signal
-  number, as a process killed by it would;
+  number, as a process killed by it would. Only the first one raises: later ones are counted,
+  so that a second Ctrl-C cannot break off the unwinding;
 - after :meth:`FlightInterrupts.count_from_now` (takeoff) the handler only counts; the runner's
   loops read the count and react (first: land every UAV; second: stop every motor).
 
@@ -41,6 +42,7 @@ class FlightInterrupts:
     def _handle(self, signum: int, _frame: FrameType | None) -> None:
         self.last_signum = signum
         if not self._counting:
+            self._counting = True  # once: a second signal must not break off the unwinding
             raise FlightSignal(signum)
         self.count += 1
 
