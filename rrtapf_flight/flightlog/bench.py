@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import tempfile
 import time
 from collections.abc import Callable
@@ -51,7 +52,7 @@ def run(reps: int, uavs: int) -> dict[str, dict[str, float]]:
         x, y, z = (float(v) for v in pos[0])
 
         def pose(i: int) -> None:
-            log.pose(i * TICK_NS, "cf0", x, y, z, 0.01, -0.02, 0.0, 0.1, i * 10)
+            log.pose(i * TICK_NS, "cf0", x, y, z, 0.01, -0.02, 0.0, math.nan, i * 10)
 
         def reference(i: int) -> None:
             log.reference(i * TICK_NS, i, "cf0", (x, y, z), (0.1, 0.2, 0.0))
@@ -74,8 +75,8 @@ def run(reps: int, uavs: int) -> dict[str, dict[str, float]]:
             t = (i + 1) * TICK_NS
             for k, uav in enumerate(ids):
                 px, py, pz = pos[k].tolist()
-                log.pose(t - 10_000_000, uav, px, py, pz, 0.01, -0.02, 0.0, 0.1, i * 20)
-                log.pose(t, uav, px, py, pz, 0.01, -0.02, 0.0, 0.1, i * 20 + 10)
+                log.pose(t - 10_000_000, uav, px, py, pz, 0.01, -0.02, 0.0, math.nan, i * 20)
+                log.pose(t, uav, px, py, pz, 0.01, -0.02, 0.0, math.nan, i * 20 + 10)
                 log.reference(t, i, uav, (px, py, pz), (0.1, 0.2, 0.0))
                 log.setpoint(t, uav, (px, py, pz), 0.0, tick=i)
                 log.truth(t, uav, (px, py, pz), (0.1, 0.2, 0.0), False)

@@ -21,6 +21,11 @@ class Listeners:
         self._items: tuple[Callable[..., Any], ...] = ()
         self.errors = 0
 
+    @property
+    def empty(self) -> bool:
+        """No listener registered (a caller may skip preparing what nobody would receive)."""
+        return not self._items
+
     def add(self, listener: Callable[..., Any]) -> None:
         self._items = (*self._items, listener)
 

@@ -305,7 +305,7 @@ class WorkerLink:
         self._open = False
         self._dead = False
         self._status: StatusSample | None = None
-        self._pose_listeners = _CountedListeners(f"UAV {uav_id}: pose")
+        self._pose_listeners = Listeners(f"UAV {uav_id}: pose")
         self._status_listeners = Listeners(f"UAV {uav_id}: status")
         self._lost_listeners = Listeners(f"UAV {uav_id}: link lost")
         self._restored_listeners = Listeners(f"UAV {uav_id}: link restored")
@@ -478,12 +478,6 @@ class WorkerLink:
         self.link_lost_reason = None
         self.link_lost.clear()
         self._restored_listeners(self.uav_id)
-
-
-class _CountedListeners(Listeners):
-    @property
-    def empty(self) -> bool:
-        return not self._items
 
 
 class WorkerSender:

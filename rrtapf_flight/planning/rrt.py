@@ -95,6 +95,18 @@ def nearest_node(nodes_m: np.ndarray, sample_m: np.ndarray) -> int:
     return int(np.argmin(np.einsum("ij,ij->i", d, d)))
 
 
+def problem(start_m: np.ndarray, goal_m: np.ndarray, params: RrtParams
+            ) -> tuple[float, float, float, float, float, float]:
+    """(start x, y, goal x, y, clearance, step) as floats; a step that is not positive is a
+    ValueError."""
+    sx, sy = (float(v) for v in np.asarray(start_m, dtype=float).reshape(2))
+    gx, gy = (float(v) for v in np.asarray(goal_m, dtype=float).reshape(2))
+    step = float(params.step_m)
+    if not step > 0.0:
+        raise ValueError(f"RRT step must be positive, got {step}")
+    return sx, sy, gx, gy, float(params.clearance_m), step
+
+
 def plan_rrt(
     start_m: np.ndarray,
     goal_m: np.ndarray,
@@ -106,12 +118,7 @@ def plan_rrt(
 
     Never raises for "no path" and never returns None: the status says what happened.
     """
-    sx, sy = (float(v) for v in np.asarray(start_m, dtype=float).reshape(2))
-    gx, gy = (float(v) for v in np.asarray(goal_m, dtype=float).reshape(2))
-    margin = float(params.clearance_m)
-    step = float(params.step_m)
-    if not step > 0.0:
-        raise ValueError(f"RRT step must be positive, got {step}")
+    sx, sy, gx, gy, margin, step = problem(start_m, goal_m, params)
     tolerance = float(params.goal_tolerance_m) if params.goal_tolerance_m > 0.0 else step
     budget = max(int(params.max_iterations), 0)
     checks_before = world.counters.segment_checks
@@ -221,13 +228,18 @@ class _Tree:
         self.ys.append(y)
         self.n = n + 1
 
-    def nearest_one(self, qx: float, qy: float) -> int:
-        """:meth:`nearest` for one point, with less overhead (RRT-Connect's single queries)."""
+    def _refresh_kd(self) -> int:
+        """Rebuild the k-d tree once the nodes have doubled since; how many nodes it holds."""
         n = self.n
         if n >= _TREE_MIN_NODES and n >= 2 * self._kd_size:
             self._kd = cKDTree(self.nodes[:n])
             self._kd_size = n
-        k = self._kd_size if self._kd is not None else 0
+        return self._kd_size if self._kd is not None else 0
+
+    def nearest_one(self, qx: float, qy: float) -> int:
+        """:meth:`nearest` for one point, with less overhead (RRT-Connect's single queries)."""
+        n = self.n
+        k = self._refresh_kd()
         best, best_d2 = 0, math.inf
         if k:
             dist, found = self._kd.query((qx, qy))
@@ -250,10 +262,7 @@ class _Tree:
     def nearest(self, qx: list[float], qy: list[float]) -> tuple[list[int], list[float]]:
         """Per sample, the nearest node (lowest index on a tie) and its squared distance."""
         n = self.n
-        if n >= _TREE_MIN_NODES and n >= 2 * self._kd_size:
-            self._kd = cKDTree(self.nodes[:n])
-            self._kd_size = n
-        k = self._kd_size if self._kd is not None else 0
+        k = self._refresh_kd()
         best = np.zeros(len(qx), dtype=np.intp)
         best_d2 = np.full(len(qx), np.inf)
         if k:

@@ -19,11 +19,8 @@ import numpy as np
 
 from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.broadphase import ShortMotionChecker
-from rrtapf_flight.planning.rrt import PlannerStatus, RrtResult, _Tree
+from rrtapf_flight.planning.rrt import _DRAW_BLOCK, PlannerStatus, RrtResult, _Tree, problem
 from rrtapf_flight.planning.world import World2D
-
-_DRAW_BLOCK = 1024
-"""Iterations whose random numbers are drawn in one ``rng.random`` call."""
 
 
 def plan_rrt_connect(
@@ -36,12 +33,7 @@ def plan_rrt_connect(
     """A path from ``start_m`` to ``goal_m`` grown from both ends; the status says what
     happened (never raises for "no path"). ``nodes_m`` / ``parents``: the start tree, then the
     goal tree (its root, the goal, has parent -1 too)."""
-    sx, sy = (float(v) for v in np.asarray(start_m, dtype=float).reshape(2))
-    gx, gy = (float(v) for v in np.asarray(goal_m, dtype=float).reshape(2))
-    margin = float(params.clearance_m)
-    step = float(params.step_m)
-    if not step > 0.0:
-        raise ValueError(f"RRT step must be positive, got {step}")
+    sx, sy, gx, gy, margin, step = problem(start_m, goal_m, params)
     budget = max(int(params.max_iterations), 0)
     checks_before = world.counters.segment_checks
     trees = (_Tree(sx, sy), _Tree(gx, gy))
