@@ -22,7 +22,8 @@ are ordered by a memory fence (a lock acquired and released) on both sides. With
 the writers of one area take a thread lock.
 
 The areas live in one memory-mapped file (in ``/dev/shm`` where it exists) that the flight
-process creates and removes; each worker maps it by its path.
+process creates and removes at once: each worker maps it through the descriptor it inherits,
+so no file is left behind however a process ends.
 """
 
 from __future__ import annotations
@@ -129,8 +130,8 @@ class SharedArrays:
     """The shared areas of ``count`` UAVs (see the module docstring): :meth:`create` in the
     flight process, :meth:`attach` in a worker."""
 
-    def __init__(self, path: str, count: int, fd: int, owner: bool) -> None:
-        self.path, self.count, self._fd, self._owner = path, count, fd, owner
+    def __init__(self, fd: int, count: int) -> None:
+        self.fd, self.count = fd, count
         self._map = mmap.mmap(fd, 8 * count * sum(SIZES))
         flat = np.frombuffer(self._map, dtype=np.float64)
         areas, start = [], 0
@@ -147,29 +148,26 @@ class SharedArrays:
     def create(cls, count: int) -> SharedArrays:
         folder = "/dev/shm" if os.path.isdir("/dev/shm") else None
         fd, path = tempfile.mkstemp(prefix="rrtapf-links-", dir=folder)
+        os.unlink(path)  # the descriptors (ours, the workers') keep it; nothing outlives them
         os.ftruncate(fd, 8 * count * sum(SIZES))
-        arrays = cls(path, count, fd, owner=True)
+        arrays = cls(fd, count)
         board.empty_rows(count, out=arrays.telemetry.data)
         arrays.link.data[:, [c - 1 for c in (BLOCKED_SINCE_S, LAST_PACKET_S, LATENCY_MS,
                                              QUALITY_PCT)]] = math.nan
         return arrays
 
     @classmethod
-    def attach(cls, path: str, count: int) -> SharedArrays:
-        return cls(path, count, os.open(path, os.O_RDWR), owner=False)
+    def attach(cls, fd: int, count: int) -> SharedArrays:
+        """The areas of a descriptor inherited from the process that created them."""
+        return cls(fd, count)
 
     def close(self) -> None:
-        """Unmap (the owner also removes the file). The arrays must not be used after."""
+        """Unmap and close the descriptor. The arrays must not be used after."""
         try:
             self._map.close()
         except BufferError:
             pass  # a view is still referenced somewhere: the mapping goes with the process
-        os.close(self._fd)
-        if self._owner:
-            try:
-                os.unlink(self.path)
-            except FileNotFoundError:
-                pass
+        os.close(self.fd)
 
     def board(self) -> board.TelemetryBoard:
         return board.TelemetryBoard(self.count, rows=self.telemetry)

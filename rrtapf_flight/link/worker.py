@@ -293,14 +293,14 @@ def _or_nan(value: float | None) -> float:
 
 def main(argv: list[str]) -> int:
     """``python -m rrtapf_flight.link.worker FD CONFIG``: FD the connection's descriptor,
-    CONFIG a JSON object (shared file path and size, wake descriptor, UAVs, link options)."""
+    CONFIG a JSON object (shared file descriptor and size, wake descriptor, UAVs, link options)."""
     for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_IGN)
     logging.getLogger("cflib").addHandler(logging.NullHandler())
     logging.getLogger("rrtapf_flight").addHandler(logging.NullHandler())
     conn = Connection(int(argv[0]))
     config = json.loads(argv[1])
-    arrays = sh.SharedArrays.attach(config["path"], config["count"])
+    arrays = sh.SharedArrays.attach(config["fd"], config["count"])
     assignments = [tuple(a) for a in config["uavs"]]
     Worker(conn, arrays, config["wake_fd"], assignments, config["options"]).run()
     return 0

@@ -68,11 +68,12 @@ class _WorkerHandle:
         self.indices = [index for index, _, _ in assignments]
         wake_r, self._wake_w = os.pipe()
         os.set_blocking(self._wake_w, False)
-        config = {"path": arrays.path, "count": arrays.count, "wake_fd": wake_r,
+        config = {"fd": arrays.fd, "count": arrays.count, "wake_fd": wake_r,
                   "uavs": assignments, "options": options}
         try:
             self.process, self.conn = start_child("rrtapf_flight.link.worker",
-                                                  [json.dumps(config)], pass_fds=[wake_r],
+                                                  [json.dumps(config)],
+                                                  pass_fds=[wake_r, arrays.fd],
                                                   new_session=True)
         finally:
             os.close(wake_r)

@@ -130,7 +130,8 @@ def test_that_stop_motors_drops_a_hovering_drone(sim: SimServer, toc_cache) -> N
 
         link.stop_motors()
 
-        assert wait_until(lambda: z_of(sim, STOP) < 0.01, timeout_s=3.0)
-        assert not sim.ground_truth()[STOP].flying
+        # flying = motors on or still above the floor: a drop takes a few ticks to land
+        assert wait_until(lambda: not sim.ground_truth()[STOP].flying, timeout_s=3.0)
+        assert z_of(sim, STOP) < 0.01
     finally:
         link.close()

@@ -77,17 +77,28 @@ def test_that_the_default_gives_each_worker_at_most_five_links(count, workers):
 WRITER = textwrap.dedent("""
     import sys
     from rrtapf_flight.link import shared as sh
-    arrays = sh.SharedArrays.attach(sys.argv[1], 1)
+    arrays = sh.SharedArrays.attach(int(sys.argv[1]), 1)
     for k in range(1, 20001):
         arrays.put_setpoint(0, k, (k, k, k), (k, k, k), (k, k, k), k)
     arrays.close()
 """)
 
 
+def test_that_the_shared_areas_have_no_name_a_killed_process_could_leave_behind():
+    arrays = sh.SharedArrays.create(3)
+    try:
+        assert os.fstat(arrays.fd).st_nlink == 0  # unlinked at once: only descriptors hold it
+        arrays.put_setpoint(2, 7, (1, 2, 3), (0, 0, 0), (0, 0, 0), 0.5)
+        assert arrays.take_setpoint(2, 0)[0] == 7
+    finally:
+        arrays.close()
+
+
 def test_that_a_reader_never_sees_half_of_a_setpoint_written_by_another_process():
     arrays = sh.SharedArrays.create(1)
     try:
-        writer = subprocess.Popen([sys.executable, "-c", WRITER, arrays.path])
+        writer = subprocess.Popen([sys.executable, "-c", WRITER, str(arrays.fd)],
+                                  pass_fds=[arrays.fd])
         seen, last = 0, 0
         while writer.poll() is None or seen == 0:
             taken = arrays.take_setpoint(0, 0)
