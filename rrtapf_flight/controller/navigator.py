@@ -22,6 +22,7 @@ import numpy as np
 
 from rrtapf_flight.apf.follower import PathFollower
 from rrtapf_flight.apf.forces import ApfForces, ApfWorkspace, apf_step, in_box_mask
+from rrtapf_flight.controller.obstacles import ObstacleScene
 from rrtapf_flight.controller.reference import (
     References,
     initial_references,
@@ -82,15 +83,20 @@ class Navigator:
         measured_xy_m: np.ndarray,
         active: np.ndarray | None = None,
         present: np.ndarray | None = None,
+        obstacles: ObstacleScene | None = None,
     ) -> NavigatorTick:
         """Advance one control period with the latest measured (N, 2) positions (NaN: none).
 
         ``active`` (N,) marks the UAVs under navigation (default: all). The reference of any
         other UAV is pinned to its last measured position. ``present`` (N,) marks the UAVs the
         APF counts as robots (default: all; the active ones always): a UAV that is landing
-        still repels the others, one standing on the floor does not.
+        still repels the others, one standing on the floor does not. ``obstacles``: where the
+        obstacles are this tick (:mod:`rrtapf_flight.controller.obstacles`; default: where the
+        mission puts them).
         """
         mission = self.mission
+        if obstacles is not None:
+            self._use_obstacles(obstacles)
         refs = self.references
         if active is not None and not np.all(active):
             idle = ~np.asarray(active, dtype=bool) & np.all(np.isfinite(measured_xy_m), axis=1)
@@ -173,6 +179,12 @@ class Navigator:
             unperturbed_norm=full(some.unperturbed_norm, 0.0),
             at_equilibrium=full(some.at_equilibrium, False),
         )
+
+    def _use_obstacles(self, scene: ObstacleScene) -> None:
+        self._centers = scene.centers_m
+        if not np.array_equal(scene.radii_m, self._radii):
+            self._radii = np.array(scene.radii_m, dtype=float)  # the APF's constants follow
+            self._workspaces.clear()
 
     def _workspace(self, count: int) -> ApfWorkspace:
         workspace = self._workspaces.get(count)

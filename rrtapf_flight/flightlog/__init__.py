@@ -32,6 +32,7 @@ with its fields, units and rate; :data:`CHANNELS` is the same table in code.
 from rrtapf_flight.flightlog.channels import CHANNELS, FORMAT_VERSION, ChannelSpec, Field
 from rrtapf_flight.flightlog.reader import (
     FlightLog,
+    ObstacleScenes,
     PoseTrack,
     TickInputs,
     TruthTrack,
@@ -48,6 +49,7 @@ __all__ = [
     "FlightLog",
     "FlightLogWriter",
     "PoseTrack",
+    "ObstacleScenes",
     "TickInputs",
     "TruthTrack",
     "default_log_path",

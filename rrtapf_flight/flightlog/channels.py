@@ -110,6 +110,7 @@ def _f(name: str, type_name: str, unit: str, description: str) -> Field:
 
 UAV = _f("uav_id", "string", "", "UAV id from the mission file")
 UAV_OR_NONE = _f("uav_id", "string|null", "", "UAV id, or null when it concerns the whole swarm")
+OBSTACLE = _f("obstacle_id", "string", "", "Obstacle id from the mission file")
 TICK = _f("tick", "integer", "", "Navigation loop tick number, 0 at the first tick")
 UAV_IDS = _f("uav_ids", "string[]", "", "UAV ids; the arrays below are in this order")
 FORCE_KINDS = (
@@ -328,6 +329,50 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
+        "/rrtapf/obstacle_pose", "rrtapf.ObstaclePose", "every pose received from a tracked "
+        "obstacle's Crazyflie (the log block rate)",
+        "One state estimate of a tracked obstacle's Crazyflie; log time = receive time.",
+        (
+            OBSTACLE,
+            _f("x_m", "number", "m", "stateEstimate.x"),
+            _f("y_m", "number", "m", "stateEstimate.y"),
+            _f("z_m", "number", "m", "stateEstimate.z"),
+            _f("vx_mps", "number", "m/s", "stateEstimate.vx"),
+            _f("vy_mps", "number", "m/s", "stateEstimate.vy"),
+            _f("vz_mps", "number", "m/s", "stateEstimate.vz"),
+            _f("estimator_ts_ms", "integer", "ms", "Firmware timestamp of the log packet"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/obstacles", "rrtapf.Obstacles", "every loop tick (50 Hz), missions with "
+        "tracked obstacles only",
+        "Every obstacle as the controller used it at one tick (tracked ones from their latest "
+        "pose, predicted and grown while stale: rrtapf_flight/controller/obstacles.py).",
+        (
+            TICK,
+            _f("obstacle_ids", "string[]", "", "Obstacle ids; the arrays below are in this "
+               "order"),
+            _f("x_m", "number[]", "m", "Centre x"),
+            _f("y_m", "number[]", "m", "Centre y"),
+            _f("radius_m", "number[]", "m", "Radius the APF avoids (grown while stale)"),
+            _f("pose_age_s", "number|null[]", "s", "Age of the pose the centre comes from "
+               "(null: a fixed obstacle)"),
+            _f("stale", "boolean[]", "", "The tracked obstacle's pose is stale"),
+        ),
+    ),
+    ChannelSpec(
+        "/rrtapf/obstacle_truth", "rrtapf.ObstacleTruth", "every loop tick (50 Hz), --sim "
+        "missions with tracked obstacles only",
+        "The simulator's ground truth of every obstacle's centre (never seen by the "
+        "controller).",
+        (
+            _f("obstacle_ids", "string[]", "", "Obstacle ids; the arrays below are in this "
+               "order"),
+            _f("x_m", "number[]", "m", "True centre x"),
+            _f("y_m", "number[]", "m", "True centre y"),
+        ),
+    ),
+    ChannelSpec(
         "/rrtapf/outcome", "rrtapf.Outcome", "once, at the end",
         "How the run ended.",
         (
@@ -356,6 +401,9 @@ EVENT = "/rrtapf/event"
 BATTERY = "/rrtapf/battery"
 LINK_STATS = "/rrtapf/link_stats"
 TRUTH = "/rrtapf/truth"
+OBSTACLE_POSE = "/rrtapf/obstacle_pose"
+OBSTACLES = "/rrtapf/obstacles"
+OBSTACLE_TRUTH = "/rrtapf/obstacle_truth"
 OUTCOME = "/rrtapf/outcome"
 
 

@@ -74,6 +74,24 @@ class TickInputs:
     """(T, N) bool: counted as a robot by the APF."""
 
 
+@dataclass(frozen=True)
+class ObstacleScenes:
+    """Every obstacle as the controller used it, over the ticks (from ``/rrtapf/obstacles``;
+    empty for a mission without tracked obstacles)."""
+
+    tick: np.ndarray
+    """(T,) tick numbers."""
+    obstacle_ids: list[str]
+    centers_m: np.ndarray
+    """(T, M, 2)."""
+    radii_m: np.ndarray
+    """(T, M) radius the APF avoided."""
+    pose_age_s: np.ndarray
+    """(T, M) age of each tracked obstacle's pose; NaN for fixed ones."""
+    stale: np.ndarray
+    """(T, M) bool."""
+
+
 class FlightLog:
     """A flight log as read by :func:`read_flight_log`.
 
@@ -258,6 +276,24 @@ class FlightLog:
             present=np.array([m.get("present", [True] * n) for m in msgs],
                              bool).reshape(len(msgs), n),
         )
+
+    def obstacle_scenes(self) -> ObstacleScenes:
+        """The ``/rrtapf/obstacles`` messages as arrays (every tick lists the same obstacles)."""
+        msgs = self.messages(ch.OBSTACLES)
+        ids = list(msgs[0]["obstacle_ids"]) if msgs else []
+        if any(m["obstacle_ids"] != ids for m in msgs):
+            raise FlightLogError(f"{self.path}: the ticks list different obstacles")
+        t, m = len(msgs), len(ids)
+
+        def floats(key: str) -> np.ndarray:
+            rows = [[np.nan if v is None else v for v in msg[key]] for msg in msgs]
+            return np.array(rows, dtype=float).reshape(t, m)
+
+        return ObstacleScenes(
+            tick=np.array([msg["tick"] for msg in msgs], dtype=np.int64), obstacle_ids=ids,
+            centers_m=np.stack([floats("x_m"), floats("y_m")], axis=-1).reshape(t, m, 2),
+            radii_m=floats("radius_m"), pose_age_s=floats("pose_age_s"),
+            stale=np.array([msg["stale"] for msg in msgs], dtype=bool).reshape(t, m))
 
     def force_series(self, kind: str) -> np.ndarray:
         """(T, N, 2) array of one force component over the ticks (``kind``: "attractive",

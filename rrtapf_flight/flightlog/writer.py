@@ -10,6 +10,7 @@ encoding runs outside the lock, only the append to the file is serialised.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from collections.abc import Callable, Mapping, Sequence
@@ -457,6 +458,32 @@ class FlightLogWriter(ClosedOnExit):
         payload = {"uav_id": uav_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx, "vy_mps": vy,
                    "vz_mps": vz, "crashed": bool(crashed)}
         self.write(ch.TRUTH, t_ns, payload)
+
+    def obstacle_pose(self, t_ns: int, obstacle_id: str, position_m: Sequence[float],
+                      velocity_mps: Sequence[float], estimator_ts_ms: int) -> None:
+        """One pose of a tracked obstacle as received (``t_ns``: receive time)."""
+        x, y, z = position_m
+        vx, vy, vz = velocity_mps
+        self.write(ch.OBSTACLE_POSE, t_ns, {
+            "obstacle_id": obstacle_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx,
+            "vy_mps": vy, "vz_mps": vz, "estimator_ts_ms": estimator_ts_ms})
+
+    def obstacles(self, t_ns: int, tick: int, obstacle_ids: Sequence[str], centers_m: Any,
+                  radii_m: Any, pose_ages_s: Any, stale: Any) -> None:
+        """Every obstacle as the controller used it at ``tick``."""
+        centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
+        ages = [None if not math.isfinite(a) else float(a) for a in np.asarray(pose_ages_s)]
+        self.write(ch.OBSTACLES, t_ns, {
+            "tick": tick, "obstacle_ids": list(obstacle_ids), "x_m": centers[:, 0].tolist(),
+            "y_m": centers[:, 1].tolist(), "radius_m": np.asarray(radii_m, float).tolist(),
+            "pose_age_s": ages, "stale": [bool(v) for v in stale]})
+
+    def obstacle_truth(self, t_ns: int, obstacle_ids: Sequence[str], centers_m: Any) -> None:
+        """The simulator's ground truth of every obstacle's centre (``--sim`` only)."""
+        centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
+        self.write(ch.OBSTACLE_TRUTH, t_ns, {
+            "obstacle_ids": list(obstacle_ids), "x_m": centers[:, 0].tolist(),
+            "y_m": centers[:, 1].tolist()})
 
     def outcome(
         self,

@@ -115,7 +115,7 @@ def run_preflight(
     if status is not None:
         _check_battery(add, status.battery_v, status.pm_state, params)
         _check_supervisor(add, status.supervisor_info)
-        lighthouse = _check_lighthouse(add, status.lighthouse_status, params)
+        lighthouse = check_lighthouse(add, status.lighthouse_status, params)
     else:
         lighthouse = None
 
@@ -232,7 +232,7 @@ def _check_supervisor(add, info: int | None) -> None:
         add("supervisor", True, info, f"supervisor 0x{info:04X}: ready")
 
 
-def _check_lighthouse(add, status: int | None, params: PreflightParams):
+def check_lighthouse(add, status: int | None, params: PreflightParams):
     if not params.require_lighthouse:
         return add("lighthouse", True, status, "not required by the preflight parameters")
     if status is None:

@@ -169,8 +169,12 @@ class SharedArrays:
             pass  # a view is still referenced somewhere: the mapping goes with the process
         os.close(self.fd)
 
-    def board(self) -> board.TelemetryBoard:
-        return board.TelemetryBoard(self.count, rows=self.telemetry)
+    def board(self, start: int = 0, stop: int | None = None) -> board.TelemetryBoard:
+        """A board over the telemetry rows of UAVs ``start`` to ``stop`` (default: all)."""
+        stop = self.count if stop is None else stop
+        if (start, stop) == (0, self.count):
+            return board.TelemetryBoard(self.count, rows=self.telemetry)
+        return board.TelemetryBoard(stop - start, rows=SeqRows(self.telemetry.rows[start:stop]))
 
     # ---- the worker's side
 

@@ -25,6 +25,7 @@ from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import LinkError, RrtapfError
 from rrtapf_flight.link.board import TelemetryBoard
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
+from rrtapf_flight.link.observer import ObserverLink, run_observer_preflight
 from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, run_preflight
 from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.link.sender import LinkSender
@@ -52,15 +53,23 @@ class SwarmLinks(ClosedOnExit):
     SENDER_DRAIN_S = 1.0
     """Closing waits at most this long for the senders to send what is pending."""
 
-    def __init__(self, links: Sequence[Link], pool: LinkWorkerPool | None = None) -> None:
-        self.links: tuple[Link, ...] = tuple(links)
+    def __init__(self, links: Sequence[Link], pool: LinkWorkerPool | None = None,
+                 observers: int = 0) -> None:
+        every = tuple(links)
+        count = len(every) - observers
+        self._all = every
+        self.links: tuple[Link, ...] = every[:count]
+        self.observers: tuple[ObserverLink, ...] = tuple(ObserverLink(link)
+                                                         for link in every[count:])
+        """The tracked obstacles' links (the last ``observers`` opened): read-only."""
         self.pool = pool
         """The worker processes that own the links (None: they live in this process)."""
-        self.senders: tuple = tuple(pool.senders) if pool is not None else tuple(
+        self.senders: tuple = tuple(pool.senders[:count]) if pool is not None else tuple(
             LinkSender(link, link.uav_id) for link in self.links)
         self.connect_duration_s: float | None = None
         """Wall time of the parallel open (all links fully connected, telemetry started)."""
         self._board: TelemetryBoard | None = None
+        self._observer_board: TelemetryBoard | None = None
 
     @classmethod
     def open(
@@ -76,6 +85,7 @@ class SwarmLinks(ClosedOnExit):
         clock: Callable[[], float] = time.monotonic,
         link_factory: Callable[..., Link] = CrazyflieLink,
         link_workers: int = 0,
+        observers: Iterable[tuple[str, str]] = (),
     ) -> SwarmLinks:
         """Open one link per ``(uav_id, uri)`` in parallel, each within ``timeout_s``, and start
         their telemetry. Raises :class:`LinkError` naming every UAV that failed.
@@ -84,8 +94,13 @@ class SwarmLinks(ClosedOnExit):
         clock=)`` builds each link: :class:`CrazyflieLink` (the default) or a stand-in such as
         :class:`~rrtapf_flight.link.kinematic.KinematicLink` in tests. ``link_workers`` > 0:
         ``CrazyflieLink`` links in that many worker processes (the clock is then
-        ``time.monotonic``, the one clock all processes share)."""
-        pairs = list(uavs)
+        ``time.monotonic``, the one clock all processes share).
+
+        ``observers``: ``(obstacle_id, uri)`` of tracked obstacles, opened the same way (in the
+        same worker as the UAVs of their Crazyradio) and offered only as read-only
+        :class:`ObserverLink` (``swarm.observers``), without a sender."""
+        tracked = list(observers)
+        pairs = list(uavs) + tracked
         ids = [uav_id for uav_id, _ in pairs]
         duplicates = sorted({i for i in ids if ids.count(i) > 1})
         if duplicates:
@@ -143,21 +158,31 @@ class SwarmLinks(ClosedOnExit):
             details = "; ".join(str(err) for _, err in failed)
             raise LinkError(f"{len(failed)} of {len(links)} UAVs did not connect ({names}): "
                             f"{details}")
-        swarm = cls(links, pool)
+        swarm = cls(links, pool, observers=len(tracked))
         swarm.connect_duration_s = clock() - started_s
         return swarm
 
     def board(self) -> TelemetryBoard:
-        """The latest telemetry of every link, in mission order (one board per swarm)."""
+        """The latest telemetry of every UAV, in mission order (one board per swarm)."""
         if self._board is None:
-            if self.pool is not None:
-                self._board = self.pool.board()
-            else:
-                self._board = TelemetryBoard(len(self.links))
-                for index, link in enumerate(self.links):
-                    link.add_pose_listener(self._board.pose_listener(index))
-                    link.add_status_listener(self._board.status_listener(index))
+            self._board = self._make_board(self.links, 0)
         return self._board
+
+    def observer_board(self) -> TelemetryBoard:
+        """The latest poses of the tracked obstacles (a :class:`TrackSource`)."""
+        if self._observer_board is None:
+            self._observer_board = self._make_board(self._all[len(self.links):],
+                                                    len(self.links))
+        return self._observer_board
+
+    def _make_board(self, links: Sequence[Link], first: int) -> TelemetryBoard:
+        if self.pool is not None:
+            return self.pool.board(first, first + len(links))
+        board = TelemetryBoard(len(links))
+        for index, link in enumerate(links):
+            link.add_pose_listener(board.pose_listener(index))
+            link.add_status_listener(board.status_listener(index))
+        return board
 
     def __getitem__(self, uav_id: str) -> Link:
         for link in self.links:
@@ -184,14 +209,19 @@ class SwarmLinks(ClosedOnExit):
             return run_preflight(link, expected_start_m=expected_starts_m[link.uav_id],
                                  zone=zone, params=params)
 
+        def observe(observer: ObserverLink) -> list[PreflightResult]:
+            return run_observer_preflight(observer, params)
+
         outcomes = _parallel(one, self.links, "rrtapf-preflight")
+        outcomes += _parallel(observe, self.observers, "rrtapf-preflight")
+        names = [link.uav_id for link in self.links] + [o.obstacle_id for o in self.observers]
         results: dict[str, list[PreflightResult]] = {}
-        for link, outcome in zip(self.links, outcomes, strict=True):
+        for name, outcome in zip(names, outcomes, strict=True):
             if isinstance(outcome, BaseException):
-                outcome = [PreflightResult(link.uav_id, "preflight", False, None,
+                outcome = [PreflightResult(name, "preflight", False, None,
                                            f"preflight raised {type(outcome).__name__}: "
                                            f"{outcome}")]
-            results[link.uav_id] = outcome
+            results[name] = outcome
         return results
 
     def close(self) -> None:
@@ -202,7 +232,7 @@ class SwarmLinks(ClosedOnExit):
         deadline = time.monotonic() + self.SENDER_DRAIN_S
         for sender in self.senders:
             sender.join(max(0.0, deadline - time.monotonic()))
-        _parallel(lambda link: link.close(), self.links, "rrtapf-close")
+        _parallel(lambda link: link.close(), self._all, "rrtapf-close")
         if self.pool is not None:
             self.pool.close()
 

@@ -162,9 +162,10 @@ class LinkWorkerPool:
     def workers(self) -> int:
         return len(self._handles)
 
-    def board(self) -> bd.TelemetryBoard:
-        """The telemetry rows the workers write (no listener needed)."""
-        return self.arrays.board()
+    def board(self, start: int = 0, stop: int | None = None) -> bd.TelemetryBoard:
+        """The telemetry rows the workers write (no listener needed): links ``start`` to
+        ``stop`` (default: all)."""
+        return self.arrays.board(start, stop)
 
     def pids(self) -> list[int]:
         return [h.process.pid for h in self._handles]

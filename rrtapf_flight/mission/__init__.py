@@ -7,6 +7,7 @@ from rrtapf_flight.mission.model import (
     Obstacle,
     ObstacleMotion,
     RandomLayout,
+    Tracked,
     Uav,
 )
 
@@ -17,6 +18,7 @@ __all__ = [
     "Obstacle",
     "ObstacleMotion",
     "RandomLayout",
+    "Tracked",
     "Uav",
     "load_mission",
 ]

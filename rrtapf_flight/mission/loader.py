@@ -13,8 +13,8 @@ The schema (see README "Mission files"):
     safe_zone: {x: [145, 195], y: [145, 195]}
     uavs:                        # id, uri, start x/y/z
       - {id: cf1, uri: radio://0/80/2M/E7E7E7E701, start: [18, 42, 20]}
-    obstacles:                   # vertical cylinders; height and motion optional
-      - {center: [80, 80], radius: 10, height: 150, motion: {velocity: [1, 0]}}
+    obstacles:                   # vertical cylinders; height optional; tracked ones move
+      - {center: [80, 80], radius: 10, height: 150}     # (see mission/obstacles.py)
     random_layout: {...}         # optional: per-seed layouts of the paper's simulation study
     planner: {...}               # RrtParams, smoothing: SmoothingParams, apf: ApfParams,
     control: {...}               # ControlParams, safety: SafetyParams; keys are the field
@@ -28,7 +28,8 @@ import os
 
 from rrtapf_flight.errors import MissionError
 from rrtapf_flight.mission import fields as f
-from rrtapf_flight.mission.model import Box, Mission, Obstacle, ObstacleMotion, RandomLayout, Uav
+from rrtapf_flight.mission.model import Box, Mission, RandomLayout, Uav
+from rrtapf_flight.mission.obstacles import parse_obstacles
 from rrtapf_flight.mission.uris import FORMS, uri_problem
 from rrtapf_flight.mission.yamlnodes import Node, compose_file
 from rrtapf_flight.params.apf import ApfParams
@@ -65,7 +66,8 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     goal = f.point(goal_node, 2, scale)
     safe_zone = _box(items["safe_zone"], scale, with_z=False)
     uavs, start_nodes = _uavs(items["uavs"], scale)
-    obstacles = _obstacles(items.get("obstacles"), scale, zone)
+    obstacles = parse_obstacles(items.get("obstacles"), scale, zone,
+                                {u.uri: u.id for u in uavs}, _box)
     layout = _random_layout(items["random_layout"], scale) if "random_layout" in items else None
     planner = f.parameters(items.get("planner"), RrtParams, scale)
     mission = Mission(
@@ -131,31 +133,6 @@ def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
                         yaw_rad=yaw))
         start_nodes.append(items["start"])
     return tuple(uavs), start_nodes
-
-
-def _obstacles(node: Node | None, scale: float, zone: Box) -> tuple[Obstacle, ...]:
-    if node is None:
-        return ()
-    obstacles: list[Obstacle] = []
-    for entry in f.sequence(node):
-        items = f.mapping(entry, ("center", "radius"), ("height", "motion"))
-        center = f.point(items["center"], 2, scale)
-        radius = f.number(items["radius"], minimum=0.0, exclusive=True) * scale
-        height = None
-        if "height" in items:
-            height = f.number(items["height"], minimum=0.0, exclusive=True) * scale
-        motion = None
-        if "motion" in items:
-            motion_items = f.mapping(items["motion"], ("velocity",), ("bounds",))
-            velocity = f.point(motion_items["velocity"], 2, scale)
-            bounds = (
-                _box(motion_items["bounds"], scale, with_z=False)
-                if "bounds" in motion_items
-                else None
-            )
-            motion = ObstacleMotion(velocity_mps=(velocity[0], velocity[1]), bounds=bounds)
-        obstacles.append(Obstacle((center[0], center[1]), radius, height, motion))
-    return tuple(obstacles)
 
 
 def _random_layout(node: Node, scale: float) -> RandomLayout:

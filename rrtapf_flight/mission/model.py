@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rrtapf_flight.mission.motion import ObstacleMotion
 from rrtapf_flight.params.apf import ApfParams
 from rrtapf_flight.params.control import ControlParams, SafetyParams
 from rrtapf_flight.params.planning import RrtParams, SmoothingParams
@@ -34,25 +35,36 @@ class Box:
 
 
 @dataclass(frozen=True)
-class ObstacleMotion:
-    """How an obstacle moves in a simulation (real obstacles are static).
+class Tracked:
+    """The live poses of a tracked obstacle: a Crazyflie with a Lighthouse deck, motors off,
+    carried by a person or a cart, read through cflib's log blocks like a UAV's (never
+    commanded)."""
 
-    ``velocity_mps`` is the initial (vx, vy); the obstacle bounces off ``bounds`` (default: the
-    flight zone).
-    """
-
-    velocity_mps: tuple[float, float]
-    bounds: Box | None = None
+    uri: str
+    max_speed_mps: float = 1.5
+    """The fastest it can move (walking pace): how much a stale pose grows the obstacle."""
+    stale_after_s: float = 0.2
+    """A pose older than this is stale: the obstacle is inflated by what it may have moved."""
+    predict: bool = True
+    """Place the obstacle where its last pose and velocity put it now (constant velocity over
+    the pose's age)."""
 
 
 @dataclass(frozen=True)
 class Obstacle:
-    """A vertical cylinder standing on the floor (``height_m`` None: floor to ceiling)."""
+    """A vertical cylinder standing on the floor (``height_m`` None: floor to ceiling).
+
+    A *tracked* obstacle moves: ``center_m`` is where it is expected at the start (the planner
+    plans around it there), its live poses come from ``tracked``; ``motion`` is how it moves
+    in ``fly --sim`` (:mod:`rrtapf_flight.mission.motion`)."""
 
     center_m: tuple[float, float]
     radius_m: float
     height_m: float | None = None
     motion: ObstacleMotion | None = None
+    tracked: Tracked | None = None
+    id: str = ""
+    """Its name in logs and messages (default ``obstacle<index>``)."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +121,10 @@ class Mission:
     def obstacle_radii_m(self) -> np.ndarray:
         """(M,) array of obstacle radii."""
         return np.array([o.radius_m for o in self.obstacles], dtype=float)
+
+    def tracked_indices(self) -> list[int]:
+        """Indices of the tracked obstacles, in mission order."""
+        return [i for i, o in enumerate(self.obstacles) if o.tracked is not None]
 
     def starts_m(self) -> np.ndarray:
         """(N, 3) array of UAV start points."""

@@ -144,11 +144,15 @@ def min_pair_distances_m(position_m: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def min_obstacle_clearances_m(xy_m: np.ndarray, centers_m: np.ndarray,
                               radii_m: np.ndarray) -> np.ndarray:
     """(M,) smallest distance of a (T, 2) trajectory to each obstacle's surface (inf: no
-    samples)."""
+    samples); ``centers_m`` (M, 2), or (T, M, 2) for obstacles that move: where each was at
+    each sample."""
     if not len(radii_m):
         return np.zeros(0)
     if not len(xy_m):
         return np.full(len(radii_m), np.inf)
+    if np.ndim(centers_m) == 3:
+        delta = xy_m[:, None, :] - centers_m
+        return (np.hypot(delta[..., 0], delta[..., 1]) - radii_m).min(axis=0)
     clear = metrics.obstacle_clearances_m(xy_m[:, None, :], centers_m, radii_m)[:, 0, :]
     return clear.min(axis=0)
 

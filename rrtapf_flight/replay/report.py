@@ -65,6 +65,8 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
     outcome = log.outcome()
     uav_outcomes = {u.get("uav_id"): u for u in (outcome or {}).get("uavs", [])}
     centers, radii = mission.obstacle_centers_m(), mission.obstacle_radii_m()
+    if mission.tracked_indices() and series.count:
+        centers = _centers_per_tick(log, series, centers)
     goal_xy = np.asarray(mission.goal_m, dtype=float)
 
     uavs: dict[str, Any] = {}
@@ -88,8 +90,8 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
             "reference_smoothness_rad": _smoothness(ref_xy, spacing_m),
             "tracking_error": analysis.tracking_error(series.reference_m[rows, i, :2], xy),
             "min_obstacle_clearance_m": [
-                finite_or_none(v)
-                for v in analysis.min_obstacle_clearances_m(xy, centers, radii)],
+                finite_or_none(v) for v in analysis.min_obstacle_clearances_m(
+                    xy, centers[rows] if centers.ndim == 3 else centers, radii)],
             "min_distance_to_uavs_m": others,
             "final_distance_to_goal_m": (float(np.hypot(*(xy[-1] - goal_xy))) if len(xy)
                                          else None),
@@ -134,6 +136,19 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
              "reaction": e.get("reaction")}
             for e in log.events()],
     }
+
+
+def _centers_per_tick(log: FlightLog, series: Any, fixed: np.ndarray) -> np.ndarray:
+    """(T, M, 2): where the controller had every obstacle at each tick of ``series`` (the
+    mission's centres for a tick without a record)."""
+    scenes = log.obstacle_scenes()
+    by_tick = {int(t): i for i, t in enumerate(scenes.tick)}
+    out = np.repeat(fixed[None], series.count, axis=0)
+    for k, tick in enumerate(series.tick):
+        i = by_tick.get(int(tick))
+        if i is not None:
+            out[k] = scenes.centers_m[i]
+    return out
 
 
 def _smoothness(xy_m: np.ndarray, spacing_m: float) -> float | None:

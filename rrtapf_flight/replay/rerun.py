@@ -3,7 +3,8 @@
 A fresh :class:`~rrtapf_flight.controller.navigator.Navigator` is built from the recorded mission,
 smoothed paths and seed, and fed, tick by tick in log order, exactly what the runner fed its own
 navigator: the horizontal poses of ``/rrtapf/tick`` (NaN while a reference was held for a stale
-pose), the ``active`` and ``present`` masks. Its references (position and velocity), setpoints and
+pose), the ``active`` and ``present`` masks, and, for a mission with tracked obstacles, where
+each obstacle was (``/rrtapf/obstacles``). Its references (position and velocity), setpoints and
 total APF forces are compared with the recorded ones, matched by (tick, UAV). The navigator uses
 the nominal control period, not the ticks' timestamps, so the timestamps are compared only in
 that the ticks are replayed in their recorded order.
@@ -20,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from rrtapf_flight.controller.navigator import Navigator
+from rrtapf_flight.controller.obstacles import ObstacleScene
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import FlightLog
 from rrtapf_flight.replay.series import FlightSeries, flight_series
@@ -88,13 +90,22 @@ def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]
     if seed is None:
         raise FlightLogError(f"{log.path}: the log holds no seed")
     navigator = Navigator(mission, paths, seed)
+    scenes = _recorded_scenes(log, mission)
     t, n = series.count, len(ids)
     out = {name: np.full((t, n, 3), np.nan) for name in COMPARED[:3]}
     out["total_force"] = np.full((t, n, 2), np.nan)
     out["at_goal"] = np.zeros((t, n), dtype=bool)
     for k in range(t):
         active = series.active[k]
-        result = navigator.tick(series.position_m[k][:, :2], active, series.present[k])
+        obstacles = None
+        if scenes is not None:
+            obstacles = scenes.get(int(series.tick[k]))
+            if obstacles is None:
+                raise FlightLogError(f"{log.path}: tick {int(series.tick[k])} has no "
+                                     "/rrtapf/obstacles record (a mission with tracked "
+                                     "obstacles needs one per tick)")
+        result = navigator.tick(series.position_m[k][:, :2], active, series.present[k],
+                                obstacles=obstacles)
         refs = result.references
         out["reference_m"][k] = np.column_stack([refs.position_m, navigator.altitudes_m])
         out["reference_velocity_mps"][k] = np.column_stack([refs.velocity_mps, np.zeros(n)])
@@ -102,6 +113,16 @@ def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]
         out["total_force"][k] = result.forces.total
         out["at_goal"][k] = result.at_goal
     return out
+
+
+def _recorded_scenes(log: FlightLog, mission: Any) -> dict[int, ObstacleScene] | None:
+    """The obstacles each tick used, by tick (None: the mission tracks none, all stood still)."""
+    if not mission.tracked_indices():
+        return None
+    recorded = log.obstacle_scenes()
+    return {int(tick): ObstacleScene(recorded.centers_m[i], recorded.radii_m[i],
+                                     recorded.pose_age_s[i], recorded.stale[i])
+            for i, tick in enumerate(recorded.tick)}
 
 
 def _difference(recorded: np.ndarray, replayed: np.ndarray) -> np.ndarray:

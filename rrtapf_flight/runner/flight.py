@@ -36,6 +36,7 @@ from rrtapf_flight.link import PreflightParams, SwarmLinks
 from rrtapf_flight.link.board import TelemetryBoard
 from rrtapf_flight.link.budget import WARN_FRACTION, RadioLoad, link_demand, radio_loads
 from rrtapf_flight.link.commands import Takeoff
+from rrtapf_flight.link.observer import observer_pairs
 from rrtapf_flight.link.workerpool import default_workers
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
@@ -184,19 +185,25 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
 
                 sim = stack.enter_context(SimProcess.from_mission(mission,
                                                                   **options.sim_options))
-            default_uris = sim.uris if sim is not None else [u.uri for u in mission.uavs]
+            n = len(mission.uavs)
+            default_uris = sim.uris[:n] if sim is not None else [u.uri for u in mission.uavs]
             if sim is not None and options.sim_link == "radio":
                 default_uris = [u.replace("udp://", "simradio://", 1) for u in default_uris]
             uris = [options.uri_overrides.get(u.id, uri)
                     for u, uri in zip(mission.uavs, default_uris, strict=True)]
+            observers = observer_pairs(mission.obstacles, options.uri_overrides)
+            if sim is not None:  # the carried drones follow the UAVs (their links stay UDP)
+                observers = [(name, uri) for (name, _), uri in
+                             zip(observers, sim.uris[n:], strict=True)]
             log.event(now_ns(), "links", None, "URIs: " + ", ".join(
-                f"{u.id}={uri}" for u, uri in zip(mission.uavs, uris, strict=True)), "none")
+                f"{name}={uri}" for name, uri in
+                [*zip((u.id for u in mission.uavs), uris, strict=True), *observers]), "none")
             for load in radio_budget(mission, uris):
                 log.event(now_ns(), "radio_budget", None, load.line(), "none")
                 if load.fraction > WARN_FRACTION:
                     print(f"rrtapf: {load.line()}", file=stream or sys.stderr)
-            return _flight(mission, options, plans, uris, log, log_path, sim, seed, stream,
-                           interrupts)
+            return _flight(mission, options, plans, uris, observers, log, log_path, sim, seed,
+                           stream, interrupts)
         except RrtapfError as err:
             log.outcome("aborted", str(err), t_ns=now_ns())
             raise
@@ -220,8 +227,8 @@ def _close_log(writer: FlightLogWriter, log: GuardedLog) -> None:
             raise
 
 
-def _open_swarm(ids: list[str], uris: list[str], options: FlightOptions, log: GuardedLog,
-                pose_period_ms: int) -> SwarmLinks:
+def _open_swarm(ids: list[str], uris: list[str], observers: list[tuple[str, str]],
+                options: FlightOptions, log: GuardedLog, pose_period_ms: int) -> SwarmLinks:
     cache = options.toc_cache_dir
     if cache is not None:
         try:
@@ -233,7 +240,7 @@ def _open_swarm(ids: list[str], uris: list[str], options: FlightOptions, log: Gu
                    else options.link_workers)
         return SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s,
                                toc_cache_dir=cache, pose_period_ms=pose_period_ms,
-                               link_workers=workers)
+                               link_workers=workers, observers=observers)
     except LinkError as err:
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
         raise
@@ -246,6 +253,13 @@ def _pose_logger(log: GuardedLog, uav_id: str) -> Callable[[Any], None]:
         vx, vy, vz = sample.velocity_mps
         log.pose(int(sample.t_receive_s * 1e9), uav_id, x, y, z, vx, vy, vz, math.nan,
                  sample.timestamp_ms)
+    return on_pose
+
+
+def _obstacle_pose_logger(log: GuardedLog, obstacle_id: str) -> Callable[[Any], None]:
+    def on_pose(sample: Any) -> None:
+        log.obstacle_pose(int(sample.t_receive_s * 1e9), obstacle_id, sample.position_m,
+                          sample.velocity_mps, sample.timestamp_ms)
     return on_pose
 
 
@@ -268,15 +282,18 @@ def radio_budget(mission: Mission, uris: list[str]) -> list[RadioLoad]:
 
 
 def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],
-            log: GuardedLog, log_path: str, sim: Any, seed: int, stream: TextIO | None,
-            interrupts: FlightInterrupts) -> FlightReport:
+            observers: list[tuple[str, str]], log: GuardedLog, log_path: str, sim: Any,
+            seed: int, stream: TextIO | None, interrupts: FlightInterrupts) -> FlightReport:
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
-    with _open_swarm(ids, uris, options, log, pose_period_ms(mission)) as swarm:
+    with _open_swarm(ids, uris, observers, options, log, pose_period_ms(mission)) as swarm:
         board = swarm.board()
+        tracks = swarm.observer_board() if swarm.observers else None
         for link in swarm:
             link.add_pose_listener(_pose_logger(log, link.uav_id))
             link.add_status_listener(_status_logger(log, link.uav_id))
+        for observer in swarm.observers:
+            observer.add_pose_listener(_obstacle_pose_logger(log, observer.obstacle_id))
         _preflight(mission, swarm, log)
         crew = Crew(mission, list(swarm.links), log, swarm.senders)
         for state, link, uav in zip(crew.states, crew.links, mission.uavs, strict=True):
@@ -296,8 +313,11 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             if _take_off(crew, board, interrupts, truth):
                 log.phase("navigate", t_ns=now_ns())
                 hooks = _TickHooks(truth, options, sim)
+                if sim is not None and tracks is not None:
+                    sim.start_motion()  # the carried obstacles set off with the navigation
                 result = navigate(crew, board, navigator, interrupts, printer, time_limit,
-                                  on_tick=hooks)
+                                  on_tick=hooks, tracks=tracks,
+                                  observers=list(swarm.observers))
                 notes.extend(hooks.report_missed(mission.control.rate_hz))
                 outcome, message = result.reason, result.message
             elif interrupts.count:
@@ -506,7 +526,10 @@ class _TruthRecorder:
         self.log = log
         self.ids = ids
         self.centers = mission.obstacle_centers_m()
+        """Where the obstacles are (moving ones: by the simulator's truth, each record)."""
         self.radii = mission.obstacle_radii_m()
+        self.tracked = bool(mission.tracked_indices())
+        self.obstacle_ids = [o.id for o in mission.obstacles]
         self.min_separation_m = math.inf
         self.min_clearance_m = math.inf
         self.crashed: set[str] = set()
@@ -546,7 +569,10 @@ class _TruthRecorder:
 
     def _record(self) -> None:
         t_ns = now_ns()
-        truths = self.sim.ground_truth()
+        truths = self.sim.ground_truth()[:len(self.ids)]  # then the carried obstacles
+        if self.tracked:
+            self.centers = np.array(self.sim.obstacle_truth(), dtype=float).reshape(-1, 2)
+            self.log.obstacle_truth(t_ns, self.obstacle_ids, self.centers)
         position = np.array([t.position_m for t in truths])
         self._last = position
         for uav, truth in zip(self.ids, truths, strict=True):

@@ -33,7 +33,7 @@ Reaction = Literal["none", "hold", "land_uav", "land_all"]
 class MonitorEvent:
     kind: str
     """geofence, stale_pose_hold, stale_pose_land, link_lost, positioning_lost, separation,
-    clearance, low_battery, loop_overrun, loop_overrun_abort."""
+    clearance, moving_obstacle_close, low_battery, loop_overrun, loop_overrun_abort."""
     uav_id: str | None
     message: str
     reaction: Reaction
@@ -75,6 +75,8 @@ class Limits:
     obstacle_centers_m: np.ndarray
     obstacle_radii_m: np.ndarray
     obstacle_heights_m: np.ndarray
+    obstacle_moving: np.ndarray | None = None
+    """(M,) bool: tracked obstacles (None: none moves)."""
 
 
 Monitor = Callable[[TickSnapshot, Limits], Iterator[MonitorEvent]]
@@ -137,7 +139,9 @@ def geofence(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
 
 def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     """A UAV's edge (centre minus ``uav_radius``) closer than ``min_obstacle_clearance`` to an
-    obstacle's surface, below the obstacle's top."""
+    obstacle's surface, below the obstacle's top. Near a fixed obstacle the UAV lands before
+    contact; near a moving (tracked) one it is reported only (``moving_obstacle_close``): the
+    APF pushes it away, and a UAV landing in the obstacle's way could not get out of it."""
     radii = limits.obstacle_radii_m
     if not len(radii):
         return
@@ -151,9 +155,13 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     for i in np.nonzero(near.any(axis=1))[0]:
         k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
         gap = surface[i, k] - p.uav_radius_m
-        yield MonitorEvent("clearance", snap.uav_ids[i],
-                           f"centre {surface[i, k]:.3f} m from obstacle {k}'s surface (edge "
-                           f"{gap:.3f} m with a {p.uav_radius_m:g} m radius)", "land_uav")
+        text = (f"centre {surface[i, k]:.3f} m from obstacle {k}'s surface (edge {gap:.3f} m "
+                f"with a {p.uav_radius_m:g} m radius)")
+        if limits.obstacle_moving is not None and limits.obstacle_moving[k]:
+            yield MonitorEvent("moving_obstacle_close", snap.uav_ids[i], text + ": the APF "
+                               "pushes it away (landing would leave it in the way)", "none")
+        else:
+            yield MonitorEvent("clearance", snap.uav_ids[i], text, "land_uav")
 
 
 def separation(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
@@ -199,10 +207,11 @@ def check(
     obstacle_radii_m: np.ndarray,
     obstacle_heights_m: np.ndarray,
     active: frozenset[tuple[str, str | None]],
+    obstacle_moving: np.ndarray | None = None,
 ) -> tuple[list[MonitorEvent], frozenset[tuple[str, str | None]]]:
     """Evaluate every monitor; returns the events that started now and the active set."""
     limits = Limits(params, min_separation_m, zone, obstacle_centers_m, obstacle_radii_m,
-                    obstacle_heights_m)
+                    obstacle_heights_m, obstacle_moving)
     conditions: dict[tuple[str, str | None], MonitorEvent] = {}
     for monitor in MONITORS:
         for event in monitor(snap, limits):

@@ -15,14 +15,16 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from rrtapf_flight.controller.navigator import Navigator, NavigatorTick
+from rrtapf_flight.controller.obstacles import ObstacleScene, ObstacleTracks
 from rrtapf_flight.link.board import Telemetry, TelemetryBoard
 from rrtapf_flight.link.commands import FullState
+from rrtapf_flight.link.observer import ObserverLink, TrackSource
 from rrtapf_flight.metrics import obstacle_clearances_m
 from rrtapf_flight.runner import monitors
 from rrtapf_flight.runner.crew import Crew, Phase, now_ns
@@ -82,6 +84,8 @@ class TickInputs:
     link_up: np.ndarray
     in_air: np.ndarray
     """(N,) bool: :meth:`Crew.in_the_air` at the start of the tick (the APF's robots)."""
+    obstacles: ObstacleScene
+    """Where every obstacle is this tick (tracked ones from their latest poses)."""
 
 
 class NavigationLoop:
@@ -89,16 +93,22 @@ class NavigationLoop:
 
     def __init__(self, crew: Crew, board: TelemetryBoard, navigator: Navigator,
                  interrupts: FlightInterrupts, status: StatusPrinter | None,
-                 time_limit_s: float, on_tick: Callable[[int], None] | None = None) -> None:
+                 time_limit_s: float, on_tick: Callable[[int], None] | None = None,
+                 tracks: TrackSource | None = None,
+                 observers: Sequence[ObserverLink] = ()) -> None:
         mission = crew.mission
         self.crew, self.board, self.navigator = crew, board, navigator
         self.interrupts, self.status, self.on_tick = interrupts, status, on_tick
         self.time_limit_s = time_limit_s
         self.schedule = RateSchedule(mission.control.rate_hz, MonotonicClock())
-        self.centers = mission.obstacle_centers_m()
         self.radii = mission.obstacle_radii_m()
         self.heights = np.array([o.height_m if o.height_m is not None else math.inf
                                  for o in mission.obstacles])
+        self.tracks, self.observers = tracks, list(observers)
+        self.obstacle_tracks = ObstacleTracks(mission)
+        self.moving = np.array([o.tracked is not None for o in mission.obstacles], dtype=bool)
+        self.stale_obstacles: set[int] = set()
+        self.lost_observers: set[int] = set()
         self.conditions: frozenset = frozenset()
         """The monitor conditions in force (each is reported when it starts)."""
         self.result = NavigationResult("time_limit", "", 0, 0.0, self.schedule.period_s)
@@ -137,7 +147,14 @@ class NavigationLoop:
         overran = timing.overrun
         self.consecutive_overruns = self.consecutive_overruns + 1 if overran else 0
         return TickInputs(timing, t0, now, now_ns(), telemetry, received, ages, link_up,
-                          self.crew.in_the_air(now))
+                          self.crew.in_the_air(now), self._obstacles(now))
+
+    def _obstacles(self, now_s: float) -> ObstacleScene:
+        if self.tracks is None:
+            return self.obstacle_tracks.fixed_scene()
+        seen = self.tracks.snapshot()
+        ages = np.where(np.isfinite(seen.receive_s), now_s - seen.receive_s, np.inf)
+        return self.obstacle_tracks.scene(seen.position_m, seen.velocity_mps, ages)
 
     # ---- monitor and react
 
@@ -150,13 +167,15 @@ class NavigationLoop:
         crew.observe(telemetry.position_m, telemetry.velocity_mps)
         crew.tick_landings(inputs.now_s, telemetry.position_m, inputs.ages_s)
         self._watch_senders()
+        self._watch_obstacles(inputs.obstacles)
         snapshot = monitors.TickSnapshot(
             crew.ids, crew.mask(Phase.FLYING), telemetry.position_m, inputs.ages_s,
             telemetry.battery_v, inputs.link_up, self.consecutive_overruns,
             telemetry.positioning_ok, inputs.in_air, crew.mask(Phase.LANDING))
         events, self.conditions = monitors.check(
             snapshot, mission.safety, mission.control.min_separation_m, mission.zone,
-            self.centers, self.radii, self.heights, self.conditions)
+            inputs.obstacles.centers_m, self.radii, self.heights, self.conditions,
+            self.moving)
         for event in events:
             self._react(event, inputs)
         holding = {crew.index(uav) for kind, uav in self.conditions
@@ -208,6 +227,26 @@ class NavigationLoop:
             elif blocked < SEND_BLOCKED_S:
                 self.blocked.discard(index)
 
+    def _watch_obstacles(self, scene: ObstacleScene) -> None:
+        """Report a tracked obstacle whose pose goes stale (it is grown, never dropped), and
+        one whose link is lost; and when it is seen again."""
+        crew, ids = self.crew, self.obstacle_tracks.ids
+        stale = set(np.flatnonzero(scene.stale).tolist())
+        for k in sorted(stale - self.stale_obstacles):
+            crew.event("obstacle_stale", None, f"{ids[k]}: its pose is {scene.ages_s[k]:.2f} s "
+                       f"old: avoided {scene.radii_m[k] - self.radii[k]:.2f} m wider, at its "
+                       "last known place, until a fresh pose arrives", "inflate")
+        for k in sorted(self.stale_obstacles - stale):
+            crew.event("obstacle_fresh", None, f"{ids[k]}: fresh poses again", "none")
+        self.stale_obstacles = stale
+        for j, observer in enumerate(self.observers):
+            if j not in self.lost_observers and not observer.is_connected:
+                self.lost_observers.add(j)
+                reason = observer.link_lost_reason or "link lost"
+                crew.event("obstacle_link_lost", None, f"{observer.obstacle_id}: {reason}: "
+                           "avoided at its last known place, grown by its possible travel",
+                           "inflate")
+
     # ---- navigate and command
 
     def _navigate(self, inputs: TickInputs, holding: set[int]
@@ -226,7 +265,8 @@ class NavigationLoop:
             predicted = crew.predicted_xy(i, inputs.now_s)
             if predicted is not None:  # a lost UAV coasts on, then falls
                 measured_xy[i] = predicted
-        out = self.navigator.tick(measured_xy, crew.mask(Phase.FLYING), inputs.in_air)
+        out = self.navigator.tick(measured_xy, crew.mask(Phase.FLYING), inputs.in_air,
+                                  obstacles=inputs.obstacles)
         return out, measured_xy
 
     def _command(self, inputs: TickInputs, out: NavigatorTick) -> None:
@@ -262,6 +302,10 @@ class NavigationLoop:
                        estimator_ms, flying, inputs.in_air)
         log.apf_forces(t_ns, tick, ids, out.forces, in_safe_zone=out.in_safe_zone,
                        at_goal=out.at_goal)
+        if self.tracks is not None:
+            scene = inputs.obstacles
+            log.obstacles(t_ns, tick, self.obstacle_tracks.ids, scene.centers_m, scene.radii_m,
+                          scene.ages_s, scene.stale)
         refs = out.references
         log.references(t_ns, tick, ids,
                        np.column_stack([refs.position_m, self.navigator.altitudes_m]),
@@ -296,7 +340,8 @@ class NavigationLoop:
             result.at_goal[crew.ids[i]] = bool(out.at_goal[i])
         position = inputs.telemetry.position_m
         seen = position[flying & np.all(np.isfinite(position), axis=1)]
-        separation, clearance = closest_approach_m(seen, self.centers, self.radii)
+        separation, clearance = closest_approach_m(seen, inputs.obstacles.centers_m,
+                                                   self.radii)
         result.min_separation_m = min(result.min_separation_m, separation)
         result.min_clearance_m = min(result.min_clearance_m, clearance)
         if tick % LINK_STATS_EVERY == 0:
@@ -346,11 +391,13 @@ class NavigationLoop:
 
 def navigate(crew: Crew, board: TelemetryBoard, navigator: Navigator,
              interrupts: FlightInterrupts, status: StatusPrinter | None, time_limit_s: float,
-             on_tick: Callable[[int], None] | None = None) -> NavigationResult:
+             on_tick: Callable[[int], None] | None = None, tracks: TrackSource | None = None,
+             observers: Sequence[ObserverLink] = ()) -> NavigationResult:
     """Run the loop until one of its end conditions; ``on_tick(tick)`` runs after each tick's
-    work (the ``--sim`` ground-truth recorder, and hooks of the caller)."""
+    work (the ``--sim`` ground-truth recorder, and hooks of the caller). ``tracks``: the
+    latest poses of the mission's tracked obstacles (``observers``: their links)."""
     return NavigationLoop(crew, board, navigator, interrupts, status, time_limit_s,
-                          on_tick).run()
+                          on_tick, tracks, observers).run()
 
 
 def _log_link_stats(crew: Crew, t_ns: int) -> None:

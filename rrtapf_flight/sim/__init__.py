@@ -40,6 +40,15 @@ Other keyword options: ``allow_remote`` (bind a non-loopback host), ``seed``, ``
 
 Drones start at rest on the floor below ``start_m`` (its z is the mission's cruise altitude).
 
+Moving obstacles: a drone whose spec is ``carried`` by a motion script
+(:mod:`rrtapf_flight.mission.motion`) is a tracked obstacle's Crazyflie: it is never flown, it
+is where the script puts it (at ``start_m``'s height) and the cylinder whose ``carried_by``
+names it goes with it; it answers CRTP like any drone (poses, status), so the flight stack
+reads it through cflib. ``server.start_motion()`` starts the scripts (until then each waits at
+its start); ``server.obstacle_truth()`` is every cylinder's centre now. A UAV touching a moving
+cylinder crashes, as with a fixed one. ``SimServer.from_mission`` puts the carried drones after
+the UAVs.
+
 Faults (``server.inject(index, fault)``; ``server.clear_faults(index)`` removes them):
 
 - ``PacketLoss(probability, streams={"log", "setpoint", "ping"})``: drops log data packets,
@@ -58,7 +67,8 @@ Faults (``server.inject(index, fault)``; ``server.clear_faults(index)`` removes 
   load) ``pm.state`` reads 3 (low power).
 
 Not emulated: trajectory memory (no memories are listed; HL start/define trajectory and
-spiral return ENOEXEC), CPPM setpoints, reboot (a locked drone stays locked), obstacle motion.
+spiral return ENOEXEC), CPPM setpoints, reboot (a locked drone stays locked), obstacles that
+move without a carried drone.
 """
 
 from rrtapf_flight.sim.faults import (

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rrtapf_flight.mission.motion import motion_state
 from rrtapf_flight.sim.models import (
     MODE_ACC,
     MODE_POS,
@@ -65,6 +66,12 @@ class World:
         self.est_offset_vel = np.zeros((n, 3))
         self.est_pos = self.pos.copy()
         self.est_vel = np.zeros((n, 3))
+        self.carried = np.array([d.carried is not None for d in drones], bool).reshape(n)
+        """Drones carried by a script (tracked obstacles' Crazyflies): never flown."""
+        self._carriers = [(i, d) for i, d in enumerate(drones) if d.carried is not None]
+        self.carry_time_s = 0.0
+        """The carry scripts' time (the simulator sets it; 0 until the motion starts)."""
+        self._carry()
         self.lag_ticks = max(0, int(round(estimate.latency_s / dt_s)))
         self._hist = np.repeat(np.hstack([self.pos, self.vel])[None], self.lag_ticks + 1, axis=0)
         self._tick = 0
@@ -86,8 +93,21 @@ class World:
         acc[grounded & (acc[:, 2] < 0.0), 2] = 0.0
         self.acc[:] = acc
         self._step_yaw(on, dt_s)
+        self._carry()
         self._step_estimate(dt_s)
         return self._collisions()
+
+    def _carry(self) -> None:
+        """Carried drones are where their scripts put them; their obstacles go with them."""
+        if not self._carriers:
+            return
+        for i, spec in self._carriers:
+            (x, y), (vx, vy) = motion_state(spec.carried, spec.start_m[:2],
+                                            spec.carried_radius_m, self.carry_time_s)
+            self.pos[i] = (x, y, spec.start_m[2])
+            self.vel[i] = (vx, vy, 0.0)
+            self.acc[i] = 0.0
+        self.obstacles.follow(self.pos)
 
     def _step_yaw(self, on: np.ndarray, dt_s: float) -> None:
         p = self.p
@@ -120,13 +140,15 @@ class World:
 
     def _collisions(self) -> list[int]:
         r = self.p.drone_radius_m
-        airborne = (self.pos[:, 2] > GROUND_EPS_M) | self.motors_on
+        airborne = ((self.pos[:, 2] > GROUND_EPS_M) | self.motors_on) & ~self.carried
         hit = self.obstacles.touching(self.pos, r) & airborne
         if self.n > 1:
             diff = self.pos[:, None, :] - self.pos[None, :, :]
             close = np.einsum("ijk,ijk->ij", diff, diff) < (2 * r) ** 2
             np.fill_diagonal(close, False)
             close &= airborne[:, None] | airborne[None, :]
+            close[self.carried] = False  # a carried drone is inside its own obstacle
+            close[:, self.carried] = False
             hit |= close.any(axis=1)
         new = hit & ~self.crashed
         self.vel[new, :2] = 0.0

@@ -41,6 +41,10 @@ class ObstacleModel(Protocol):
         """(N,) True where a sphere of ``radius_m`` at ``pos`` (N, 3) touches an obstacle."""
         ...
 
+    def follow(self, pos: np.ndarray) -> None:
+        """Move the obstacles carried by drones to those drones' positions ``pos`` (N, 3)."""
+        ...
+
 
 def _desired_velocity(world: Any, params: DynamicsParams) -> np.ndarray:
     """PID outer loop: ``v = k_p (p_ref - p_est)`` on position axes (the setpoint's velocity is
@@ -126,6 +130,12 @@ class CylinderField:
         self.radius = np.array([c.radius_m for c in cylinders], float)
         self.top = np.array([np.inf if c.height_m is None else c.height_m for c in cylinders],
                             float)
+        self._carried = [(k, c.carried_by) for k, c in enumerate(cylinders)
+                         if c.carried_by is not None]
+
+    def follow(self, pos: np.ndarray) -> None:
+        for k, drone in self._carried:
+            self.xy[k] = pos[drone, :2]
 
     def touching(self, pos: np.ndarray, radius_m: float) -> np.ndarray:
         if not len(self.radius):
@@ -141,3 +151,6 @@ class NoObstacles:
 
     def touching(self, pos: np.ndarray, radius_m: float) -> np.ndarray:
         return np.zeros(len(pos), bool)
+
+    def follow(self, pos: np.ndarray) -> None:
+        pass

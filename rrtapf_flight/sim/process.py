@@ -25,9 +25,11 @@ from typing import Any
 from rrtapf_flight.child import start_child
 from rrtapf_flight.errors import RrtapfError
 from rrtapf_flight.sim.faults import Fault
+from rrtapf_flight.sim.server import mission_world
 from rrtapf_flight.sim.specs import CylinderSpec, DroneTruth, SimDroneSpec
 
-REQUESTS = ("ground_truth", "inject", "clear_faults", "time_s", "stats", "cpu_time_s")
+REQUESTS = ("ground_truth", "inject", "clear_faults", "time_s", "stats", "cpu_time_s",
+            "start_motion", "obstacle_truth")
 """The SimServer methods a parent may call."""
 START_TIMEOUT_S = 30.0
 """A fresh interpreter imports numpy and binds the sockets well within this."""
@@ -46,10 +48,7 @@ class SimProcess:
 
     @classmethod
     def from_mission(cls, mission: Any, **options: Any) -> SimProcess:
-        drones = [SimDroneSpec(start_m=tuple(u.start_m)) for u in mission.uavs]
-        obstacles = [CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m,
-                                  height_m=o.height_m) for o in mission.obstacles]
-        return cls(drones, obstacles, **options)
+        return cls(*mission_world(mission), **options)
 
     def start(self) -> SimProcess:
         self._process, self._conn = start_child("rrtapf_flight.sim.child")
@@ -98,6 +97,12 @@ class SimProcess:
 
     def time_s(self) -> float:
         return self._call("time_s")
+
+    def start_motion(self) -> None:
+        self._call("start_motion")
+
+    def obstacle_truth(self) -> list[tuple[float, float]]:
+        return self._call("obstacle_truth")
 
     def stats(self) -> list[dict[str, int]]:
         return self._call("stats")

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from rrtapf_flight.errors import LinkError, UsageError
+from rrtapf_flight.mission.motion import STILL
 from rrtapf_flight.sim.battery import Battery
 from rrtapf_flight.sim.dynamics import World
 from rrtapf_flight.sim.faults import (
@@ -47,6 +48,25 @@ PHYSICS_RATE_HZ = 200.0
 NULL_PROBE = b"\xff"
 RADIO_FRAME = 0xA3
 """First byte of a ``simradio://`` uplink frame (rrtapf_flight.link.simradio.FRAME)."""
+
+
+def mission_world(mission: Any) -> tuple[list[SimDroneSpec], list[CylinderSpec]]:
+    """The simulated drones and cylinders of a mission: a drone on the floor below each UAV's
+    start, then one carried drone per tracked obstacle (at its centre, at the obstacle's
+    height or 1 m, by its ``motion`` script; standing still without one), each carrying its
+    cylinder."""
+    drones = [SimDroneSpec(start_m=tuple(u.start_m)) for u in mission.uavs]
+    obstacles = []
+    for o in mission.obstacles:
+        carrier = None
+        if o.tracked is not None:
+            carrier = len(drones)
+            z = min(o.height_m, 1.0) if o.height_m is not None else 1.0
+            drones.append(SimDroneSpec(start_m=(*o.center_m, z), carried=o.motion or STILL,
+                                       carried_radius_m=o.radius_m))
+        obstacles.append(CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m,
+                                      height_m=o.height_m, carried_by=carrier))
+    return drones, obstacles
 
 
 def _stream_of(data: bytes) -> str | None:
@@ -133,15 +153,13 @@ class SimServer:
         self._wake_w: socket.socket | None = None
         self.physics_steps = 0
         self.internal_errors = 0
+        self._motion_t0: float | None = None
 
     @classmethod
     def from_mission(cls, mission: Any, base_port: int | None = None, **opts: Any
                      ) -> SimServer:
-        """Drones on the floor below the mission's start points, the mission's cylinders
-        (moving obstacles are placed at their centres and stay there)."""
-        drones = [SimDroneSpec(start_m=tuple(u.start_m)) for u in mission.uavs]
-        obstacles = [CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m,
-                                  height_m=o.height_m) for o in mission.obstacles]
+        """:func:`mission_world`: the UAVs, then the tracked obstacles' carried drones."""
+        drones, obstacles = mission_world(mission)
         return cls(drones, obstacles, base_port=base_port, **opts)
 
     # ---- lifetime --------------------------------------------------------------------------
@@ -230,6 +248,18 @@ class SimServer:
                 estimate_m=tuple(map(float, w.est_pos[i])),
             ) for i, d in enumerate(self.drones)]
 
+    def start_motion(self) -> None:
+        """Start the carry scripts (until now every carried drone waits at its start)."""
+        with self._lock:
+            if self._motion_t0 is None:
+                self._motion_t0 = self.time_s()
+
+    def obstacle_truth(self) -> list[tuple[float, float]]:
+        """The centre of every obstacle now (moving ones where their carriers are)."""
+        with self._lock:
+            centers = getattr(self.world.obstacles, "xy", np.zeros((len(self.obstacles), 2)))
+            return [(float(x), float(y)) for x, y in centers]
+
     def events(self, index: int) -> list[tuple[float, str]]:
         """Firmware events of drone ``index`` (crash, emergency stop, watchdog lock, ...)."""
         with self._lock:
@@ -313,6 +343,8 @@ class SimServer:
             lost = bool(ep.lighthouse_losses) and _in_window(ep.lighthouse_losses, t_s)
             drone.set_lighthouse(not lost, t_s)
             drone.tick(t_s, self.dt_s)
+        if self._motion_t0 is not None:
+            self.world.carry_time_s = t_s - self._motion_t0
         for k in self.world.step(self.dt_s):
             self.drones[k].on_crash()
 

@@ -4,6 +4,7 @@ the ground-truth side channel reports.  SI units throughout (m, s, rad)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -18,6 +19,13 @@ class SimDroneSpec:
     start_yaw_rad: float = 0.0
     battery_v: float = 4.1
     """Initial battery voltage (open-circuit); drains with time, faster while flying."""
+    carried: Any = None
+    """A :data:`~rrtapf_flight.mission.motion.Motion`: the drone is not flown but carried
+    (motors off) by that script, from ``start_m`` (its z: the height it is carried at), as a
+    tracked obstacle's Crazyflie is by a person or a cart. The script's time starts with
+    :meth:`SimServer.start_motion`."""
+    carried_radius_m: float = 0.0
+    """The radius of the obstacle it marks (a bounce keeps the obstacle's surface inside)."""
 
 
 @dataclass(frozen=True)
@@ -27,6 +35,9 @@ class CylinderSpec:
     center_m: tuple[float, float]
     radius_m: float
     height_m: float | None = None
+    carried_by: int | None = None
+    """Index of the carried drone (:attr:`SimDroneSpec.carried`) whose position is the
+    cylinder's centre: a moving obstacle."""
 
 
 @dataclass(frozen=True)

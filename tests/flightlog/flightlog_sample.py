@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -98,6 +99,17 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
             log.truth(t + 2, "cf1", pos[0], (0.0, 0.0, 0.0), False)
             expect("/rrtapf/truth", t + 2, uav_id="cf1", x_m=pos[0, 0], y_m=0.2, z_m=0.3,
                    vx_mps=0.0, vy_mps=0.0, vz_mps=0.0, crashed=False)
+            log.obstacle_pose(t - 4, "walker", (1.0 + k, 2.0, 1.0), (0.5, 0.0, 0.0), 200 + k)
+            expect("/rrtapf/obstacle_pose", t - 4, obstacle_id="walker", x_m=1.0 + k, y_m=2.0,
+                   z_m=1.0, vx_mps=0.5, vy_mps=0.0, vz_mps=0.0, estimator_ts_ms=200 + k)
+            log.obstacles(t + 2, k, ["pole", "walker"], [[0.5, 0.5], [1.0 + k, 2.0]],
+                          [0.1, 0.15 + 0.1 * k], [math.nan, 0.01 * k], [False, k == 2])
+            expect("/rrtapf/obstacles", t + 2, tick=k, obstacle_ids=["pole", "walker"],
+                   x_m=[0.5, 1.0 + k], y_m=[0.5, 2.0], radius_m=[0.1, 0.15 + 0.1 * k],
+                   pose_age_s=[None, 0.01 * k], stale=[False, k == 2])
+            log.obstacle_truth(t + 2, ["pole", "walker"], [[0.5, 0.5], [1.01 + k, 2.0]])
+            expect("/rrtapf/obstacle_truth", t + 2, obstacle_ids=["pole", "walker"],
+                   x_m=[0.5, 1.01 + k], y_m=[0.5, 2.0])
             log.loop(t + 3, k, 0.02, 0.0004, k == 2, lateness_s=1e-5)
             expect("/rrtapf/loop", t + 3, tick=k, period_s=0.02, compute_s=0.0004,
                    overrun=k == 2, lateness_s=1e-5, max_pose_age_s=None)

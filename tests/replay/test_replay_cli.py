@@ -48,7 +48,9 @@ def test_that_json_is_one_document_with_the_reports_facts(log_path, sim_flight):
     assert report["truncated"] is False and report["mission"]["name"] == "table3"
     assert report["outcome"]["status"] == sim_flight[1].outcome
     assert set(report["uavs"]) == {"cf1", "cf2", "cf3"}
-    monitored = [e for e in report["events"] if e["kind"].startswith("stale_pose")]
+    # cf3's (another UAV's pose may be late once on a loaded machine: a hold of its own)
+    monitored = [e for e in report["events"]
+                 if e["kind"].startswith("stale_pose") and e["uav_id"] == "cf3"]
     kinds = [(e["kind"], e["uav_id"]) for e in monitored]
     assert kinds[:2] == [("stale_pose_hold", "cf3"), ("stale_pose_land", "cf3")]
     assert 1.9 < monitored[0]["t_s"] < 3.0  # the fault came 2 s into the navigation

@@ -1,0 +1,145 @@
+"""The moving-obstacle study of issue 9: a mission with tracked obstacles flown over many seeds.
+
+Each seed is one ``rrtapf fly MISSION --sim --seed S`` (the planner's and the APF's seed; the
+obstacles' scripts are the mission's), in a variant:
+
+- ``moving``: as written: the obstacles move and the flight stack sees them through their
+  Crazyflies' poses.
+- ``frozen``: the same mission with every ``motion`` removed: the tracked obstacles stand
+  where the mission puts them (the baseline: what the fixed layout costs).
+
+Per variant it prints how many runs completed with every UAV at the goal, the collisions by
+ground truth (the simulator's), and the smallest distance of a UAV centre to a moving
+obstacle's surface by ground truth (per run; median and worst over the runs), with the UAV's
+own radius (``safety.uav_radius``, 6.5 cm) still to subtract for its edge.
+
+    python -m rrtapf_flight.bench.dynamic [--mission missions/dynamic-crossing.yaml]
+        [--seeds 20] [--jobs 2] [--variants moving frozen] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from rrtapf_flight.flightlog import read_flight_log
+from rrtapf_flight.mission import load_mission
+
+VARIANTS = ("moving", "frozen")
+AIRBORNE_M = 0.05
+"""Ground-truth samples of a UAV below this height are not counted (standing, landed)."""
+
+
+def variant_file(mission_path: str, variant: str, folder: Path) -> str:
+    """The mission file of a variant (``moving``: the file itself)."""
+    if variant == "moving":
+        return mission_path
+    document = yaml.safe_load(Path(mission_path).read_text(encoding="utf-8"))
+    for obstacle in document.get("obstacles") or []:
+        obstacle.pop("motion", None)
+    path = folder / f"{Path(mission_path).stem}-{variant}.yaml"
+    path.write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")
+    return str(path)
+
+
+def truth_clearance_m(log: Any) -> float:
+    """Smallest ground-truth distance of an airborne UAV centre to a tracked obstacle's
+    surface (inf: none recorded). UAV and obstacle truths are written with one timestamp."""
+    mission = log.mission()
+    tracked = mission.tracked_indices()
+    radii = mission.obstacle_radii_m()
+    centers_at = {m["log_time_ns"]: np.column_stack([m["x_m"], m["y_m"]])
+                  for m in log.messages("/rrtapf/obstacle_truth")}
+    best = np.inf
+    for m in log.messages("/rrtapf/truth"):
+        centers = centers_at.get(m["log_time_ns"])
+        if centers is None or m["z_m"] < AIRBORNE_M:
+            continue
+        gaps = np.hypot(centers[tracked, 0] - m["x_m"], centers[tracked, 1] - m["y_m"])
+        best = min(best, float((gaps - radii[tracked]).min()))
+    return best
+
+
+def fly_seed(mission_file: str, seed: int, folder: Path) -> dict[str, Any]:
+    log_path = folder / f"{Path(mission_file).stem}-seed{seed}.mcap"
+    command = [sys.executable, "-m", "rrtapf_flight.cli", "fly", mission_file, "--sim",
+               "--seed", str(seed), "--quiet", "--json", "--log", str(log_path)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    try:
+        summary = json.loads(done.stdout)
+    except json.JSONDecodeError:
+        return {"seed": seed, "exit": done.returncode, "outcome": "error",
+                "error": done.stderr.strip().splitlines()[-1:] or ["no output"]}
+    log = read_flight_log(str(log_path))
+    return {"seed": seed, "exit": done.returncode, "outcome": summary["outcome"],
+            "success": summary["success"], "crashed": summary.get("crashed", []),
+            "truth_clearance_m": truth_clearance_m(log),
+            "replans": sum(1 for e in log.events() if e["kind"] == "replan")}
+
+
+def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict[str, Any]:
+    load_mission(mission_path)  # a mistake is one line before anything flies
+    out: dict[str, Any] = {"mission": mission_path, "seeds": seeds, "variants": {}}
+    with tempfile.TemporaryDirectory(prefix="rrtapf-dynamic-") as tmp:
+        folder = Path(tmp)
+        for variant in variants:
+            sub = folder / variant
+            sub.mkdir()
+            file = variant_file(mission_path, variant, sub)
+            with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+                runs = list(pool.map(lambda s, f=file, d=sub: fly_seed(f, s, d), range(seeds)))
+            out["variants"][variant] = runs
+    return out
+
+
+def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    clear = np.array([r.get("truth_clearance_m", np.nan) for r in runs], dtype=float)
+    finite = clear[np.isfinite(clear)]
+    return {"runs": len(runs), "succeeded": sum(bool(r.get("success")) for r in runs),
+            "runs_with_collisions": sum(bool(r.get("crashed")) for r in runs),
+            "errors": sum(r["outcome"] == "error" for r in runs),
+            "clearance_median_m": float(np.median(finite)) if len(finite) else None,
+            "clearance_worst_m": float(finite.min()) if len(finite) else None,
+            "replans_median": float(np.median([r.get("replans", 0) for r in runs]))}
+
+
+def table(result: dict[str, Any]) -> str:
+    lines = [f"{result['mission']}, {result['seeds']} seeds per variant",
+             "| variant | every UAV at the goal and landed | runs with a collision (ground "
+             "truth) | clearance to a moving obstacle, median / worst (m, centre to surface, "
+             "ground truth) | re-plans per run (median) |",
+             "| --- | --- | --- | --- | --- |"]
+    for variant, runs in result["variants"].items():
+        s = summarize(runs)
+        clear = ("-" if s["clearance_median_m"] is None else
+                 f"{s['clearance_median_m']:.3f} / {s['clearance_worst_m']:.3f}")
+        lines.append(f"| {variant} | {s['succeeded']} / {s['runs']} | "
+                     f"{s['runs_with_collisions']} | {clear} | {s['replans_median']:g} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.dynamic",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--mission", default="missions/dynamic-crossing.yaml")
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    result = study(args.mission, args.seeds, args.jobs, args.variants)
+    print(json.dumps(result, indent=2) if args.json else table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,135 @@
+"""Tracked obstacles in flight, through real cflib: a simulated Crazyflie carries an obstacle
+across the UAVs' paths; the runner reads its poses like a UAV's, never commands it, and the APF
+avoids it where it is now. Its pose going stale grows it (logged); a tracker without
+positioning stops the mission before takeoff."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rrtapf_flight.errors import PreflightError
+from rrtapf_flight.flightlog import read_flight_log
+from rrtapf_flight.link.observer import ObserverLink
+from rrtapf_flight.mission import load_mission
+from rrtapf_flight.replay.rerun import rerun
+from rrtapf_flight.runner.flight import FlightOptions, fly_mission
+from rrtapf_flight.sim import LighthouseLoss, LinkDrop, SimServer
+
+REPO = Path(__file__).resolve().parents[1]
+CROSSING = str(REPO / "missions" / "dynamic-crossing.yaml")
+WALKER = 3
+"""The walker's carried Crazyflie: the simulator's drone after the three UAVs."""
+
+
+@pytest.fixture(scope="module")
+def mission():
+    return load_mission(CROSSING)
+
+
+def fly(mission, tmp_path, on_tick=None, before=None):
+    log_path = str(tmp_path / "flight.mcap")
+    sim = SimServer.from_mission(mission).start()
+    try:
+        if before is not None:
+            before(sim)
+        report = fly_mission(mission, FlightOptions(sim=True, status=False, log_path=log_path,
+                                                    on_tick=on_tick), sim_server=sim)
+        return report, read_flight_log(log_path), sim
+    except BaseException:
+        sim.stop()
+        raise
+
+
+def events(log, kind):
+    return [e for e in log.events() if e["kind"] == kind]
+
+
+def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mission):
+    report, log, sim = fly(mission, tmp_path)
+    try:
+        stats = sim.stats()
+        truth_now = np.array(sim.obstacle_truth())
+    finally:
+        sim.stop()
+
+    assert report.outcome == "completed" and report.success, report.message
+    assert not report.crashed
+    scenes = log.obstacle_scenes()
+    walker = scenes.obstacle_ids.index("walker")
+    x = scenes.centers_m[:, walker, 0]
+    assert x.max() - x.min() > 1.0  # the APF saw it cross the room
+    fixed = [k for k in range(len(scenes.obstacle_ids)) if k != walker]
+    assert np.all(scenes.centers_m[:, fixed] == scenes.centers_m[0, fixed])
+    assert np.all(np.isnan(scenes.pose_age_s[:, fixed]))
+    assert not scenes.stale.any()
+    # where the controller placed it, against where the simulator had it at about that time
+    truth = log.messages("/rrtapf/obstacle_truth")
+    truth_x = np.interp(log.tick_inputs().t_ns[:len(x)].astype(float),
+                        [float(m["log_time_ns"]) for m in truth], [m["x_m"][walker] for m in truth])
+    assert np.median(np.abs(x - truth_x)) < 0.03
+    assert truth_now[walker, 0] != pytest.approx(mission.obstacles[walker].center_m[0])
+    # read like a UAV, never commanded
+    assert len(log.messages("/rrtapf/obstacle_pose")) > 100
+    assert stats[WALKER]["setpoints_received"] == 0
+    assert [p["uav_id"] for p in log.messages("/rrtapf/preflight")].count("walker") == 2
+    # the re-run feeds the recorded obstacles back: the same setpoints, exactly
+    assert rerun(log).matches
+
+
+def test_that_an_obstacle_whose_link_drops_is_grown_not_dropped(tmp_path, mission):
+    def before(sim):
+        sim.inject(WALKER, LinkDrop(at_s=sim.time_s() + 12.0))  # early in the navigation
+
+    report, log, sim = fly(mission, tmp_path, before=before)
+    sim.stop()
+
+    stale = events(log, "obstacle_stale")
+    assert stale and stale[0]["reaction"] == "inflate" and "walker" in stale[0]["message"]
+    assert events(log, "obstacle_link_lost")
+    scenes = log.obstacle_scenes()
+    walker = scenes.obstacle_ids.index("walker")
+    grown = scenes.radii_m[scenes.stale[:, walker], walker]
+    base = mission.obstacles[walker].radius_m
+    assert len(grown) and grown.max() == pytest.approx(base + 1.0)  # capped growth
+    assert np.all(np.diff(grown[:40]) >= 0)  # growing with the pose's age
+    assert np.all(scenes.radii_m[~scenes.stale[:, walker], walker] == base)
+    assert not report.crashed
+
+
+def test_that_a_tracked_obstacle_without_positioning_stops_the_mission_before_takeoff(
+        tmp_path, mission):
+    def before(sim):
+        sim.inject(WALKER, LighthouseLoss())
+
+    with pytest.raises(PreflightError, match="walker: lighthouse"):
+        fly(mission, tmp_path, before=before)
+    log = read_flight_log(str(tmp_path / "flight.mcap"))
+    assert log.outcome()["status"] == "aborted"
+    assert [p["phase"] for p in log.messages("/rrtapf/phase")] == ["connect", "preflight"]
+
+
+def test_that_an_observer_link_offers_nothing_that_commands():
+    commands = {"takeoff", "land", "go_to", "send_position_setpoint", "send_full_state_setpoint",
+                "notify_setpoint_stop", "stop_motors", "emergency_stop", "emergency_keepalive",
+                "arm", "set_param", "reset_estimator", "start_telemetry", "open", "close"}
+    assert not commands & set(dir(ObserverLink))
+    with pytest.raises(AttributeError):
+        ObserverLink(object()).extra = 1  # no place to hang a link on by hand
+
+
+def test_that_the_carried_drone_waits_for_the_navigation_and_then_follows_its_script(mission):
+    with SimServer.from_mission(mission) as sim:
+        time.sleep(0.3)
+        before = sim.obstacle_truth()[WALKER]
+        sim.start_motion()
+        time.sleep(1.0)
+        after = sim.obstacle_truth()[WALKER]
+        truth = sim.ground_truth()[WALKER]
+    assert before == pytest.approx(mission.obstacles[WALKER].center_m)
+    assert 0.2 < after[0] - before[0] < 0.4 and after[1] == pytest.approx(before[1])
+    assert truth.position_m[:2] == pytest.approx(after, abs=0.01)
+    assert truth.position_m[2] == pytest.approx(1.0)
