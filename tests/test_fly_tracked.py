@@ -5,6 +5,9 @@ positioning stops the mission before takeoff."""
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -76,7 +79,14 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
     assert len(log.messages("/rrtapf/obstacle_pose")) > 100
     assert stats[WALKER]["setpoints_received"] == 0
     assert [p["uav_id"] for p in log.messages("/rrtapf/preflight")].count("walker") == 2
-    # the re-run feeds the recorded obstacles back: the same setpoints, exactly
+    # it blocked paths ahead: re-planned from the reference to the goal, off the loop
+    applied = [m for m in log.messages("/rrtapf/replan") if m["status"] == "applied"]
+    assert applied and all(m["trigger"] == "blocked" for m in applied)
+    for m in applied:
+        assert (m["x_m"][0], m["y_m"][0]) == pytest.approx((m["start_x_m"], m["start_y_m"]))
+        assert (m["x_m"][-1], m["y_m"][-1]) == pytest.approx(mission.goal_m)
+        assert m["tick"] > m["requested_tick"]
+    # the re-run feeds the recorded obstacles and new paths back: the same setpoints, exactly
     assert rerun(log).matches
 
 
@@ -133,3 +143,20 @@ def test_that_the_carried_drone_waits_for_the_navigation_and_then_follows_its_sc
     assert 0.2 < after[0] - before[0] < 0.4 and after[1] == pytest.approx(before[1])
     assert truth.position_m[:2] == pytest.approx(after, abs=0.01)
     assert truth.position_m[2] == pytest.approx(1.0)
+
+
+def test_that_a_dead_replanning_worker_ends_replanning_and_the_flight_goes_on(tmp_path, mission):
+    def kill_worker(tick):
+        if tick == 25:
+            found = subprocess.run(["pgrep", "-P", str(os.getpid()), "-f", "replan_worker"],
+                                   capture_output=True, text=True).stdout.split()
+            assert len(found) == 1
+            os.kill(int(found[0]), signal.SIGKILL)
+
+    report, log, sim = fly(mission, tmp_path, on_tick=kill_worker)
+    sim.stop()
+
+    assert [e["kind"] for e in events(log, "replan_lost")] == ["replan_lost"]
+    assert report.outcome in ("completed", "partial") and not report.crashed
+    asked = [m["requested_tick"] for m in log.messages("/rrtapf/replan")]
+    assert all(t <= 30 for t in asked), asked  # none asked once it was gone

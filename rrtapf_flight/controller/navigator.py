@@ -61,7 +61,9 @@ class Navigator:
         self.dt_s = 1.0 / mission.control.rate_hz
         starts = mission.starts_m()
         self.altitudes_m = starts[:, 2].copy()
-        self.follower = PathFollower.for_params(list(smooth_paths_m), mission.apf)
+        self.paths_m = [np.asarray(p, dtype=float) for p in smooth_paths_m]
+        """Each UAV's smoothed path (a re-plan replaces one: :meth:`replace_path`)."""
+        self.follower = PathFollower.for_params(self.paths_m, mission.apf)
         self.references = initial_references(starts[:, :2])
         seq = np.random.SeedSequence([int(seed), PERTURBATION_STREAM])
         self.rng = np.random.default_rng(seq)
@@ -179,6 +181,15 @@ class Navigator:
             unperturbed_norm=full(some.unperturbed_norm, 0.0),
             at_equilibrium=full(some.at_equilibrium, False),
         )
+
+    def replace_path(self, index: int, path_m: np.ndarray) -> None:
+        """Follow ``path_m`` (a re-plan from UAV ``index``'s reference) from its start on; the
+        other UAVs keep their paths and their progress."""
+        indices = self.follower.indices.copy()
+        self.paths_m[index] = np.asarray(path_m, dtype=float)
+        self.follower = PathFollower.for_params(self.paths_m, self.mission.apf)
+        indices[index] = 0
+        self.follower.indices = indices
 
     def _use_obstacles(self, scene: ObstacleScene) -> None:
         self._centers = scene.centers_m

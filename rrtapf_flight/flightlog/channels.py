@@ -373,6 +373,29 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
+        "/rrtapf/replan", "rrtapf.Replan", "at each re-plan's outcome",
+        "A re-plan in flight (rrtapf_flight/runner/replanning.py): what asked for it and what "
+        "came of it at this tick; an applied path is followed from this tick on.",
+        (
+            TICK,
+            UAV,
+            _f("number", "integer", "", "The how-manyth re-plan of the flight"),
+            _f("trigger", "string", "", "blocked (a tracked obstacle on the path ahead) or "
+               "stalled (no progress: a local minimum)"),
+            _f("status", "string", "", "applied, failed (no path), late (no answer by "
+               "replan.deadline)"),
+            _f("requested_tick", "integer", "", "The tick that asked for it"),
+            _f("start_x_m", "number", "m", "Start of the new path (the UAV's reference)"),
+            _f("start_y_m", "number", "m", "Start of the new path"),
+            _f("latency_s", "number", "s", "From the request to this outcome"),
+            _f("planning_time_s", "number|null", "s", "RRT and smoothing in the worker"),
+            _f("iterations", "integer|null", "", "RRT iterations"),
+            _f("x_m", "number[]", "m", "The new smoothed path's x (empty unless applied)"),
+            _f("y_m", "number[]", "m", "The new smoothed path's y"),
+            _f("message", "string", "", "Why it failed or was late"),
+        ),
+    ),
+    ChannelSpec(
         "/rrtapf/outcome", "rrtapf.Outcome", "once, at the end",
         "How the run ended.",
         (
@@ -404,6 +427,7 @@ TRUTH = "/rrtapf/truth"
 OBSTACLE_POSE = "/rrtapf/obstacle_pose"
 OBSTACLES = "/rrtapf/obstacles"
 OBSTACLE_TRUTH = "/rrtapf/obstacle_truth"
+REPLAN = "/rrtapf/replan"
 OUTCOME = "/rrtapf/outcome"
 
 

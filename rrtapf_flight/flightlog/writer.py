@@ -485,6 +485,19 @@ class FlightLogWriter(ClosedOnExit):
             "obstacle_ids": list(obstacle_ids), "x_m": centers[:, 0].tolist(),
             "y_m": centers[:, 1].tolist()})
 
+    def replan(self, t_ns: int, tick: int, uav_id: str, *, number: int, trigger: str,
+               status: str, requested_tick: int, start_m: Sequence[float], latency_s: float,
+               planning_time_s: float | None = None, iterations: int | None = None,
+               path_m: Any = None, message: str = "") -> None:
+        """A re-plan's outcome at ``tick`` (an ``applied`` one with its new path)."""
+        path = np.zeros((0, 2)) if path_m is None else np.asarray(path_m, float).reshape(-1, 2)
+        self.write(ch.REPLAN, t_ns, {
+            "tick": tick, "uav_id": uav_id, "number": number, "trigger": trigger,
+            "status": status, "requested_tick": requested_tick, "start_x_m": start_m[0],
+            "start_y_m": start_m[1], "latency_s": latency_s, "planning_time_s": planning_time_s,
+            "iterations": iterations, "x_m": path[:, 0].tolist(), "y_m": path[:, 1].tolist(),
+            "message": message})
+
     def outcome(
         self,
         status: str,

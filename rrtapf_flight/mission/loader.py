@@ -16,7 +16,8 @@ The schema (see README "Mission files"):
     obstacles:                   # vertical cylinders; height optional; tracked ones move
       - {center: [80, 80], radius: 10, height: 150}     # (see mission/obstacles.py)
     random_layout: {...}         # optional: per-seed layouts of the paper's simulation study
-    planner: {...}               # RrtParams, smoothing: SmoothingParams, apf: ApfParams,
+    planner: {...}               # RrtParams, smoothing: SmoothingParams, replan: ReplanParams,
+                                 # apf: ApfParams,
     control: {...}               # ControlParams, safety: SafetyParams; keys are the field
                                  # names without unit suffix (step_m -> step)
 """
@@ -34,7 +35,7 @@ from rrtapf_flight.mission.uris import FORMS, uri_problem
 from rrtapf_flight.mission.yamlnodes import Node, compose_file
 from rrtapf_flight.params.apf import ApfParams
 from rrtapf_flight.params.control import ControlParams, SafetyParams
-from rrtapf_flight.params.planning import RrtParams, SmoothingParams
+from rrtapf_flight.params.planning import ReplanParams, RrtParams, SmoothingParams
 
 _TOP_REQUIRED = ("name", "units", "flight_zone", "goal", "safe_zone", "uavs")
 _TOP_OPTIONAL = (
@@ -43,6 +44,7 @@ _TOP_OPTIONAL = (
     "random_layout",
     "planner",
     "smoothing",
+    "replan",
     "apf",
     "control",
     "safety",
@@ -80,6 +82,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
         obstacles=obstacles,
         planner=planner,
         smoothing=f.parameters(items.get("smoothing"), SmoothingParams, scale),
+        replan=f.parameters(items.get("replan"), ReplanParams, scale),
         apf=f.parameters(items.get("apf"), ApfParams, scale),
         control=f.parameters(items.get("control"), ControlParams, scale),
         safety=f.parameters(items.get("safety"), SafetyParams, scale),

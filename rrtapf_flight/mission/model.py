@@ -13,7 +13,7 @@ import numpy as np
 from rrtapf_flight.mission.motion import ObstacleMotion
 from rrtapf_flight.params.apf import ApfParams
 from rrtapf_flight.params.control import ControlParams, SafetyParams
-from rrtapf_flight.params.planning import RrtParams, SmoothingParams
+from rrtapf_flight.params.planning import ReplanParams, RrtParams, SmoothingParams
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,7 @@ class Mission:
     obstacles: tuple[Obstacle, ...]
     planner: RrtParams = field(default_factory=RrtParams)
     smoothing: SmoothingParams = field(default_factory=SmoothingParams)
+    replan: ReplanParams = field(default_factory=ReplanParams)
     apf: ApfParams = field(default_factory=ApfParams)
     control: ControlParams = field(default_factory=ControlParams)
     safety: SafetyParams = field(default_factory=SafetyParams)

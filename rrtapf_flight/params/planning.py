@@ -57,3 +57,25 @@ class SmoothingParams:
     """Clearance repair: rounds of control-point insertion where the spline cuts a corner into
     an obstacle's clearance ring, before the offending spline pieces fall back to straight lines
     (docs/planning.md)."""
+
+
+@dataclass(frozen=True)
+class ReplanParams:
+    """Re-planning in flight (issue 9): when and how a UAV's remaining path is planned again,
+    off the 50 Hz loop, against the obstacles where they are now."""
+
+    enabled: bool = True
+    horizon_m: float = field(default=1.0, metadata={"min": 0.0, "min_exclusive": True})
+    """How far along its remaining smoothed path a UAV looks for a moved obstacle that now
+    blocks it (within ``planner.clearance``): farther blockages may still walk away."""
+    stall_time_s: float = field(default=3.0, metadata={"min": 0.0, "min_exclusive": True})
+    """A UAV whose progress along its path has not advanced this long, away from the goal, is
+    in a local minimum: it is re-planned."""
+    min_interval_s: float = field(default=1.0, metadata={"min": 0.0})
+    """At most one re-plan per UAV in this time (a failed or late one is retried after it)."""
+    deadline_s: float = field(default=0.5, metadata={"min": 0.0, "min_exclusive": True,
+                                                     "max": 10.0})
+    """A re-plan that has not answered by then is late: logged, dropped, retried."""
+    obstacle_margin_m: float = field(default=0.1, metadata={"min": 0.0})
+    """Tracked obstacles are planned around grown by this much (they keep moving while the
+    UAV flies the new path)."""

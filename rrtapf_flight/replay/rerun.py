@@ -4,10 +4,11 @@ A fresh :class:`~rrtapf_flight.controller.navigator.Navigator` is built from the
 smoothed paths and seed, and fed, tick by tick in log order, exactly what the runner fed its own
 navigator: the horizontal poses of ``/rrtapf/tick`` (NaN while a reference was held for a stale
 pose), the ``active`` and ``present`` masks, and, for a mission with tracked obstacles, where
-each obstacle was (``/rrtapf/obstacles``). Its references (position and velocity), setpoints and
-total APF forces are compared with the recorded ones, matched by (tick, UAV). The navigator uses
-the nominal control period, not the ticks' timestamps, so the timestamps are compared only in
-that the ticks are replayed in their recorded order.
+each obstacle was (``/rrtapf/obstacles``); a path re-planned in flight is swapped in at the
+tick the runner swapped it in (``/rrtapf/replan``). Its references (position and velocity),
+setpoints and total APF forces are compared with the recorded ones, matched by (tick, UAV).
+The navigator uses the nominal control period, not the ticks' timestamps, so the timestamps
+are compared only in that the ticks are replayed in their recorded order.
 
 A log re-run by the code that wrote it matches exactly (every difference 0.0): the reader returns
 the very floats the runner wrote and the navigator is deterministic.
@@ -91,6 +92,7 @@ def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]
         raise FlightLogError(f"{log.path}: the log holds no seed")
     navigator = Navigator(mission, paths, seed)
     scenes = _recorded_scenes(log, mission)
+    new_paths = _applied_replans(log, ids)
     t, n = series.count, len(ids)
     out = {name: np.full((t, n, 3), np.nan) for name in COMPARED[:3]}
     out["total_force"] = np.full((t, n, 2), np.nan)
@@ -104,6 +106,8 @@ def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]
                 raise FlightLogError(f"{log.path}: tick {int(series.tick[k])} has no "
                                      "/rrtapf/obstacles record (a mission with tracked "
                                      "obstacles needs one per tick)")
+        for index, path in new_paths.get(int(series.tick[k]), ()):
+            navigator.replace_path(index, path)  # as the runner did, before this tick
         result = navigator.tick(series.position_m[k][:, :2], active, series.present[k],
                                 obstacles=obstacles)
         refs = result.references
@@ -123,6 +127,16 @@ def _recorded_scenes(log: FlightLog, mission: Any) -> dict[int, ObstacleScene] |
     return {int(tick): ObstacleScene(recorded.centers_m[i], recorded.radii_m[i],
                                      recorded.pose_age_s[i], recorded.stale[i])
             for i, tick in enumerate(recorded.tick)}
+
+
+def _applied_replans(log: FlightLog, ids: list[str]) -> dict[int, list[tuple[int, np.ndarray]]]:
+    """The re-planned paths the runner swapped in, by tick (``/rrtapf/replan``, applied)."""
+    out: dict[int, list[tuple[int, np.ndarray]]] = {}
+    for m in log.messages("/rrtapf/replan"):
+        if m["status"] == "applied":
+            path = np.column_stack([m["x_m"], m["y_m"]]).astype(float)
+            out.setdefault(int(m["tick"]), []).append((ids.index(m["uav_id"]), path))
+    return out
 
 
 def _difference(recorded: np.ndarray, replayed: np.ndarray) -> np.ndarray:

@@ -51,6 +51,7 @@ from rrtapf_flight.runner.crew import (
 from rrtapf_flight.runner.guarded_log import GuardedLog
 from rrtapf_flight.runner.interrupts import FlightInterrupts, FlightSignal
 from rrtapf_flight.runner.navigate import NavigationResult, closest_approach_m, navigate
+from rrtapf_flight.runner.replanning import ReplanControl
 from rrtapf_flight.runner.status import StatusPrinter
 
 TAKEOFF_MARGIN_S = 3.0
@@ -301,6 +302,7 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             measured = status.yaw_rad if status is not None else 0.0
             state.yaw_rad = uav.yaw_rad if uav.yaw_rad is not None else measured
         navigator = Navigator(mission, [p.smooth_path_m for p in plans], seed)
+        replans = ReplanControl.start(mission, navigator, seed, log)  # warm before takeoff
         printer = StatusPrinter(stream) if options.status else None
         time_limit = options.time_limit_s or mission.control.time_limit_s
         result: NavigationResult | None = None
@@ -317,7 +319,7 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
                     sim.start_motion()  # the carried obstacles set off with the navigation
                 result = navigate(crew, board, navigator, interrupts, printer, time_limit,
                                   on_tick=hooks, tracks=tracks,
-                                  observers=list(swarm.observers))
+                                  observers=list(swarm.observers), replans=replans)
                 notes.extend(hooks.report_missed(mission.control.rate_hz))
                 outcome, message = result.reason, result.message
             elif interrupts.count:
@@ -330,6 +332,8 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             crew.event("runner_error", None, message, "land_all")
             raise
         finally:
+            if replans is not None:
+                replans.close()
             log.phase("land", t_ns=now_ns())
             for index, state in enumerate(crew.states):
                 crew.land(index, MISSION_END if state.phase is Phase.FLYING else outcome)

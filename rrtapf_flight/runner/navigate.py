@@ -29,6 +29,7 @@ from rrtapf_flight.metrics import obstacle_clearances_m
 from rrtapf_flight.runner import monitors
 from rrtapf_flight.runner.crew import Crew, Phase, now_ns
 from rrtapf_flight.runner.interrupts import FlightInterrupts
+from rrtapf_flight.runner.replanning import ReplanControl
 from rrtapf_flight.runner.schedule import MonotonicClock, RateSchedule, TickTiming
 from rrtapf_flight.runner.status import StatusPrinter
 
@@ -67,6 +68,10 @@ class NavigationResult:
     sender's clock); the periods between them show a link that stalled."""
     at_goal: dict[str, bool] = field(default_factory=dict)
     """Per UAV: at the goal (the navigator's test) at the last tick it was flying."""
+    replans: int = 0
+    """Re-plans asked for during the navigation."""
+    replan_latencies_s: list[float] = field(default_factory=list)
+    """Per applied re-plan: from the request to the new path in use."""
 
 
 @dataclass(frozen=True)
@@ -95,7 +100,8 @@ class NavigationLoop:
                  interrupts: FlightInterrupts, status: StatusPrinter | None,
                  time_limit_s: float, on_tick: Callable[[int], None] | None = None,
                  tracks: TrackSource | None = None,
-                 observers: Sequence[ObserverLink] = ()) -> None:
+                 observers: Sequence[ObserverLink] = (),
+                 replans: ReplanControl | None = None) -> None:
         mission = crew.mission
         self.crew, self.board, self.navigator = crew, board, navigator
         self.interrupts, self.status, self.on_tick = interrupts, status, on_tick
@@ -104,7 +110,7 @@ class NavigationLoop:
         self.radii = mission.obstacle_radii_m()
         self.heights = np.array([o.height_m if o.height_m is not None else math.inf
                                  for o in mission.obstacles])
-        self.tracks, self.observers = tracks, list(observers)
+        self.tracks, self.observers, self.replans = tracks, list(observers), replans
         self.obstacle_tracks = ObstacleTracks(mission)
         self.moving = np.array([o.tracked is not None for o in mission.obstacles], dtype=bool)
         self.stale_obstacles: set[int] = set()
@@ -124,9 +130,14 @@ class NavigationLoop:
         while True:
             inputs = self._read(self.schedule.wait())
             holding = self._monitor(inputs)
+            if self.replans is not None:  # new paths start at a tick boundary
+                self.replans.apply(inputs.timing.tick, inputs.now_s, inputs.t_ns)
             out, measured_xy = self._navigate(inputs, holding)
             compute = time.perf_counter() - inputs.t0_perf_s
             self._command(inputs, out)
+            if self.replans is not None:
+                self.replans.check(inputs.timing.tick, inputs.now_s, out, inputs.obstacles,
+                                   self.crew.mask(Phase.FLYING))
             time.sleep(0)  # let the senders take the GIL now, before the logging
             send = time.perf_counter() - inputs.t0_perf_s - compute
             self._log(inputs, out, measured_xy, compute)
@@ -386,18 +397,23 @@ class NavigationLoop:
         result.message = message
         result.duration_s = time.monotonic() - self.started
         result.overruns = self.schedule.overruns
+        if self.replans is not None:
+            result.replans = self.replans.count
+            result.replan_latencies_s = list(self.replans.latencies_s)
         return result
 
 
 def navigate(crew: Crew, board: TelemetryBoard, navigator: Navigator,
              interrupts: FlightInterrupts, status: StatusPrinter | None, time_limit_s: float,
              on_tick: Callable[[int], None] | None = None, tracks: TrackSource | None = None,
-             observers: Sequence[ObserverLink] = ()) -> NavigationResult:
+             observers: Sequence[ObserverLink] = (),
+             replans: ReplanControl | None = None) -> NavigationResult:
     """Run the loop until one of its end conditions; ``on_tick(tick)`` runs after each tick's
     work (the ``--sim`` ground-truth recorder, and hooks of the caller). ``tracks``: the
-    latest poses of the mission's tracked obstacles (``observers``: their links)."""
+    latest poses of the mission's tracked obstacles (``observers``: their links); ``replans``:
+    the re-planning of the paths in flight (None: none)."""
     return NavigationLoop(crew, board, navigator, interrupts, status, time_limit_s,
-                          on_tick, tracks, observers).run()
+                          on_tick, tracks, observers, replans).run()
 
 
 def _log_link_stats(crew: Crew, t_ns: int) -> None:

@@ -127,6 +127,13 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
         expect("/rrtapf/link_stats", 2_000_000_003, uav_id="cf1", connected=True,
                pose_rate_hz=99.5, rx_packets=1000, tx_packets=None, link_quality=None,
                latency_ms=None)
+        log.replan(2_000_000_003, 3, "cf2", number=1, trigger="blocked", status="applied",
+                   requested_tick=2, start_m=(1.0, 1.1), latency_s=0.012, planning_time_s=0.004,
+                   iterations=57, path_m=[[1.0, 1.1], [1.5, 1.5]])
+        expect("/rrtapf/replan", 2_000_000_003, tick=3, uav_id="cf2", number=1,
+               trigger="blocked", status="applied", requested_tick=2, start_x_m=1.0,
+               start_y_m=1.1, latency_s=0.012, planning_time_s=0.004, iterations=57,
+               x_m=[1.0, 1.5], y_m=[1.1, 1.5], message="")
         log.outcome("success", "all UAVs landed", duration_s=1.5,
                     uavs={"cf1": {"landed": True}, "cf2": {"landed": True}})
         expect("/rrtapf/outcome", 2_000_000_003, status="success", message="all UAVs landed",
