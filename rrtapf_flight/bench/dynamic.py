@@ -3,8 +3,9 @@
 Each seed is one ``rrtapf fly MISSION --sim --seed S`` (the planner's and the APF's seed; the
 obstacles' scripts are the mission's), in a variant:
 
-- ``moving``: as written: the obstacles move and the flight stack sees them through their
-  Crazyflies' poses.
+- ``moving``: as written: the obstacles move, the flight stack sees them through their
+  Crazyflies' poses, and re-plans a path they block.
+- ``no-replan``: the same with ``replan: {enabled: false}``: the APF alone avoids them.
 - ``frozen``: the same mission with every ``motion`` removed: the tracked obstacles stand
   where the mission puts them (the baseline: what the fixed layout costs).
 
@@ -34,7 +35,7 @@ import yaml
 from rrtapf_flight.flightlog import read_flight_log
 from rrtapf_flight.mission import load_mission
 
-VARIANTS = ("moving", "frozen")
+VARIANTS = ("moving", "no-replan", "frozen")
 AIRBORNE_M = 0.05
 """Ground-truth samples of a UAV below this height are not counted (standing, landed)."""
 
@@ -44,8 +45,11 @@ def variant_file(mission_path: str, variant: str, folder: Path) -> str:
     if variant == "moving":
         return mission_path
     document = yaml.safe_load(Path(mission_path).read_text(encoding="utf-8"))
-    for obstacle in document.get("obstacles") or []:
-        obstacle.pop("motion", None)
+    if variant == "no-replan":
+        document["replan"] = {**(document.get("replan") or {}), "enabled": False}
+    else:
+        for obstacle in document.get("obstacles") or []:
+            obstacle.pop("motion", None)
     path = folder / f"{Path(mission_path).stem}-{variant}.yaml"
     path.write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")
     return str(path)
@@ -69,6 +73,13 @@ def truth_clearance_m(log: Any) -> float:
     return best
 
 
+def _loop_p99_ms(log: Any) -> float:
+    periods = np.array([m["period_s"] for m in log.messages("/rrtapf/loop")], dtype=float)
+    nominal = 1.0 / log.mission().control.rate_hz
+    return float(np.percentile(np.abs(periods[1:] - nominal), 99) * 1e3) if len(periods) > 1 \
+        else float("nan")
+
+
 def fly_seed(mission_file: str, seed: int, folder: Path) -> dict[str, Any]:
     log_path = folder / f"{Path(mission_file).stem}-seed{seed}.mcap"
     command = [sys.executable, "-m", "rrtapf_flight.cli", "fly", mission_file, "--sim",
@@ -83,7 +94,11 @@ def fly_seed(mission_file: str, seed: int, folder: Path) -> dict[str, Any]:
     return {"seed": seed, "exit": done.returncode, "outcome": summary["outcome"],
             "success": summary["success"], "crashed": summary.get("crashed", []),
             "truth_clearance_m": truth_clearance_m(log),
-            "replans": sum(1 for e in log.events() if e["kind"] == "replan")}
+            "replans": sum(1 for m in log.messages("/rrtapf/replan")
+                           if m["status"] == "applied"),
+            "replan_latency_s": [m["latency_s"] for m in log.messages("/rrtapf/replan")
+                                 if m["status"] == "applied"],
+            "loop_p99_ms": _loop_p99_ms(log)}
 
 
 def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict[str, Any]:
@@ -98,6 +113,7 @@ def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict
             with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
                 runs = list(pool.map(lambda s, f=file, d=sub: fly_seed(f, s, d), range(seeds)))
             out["variants"][variant] = runs
+    out["summary"] = {v: summarize(r) for v, r in out["variants"].items()}
     return out
 
 
@@ -109,21 +125,34 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
             "errors": sum(r["outcome"] == "error" for r in runs),
             "clearance_median_m": float(np.median(finite)) if len(finite) else None,
             "clearance_worst_m": float(finite.min()) if len(finite) else None,
-            "replans_median": float(np.median([r.get("replans", 0) for r in runs]))}
+            "replans_median": float(np.median([r.get("replans", 0) for r in runs])),
+            "replan_latency_p50_ms": _percentile_ms(runs, 50),
+            "replan_latency_p99_ms": _percentile_ms(runs, 99),
+            "loop_p99_ms_median": float(np.nanmedian([r.get("loop_p99_ms", np.nan)
+                                                      for r in runs]))}
+
+
+def _percentile_ms(runs: list[dict[str, Any]], q: float) -> float | None:
+    latencies = [v for r in runs for v in r.get("replan_latency_s", [])]
+    return float(np.percentile(latencies, q) * 1e3) if latencies else None
 
 
 def table(result: dict[str, Any]) -> str:
     lines = [f"{result['mission']}, {result['seeds']} seeds per variant",
              "| variant | every UAV at the goal and landed | runs with a collision (ground "
              "truth) | clearance to a moving obstacle, median / worst (m, centre to surface, "
-             "ground truth) | re-plans per run (median) |",
-             "| --- | --- | --- | --- | --- |"]
+             "ground truth) | re-plans per run (median) | request to new path, p50 / p99 "
+             "(ms) | loop period error p99 (ms, median of runs) |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
     for variant, runs in result["variants"].items():
         s = summarize(runs)
         clear = ("-" if s["clearance_median_m"] is None else
                  f"{s['clearance_median_m']:.3f} / {s['clearance_worst_m']:.3f}")
+        latency = ("-" if s["replan_latency_p50_ms"] is None else
+                   f"{s['replan_latency_p50_ms']:.0f} / {s['replan_latency_p99_ms']:.0f}")
         lines.append(f"| {variant} | {s['succeeded']} / {s['runs']} | "
-                     f"{s['runs_with_collisions']} | {clear} | {s['replans_median']:g} |")
+                     f"{s['runs_with_collisions']} | {clear} | {s['replans_median']:g} | "
+                     f"{latency} | {s['loop_p99_ms_median']:.2f} |")
     return "\n".join(lines)
 
 

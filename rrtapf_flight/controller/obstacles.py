@@ -34,6 +34,22 @@ class ObstacleScene:
     """(M,) age of the pose each tracked obstacle's centre comes from; NaN for fixed ones."""
     stale: np.ndarray
     """(M,) bool: a tracked obstacle whose pose is older than its ``stale_after_s``."""
+    velocities_mps: np.ndarray | None = None
+    """(M, 2) measured velocity of each obstacle (0: fixed, stale or unknown); None: not
+    known (a scene read back from a log)."""
+
+    def swept(self, indices: np.ndarray, horizon_s: float, steps: int = 4
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Every obstacle, plus circles where the ``indices`` ones will be over the next
+        ``horizon_s`` at their velocities: (centres (M + S, 2), radii (M + S,))."""
+        velocity = self.velocities_mps
+        if velocity is None or not len(indices) or horizon_s <= 0.0:
+            return self.centers_m, self.radii_m
+        times = horizon_s * np.arange(1, steps + 1) / steps
+        ahead = (self.centers_m[indices][None] + times[:, None, None]
+                 * velocity[indices][None]).reshape(-1, 2)
+        radii = np.tile(self.radii_m[indices], steps)
+        return np.vstack([self.centers_m, ahead]), np.concatenate([self.radii_m, radii])
 
 
 class ObstacleTracks:
@@ -57,7 +73,7 @@ class ObstacleTracks:
         """Every obstacle where the mission puts it (no poses)."""
         m = len(self.radii_m)
         return ObstacleScene(self.centers_m, self.radii_m, np.full(m, np.nan),
-                             np.zeros(m, dtype=bool))
+                             np.zeros(m, dtype=bool), np.zeros((m, 2)))
 
     def scene(self, positions_m: np.ndarray, velocities_mps: np.ndarray, ages_s: np.ndarray
               ) -> ObstacleScene:
@@ -86,4 +102,6 @@ class ObstacleTracks:
         ages[rows] = age
         stale_all = np.zeros(len(radii), dtype=bool)
         stale_all[rows] = stale
-        return ObstacleScene(centers, radii, ages, stale_all)
+        velocities = np.zeros((len(radii), 2))
+        velocities[rows[fresh]] = np.where(np.isfinite(velocity[fresh]), velocity[fresh], 0.0)
+        return ObstacleScene(centers, radii, ages, stale_all, velocities)

@@ -79,3 +79,7 @@ class ReplanParams:
     obstacle_margin_m: float = field(default=0.1, metadata={"min": 0.0})
     """Tracked obstacles are planned around grown by this much (they keep moving while the
     UAV flies the new path)."""
+    predict_s: float = field(default=1.5, metadata={"max": 10.0})
+    """A tracked obstacle is also where its velocity takes it over this time: a path is
+    blocked by where it is going, and a re-plan goes around its sweep (behind a walker, not
+    into its way). 0: where it is only."""

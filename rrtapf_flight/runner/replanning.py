@@ -4,8 +4,9 @@ Each tick :meth:`ReplanControl.apply` first swaps in every new path that has arr
 tick boundary, before the navigator's tick, so a tick uses one path per UAV from start to end);
 after the tick :meth:`ReplanControl.check` looks for UAVs to re-plan:
 
-- ``blocked``: a tracked obstacle, where it is now (grown while stale), lies within
-  ``planner.clearance`` of the next ``replan.horizon`` of the UAV's remaining path;
+- ``blocked``: a tracked obstacle, where it is now (grown while stale) or where its velocity
+  takes it within ``replan.predict``, lies within ``planner.clearance`` of the next
+  ``replan.horizon`` of the UAV's remaining path (the new path avoids that sweep too);
 - ``stalled``: the UAV's progress along its path has not advanced for ``replan.stall_time``,
   away from the goal (a local minimum of the potential).
 
@@ -171,6 +172,8 @@ class ReplanControl:
         self.progress_s[advanced] = now_s
         self.progress = indices.copy()
         look = tick % CHECK_EVERY == 0
+        centers, radii = scene.swept(self.tracked, self.params.predict_s)
+        moving = np.concatenate([self.tracked, np.arange(len(scene.radii_m), len(radii))])
         for i in np.flatnonzero(flying).tolist():
             recent = now_s - self.last_s.get(i, -np.inf) < self.params.min_interval_s
             if i in self.pending or recent:
@@ -181,21 +184,20 @@ class ReplanControl:
                 trigger = "stalled"
             elif look and not out.in_safe_zone[i] and blocking_obstacle(
                     self.navigator.paths_m[i], int(indices[i]), self.params.horizon_m,
-                    scene.centers_m, scene.radii_m, self.mission.planner.clearance_m,
-                    self.tracked) is not None:
+                    centers, radii, self.mission.planner.clearance_m, moving) is not None:
                 trigger = "blocked"
             if trigger is not None:
-                self._ask(int(i), tick, now_s, trigger, out, scene)
+                self._ask(int(i), tick, now_s, trigger, out, centers, radii, moving)
 
     def _ask(self, index: int, tick: int, now_s: float, trigger: str, out: NavigatorTick,
-             scene: ObstacleScene) -> None:
+             centers: np.ndarray, radii: np.ndarray, moving: np.ndarray) -> None:
         self.count += 1
-        radii = np.array(scene.radii_m, dtype=float)
-        radii[self.tracked] += self.params.obstacle_margin_m
+        radii = np.array(radii, dtype=float)
+        radii[moving] += self.params.obstacle_margin_m
         x, y = (float(v) for v in out.references.position_m[index])
         request = ReplanRequest(index, self.mission.uavs[index].id, self.count, tick, trigger,
                                 (x, y), tuple(self.mission.goal_m), self._zone,
-                                np.array(scene.centers_m, dtype=float), radii, self.seed)
+                                np.array(centers, dtype=float), radii, self.seed)
         self.pending[index] = _Pending(request, now_s)
         self.last_s[index] = now_s
         self.worker.submit(request)
