@@ -10,12 +10,14 @@ among them. Per UAV, a flight asks for
   pings' echoes;
 
 and needs ``max(uplink, downlink)`` exchanges per second (each exchange carries one packet each
-way). What one radio carries: about :data:`RADIO_CAPACITY_PPS` exchanges per second, the figure
-Bitcraze gives for the Crazyradio's USB protocol ("This protocol permits to transfer about 500
-packets per seconds", wiki.bitcraze.io, *Usb and Radio protocol of the Crazyradio dongle*); cflib
-0.1.34 uses that protocol and sets each link's channel and address before its packets, so with
-several drones per dongle the real figure is lower, not higher. URIs ``radio://N/...`` with the
-same N share dongle N; other transports (``udp``, ``simradio``, ``usb``, ``tcp``) have no radio.
+way); a tracked obstacle's Crazyflie asks for the same downlink and only the pings up
+(:func:`observer_demand`). What one radio carries: about :data:`RADIO_CAPACITY_PPS` exchanges per
+second, the figure Bitcraze gives for the Crazyradio's USB protocol ("This protocol permits to
+transfer about 500 packets per seconds", wiki.bitcraze.io, *Usb and Radio protocol of the
+Crazyradio dongle*); cflib 0.1.34 uses that protocol and sets each link's channel and address
+before its packets, so with several drones per dongle the real figure is lower, not higher. URIs
+``radio://N/...`` with the same N share dongle N; other transports (``udp``, ``simradio``, ``usb``,
+``tcp``) have no radio.
 """
 
 from __future__ import annotations
@@ -51,6 +53,11 @@ def link_demand(setpoint_hz: float, pose_hz: float, status_hz: float = STATUS_HZ
     return LinkDemand(setpoint_hz + PING_HZ, pose_hz + status_hz + PING_HZ)
 
 
+def observer_demand(pose_hz: float, status_hz: float = STATUS_HZ) -> LinkDemand:
+    """A tracked obstacle's link: its poses and status down, nothing but pings up."""
+    return link_demand(0.0, pose_hz, status_hz)
+
+
 @dataclass(frozen=True)
 class RadioLoad:
     """The load of one Crazyradio dongle."""
@@ -60,6 +67,8 @@ class RadioLoad:
     uav_ids: tuple[str, ...]
     exchanges_pps: float
     capacity_pps: float = RADIO_CAPACITY_PPS
+    observers: int = 0
+    """How many of ``uav_ids`` (the last ones) are tracked obstacles' Crazyflies."""
 
     @property
     def fraction(self) -> float:
@@ -71,7 +80,11 @@ class RadioLoad:
 
     def line(self) -> str:
         """One line for the operator: the load and, if it is too much, what to change."""
-        share = (f"{self.radio}: {len(self.uav_ids)} UAVs ({', '.join(self.uav_ids)}) ask "
+        uavs = len(self.uav_ids) - self.observers
+        who = " and ".join(part for part in (
+            f"{uavs} UAVs" if uavs else "",
+            f"{self.observers} tracked obstacles" if self.observers else "") if part)
+        share = (f"{self.radio}: {who} ({', '.join(self.uav_ids)}) ask "
                  f"for about {self.exchanges_pps:.0f} packets/s of the ~{self.capacity_pps:.0f} "
                  f"one Crazyradio carries ({self.fraction:.0%})")
         if self.over_budget:
@@ -94,12 +107,18 @@ def dongle(uri: str) -> str | None:
     return f"radio://{urlsplit(uri).netloc}"
 
 
-def radio_loads(uavs: Iterable[tuple[str, str]], demand: LinkDemand) -> list[RadioLoad]:
-    """One :class:`RadioLoad` per dongle the ``(uav_id, uri)`` pairs use, in first-use order."""
-    groups: dict[str, list[str]] = {}
-    for uav_id, uri in uavs:
+def radio_loads(uavs: Iterable[tuple[str, str]], demand: LinkDemand,
+                observers: Iterable[tuple[str, str]] = (),
+                observer_load: LinkDemand | None = None) -> list[RadioLoad]:
+    """One :class:`RadioLoad` per dongle the ``(uav_id, uri)`` pairs (then the tracked
+    obstacles' ``(obstacle_id, uri)``) use, in first-use order."""
+    groups: dict[str, list[tuple[str, float, bool]]] = {}
+    links = [(i, u, demand, False) for i, u in uavs]
+    links += [(i, u, observer_load or demand, True) for i, u in observers]
+    for name, uri, need, observer in links:
         radio = dongle(uri)
         if radio is not None:
-            groups.setdefault(radio, []).append(uav_id)
-    return [RadioLoad(radio, tuple(ids), len(ids) * demand.exchanges_pps)
-            for radio, ids in groups.items()]
+            groups.setdefault(radio, []).append((name, need.exchanges_pps, observer))
+    return [RadioLoad(radio, tuple(n for n, _, o in sorted(items, key=lambda t: t[2])),
+                      sum(pps for _, pps, _ in items), observers=sum(o for _, _, o in items))
+            for radio, items in groups.items()]

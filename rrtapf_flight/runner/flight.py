@@ -34,7 +34,13 @@ from rrtapf_flight.errors import LinkError, PreflightError, RrtapfError
 from rrtapf_flight.flightlog import FlightLogWriter
 from rrtapf_flight.link import PreflightParams, SwarmLinks
 from rrtapf_flight.link.board import TelemetryBoard
-from rrtapf_flight.link.budget import WARN_FRACTION, RadioLoad, link_demand, radio_loads
+from rrtapf_flight.link.budget import (
+    WARN_FRACTION,
+    RadioLoad,
+    link_demand,
+    observer_demand,
+    radio_loads,
+)
 from rrtapf_flight.link.commands import Takeoff
 from rrtapf_flight.link.observer import observer_pairs
 from rrtapf_flight.link.workerpool import default_workers
@@ -199,7 +205,7 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
             log.event(now_ns(), "links", None, "URIs: " + ", ".join(
                 f"{name}={uri}" for name, uri in
                 [*zip((u.id for u in mission.uavs), uris, strict=True), *observers]), "none")
-            for load in radio_budget(mission, uris):
+            for load in radio_budget(mission, uris, observers):
                 log.event(now_ns(), "radio_budget", None, load.line(), "none")
                 if load.fraction > WARN_FRACTION:
                     print(f"rrtapf: {load.line()}", file=stream or sys.stderr)
@@ -276,10 +282,15 @@ def pose_period_ms(mission: Mission) -> int:
     return int(min(2540, max(10, round(100.0 / mission.control.pose_rate_hz) * 10)))
 
 
-def radio_budget(mission: Mission, uris: list[str]) -> list[RadioLoad]:
-    """The load of every Crazyradio the mission's URIs use (:mod:`rrtapf_flight.link.budget`)."""
-    demand = link_demand(mission.control.rate_hz, 1000.0 / pose_period_ms(mission))
-    return radio_loads(zip((u.id for u in mission.uavs), uris, strict=True), demand)
+def radio_budget(mission: Mission, uris: list[str],
+                 observers: list[tuple[str, str]] | None = None) -> list[RadioLoad]:
+    """The load of every Crazyradio the mission's URIs use (:mod:`rrtapf_flight.link.budget`),
+    the tracked obstacles' included (``observers``; default: their URIs in the mission)."""
+    pose_hz = 1000.0 / pose_period_ms(mission)
+    demand = link_demand(mission.control.rate_hz, pose_hz)
+    tracked = observer_pairs(mission.obstacles) if observers is None else observers
+    return radio_loads(zip((u.id for u in mission.uavs), uris, strict=True), demand,
+                       tracked, observer_demand(pose_hz))
 
 
 def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],

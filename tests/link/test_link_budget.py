@@ -68,3 +68,18 @@ def test_that_fly_warns_before_connecting(tmp_path):
     lines = result.stderr.strip().splitlines()
     assert lines[0].startswith("rrtapf: WARNING: radio://0: 5 UAVs"), result.stderr
     assert result.returncode == 1  # no Crazyradio on this machine: nothing flies
+
+
+def test_that_the_crazyflies_of_tracked_obstacles_count_on_their_radio():
+    from rrtapf_flight.link.budget import observer_demand
+
+    uav, tracker = link_demand(50.0, 100.0), observer_demand(100.0)
+    assert tracker.uplink_pps == 10.0 and tracker.downlink_pps == uav.downlink_pps
+    loads = radio_loads([("cf1", "radio://0/80/2M/E7E7E7E701")], uav,
+                        [("walker", "radio://0/80/2M/E7E7E7E7F1"),
+                         ("cart", "radio://1/80/2M/E7E7E7E7F2")], tracker)
+    assert [(load.radio, load.uav_ids, load.observers) for load in loads] == [
+        ("radio://0", ("cf1", "walker"), 1), ("radio://1", ("cart",), 1)]
+    assert loads[0].exchanges_pps == uav.exchanges_pps + tracker.exchanges_pps
+    assert "1 UAVs and 1 tracked obstacles (cf1, walker)" in loads[0].line()
+    assert loads[1].line().startswith("radio://1: 1 tracked obstacles (cart)")
