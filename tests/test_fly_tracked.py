@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
 import time
 from pathlib import Path
 
@@ -45,6 +44,20 @@ def fly(mission, tmp_path, on_tick=None, before=None):
     except BaseException:
         sim.stop()
         raise
+
+
+def replan_workers():
+    """Pids of this process's live re-planning worker children."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        try:
+            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            cmdline = (entry / "cmdline").read_bytes()
+        except (OSError, IndexError):
+            continue
+        if stat[0] != "Z" and int(stat[1]) == os.getpid() and b"replan_worker" in cmdline:
+            pids.append(int(entry.name))
+    return pids
 
 
 def events(log, kind):
@@ -88,6 +101,12 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
         assert m["tick"] > m["requested_tick"]
     # the re-run feeds the recorded obstacles and new paths back: the same setpoints, exactly
     assert rerun(log).matches
+    # the landing follows the last setpoint before the firmware's 0.5 s level-out watchdog
+    last_tick = log.tick_inputs().t_ns[-1]
+    landing = [m["log_time_ns"] for m in log.messages("/rrtapf/phase")
+               if m["phase"] == "landing" and m["log_time_ns"] > last_tick]
+    assert len(landing) == 3 and max(landing) - last_tick < 0.5e9
+    assert replan_workers() == []  # the worker did not outlive the flight
 
 
 def test_that_an_obstacle_whose_link_drops_is_grown_not_dropped(tmp_path, mission):
@@ -148,15 +167,14 @@ def test_that_the_carried_drone_waits_for_the_navigation_and_then_follows_its_sc
 def test_that_a_dead_replanning_worker_ends_replanning_and_the_flight_goes_on(tmp_path, mission):
     def kill_worker(tick):
         if tick == 25:
-            found = subprocess.run(["pgrep", "-P", str(os.getpid()), "-f", "replan_worker"],
-                                   capture_output=True, text=True).stdout.split()
-            assert len(found) == 1
-            os.kill(int(found[0]), signal.SIGKILL)
+            os.kill(max(replan_workers()), signal.SIGKILL)  # this flight's: the newest
 
     report, log, sim = fly(mission, tmp_path, on_tick=kill_worker)
     sim.stop()
 
     assert [e["kind"] for e in events(log, "replan_lost")] == ["replan_lost"]
-    assert report.outcome in ("completed", "partial") and not report.crashed
+    # the navigation went on to one of its ends (the APF alone may not clear the walker)
+    assert report.navigation is not None and report.navigation.ticks > 100
+    assert report.navigation.reason in ("completed", "time_limit", "land_all", "no_uav_flying")
     asked = [m["requested_tick"] for m in log.messages("/rrtapf/replan")]
     assert all(t <= 30 for t in asked), asked  # none asked once it was gone

@@ -343,11 +343,11 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             crew.event("runner_error", None, message, "land_all")
             raise
         finally:
-            if replans is not None:
-                replans.close()
             log.phase("land", t_ns=now_ns())
             for index, state in enumerate(crew.states):
                 crew.land(index, MISSION_END if state.phase is Phase.FLYING else outcome)
+            if replans is not None:
+                replans.close()
             _wait_landed(crew, board, interrupts, truth)
         report = _report(crew, board, truth, result, outcome, message, log_path, interrupts)
         report.notes = notes

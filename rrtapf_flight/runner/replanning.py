@@ -72,15 +72,16 @@ class ReplanWorker:
                 return
 
     def close(self) -> None:
+        """Stop the worker at once (it holds nothing worth keeping) and never wait for it: the
+        landing that follows must not wait on a planner."""
+        self.alive = False
         self._outbox.put(None)
         try:
-            self.conn.close()
+            self.process.kill()
         except OSError:
             pass
-        try:
-            self.process.wait(2.0)
-        except Exception:  # noqa: BLE001 - a worker that does not end is killed
-            self.process.kill()
+        threading.Thread(target=self.process.wait, daemon=True,
+                         name="rrtapf-replan-reap").start()
 
 
 @dataclass
