@@ -17,7 +17,9 @@ from rrtapf_flight.errors import PreflightError
 from rrtapf_flight.flightlog import read_flight_log
 from rrtapf_flight.link.observer import ObserverLink
 from rrtapf_flight.mission import load_mission
+from rrtapf_flight.plots.replay_plot import moving_overlay
 from rrtapf_flight.replay.rerun import rerun
+from rrtapf_flight.replay.series import flight_series
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 from rrtapf_flight.sim import LighthouseLoss, LinkDrop, SimServer
 
@@ -107,6 +109,11 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
                if m["phase"] == "landing" and m["log_time_ns"] > last_tick]
     assert len(landing) == 3 and max(landing) - last_tick < 0.5e9
     assert replan_workers() == []  # the worker did not outlive the flight
+    # replay --plot draws the walker's track and the re-planned paths
+    series = flight_series(log)
+    overlay = moving_overlay(log, series)
+    assert overlay["centers_m"].shape == (series.count, 4, 2)
+    assert overlay["tracked"] == [walker] and len(overlay["replans"]) == len(applied)
 
 
 def test_that_an_obstacle_whose_link_drops_is_grown_not_dropped(tmp_path, mission):

@@ -78,11 +78,11 @@ def run(args: argparse.Namespace) -> int:
     )
     files: list[str] = []
     if args.plot is not None:
-        from rrtapf_flight.plots.replay_plot import plot_all
+        from rrtapf_flight.plots.replay_plot import moving_overlay, plot_all
 
         mission = log.mission()
         plans = [log.paths(u.id) for u in mission.uavs if u.id in log.plans()]
-        files += plot_all(args.plot, mission, plans, series)
+        files += plot_all(args.plot, mission, plans, series, moving_overlay(log, series))
     if args.export is not None:
         from rrtapf_flight.replay.export import export_csv
 

@@ -1,7 +1,9 @@
 """The figures of ``rrtapf replay LOG --plot DIR``, drawn like the paper's.
 
 - ``fig7_trajectories.png``: the flown trajectories over the flight zone, with the obstacles, the
-  safe zone and the planned (RRT and smoothed) paths (the paper's Fig. 7);
+  safe zone and the planned (RRT and smoothed) paths (the paper's Fig. 7); a tracked obstacle
+  as its track (where the controller had it, tick by tick) from its start (hollow) to its end,
+  and every path re-planned in flight (dash-dot, from a cross where it started);
 - ``fig2_snapshots.png``: the same at 20, 50 and 80 % of the navigation time (Figs. 2-3);
 - ``fig4_distance_to_goal.png``: the UAVs' average distance to the goal over time (Fig. 4);
 - ``fig5_compute_time.png``: compute time of each loop tick (Fig. 5);
@@ -47,6 +49,50 @@ def _pyplot() -> Any:
     return plt
 
 
+def moving_overlay(log: Any, series: Any) -> dict[str, Any] | None:
+    """The tracked obstacles' centres per tick of ``series`` (T, M, 2) and the re-planned
+    paths (uav index, path) of a log; None for a mission without tracked obstacles."""
+    mission = log.mission()
+    if not mission.tracked_indices():
+        return None
+    scenes = log.obstacle_scenes()
+    by_tick = {int(t): i for i, t in enumerate(scenes.tick)}
+    centers = np.full((series.count, len(mission.obstacles), 2), np.nan)
+    for k, tick in enumerate(series.tick):
+        i = by_tick.get(int(tick))
+        if i is not None:
+            centers[k] = scenes.centers_m[i]
+    ids = [u.id for u in mission.uavs]
+    replans = [(ids.index(m["uav_id"]), np.column_stack([m["x_m"], m["y_m"]]))
+               for m in log.messages("/rrtapf/replan") if m["status"] == "applied"]
+    return {"tracked": mission.tracked_indices(), "centers_m": centers, "replans": replans}
+
+
+def _moving(ax: Any, mission: Any, overlay: dict[str, Any] | None, upto: int | None = None
+            ) -> None:
+    """Tracked obstacles (their tracks up to tick ``upto``, a disc where they are then) and
+    the re-planned paths."""
+    from matplotlib.patches import Circle
+
+    if overlay is None:
+        return
+    centers = overlay["centers_m"] if upto is None else overlay["centers_m"][: upto + 1]
+    for k in overlay["tracked"]:
+        track = centers[:, k]
+        track = track[np.all(np.isfinite(track), axis=1)]
+        radius = mission.obstacles[k].radius_m
+        if not len(track):
+            continue
+        ax.plot(*track.T, color="tab:red", lw=0.8, alpha=0.6)
+        ax.add_patch(Circle(tuple(track[0]), radius, fill=False, edgecolor="tab:red", lw=0.8,
+                            ls=":"))
+        ax.add_patch(Circle(tuple(track[-1]), radius, color="tab:red", alpha=0.5))
+    if upto is None:
+        for index, path in overlay["replans"]:
+            ax.plot(*path.T, color=f"C{index}", lw=0.8, ls="-.", alpha=0.7)
+            ax.plot(*path[0], "x", color=f"C{index}", ms=5)
+
+
 def _scene(ax: Any, mission: Any, plans: list[tuple[np.ndarray, np.ndarray]]) -> None:
     from matplotlib.patches import Circle, Rectangle
 
@@ -57,7 +103,9 @@ def _scene(ax: Any, mission: Any, plans: list[tuple[np.ndarray, np.ndarray]]) ->
                            facecolor="tab:green", alpha=0.12, edgecolor="tab:green",
                            linestyle=":"))
     for obstacle in mission.obstacles:
-        ax.add_patch(Circle(tuple(obstacle.center_m), obstacle.radius_m, color="0.35", alpha=0.8))
+        if obstacle.tracked is None:  # a tracked one is drawn where it went (_moving)
+            ax.add_patch(Circle(tuple(obstacle.center_m), obstacle.radius_m, color="0.35",
+                                alpha=0.8))
     for i, (raw, smooth) in enumerate(plans):
         ax.plot(*raw.T, color=f"C{i}", lw=0.6, ls=":", alpha=0.6)
         ax.plot(*smooth.T, color=f"C{i}", lw=0.8, ls="--", alpha=0.6)
@@ -83,22 +131,29 @@ def _save(fig: Any, plt: Any, path: Path) -> str:
     return str(path)
 
 
-def plot_trajectories(path: Path, mission: Any, plans: list, series: Any) -> str:
-    """Fig. 7: the flown trajectories, the planned paths, the obstacles."""
+def plot_trajectories(path: Path, mission: Any, plans: list, series: Any,
+                      overlay: dict[str, Any] | None = None) -> str:
+    """Fig. 7: the flown trajectories, the planned paths, the obstacles (moving ones' tracks,
+    re-planned paths)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 6.5))
     _scene(ax, mission, plans)
+    _moving(ax, mission, overlay)
     flown = _flown(series)
     for i, uav in enumerate(series.uav_ids):
         ax.plot(*flown[:, i].T, color=f"C{i}", lw=1.4, label=f"{uav} flown")
         ax.plot(*mission.uavs[i].start_m[:2], "o", color=f"C{i}", ms=5)
-    ax.set_title(f"{mission.name}: flown (solid), smoothed plan (dashed), RRT (dotted)",
-                 fontsize=9)
+    title = f"{mission.name}: flown (solid), smoothed plan (dashed), RRT (dotted)"
+    if overlay is not None:
+        title += f"\nmoving obstacles (red: track, disc at the end), {len(overlay['replans'])} " \
+                 "re-planned paths (dash-dot)"
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
     return _save(fig, plt, path)
 
 
-def plot_snapshots(path: Path, mission: Any, plans: list, series: Any) -> str:
+def plot_snapshots(path: Path, mission: Any, plans: list, series: Any,
+                   overlay: dict[str, Any] | None = None) -> str:
     """Figs. 2-3: positions and trajectories so far at 20 / 50 / 80 % of the navigation."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(PROGRESS), figsize=(4.2 * len(PROGRESS), 4.4))
@@ -107,6 +162,7 @@ def plot_snapshots(path: Path, mission: Any, plans: list, series: Any) -> str:
     for ax, fraction in zip(axes, PROGRESS, strict=True):
         _scene(ax, mission, plans)
         upto = int(np.searchsorted(t_s, fraction * t_s[-1])) if len(t_s) else 0
+        _moving(ax, mission, overlay, upto)
         for i in range(len(series.uav_ids)):
             ax.plot(*flown[: upto + 1, i].T, color=f"C{i}", lw=1.2)
             here = series.position_m[min(upto, len(t_s) - 1), i, :2] if len(t_s) else None
@@ -164,11 +220,11 @@ def plot_tracking_error(path: Path, series: Any) -> str:
 
 
 def plot_all(directory: str | os.PathLike[str], mission: Any, plans: list,
-             series: Any) -> list[str]:
+             series: Any, overlay: dict[str, Any] | None = None) -> list[str]:
     """Write every figure into ``directory`` (created); returns the paths.
 
     ``plans``: (raw (K, 2), smoothed (P, 2)) per UAV in mission order; ``series``: a
-    :class:`~rrtapf_flight.replay.series.FlightSeries`.
+    :class:`~rrtapf_flight.replay.series.FlightSeries`; ``overlay``: :func:`moving_overlay`.
     """
     require_matplotlib()
     out = Path(directory)
@@ -179,8 +235,8 @@ def plot_all(directory: str | os.PathLike[str], mission: Any, plans: list,
     if not series.count:
         raise UsageError("--plot: the log holds no navigation tick to plot")
     return [
-        plot_trajectories(out / "fig7_trajectories.png", mission, plans, series),
-        plot_snapshots(out / "fig2_snapshots.png", mission, plans, series),
+        plot_trajectories(out / "fig7_trajectories.png", mission, plans, series, overlay),
+        plot_snapshots(out / "fig2_snapshots.png", mission, plans, series, overlay),
         plot_distance_to_goal(out / "fig4_distance_to_goal.png", mission, series),
         plot_compute_time(out / "fig5_compute_time.png", series),
         plot_tracking_error(out / "fig8_tracking_error.png", series),
