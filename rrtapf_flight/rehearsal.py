@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -231,7 +232,8 @@ def _check_truth(log: Any, result: CaseResult) -> None:
 def rehearse(missions: Sequence[str], quick: bool = False, jobs: int = 2,
              progress: Any = None, logs_dir: str | None = None) -> list[CaseResult]:
     """Run every case, ``jobs`` at a time; ``progress(result)`` after each. ``logs_dir``
-    keeps every run's flight log there (named after its case); None: a temporary directory."""
+    keeps every run's flight log there (named after its case); None: a temporary directory,
+    from which the log of a failed case is kept in ``$TMPDIR/rrtapf-rehearse-failed``."""
     todo = cases(missions, quick)
     with tempfile.TemporaryDirectory(prefix="rrtapf-rehearse-") as tmp:
         where = Path(logs_dir) if logs_dir is not None else Path(tmp)
@@ -239,10 +241,23 @@ def rehearse(missions: Sequence[str], quick: bool = False, jobs: int = 2,
         with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
             results = []
             for result in pool.map(lambda c: run_case(c, where), todo):
+                if logs_dir is None and not result.ok:
+                    _keep_log(result)
                 results.append(result)
                 if progress is not None:
                     progress(result)
     return results
+
+
+def _keep_log(result: CaseResult) -> None:
+    """A failed case's log outlives the temporary directory (its path is in the result)."""
+    if result.log_path is None or not Path(result.log_path).exists():
+        return
+    kept = Path(tempfile.gettempdir()) / "rrtapf-rehearse-failed"
+    kept.mkdir(exist_ok=True)
+    target = kept / Path(result.log_path).name
+    shutil.copyfile(result.log_path, target)
+    result.log_path = str(target)
 
 
 def table(results: Sequence[CaseResult]) -> str:

@@ -25,7 +25,7 @@ def test_that_the_quick_rehearsal_passes_every_check():
                             capture_output=True, text=True, timeout=600)
     runs = json.loads(result.stdout)
     assert len(runs) == 6
-    failed = [r for r in runs if not r["ok"]]
+    failed = [(r["case"], r["problems"], r["log"]) for r in runs if not r["ok"]]
     assert failed == [], failed
     assert result.returncode == 0
     by_case = {r["case"]: r for r in runs}
