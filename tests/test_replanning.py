@@ -174,3 +174,15 @@ def test_that_a_dead_worker_ends_replanning_with_one_event(control):
     tick(ctl, navigator, 0, 0.0, scene)
     tick(ctl, navigator, 1, 0.02, scene)
     assert [e[1] for e in log.events] == ["replan_lost"]
+
+
+def test_that_a_reference_held_on_purpose_is_not_a_stall(control):
+    ctl, mission, navigator, worker, log = control
+    scene = ObstacleTracks(mission).fixed_scene()
+    blind = np.full((3, 2), np.nan)  # no pose: every reference waits
+    for k in range(250):
+        ctl.apply(k, 0.02 * k, k)
+        out = navigator.tick(blind, np.ones(3, bool), np.ones(3, bool), obstacles=scene)
+        assert out.references.waiting.all()
+        ctl.check(k, 0.02 * k, out, scene, np.ones(3, bool))
+    assert [r for r in worker.requests if r.trigger == "stalled"] == []

@@ -8,7 +8,8 @@ after the tick :meth:`ReplanControl.check` looks for UAVs to re-plan:
   takes it within ``replan.predict``, lies within ``planner.clearance`` of the next
   ``replan.horizon`` of the UAV's remaining path (the new path avoids that sweep too);
 - ``stalled``: the UAV's progress along its path has not advanced for ``replan.stall_time``,
-  away from the goal (a local minimum of the potential).
+  away from the goal (a local minimum of the potential); time its reference is held (a stale
+  pose, a blind UAV coming down) does not count.
 
 A request holds everything the plan depends on (:class:`ReplanRequest`); it goes to the worker
 process (:mod:`rrtapf_flight.runner.replan_worker`) without waiting, and the APF flies on
@@ -169,8 +170,8 @@ class ReplanControl:
         if self.worker is None or self.lost:
             return
         indices = self.navigator.follower.indices
-        advanced = indices != self.progress
-        self.progress_s[advanced] = now_s
+        advanced = (indices != self.progress) | np.asarray(out.references.waiting, dtype=bool)
+        self.progress_s[advanced] = now_s  # a reference held on purpose is not stalled
         self.progress = indices.copy()
         look = tick % CHECK_EVERY == 0
         centers, radii = scene.swept(self.tracked, self.params.predict_s)
