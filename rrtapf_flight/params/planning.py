@@ -68,6 +68,11 @@ class ReplanParams:
     horizon_m: float = field(default=1.0, metadata={"min": 0.0, "min_exclusive": True})
     """How far along its remaining smoothed path a UAV looks for a moved obstacle that now
     blocks it (within ``planner.clearance``): farther blockages may still walk away."""
+    block_fraction: float = field(default=0.5, metadata={"min": 0.0, "min_exclusive": True,
+                                                         "max": 1.0})
+    """A path is blocked when a tracked obstacle comes within this fraction of
+    ``planner.clearance`` of it: a path just planned with the whole clearance is not planned
+    again for an obstacle standing still, whose measured pose jitters by a few millimetres."""
     stall_time_s: float = field(default=3.0, metadata={"min": 0.0, "min_exclusive": True})
     """A UAV whose progress along its path has not advanced this long, away from the goal, is
     in a local minimum: it is re-planned."""

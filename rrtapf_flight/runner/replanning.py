@@ -5,8 +5,9 @@ tick boundary, before the navigator's tick, so a tick uses one path per UAV from
 after the tick :meth:`ReplanControl.check` looks for UAVs to re-plan:
 
 - ``blocked``: a tracked obstacle, where it is now (grown while stale) or where its velocity
-  takes it within ``replan.predict``, lies within ``planner.clearance`` of the next
-  ``replan.horizon`` of the UAV's remaining path (the new path avoids that sweep too);
+  takes it within ``replan.predict``, lies within ``replan.block_fraction`` of
+  ``planner.clearance`` of the next ``replan.horizon`` of the UAV's remaining path (the new
+  path avoids that sweep too, with the whole clearance);
 - ``stalled``: the UAV's progress along its path has not advanced for ``replan.stall_time``,
   away from the goal (a local minimum of the potential); time its reference is held (a stale
   pose, a blind UAV coming down) does not count.
@@ -112,6 +113,7 @@ class ReplanControl:
         self.lost = False
         zone = mission.zone
         self._zone = (zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m)
+        self.block_clearance_m = mission.planner.clearance_m * self.params.block_fraction
 
     @classmethod
     def start(cls, mission: Any, navigator: Navigator, seed: int, log: Any
@@ -186,7 +188,7 @@ class ReplanControl:
                 trigger = "stalled"
             elif look and not out.in_safe_zone[i] and blocking_obstacle(
                     self.navigator.paths_m[i], int(indices[i]), self.params.horizon_m,
-                    centers, radii, self.mission.planner.clearance_m, moving) is not None:
+                    centers, radii, self.block_clearance_m, moving) is not None:
                 trigger = "blocked"
             if trigger is not None:
                 self._ask(int(i), tick, now_s, trigger, out, centers, radii, moving)
