@@ -12,7 +12,8 @@ obstacles' scripts are the mission's), in a variant:
 Per variant it prints how many runs completed with every UAV at the goal, the collisions by
 ground truth (the simulator's), and the smallest distance of a UAV centre to a moving
 obstacle's surface by ground truth (per run; median and worst over the runs), with the UAV's
-own radius (``safety.uav_radius``, 6.5 cm) still to subtract for its edge.
+own radius (``safety.uav_radius``, 6.5 cm) still to subtract for its edge. The log of a run
+that did not succeed is kept in ``$TMPDIR/rrtapf-dynamic-failed``.
 
     python -m rrtapf_flight.bench.dynamic [--mission missions/dynamic-crossing.yaml]
         [--seeds 20] [--jobs 2] [--variants moving frozen] [--json]
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -91,7 +93,14 @@ def fly_seed(mission_file: str, seed: int, folder: Path) -> dict[str, Any]:
         return {"seed": seed, "exit": done.returncode, "outcome": "error",
                 "error": done.stderr.strip().splitlines()[-1:] or ["no output"]}
     log = read_flight_log(str(log_path))
+    kept = None
+    if not summary["success"]:  # the log of a failed run outlives the temporary directory
+        folder_kept = Path(tempfile.gettempdir()) / "rrtapf-dynamic-failed"
+        folder_kept.mkdir(exist_ok=True)
+        kept = str(folder_kept / f"{folder.name}-{log_path.name}")
+        shutil.copyfile(log_path, kept)
     return {"seed": seed, "exit": done.returncode, "outcome": summary["outcome"],
+            "message": summary.get("message", ""), "log": kept,
             "success": summary["success"], "crashed": summary.get("crashed", []),
             "truth_clearance_m": truth_clearance_m(log),
             "replans": sum(1 for m in log.messages("/rrtapf/replan")
