@@ -116,24 +116,42 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
     assert overlay["tracked"] == [walker] and len(overlay["replans"]) == len(applied)
 
 
-def test_that_an_obstacle_whose_link_drops_is_grown_not_dropped(tmp_path, mission):
-    def before(sim):
-        sim.inject(WALKER, LinkDrop(at_s=sim.time_s() + 12.0))  # early in the navigation
+def fly_with_tracker_fault(mission, tmp_path, fault):
+    servers = []
 
-    report, log, sim = fly(mission, tmp_path, before=before)
+    def inject(tick):
+        if tick == 50:  # 1 s into the navigation
+            servers[0].inject(WALKER, fault)
+
+    report, log, sim = fly(mission, tmp_path, on_tick=inject, before=servers.append)
     sim.stop()
+    return report, log
+
+
+def test_that_an_obstacle_whose_link_drops_is_grown_then_every_uav_lands(tmp_path, mission):
+    report, log = fly_with_tracker_fault(mission, tmp_path, LinkDrop())
 
     stale = events(log, "obstacle_stale")
     assert stale and stale[0]["reaction"] == "inflate" and "walker" in stale[0]["message"]
-    assert events(log, "obstacle_link_lost")
+    lost = events(log, "obstacle_link_lost")
+    assert len(lost) == 1 and lost[0]["reaction"] == "land_all"  # safety.on_obstacle_loss
+    assert report.outcome == "land_all" and not report.crashed
+    assert all(u.phase == "landed" for u in report.uavs.values())
     scenes = log.obstacle_scenes()
     walker = scenes.obstacle_ids.index("walker")
     grown = scenes.radii_m[scenes.stale[:, walker], walker]
     base = mission.obstacles[walker].radius_m
     assert len(grown) and grown.max() == pytest.approx(base + 1.0)  # capped growth
-    assert np.all(np.diff(grown[:40]) >= 0)  # growing with the pose's age
+    assert np.all(np.diff(grown) >= 0)  # growing with the pose's age
     assert np.all(scenes.radii_m[~scenes.stale[:, walker], walker] == base)
-    assert not report.crashed
+
+
+def test_that_a_tracker_that_loses_its_positioning_lands_every_uav(tmp_path, mission):
+    report, log = fly_with_tracker_fault(mission, tmp_path, LighthouseLoss())
+
+    lost = events(log, "obstacle_positioning_lost")
+    assert len(lost) == 1 and lost[0]["reaction"] == "land_all" and "walker" in lost[0]["message"]
+    assert report.outcome == "land_all" and not report.crashed
 
 
 def test_that_a_tracked_obstacle_without_positioning_stops_the_mission_before_takeoff(

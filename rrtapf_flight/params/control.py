@@ -74,6 +74,10 @@ class SafetyParams:
     surface is a clearance violation: the monitor fires before contact."""
     on_link_loss: Literal["land_all", "continue"] = "land_all"
     """Mission policy when a UAV's link is lost: land the others, or fly on without it."""
+    on_obstacle_loss: Literal["land_all", "continue"] = "land_all"
+    """Mission policy when a tracked obstacle can no longer be seen (its link is lost, or its
+    Lighthouse positioning): land every UAV (it keeps moving where nobody sees it), or fly on
+    around its last place, grown by its possible travel (at most 1 m)."""
     on_positioning_loss: Literal["continue", "land_all"] = "continue"
     """Mission policy when a UAV loses its positioning: it comes down blind; the others hold
     (for at most ``blind_hold_s``) and then fly on, or land as well."""

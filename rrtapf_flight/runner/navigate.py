@@ -115,6 +115,8 @@ class NavigationLoop:
         self.moving = np.array([o.tracked is not None for o in mission.obstacles], dtype=bool)
         self.stale_obstacles: set[int] = set()
         self.lost_observers: set[int] = set()
+        self.tracks_seen: Telemetry | None = None
+        """The tracked obstacles' latest telemetry (read each tick)."""
         self.conditions: frozenset = frozenset()
         """The monitor conditions in force (each is reported when it starts)."""
         self.result = NavigationResult("time_limit", "", 0, 0.0, self.schedule.period_s)
@@ -164,6 +166,7 @@ class NavigationLoop:
         if self.tracks is None:
             return self.obstacle_tracks.fixed_scene()
         seen = self.tracks.snapshot()
+        self.tracks_seen = seen
         ages = np.where(np.isfinite(seen.receive_s), now_s - seen.receive_s, np.inf)
         return self.obstacle_tracks.scene(seen.position_m, seen.velocity_mps, ages)
 
@@ -250,13 +253,25 @@ class NavigationLoop:
         for k in sorted(self.stale_obstacles - stale):
             crew.event("obstacle_fresh", None, f"{ids[k]}: fresh poses again", "none")
         self.stale_obstacles = stale
+        policy = crew.mission.safety.on_obstacle_loss
         for j, observer in enumerate(self.observers):
-            if j not in self.lost_observers and not observer.is_connected:
-                self.lost_observers.add(j)
-                reason = observer.link_lost_reason or "link lost"
-                crew.event("obstacle_link_lost", None, f"{observer.obstacle_id}: {reason}: "
-                           "avoided at its last known place, grown by its possible travel",
-                           "inflate")
+            if j in self.lost_observers:
+                continue
+            if not observer.is_connected:
+                kind, why = "obstacle_link_lost", observer.link_lost_reason or "link lost"
+            elif self.tracks_seen is not None and not self.tracks_seen.positioning_ok[j]:
+                kind, why = "obstacle_positioning_lost", "its Lighthouse positioning is lost"
+            else:
+                continue
+            self.lost_observers.add(j)
+            name = observer.obstacle_id
+            if policy == "land_all":
+                crew.event(kind, None, f"{name}: {why}: it may move where nobody sees it",
+                           "land_all")
+                crew.request_stop("land_all", f"{kind}: {name}")
+            else:
+                crew.event(kind, None, f"{name}: {why}: avoided at its last known place, "
+                           "grown by its possible travel", "inflate")
 
     # ---- navigate and command
 
