@@ -154,6 +154,8 @@ class SimServer:
         self.physics_steps = 0
         self.internal_errors = 0
         self._motion_t0: float | None = None
+        self._next_physics_s = 0.0
+        """When the next physics step is due (simulator time)."""
 
     @classmethod
     def from_mission(cls, mission: Any, base_port: int | None = None, **opts: Any
@@ -288,7 +290,9 @@ class SimServer:
             elif isinstance(fault, Latency):
                 ep.latency_s = fault.delay_s
             elif isinstance(fault, LinkDrop | LighthouseLoss):
-                start = now if fault.at_s is None else fault.at_s
+                # "now" for the physics steps still to come: a step due before now that has
+                # not run yet (the loop was late) would otherwise undo an immediate drop
+                start = min(now, self._next_physics_s) if fault.at_s is None else fault.at_s
                 end = math.inf if fault.duration_s is None else start + fault.duration_s
                 target = ep.drops if isinstance(fault, LinkDrop) else ep.lighthouse_losses
                 target.append((start, end))
@@ -314,6 +318,7 @@ class SimServer:
     def _run(self) -> None:
         assert self._sel is not None
         next_physics = self.time_s()
+        self._next_physics_s = next_physics
         while self._running:
             t_next = min(next_physics, self._heap[0][0]) if self._heap else next_physics
             timeout = max(0.0, t_next - self.time_s())
@@ -332,6 +337,7 @@ class SimServer:
                     steps += 1
                 if next_physics <= now:
                     next_physics = now + self.dt_s
+                self._next_physics_s = next_physics
                 while self._heap and self._heap[0][0] <= now:
                     due, _, fn = heapq.heappop(self._heap)
                     self._guarded(fn, due)

@@ -100,3 +100,17 @@ def test_that_low_battery_reads_as_low_power_in_the_power_management_log(make_se
     assert wait_until(lambda: rec.latest()["pm.state"] == 3, 1.0)
     assert rec.latest()["pm.vbat"] == pytest.approx(3.1, abs=0.01)
     assert rec.latest()["pm.batteryLevel"] < 10
+
+
+def test_that_a_physics_step_overdue_when_a_drop_is_injected_does_not_undo_it(make_server):
+    """A loaded machine delays the simulator's loop: steps due before the moment of an
+    immediate drop may still be to run. They must not bring the link back up (a flake in CI:
+    five sends went through a drop that should have blocked them)."""
+    sim = make_server()
+    with sim._lock:  # hold the loop: the steps due meanwhile pile up, as under load
+        time.sleep(0.05)
+        overdue_s = sim._next_physics_s
+        assert overdue_s < sim.time_s() - 0.02
+        sim.inject(0, LinkDrop(duration_s=0.5))
+        sim._physics(overdue_s)  # the first of the overdue steps, as the loop will run it
+        assert not sim._endpoints[0].link_up
