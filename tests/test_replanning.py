@@ -186,3 +186,31 @@ def test_that_a_reference_held_on_purpose_is_not_a_stall(control):
         assert out.references.waiting.all()
         ctl.check(k, 0.02 * k, out, scene, np.ones(3, bool))
     assert [r for r in worker.requests if r.trigger == "stalled"] == []
+
+
+def test_that_a_mission_without_tracked_obstacles_starts_its_worker_at_the_first_stall():
+    import time
+
+    mission = load_mission(REPO / "missions" / "table3.yaml")
+    navigator = Navigator(mission, [p.smooth_path_m for p in plan_mission(mission)], 1)
+    log = Log()
+    ctl = ReplanControl.start(mission, navigator, 1, log)
+    try:
+        assert ctl.worker is None  # no process for a flight that may never need one
+        scene = ObstacleTracks(mission).fixed_scene()
+        held = navigator.references.position_m.copy()
+        k, now = 0, 0.0
+        while not [r for r in log.records if r["status"] == "applied"] and now < 20.0:
+            ctl.apply(k, now, k)
+            navigator.references = type(navigator.references)(
+                held.copy(), np.zeros_like(held), navigator.references.waiting)
+            out = navigator.tick(held, np.ones(3, bool), np.ones(3, bool), obstacles=scene)
+            ctl.check(k, now, out, scene, np.ones(3, bool))
+            if ctl.worker is not None:
+                time.sleep(0.02)  # the real worker answers in real time
+            k, now = k + 1, now + 0.02
+        applied = [r for r in log.records if r["status"] == "applied"]
+        assert applied and applied[0]["trigger"] == "stalled"
+        assert [r for r in log.records if r["status"] == "late"] == []  # its start allowed for
+    finally:
+        ctl.close()

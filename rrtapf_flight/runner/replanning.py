@@ -37,6 +37,8 @@ from rrtapf_flight.planning.replan import ReplanRequest, ReplanResult, blocking_
 
 CHECK_EVERY = 5
 """Ticks between two looks for blocked paths (10 Hz at 50 Hz)."""
+WORKER_START_S = 3.0
+"""What a worker started for a request may take to start (an interpreter, numpy, scipy)."""
 
 
 class ReplanWorker:
@@ -90,6 +92,8 @@ class ReplanWorker:
 class _Pending:
     request: ReplanRequest
     sent_s: float
+    allowance_s: float = 0.0
+    """Extra time to answer: a request sent while the worker starts waits for its start."""
 
 
 class ReplanControl:
@@ -114,15 +118,23 @@ class ReplanControl:
         zone = mission.zone
         self._zone = (zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m)
         self.block_clearance_m = mission.planner.clearance_m * self.params.block_fraction
+        self._worker_started_s = -np.inf
 
     @classmethod
     def start(cls, mission: Any, navigator: Navigator, seed: int, log: Any
               ) -> ReplanControl | None:
-        """The re-planning of a mission (None when ``replan.enabled`` is off)."""
+        """The re-planning of a mission (None when ``replan.enabled`` is off). With tracked
+        obstacles the worker starts now, warm before takeoff; without, only at the first
+        stall (its start costs a second of CPU that most flights never need)."""
         if not mission.replan.enabled:
             return None
-        return cls(mission, navigator, seed, log,
-                   ReplanWorker(mission.planner, mission.smoothing))
+        control = cls(mission, navigator, seed, log)
+        if mission.tracked_indices():
+            control.worker = control._new_worker()  # warm by the navigation: no allowance
+        return control
+
+    def _new_worker(self) -> ReplanWorker:
+        return ReplanWorker(self.mission.planner, self.mission.smoothing)
 
     # ---- at the start of a tick
 
@@ -138,7 +150,7 @@ class ReplanControl:
                 break
             self._answered(result, planning_s, tick, now_s, t_ns)
         for index, pending in list(self.pending.items()):
-            if now_s - pending.sent_s > self.params.deadline_s:
+            if now_s - pending.sent_s > self.params.deadline_s + pending.allowance_s:
                 del self.pending[index]
                 self._record(t_ns, tick, pending.request, "late", now_s - pending.sent_s, None,
                              None, f"no answer within {self.params.deadline_s:g} s")
@@ -169,13 +181,13 @@ class ReplanControl:
     def check(self, tick: int, now_s: float, out: NavigatorTick, scene: ObstacleScene,
               flying: np.ndarray) -> None:
         """Ask for a re-plan of every flying UAV that needs one (and may have one now)."""
-        if self.worker is None or self.lost:
+        if self.lost:
             return
         indices = self.navigator.follower.indices
         advanced = (indices != self.progress) | np.asarray(out.references.waiting, dtype=bool)
         self.progress_s[advanced] = now_s  # a reference held on purpose is not stalled
         self.progress = indices.copy()
-        look = tick % CHECK_EVERY == 0
+        look = tick % CHECK_EVERY == 0 and len(self.tracked) > 0
         centers, radii = scene.swept(self.tracked, self.params.predict_s)
         moving = np.concatenate([self.tracked, np.arange(len(scene.radii_m), len(radii))])
         for i in np.flatnonzero(flying).tolist():
@@ -202,8 +214,13 @@ class ReplanControl:
         request = ReplanRequest(index, self.mission.uavs[index].id, self.count, tick, trigger,
                                 (x, y), tuple(self.mission.goal_m), self._zone,
                                 np.array(centers, dtype=float), radii, self.seed)
-        self.pending[index] = _Pending(request, now_s)
+        pending = self.pending[index] = _Pending(request, now_s)
         self.last_s[index] = now_s
+        if self.worker is None:
+            self.worker = self._new_worker()
+            self._worker_started_s = now_s
+        # requests sent while the worker starts wait for its start
+        pending.allowance_s = max(0.0, self._worker_started_s + WORKER_START_S - now_s)
         self.worker.submit(request)
 
     def _record(self, t_ns: int, tick: int, request: ReplanRequest, status: str,
