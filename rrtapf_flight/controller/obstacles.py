@@ -64,16 +64,23 @@ class ObstacleTracks:
         self._max_speed = np.array([t.max_speed_mps for t in specs])
         self._stale_after = np.array([t.stale_after_s for t in specs])
         self._predict = np.array([t.predict for t in specs], dtype=bool)
+        m = len(self.radii_m)
+        self.moving = np.zeros(m, dtype=bool)
+        """(M,) bool: the tracked obstacles."""
+        self.moving[self.tracked] = True
+        fixed = [self.centers_m.copy(), self.radii_m.copy(), np.full(m, np.nan),
+                 np.zeros(m, dtype=bool), np.zeros((m, 2))]
+        for array in fixed:
+            array.setflags(write=False)  # shared by every tick that has no tracked obstacle
+        self._fixed = ObstacleScene(*fixed)
 
     @property
     def any_tracked(self) -> bool:
         return len(self.tracked) > 0
 
     def fixed_scene(self) -> ObstacleScene:
-        """Every obstacle where the mission puts it (no poses)."""
-        m = len(self.radii_m)
-        return ObstacleScene(self.centers_m, self.radii_m, np.full(m, np.nan),
-                             np.zeros(m, dtype=bool), np.zeros((m, 2)))
+        """Every obstacle where the mission puts it (no poses); one object, never changed."""
+        return self._fixed
 
     def scene(self, positions_m: np.ndarray, velocities_mps: np.ndarray, ages_s: np.ndarray
               ) -> ObstacleScene:

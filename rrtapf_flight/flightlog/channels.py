@@ -111,6 +111,15 @@ def _f(name: str, type_name: str, unit: str, description: str) -> Field:
 UAV = _f("uav_id", "string", "", "UAV id from the mission file")
 UAV_OR_NONE = _f("uav_id", "string|null", "", "UAV id, or null when it concerns the whole swarm")
 OBSTACLE = _f("obstacle_id", "string", "", "Obstacle id from the mission file")
+STATE_ESTIMATE = (
+    _f("x_m", "number", "m", "stateEstimate.x"),
+    _f("y_m", "number", "m", "stateEstimate.y"),
+    _f("z_m", "number", "m", "stateEstimate.z"),
+    _f("vx_mps", "number", "m/s", "stateEstimate.vx"),
+    _f("vy_mps", "number", "m/s", "stateEstimate.vy"),
+    _f("vz_mps", "number", "m/s", "stateEstimate.vz"),
+)
+"""The pose log block's fields, as one pose message carries them."""
 TICK = _f("tick", "integer", "", "Navigation loop tick number, 0 at the first tick")
 UAV_IDS = _f("uav_ids", "string[]", "", "UAV ids; the arrays below are in this order")
 FORCE_KINDS = (
@@ -175,12 +184,7 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         "per UAV", "One state estimate as received from the Crazyflie; log time = receive time.",
         (
             UAV,
-            _f("x_m", "number", "m", "stateEstimate.x"),
-            _f("y_m", "number", "m", "stateEstimate.y"),
-            _f("z_m", "number", "m", "stateEstimate.z"),
-            _f("vx_mps", "number", "m/s", "stateEstimate.vx"),
-            _f("vy_mps", "number", "m/s", "stateEstimate.vy"),
-            _f("vz_mps", "number", "m/s", "stateEstimate.vz"),
+            *STATE_ESTIMATE,
             _f("yaw_rad", "number", "rad", "Yaw"),
             _f("estimator_ts_ms", "integer", "ms", "Firmware timestamp of the log packet"),
         ),
@@ -334,12 +338,7 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         "One state estimate of a tracked obstacle's Crazyflie; log time = receive time.",
         (
             OBSTACLE,
-            _f("x_m", "number", "m", "stateEstimate.x"),
-            _f("y_m", "number", "m", "stateEstimate.y"),
-            _f("z_m", "number", "m", "stateEstimate.z"),
-            _f("vx_mps", "number", "m/s", "stateEstimate.vx"),
-            _f("vy_mps", "number", "m/s", "stateEstimate.vy"),
-            _f("vz_mps", "number", "m/s", "stateEstimate.vz"),
+            *STATE_ESTIMATE,
             _f("estimator_ts_ms", "integer", "ms", "Firmware timestamp of the log packet"),
         ),
     ),

@@ -18,7 +18,12 @@ from typing import Protocol
 
 from rrtapf_flight.errors import RrtapfError
 from rrtapf_flight.link.board import Telemetry
-from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, check_lighthouse
+from rrtapf_flight.link.preflight import (
+    PreflightParams,
+    PreflightResult,
+    check_lighthouse,
+    result_collector,
+)
 from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.link.samples import LinkStats, PoseSample, StatusSample
 
@@ -83,14 +88,7 @@ def run_observer_preflight(observer: ObserverLink, params: PreflightParams | Non
     """The checks of a tracked obstacle: ``lighthouse`` (its positioning feeds the estimator)
     and ``pose`` (fresh poses arrive). Nothing is sent to it: no estimator reset, no arming."""
     params = params or PreflightParams()
-    name = observer.obstacle_id
-    results: list[PreflightResult] = []
-
-    def add(check: str, ok: bool, value: object, message: str) -> PreflightResult:
-        result = PreflightResult(name, check, ok, value, message)  # type: ignore[arg-type]
-        results.append(result)
-        return result
-
+    results, add = result_collector(observer.obstacle_id)
     began_s = observer.now()
     try:
         status = observer.wait_for_status(params.status_timeout_s, after_s=began_s)

@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from rrtapf_flight.errors import PreflightError, RrtapfError
 from rrtapf_flight.link.protocol import Link
@@ -88,6 +89,17 @@ class PreflightResult:
     message: str
 
 
+def result_collector(name: str) -> tuple[list[PreflightResult], Any]:
+    """A list of results for ``name`` and ``add(check, ok, value, message)`` appending one."""
+    results: list[PreflightResult] = []
+
+    def add(check: str, ok: bool, value: object, message: str) -> PreflightResult:
+        result = PreflightResult(name, check, ok, value, message)  # type: ignore[arg-type]
+        results.append(result)
+        return result
+    return results, add
+
+
 def run_preflight(
     link: Link,
     *,
@@ -97,14 +109,7 @@ def run_preflight(
 ) -> list[PreflightResult]:
     """All checks for one UAV; never raises for a failed check (see :func:`require_ok`)."""
     params = params or PreflightParams()
-    uav = link.uav_id
-    results: list[PreflightResult] = []
-
-    def add(check: str, ok: bool, value: object, message: str) -> PreflightResult:
-        result = PreflightResult(uav, check, ok, value, message)  # type: ignore[arg-type]
-        results.append(result)
-        return result
-
+    results, add = result_collector(link.uav_id)
     began_s = link.now()
     try:
         status = link.wait_for_status(params.status_timeout_s, after_s=began_s)

@@ -24,6 +24,7 @@ import numpy as np
 
 from rrtapf_flight import metrics
 from rrtapf_flight.errors import UsageError
+from rrtapf_flight.replay.series import obstacle_centers_per_tick
 
 PROGRESS = (0.2, 0.5, 0.8)
 """Snapshot instants of Figs. 2-3, as fractions of the navigation time."""
@@ -55,13 +56,7 @@ def moving_overlay(log: Any, series: Any) -> dict[str, Any] | None:
     mission = log.mission()
     if not mission.tracked_indices():
         return None
-    scenes = log.obstacle_scenes()
-    by_tick = {int(t): i for i, t in enumerate(scenes.tick)}
-    centers = np.full((series.count, len(mission.obstacles), 2), np.nan)
-    for k, tick in enumerate(series.tick):
-        i = by_tick.get(int(tick))
-        if i is not None:
-            centers[k] = scenes.centers_m[i]
+    centers = obstacle_centers_per_tick(log, series)
     ids = [u.id for u in mission.uavs]
     replans = [(ids.index(m["uav_id"]), np.column_stack([m["x_m"], m["y_m"]]))
                for m in log.messages("/rrtapf/replan") if m["status"] == "applied"]

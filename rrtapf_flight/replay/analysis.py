@@ -150,9 +150,6 @@ def min_obstacle_clearances_m(xy_m: np.ndarray, centers_m: np.ndarray,
         return np.zeros(0)
     if not len(xy_m):
         return np.full(len(radii_m), np.inf)
-    if np.ndim(centers_m) == 3:
-        delta = xy_m[:, None, :] - centers_m
-        return (np.hypot(delta[..., 0], delta[..., 1]) - radii_m).min(axis=0)
     clear = metrics.obstacle_clearances_m(xy_m[:, None, :], centers_m, radii_m)[:, 0, :]
     return clear.min(axis=0)
 

@@ -18,7 +18,7 @@ from rrtapf_flight.flightlog import FlightLog
 from rrtapf_flight.flightlog import channels as ch
 from rrtapf_flight.replay import analysis
 from rrtapf_flight.replay.analysis import finite_or_none
-from rrtapf_flight.replay.series import FlightSeries, flight_series
+from rrtapf_flight.replay.series import FlightSeries, flight_series, obstacle_centers_per_tick
 
 DEFAULT_SPACING_M = 0.05
 """25 times the position noise of a Lighthouse (or simulated) pose, about 2 mm."""
@@ -66,7 +66,7 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
     uav_outcomes = {u.get("uav_id"): u for u in (outcome or {}).get("uavs", [])}
     centers, radii = mission.obstacle_centers_m(), mission.obstacle_radii_m()
     if mission.tracked_indices() and series.count:
-        centers = _centers_per_tick(log, series, centers)
+        centers = obstacle_centers_per_tick(log, series)
     goal_xy = np.asarray(mission.goal_m, dtype=float)
 
     uavs: dict[str, Any] = {}
@@ -136,19 +136,6 @@ def build_report(log: FlightLog, options: ReplayOptions | None = None,
              "reaction": e.get("reaction")}
             for e in log.events()],
     }
-
-
-def _centers_per_tick(log: FlightLog, series: Any, fixed: np.ndarray) -> np.ndarray:
-    """(T, M, 2): where the controller had every obstacle at each tick of ``series`` (the
-    mission's centres for a tick without a record)."""
-    scenes = log.obstacle_scenes()
-    by_tick = {int(t): i for i, t in enumerate(scenes.tick)}
-    out = np.repeat(fixed[None], series.count, axis=0)
-    for k, tick in enumerate(series.tick):
-        i = by_tick.get(int(tick))
-        if i is not None:
-            out[k] = scenes.centers_m[i]
-    return out
 
 
 def _smoothness(xy_m: np.ndarray, spacing_m: float) -> float | None:

@@ -149,3 +149,16 @@ def flight_series(log: FlightLog) -> FlightSeries:
         lateness_s=loop[:, 3],
         max_pose_age_s=loop[:, 4],
     )
+
+
+def obstacle_centers_per_tick(log: FlightLog, series: FlightSeries) -> np.ndarray:
+    """(T, M, 2): where the controller had every obstacle at each tick of ``series``
+    (``/rrtapf/obstacles``; the mission's centres for a tick without a record)."""
+    scenes = log.obstacle_scenes()
+    by_tick = {int(t): i for i, t in enumerate(scenes.tick)}
+    out = np.repeat(log.mission().obstacle_centers_m()[None], series.count, axis=0)
+    for k, tick in enumerate(series.tick):
+        i = by_tick.get(int(tick))
+        if i is not None:
+            out[k] = scenes.centers_m[i]
+    return out

@@ -112,7 +112,6 @@ class NavigationLoop:
                                  for o in mission.obstacles])
         self.tracks, self.observers, self.replans = tracks, list(observers), replans
         self.obstacle_tracks = ObstacleTracks(mission)
-        self.moving = np.array([o.tracked is not None for o in mission.obstacles], dtype=bool)
         self.stale_obstacles: set[int] = set()
         self.lost_observers: set[int] = set()
         self.tracks_seen: Telemetry | None = None
@@ -189,7 +188,7 @@ class NavigationLoop:
         events, self.conditions = monitors.check(
             snapshot, mission.safety, mission.control.min_separation_m, mission.zone,
             inputs.obstacles.centers_m, self.radii, self.heights, self.conditions,
-            self.moving)
+            self.obstacle_tracks.moving)
         for event in events:
             self._react(event, inputs)
         holding = {crew.index(uav) for kind, uav in self.conditions
