@@ -16,14 +16,17 @@ from rrtapf_flight.sim.battery import Battery
 from rrtapf_flight.sim.dynamics import MODE_ACC, MODE_POS, MODE_VEL, YAW_ABS, YAW_RATE, World
 from rrtapf_flight.sim.highlevel import high_level_command
 from rrtapf_flight.sim.logblocks import LogBlocks
+from rrtapf_flight.sim.memory import MemoryTable
 from rrtapf_flight.sim.models import FEEDFORWARD_CONTROLLERS
 from rrtapf_flight.sim.params import ParamTable
 from rrtapf_flight.sim.planner import Planner
+from rrtapf_flight.sim.power import NonVolatile
 from rrtapf_flight.sim.setpoints import STOP, Setpoint, decode_generic, decode_rpyt
 from rrtapf_flight.sim.toc import (
     LOG_CRC,
     LOG_VARS,
     PARAM_CRC,
+    PARAM_IDS,
     PARAMS,
     toc_item,
 )
@@ -51,8 +54,12 @@ class SimDrone:
 
     def __init__(self, index: int, world: World, battery: Battery, schedule: Schedule,
                  reply: Callable[[bytes], None], stream: Callable[[bytes], None],
-                 require_arming: bool = False) -> None:
+                 require_arming: bool = False, nonvolatile: NonVolatile | None = None,
+                 boot_s: float = 0.0) -> None:
         self.index = index
+        self.nonvolatile = nonvolatile or NonVolatile()
+        """What survives a reboot (stored parameters, persisted Lighthouse data)."""
+        self.powered = True
         self.world = world
         self.est_pos = world.est_pos[index]
         self.est_vel = world.est_vel[index]
@@ -61,8 +68,13 @@ class SimDrone:
         self._schedule = schedule
         self._reply = reply
         self.logs = LogBlocks(self, schedule, stream)
-        self.params = ParamTable(reply, self._param_written)
+        self.params = ParamTable(reply, self._param_written, self.nonvolatile.params)
+        for k, word in enumerate((0x00330025, 0x33375118, 0x3030 + index)):
+            self.params.values[PARAM_IDS[("cpu", f"id{k}")]] = word  # the STM32's unique id
         self.planner = Planner()
+        self.memory = MemoryTable(self.nonvolatile)
+        self.trajectory_definitions: dict[int, tuple[int, int, int]] = {}
+        """Trajectory id -> (type, offset, pieces), from DEFINE_TRAJECTORY."""
         self.setpoint: Setpoint = STOP
         self.priority = 0
         self.setpoint_time_s = 0.0
@@ -78,7 +90,7 @@ class SimDrone:
         self._motors_last_on_s = -math.inf
         self._estop_ping_s: float | None = None
         self._thrust_unlocked = False
-        self._kalman_reset_s = -math.inf
+        self._kalman_reset_s = -math.inf if boot_s <= 0.0 else boot_s
         self._lighthouse_lost_s: float | None = None
         self.ext_pose = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
         self.now_s = 0.0
@@ -149,6 +161,15 @@ class SimDrone:
         self.locked = True
         self.planner.stop()
 
+    def power_off(self) -> None:
+        """The STM32 loses power: motors stop, log blocks end, nothing more is answered."""
+        self.powered = False
+        self.logs.reset()
+        self.planner.stop()
+        self.setpoint = STOP
+        self.motors_on = False
+        self.world.motors_on[self.index] = False
+
     def on_crash(self) -> None:
         self.events.append((self.now_s, "crash"))
         self.planner.stop()
@@ -157,6 +178,9 @@ class SimDrone:
     def tick(self, now_s: float, dt_s: float) -> None:
         """Commander, HL planner, watchdogs and supervisor; writes the world's references."""
         self.now_s = now_s
+        if not self.powered:
+            self.world.motors_on[self.index] = False
+            return
         if self._estop_ping_s is not None and now_s - self._estop_ping_s > ESTOP_WATCHDOG_S:
             self._estop_ping_s = None
             self.emergency_stop("watchdog")
@@ -244,6 +268,8 @@ class SimDrone:
     # ---- CRTP dispatch ---------------------------------------------------------------------
     def handle(self, data: bytes, now_s: float) -> None:
         """Handle one packet from the client (header + payload)."""
+        if not self.powered:
+            return
         self.now_s = now_s
         header, payload = data[0], data[1:]
         port, channel = header >> 4, header & 0x03
@@ -342,12 +368,15 @@ class SimDrone:
                 self.world.est_offset_vel[self.index] = 0.0
         elif (group, name) == ("stabilizer", "stop") and value:
             self.emergency_stop("stabilizer.stop")
+        elif (group, name) == ("memTst", "resetW") and value:
+            self.memory.tester.write_errors = 0
         elif (group, name) == ("stabilizer", "controller"):
             self.world.feedforward[self.index] = int(value) in FEEDFORWARD_CONTROLLERS
 
     def _mem(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
-        if channel == 0 and payload and payload[0] == 0x01:
-            self._reply(b"\x40\x01\x00")
+        reply = self.memory.handle(channel, payload)
+        if reply is not None:
+            self._reply(reply)
 
     def _commander_rpyt(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         sp = decode_rpyt(payload)
@@ -390,7 +419,9 @@ class SimDrone:
                 self.emergency_stop("localization port")
             elif cmd == 4:
                 self._estop_ping_s = now_s
-            elif cmd == 11:
+            elif cmd == 11 and len(payload) >= 5:
+                geo_mask, calib_mask = struct.unpack_from("<HH", payload, 1)
+                self.memory.lighthouse.persist(geo_mask, calib_mask)
                 self._reply(bytes((header,)) + b"\x0b\x01")
 
     def _supervisor(self, header: int, channel: int, payload: bytes, now_s: float) -> None:

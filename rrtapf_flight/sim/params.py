@@ -16,10 +16,13 @@ class ParamTable:
     """Current values of every parameter in :data:`PARAMS` (ids = TOC order)."""
 
     def __init__(self, reply: Callable[[bytes], None],
-                 on_write: Callable[[str, str, float], None]) -> None:
+                 on_write: Callable[[str, str, float], None],
+                 stored: dict[int, float] | None = None) -> None:
         self._reply = reply
         self._on_write = on_write
-        self.values: list[float] = [p.default for p in PARAMS]
+        self.stored = {} if stored is None else stored
+        """Persistent parameters stored to EEPROM (id -> value): loaded at boot."""
+        self.values: list[float] = [self.stored.get(k, p.default) for k, p in enumerate(PARAMS)]
 
     def get(self, group: str, name: str) -> float:
         return self.values[PARAM_IDS[(group, name)]]
@@ -108,10 +111,19 @@ class ParamTable:
             default = struct.pack(p.fmt, p.default if p.is_float else int(p.default))
             self._reply(h + idb + (b"\x00" if cmd == 0x08 else b"") + default)
         elif cmd in (0x03, 0x05):
+            if persistent and cmd == 0x03:
+                self.stored[pid] = self.values[pid]
+            elif persistent:
+                self.stored.pop(pid, None)
             self._reply(h + idb + (b"\x00" if persistent else bytes((ENOENT,))))
         elif cmd == 0x04:
             if not persistent:
-                self._reply(h + idb + b"\x02")
+                self._reply(h + idb + bytes((ENOENT,)))
             else:
                 default = struct.pack(p.fmt, p.default if p.is_float else int(p.default))
-                self._reply(h + idb + b"\x00" + default)
+                if pid in self.stored:
+                    value = self.stored[pid]
+                    self._reply(h + idb + b"\x01" + default + struct.pack(
+                        p.fmt, value if p.is_float else int(value)))
+                else:
+                    self._reply(h + idb + b"\x00" + default)

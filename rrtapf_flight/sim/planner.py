@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -53,12 +54,21 @@ class Segment:
         return t_s - self.t0_s >= self.duration_s
 
 
+class PlannedMotion(Protocol):
+    """What the planner flies: a point-to-point :class:`Segment` or an uploaded trajectory
+    (:class:`rrtapf_flight.sim.trajectory.FlownTrajectory`)."""
+
+    def evaluate(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+    def finished(self, t_s: float) -> bool: ...
+
+
 class Planner:
     """Planner state: IDLE (null setpoints), FLYING or LANDING (trajectory setpoints)."""
 
     def __init__(self) -> None:
         self.state = IDLE
-        self.segment: Segment | None = None
+        self.segment: PlannedMotion | None = None
         self.last = np.zeros(4)
         """The last setpoint (x, y, z, yaw) the planner produced or was told (notify-stop)."""
         self.last_vel = np.zeros(4)
@@ -97,6 +107,12 @@ class Planner:
                                           np.asarray(a0, float), p1, duration_s)
         self.segment = Segment(now_s, max(duration_s, 0.0), coeffs, linear)
         self.state = state
+        self.trajectory_finished = False
+
+    def fly(self, motion: PlannedMotion) -> None:
+        """Fly an uploaded trajectory (state FLYING; its last point is held after the end)."""
+        self.segment = motion
+        self.state = FLYING
         self.trajectory_finished = False
 
     def current_setpoint(self) -> np.ndarray:

@@ -34,6 +34,7 @@ from rrtapf_flight.sim.faults import (
 )
 from rrtapf_flight.sim.firmware import SimDrone
 from rrtapf_flight.sim.models import ClosedLoop, ObstacleModel
+from rrtapf_flight.sim.power import ON, UNPOWERED, nrf_command
 from rrtapf_flight.sim.specs import (
     CylinderSpec,
     DroneTruth,
@@ -104,6 +105,8 @@ class _Endpoint:
         self.packets_in = 0
         self.packets_out = 0
         self.dropped = 0
+        self.power = ON
+        """ON, or STM_POWERED_OFF / UNPOWERED after an nRF power command (power.py)."""
 
     def lose(self, stream: str | None) -> bool:
         if stream is None or self.loss is None or stream not in self.loss.streams:
@@ -175,17 +178,45 @@ class SimServer:
         for i, sock in enumerate(socks):
             ep = _Endpoint(i, sock, self.seed * 1000 + i)
             self._endpoints.append(ep)
-            battery = Battery(open_v=self.specs[i].battery_v)
-            drone = SimDrone(i, self.world, battery, self._schedule,
-                             reply=lambda d, ep=ep: self._send(ep, d, None),
-                             stream=lambda d, ep=ep: self._send(ep, d, "log"),
-                             require_arming=self.require_arming)
-            self.drones.append(drone)
+            self.drones.append(self._firmware(ep, Battery(open_v=self.specs[i].battery_v)))
             self._sel.register(sock, selectors.EVENT_READ, ep)
         self._running = True
         self._thread = threading.Thread(target=self._run, name="rrtapf-sim", daemon=True)
         self._thread.start()
         return self
+
+    def _firmware(self, ep: _Endpoint, battery: Battery, old: SimDrone | None = None,
+                  now_s: float = 0.0) -> SimDrone:
+        """Drone ``ep.index``'s flight firmware, fresh from a boot (keeping ``old``'s
+        non-volatile memory, battery and event history)."""
+        drone = SimDrone(ep.index, self.world, battery, self._schedule,
+                         reply=lambda d: self._send(ep, d, None),
+                         stream=lambda d: self._send(ep, d, "log"),
+                         require_arming=self.require_arming,
+                         nonvolatile=old.nonvolatile if old is not None else None,
+                         boot_s=now_s)
+        if old is not None:
+            drone.events = old.events
+            drone.events.append((now_s, "boot"))
+        return drone
+
+    def _power_command(self, ep: _Endpoint, data: bytes, addr: Any) -> bool:
+        """An nRF power / reboot command (power.py): answered to its sender; False if the
+        datagram is not one."""
+        command = nrf_command(data)
+        if command is None:
+            return False
+        _sendto(ep.sock, command.reply, addr)
+        drone = self.drones[ep.index]
+        if command.action == "boot":
+            drone.power_off()
+            self.drones[ep.index] = self._firmware(ep, drone.battery, drone, self.time_s())
+            ep.power = ON
+        elif command.action is not None:
+            drone.power_off()
+            drone.events.append((self.time_s(), f"power: {command.action}"))
+            ep.power = command.action
+        return True
 
     def stop(self) -> None:
         if self._thread is None:
@@ -362,10 +393,12 @@ class SimServer:
                 return
             except OSError:
                 continue
-            if not data or not ep.link_up:
+            if not data or not ep.link_up or ep.power == UNPOWERED:
                 continue
             if data == NULL_PROBE:
                 _sendto(ep.sock, NULL_PROBE, addr)
+                continue
+            if self._power_command(ep, data, addr) or ep.power != ON:
                 continue
             ep.client = addr
             if data[0] == RADIO_FRAME:

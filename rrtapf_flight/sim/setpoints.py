@@ -8,10 +8,7 @@ import struct
 from dataclasses import dataclass
 
 from rrtapf_flight.sim.dynamics import MODE_ACC, MODE_POS, MODE_VEL, YAW_ABS, YAW_RATE
-from rrtapf_flight.sim.toc import GRAVITY_MPS2
-
-HOVER_THRUST = 38000.0
-"""Thrust (cflib units) that holds a Crazyflie 2.1 in hover, for attitude/thrust commands."""
+from rrtapf_flight.sim.tocdefs import GRAVITY_MPS2, HOVER_THRUST
 
 _ZERO3 = (0.0, 0.0, 0.0)
 

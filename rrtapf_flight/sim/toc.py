@@ -10,49 +10,31 @@ import math
 import struct
 import zlib
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
-LOG_TYPES: dict[int, tuple[str, int]] = {
-    1: ("B", 1), 2: ("H", 2), 3: ("I", 4), 4: ("b", 1),
-    5: ("h", 2), 6: ("i", 4), 7: ("f", 4), 8: ("e", 2),
-}
-"""Log type code -> (struct code, size)."""
+from rrtapf_flight.sim.toc_stock import STOCK_LOG_VARS, STOCK_PARAMS
+from rrtapf_flight.sim.tocdefs import (
+    FP16_MAX,
+    GRAVITY_MPS2,
+    I8,
+    I16,
+    LOG_TYPES,
+    PARAM_EXTENDED,
+    PARAM_READ_ONLY,
+    PARAM_TYPES,
+    U8,
+    U16,
+    U32,
+    F,
+    LogVar,
+    ParamDef,
+    attitude_rad,
+    compress_quaternion,
+    quaternion,
+)
 
-PARAM_TYPES: dict[int, str] = {
-    0x08: "B", 0x09: "H", 0x0A: "I", 0x0B: "Q", 0x00: "b", 0x01: "h", 0x02: "i", 0x03: "q",
-    0x05: "e", 0x06: "f", 0x07: "d",
-}
-"""Param value code (type byte & 0x0F) -> struct code."""
-
-PARAM_EXTENDED = 0x10
-PARAM_READ_ONLY = 0x40
-FP16_MAX = 65504.0
-GRAVITY_MPS2 = 9.81
-
-
-@dataclass(frozen=True)
-class LogVar:
-    group: str
-    name: str
-    type_code: int
-    getter: Callable[[Any], float]
-
-
-@dataclass(frozen=True)
-class ParamDef:
-    group: str
-    name: str
-    type_byte: int
-    default: float
-
-    @property
-    def fmt(self) -> str:
-        return "<" + PARAM_TYPES[self.type_byte & 0x0F]
-
-    @property
-    def is_float(self) -> bool:
-        return (self.type_byte & 0x0F) in (0x05, 0x06, 0x07)
+__all__ = ["GRAVITY_MPS2", "LOG_TYPES", "PARAM_EXTENDED", "PARAM_READ_ONLY", "PARAM_TYPES",
+           "compress_quaternion", "quaternion"]
 
 
 def toc_item(item_id: int, type_byte: int, group: str, name: str) -> bytes:
@@ -87,40 +69,6 @@ def pack_log_value(code: int, value: float) -> bytes:
     return struct.pack(unsigned, int(value) & ((1 << (8 * size)) - 1))
 
 
-def compress_quaternion(qx: float, qy: float, qz: float, qw: float) -> int:
-    """The firmware's 32-bit "smallest three" quaternion encoding (quatcompress.h)."""
-    q = (qx, qy, qz, qw)
-    norm = math.sqrt(sum(c * c for c in q)) or 1.0
-    q = tuple(c / norm for c in q)
-    largest = max(range(4), key=lambda k: abs(q[k]))
-    negate = q[largest] < 0
-    comp = largest
-    for k in range(4):
-        if k != largest:
-            negbit = int((q[k] < 0) ^ negate)
-            mag = int(511 * (abs(q[k]) * math.sqrt(2.0)) + 0.5)
-            comp = (comp << 10) | (negbit << 9) | mag
-    return comp
-
-
-def attitude_rad(drone: Any) -> tuple[float, float, float]:
-    """Roll, pitch, yaw implied by the horizontal acceleration (a thrust-tilting quadrotor)."""
-    yaw = float(drone.world.yaw[drone.index])
-    ax, ay = float(drone.acc[0]), float(drone.acc[1])
-    c, s = math.cos(yaw), math.sin(yaw)
-    ax_b, ay_b = c * ax + s * ay, -s * ax + c * ay
-    return math.atan2(-ay_b, GRAVITY_MPS2), math.atan2(ax_b, GRAVITY_MPS2), yaw
-
-
-def quaternion(drone: Any) -> tuple[float, float, float, float]:
-    roll, pitch, yaw = attitude_rad(drone)
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
-
-
 def _est(axis: int, scale: float = 1.0) -> Callable[[Any], float]:
     return lambda d: float(d.est_pos[axis]) * scale
 
@@ -149,7 +97,6 @@ def _bs(mask_attr: str) -> Callable[[Any], float]:
     return lambda d: 0x3 if getattr(d, mask_attr) else 0
 
 
-F, I16, U8, U16, U32, I8 = 7, 5, 1, 2, 3, 4
 
 LOG_VARS: tuple[LogVar, ...] = (
     LogVar("stateEstimate", "x", F, _est(0)),
@@ -212,8 +159,8 @@ LOG_VARS: tuple[LogVar, ...] = (
     LogVar("lighthouse", "bsActive", U16, _bs("lighthouse_ok")),
     LogVar("lighthouse", "bsCalUd", U16, lambda d: 0x3),
     LogVar("lighthouse", "bsCalCon", U16, lambda d: 0x3),
-    LogVar("lighthouse", "bsGeoVal", U16, lambda d: 0x3),
-    LogVar("lighthouse", "bsCalVal", U16, lambda d: 0x3),
+    LogVar("lighthouse", "bsGeoVal", U16, lambda d: d.memory.lighthouse.valid_mask(False)),
+    LogVar("lighthouse", "bsCalVal", U16, lambda d: d.memory.lighthouse.valid_mask(True)),
     LogVar("lighthouse", "x", F, _est(0)),
     LogVar("lighthouse", "y", F, _est(1)),
     LogVar("lighthouse", "z", F, _est(2)),
@@ -225,6 +172,7 @@ LOG_VARS: tuple[LogVar, ...] = (
     LogVar("locSrv", "qz", F, lambda d: d.ext_pose[5]),
     LogVar("locSrv", "qw", F, lambda d: d.ext_pose[6]),
     LogVar("radio", "isConnected", U8, lambda d: 1),
+    *STOCK_LOG_VARS,
 )
 
 _U8C, _F_C, _U16_RO = 0x28, 0x26, 0x69
@@ -254,6 +202,7 @@ PARAMS: tuple[ParamDef, ...] = (
     ParamDef("supervisor", "tmblChckEn", 0x18, 1),
     ParamDef("crtpsrv", "echoDelay", 0x09, 0),
     ParamDef("deck", "bcLighthouse4", 0x68, 1),
+    *STOCK_PARAMS,
 )
 
 LOG_CRC = toc_crc([(v.type_code, v.group, v.name) for v in LOG_VARS], b"rrtapf-sim-log")

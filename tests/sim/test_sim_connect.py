@@ -71,10 +71,12 @@ def test_that_ten_drones_connect_in_parallel(make_server, tmp_path, use_cache):
     if use_cache:
         files = sorted(os.listdir(tmp_path))
         assert len(files) == 2, "log and param TOCs need distinct CRCs"
-        before = server.stats()[0]["packets_in"]
+        first_connect = server.stats()[0]["packets_in"]
         again = _open_many(server.uris[:3], cache)
-        cached_connect = server.stats()[0]["packets_in"] - before
-        assert cached_connect < len(LOG_VARS), "a cache hit skips the TOC item requests"
+        cached_connect = server.stats()[0]["packets_in"] - first_connect
+        toc_items = len(LOG_VARS) + len(PARAMS)
+        assert cached_connect <= first_connect - toc_items, (
+            "a cache hit skips the TOC item requests")
         try:
             assert all(len(scf.cf.log.toc.toc["stateEstimate"]) == 16 for scf in again)
         finally:
