@@ -66,9 +66,31 @@ Faults (``server.inject(index, fault)``; ``server.clear_faults(index)`` removes 
 - ``LowBattery(voltage_v)``: the battery's open-circuit voltage is set now; below 3.2 V (under
   load) ``pm.state`` reads 3 (low power).
 
-Not emulated: trajectory memory (no memories are listed; HL start/define trajectory and
-spiral return ENOEXEC), CPPM setpoints, reboot (a locked drone stays locked), obstacles that
-move without a carried drone.
+Memories (:mod:`~rrtapf_flight.sim.memory`): the trajectory memory (4096 bytes), the memory
+tester and the Lighthouse memory (four base stations: geometry and calibration, read, written
+and persisted as by the Crazyflie client; :mod:`~rrtapf_flight.sim.lighthouse_memory`).  The
+high-level commander flies uploaded trajectories (:mod:`~rrtapf_flight.sim.trajectory`):
+poly4d and compressed, relative position and yaw, reversed, time-scaled, the end point held,
+with the firmware's own behaviour where it is surprising (ids 0..9; an undefined id does
+nothing; offsets unchecked; a compressed trajectory ends at its first zero-duration segment
+and its yaw is ten times the stored value, in radians).
+
+Reboot and power (:mod:`~rrtapf_flight.sim.power`): cflib's ``PowerSwitch`` (power cycle,
+reboot to firmware or bootloader, power off) reaches the simulated nRF51; a boot starts the
+flight firmware afresh (commander priority released, log blocks, trajectories and parameter
+values gone) and keeps what the EEPROM keeps (stored persistent parameters, persisted
+Lighthouse data).
+
+The TOC holds what a flight stack needs and the stock groups cflib's examples and the Crazyflie
+client read (``stabilizer``, ``controller``, ``posCtl``, ``motor``, PID gains, ``cpu``, ``ring``,
+``motorPowerSet``, battery thresholds; :mod:`~rrtapf_flight.sim.toc_stock`), checked against a
+documented firmware list (:mod:`~rrtapf_flight.sim.firmware_toc`, which names what is left
+out and why).  PID gains, LED-ring and motor-override parameters are stored and read back but
+do not change the simulated closed loop.
+
+Not emulated: the I2C EEPROM, deck and 1-wire memories; the HL spiral; CPPM setpoints;
+Lighthouse angle streams; PowerSwitch over ``simradio://``; obstacles that move without a
+carried drone.
 """
 
 from rrtapf_flight.sim.faults import (

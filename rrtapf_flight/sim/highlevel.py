@@ -1,5 +1,5 @@
 """The high-level commander's packets (port 8, crtp-firmware-side.md section 5): takeoff, land,
-go_to, stop, group masks and uploaded trajectories (define, start), planned by
+go_to, spiral, stop, group masks and uploaded trajectories (define, start), planned by
 :class:`rrtapf_flight.sim.planner.Planner`."""
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from rrtapf_flight.sim.trajectory import (
 
 ENOEXEC, EBUSY = 8, 16
 SET_GROUP_MASK, STOP, TAKEOFF_2, LAND_2 = 0, 3, 7, 8
-TAKEOFF_VEL, LAND_VEL, GO_TO_2, GO_TO_1 = 9, 10, 12, 4
+TAKEOFF_VEL, LAND_VEL, GO_TO_2, GO_TO_1, SPIRAL = 9, 10, 12, 4, 11
 START_TRAJECTORY_1, START_TRAJECTORY_2, DEFINE_TRAJECTORY = 5, 13, 6
 MAX_TRAJECTORY_ID = 10
 """``NUM_TRAJECTORY_DEFINITIONS`` (crtp_commander_high_level.c): ids 0..9."""
@@ -84,6 +84,13 @@ def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
                     goal = goal + start[:3]
                     yaw = yaw + float(start[3])
                 drone.planner.plan(goal, yaw, duration, now_s, FLYING, linear=bool(linear))
+            return 0
+        if cmd == SPIRAL:
+            mask, sideways, clockwise, angle, r0, rf, ascent, duration = struct.unpack(
+                "<BBBfffff", body[:23])
+            if _in_group(drone, mask):
+                drone.planner.plan_spiral(bool(sideways), bool(clockwise), angle, r0, rf, ascent,
+                                          duration, now_s)
             return 0
         if cmd == START_TRAJECTORY_2:
             mask, rel_pos, rel_yaw, reverse, traj_id, scale = struct.unpack("<BBBBBf", body[:9])

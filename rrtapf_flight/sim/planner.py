@@ -1,9 +1,10 @@
 """The high-level commander's planner: smooth point-to-point trajectories in x, y, z and yaw.
 
-Each segment is a quintic polynomial per axis from the current (position, velocity,
-acceleration) to the goal at rest, over the commanded duration (the firmware uses 7th-order
-pieces with the same boundary idea; quintics keep velocity and acceleration continuous).
-``linear`` go_to segments interpolate at constant velocity.  Pure: time is passed in.
+Each segment is the firmware's ``piecewise_plan_7th_order_no_jerk`` (planner.c, pptraj.c): a
+polynomial of degree 7 per axis from the current (position, velocity, acceleration) to the goal
+(at rest for takeoff, land and go_to; moving for a spiral), with zero jerk at both ends, over
+the commanded duration.  ``linear`` go_to segments interpolate at constant velocity.  Pure: time
+is passed in.
 """
 
 from __future__ import annotations
@@ -17,16 +18,20 @@ import numpy as np
 IDLE, FLYING, LANDING, DISABLED = "idle", "flying", "landing", "disabled"
 
 
-def quintic_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray,
-                         duration_s: float) -> np.ndarray:
-    """Coefficients c[0..5] (each an array like ``p0``) of the minimum-jerk polynomial from
-    (p0, v0, a0) to (p1, 0, 0) in ``duration_s``."""
+def no_jerk_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray,
+                         v1: np.ndarray, a1: np.ndarray, duration_s: float) -> np.ndarray:
+    """Coefficients c[0..7] (each an array like ``p0``, lowest order first) of the degree-7
+    polynomial from (p0, v0, a0, jerk 0) to (p1, v1, a1, jerk 0) in ``duration_s``."""
     t = max(duration_s, 1e-3)
-    h = p1 - p0
-    c3 = (20 * h - 12 * v0 * t - 3 * a0 * t * t) / (2 * t**3)
-    c4 = (-30 * h + 16 * v0 * t + 3 * a0 * t * t) / (2 * t**4)
-    c5 = (12 * h - 6 * v0 * t - a0 * t * t) / (2 * t**5)
-    return np.array([p0, v0, a0 / 2, c3, c4, c5])
+    c0, c1, c2 = p0, v0, a0 / 2
+    lhs = np.array([[t**4, t**5, t**6, t**7],
+                    [4 * t**3, 5 * t**4, 6 * t**5, 7 * t**6],
+                    [12 * t**2, 20 * t**3, 30 * t**4, 42 * t**5],
+                    [24 * t, 60 * t**2, 120 * t**3, 210 * t**4]])
+    rhs = np.array([p1 - (c0 + c1 * t + c2 * t * t), v1 - (c1 + 2 * c2 * t), a1 - 2 * c2,
+                    np.zeros_like(p0)])
+    c4_7 = np.linalg.solve(lhs, rhs)
+    return np.array([c0, c1, c2, np.zeros_like(p0), *c4_7])
 
 
 @dataclass(frozen=True)
@@ -34,7 +39,7 @@ class Segment:
     t0_s: float
     duration_s: float
     coeffs: np.ndarray
-    """(6, 4): quintic coefficients for x, y, z, yaw; or (2, 4) start/end for linear."""
+    """(8, 4): polynomial coefficients for x, y, z, yaw; or (2, 4) start/end for linear."""
     linear: bool = False
 
     def evaluate(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -45,13 +50,22 @@ class Segment:
             rate = (c[1] - c[0]) / max(self.duration_s, 1e-3)
             moving = tau < self.duration_s
             return c[0] + rate * tau, rate if moving else np.zeros(4), np.zeros(4)
-        pos = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
-        vel = c[1] + tau * (2 * c[2] + tau * (3 * c[3] + tau * (4 * c[4] + tau * 5 * c[5])))
-        acc = 2 * c[2] + tau * (6 * c[3] + tau * (12 * c[4] + tau * 20 * c[5]))
-        return pos, vel, acc
+        return _horner(c, tau), _horner(_derivative(c), tau), _horner(
+            _derivative(_derivative(c)), tau)
 
     def finished(self, t_s: float) -> bool:
         return t_s - self.t0_s >= self.duration_s
+
+
+def _derivative(c: np.ndarray) -> np.ndarray:
+    return c[1:] * np.arange(1, len(c))[:, None]
+
+
+def _horner(c: np.ndarray, tau: float) -> np.ndarray:
+    out = np.zeros(c.shape[1])
+    for k in range(len(c) - 1, -1, -1):
+        out = out * tau + c[k]
+    return out
 
 
 class PlannedMotion(Protocol):
@@ -103,10 +117,61 @@ class Planner:
         if linear:
             coeffs = np.array([np.asarray(p0, float), p1])
         else:
-            coeffs = quintic_coefficients(np.asarray(p0, float), np.asarray(v0, float),
-                                          np.asarray(a0, float), p1, duration_s)
+            rest = np.zeros(4)
+            coeffs = no_jerk_coefficients(np.asarray(p0, float), np.asarray(v0, float),
+                                          np.asarray(a0, float), p1, rest, rest, duration_s)
         self.segment = Segment(now_s, max(duration_s, 0.0), coeffs, linear)
         self.state = state
+        self.trajectory_finished = False
+
+    def current_goal(self, now_s: float) -> np.ndarray:
+        """``plan_current_goal``: the setpoint now (x, y, z, yaw) of the plan being flown, else
+        the last one."""
+        if self.active() and self.segment is not None:
+            return np.asarray(self.segment.evaluate(now_s)[0], float)
+        return self.last
+
+    def plan_spiral(self, sideways: bool, clockwise: bool, angle_rad: float, r0_m: float,
+                    rf_m: float, ascent_m: float, duration_s: float, now_s: float) -> None:
+        """``plan_spiral_from`` (planner.c): one no-jerk degree-7 segment from the current
+        setpoint to the end of the arc, with the spiral's velocity and acceleration at both
+        ends (the centre beside the drone, or ahead of it when ``sideways``)."""
+        angle = max(-2 * math.pi, min(2 * math.pi, angle_rad))
+        r0, rf = max(r0_m, 0.0), max(rf_m, 0.0)
+        t = max(duration_s, 1e-3)
+        sense = 1.0 if clockwise else -1.0
+        omz, dz, dr = -sense * angle / t, ascent_m / t, (rf - r0) / t
+        start = self.current_goal(now_s)
+        phi0 = math.remainder(float(start[3]), 2 * math.pi)
+        phif = phi0 - sense * angle
+
+        def ring(r: float, phi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            """Offset from the centre, velocity and acceleration on the spiral at (r, phi)."""
+            c, s = math.cos(phi), math.sin(phi)
+            if sideways:
+                offset = (-sense * r * c, -sense * r * s)
+                vel = (sense * (r * s * omz - dr * c), sense * (-r * c * omz - dr * s))
+                acc = (sense * (r * c * omz * omz + 2 * dr * s * omz),
+                       sense * (r * s * omz * omz - 2 * dr * c * omz))
+            else:
+                offset = (-sense * r * s, sense * r * c)
+                vel = (-sense * (r * c * omz + dr * s), sense * (-r * s * omz + dr * c))
+                acc = (sense * (r * s * omz * omz - 2 * dr * c * omz),
+                       sense * (-r * c * omz * omz - 2 * dr * s * omz))
+            return np.array(offset), np.array(vel), np.array(acc)
+
+        off0, vel0, acc0 = ring(r0, phi0)
+        offf, velf, accf = ring(rf, phif)
+        center = np.asarray(start[:2], float) - off0
+        p0 = np.array([start[0], start[1], start[2], phi0])
+        p1 = np.array([*(center + offf), start[2] + ascent_m, phif])
+        v0 = np.array([*vel0, dz, omz])
+        v1 = np.array([*velf, dz, omz])
+        a0 = np.array([*acc0, 0.0, 0.0])
+        a1 = np.array([*accf, 0.0, 0.0])
+        coeffs = no_jerk_coefficients(p0, v0, a0, p1, v1, a1, t)
+        self.segment = Segment(now_s, t, coeffs)
+        self.state = FLYING
         self.trajectory_finished = False
 
     def fly(self, motion: PlannedMotion) -> None:

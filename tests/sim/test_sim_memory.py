@@ -174,3 +174,23 @@ def test_that_the_lighthouse_memory_reads_and_writes_like_the_firmware(make_serv
     assert geos[2].valid and geos[2].origin == pytest.approx([0.0, 3.0, 2.5])
     assert geos[2].rotation_matrix[1] == pytest.approx([0.0, 0.0, -1.0])
     assert wait_until(lambda: rec.latest().get("lighthouse.bsGeoVal") == 0x7, 2.0)
+
+
+def test_that_a_spiral_flies_the_firmwares_arc_from_the_current_setpoint(make_server, connect):
+    """Forward, counter-clockwise, a quarter turn of radius 0.5 m from (0, 0) at yaw 0: centre
+    0.5 m to the left, the drone ends at (0.5, 0.5) heading +y, never far off the circle."""
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    hl = scf.cf.high_level_commander
+    hl.takeoff(0.8, 1.5)
+    assert wait_until(lambda: abs(_truth(server)[2] - 0.8) < 0.02, 4.0)
+    hl.spiral(math.pi / 2, 0.5, 0.5, 0.2, 3.0)
+    radii = []
+    end = server.time_s() + 4.0
+    while server.time_s() < end:
+        x, y, _ = _truth(server)
+        radii.append(math.hypot(x - 0.0, y - 0.5))
+        time.sleep(0.02)
+    assert _truth(server) == pytest.approx([0.5, 0.5, 1.0], abs=0.05)
+    assert math.sin(server.ground_truth()[0].yaw_rad) == pytest.approx(1.0, abs=0.01)
+    assert max(abs(r - 0.5) for r in radii) < 0.08
