@@ -105,6 +105,7 @@ INVALID = {
     "--base-port": "70000", "--fault": "0:melt", "--duration": "inf", "--seeds": "0",
     "--first-seed": "-1", "--workers": "0", "--max-epochs": "x", "--scenario": "medium",
     "--tolerance": "nan", "--collision-distance": "0", "--spacing": "-1", "--jobs": "0",
+    "--preset": "mine", "--set": "goal_gradient=steep",
 }
 """One value of each option that must be refused."""
 COMMANDS = {
@@ -112,7 +113,8 @@ COMMANDS = {
             "--sim-link"],
     "plan": ["--seed", "--plot"],
     "sim": ["--count", "--base-port", "--seed", "--fault", "--duration"],
-    "paper-sim": ["--seeds", "--first-seed", "--workers", "--max-epochs", "--scenario"],
+    "paper-sim": ["--seeds", "--first-seed", "--workers", "--max-epochs", "--scenario",
+                  "--preset", "--set"],
     "replay": ["--tolerance", "--collision-distance", "--spacing"],
     "rehearse": ["--jobs"],
 }

@@ -119,10 +119,14 @@ class ApfWorkspace:
         :mod:`rrtapf_flight.apf.scalar`), ``dense`` (every pair at once) or ``sparse`` (only
         the pairs within reach). All give the same forces; the choice is speed only."""
         goal_factor = u / params.goal_scale_m if params.goal_distance == "final_scaled" else 1.0
+        self.goal_term_factor = goal_factor if params.goal_gradient == "exact" else 1.0
+        """What multiplies eq. 9's unit vector a2: d rho_g / d|q - q_g| for the exact gradient
+        of eq. 8, 1 as printed."""
         self.scalar_constants = (
             params.distance_factor_m / u, self.attraction_d_lut.tolist(),
             self.obstacle_lut.tolist(), self.robot_lut.tolist(), params.goal_distance,
-            goal_factor, float(params.n), 0.5 * params.n, params.robot_repulsion == "eq9")
+            goal_factor, float(params.n), 0.5 * params.n, params.robot_repulsion == "eq9",
+            self.goal_term_factor)
         self.offset_list = self.offset.tolist()
         self.inv_influence_list = self.inv_influence.tolist()
         self.obstacle_limit = float(limit[:m].max()) if m else 0.0
@@ -268,7 +272,8 @@ def apf_step(
     np.divide(ws.attraction_d_lut[safe_index], scale, out=scale)
     f_att = scale * e
 
-    # rho(q, q_g) of eqs. 8-9 and a2 = -grad rho(q, q_g), per robot.
+    # rho(q, q_g) of eqs. 8-9 and a2, the unit vector towards the goal it measures (times
+    # d rho_g / d|q - q_g| for the exact gradient of eq. 8), per robot.
     if params.goal_distance == "local":
         to_goal = lg - p
         dist_goal = dist_local
@@ -279,6 +284,8 @@ def apf_step(
         rho_g = dist_goal * (u / params.goal_scale_m) \
             if params.goal_distance == "final_scaled" else dist_goal
     a2 = to_goal / np.maximum(dist_goal, _TINY)
+    if ws.goal_term_factor != 1.0:
+        a2 = a2 * ws.goal_term_factor
     nn = params.n
     rho_g_n1 = rho_g if nn == 2.0 else rho_g ** (nn - 1.0)
 

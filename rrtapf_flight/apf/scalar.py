@@ -29,7 +29,8 @@ def scalar_forces(
     robots) what the surface distance subtracts and 1/rho_0 (eq. 10's cut-off);
     ``constants``: see :meth:`rrtapf_flight.apf.forces.ApfWorkspace.scalar_constants`.
     """
-    (d, att_lut, obs_lut, rob_lut, goal_mode, goal_factor, nn, half_n, eq9_robots) = constants
+    (d, att_lut, obs_lut, rob_lut, goal_mode, goal_factor, nn, half_n, eq9_robots,
+     goal_term_factor) = constants
     m = len(centers)
     others = list(centers) + list(p)
     total, attractive, obstacle, robot = [], [], [], []
@@ -45,7 +46,7 @@ def scalar_forces(
             to_goal = goal - q
             dist_goal = abs(to_goal)
             rho_g = dist_goal * goal_factor
-        a2 = to_goal / (dist_goal if dist_goal > _TINY else _TINY)
+        a2 = to_goal * (goal_term_factor / (dist_goal if dist_goal > _TINY else _TINY))
         rho_g_n1 = rho_g if nn == 2.0 else rho_g ** (nn - 1.0)
         s1o = s1r = 0j
         s2o = s2r = 0.0

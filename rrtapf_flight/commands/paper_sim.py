@@ -40,6 +40,13 @@ def add_parser(subparsers: Any) -> None:
                         help="epoch budget per run (default: Table I's 10000)")
     parser.add_argument("--plot", metavar="DIR", default=None,
                         help="write Fig. 2/4/5-like PNGs for the first seed into DIR")
+    parser.add_argument("--preset", choices=("rrtapf", "paper-literal"), default="rrtapf",
+                        help="rrtapf: the scenario file's choices (docs/method.md); "
+                        "paper-literal: every open choice as the paper prints it")
+    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                        dest="settings",
+                        help="change one choice after the preset, e.g. goal_gradient=exact, "
+                        "sim.max_step_m=1, planner.goal_bias=0.1 (repeatable)")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(func=run)
 
@@ -48,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     import dataclasses
 
     from rrtapf_flight.mission import load_mission
+    from rrtapf_flight.papersim.presets import PRESETS, apply_preset, apply_settings
     from rrtapf_flight.papersim.report import format_summary, summarize
     from rrtapf_flight.papersim.runner import ProgressBar, run_seeds
     from rrtapf_flight.papersim.scenario import PaperSimParams, load_scenario
@@ -68,12 +76,16 @@ def run(args: argparse.Namespace) -> int:
     params = PaperSimParams()
     if args.max_epochs is not None:
         params = dataclasses.replace(params, max_epochs=args.max_epochs)
+    mission, params = apply_preset(mission, params, args.preset)
+    mission, params = apply_settings(mission, params, args.settings)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     bar = ProgressBar(len(seeds), f"paper-sim {scenario}")
     results = run_seeds(mission, seeds, params, args.workers or os.cpu_count(),
                         on_result=lambda _r: bar.update())
     bar.close()
     summary = summarize(args.scenario if args.mission is None else scenario, results)
+    summary["preset"] = args.preset
+    summary["settings"] = [*PRESETS[args.preset], *args.settings]
     if args.plot is not None:
         from rrtapf_flight.plots.papersim_plot import plot_all
 

@@ -23,6 +23,10 @@ def summarize(scenario: str, results: Sequence[SeedResult]) -> dict:
     collisions = [r.robot_collisions for r in planned]
     contacts = [r.obstacle_contacts for r in planned]
     paper = PAPER_TABLE2.get(scenario, {})
+    paper_smooth = np.asarray(paper.get("smoothness", ()), dtype=float)
+    medians = np.array([d["median"] for d in per_robot], dtype=float)
+    rmse = float(np.sqrt(np.mean((medians - paper_smooth) ** 2))) if (
+        len(medians) == len(paper_smooth) and len(medians)) else float("nan")
     return {
         "scenario": scenario,
         "seeds": len(results),
@@ -32,6 +36,7 @@ def summarize(scenario: str, results: Sequence[SeedResult]) -> dict:
         "failed_seeds": [r.seed for r in results if not r.success],
         "smoothness_per_robot_rad": per_robot,
         "smoothness_all_rad": Distribution.of(all_smooth).as_dict(),
+        "smoothness_rmse_to_paper_rad": rmse,
         "robot_collisions_mean": float(np.mean(collisions)) if collisions else 0.0,
         "robot_collisions_total": int(np.sum(collisions)),
         "obstacle_contacts_mean": float(np.mean(contacts)) if contacts else 0.0,
@@ -64,8 +69,9 @@ def _dist(d: dict, digits: int = 4) -> str:
 def format_summary(s: dict) -> str:
     """Human-readable Table II comparison (median [p5, p95] over seeds)."""
     paper = s["paper"]
+    preset = f", preset {s['preset']}" if "preset" in s else ""
     lines = [
-        f"paper-sim {s['scenario']}: {s['seeds']} seeds "
+        f"paper-sim {s['scenario']}{preset}: {s['seeds']} seeds "
         f"({s['planned']} planned), distributions are median [p5, p95] over seeds",
         f"{'metric':<34} {'this run':<30} paper (Table II)",
     ]
@@ -76,6 +82,8 @@ def format_summary(s: dict) -> str:
     ref_all = f"{np.mean(smooth_paper):.4f} (mean)" if smooth_paper else "-"
     lines.append(f"{'smoothness all robots (rad)':<34} {_dist(s['smoothness_all_rad']):<30} "
                  f"{ref_all}")
+    lines.append(f"{'smoothness RMSE to Table II (rad)':<34} "
+                 f"{s['smoothness_rmse_to_paper_rad']:<30.4f} (per-robot medians)")
     lines.append(f"{'robot-robot collisions / run':<34} {s['robot_collisions_mean']:<30.2f} "
                  f"{paper['collisions_mean']:.2f}")
     lines.append(f"{'robot-obstacle contacts / run':<34} {s['obstacle_contacts_mean']:<30.2f} "

@@ -1,61 +1,35 @@
 """Parameter sweeps of the paper simulation: the evidence behind docs/method.md's defaults.
 
 ``python -m rrtapf_flight.papersim.sweep --scenario high --seeds 30 goal_distance=local,final``
-runs every value of every ``FIELD=V1,V2,...`` (one field at a time, the others at the scenario
-file's values) and prints a Markdown table. ``FIELD`` is an :class:`ApfParams` field
-(``lookahead_m=0.1,1,2``), ``sim.FIELD`` a :class:`PaperSimParams` field, or ``speed`` (the
+runs every value of every ``FIELD=V1,V2,...`` (one field at a time, the others at the preset's
+values, ``--preset rrtapf`` by default: the scenario file's) and prints a Markdown table.
+``FIELD`` is an :class:`ApfParams` field (``lookahead_m=0.1,1,2``), ``sim.FIELD`` a
+:class:`PaperSimParams` field, ``planner.FIELD`` a planner parameter, or ``speed`` (the
 obstacle speed range ``LO:HI``). Pairs such as ``lookahead_m+distance_factor_m=1,2`` set
-several fields to the same value.
+several fields to the same value (:func:`rrtapf_flight.papersim.presets.apply`).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import sys
 
-from rrtapf_flight.mission.model import Mission
+from rrtapf_flight.papersim.presets import apply, apply_preset
 from rrtapf_flight.papersim.report import summarize
 from rrtapf_flight.papersim.runner import ProgressBar, run_seeds
 from rrtapf_flight.papersim.scenario import PaperSimParams, load_scenario
 
 
-def _convert(current: object, text: str) -> object:
-    if isinstance(current, bool):
-        return text.lower() in ("1", "true", "yes")
-    if isinstance(current, (int, float)) and not isinstance(current, bool):
-        return type(current)(float(text)) if isinstance(current, int) else float(text)
-    return text
-
-
-def apply(mission: Mission, sim: PaperSimParams, field: str, text: str):
-    """``(mission, sim)`` with ``field`` set to the value written ``text``."""
-    if field == "speed":
-        lo, hi = (float(v) for v in text.split(":"))
-        layout = dataclasses.replace(mission.random_layout, obstacle_speed_mps=(lo, hi))
-        return dataclasses.replace(mission, random_layout=layout), sim
-    for name in field.split("+"):
-        if name.startswith("sim."):
-            key = name[4:]
-            sim = dataclasses.replace(sim, **{key: _convert(getattr(sim, key), text)})
-        else:
-            apf = dataclasses.replace(
-                mission.apf, **{name: _convert(getattr(mission.apf, name), text)}
-            )
-            mission = dataclasses.replace(mission, apf=apf)
-    return mission, sim
-
-
 def sweep(
-    scenario: str, seeds: int, specs: list[str], workers: int | None
+    scenario: str, seeds: int, specs: list[str], workers: int | None, preset: str = "rrtapf"
 ) -> list[dict]:
-    base = load_scenario(scenario)
+    base, base_sim = apply_preset(load_scenario(scenario), PaperSimParams(), preset)
     rows = []
     for spec in specs:
         field, _, values = spec.partition("=")
         for text in values.split(","):
-            mission, sim = apply(base, PaperSimParams(), field, text)
+            mission, sim = apply(base, base_sim, field, text)
             bar = ProgressBar(seeds, f"{scenario} {field}={text}")
             results = run_seeds(mission, range(seeds), sim, workers,
                                 on_result=lambda _r, b=bar: b.update())
@@ -90,9 +64,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenario", choices=("low", "high"), default="low")
     parser.add_argument("--seeds", type=int, default=30)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--preset", default="rrtapf", help="the settings swept from")
     parser.add_argument("specs", nargs="+", metavar="FIELD=V1,V2")
     args = parser.parse_args(argv)
-    rows = sweep(args.scenario, args.seeds, args.specs, args.workers)
+    rows = sweep(args.scenario, args.seeds, args.specs, args.workers, args.preset)
     print(format_markdown(args.scenario, rows))
     return 0
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 GoalDistance = Literal["local", "final", "final_scaled"]
+GoalGradient = Literal["unit", "exact"]
 RobotRepulsion = Literal["plain", "eq9"]
 PerturbationSchedule = Literal["every_step", "when_stuck", "never"]
 
@@ -42,6 +43,11 @@ class ApfParams:
     goal divided by ``goal_scale_m``)."""
     goal_scale_m: float = field(default=0.25, metadata={"min": 0.0, "min_exclusive": True})
     """Length scale of ``goal_distance = "final_scaled"`` (default: the influence distance)."""
+    goal_gradient: GoalGradient = "unit"
+    """Eq. 9's second term, ``(n/2) eta A^2 rho_g^(n-1) a2``: "unit" takes a2 as a unit vector
+    towards the goal, as printed, which is the gradient of eq. 8 only when rho_g is the raw
+    distance; "exact" multiplies it by d rho_g / d|q - q_g| (1 / ``goal_scale`` for
+    "final_scaled"), the true negative gradient of eq. 8 with the rho_g used."""
     distance_factor_m: float = field(default=0.02, metadata={"min": 0.0, "min_exclusive": True})
     """d of eqs. 4-5: quadratic attraction within d of the local goal, conical (|F| = d K_att)
     beyond. At least ``lookahead_m``, so that following the path uses the quadratic branch."""

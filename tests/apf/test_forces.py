@@ -293,9 +293,11 @@ def test_that_the_perturbation_is_eq6_centred_rand_minus_a_half_times_the_amplit
 
 
 PATH_SCENES = [(1, 0), (2, 3), (3, 10), (6, 20), (30, 200), (120, 60)]
+EXACT = dataclasses.replace(UNIT, goal_gradient="exact")
 
 
-@pytest.mark.parametrize("params", VARIANTS)
+@pytest.mark.parametrize("params", [*VARIANTS, EXACT,
+                                    dataclasses.replace(EXACT, robot_repulsion="eq9")])
 @pytest.mark.parametrize(("n", "m"), PATH_SCENES)
 def test_that_the_scalar_dense_and_tree_paths_give_the_same_forces(params, n, m):
     """Every field of the result, perturbation included, whichever path a scene takes."""
@@ -329,3 +331,35 @@ def test_that_the_scalar_dense_and_tree_paths_give_the_same_forces(params, n, m)
                                               (6, 20, "dense"), (100, 200, "sparse")])
 def test_that_a_scene_takes_the_path_its_size_calls_for(n, m, path):
     assert ApfWorkspace(n, np.ones(m), UNIT).path == path
+
+
+def _eq8_potential(q: np.ndarray, center, radius: float, goal, params: ApfParams) -> float:
+    """Eq. 8 with the rho_g the params use: 0.5 eta (1/rho - 1/rho_0)^2 rho_g^n."""
+    rho = np.hypot(*(q - center)) - radius - params.robot_radius_m
+    a = max(1.0 / rho - 1.0 / params.influence_m, 0.0)
+    rho_g = np.hypot(*(q - goal)) / params.goal_scale_m
+    return 0.5 * params.eta * a * a * rho_g**params.n
+
+
+@pytest.mark.parametrize("q", [(3.0, 4.0), (15.0, 10.0), (10.0, -5.0)])
+def test_that_the_exact_goal_gradient_is_minus_the_gradient_of_eq8(q):
+    """Central differences of eq. 8 (final_scaled rho_g) against the obstacle repulsion; the
+    printed eq. 9 (unit a2) differs by the scale on its goal-ward term."""
+    center, radius, goal = np.array([0.0, 0.0]), 1.0, np.array([60.0, 70.0])
+    q = np.array(q)
+    h = 1e-6
+    grad = np.array([(_eq8_potential(q + h * e, center, radius, goal, EXACT)
+                      - _eq8_potential(q - h * e, center, radius, goal, EXACT)) / (2 * h)
+                     for e in np.eye(2)])
+    exact = one_robot(q, q, goal, [center], [radius], EXACT).repulsive_obstacles[0]
+    np.testing.assert_allclose(exact, -grad, rtol=1e-6, atol=1e-12)
+    printed = one_robot(q, q, goal, [center], [radius], UNIT).repulsive_obstacles[0]
+    rho = np.hypot(*(q - center)) - radius
+    a = 1.0 / rho - 1.0 / UNIT.influence_m
+    rho_g = np.hypot(*(q - goal)) / UNIT.goal_scale_m
+    away = (q - center) / np.hypot(*(q - center))
+    first_term = UNIT.eta * a * rho_g**2 / rho**2 * away
+    # the goal-ward term as printed is goal_scale (25) times the gradient's
+    np.testing.assert_allclose(printed - first_term,
+                               UNIT.goal_scale_m * (exact - first_term), rtol=1e-9)
+    assert np.linalg.norm(printed - first_term) > 1e-6

@@ -106,7 +106,7 @@ def test_that_the_progress_bar_draws_only_on_a_terminal():
 
 
 def test_that_the_sweep_sets_apf_sim_and_speed_fields(low):
-    from rrtapf_flight.papersim.sweep import apply
+    from rrtapf_flight.papersim.presets import apply
 
     mission, sim = apply(low, PaperSimParams(), "lookahead_m+distance_factor_m", "3")
     assert (mission.apf.lookahead_m, mission.apf.distance_factor_m) == (3.0, 3.0)
