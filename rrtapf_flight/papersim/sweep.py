@@ -2,7 +2,9 @@
 
 ``python -m rrtapf_flight.papersim.sweep --scenario high --seeds 30 goal_distance=local,final``
 runs every value of every ``FIELD=V1,V2,...`` (one field at a time, the others at the preset's
-values, ``--preset rrtapf`` by default: the scenario file's) and prints a Markdown table.
+values, ``--preset rrtapf`` by default: the scenario file's) and prints a Markdown table; its
+last column counts the seeds whose run (every deterministic result) differs from the first
+row's, so that "gives the same runs" is measured, not assumed.
 ``FIELD`` is an :class:`ApfParams` field (``lookahead_m=0.1,1,2``), ``sim.FIELD`` a
 :class:`PaperSimParams` field, ``planner.FIELD`` a planner parameter, or ``speed`` (the
 obstacle speed range ``LO:HI``). Pairs such as ``lookahead_m+distance_factor_m=1,2`` set
@@ -35,7 +37,12 @@ def sweep(
                                 on_result=lambda _r, b=bar: b.update())
             bar.close()
             s = summarize(scenario, results)
-            rows.append({"field": field, "value": text, **s})
+            runs = {r.seed: r.deterministic() for r in results}
+            rows.append({"field": field, "value": text, **s, "runs_by_seed": runs})
+    first = rows[0]["runs_by_seed"] if rows else {}
+    for row in rows:
+        row["runs_differing_from_first"] = sum(
+            run != first.get(seed) for seed, run in row["runs_by_seed"].items())
     return rows
 
 
@@ -43,8 +50,8 @@ def format_markdown(scenario: str, rows: list[dict]) -> str:
     lines = [
         f"| {scenario}: setting | success | collisions/run | contacts/run (runs) "
         "| smoothness median [p5, p95] | epochs median | min clearance median "
-        "| min robot distance median [p5] |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| min robot distance median [p5] | runs unlike the first row's |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         sm = r["smoothness_all_rad"]
@@ -54,7 +61,8 @@ def format_markdown(scenario: str, rows: list[dict]) -> str:
             f"({r['runs_with_obstacle_contact']}) | {sm['median']:.3f} "
             f"[{sm['p5']:.3f}, {sm['p95']:.3f}] | {r['epochs']['median']:.0f} "
             f"| {r['min_obstacle_clearance_m']['median']:.2f} "
-            f"| {r['min_robot_distance_m']['median']:.2f} [{r['min_robot_distance_m']['p5']:.2f}] |"
+            f"| {r['min_robot_distance_m']['median']:.2f} [{r['min_robot_distance_m']['p5']:.2f}] "
+            f"| {r['runs_differing_from_first']} of {r['seeds']} |"
         )
     return "\n".join(lines)
 
