@@ -2,9 +2,10 @@
 
 ``python -m rrtapf_flight.papersim.sweep --scenario high --seeds 30 goal_distance=local,final``
 runs every value of every ``FIELD=V1,V2,...`` (one field at a time, the others at the preset's
-values, ``--preset rrtapf`` by default: the scenario file's) and prints a Markdown table; its
-last column counts the seeds whose run (every deterministic result) differs from the first
-row's, so that "gives the same runs" is measured, not assumed.
+values, ``--preset rrtapf`` by default: the scenario file's, then any ``--set FIELD=VALUE``)
+and prints a Markdown table; its last column counts the seeds whose run (every deterministic
+result) differs from the first row's, so that "gives the same runs" is measured, not assumed
+(``--set perturbation=when_stuck perturbation=when_stuck,never`` compares those two).
 ``FIELD`` is an :class:`ApfParams` field (``lookahead_m=0.1,1,2``), ``sim.FIELD`` a
 :class:`PaperSimParams` field, ``planner.FIELD`` a planner parameter, or ``speed`` (the
 obstacle speed range ``LO:HI``). Pairs such as ``lookahead_m+distance_factor_m=1,2`` set
@@ -17,16 +18,18 @@ import argparse
 import os
 import sys
 
-from rrtapf_flight.papersim.presets import apply, apply_preset
+from rrtapf_flight.papersim.presets import apply, apply_preset, apply_settings
 from rrtapf_flight.papersim.report import summarize
 from rrtapf_flight.papersim.runner import ProgressBar, run_seeds
 from rrtapf_flight.papersim.scenario import PaperSimParams, load_scenario
 
 
 def sweep(
-    scenario: str, seeds: int, specs: list[str], workers: int | None, preset: str = "rrtapf"
+    scenario: str, seeds: int, specs: list[str], workers: int | None, preset: str = "rrtapf",
+    settings: tuple[str, ...] = (),
 ) -> list[dict]:
     base, base_sim = apply_preset(load_scenario(scenario), PaperSimParams(), preset)
+    base, base_sim = apply_settings(base, base_sim, settings)
     rows = []
     for spec in specs:
         field, _, values = spec.partition("=")
@@ -73,9 +76,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=30)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--preset", default="rrtapf", help="the settings swept from")
+    parser.add_argument("--set", action="append", default=[], dest="settings",
+                        metavar="FIELD=VALUE", help="a base setting after the preset")
     parser.add_argument("specs", nargs="+", metavar="FIELD=V1,V2")
     args = parser.parse_args(argv)
-    rows = sweep(args.scenario, args.seeds, args.specs, args.workers, args.preset)
+    rows = sweep(args.scenario, args.seeds, args.specs, args.workers, args.preset,
+                 tuple(args.settings))
     print(format_markdown(args.scenario, rows))
     return 0
 

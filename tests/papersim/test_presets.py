@@ -78,3 +78,12 @@ def test_that_paper_sim_reports_the_preset_its_settings_and_the_distance_to_tabl
     paper = doc["paper"]["smoothness_per_robot_rad"]
     expected = math.sqrt(sum((m - p) ** 2 for m, p in zip(medians, paper, strict=True)) / 3)
     assert doc["smoothness_rmse_to_paper_rad"] == pytest.approx(expected)
+
+
+def test_that_the_sweep_counts_the_runs_a_setting_changes():
+    from rrtapf_flight.papersim.sweep import sweep
+
+    rows = sweep("low", 2, ["perturbation=every_step,every_step,never"], 1,
+                 settings=("sim.max_epochs=40",))
+    assert [r["runs_differing_from_first"] for r in rows] == [0, 0, 2]
+    assert all(r["seeds"] == 2 and r["epochs"]["median"] == 40 for r in rows)
