@@ -1,5 +1,6 @@
 # The paper's flight experiment (Table III): three Crazyflies, three cylindrical obstacles.
-# Table III gives obstacle centres only; we use poles of radius 10 cm (docs/method.md).
+# Table III gives obstacle centres only; the radius (10 cm), the safe zone and the UAV radius
+# are ours: docs/method.md, section 8, gives the reasons and the conflict with the paper's Fig. 7.
 name: table3
 units: cm
 seed: 1
