@@ -7,7 +7,8 @@
 - ``fig2_snapshots.png``: the same at 20, 50 and 80 % of the navigation time (Figs. 2-3);
 - ``fig4_distance_to_goal.png``: the UAVs' average distance to the goal over time (Fig. 4);
 - ``fig5_compute_time.png``: compute time of each loop tick (Fig. 5);
-- ``fig8_tracking_error.png``: tracking error (reference minus pose) in x and in y (Fig. 8).
+- ``fig8_tracking_error.png``: Fig. 8 in x and in y, as the paper reads it (distance to the goal
+  point) beside tracking (reference minus pose).
 
 matplotlib is an optional extra (``pip install 'rrtapf-flight[plot]'``); it is imported only
 inside these functions, with the non-interactive Agg backend.
@@ -198,19 +199,26 @@ def plot_compute_time(path: Path, series: Any) -> str:
     return _save(fig, plt, path)
 
 
-def plot_tracking_error(path: Path, series: Any) -> str:
-    """Fig. 8: |reference - pose| in x and in y for every UAV over time."""
+def plot_tracking_error(path: Path, mission: Any, series: Any) -> str:
+    """Fig. 8 in two readings, x and y for every UAV over time: the paper's, the distance to
+    the goal point (it "approaches zero" as the UAVs arrive), and ours, |reference - pose| (how
+    closely the drone follows the setpoints it is sent)."""
     plt = _pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.5), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(11.0, 5.5), sharex=True)
     flown = _flown(series)
-    error = np.abs(series.reference_m[..., :2] - flown)
-    for axis, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
-        for i, uav in enumerate(series.uav_ids):
-            ax.plot(series.t_s, error[:, i, axis], color=f"C{i}", lw=1.0, label=uav)
-        ax.set_ylabel(f"|error {name}| (m)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[1].set_xlabel("time since navigation start (s)")
+    readings = (np.abs(np.asarray(mission.goal_m, dtype=float)[:2] - flown),
+                np.abs(series.reference_m[..., :2] - flown))
+    titles = ("|goal - pose| (the paper's Fig. 8 reading)", "|reference - pose| (tracking)")
+    for col, (error, title) in enumerate(zip(readings, titles, strict=True)):
+        for axis, name in enumerate(("x", "y")):
+            ax = axes[axis, col]
+            for i, uav in enumerate(series.uav_ids):
+                ax.plot(series.t_s, error[:, i, axis], color=f"C{i}", lw=1.0, label=uav)
+            ax.set_ylabel(f"|error {name}| (m)")
+            ax.grid(alpha=0.3)
+        axes[0, col].set_title(title, fontsize=9)
+        axes[1, col].set_xlabel("time since navigation start (s)")
+    axes[0, 0].legend(fontsize=8)
     return _save(fig, plt, path)
 
 
@@ -234,5 +242,5 @@ def plot_all(directory: str | os.PathLike[str], mission: Any, plans: list,
         plot_snapshots(out / "fig2_snapshots.png", mission, plans, series, overlay),
         plot_distance_to_goal(out / "fig4_distance_to_goal.png", mission, series),
         plot_compute_time(out / "fig5_compute_time.png", series),
-        plot_tracking_error(out / "fig8_tracking_error.png", series),
+        plot_tracking_error(out / "fig8_tracking_error.png", mission, series),
     ]
