@@ -26,9 +26,10 @@ FAULT_KINDS = {
     "stall": "S: the drone neither hears nor answers for S seconds (a radio without ACKs)",
     "lighthouse-loss": "[S]: no base station is received (for S seconds; default: for good)",
     "low-battery": "V: the battery's open-circuit voltage drops to V volts (2.5..4.3)",
+    "push": "V: a gust or bump pushes the drone at V m/s (0..5) towards its nearest neighbour",
 }
 """Fault kinds and what their value means."""
-_NEEDS_VALUE = {"loss", "latency", "stall", "low-battery"}
+_NEEDS_VALUE = {"loss", "latency", "stall", "low-battery", "push"}
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -119,7 +120,14 @@ class FaultSpec:
     def build(self, count: int, option: str) -> Any:
         """The simulator fault for a swarm of ``count`` drones (UsageError if out of range)."""
         from rrtapf_flight.errors import UsageError
-        from rrtapf_flight.sim import Latency, LighthouseLoss, LinkDrop, LowBattery, PacketLoss
+        from rrtapf_flight.sim import (
+            Latency,
+            LighthouseLoss,
+            LinkDrop,
+            LowBattery,
+            PacketLoss,
+            Push,
+        )
 
         if not 0 <= self.index < count:
             raise UsageError(f"{option} {self.text}: drone index must be in 0..{count - 1}")
@@ -131,6 +139,7 @@ class FaultSpec:
             "stall": lambda: LinkDrop(duration_s=value),
             "lighthouse-loss": lambda: LighthouseLoss(duration_s=value),
             "low-battery": lambda: LowBattery(value),
+            "push": lambda: Push(value),
         }[self.kind]()
 
 
@@ -153,9 +162,10 @@ def fault_spec(text: str) -> FaultSpec:
             value = _number(value_text)
         except argparse.ArgumentTypeError as err:
             raise argparse.ArgumentTypeError(f"{text!r}: {err}") from None
-        limits = {"loss": (0.0, 1.0), "latency": (0.0, 10.0), "low-battery": (2.5, 4.3)}
+        limits = {"loss": (0.0, 1.0), "latency": (0.0, 10.0), "low-battery": (2.5, 4.3),
+                  "push": (0.0, 5.0)}
         low, high = limits.get(kind, (0.0, math.inf))
-        positive = kind in ("drop", "stall", "lighthouse-loss")
+        positive = kind in ("drop", "stall", "lighthouse-loss", "push")
         if not low <= value <= high or (positive and not value > 0):
             bound = "> 0" if positive else f"in {low:g}..{high:g}"
             raise argparse.ArgumentTypeError(f"{text!r}: the {kind} value must be {bound}")

@@ -65,6 +65,8 @@ Faults (``server.inject(index, fault)``; ``server.clear_faults(index)`` removes 
   estimate) and the Kalman variances grow, so ``reset_estimator`` never converges.
 - ``LowBattery(voltage_v)``: the battery's open-circuit voltage is set now; below 3.2 V (under
   load) ``pm.state`` reads 3 (low power).
+- ``Push(speed_mps)``: a gust or a bump, now: the true horizontal velocity jumps by
+  ``speed_mps`` towards the nearest other flown drone; the closed loop brings it back.
 
 Memories (:mod:`~rrtapf_flight.sim.memory`): the trajectory memory (4096 bytes), the memory
 tester and the Lighthouse memory (four base stations: geometry and calibration, read, written
@@ -101,6 +103,7 @@ from rrtapf_flight.sim.faults import (
     LinkDrop,
     LowBattery,
     PacketLoss,
+    Push,
 )
 from rrtapf_flight.sim.models import (
     CascadedPid,
@@ -124,5 +127,5 @@ __all__ = [
     "CascadedPid", "ClosedLoop", "CylinderField", "Kinematic", "NoObstacles", "ObstacleModel",
     "DEFAULT_BASE_PORT", "STREAMS", "CylinderSpec", "DroneTruth", "DynamicsParams",
     "EstimateParams", "Fault", "Latency", "LighthouseLoss", "LinkDrop", "LowBattery",
-    "PacketLoss", "SimDroneSpec", "SimProcess", "SimServer",
+    "PacketLoss", "Push", "SimDroneSpec", "SimProcess", "SimServer",
 ]

@@ -65,4 +65,17 @@ class LowBattery:
     voltage_v: float
 
 
-Fault = PacketLoss | Latency | LinkDrop | LighthouseLoss | LowBattery
+@dataclass(frozen=True)
+class Push:
+    """A gust or a bump, now: the drone's true horizontal velocity jumps by ``speed_mps``
+    towards the nearest other drone (the worst direction for separation; +x if it flies alone).
+    Its controller then brings it back to its setpoint, as a real one recovers from a shove."""
+
+    speed_mps: float
+
+    def __post_init__(self) -> None:
+        if not self.speed_mps > 0.0:
+            raise ValueError(f"speed_mps must be > 0, got {self.speed_mps}")
+
+
+Fault = PacketLoss | Latency | LinkDrop | LighthouseLoss | LowBattery | Push

@@ -31,6 +31,7 @@ from rrtapf_flight.sim.faults import (
     LinkDrop,
     LowBattery,
     PacketLoss,
+    Push,
 )
 from rrtapf_flight.sim.firmware import SimDrone
 from rrtapf_flight.sim.models import ClosedLoop, ObstacleModel
@@ -331,8 +332,24 @@ class SimServer:
                     ep.link_up = False  # at once, not at the next physics step
             elif isinstance(fault, LowBattery):
                 drone.battery.open_v = fault.voltage_v
+            elif isinstance(fault, Push):
+                self.world.vel[index, :2] += fault.speed_mps * self._push_direction(index)
+                drone.events.append((now, f"pushed at {fault.speed_mps:g} m/s"))
             else:
                 raise TypeError(f"not a fault: {fault!r}")
+
+    def _push_direction(self, index: int) -> np.ndarray:
+        """Unit vector from drone ``index`` towards the nearest other flown drone (+x if alone;
+        a tracked obstacle's carried drone does not count)."""
+        pos = self.world.pos[:, :2]
+        others = np.array([k for k, spec in enumerate(self.specs)
+                           if k != index and spec.carried is None], dtype=int)
+        if not len(others):
+            return np.array([1.0, 0.0])
+        offsets = pos[others] - pos[index]
+        nearest = offsets[np.argmin(np.hypot(offsets[:, 0], offsets[:, 1]))]
+        length = float(np.hypot(*nearest))
+        return nearest / length if length > 1e-9 else np.array([1.0, 0.0])
 
     def clear_faults(self, index: int) -> None:
         with self._lock:

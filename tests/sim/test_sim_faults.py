@@ -114,3 +114,30 @@ def test_that_a_physics_step_overdue_when_a_drop_is_injected_does_not_undo_it(ma
         sim.inject(0, LinkDrop(duration_s=0.5))
         sim._physics(overdue_s)  # the first of the overdue steps, as the loop will run it
         assert not sim._endpoints[0].link_up
+
+
+def test_that_a_push_shoves_a_hovering_drone_towards_its_neighbour_and_it_recovers(
+        make_server, connect):
+    """Drone 0 hovers at x = 0 with drone 1 on the floor at x = 1.0: a 0.8 m/s push moves it
+    towards x = 1 (centimetres: its velocity loop damps the shove in a fraction of a second;
+    no teleport), and its position loop brings it back."""
+    from rrtapf_flight.sim import Push
+
+    server = make_server(2, starts=[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0)])
+    scf = connect(server.uris[0])
+    scf.cf.high_level_commander.takeoff(0.5, 1.0)
+    assert wait_until(lambda: abs(server.ground_truth()[0].position_m[2] - 0.5) < 0.02, 3.0)
+    server.inject(0, Push(0.8))
+    t0 = server.time_s()
+    xs = []
+    while server.time_s() - t0 < 3.0:
+        truth = server.ground_truth()[0]
+        xs.append((truth.time_s - t0, truth.position_m[0], truth.position_m[1]))
+        time.sleep(0.02)
+    peak = max(x for _, x, _ in xs)
+    assert 0.03 < peak < 0.5, peak
+    assert max(abs(y) for *_, y in xs) < 0.02, "straight towards the neighbour"
+    assert abs(xs[-1][1]) < 0.05, "back at its setpoint"
+    assert any("pushed" in e for _, e in server.events(0))
+    with pytest.raises(ValueError):
+        Push(0.0)
