@@ -149,6 +149,7 @@ def _repulsion_sums(
     rho_min: float,
     safe: np.ndarray,
     zero_self: bool,
+    robots_apart: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sums of eq. 9's two terms over obstacles (column 0) and robots (column 1).
 
@@ -158,6 +159,9 @@ def _repulsion_sums(
     (k = 0) or the other robots (k = 1). The large-scene path skips obstacle pairs of robots in
     the safe zone (``safe`` True); the dense path leaves that to the caller. A robot's pair
     with itself adds nothing to S1 (its a1 is 0) and, with ``zero_self``, nothing to S2.
+    ``robots_apart``: the robot columns of ``others`` are not ``p`` (the robots repel from
+    other positions, e.g. measured ones): every self pair is dropped, and large scenes pair
+    each robot with the others' positions, not with ``p``.
     """
     n = p.shape[0]
     m = ws.m_obstacles
@@ -192,6 +196,14 @@ def _repulsion_sums(
         near = near[~safe[near["i"]]]
         _accumulate(near["i"], p[near["i"]] - others[near["j"]], near["v"],
                     ws.offset[near["j"]], ws.inv_influence[near["j"]], rho_min, s1[0], s2[0])
+    if robots_apart:
+        robots = others[m:]
+        near = tree.sparse_distance_matrix(cKDTree(np.column_stack((robots.real, robots.imag))),
+                                           ws.robot_limit, output_type="ndarray")
+        near = near[near["i"] != near["j"]]
+        _accumulate(near["i"], p[near["i"]] - robots[near["j"]], near["v"], ws.offset[m],
+                    ws.inv_influence[m], rho_min, s1[1], s2[1])
+        return s1.T, s2.T
     pairs = tree.query_pairs(ws.robot_limit, output_type="ndarray")
     if pairs.size:
         i, j = pairs[:, 0], pairs[:, 1]
@@ -229,6 +241,7 @@ def apf_step(
     params: ApfParams,
     rng: np.random.Generator | None = None,
     workspace: ApfWorkspace | None = None,
+    robot_positions_m: np.ndarray | None = None,
 ) -> ApfForces:
     """Forces on all N robots: eq. 5 + eqs. 9-10 per obstacle and neighbour = eq. 11, + 6-7.
 
@@ -241,6 +254,9 @@ def apf_step(
     :param rng: draws rand() of eqs. 6-7 as one (N, 2) array per call whenever the schedule is
         not "never" (so the stream does not depend on the state); None: no perturbation.
     :param workspace: per-scene constants (:class:`ApfWorkspace`); pass one to save time.
+    :param robot_positions_m: (N, 2) where each robot repels the others *from* (default:
+        ``positions_m``); the forces are still evaluated at ``positions_m``. A flight evaluates
+        the APF at each UAV's reference and may let the others see its measured pose.
     """
     n_robots = positions_m.shape[0]
     ws = workspace
@@ -248,7 +264,7 @@ def apf_step(
         ws = ApfWorkspace(n_robots, obstacle_radii_m, params)
     if ws.path == "scalar":
         return _scalar_step(positions_m, local_goals_m, final_goal_m, obstacle_centers_m,
-                            in_safe_zone, params, rng, ws)
+                            in_safe_zone, params, rng, ws, robot_positions_m)
     u = params.length_unit_m
     p = as_complex(positions_m)
     lg = as_complex(local_goals_m)
@@ -289,9 +305,12 @@ def apf_step(
     nn = params.n
     rho_g_n1 = rho_g if nn == 2.0 else rho_g ** (nn - 1.0)
 
-    others = np.concatenate((centers, p))
+    apart = robot_positions_m is not None
+    robots = p if not apart else as_complex(robot_positions_m) * (1.0 / u)
+    others = np.concatenate((centers, robots))
     eq9_robots = params.robot_repulsion == "eq9"
-    s1, s2 = _repulsion_sums(p, others, ws, params.min_distance_m / u, safe, eq9_robots)
+    s1, s2 = _repulsion_sums(p, others, ws, params.min_distance_m / u, safe,
+                             eq9_robots or apart, apart)
     half_n = 0.5 * nn
     # eq. 9 = eta rho_g^(n-1) (rho_g S1 + n/2 S2 a2); zero in the safe zone.
     f_obs = rho_g * s1[:, 0]
@@ -348,6 +367,7 @@ def _scalar_step(
     positions_m: np.ndarray, local_goals_m: np.ndarray, final_goal_m: np.ndarray,
     obstacle_centers_m: np.ndarray, in_safe_zone: np.ndarray, params: ApfParams,
     rng: np.random.Generator | None, ws: ApfWorkspace,
+    robot_positions_m: np.ndarray | None = None,
 ) -> ApfForces:
     """:func:`apf_step` for a small scene, through :func:`scalar_forces` (same results)."""
     inv_u = 1.0 / params.length_unit_m
@@ -357,7 +377,8 @@ def _scalar_step(
         _complex_list(positions_m, inv_u), _complex_list(local_goals_m, inv_u),
         complex(gx * inv_u, gy * inv_u), _complex_list(obstacle_centers_m, inv_u),
         ws.offset_list, ws.inv_influence_list, safe.tolist(), params.min_distance_m * inv_u,
-        ws.scalar_constants)
+        ws.scalar_constants,
+        None if robot_positions_m is None else _complex_list(robot_positions_m, inv_u))
     n = len(total)
     rows = np.array(total + f_att + f_obs + f_rob, dtype=np.complex128).reshape(4, n)
     return _finish(rows[0], rows[1], rows[2], rows[3], safe, params, rng)

@@ -20,19 +20,20 @@ _TINY = 1e-12
 def scalar_forces(
     p: Sequence[complex], lg: Sequence[complex], goal: complex, centers: Sequence[complex],
     offsets: Sequence[float], inv_influence: Sequence[float], safe: Sequence[bool],
-    rho_min: float, constants: tuple,
+    rho_min: float, constants: tuple, robots: Sequence[complex] | None = None,
 ) -> tuple[list[complex], list[complex], list[complex], list[complex]]:
     """(unperturbed, attractive, obstacle repulsion, robot repulsion) per robot, complex.
 
     ``p``, ``lg``, ``goal``, ``centers``: robots, local goals, the goal and obstacle centres as
     complex numbers, in length units; ``offsets``, ``inv_influence``: per other (obstacles, then
     robots) what the surface distance subtracts and 1/rho_0 (eq. 10's cut-off);
-    ``constants``: see :meth:`rrtapf_flight.apf.forces.ApfWorkspace.scalar_constants`.
+    ``constants``: see :meth:`rrtapf_flight.apf.forces.ApfWorkspace.scalar_constants`;
+    ``robots``: where the robots repel from (default ``p``).
     """
     (d, att_lut, obs_lut, rob_lut, goal_mode, goal_factor, nn, half_n, eq9_robots,
      goal_term_factor) = constants
     m = len(centers)
-    others = list(centers) + list(p)
+    others = list(centers) + list(p if robots is None else robots)
     total, attractive, obstacle, robot = [], [], [], []
     for i, q in enumerate(p):
         s = 1 if safe[i] else 0

@@ -75,6 +75,21 @@ def truth_clearance_m(log: Any) -> float:
     return best
 
 
+def truth_separation_m(log: Any) -> float:
+    """Smallest ground-truth 3-D distance between two airborne UAV centres (inf: none)."""
+    by_time: dict[int, list[tuple[float, float, float]]] = {}
+    for m in log.messages("/rrtapf/truth"):
+        if m["z_m"] >= AIRBORNE_M:
+            by_time.setdefault(m["log_time_ns"], []).append((m["x_m"], m["y_m"], m["z_m"]))
+    best = np.inf
+    for points in by_time.values():
+        if len(points) > 1:
+            p = np.array(points)
+            d = np.linalg.norm(p[:, None] - p[None], axis=2)
+            best = min(best, float(d[np.triu_indices(len(p), 1)].min()))
+    return best
+
+
 def _loop_p99_ms(log: Any) -> float:
     periods = np.array([m["period_s"] for m in log.messages("/rrtapf/loop")], dtype=float)
     nominal = 1.0 / log.mission().control.rate_hz
@@ -82,10 +97,12 @@ def _loop_p99_ms(log: Any) -> float:
         else float("nan")
 
 
-def fly_seed(mission_file: str, seed: int, folder: Path) -> dict[str, Any]:
+def fly_seed(mission_file: str, seed: int, folder: Path, extra: tuple[str, ...] = ()
+             ) -> dict[str, Any]:
+    """One ``rrtapf fly --sim`` (``extra``: more of its options, e.g. a fault), summarised."""
     log_path = folder / f"{Path(mission_file).stem}-seed{seed}.mcap"
     command = [sys.executable, "-m", "rrtapf_flight.cli", "fly", mission_file, "--sim",
-               "--seed", str(seed), "--quiet", "--json", "--log", str(log_path)]
+               "--seed", str(seed), "--quiet", "--json", "--log", str(log_path), *extra]
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     try:
         summary = json.loads(done.stdout)
@@ -107,7 +124,7 @@ def fly_seed(mission_file: str, seed: int, folder: Path) -> dict[str, Any]:
                            if m["status"] == "applied"),
             "replan_latency_s": [m["latency_s"] for m in log.messages("/rrtapf/replan")
                                  if m["status"] == "applied"],
-            "loop_p99_ms": _loop_p99_ms(log)}
+            "loop_p99_ms": _loop_p99_ms(log), "min_separation_truth_m": truth_separation_m(log)}
 
 
 def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict[str, Any]:

@@ -116,7 +116,8 @@ class Navigator:
             counted = np.asarray(present, dtype=bool) | (
                 True if active is None else np.asarray(active, dtype=bool)
             )
-        forces = self._forces(refs.position_m, local_goals, safe, counted)
+        forces = self._forces(refs.position_m, local_goals, safe, counted,
+                              self._repelling_positions(refs.position_m, measured_xy_m))
         control = mission.control
         refs = step_references(
             refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s, self._limits
@@ -141,18 +142,31 @@ class Navigator:
             in_safe_zone=safe,
         )
 
+    def _repelling_positions(self, references: np.ndarray, measured: np.ndarray
+                             ) -> np.ndarray | None:
+        """Where each UAV repels the others from (``apf.robot_repulsion_from``); None: from
+        its reference. A UAV without a measured pose (NaN) repels from its reference."""
+        source = self.mission.apf.robot_repulsion_from
+        if source == "reference":
+            return None
+        seen = np.where(np.isfinite(measured), measured, references)
+        return seen if source == "measured" else 0.5 * (seen + references)
+
     def _forces(
         self,
         positions: np.ndarray,
         local_goals: np.ndarray,
         safe: np.ndarray,
         counted: np.ndarray | None,
+        repelling: np.ndarray | None = None,
     ) -> ApfForces:
-        """The APF over the counted robots; zero force for the others."""
+        """The APF over the counted robots; zero force for the others. ``repelling``: where
+        the robots repel from (default: ``positions``)."""
         apf = self.mission.apf
         if counted is None or counted.all():
             return apf_step(positions, local_goals, self._goal, self._centers, self._radii,
-                            safe, apf, self.rng, self._workspace(len(positions)))
+                            safe, apf, self.rng, self._workspace(len(positions)),
+                            robot_positions_m=repelling)
         rows = np.nonzero(counted)[0]
         some = apf_step(
             positions[rows],
@@ -164,6 +178,7 @@ class Navigator:
             apf,
             self.rng,
             self._workspace(len(rows)),
+            robot_positions_m=None if repelling is None else repelling[rows],
         )
         n = len(positions)
 

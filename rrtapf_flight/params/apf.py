@@ -22,6 +22,7 @@ from typing import Literal
 GoalDistance = Literal["local", "final", "final_scaled"]
 GoalGradient = Literal["unit", "exact"]
 RobotRepulsion = Literal["plain", "eq9"]
+RobotRepulsionFrom = Literal["reference", "measured", "blend"]
 PerturbationSchedule = Literal["every_step", "when_stuck", "never"]
 
 
@@ -67,6 +68,11 @@ class ApfParams:
     neighbour (Khatib's, without the goal factor), or "eq9" = eq. 9 itself with rho_0 = R."""
     eta_robot: float = 0.5
     """Gain of robot-robot repulsion."""
+    robot_repulsion_from: RobotRepulsionFrom = "reference"
+    """In flight, where another UAV repels from: its "reference" (the point the APF moves,
+    where its force is evaluated), its "measured" pose (a UAV pushed off its reference is seen
+    where it is), or the midpoint of the two ("blend"). A UAV without a fresh pose repels from
+    its reference. The paper simulation has no references: robots repel from their positions."""
     sensing_range_m: float = 0.1
     """R: other robots repel when their surface is within this distance (Fig. 1)."""
     safe_attraction_factor: float = 0.5

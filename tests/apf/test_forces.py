@@ -363,3 +363,44 @@ def test_that_the_exact_goal_gradient_is_minus_the_gradient_of_eq8(q):
     np.testing.assert_allclose(printed - first_term,
                                UNIT.goal_scale_m * (exact - first_term), rtol=1e-9)
     assert np.linalg.norm(printed - first_term) > 1e-6
+
+
+@pytest.mark.parametrize("params", [UNIT, dataclasses.replace(UNIT, robot_repulsion="eq9")])
+@pytest.mark.parametrize(("n", "m"), PATH_SCENES)
+def test_that_robots_repelling_from_other_positions_agree_on_every_path(params, n, m):
+    """robot_positions_m: the same forces from the scalar, dense and k-d tree paths; equal to
+    the default when the positions are the same."""
+    rng = np.random.default_rng(n * 7 + m)
+    positions, local_goals, goal, centers, radii, _ = random_inputs(rng, n, m)
+    measured = positions + rng.normal(0.0, 1.0, positions.shape)
+    if n > 2:
+        measured[1] = positions[2] + 0.4  # one measured pose right beside another robot
+    safe = in_box_mask(positions, 70.0, 100.0, 70.0, 100.0)
+    results = {}
+    for path in ("scalar", "dense", "sparse"):
+        ws = ApfWorkspace(n, radii, params)
+        ws.path = path
+        args = (positions, local_goals, goal, centers, radii, safe, params, None, ws)
+        results[path] = apf_step(*args, robot_positions_m=measured)
+        same = apf_step(*args, robot_positions_m=positions.copy())
+        default = apf_step(*args)
+        np.testing.assert_allclose(same.total, default.total, atol=1e-9, rtol=1e-9)
+    scale = max(1.0, np.abs(results["dense"].total).max())
+    for path, got in results.items():
+        np.testing.assert_allclose(got.total, results["dense"].total, atol=1e-12 * scale,
+                                   rtol=1e-12, err_msg=path)
+
+
+def test_that_a_robot_is_repelled_from_the_others_given_positions_not_its_own():
+    """Two robots: robot 0 at the origin, robot 1's reference 8 units away but its measured
+    pose 3 units away: robot 0 feels the plain law from 3 units, never from itself."""
+    positions = np.array([[0.0, 0.0], [8.0, 0.0]])
+    measured = np.array([[0.5, 0.0], [3.0, 0.0]])
+    forces = apf_step(positions, positions, np.array([50.0, 50.0]), np.zeros((0, 2)),
+                      np.zeros(0), np.array([False, False]), UNIT, None,
+                      robot_positions_m=measured)
+    a = 1.0 / 3.0 - 1.0 / UNIT.sensing_range_m
+    np.testing.assert_allclose(forces.repulsive_robots[0], [-UNIT.eta_robot * a / 9.0, 0.0])
+    rho = 7.5  # robot 1 at 8 sees robot 0's measured pose at 0.5
+    a1 = 1.0 / rho - 1.0 / UNIT.sensing_range_m
+    np.testing.assert_allclose(forces.repulsive_robots[1], [UNIT.eta_robot * a1 / rho**2, 0.0])
