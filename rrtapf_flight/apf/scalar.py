@@ -47,7 +47,9 @@ def scalar_forces(
             to_goal = goal - q
             dist_goal = abs(to_goal)
             rho_g = dist_goal * goal_factor
-        a2 = to_goal * (goal_term_factor / (dist_goal if dist_goal > _TINY else _TINY))
+        a2 = to_goal / (dist_goal if dist_goal > _TINY else _TINY)
+        if goal_term_factor != 1.0:
+            a2 *= goal_term_factor
         rho_g_n1 = rho_g if nn == 2.0 else rho_g ** (nn - 1.0)
         s1o = s1r = 0j
         s2o = s2r = 0.0

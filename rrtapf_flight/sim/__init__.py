@@ -90,7 +90,7 @@ documented firmware list (:mod:`~rrtapf_flight.sim.firmware_toc`, which names wh
 out and why).  PID gains, LED-ring and motor-override parameters are stored and read back but
 do not change the simulated closed loop.
 
-Not emulated: the I2C EEPROM, deck and 1-wire memories; the HL spiral; CPPM setpoints;
+Not emulated: the I2C EEPROM, deck and 1-wire memories; CPPM setpoints;
 Lighthouse angle streams; PowerSwitch over ``simradio://``; obstacles that move without a
 carried drone.
 """

@@ -71,6 +71,8 @@ class SimDrone:
         self.params = ParamTable(reply, self._param_written, self.nonvolatile.params)
         for k, word in enumerate((0x00330025, 0x33375118, 0x3030 + index)):
             self.params.values[PARAM_IDS[("cpu", f"id{k}")]] = word  # the STM32's unique id
+        world.feedforward[index] = int(self.param("stabilizer", "controller")) in (
+            FEEDFORWARD_CONTROLLERS)  # a boot starts with the build's controller
         self.planner = Planner()
         self.memory = MemoryTable(self.nonvolatile)
         self.trajectory_definitions: dict[int, tuple[int, int, int]] = {}

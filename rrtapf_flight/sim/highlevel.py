@@ -33,9 +33,28 @@ def _in_group(drone: Any, mask: int) -> bool:
     return mask == 0 or (mask & int(drone.param("hlCommander", "groupmask"))) != 0
 
 
+_FLOAT_OFFSETS = {
+    TAKEOFF_2: (1, 5, 10), LAND_2: (1, 5, 10), TAKEOFF_VEL: (1, 6, 11), LAND_VEL: (1, 6, 11),
+    GO_TO_2: (3, 7, 11, 15, 19), GO_TO_1: (2, 6, 10, 14, 18), SPIRAL: (3, 7, 11, 15, 19),
+}
+"""Command -> byte offsets of its float arguments in the body (after the command byte)."""
+
+
+def _non_finite(cmd: int, body: bytes) -> bool:
+    """Whether a float argument of a takeoff, land, go_to or spiral is NaN or infinite (the
+    firmware would plan with it and fly NaN setpoints; the simulator refuses instead)."""
+    values = [struct.unpack_from("<f", body, o)[0] for o in _FLOAT_OFFSETS.get(cmd, ())
+              if o + 4 <= len(body)]
+    return not all(math.isfinite(v) for v in values)
+
+
 def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
     """Apply one HL command to ``drone`` (a SimDrone); returns the firmware's ret code."""
     cmd, body = payload[0], payload[1:]
+    if _non_finite(cmd, body):
+        drone.events.append((now_s, f"high-level command {cmd} with a NaN or infinite "
+                                    "argument refused (the firmware would fly it)"))
+        return ENOEXEC
     try:
         if cmd == SET_GROUP_MASK:
             drone.params.set_local("hlCommander", "groupmask", body[0])

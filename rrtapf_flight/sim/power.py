@@ -9,7 +9,8 @@ take that socket for the session's client).  Commands (nRF firmware ``src/platfo
 
 - ``0x01`` all off: the drone is unpowered; nothing answers any more;
 - ``0x02`` STM32 off: motors stop, the STM32 answers nothing; the nRF still takes commands;
-- ``0x03`` STM32 on: a fresh boot of the flight firmware;
+- ``0x03`` STM32 on: a fresh boot of the flight firmware if it was off (a running one is left
+  alone);
 - ``0xFF`` reset init (answered ``[0xFE, 0xFF, address...]``), then ``0xF0 1`` boots the firmware,
   ``0xF0 0`` enters the bootloader (the flight firmware answers nothing until a boot).
 
@@ -44,7 +45,8 @@ class NonVolatile:
 @dataclass(frozen=True)
 class PowerCommand:
     """An nRF command: the reply to its sender and what happens to the flight firmware
-    (``None``: nothing, ``"boot"``, or a new power state)."""
+    (``None``: nothing, ``"boot"``, ``"power-on"`` (a boot only if it is off), or a new power
+    state)."""
 
     reply: bytes
     action: str | None
@@ -61,7 +63,7 @@ def nrf_command(data: bytes) -> PowerCommand | None:
     if cmd == STM_OFF:
         return PowerCommand(echo, STM_POWERED_OFF)
     if cmd == STM_ON:
-        return PowerCommand(echo, "boot")
+        return PowerCommand(echo, "power-on")
     if cmd == RESET_INIT:
         return PowerCommand(bytes((NULL_HEADER, NRF_TARGET, RESET_INIT)) + RADIO_ADDRESS, None)
     if cmd == RESET_TO and rest:

@@ -199,6 +199,7 @@ class SimServer:
         if old is not None:
             drone.events = old.events
             drone.events.append((now_s, "boot"))
+            self.world.crashed[ep.index] = False  # the supervisor's state is RAM
         return drone
 
     def _power_command(self, ep: _Endpoint, data: bytes, addr: Any) -> bool:
@@ -209,7 +210,9 @@ class SimServer:
             return False
         _sendto(ep.sock, command.reply, addr)
         drone = self.drones[ep.index]
-        if command.action == "boot":
+        if command.action == "power-on" and ep.power == ON:
+            return True  # the nRF leaves a running STM32 alone
+        if command.action in ("boot", "power-on"):
             drone.power_off()
             self.drones[ep.index] = self._firmware(ep, drone.battery, drone, self.time_s())
             ep.power = ON

@@ -76,7 +76,9 @@ def decode_poly4d(memory: bytes, offset: int, n_pieces: int) -> list[Piece]:
     for k in range(first, max(n_pieces, 0)):
         raw = _padded(memory, offset + k * POLY4D_PIECE_BYTES, POLY4D_PIECE_BYTES)
         values = struct.unpack("<33f", raw)
-        coeffs = np.nan_to_num(np.array(values[:32], float).reshape(AXES, 8))
+        # NaN or infinite coefficients (garbage memory) read as 0: the firmware would fly them
+        coeffs = np.nan_to_num(np.array(values[:32], float).reshape(AXES, 8), nan=0.0,
+                               posinf=0.0, neginf=0.0)
         duration_s = float(values[32]) if math.isfinite(values[32]) else 0.0
         pieces.append(Piece(duration_s if n_pieces > 0 else 0.0, coeffs))
     return pieces

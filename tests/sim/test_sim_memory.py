@@ -194,3 +194,18 @@ def test_that_a_spiral_flies_the_firmwares_arc_from_the_current_setpoint(make_se
     assert _truth(server) == pytest.approx([0.5, 0.5, 1.0], abs=0.05)
     assert math.sin(server.ground_truth()[0].yaw_rad) == pytest.approx(1.0, abs=0.01)
     assert max(abs(r - 0.5) for r in radii) < 0.08
+
+
+def test_that_a_non_finite_high_level_argument_is_refused_and_the_drone_holds(
+        make_server, connect):
+    server = make_server(1)
+    scf = connect(server.uris[0])
+    hl = scf.cf.high_level_commander
+    hl.takeoff(0.6, 1.0)
+    assert wait_until(lambda: abs(_truth(server)[2] - 0.6) < 0.03, 3.0)
+    hl.go_to(float("nan"), 0.0, 0.6, 0.0, 1.0)
+    hl.spiral(math.pi, float("nan"), 0.5, 0.0, 2.0)
+    assert wait_until(lambda: sum("NaN or infinite" in e for _, e in server.events(0)) == 2,
+                      2.0)
+    time.sleep(0.3)
+    assert _truth(server) == pytest.approx([0.0, 0.0, 0.6], abs=0.03)

@@ -113,3 +113,26 @@ def test_that_an_unpowered_drone_answers_nothing(make_server, connect):
     _power(uri, "platform_power_down")
     with pytest.raises(Exception, match="Failed to connect"):
         _power(uri, "stm_power_up")
+
+
+def test_that_powering_up_a_running_drone_leaves_it_flying(make_server, connect):
+    server = make_server(1)
+    uri = server.uris[0]
+    scf = connect(uri)
+    assert _takes_off(scf, server)
+    _power(uri, "stm_power_up")
+    assert not wait_until(lambda: _z(server) < 0.3, 1.0), "still hovering"
+    assert not any(e == "boot" for _, e in server.events(0))
+
+
+def test_that_a_boot_restarts_the_controller_and_clears_a_crash(make_server, connect):
+    server = make_server(1)
+    uri = server.uris[0]
+    scf = connect(uri)
+    scf.cf.param.set_value("stabilizer.controller", 2)
+    assert wait_until(lambda: bool(server.world.feedforward[0]), 1.0)
+    server.world.crashed[0] = True
+    scf.close_link()
+    _power(uri, "reboot_to_fw")
+    assert not server.world.feedforward[0], "the build's default controller (PID)"
+    assert not server.ground_truth()[0].crashed
