@@ -36,12 +36,33 @@ PRESETS: dict[str, tuple[str, ...]] = {
 
 def _convert(current: object, text: str) -> object:
     if isinstance(current, bool):
+        if text.lower() not in ("1", "true", "yes", "0", "false", "no"):
+            raise ValueError(text)
         return text.lower() in ("1", "true", "yes")
     if isinstance(current, int):
-        return int(float(text))
+        return int(text)
     if isinstance(current, float):
-        return float(text)
+        value = float(text)
+        if math.isnan(value):
+            raise ValueError(text)
+        return value
     return text
+
+
+def _check_range(obj: object, name: str, value: object, where: str) -> None:
+    """The bounds a field's metadata gives (as the mission loader checks them)."""
+    meta = next(f.metadata for f in dataclasses.fields(obj) if f.name == name)
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return
+    low, high = meta.get("min"), meta.get("max")
+    if low is not None and (value < low or (meta.get("min_exclusive") and value == low)):
+        bound = f"> {low:g}" if meta.get("min_exclusive") else f">= {low:g}"
+        raise UsageError(f"{where}{name}={value}: must be {bound}")
+    if high is not None and value > high:
+        raise UsageError(f"{where}{name}={value}: must be <= {high:g}")
+    if isinstance(getattr(obj, name), float) and name.endswith("_m") and value < 0 \
+            and low is None:
+        raise UsageError(f"{where}{name}={value}: a length must be >= 0")
 
 
 def _replace(obj: object, name: str, text: str, where: str) -> object:
@@ -55,6 +76,7 @@ def _replace(obj: object, name: str, text: str, where: str) -> object:
         value = _convert(getattr(obj, name), text)
     except ValueError:
         raise UsageError(f"{where}{name}={text}: not a value of this setting") from None
+    _check_range(obj, name, value, where)
     return dataclasses.replace(obj, **{name: value})
 
 

@@ -53,7 +53,9 @@ def test_that_settings_apply_in_order_and_reach_planner_sim_and_apf(low):
 @pytest.mark.parametrize(("setting", "says"), [
     ("goal_gradient=steep", "one of unit, exact"), ("no_such=1", "not a setting"),
     ("sim.max_epochs=many", "not a value"), ("planner.warp=1", "not a setting"),
-    ("goal_gradient", "FIELD=VALUE"),
+    ("goal_gradient", "FIELD=VALUE"), ("goal_scale_m=0", "must be > 0"),
+    ("length_unit_m=-1", "must be > 0"), ("sim.max_epochs=2.9", "not a value"),
+    ("sim.max_epochs=inf", "not a value"), ("k_att=nan", "not a value"),
 ])
 def test_that_a_bad_setting_is_refused_with_what_is_wrong(low, setting, says):
     with pytest.raises(UsageError, match=says):
