@@ -15,6 +15,8 @@ from typing import Protocol
 
 import numpy as np
 
+from rrtapf_flight.sim.trajectory import Piece
+
 IDLE, FLYING, LANDING, DISABLED = "idle", "flying", "landing", "disabled"
 
 
@@ -50,22 +52,11 @@ class Segment:
             rate = (c[1] - c[0]) / max(self.duration_s, 1e-3)
             moving = tau < self.duration_s
             return c[0] + rate * tau, rate if moving else np.zeros(4), np.zeros(4)
-        return _horner(c, tau), _horner(_derivative(c), tau), _horner(
-            _derivative(_derivative(c)), tau)
+        piece = Piece(self.duration_s, c.T)
+        return piece.evaluate(tau), piece.evaluate(tau, 1), piece.evaluate(tau, 2)
 
     def finished(self, t_s: float) -> bool:
         return t_s - self.t0_s >= self.duration_s
-
-
-def _derivative(c: np.ndarray) -> np.ndarray:
-    return c[1:] * np.arange(1, len(c))[:, None]
-
-
-def _horner(c: np.ndarray, tau: float) -> np.ndarray:
-    out = np.zeros(c.shape[1])
-    for k in range(len(c) - 1, -1, -1):
-        out = out * tau + c[k]
-    return out
 
 
 class PlannedMotion(Protocol):
