@@ -90,6 +90,16 @@ def port(text: str) -> int:
     return value
 
 
+def live_address(text: str) -> tuple[str, int]:
+    """``[HOST:]PORT`` of the live view."""
+    from rrtapf_flight.runner.live import parse_address
+
+    try:
+        return parse_address(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
 def positive_int(text: str) -> int:
     value = non_negative_int(text)
     if value < 1:

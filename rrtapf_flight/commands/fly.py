@@ -21,6 +21,7 @@ from rrtapf_flight.errors import UsageError
 from rrtapf_flight.mission.uris import uri_problem
 from rrtapf_flight.runner.flight import FlightOptions, FlightSignal, fly_mission
 from rrtapf_flight.runner.interrupts import SIGNALS
+from rrtapf_flight.runner.live import DEFAULT_HOST, DEFAULT_PORT
 from rrtapf_flight.runner.summary import format_summary, summarize
 
 
@@ -61,6 +62,11 @@ def add_parser(subparsers: Any) -> None:
                         help="processes that own the cflib links (every UAV of one Crazyradio "
                         "in the same one); default one per 5 UAVs; 0: the links run in the "
                         "flight process, beside the 50 Hz loop")
+    parser.add_argument("--live", nargs="?", const=f"{DEFAULT_HOST}:{DEFAULT_PORT}",
+                        default=None, type=args.live_address, metavar="[HOST:]PORT",
+                        help="serve the flight's channels (the 3-D scene included) to Foxglove "
+                        "over a WebSocket while it flies; default 127.0.0.1:8765 (loopback: "
+                        "give a host to serve beyond this machine)")
     parser.add_argument("--quiet", action="store_true", help="no live status")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
@@ -97,7 +103,7 @@ def run(ns: argparse.Namespace) -> int:
                             seed=ns.seed, time_limit_s=ns.time_limit,
                             connect_timeout_s=ns.connect_timeout, status=not ns.quiet,
                             sim_faults=faults, sim_link=sim_link,
-                            link_workers=ns.link_workers)
+                            link_workers=ns.link_workers, live=ns.live)
     # Outside the flight, a signal has nothing left to stop: the flight's own handlers (see
     # rrtapf_flight/runner/interrupts.py) give way to "ignore" on their exit, so that a late
     # second Ctrl-C cannot turn the exit status and the summary into a traceback.

@@ -5,14 +5,18 @@ often it is written. The writer writes a JSON-schema per channel from it, docs/f
 documents it, and a test checks that the two agree.
 
 Type names used in the table: ``number``, ``integer``, ``string``, ``boolean``; ``T[]`` is an
-array of T; ``vec`` is an array of numbers (a point or a vector); ``T|null`` may be null;
+array of T; ``vec`` is an array of numbers (a point or a vector); ``T|null`` may be absent;
 ``mission`` is the Mission dataclass as an object; ``uav_outcome[]`` an array of
 {uav_id, landed, reached_goal, message} objects.
 
-The JSON-schemas stay inside what Foxglove's JSON-schema reader accepts: one ``type`` per field
-(so nullable fields give their base type, and say "may be null"), objects with ``properties``,
-arrays of scalars or objects, never arrays of arrays. Per-UAV points are therefore written as one
-array per component (``x_m``, ``y_m``, ...).
+The JSON-schemas stay inside what Foxglove's JSON-schema reader accepts: one ``type`` per field,
+objects with ``properties``, arrays of scalars or objects, never arrays of arrays (per-UAV points
+are one array per component: ``x_m``, ``y_m``, ...). Foxglove refuses a list of types such as
+``["number", "null"]``, so a field without a value is *left out* of its message (it is not in
+the schema's ``required`` list) instead of being written as null, and the reader gives it back
+as None. Inside arrays, where nothing can be left out, "none" is -1 (receive times, firmware
+timestamps, pose ages, all otherwise >= 0). Every message therefore validates against its
+channel's schema.
 """
 
 from __future__ import annotations
@@ -23,11 +27,13 @@ from typing import Any
 
 from rrtapf_flight.flightlog.codec import dataclass_json_schema
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 """Bumped whenever a change would make an older reader misread a log."""
 METADATA_NAME = "rrtapf"
 """Name of the MCAP Metadata record that follows the Header: format_version and run_info."""
-LIBRARY = f"rrtapf_flight.flightlog format {FORMAT_VERSION}"
+WRITER_LIBRARIES = ("foxglove-sdk-python", "rrtapf_flight.flightlog")
+"""How the MCAP Header's library starts in our logs: foxglove-sdk's writer since format 3, our
+own before."""
 MESSAGE_ENCODING = "json"
 SCHEMA_ENCODING = "jsonschema"
 TIME_KEY = "log_time_ns"
@@ -63,14 +69,14 @@ class ChannelSpec:
             "properties": {
                 f.name: {**type_schema(f.type), "description": _describe(f)} for f in self.fields
             },
-            "required": list(self.field_names()),
+            "required": [f.name for f in self.fields if not f.type.endswith("|null")],
         }
         return json.dumps(schema, separators=(",", ":")).encode("utf-8")
 
 
 def _describe(f: Field) -> str:
     text = f"{f.description} [{f.unit}]" if f.unit else f.description
-    return f"{text}; may be null" if "|null" in f.type else text
+    return f"{text}; left out when there is none" if f.type.endswith("|null") else text
 
 
 UAV_OUTCOME_SCHEMA: dict[str, Any] = {
@@ -185,7 +191,8 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         (
             UAV,
             *STATE_ESTIMATE,
-            _f("yaw_rad", "number", "rad", "Yaw"),
+            _f("yaw_rad", "number|null", "rad", "Yaw (left out: the pose log block does not "
+               "carry it; it comes with the status block)"),
             _f("estimator_ts_ms", "integer", "ms", "Firmware timestamp of the log packet"),
         ),
     ),
@@ -202,9 +209,10 @@ CHANNELS: tuple[ChannelSpec, ...] = (
             _f("vy_mps", "number[]", "m/s", "Pose velocity y per UAV"),
             _f("vz_mps", "number[]", "m/s", "Pose velocity z per UAV"),
             _f("yaw_rad", "number[]", "rad", "Pose yaw per UAV"),
-            _f("pose_receive_ns", "integer|null[]", "ns", "Log time at which each pose was "
-               "received (null: none yet)"),
-            _f("estimator_ts_ms", "integer|null[]", "ms", "Firmware timestamp of each pose"),
+            _f("pose_receive_ns", "integer[]", "ns", "Log time at which each pose was "
+               "received (-1: none yet)"),
+            _f("estimator_ts_ms", "integer[]", "ms", "Firmware timestamp of each pose "
+               "(-1: none yet)"),
             _f("active", "boolean[]", "", "Whether the controller commands this UAV this tick"),
             _f("present", "boolean[]", "", "Whether this UAV counts as a robot in the APF this "
                "tick (in the air: navigating, landing or recently lost)"),
@@ -354,8 +362,8 @@ CHANNELS: tuple[ChannelSpec, ...] = (
             _f("x_m", "number[]", "m", "Centre x"),
             _f("y_m", "number[]", "m", "Centre y"),
             _f("radius_m", "number[]", "m", "Radius the APF avoids (grown while stale)"),
-            _f("pose_age_s", "number|null[]", "s", "Age of the pose the centre comes from "
-               "(null: a fixed obstacle)"),
+            _f("pose_age_s", "number[]", "s", "Age of the pose the centre comes from "
+               "(-1: a fixed obstacle)"),
             _f("stale", "boolean[]", "", "The tracked obstacle's pose is stale"),
         ),
     ),
@@ -432,7 +440,7 @@ OUTCOME = "/rrtapf/outcome"
 
 def _type_text(type_name: str) -> str:
     if type_name.endswith("|null"):
-        return f"{_type_text(type_name[: -len('|null')])} or null"
+        return f"{_type_text(type_name[: -len('|null')])}, optional"
     if type_name.endswith("[]"):
         inner = _type_text(type_name[:-2])
         return f"({inner})[]" if " " in inner else f"{inner}[]"

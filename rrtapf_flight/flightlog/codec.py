@@ -1,8 +1,11 @@
 """JSON payloads of the flight log, and dataclasses to and from plain dicts.
 
-Messages are strict JSON (what Foxglove parses). A float that JSON cannot hold (inf, nan, such as
-the default ``Box.z_max_m = inf``) is written as ``{"$float": "inf"}`` and read back as the
-float, so that a mission survives the round trip exactly.
+Messages are strict JSON (what Foxglove parses) that validate against their channel's schema: a
+field without a value (None) is left out of its object and the reader gives back None; a
+dataclass field at a non-finite default (``Box.z_max_m = inf``) is left out too and the rebuild
+restores it, so a mission survives the round trip exactly. Any other float JSON cannot hold
+(inf, nan) is written as ``{"$float": "inf"}`` and read back as the float: lossless, but not
+valid against a ``number`` field (the validation test of a real flight shows none occur).
 """
 
 from __future__ import annotations
@@ -79,9 +82,34 @@ def _make_fast_encode() -> Callable[[Any], str] | None:
 _fast_encode = _make_fast_encode()
 
 
+def omit_none(obj: Any) -> Any:
+    """``obj`` with every object key whose value is None left out, at any depth; a dataclass
+    also leaves out a non-finite float field equal to its default (``z_max_m = inf``), which
+    the reader's rebuild restores. For nested payloads (a mission, an outcome)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        out = {}
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            if value is None or (isinstance(value, float) and not math.isfinite(value)
+                                 and isinstance(f.default, float) and value == f.default):
+                continue
+            out[f.name] = omit_none(value)
+        return out
+    if isinstance(obj, Mapping):
+        return {str(k): omit_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, (list, tuple)):
+        return [omit_none(v) for v in obj]
+    return obj
+
+
 def encode(payload: Mapping[str, Any]) -> bytes:
-    """Compact strict JSON of a payload (numpy arrays and scalars allowed)."""
+    """Compact strict JSON of a payload (numpy arrays and scalars allowed); a top-level key
+    whose value is None is left out (see :func:`omit_none` for nested ones)."""
     dump = _fast_encode or _encoder.encode
+    for value in payload.values():
+        if value is None:
+            payload = {k: v for k, v in payload.items() if v is not None}
+            break
     try:
         text = dump(payload)
     except ValueError:  # a non-finite float somewhere

@@ -1,163 +1,170 @@
-"""An append-only MCAP file of JSON channels: the machinery under FlightLogWriter.
+"""The flight log's MCAP file, written by ``foxglove-sdk``'s MCAP writer, in log-time order.
 
-Opening writes magic, Header, one Metadata record and every Schema and Channel, and flushes
-them. Messages follow, unchunked and uncompressed. ``close()`` adds DataEnd (with the CRC of the
-data section), the summary (schemas, channels, statistics, metadata index), the summary
-offsets, the Footer (with the summary CRC) and the closing magic.
+Why this writer (``python -m rrtapf_flight.bench.logwriter``, docs/flightlog.md): of our own
+hand-written writer, the ``mcap`` package's ``Writer`` and ``foxglove-sdk``'s, the last one,
+unchunked, appends a 10-UAV tick in the least time and loses the least to ``kill -9``; the same
+channels also feed the live view's WebSocket server (:mod:`rrtapf_flight.flightlog.live`).
 
-Thread safety: ``append_message`` and ``flush`` may be called from any thread.
+Opening writes magic, Header and the ``rrtapf`` Metadata record, and flushes them; each
+channel's Schema and Channel records come before its first message. ``close()`` adds DataEnd
+(with the data section's CRC), the summary (schemas, channels, statistics, metadata index), the
+summary offsets and the Footer (with the summary CRC), then fsyncs.
+
+**Log-time order.** Records arrive from several threads, each stamped with the time it is about
+(a pose with its receive time, a tick's records with the tick's start), so they do not arrive in
+time order. Messages wait in a heap for ``reorder_window_ns`` of log time and leave it oldest
+first; one that arrives later than that (never seen in a flight) is written at the newest time
+already written and counted in :attr:`late_messages`.
+
+**Durability.** The file buffer goes to the OS whenever the log time has advanced
+``flush_period_ns`` since the last flush and after every record asked to flush (mission, plan,
+events...), so ``kill -9`` loses at most the reorder window plus the flush period of log time.
+
+Thread safety: every method may be called from any thread.
 """
 
 from __future__ import annotations
 
+import heapq
 import os
 import threading
-import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from rrtapf_flight.errors import FlightLogError
-from rrtapf_flight.flightlog import records as rec
+
+DEFAULT_REORDER_WINDOW_NS = 100_000_000
 
 
-class JsonMcapFile:
-    """:param channels: (topic, schema name, JSON-schema bytes) per channel; ids are 1, 2, ...
-    :param flush_period_ns: flush whenever a message's log time is this far past the last flush.
+def _foxglove() -> Any:
+    import foxglove
+
+    return foxglove
+
+
+class McapFile:
+    """:param channels: (topic, schema name, JSON-schema bytes) per JSON channel.
+    :param typed_channels: topic -> a ``foxglove.channels`` class (a Foxglove well-known schema,
+        written as protobuf) for each typed channel.
+    :param flush_period_ns: flush whenever the log time is this far past the last flush.
+    :param reorder_window_ns: how long a message waits (in log time) for earlier ones.
     """
 
     def __init__(
         self,
         path: Path,
         *,
-        library: str,
         metadata_name: str,
         metadata_items: Mapping[str, str],
         channels: Sequence[tuple[str, str, bytes]],
+        typed_channels: Mapping[str, Any] | None = None,
         flush_period_ns: int,
-        buffer_bytes: int,
+        reorder_window_ns: int = DEFAULT_REORDER_WINDOW_NS,
     ) -> None:
+        fg = _foxglove()
+        from foxglove.mcap import MCAPWriteOptions
+
         self.path = path
         self._flush_period_ns = int(flush_period_ns)
+        self._window_ns = int(reorder_window_ns)
         self._lock = threading.Lock()
         self._closed = False
-        self._pos = 0
-        self._crc = 0
+        self._heap: list[tuple[int, int, Any, Any]] = []
+        self._arrivals = 0
+        self._newest_ns = 0
         self._last_flush_ns = 0
         self.last_time_ns = 0
-        """The latest log time appended so far (0 before any message)."""
-        self._start_ns: int | None = None
-        self.ids = {topic: i for i, (topic, _, _) in enumerate(channels, start=1)}
-        self._seq = dict.fromkeys(self.ids.values(), 0)
-        self._metadata_name = metadata_name
+        """The latest log time written to the file so far (0 before any message)."""
+        self.late_messages = 0
+        """Messages that arrived after the reorder window and were written at a later time."""
+        self.context = fg.Context()
+        """The foxglove-sdk context every channel logs to: the file, and a live server if one
+        is started on it."""
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = open(path, "wb", buffering=buffer_bytes)  # noqa: SIM115
-        except OSError as exc:
-            raise FlightLogError(f"{path}: cannot create flight log: {exc.strerror}") from exc
-        self._append(rec.MAGIC + rec.header("", library))
-        self._metadata_offset = self._pos
-        meta = rec.metadata(metadata_name, metadata_items)
-        self._metadata_length = len(meta)
-        self._append(meta)
-        self._schema_records = b"".join(
-            rec.schema(i, name, "jsonschema", schema)
-            for i, (_, name, schema) in enumerate(channels, start=1)
-        )
-        self._channel_records = b"".join(
-            rec.channel(i, i, topic, "json", {})
-            for i, (topic, _, _) in enumerate(channels, start=1)
-        )
-        self._append(self._schema_records + self._channel_records)
-        self.flush()
+            options = MCAPWriteOptions(use_chunks=False, compression=None, profile="")
+            self._writer = fg.open_mcap(path, allow_overwrite=True, context=self.context,
+                                        writer_options=options)
+            self._writer.write_metadata(metadata_name, dict(metadata_items))
+            self._writer.flush()
+        except (OSError, RuntimeError) as exc:
+            reason = getattr(exc, "strerror", None) or exc
+            raise FlightLogError(f"{path}: cannot create flight log: {reason}") from exc
+        self._channels: dict[str, Any] = {}
+        for topic, name, schema in channels:
+            self._channels[topic] = fg.Channel(
+                topic, message_encoding="json", context=self.context,
+                schema=fg.Schema(name=name, encoding="jsonschema", data=schema),
+            )
+        for topic, channel_class in (typed_channels or {}).items():
+            self._channels[topic] = channel_class(topic, context=self.context)
 
     @property
     def closed(self) -> bool:
         return self._closed
 
-    def append_message(self, channel_id: int, t_ns: int | None, data: bytes, flush: bool) -> None:
-        """Append one Message record; ``t_ns`` None means :attr:`last_time_ns`."""
+    @property
+    def topics(self) -> list[str]:
+        return list(self._channels)
+
+    def append(self, topic: str, t_ns: int | None, payload: Any, flush: bool = False) -> None:
+        """Queue one message: JSON bytes for a JSON channel, a ``foxglove.messages`` object for
+        a typed one. ``t_ns`` None means the newest log time seen so far."""
         with self._lock:
             if self._closed:
                 raise FlightLogError(f"{self.path}: write after close")
-            time_ns = self.last_time_ns if t_ns is None else int(t_ns)
+            channel = self._channels.get(topic)
+            if channel is None:
+                raise FlightLogError(f"{self.path}: no channel {topic!r} in the flight log")
+            time_ns = self._newest_ns if t_ns is None else int(t_ns)
             if time_ns < 0:
                 raise FlightLogError(f"{self.path}: negative log time {time_ns}")
-            seq = self._seq[channel_id]
-            self._seq[channel_id] = seq + 1
-            self._append(rec.message(channel_id, seq & 0xFFFFFFFF, time_ns, data))
-            if self._start_ns is None or time_ns < self._start_ns:
-                self._start_ns = time_ns
-            if time_ns > self.last_time_ns:
-                self.last_time_ns = time_ns
-            if flush or time_ns - self._last_flush_ns >= self._flush_period_ns:
-                self._last_flush_ns = time_ns
+            self._arrivals += 1
+            heapq.heappush(self._heap, (time_ns, self._arrivals, channel, payload))
+            if time_ns > self._newest_ns:
+                self._newest_ns = time_ns
+            self._release_locked(self._newest_ns - self._window_ns)
+            if flush or self._newest_ns - self._last_flush_ns >= self._flush_period_ns:
                 self._flush_locked()
 
     def flush(self) -> None:
+        """Hand everything older than the reorder window to the OS."""
         with self._lock:
             if not self._closed:
+                self._release_locked(self._newest_ns - self._window_ns)
                 self._flush_locked()
 
     def close(self) -> None:
-        """Write the summary and footer, fsync, close. Idempotent."""
+        """Write what waits, the summary and footer; fsync; close. Idempotent."""
         with self._lock:
             if self._closed:
                 return
             self._closed = True
             try:
-                self._write_summary()
-                self._file.flush()
-                os.fsync(self._file.fileno())
-            except OSError as exc:
-                raise FlightLogError(f"{self.path}: cannot finish flight log: {exc}") from exc
-            finally:
+                self._release_locked(None)
+                self._writer.close()
+                fd = os.open(self.path, os.O_RDONLY)
                 try:
-                    self._file.close()
-                except OSError:
-                    pass  # the error that matters was raised above
+                    os.fsync(fd)
+                finally:
+                    os.close(fd)
+            except (OSError, RuntimeError) as exc:  # foxglove-sdk's I/O errors are RuntimeError
+                raise FlightLogError(f"{self.path}: cannot finish flight log: {exc}") from exc
 
-    def _append(self, data: bytes) -> None:
-        try:
-            self._file.write(data)
-        except (OSError, ValueError) as exc:
-            raise FlightLogError(f"{self.path}: cannot write flight log: {exc}") from exc
-        self._pos += len(data)
-        self._crc = zlib.crc32(data, self._crc)
+    def _release_locked(self, up_to_ns: int | None) -> None:
+        heap = self._heap
+        while heap and (up_to_ns is None or heap[0][0] <= up_to_ns):
+            time_ns, _, channel, payload = heapq.heappop(heap)
+            if time_ns < self.last_time_ns:
+                self.late_messages += 1
+                time_ns = self.last_time_ns
+            self.last_time_ns = time_ns
+            channel.log(payload, log_time=time_ns)
 
     def _flush_locked(self) -> None:
+        self._last_flush_ns = self._newest_ns
         try:
-            self._file.flush()
-        except (OSError, ValueError) as exc:
+            self._writer.flush()
+        except (OSError, RuntimeError) as exc:  # foxglove-sdk's I/O errors are RuntimeError
             raise FlightLogError(f"{self.path}: cannot write flight log: {exc}") from exc
-
-    def _write_summary(self) -> None:
-        self._append(rec.data_end(self._crc))
-        summary_start = self._pos
-        counts = {cid: n for cid, n in self._seq.items() if n}
-        statistics = rec.statistics(
-            message_count=sum(counts.values()),
-            schema_count=len(self.ids),
-            channel_count=len(self.ids),
-            metadata_count=1,
-            message_start_time_ns=self._start_ns or 0,
-            message_end_time_ns=self.last_time_ns,
-            channel_message_counts=counts,
-        )
-        meta_index = rec.metadata_index(
-            self._metadata_offset, self._metadata_length, self._metadata_name
-        )
-        groups = [
-            (rec.OP_SCHEMA, self._schema_records),
-            (rec.OP_CHANNEL, self._channel_records),
-            (rec.OP_STATISTICS, statistics),
-            (rec.OP_METADATA_INDEX, meta_index),
-        ]
-        offsets = []
-        start = summary_start
-        for opcode, group in groups:
-            offsets.append(rec.summary_offset(opcode, start, len(group)))
-            start += len(group)
-        summary = b"".join(g for _, g in groups) + b"".join(offsets)
-        footer_head = rec.footer_fields(summary_start, start)
-        summary_crc = zlib.crc32(footer_head, zlib.crc32(summary))
-        self._append(summary + footer_head + summary_crc.to_bytes(4, "little") + rec.MAGIC)

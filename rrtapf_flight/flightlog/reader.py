@@ -17,7 +17,7 @@ import numpy as np
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import channels as ch
 from rrtapf_flight.flightlog import records as rec
-from rrtapf_flight.flightlog.codec import dataclass_from_dict, decode
+from rrtapf_flight.flightlog.codec import dataclass_from_dict, dataclass_to_dict, decode
 from rrtapf_flight.flightlog.scan import Scan, scan
 
 
@@ -112,6 +112,7 @@ class FlightLog:
         self._topics = scanned.topics
         self._index = scanned.index
         self._decoded: dict[str, list[dict[str, Any]]] = {}
+        self._mission_dict: dict[str, Any] | None = None
 
     def channels(self) -> list[str]:
         """Topics declared in the file, in file order."""
@@ -122,7 +123,8 @@ class FlightLog:
         return 0 if channel_id is None else len(self._index[channel_id].starts)
 
     def messages(self, topic: str) -> list[dict[str, Any]]:
-        """Decoded messages of one channel in file order, each with ``log_time_ns`` added.
+        """Decoded messages of one channel in file order, each with ``log_time_ns`` added and
+        every field of the channel that the message leaves out given as None.
 
         The list is cached: treat it as read-only.
         """
@@ -131,6 +133,9 @@ class FlightLog:
             return cached
         channel_id = self._topic_id(topic)
         out: list[dict[str, Any]] = []
+        spec = ch.BY_TOPIC.get(topic)
+        optional = () if spec is None else [f.name for f in spec.fields
+                                            if f.type.endswith("|null")]
         if channel_id is not None:
             idx = self._index[channel_id]
             data = self._data
@@ -141,6 +146,9 @@ class FlightLog:
                     raise FlightLogError(
                         f"{self.path}: corrupt message at byte {start} on {topic}: {exc}"
                     ) from exc
+                for name in optional:
+                    if name not in msg:
+                        msg[name] = None
                 msg[ch.TIME_KEY] = t_ns
                 out.append(msg)
         self._decoded[topic] = out
@@ -156,9 +164,19 @@ class FlightLog:
 
     @property
     def mission_dict(self) -> dict[str, Any] | None:
-        """The mission as recorded (a dict of the Mission dataclass), or None."""
-        msgs = self.messages(ch.MISSION)
-        return msgs[0]["mission"] if msgs else None
+        """The mission as recorded, as the dict of the Mission dataclass (fields the record
+        leaves out, such as an unbounded ``z_max_m``, given their defaults), or None. Cached:
+        :meth:`mission` rebuilds from this dict."""
+        if self._mission_dict is None:
+            msgs = self.messages(ch.MISSION)
+            if not msgs:
+                return None
+            recorded = msgs[0]["mission"]
+            try:
+                self._mission_dict = dataclass_to_dict(self._rebuild_mission(recorded))
+            except FlightLogError:  # another version's mission: as recorded
+                self._mission_dict = recorded
+        return self._mission_dict
 
     @property
     def seed(self) -> int | None:
@@ -167,11 +185,14 @@ class FlightLog:
 
     def mission(self) -> Any:
         """The recorded mission rebuilt as a :class:`~rrtapf_flight.mission.model.Mission`."""
-        from rrtapf_flight.mission.model import Mission
-
         as_dict = self.mission_dict
         if as_dict is None:
             raise FlightLogError(f"{self.path}: the log holds no mission")
+        return self._rebuild_mission(as_dict)
+
+    def _rebuild_mission(self, as_dict: dict[str, Any]) -> Any:
+        from rrtapf_flight.mission.model import Mission
+
         try:
             return dataclass_from_dict(Mission, as_dict)
         except (TypeError, ValueError, KeyError) as exc:
@@ -285,14 +306,15 @@ class FlightLog:
             raise FlightLogError(f"{self.path}: the ticks list different obstacles")
         t, m = len(msgs), len(ids)
 
-        def floats(key: str) -> np.ndarray:
-            rows = [[np.nan if v is None else v for v in msg[key]] for msg in msgs]
+        def floats(key: str, none: tuple[Any, ...] = (None,)) -> np.ndarray:
+            rows = [[np.nan if v in none else v for v in msg[key]] for msg in msgs]
             return np.array(rows, dtype=float).reshape(t, m)
 
         return ObstacleScenes(
             tick=np.array([msg["tick"] for msg in msgs], dtype=np.int64), obstacle_ids=ids,
             centers_m=np.stack([floats("x_m"), floats("y_m")], axis=-1).reshape(t, m, 2),
-            radii_m=floats("radius_m"), pose_age_s=floats("pose_age_s"),
+            radii_m=floats("radius_m"),
+            pose_age_s=floats("pose_age_s", none=(None, -1)),  # None: format 2, -1: 3
             stale=np.array([msg["stale"] for msg in msgs], dtype=bool).reshape(t, m))
 
     def force_series(self, kind: str) -> np.ndarray:

@@ -60,6 +60,7 @@ def scan(path: Path, data: bytes) -> Scan:
 
     topics: dict[str, int] = {}
     index: dict[int, MessageIndex] = {}
+    other_channels: set[int] = set()
     truncated = True
     data_end_at: int | None = None
     data_end_crc = 0
@@ -74,6 +75,7 @@ def scan(path: Path, data: bytes) -> Scan:
             break
         if opcode == rec.OP_FOOTER:
             truncated = _check_trailing_magic(path, data, end)
+            _check_summary_crc(path, data, body, length)
             break
         if data_end_at is not None:
             pass  # summary section: nothing in it that the data section did not hold
@@ -84,6 +86,9 @@ def scan(path: Path, data: bytes) -> Scan:
             (t_ns,) = _U64.unpack_from(data, body + 6)
             idx = index.get(channel_id)
             if idx is None:
+                if channel_id in other_channels:
+                    pos = end
+                    continue  # the 3-D scene (protobuf): not read here
                 raise FlightLogError(
                     f"{path}: corrupt record at byte {pos}: message on undeclared channel "
                     f"{channel_id}"
@@ -96,12 +101,20 @@ def scan(path: Path, data: bytes) -> Scan:
             if encoding == ch.MESSAGE_ENCODING:
                 topics[topic] = channel_id
                 index[channel_id] = MessageIndex()
+            else:
+                other_channels.add(channel_id)
         elif opcode == rec.OP_DATA_END:
             if length < 4:
                 raise FlightLogError(f"{path}: corrupt DataEnd record at byte {pos}")
             data_end_at = pos
             (data_end_crc,) = _U32.unpack_from(data, body)
         pos = end
+    footer_at = size - len(rec.MAGIC) - rec.RECORD_PREFIX.size - 20
+    if truncated and footer_at > 0 and data.endswith(rec.MAGIC) and data[footer_at] == (
+            rec.OP_FOOTER):  # a whole file whose records do not lead to its Footer: damage
+        _check_summary_crc(path, data, footer_at + rec.RECORD_PREFIX.size, 20)
+        raise FlightLogError(f"{path}: corrupt flight log: a record's length runs past the "
+                             "Footer")
     if not truncated and data_end_at is not None and data_end_crc != 0:
         if zlib.crc32(memoryview(data)[:data_end_at]) != data_end_crc:
             raise FlightLogError(f"{path}: corrupt flight log: data section CRC mismatch")
@@ -136,7 +149,7 @@ def _read_preamble(path: Path, data: bytes, library: str) -> tuple[int, int, dic
     pos = len(rec.MAGIC) + rec.RECORD_PREFIX.size + header_len
     not_ours = f"{path}: an MCAP file but not an rrtapf flight log (library {library!r})"
     if pos + rec.RECORD_PREFIX.size > len(data):
-        if library.startswith("rrtapf"):
+        if library.startswith(ch.WRITER_LIBRARIES):
             raise FlightLogError(f"{path}: flight log truncated inside its header")
         raise FlightLogError(not_ours)
     opcode, length = rec.RECORD_PREFIX.unpack_from(data, pos)
@@ -161,6 +174,20 @@ def _read_preamble(path: Path, data: bytes, library: str) -> tuple[int, int, dic
     if version < 1:
         raise FlightLogError(f"{path}: corrupt rrtapf metadata record: format_version {version}")
     return body + length, version, run_info
+
+
+def _check_summary_crc(path: Path, data: bytes, footer_body: int, length: int) -> None:
+    """The Footer's summary CRC covers the summary section up to the Footer's own CRC field."""
+    if length < 20:
+        raise FlightLogError(f"{path}: corrupt Footer record at byte {footer_body - 9}")
+    (summary_start,) = _U64.unpack_from(data, footer_body)
+    (summary_crc,) = _U32.unpack_from(data, footer_body + 16)
+    if summary_start == 0 or summary_crc == 0:
+        return  # no summary, or a writer that did not compute the CRC
+    if summary_start > footer_body or zlib.crc32(
+        memoryview(data)[summary_start:footer_body + 16]
+    ) != summary_crc:
+        raise FlightLogError(f"{path}: corrupt flight log: summary section CRC mismatch")
 
 
 def _check_trailing_magic(path: Path, data: bytes, footer_end: int) -> bool:

@@ -1,8 +1,13 @@
 """FlightLogWriter: one typed method per channel of the flight log.
 
-The file (see :mod:`~rrtapf_flight.flightlog.mcapfile`) opens with magic, Header, the ``rrtapf``
-Metadata record (format_version, run_info) and every Schema and Channel of
-:data:`~rrtapf_flight.flightlog.channels.CHANNELS`; messages follow, unchunked.
+The file (see :mod:`~rrtapf_flight.flightlog.mcapfile`) opens with magic, Header and the
+``rrtapf`` Metadata record (format_version, run_info); the channels of
+:data:`~rrtapf_flight.flightlog.channels.CHANNELS` follow, each Schema and Channel before its
+first message, messages unchunked and in log-time order.
+
+**Times.** Callers pass times on the runner's monotonic clock (integer ns); the writer adds
+``log_time_offset_ns`` once chosen for the whole file (the runner gives Unix time minus
+monotonic time at the start), so log times are Unix-epoch nanoseconds that never jump.
 
 Thread safety: any thread may write (pose callbacks arrive on cflib's receive threads); JSON
 encoding runs outside the lock, only the append to the file is serialised.
@@ -23,8 +28,9 @@ import numpy as np
 from rrtapf_flight.closing import ClosedOnExit
 from rrtapf_flight.errors import FlightLogError
 from rrtapf_flight.flightlog import channels as ch
-from rrtapf_flight.flightlog.codec import dataclass_to_dict, encode, tagged
-from rrtapf_flight.flightlog.mcapfile import JsonMcapFile
+from rrtapf_flight.flightlog.codec import encode, omit_none
+from rrtapf_flight.flightlog.mcapfile import DEFAULT_REORDER_WINDOW_NS, McapFile
+from rrtapf_flight.flightlog.scene import SceneLog, typed_channels
 
 DEFAULT_FLUSH_PERIOD_NS = 100_000_000
 
@@ -42,8 +48,14 @@ def _points_xy(values: Any, name: str) -> np.ndarray:
     return points
 
 
-def _optional_ints(values: Sequence[int | None]) -> list[int | None]:
-    return [None if v is None else int(v) for v in values]
+def _ints_or_minus_one(values: Sequence[int | None], offset: int = 0) -> list[int]:
+    """Items of an array field where "none" is -1 (the array cannot leave an item out)."""
+    return [-1 if v is None else int(v) + offset for v in values]
+
+
+def path_length_m(points: np.ndarray) -> float:
+    """Length of a polyline, (K, 2) points."""
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
 
 
 def _rows(values: Any, count: int, name: str) -> list[list[float]]:
@@ -59,12 +71,15 @@ class FlightLogWriter(ClosedOnExit):
     :param path: file to create (parent directories are created; an existing file is replaced).
     :param run_info: JSON-able facts about the run (command line, sim or hardware, versions,
         start time...), stored in the ``rrtapf`` Metadata record.
-    :param flush_period_ns: the buffer goes to the OS whenever a message's log time is this much
-        past the previous flush (and after every once-only record: mission, plan, preflight,
-        phase, event, outcome), so a killed process loses at most this much log time.
-    :param buffer_bytes: size of the file buffer.
+    :param flush_period_ns: the buffer goes to the OS whenever the log time is this much past
+        the previous flush (and after every once-only record: mission, plan, preflight, phase,
+        event, outcome), so a killed process loses at most this plus the reorder window.
     :param clock_ns: the runner's clock (integer ns), used to stamp records written without a
         ``t_ns``; without it they take the latest log time written so far (0 at first).
+    :param log_time_offset_ns: added to every time given (and to ``clock_ns()``): Unix time
+        minus monotonic time, sampled once, makes log times Unix-epoch nanoseconds.
+    :param reorder_window_ns: how long (in log time) a message waits for earlier ones, so that
+        the file is in log-time order although several threads write.
     """
 
     def __init__(
@@ -73,25 +88,30 @@ class FlightLogWriter(ClosedOnExit):
         *,
         run_info: Mapping[str, Any],
         flush_period_ns: int = DEFAULT_FLUSH_PERIOD_NS,
-        buffer_bytes: int = 1 << 16,
         clock_ns: Callable[[], int] | None = None,
+        log_time_offset_ns: int = 0,
+        reorder_window_ns: int = DEFAULT_REORDER_WINDOW_NS,
     ) -> None:
         self.path = Path(path)
         self._clock_ns = clock_ns
+        self.log_time_offset_ns = int(log_time_offset_ns)
         metadata = {
             "format_version": str(ch.FORMAT_VERSION),
             "run_info": encode(dict(run_info)).decode("utf-8"),
         }
-        self._file = JsonMcapFile(
+        self._file = McapFile(
             self.path,
-            library=ch.LIBRARY,
             metadata_name=ch.METADATA_NAME,
             metadata_items=metadata,
             channels=[(c.topic, c.schema_name, c.json_schema()) for c in ch.CHANNELS],
+            typed_channels=typed_channels(),
             flush_period_ns=flush_period_ns,
-            buffer_bytes=buffer_bytes,
+            reorder_window_ns=reorder_window_ns,
         )
-        self._ids = self._file.ids
+        self._scene = SceneLog(self._file.append)
+        """The 3-D scene in Foxglove's schemas (:mod:`~rrtapf_flight.flightlog.scene`)."""
+        self.context = self._file.context
+        """The foxglove-sdk context of the file's channels (a live server can share it)."""
 
     # -- lifetime -------------------------------------------------------------------------
 
@@ -103,8 +123,13 @@ class FlightLogWriter(ClosedOnExit):
         return self._file.closed
 
     def flush(self) -> None:
-        """Hand everything written so far to the OS (survives a killed process)."""
+        """Hand what is older than the reorder window to the OS (survives a killed process)."""
         self._file.flush()
+
+    def resend_latched(self, topic: str) -> None:
+        """Log the once-only scene messages of ``topic`` again (for a late live viewer)."""
+        if not self.closed:
+            self._scene.resend(topic)
 
     def close(self) -> None:
         """Finalise: DataEnd, summary, footer, fsync. Idempotent."""
@@ -114,8 +139,11 @@ class FlightLogWriter(ClosedOnExit):
 
     def mission(self, mission: Any, *, seed: int, t_ns: int | None = None) -> None:
         """The mission as loaded (a Mission dataclass or its dict) and the run's seed."""
-        as_dict = mission if isinstance(mission, Mapping) else dataclass_to_dict(mission)
-        self.write(ch.MISSION, t_ns, {"mission": as_dict, "seed": int(seed)}, flush=True)
+        t_log = self._log_ns(t_ns)
+        self._write_log_time(ch.MISSION, t_log, {"mission": omit_none(mission),
+                                                 "seed": int(seed)}, flush=True)
+        safety = getattr(mission, "safety", None)
+        self._scene.mission(t_log, mission, getattr(safety, "uav_radius_m", 0.065))
 
     def plan(
         self,
@@ -147,12 +175,15 @@ class FlightLogWriter(ClosedOnExit):
             "smooth_y_m": smooth[:, 1].tolist(),
             "iterations": iterations,
             "nodes": nodes,
-            "raw_length_m": raw_length_m,
-            "smooth_length_m": smooth_length_m,
+            "raw_length_m": path_length_m(raw) if raw_length_m is None else raw_length_m,
+            "smooth_length_m": (path_length_m(smooth) if smooth_length_m is None
+                                else smooth_length_m),
             "planning_time_s": planning_time_s,
             "min_clearance_m": min_clearance_m,
         }
-        self.write(ch.PLAN, t_ns, payload, flush=True)
+        t_log = self._log_ns(t_ns)
+        self._write_log_time(ch.PLAN, t_log, payload, flush=True)
+        self._scene.plan(t_log, uav_id, raw, smooth)
 
     def uav_plan(self, plan: Any, *, t_ns: int | None = None) -> None:
         """:meth:`plan` from a :class:`~rrtapf_flight.planning.plan.UavPlan` (duck-typed)."""
@@ -209,9 +240,13 @@ class FlightLogWriter(ClosedOnExit):
     ) -> None:
         """One pose as received; ``t_ns`` is the receive time on the runner's clock."""
         payload = {"uav_id": uav_id, "x_m": x_m, "y_m": y_m, "z_m": z_m, "vx_mps": vx_mps,
-                   "vy_mps": vy_mps, "vz_mps": vz_mps, "yaw_rad": tagged(yaw_rad),
+                   "vy_mps": vy_mps, "vz_mps": vz_mps,
+                   "yaw_rad": yaw_rad if math.isfinite(yaw_rad) else None,
                    "estimator_ts_ms": estimator_ts_ms}
-        self.write(ch.POSE, t_ns, payload)
+        t_log = t_ns + self.log_time_offset_ns
+        self._write_log_time(ch.POSE, t_log, payload)
+        if math.isfinite(x_m + y_m + z_m):
+            self._scene.frame_thinned(t_log, uav_id, (x_m, y_m, z_m))
 
     def tick_input(
         self,
@@ -238,10 +273,10 @@ class FlightLogWriter(ClosedOnExit):
                    "x_m": pos[:, 0].tolist(), "y_m": pos[:, 1].tolist(), "z_m": pos[:, 2].tolist(),
                    "vx_mps": vel[:, 0].tolist(), "vy_mps": vel[:, 1].tolist(),
                    "vz_mps": vel[:, 2].tolist(),
-                   "yaw_rad": [tagged(y) for y in
-                               np.asarray(yaw_rad, dtype=float).reshape(count).tolist()],
-                   "pose_receive_ns": _optional_ints(pose_receive_ns),
-                   "estimator_ts_ms": _optional_ints(estimator_ts_ms),
+                   "yaw_rad": np.asarray(yaw_rad, dtype=float).reshape(count).tolist(),
+                   "pose_receive_ns": _ints_or_minus_one(pose_receive_ns,
+                                                         self.log_time_offset_ns),
+                   "estimator_ts_ms": _ints_or_minus_one(estimator_ts_ms),
                    "active": [bool(a) for a in active],
                    "present": [True] * count if present is None else [bool(p) for p in present]}
         self.write(ch.TICK_INPUT, t_ns, payload)
@@ -280,7 +315,10 @@ class FlightLogWriter(ClosedOnExit):
         for key, flags in (("equilibrium", equilibrium), ("in_safe_zone", in_safe_zone),
                            ("at_goal", at_goal)):
             payload[key] = None if flags is None else [bool(f) for f in flags]
-        self.write(ch.FORCES, t_ns, payload)
+        t_log = t_ns + self.log_time_offset_ns
+        self._write_log_time(ch.FORCES, t_log, payload)
+        self._scene.forces(t_log, uav_ids, lambda: np.column_stack([payload["total_x"],
+                                                                    payload["total_y"]]))
 
     def apf_forces(self, t_ns: int, tick: int, uav_ids: Sequence[str], forces: Any, *,
                    in_safe_zone: Any = None, at_goal: Any = None) -> None:
@@ -337,6 +375,8 @@ class FlightLogWriter(ClosedOnExit):
         waits = [None] * len(uav_ids) if waiting is None else [bool(w) for w in waiting]
         for uav_id, p, v, w in zip(uav_ids, positions, velocities, waits, strict=True):
             self.reference(t_ns, tick, uav_id, p, v, waiting=w)
+        self._scene.frames(t_ns + self.log_time_offset_ns,
+                           [f"{uav_id}/reference" for uav_id in uav_ids], positions)
 
     def setpoints(
         self,
@@ -457,7 +497,9 @@ class FlightLogWriter(ClosedOnExit):
         vx, vy, vz = velocity_mps
         payload = {"uav_id": uav_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx, "vy_mps": vy,
                    "vz_mps": vz, "crashed": bool(crashed)}
-        self.write(ch.TRUTH, t_ns, payload)
+        t_log = t_ns + self.log_time_offset_ns
+        self._write_log_time(ch.TRUTH, t_log, payload)
+        self._scene.frame_thinned(t_log, f"{uav_id}/truth", (x, y, z))
 
     def obstacle_pose(self, t_ns: int, obstacle_id: str, position_m: Sequence[float],
                       velocity_mps: Sequence[float], estimator_ts_ms: int) -> None:
@@ -472,11 +514,15 @@ class FlightLogWriter(ClosedOnExit):
                   radii_m: Any, pose_ages_s: Any, stale: Any) -> None:
         """Every obstacle as the controller used it at ``tick``."""
         centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
-        ages = [None if not math.isfinite(a) else float(a) for a in np.asarray(pose_ages_s)]
-        self.write(ch.OBSTACLES, t_ns, {
+        ages = [-1.0 if not math.isfinite(a) else float(a) for a in np.asarray(pose_ages_s)]
+        t_log = t_ns + self.log_time_offset_ns
+        stale_flags = [bool(v) for v in stale]
+        self._write_log_time(ch.OBSTACLES, t_log, {
             "tick": tick, "obstacle_ids": list(obstacle_ids), "x_m": centers[:, 0].tolist(),
             "y_m": centers[:, 1].tolist(), "radius_m": np.asarray(radii_m, float).tolist(),
-            "pose_age_s": ages, "stale": [bool(v) for v in stale]})
+            "pose_age_s": ages, "stale": stale_flags})
+        self._scene.obstacles(t_log, list(obstacle_ids), centers, radii_m, stale_flags,
+                              [a >= 0 for a in ages])
 
     def obstacle_truth(self, t_ns: int, obstacle_ids: Sequence[str], centers_m: Any) -> None:
         """The simulator's ground truth of every obstacle's centre (``--sim`` only)."""
@@ -491,6 +537,8 @@ class FlightLogWriter(ClosedOnExit):
                path_m: Any = None, message: str = "") -> None:
         """A re-plan's outcome at ``tick`` (an ``applied`` one with its new path)."""
         path = np.zeros((0, 2)) if path_m is None else np.asarray(path_m, float).reshape(-1, 2)
+        if len(path):
+            self._scene.plan(t_ns + self.log_time_offset_ns, uav_id, np.zeros((0, 2)), path)
         self.write(ch.REPLAN, t_ns, {
             "tick": tick, "uav_id": uav_id, "number": number, "trigger": trigger,
             "status": status, "requested_tick": requested_tick, "start_x_m": start_m[0],
@@ -509,7 +557,8 @@ class FlightLogWriter(ClosedOnExit):
     ) -> None:
         """How the run ended; ``uavs`` maps each UAV id to facts such as ``{"landed": True,
         "reached_goal": True, "message": "..."}`` (written as a list with ``uav_id``)."""
-        per_uav = [{"uav_id": uav_id, **facts} for uav_id, facts in (uavs or {}).items()]
+        per_uav = [omit_none({"uav_id": uav_id, **facts})
+                   for uav_id, facts in (uavs or {}).items()]
         payload = {"status": status, "message": message, "duration_s": duration_s,
                    "uavs": per_uav}
         self.write(ch.OUTCOME, t_ns, payload, flush=True)
@@ -521,15 +570,21 @@ class FlightLogWriter(ClosedOnExit):
     ) -> None:
         """Append one message to a channel of :data:`CHANNELS` (the typed methods call this).
 
-        :param t_ns: log time in integer nanoseconds on the runner's clock; None stamps the
+        :param t_ns: time in integer nanoseconds on the runner's clock; None stamps the
             message with ``clock_ns()``, or without a clock with the latest log time so far.
         """
+        self._write_log_time(topic, self._log_ns(t_ns), payload, flush=flush)
+
+    def _log_ns(self, t_ns: int | None) -> int | None:
+        """The log time of a runner-clock time (None: ``clock_ns()`` now, or without a clock
+        None, which the file reads as the latest log time so far)."""
         if t_ns is None and self._clock_ns is not None:
             t_ns = self._clock_ns()
-        channel_id = self._ids.get(topic)
-        if channel_id is None:
-            raise FlightLogError(f"{self.path}: no channel {topic!r} in the flight log format")
+        return None if t_ns is None else t_ns + self.log_time_offset_ns
+
+    def _write_log_time(self, topic: str, t_log_ns: int | None, payload: Mapping[str, Any], *,
+                        flush: bool = False) -> None:
         try:
-            self._file.append_message(channel_id, t_ns, encode(payload), flush)
+            self._file.append(topic, t_log_ns, encode(payload), flush)
         except FlightLogError as exc:
             raise FlightLogError(f"{exc} (on {topic})") from exc

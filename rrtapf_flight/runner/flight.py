@@ -16,12 +16,14 @@ such; in ``--sim`` runs the simulator's ground truth is reported beside them.
 from __future__ import annotations
 
 import math
+import socket
 import sys
 import threading
 import time
 from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -56,6 +58,7 @@ from rrtapf_flight.runner.crew import (
 )
 from rrtapf_flight.runner.guarded_log import GuardedLog
 from rrtapf_flight.runner.interrupts import FlightInterrupts, FlightSignal
+from rrtapf_flight.runner.live import LiveView
 from rrtapf_flight.runner.navigate import NavigationResult, closest_approach_m, navigate
 from rrtapf_flight.runner.replanning import ReplanControl
 from rrtapf_flight.runner.status import StatusPrinter
@@ -93,6 +96,8 @@ class FlightOptions:
     link_workers: int | None = None
     """Worker processes that own the cflib links (:mod:`rrtapf_flight.link.workerpool`);
     None: one per ``LINKS_PER_WORKER`` UAVs; 0: the links live in the flight process."""
+    live: tuple[str, int] | None = None
+    """(host, port) to serve the live view on (:mod:`rrtapf_flight.runner.live`); None: off."""
     sim_link: str = "udp"
     """``--sim`` only: ``udp`` (cflib's UDP driver) or ``radio`` (``simradio://``: the
     acknowledged uplink of a Crazyradio, whose sends block while the drone is silent)."""
@@ -174,12 +179,20 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
         simulated = bool(options.sim or sim_server is not None)
         run_info = {"command": "fly", "version": __version__, "sim": simulated,
                     "sim_link": options.sim_link if simulated else None, "seed": seed,
-                    "mission_file": mission.source_path}
-        writer = FlightLogWriter(log_path, run_info=run_info)
+                    "mission_file": mission.source_path, **clock_anchor()}
+        writer = FlightLogWriter(log_path, run_info=run_info, clock_ns=now_ns,
+                                 log_time_offset_ns=run_info["log_time_offset_ns"])
         log = GuardedLog(writer, stream)
         stack.callback(_close_log, writer, log)
         log.mission(mission, seed=seed)
         try:
+            if options.live is not None:
+                live = LiveView(writer, *options.live)
+                stack.callback(live.close)
+                log.event(now_ns(), "live_view", None, f"serving the flight's channels on "
+                          f"{live.url}", "none")
+                print(f"rrtapf: live view on {live.url} (Foxglove: Open connection, Foxglove "
+                      "WebSocket)", file=stream or sys.stderr)
             plans = plan_mission(mission, seed)
             for plan in plans:
                 log.plan(plan.uav_id, plan.raw_path_m, plan.smooth_path_m,
@@ -223,6 +236,18 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
         except BaseException as exc:
             log.outcome("error", f"{type(exc).__name__}: {exc}", t_ns=now_ns())
             raise
+
+
+def clock_anchor() -> dict[str, Any]:
+    """The log's one clock: Unix time minus monotonic time, sampled once, added to every
+    monotonic time the runner logs (log times are then Unix-epoch ns that never jump), with the
+    wall-clock start and the host."""
+    wall_ns, mono_ns = time.time_ns(), time.monotonic_ns()
+    started = datetime.fromtimestamp(wall_ns / 1e9, tz=timezone.utc)
+    return {"start_time_utc": started.isoformat(timespec="milliseconds"),
+            "start_unix_ns": wall_ns, "host": socket.gethostname(),
+            "log_time_offset_ns": wall_ns - mono_ns,
+            "log_time": "Unix epoch ns: the monotonic clock plus log_time_offset_ns"}
 
 
 def _close_log(writer: FlightLogWriter, log: GuardedLog) -> None:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from rrtapf_flight.flightlog import FlightLogWriter
+from rrtapf_flight.flightlog.writer import path_length_m
 from rrtapf_flight.mission.model import Box, Mission, Obstacle, Uav
 
 RUN_INFO = {"command": "fly", "sim": True, "argv": ["missions/table3.yaml", "--sim"]}
@@ -49,7 +50,9 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
         expect("/rrtapf/plan", 20, uav_id="cf1", status="exact solution",
                raw_x_m=[0.18, 1.0, 1.7], raw_y_m=[0.42, 1.2, 1.7],
                smooth_x_m=[0.09, 0.5, 0.85], smooth_y_m=[0.21, 0.6, 0.85], iterations=12,
-               nodes=11, raw_length_m=None, smooth_length_m=None, planning_time_s=0.004,
+               nodes=11, raw_length_m=path_length_m(raw),  # computed when not given
+               smooth_length_m=path_length_m(raw * 0.5),
+               planning_time_s=0.004,
                min_clearance_m=0.09)
         log.preflight("cf1", "battery", True, 4.05, "4.05 V >= 3.7 V", t_ns=30)
         expect("/rrtapf/preflight", 30, uav_id="cf1", check="battery", ok=True, value=4.05,
@@ -106,7 +109,7 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
                           [0.1, 0.15 + 0.1 * k], [math.nan, 0.01 * k], [False, k == 2])
             expect("/rrtapf/obstacles", t + 2, tick=k, obstacle_ids=["pole", "walker"],
                    x_m=[0.5, 1.0 + k], y_m=[0.5, 2.0], radius_m=[0.1, 0.15 + 0.1 * k],
-                   pose_age_s=[None, 0.01 * k], stale=[False, k == 2])
+                   pose_age_s=[-1.0, 0.01 * k], stale=[False, k == 2])
             log.obstacle_truth(t + 2, ["pole", "walker"], [[0.5, 0.5], [1.01 + k, 2.0]])
             expect("/rrtapf/obstacle_truth", t + 2, obstacle_ids=["pole", "walker"],
                    x_m=[0.5, 1.01 + k], y_m=[0.5, 2.0])

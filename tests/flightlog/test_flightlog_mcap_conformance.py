@@ -13,7 +13,7 @@ from pathlib import Path
 
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
-from mcap.records import DataEnd, Footer, Message
+from mcap.records import Channel, DataEnd, Footer, Message
 from mcap.stream_reader import StreamReader
 
 from rrtapf_flight.flightlog import CHANNELS, FORMAT_VERSION, read_flight_log
@@ -26,10 +26,10 @@ def test_that_the_reference_reader_finds_header_metadata_schemas_and_channels(sa
     path, _ = sample_log
     with open(path, "rb") as f:
         reader = make_reader(f)
-        assert reader.get_header().library.startswith("rrtapf_flight.flightlog")
+        assert reader.get_header().library.startswith("foxglove-sdk-python")
         summary = reader.get_summary()
         assert summary is not None
-        topics = {c.topic: c for c in summary.channels.values()}
+        topics = {c.topic: c for c in summary.channels.values() if c.message_encoding == "json"}
         assert set(topics) == {c.topic for c in CHANNELS}
         for spec in CHANNELS:
             channel = topics[spec.topic]
@@ -50,15 +50,19 @@ def test_that_the_reference_reader_decodes_the_same_messages_as_ours(sample_log)
         reader = make_reader(f)
         summary = reader.get_summary()
         theirs: dict[str, list] = {}
+        scene_count = 0
         for _schema, channel, message in reader.iter_messages(log_time_order=False):
+            if channel.message_encoding != "json":
+                scene_count += 1  # the 3-D scene, in Foxglove's protobuf schemas
+                continue
             theirs.setdefault(channel.topic, []).append((message.log_time, message.data))
-    assert summary.statistics.message_count == sum(len(v) for v in theirs.values())
+    assert summary.statistics.message_count == scene_count + sum(len(v) for v in theirs.values())
     assert set(theirs) == {c.topic for c in CHANNELS}
     for topic, items in theirs.items():
         mine = ours.messages(topic)
         assert [t for t, _ in items] == [m["log_time_ns"] for m in mine]
-        assert [decode(d) for _, d in items] == [
-            {k: v for k, v in m.items() if k != "log_time_ns"} for m in mine
+        assert [decode(d) for _, d in items] == [  # ours gives a left-out field as None
+            {k: v for k, v in m.items() if k != "log_time_ns" and v is not None} for m in mine
         ]
 
 
@@ -120,15 +124,19 @@ def test_that_a_log_killed_mid_write_reads_with_ours_and_with_the_reference_read
     ours = read_flight_log(path)
     assert ours.truncated
     poses = ours.poses("cf1")
-    assert len(poses.t_ns) >= 2000
+    # flush() hands over what is older than the 100 ms reorder window: 100 poses at 1 ms
+    assert len(poses.t_ns) >= 2000 - 100
     assert poses.estimator_ts_ms.tolist() == list(range(1, len(poses.t_ns) + 1))
 
     theirs = []
     with open(path, "rb") as f:
         try:
+            json_channels = set()
             for record in StreamReader(f).records:
-                if isinstance(record, Message):
-                    theirs.append(record)
+                if isinstance(record, Channel) and record.message_encoding == "json":
+                    json_channels.add(record.id)
+                if isinstance(record, Message) and record.channel_id in json_channels:
+                    theirs.append(record)  # the scene's /tf messages are counted apart
         except EndOfFile:
             pass  # the reference reader's way of saying "truncated"
     assert len(theirs) == 1 + len(poses.t_ns)  # the phase record, then the poses
@@ -144,8 +152,8 @@ def test_that_the_reference_non_seeking_reader_yields_a_truncated_logs_messages(
     got = 0
     with open(cut, "rb") as f:
         try:
-            for _ in NonSeekingReader(f).iter_messages(log_time_order=False):
-                got += 1
+            for _, channel, _ in NonSeekingReader(f).iter_messages(log_time_order=False):
+                got += channel.message_encoding == "json"
         except (EndOfFile, struct.error):
             pass  # the reference reader raises either, depending on where the cut falls
     assert ours.truncated

@@ -50,7 +50,7 @@ def test_that_the_header_facts_read_back(sample_log):
     assert log.truncated is False
     assert log.format_version == FORMAT_VERSION
     assert log.run_info == RUN_INFO
-    assert log.channels() == [c.topic for c in CHANNELS]
+    assert set(log.channels()) == {c.topic for c in CHANNELS}  # each before its first message
     assert log.time_range_ns() == (10, 2_000_000_003)
 
 
@@ -412,6 +412,6 @@ def test_that_the_mission_payload_is_the_dataclass_dict(tmp_path):
     path = tmp_path / "m.mcap"
     write_sample(path)
     recorded = read_flight_log(path).mission_dict
-    expected = json.loads(encode(dataclass_to_dict(small_mission())))
+    expected = dataclass_to_dict(small_mission())
     assert recorded["zone"]["z_max_m"] == math.inf
-    assert recorded.keys() == expected.keys()
+    assert recorded == expected

@@ -37,9 +37,8 @@ def _record_ends(raw: bytes) -> tuple[int, list[tuple[str, int]]]:
     """(end of the rrtapf metadata record, [(topic, end offset) of every message])."""
     full = parse_flight_log(raw)
     ends = []
-    for spec in CHANNELS:
-        channel_id = full._topics[spec.topic]
-        ends += [(spec.topic, end) for end in full._index[channel_id].ends]
+    for topic, channel_id in full._topics.items():  # the channels that carry messages
+        ends += [(topic, end) for end in full._index[channel_id].ends]
     pos = len(rec.MAGIC)
     for _ in range(2):  # Header, then the rrtapf Metadata record
         (length,) = struct.unpack_from("<Q", raw, pos + 1)
@@ -221,3 +220,19 @@ def test_that_a_message_with_an_empty_payload_is_indexed(tmp_path):
     log = parse_flight_log(data, "empty.mcap")
     index = log._index[channel]
     assert len(index.starts) == 4 and index.starts[-1] == index.ends[-1]
+
+
+def test_that_a_flipped_byte_anywhere_in_the_summary_section_is_detected(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    (summary_start,) = struct.unpack_from("<Q", raw, len(raw) - 8 - 4 - 8 - 8)  # Footer
+    crc_field = len(raw) - 8 - 4
+    assert 0 < summary_start < crc_field
+    for at in range(summary_start, crc_field, 7):
+        damaged = bytearray(raw)
+        damaged[at] ^= 0x10
+        with pytest.raises(FlightLogError):
+            parse_flight_log(bytes(damaged), "damaged.mcap")
+    damaged = bytearray(raw)
+    damaged[summary_start + 20] ^= 0x01
+    with pytest.raises(FlightLogError, match="summary section CRC mismatch"):
+        parse_flight_log(bytes(damaged), "damaged.mcap")
