@@ -3,21 +3,19 @@ scene (decoded with protobuf from the schemas in the file), and the live view ov
 
 from __future__ import annotations
 
-import asyncio
 import json
 import socket
-import threading
 import time
 from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 import pytest
-import websockets
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from jsonschema import Draft202012Validator
 from mcap.reader import make_reader
 
+from rrtapf_flight.bench.live import FoxgloveViewer, free_port
 from rrtapf_flight.flightlog import CHANNELS, read_flight_log
 from rrtapf_flight.flightlog import scene as sc
 from rrtapf_flight.flightlog.layout import foxglove_layout, layout_topics
@@ -29,75 +27,18 @@ from rrtapf_flight.sim import SimServer
 REPO = Path(__file__).resolve().parents[2]
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class LiveViewer:
-    """A Foxglove WebSocket client (foxglove.sdk.v1) in a thread: subscribes to every channel
-    advertised, counts the messages per topic until the server goes away."""
-
-    def __init__(self, port: int) -> None:
-        self.port = port
-        self.counts: dict[str, int] = {}
-        self.server_name = None
-        self.connected_at_s: float | None = None
-        self._thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
-        self._thread.start()
-
-    async def _run(self) -> None:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                async with websockets.connect(f"ws://127.0.0.1:{self.port}",
-                                              subprotocols=["foxglove.sdk.v1"]) as ws:
-                    self.connected_at_s = time.monotonic()
-                    await self._receive(ws)
-                return
-            except OSError:
-                await asyncio.sleep(0.05)
-
-    async def _receive(self, ws) -> None:
-        topics: dict[int, str] = {}
-        subscriptions: dict[int, int] = {}
-        try:
-            async for frame in ws:
-                if isinstance(frame, str):
-                    message = json.loads(frame)
-                    if message["op"] == "serverInfo":
-                        self.server_name = message["name"]
-                    if message["op"] == "advertise":
-                        new = []
-                        for channel in message["channels"]:
-                            topics[channel["id"]] = channel["topic"]
-                            subscriptions[len(subscriptions)] = channel["id"]
-                            new.append({"id": len(subscriptions) - 1,
-                                        "channelId": channel["id"]})
-                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
-                elif frame[0] == 1:  # MessageData: opcode, subscription id (u32), time, data
-                    topic = topics[subscriptions[int.from_bytes(frame[1:5], "little")]]
-                    self.counts[topic] = self.counts.get(topic, 0) + 1
-        except websockets.ConnectionClosed:
-            pass
-
-    def join(self) -> None:
-        self._thread.join(timeout=30)
-
-
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory):
     mission = load_mission(str(REPO / "missions" / "table3.yaml"))
     path = tmp_path_factory.mktemp("flight") / "table3.mcap"
-    port = _free_port()
-    viewer = LiveViewer(port)
+    port = free_port()
+    viewer = FoxgloveViewer(port)
     started_ns = time.time_ns()
     with SimServer.from_mission(mission) as sim:
         report = fly_mission(mission, FlightOptions(sim=True, status=False, log_path=str(path),
                                                     live=("127.0.0.1", port)), sim_server=sim)
     ended_ns = time.time_ns()
-    viewer.join()
+    viewer.close()
     return {"path": path, "report": report, "viewer": viewer, "mission": mission,
             "started_ns": started_ns, "ended_ns": ended_ns}
 
