@@ -163,7 +163,7 @@ def test_that_a_tracked_obstacle_without_positioning_stops_the_mission_before_ta
         fly(mission, tmp_path, before=before)
     log = read_flight_log(str(tmp_path / "flight.mcap"))
     assert log.outcome()["status"] == "aborted"
-    assert [p["phase"] for p in log.messages("/rrtapf/phase")] == ["connect", "preflight"]
+    assert [p["phase"] for p in log.messages("/rrtapf/phase")] == ["plan", "connect", "preflight"]
 
 
 def test_that_an_observer_link_offers_nothing_that_commands():

@@ -1,4 +1,4 @@
-"""Which MCAP writer the flight log uses, by measurement: ours, ``mcap``'s and ``foxglove-sdk``'s.
+"""Which MCAP writer the flight log uses, by measurement: hand-written, ``mcap``'s, foxglove-sdk's.
 
 Run: ``python -m rrtapf_flight.bench.logwriter [--uavs 10] [--ticks 3000] [--kills 5]``
 (needs the ``mcap``, ``zstandard`` and ``foxglove-sdk`` packages; ``pip install -e '.[test]'``).
@@ -32,21 +32,25 @@ import numpy as np
 from rrtapf_flight.flightlog import channels as ch
 
 TICK_NS = 20_000_000
-WRITERS = ("ours", "mcap-zstd", "foxglove-zstd", "foxglove-unchunked")
+WRITERS = ("hand-written", "mcap-zstd", "foxglove-zstd", "foxglove-unchunked")
+"""``hand-written``: our own writer of formats 1-2 (:mod:`rrtapf_flight.bench.handwritten_mcap`);
+``foxglove-unchunked``: what the flight log uses since format 3."""
 
 
 def tick_messages(uavs: int, tick: int) -> list[tuple[str, bytes]]:
-    """One tick's messages as (topic, JSON bytes), encoded once by the flight log's own writer."""
+    """One tick's messages as (topic, JSON bytes), encoded once by the flight log's own writer
+    (its JSON channels only: the 3-D scene is foxglove-sdk's alone)."""
     from rrtapf_flight.flightlog.writer import FlightLogWriter
 
     captured: list[tuple[str, bytes]] = []
-    topic_of = {i: c.topic for i, c in enumerate(ch.CHANNELS, start=1)}
 
     class _Capture:
         """Stands in for the file: keeps each encoded message with its topic."""
 
-        def append_message(self, channel_id: int, t_ns: int, data: bytes, flush: bool) -> None:
-            captured.append((topic_of[channel_id], data))
+        def append(self, topic: str, t_ns: int | None, data: object, flush: bool = False
+                   ) -> None:
+            if isinstance(data, bytes):
+                captured.append((topic, data))
 
     with tempfile.TemporaryDirectory() as tmp:
         log = FlightLogWriter(Path(tmp) / "capture.mcap", run_info={})
@@ -81,8 +85,8 @@ class _Sink:
         self.kind = kind
         topics = [c.topic for c in ch.CHANNELS]
         schemas = {c.topic: (c.schema_name, c.json_schema()) for c in ch.CHANNELS}
-        if kind == "ours":
-            from rrtapf_flight.flightlog.mcapfile import JsonMcapFile
+        if kind == "hand-written":
+            from rrtapf_flight.bench.handwritten_mcap import JsonMcapFile
 
             self._file = JsonMcapFile(
                 path, library="bench", metadata_name="rrtapf", metadata_items={},

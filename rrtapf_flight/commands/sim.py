@@ -24,12 +24,19 @@ work by URI), or rrtapf fly --uri to simradio://127.0.0.1:BASE+i for a radio's a
 uplink. Faults: --fault INDEX:KIND[=VALUE][@S], S seconds after the start; kinds: """
 
 
+COUNT_SPACING_M = 1.0
+"""``--count N`` puts the drones this far apart in a row along x: cflib's example scripts fly
+up to about 0.5 m from their start (the figure-8 +-0.99 m of ``autonomous_sequence_high_level``
+runs in x alone), so scripts run against neighbouring drones keep clear."""
+
+
 def add_parser(subparsers: Any) -> None:
     p = subparsers.add_parser("sim", help="run simulated Crazyflies (CRTP over UDP) until Ctrl-C",
                               description=DESCRIPTION + arg_types.fault_help())
     p.add_argument("mission", nargs="?", help="mission YAML: one drone per UAV at its start")
     p.add_argument("--count", type=arg_types.positive_int,
-                   help="N drones in a row (without a mission)")
+                   help=f"N drones in a row along x, {COUNT_SPACING_M:g} m apart (without a "
+                   "mission)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--base-port", type=arg_types.port, default=19850,
                    help="UDP port of drone 0; drone i is on base+i (default 19850)")
@@ -72,7 +79,7 @@ def build_server(args: argparse.Namespace) -> Any:
                                       **opts)
     if args.count is None:
         raise UsageError("give a MISSION file or --count N (N >= 1)")
-    drones = [SimDroneSpec(start_m=(0.5 * i, 0.0, 0.0)) for i in range(args.count)]
+    drones = [SimDroneSpec(start_m=(COUNT_SPACING_M * i, 0.0, 0.0)) for i in range(args.count)]
     return SimServer(drones, base_port=args.base_port, **opts)
 
 

@@ -163,6 +163,13 @@ def _last_link_stats(log: FlightLog, uav: str) -> dict[str, Any] | None:
     return last
 
 
+def _human(value: Any) -> str:
+    """A fact for people: floats to three significant digits (the JSON keeps them whole)."""
+    if isinstance(value, float) and not isinstance(value, bool):
+        return f"{value:.0f}" if abs(value) >= 1000 else f"{value:.3g}"
+    return str(value)
+
+
 def _num(value: float | None, fmt: str = ".3f", unit: str = "") -> str:
     return "n/a" if value is None else f"{value:{fmt}}{unit}"
 
@@ -206,6 +213,10 @@ def format_report(report: dict[str, Any]) -> str:
         lines.append("TRUNCATED: the log ends without its summary (the writer did not close it); "
                      f"replayed up to its last complete record, "
                      f"t = {_num(report['last_record_s'], '.2f', ' s')}")
+    started = info.get("start_time_utc")
+    lines.append("times: seconds from the start of navigation" + (
+        f"; the flight started {started} on {info.get('host', 'an unnamed host')}"
+        if started else ""))
     m = report["mission"]
     lines.append(f"mission {m['name']} ({m['source_path']}): {m['uavs']} UAVs, "
                  f"{m['obstacles']} obstacles, seed {m['seed']}")
@@ -224,7 +235,8 @@ def format_report(report: dict[str, Any]) -> str:
                  f"the paper's rule): {report['collisions']}")
     for uav, u in report["uavs"].items():
         facts = u["outcome"] or {}
-        state = ", ".join(f"{k} {v}" for k, v in facts.items() if k not in ("uav_id", "message"))
+        state = ", ".join(f"{k} {_human(v)}" for k, v in facts.items()
+                          if k not in ("uav_id", "message"))
         lines.append(f"{uav}: {state or 'no outcome'}")
         if u["navigating_ticks"]:
             lines += _navigation_lines(report, u)
@@ -239,7 +251,8 @@ def format_report(report: dict[str, Any]) -> str:
                      f"(min {battery['min_v']:.2f} V)")
         link = u["link"]
         if link:
-            text += "; link " + ", ".join(f"{k} {v}" for k, v in link.items() if v is not None)
+            text += "; link " + ", ".join(f"{k} {_human(v)}" for k, v in link.items()
+                                          if v is not None)
         lines.append(text)
     loop = report["loop"]
     lines.append(

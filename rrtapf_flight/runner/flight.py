@@ -182,7 +182,8 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
                     "mission_file": mission.source_path, **clock_anchor()}
         writer = FlightLogWriter(log_path, run_info=run_info, clock_ns=now_ns,
                                  log_time_offset_ns=run_info["log_time_offset_ns"])
-        log = GuardedLog(writer, stream)
+        printer = StatusPrinter(stream) if options.status else None
+        log = GuardedLog(writer, stream, on_phase=printer.phase if printer else None)
         stack.callback(_close_log, writer, log)
         log.mission(mission, seed=seed)
         try:
@@ -193,6 +194,7 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
                           f"{live.url}", "none")
                 print(f"rrtapf: live view on {live.url} (Foxglove: Open connection, Foxglove "
                       "WebSocket)", file=stream or sys.stderr)
+            log.phase("plan", t_ns=now_ns())
             plans = plan_mission(mission, seed)
             for plan in plans:
                 log.plan(plan.uav_id, plan.raw_path_m, plan.smooth_path_m,
@@ -223,7 +225,7 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
                 if load.fraction > WARN_FRACTION:
                     print(f"rrtapf: {load.line()}", file=stream or sys.stderr)
             return _flight(mission, options, plans, uris, observers, log, log_path, sim, seed,
-                           stream, interrupts)
+                           printer, interrupts)
         except RrtapfError as err:
             log.outcome("aborted", str(err), t_ns=now_ns())
             raise
@@ -320,7 +322,8 @@ def radio_budget(mission: Mission, uris: list[str],
 
 def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],
             observers: list[tuple[str, str]], log: GuardedLog, log_path: str, sim: Any,
-            seed: int, stream: TextIO | None, interrupts: FlightInterrupts) -> FlightReport:
+            seed: int, printer: StatusPrinter | None, interrupts: FlightInterrupts
+            ) -> FlightReport:
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
     with _open_swarm(ids, uris, observers, options, log, pose_period_ms(mission)) as swarm:
@@ -339,7 +342,6 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             state.yaw_rad = uav.yaw_rad if uav.yaw_rad is not None else measured
         navigator = Navigator(mission, [p.smooth_path_m for p in plans], seed)
         replans = ReplanControl.start(mission, navigator, seed, log)  # warm before takeoff
-        printer = StatusPrinter(stream) if options.status else None
         time_limit = options.time_limit_s or mission.control.time_limit_s
         result: NavigationResult | None = None
         outcome, message = "error", "the flight ended before navigation"

@@ -16,13 +16,28 @@ from rrtapf_flight.flightlog import FlightLogWriter
 
 
 class GuardedLog:
-    def __init__(self, log: FlightLogWriter, stream: TextIO | None = None) -> None:
+    """``on_phase(phase, uav_id, message)``: told of every phase written (the live status)."""
+
+    def __init__(self, log: FlightLogWriter, stream: TextIO | None = None, *,
+                 on_phase: Callable[[str, str | None, str], None] | None = None) -> None:
         self._log = log
         self._stream = stream
+        self._on_phase = on_phase
         self.failure: str | None = None
         self.path = log.path
 
+    def phase(self, phase: str, *, uav_id: str | None = None, message: str = "",
+              t_ns: int | None = None) -> None:
+        self._guarded("phase")(phase, uav_id=uav_id, message=message, t_ns=t_ns)
+        if self._on_phase is not None:
+            self._on_phase(phase, uav_id, message)
+
     def __getattr__(self, name: str) -> Callable[..., Any]:
+        guarded = self._guarded(name)
+        setattr(self, name, guarded)  # later calls skip __getattr__
+        return guarded
+
+    def _guarded(self, name: str) -> Callable[..., Any]:
         method = getattr(self._log, name)
 
         def guarded(*args: Any, **kwargs: Any) -> Any:
@@ -36,5 +51,4 @@ class GuardedLog:
                       file=self._stream or sys.stderr)
                 return None
 
-        setattr(self, name, guarded)  # later calls skip __getattr__
         return guarded

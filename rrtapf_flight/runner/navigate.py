@@ -379,7 +379,7 @@ class NavigationLoop:
             self.status.update(inputs.now_s - self.started, crew, position,
                                telemetry.velocity_mps, telemetry.battery_v,
                                out.references.position_m, crew.mission.goal_m,
-                               1.0 / period if period > 0 else 0.0)
+                               1.0 / period if period > 0 else 0.0, pose_age_s=inputs.ages_s)
 
     # ---- end
 

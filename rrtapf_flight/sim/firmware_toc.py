@@ -17,6 +17,13 @@ P_U8_CORE, P_U16_CORE, P_U32_CORE, P_F_CORE = 0x28, 0x29, 0x2A, 0x26
 P_F_PERSISTENT, P_I8_PERSISTENT, P_U16_PERSISTENT = 0x16, 0x10, 0x19
 P_U16_RO_CORE, P_U32_RO_CORE, P_U8, P_F_PERSISTENT_CORE = 0x69, 0x6A, 0x08, 0x36
 P_U8_PERSISTENT_CORE = 0x38
+P_U8_RO_CORE = 0x68
+
+DECK_DRIVERS = ("bcActiveMarker", "bcAI", "bcBuzzer", "bcCPPM", "bcDWM1000", "bcFlow",
+                "bcFlow2", "bcGTGPS", "bcLedRing", "bcLighthouse4", "bcMultiranger",
+                "bcUSD", "bcZRanger", "bcZRanger2")
+"""The ``deck.bc<Deck>`` parameter of each deck driver a stock Crazyflie 2.x build links in: every
+one is listed, nonzero only for the decks attached (here, the Lighthouse deck alone)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +75,8 @@ SOURCES = {
     "ring": "src/deck/drivers/src/ledring12.c (in every build, deck or not)",
     "pm": "src/hal/src/pm_stm32f4.c",
     "memTst": "src/modules/src/mem.c",
+    "deck": "src/deck/drivers/src/*.c: PARAM_ADD_CORE(PARAM_UINT8 | PARAM_RONLY, bc<Deck>, "
+            "&isInit) in each deck driver",
 }
 
 FIRMWARE_LOG: tuple[FirmwareVariable, ...] = (
@@ -129,6 +138,8 @@ FIRMWARE_PARAMS: tuple[FirmwareVariable, ...] = (
     FirmwareVariable("pm", "lowVoltage", P_F_PERSISTENT_CORE, 3.2),
     FirmwareVariable("pm", "criticalLowVoltage", P_F_PERSISTENT_CORE, 3.0),
     FirmwareVariable("memTst", "resetW", P_U8, 0),
+    *(FirmwareVariable("deck", name, P_U8_RO_CORE, int(name == "bcLighthouse4"))
+      for name in DECK_DRIVERS),
 )
 
 NOT_SIMULATED: dict[str, str] = {

@@ -201,7 +201,6 @@ PARAMS: tuple[ParamDef, ...] = (
     ParamDef("flightmode", "stabModeYaw", _U8C, 0),
     ParamDef("supervisor", "tmblChckEn", 0x18, 1),
     ParamDef("crtpsrv", "echoDelay", 0x09, 0),
-    ParamDef("deck", "bcLighthouse4", 0x68, 1),
     *STOCK_PARAMS,
 )
 

@@ -94,7 +94,7 @@ STOCK_LOG_VARS: tuple[LogVar, ...] = (
 )
 
 STOCK_PARAM_GROUPS = ("pid_attitude", "pid_rate", "posCtlPid", "velCtlPid", "motorPowerSet",
-                      "cpu", "ring", "pm", "memTst")
+                      "cpu", "ring", "pm", "memTst", "deck")
 
 STOCK_PARAMS: tuple[ParamDef, ...] = tuple(
     ParamDef(v.group, v.name, v.type_byte, v.default)

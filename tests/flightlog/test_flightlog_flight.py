@@ -3,6 +3,7 @@ scene (decoded with protobuf from the schemas in the file), and the live view ov
 
 from __future__ import annotations
 
+import io
 import json
 import socket
 import time
@@ -34,12 +35,15 @@ def flight(tmp_path_factory):
     port = free_port()
     viewer = FoxgloveViewer(port)
     started_ns = time.time_ns()
+    status = io.StringIO()
     with SimServer.from_mission(mission) as sim:
-        report = fly_mission(mission, FlightOptions(sim=True, status=False, log_path=str(path),
-                                                    live=("127.0.0.1", port)), sim_server=sim)
+        report = fly_mission(mission, FlightOptions(sim=True, status=True, log_path=str(path),
+                                                    live=("127.0.0.1", port)), sim_server=sim,
+                             stream=status)
     ended_ns = time.time_ns()
     viewer.close()
     return {"path": path, "report": report, "viewer": viewer, "mission": mission,
+            "status": status.getvalue(),
             "started_ns": started_ns, "ended_ns": ended_ns}
 
 
@@ -175,3 +179,16 @@ def test_that_the_shipped_foxglove_layout_is_generated_and_names_topics_the_log_
     assert named - {sc.OBSTACLES} <= in_log
     plotted = str(json.loads(shipped))
     assert all(f'/rrtapf/pose{{uav_id=="{uav_id}"}}.x_m' in plotted for uav_id in ids)
+
+
+def test_that_the_live_status_says_every_phase_of_the_flight_in_order(flight):
+    lines = flight["status"].splitlines()
+    said = [line for line in lines if line.startswith("rrtapf: ")]
+    swarm = [line for line in said if line.split(": ", 1)[1] in (
+        "planning", "connecting", "preflight checks", "taking off", "navigating", "landing")]
+    assert swarm == ["rrtapf: planning", "rrtapf: connecting", "rrtapf: preflight checks",
+                     "rrtapf: taking off", "rrtapf: navigating", "rrtapf: landing"]
+    for uav in flight["mission"].uavs:
+        assert any(line.startswith(f"rrtapf: {uav.id} landed") for line in said), said
+    navigating = [line for line in lines if line.startswith("t ")]
+    assert navigating and all("no pose" not in line for line in navigating)

@@ -100,7 +100,7 @@ def write_known_flight(path: Path) -> None:
                 log.battery(t_ns, "cf2", {0: 4.1, 40: 3.7, 100: 3.8}[k])
             if k in (50, 100):
                 log.link_stats(t_ns, "cf1", pose_rate_hz=50.0, rx_packets=10 * k,
-                               tx_packets=5 * k, link_quality=99.0, latency_ms=4.5)
+                               tx_packets=5 * k, link_quality=99.0, latency_ms=1.1604428291320799)
         log.outcome("completed", "force equilibrium at the goal", duration_s=2.0,
                     uavs={u: {"landed": True, "reached_goal": True, "message": ""} for u in IDS})
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -107,7 +108,7 @@ def test_that_pose_statistics_count_every_pose(report):
 def test_that_packet_statistics_are_the_last_link_report_where_the_log_has_them(report):
     link = report["uavs"]["cf1"]["link"]
     assert link["rx_packets"] == 1000 and link["tx_packets"] == 500 and link["reports"] == 2
-    assert link["link_quality"] == 99.0 and link["latency_ms"] == 4.5
+    assert link["link_quality"] == 99.0 and link["latency_ms"] == 1.1604428291320799
     assert report["uavs"]["cf2"]["link"] is None
     assert "rx_packets 1000" in format_report(report)
 
@@ -136,6 +137,13 @@ def test_that_the_text_report_names_every_uav_and_event(report):
     assert "cf1:" in text and "cf2:" in text
     assert "stale_pose_hold  cf2: second event -> hold" in text
     assert "TRUNCATED" not in text
+
+
+def test_that_the_text_report_rounds_for_people_and_the_json_keeps_full_precision(report):
+    text = format_report(report)
+    assert "latency_ms 1.16" in text and "1.1604428291320799" not in text
+    assert not re.search(r"\d\.\d{5,}", text)  # no long float anywhere in the text
+    assert report["uavs"]["cf1"]["link"]["latency_ms"] == 1.1604428291320799
 
 
 def test_that_decimation_keeps_points_a_spacing_apart_and_drops_noise():

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
@@ -67,3 +68,16 @@ def test_that_fault_options_parse_into_fault_objects():
                 "0:latency=nan", "0:drop@-1", "0:stall=0", "0:low-battery=9"):
         with pytest.raises(UsageError):
             parse_fault(bad, 2)
+
+
+def test_that_count_drones_stand_a_metre_apart_so_example_scripts_cannot_collide_them():
+    import argparse
+
+    from rrtapf_flight.commands.sim import add_parser, build_server
+
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers())
+    server = build_server(parser.parse_args(["sim", "--count", "4"]))
+    starts = np.array([spec.start_m for spec in server.specs])
+    gaps = np.linalg.norm(np.diff(starts, axis=0), axis=1)
+    assert gaps.min() >= 1.0

@@ -57,6 +57,12 @@ def test_that_one_drone_connects_with_complete_and_typed_tocs(make_server, conne
     assert scf.cf.param.get_value("stabilizer.estimator") == "2"
     assert float(scf.cf.param.get_value("hlCommander.vtoff")) == pytest.approx(0.5)
     assert scf.cf.platform.get_protocol_version() == 12
+    # a drone with only a Lighthouse deck: every stock deck driver's flag, as the Crazyflie
+    # client's flight tab reads them (deck.bcZRanger was a KeyError there)
+    assert param_toc["deck"]["bcZRanger"].get_readable_access() == "RO"
+    decks = {name: scf.cf.param.get_value(f"deck.{name}") for name in param_toc["deck"]}
+    assert {name for name, value in decks.items() if value != "0"} == {"bcLighthouse4"}
+    assert {"bcZRanger", "bcZRanger2", "bcFlow2", "bcMultiranger", "bcLedRing"} <= set(decks)
 
 
 @pytest.mark.parametrize("use_cache", [False, True])
