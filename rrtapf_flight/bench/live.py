@@ -4,10 +4,11 @@ Run: ``python -m rrtapf_flight.bench.live [--mission swarm10] [--runs 2] [--json
 
 Each mode flies the mission in ``--sim`` with ``--live`` on a free loopback port (the first mode
 without it) while :class:`FoxgloveViewer`, a Foxglove WebSocket client (protocol
-``foxglove.sdk.v1``), subscribes to every channel: it reads everything (``viewer``), or
-subscribes and then never reads again (``stalled viewer``: its socket buffers fill, the server
-drops its oldest messages). Printed per mode, medians over the runs: the loop's period error
-(p50 / p99 / max), compute per tick (p50 / p99), overruns, and the messages the viewer received.
+``foxglove.sdk.v1``) in a process of its own, as a real viewer is, subscribes to every channel:
+it reads everything (``viewer``), or subscribes and then never reads again (``stalled viewer``:
+its socket buffers fill, the server drops its oldest messages). Printed per mode, medians over
+the runs: the loop's period error (p50 / p99 / max), compute per tick (p50 / p99), overruns, and
+the messages the reading viewer received.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import argparse
 import asyncio
 import json
 import socket
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -99,18 +102,29 @@ class FoxgloveViewer:
         self._thread.join(timeout=30)
 
 
+def _viewer_process(port: int, stall: bool) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "rrtapf_flight.bench.live", "--viewer",
+                             str(port), *(["--stall"] if stall else [])],
+                            stdout=subprocess.PIPE, text=True)
+
+
 def run_one(mission_name: str, mode: str) -> dict[str, Any]:
     mission = load_bench_mission(mission_name)
     port = free_port()
-    viewer = None if mode == "no viewer" else FoxgloveViewer(port, stall=mode == "stalled viewer")
+    viewer = None if mode == "no viewer" else _viewer_process(port, mode == "stalled viewer")
+    received = 0
     try:
         with tempfile.TemporaryDirectory() as tmp:
             options = FlightOptions(sim=True, status=False, log_path=str(Path(tmp) / "b.mcap"),
                                     live=None if viewer is None else ("127.0.0.1", port))
             report = fly_mission(mission, options)
     finally:
-        if viewer is not None:
-            viewer.close()
+        if viewer is not None and mode == "stalled viewer":
+            viewer.kill()  # it reads nothing, so it would not notice the server go
+            viewer.wait()
+        elif viewer is not None:
+            out, _ = viewer.communicate(timeout=60)
+            received = sum(json.loads(out or "{}").values())
     loop = summarize(report)["loop"]
     if loop is None:
         raise RuntimeError(f"{mission_name}: the flight did not navigate ({report.message})")
@@ -118,7 +132,7 @@ def run_one(mission_name: str, mode: str) -> dict[str, Any]:
             "period_error_ms": [loop["period_error_ms"][q] for q in ("p50", "p99", "max")],
             "compute_ms": [loop["compute_ms"][q] for q in ("p50", "p99")],
             "overruns": loop["overruns"],
-            "viewer_messages": sum(viewer.counts.values()) if viewer else 0}
+            "viewer_messages": received}
 
 
 def run(mission_name: str, runs: int) -> dict[str, dict[str, Any]]:
@@ -144,7 +158,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mission", default="swarm10")
     parser.add_argument("--runs", type=int, default=2, help="flights per mode")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--viewer", type=int, metavar="PORT", help=argparse.SUPPRESS)
+    parser.add_argument("--stall", action="store_true", help=argparse.SUPPRESS)
     ns = parser.parse_args(argv)
+    if ns.viewer is not None:  # the viewer process: counts until the server goes away
+        viewer = FoxgloveViewer(ns.viewer, stall=ns.stall)
+        viewer._thread.join()
+        print(json.dumps(viewer.counts))
+        return 0
     summary = run(ns.mission, ns.runs)
     if ns.json:
         print(json.dumps(summary, indent=2))
