@@ -32,9 +32,10 @@ import numpy as np
 from rrtapf_flight.flightlog import channels as ch
 
 TICK_NS = 20_000_000
-WRITERS = ("hand-written", "mcap-zstd", "foxglove-zstd", "foxglove-unchunked")
+WRITERS = ("hand-written", "mcap-zstd", "foxglove-zstd", "foxglove-unchunked", "flight log")
 """``hand-written``: our own writer of formats 1-2 (:mod:`rrtapf_flight.bench.handwritten_mcap`);
-``foxglove-unchunked``: what the flight log uses since format 3."""
+``foxglove-unchunked``: the writer the flight log uses since format 3; ``flight log``: that
+writer behind the flight log's 100 ms reorder window (:class:`McapFile`), as a flight writes."""
 
 
 def tick_messages(uavs: int, tick: int) -> list[tuple[str, bytes]]:
@@ -97,6 +98,14 @@ class _Sink:
             self.append = lambda topic, t_ns, data: self._file.append_message(
                 ids[topic], t_ns, data, False
             )
+            self.close = self._file.close
+        elif kind == "flight log":
+            from rrtapf_flight.flightlog.mcapfile import McapFile
+
+            self._file = McapFile(path, metadata_name="rrtapf", metadata_items={},
+                                  channels=[(t, *schemas[t]) for t in topics],
+                                  flush_period_ns=100_000_000)
+            self.append = self._file.append
             self.close = self._file.close
         elif kind == "mcap-zstd":
             from mcap.writer import CompressionType, Writer

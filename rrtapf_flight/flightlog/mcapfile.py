@@ -13,7 +13,8 @@ summary offsets and the Footer (with the summary CRC), then fsyncs.
 **Log-time order.** Records arrive from several threads, each stamped with the time it is about
 (a pose with its receive time, a tick's records with the tick's start), so they do not arrive in
 time order. Messages wait in a heap for ``reorder_window_ns`` of log time and leave it oldest
-first; one that arrives later than that (never seen in a flight) is written at the newest time
+first (sorted every 20 ms of log time: the records mostly arrive in order, so the sort is
+cheap); one that arrives later than that (never seen in a flight) is written at the newest time
 already written and counted in :attr:`late_messages`.
 
 **Durability.** The file buffer goes to the OS whenever the log time has advanced
@@ -25,7 +26,8 @@ Thread safety: every method may be called from any thread.
 
 from __future__ import annotations
 
-import heapq
+import bisect
+import math
 import os
 import threading
 from collections.abc import Mapping, Sequence
@@ -35,6 +37,7 @@ from typing import Any
 from rrtapf_flight.errors import FlightLogError
 
 DEFAULT_REORDER_WINDOW_NS = 100_000_000
+RELEASE_PERIOD_NS = 20_000_000
 
 
 def _foxglove() -> Any:
@@ -70,7 +73,8 @@ class McapFile:
         self._window_ns = int(reorder_window_ns)
         self._lock = threading.Lock()
         self._closed = False
-        self._heap: list[tuple[int, int, Any, Any]] = []
+        self._pending: list[tuple[int, int, Any, Any]] = []
+        self._last_release_ns = 0
         self._arrivals = 0
         self._newest_ns = 0
         self._last_flush_ns = 0
@@ -92,13 +96,20 @@ class McapFile:
             reason = getattr(exc, "strerror", None) or exc
             raise FlightLogError(f"{path}: cannot create flight log: {reason}") from exc
         self._channels: dict[str, Any] = {}
+        self._log_fns: dict[str, Any] = {}
+        """topic -> the channel's log(payload, log_time): a JSON channel's Rust-side ``base.log``
+        called directly (its Python wrapper costs half the append)."""
         for topic, name, schema in channels:
-            self._channels[topic] = fg.Channel(
+            channel = fg.Channel(
                 topic, message_encoding="json", context=self.context,
                 schema=fg.Schema(name=name, encoding="jsonschema", data=schema),
             )
+            self._channels[topic] = channel
+            self._log_fns[topic] = channel.base.log
         for topic, channel_class in (typed_channels or {}).items():
-            self._channels[topic] = channel_class(topic, context=self.context)
+            channel = channel_class(topic, context=self.context)
+            self._channels[topic] = channel
+            self._log_fns[topic] = channel.log
 
     @property
     def closed(self) -> bool:
@@ -114,17 +125,19 @@ class McapFile:
         with self._lock:
             if self._closed:
                 raise FlightLogError(f"{self.path}: write after close")
-            channel = self._channels.get(topic)
-            if channel is None:
+            log_fn = self._log_fns.get(topic)
+            if log_fn is None:
                 raise FlightLogError(f"{self.path}: no channel {topic!r} in the flight log")
             time_ns = self._newest_ns if t_ns is None else int(t_ns)
             if time_ns < 0:
                 raise FlightLogError(f"{self.path}: negative log time {time_ns}")
             self._arrivals += 1
-            heapq.heappush(self._heap, (time_ns, self._arrivals, channel, payload))
+            self._pending.append((time_ns, self._arrivals, log_fn, payload))
             if time_ns > self._newest_ns:
                 self._newest_ns = time_ns
-            self._release_locked(self._newest_ns - self._window_ns)
+            if self._newest_ns - self._last_release_ns >= RELEASE_PERIOD_NS:
+                self._last_release_ns = self._newest_ns
+                self._release_locked(self._newest_ns - self._window_ns)
             if flush or self._newest_ns - self._last_flush_ns >= self._flush_period_ns:
                 self._flush_locked()
 
@@ -153,14 +166,20 @@ class McapFile:
                 raise FlightLogError(f"{self.path}: cannot finish flight log: {exc}") from exc
 
     def _release_locked(self, up_to_ns: int | None) -> None:
-        heap = self._heap
-        while heap and (up_to_ns is None or heap[0][0] <= up_to_ns):
-            time_ns, _, channel, payload = heapq.heappop(heap)
-            if time_ns < self.last_time_ns:
+        """Write the waiting messages up to ``up_to_ns`` (all: None), oldest first."""
+        pending = self._pending
+        pending.sort()  # by time, then arrival (the arrival numbers are unique)
+        count = len(pending) if up_to_ns is None else bisect.bisect_right(
+            pending, (up_to_ns, math.inf))
+        last = self.last_time_ns
+        for time_ns, _, log_fn, payload in pending[:count]:
+            if time_ns < last:
                 self.late_messages += 1
-                time_ns = self.last_time_ns
-            self.last_time_ns = time_ns
-            channel.log(payload, log_time=time_ns)
+                time_ns = last
+            last = time_ns
+            log_fn(payload, log_time=time_ns)
+        del pending[:count]
+        self.last_time_ns = last
 
     def _flush_locked(self) -> None:
         self._last_flush_ns = self._newest_ns
