@@ -43,6 +43,8 @@ class World:
         self.rng = rng
         self.closed_loop = closed_loop or CascadedPid()
         self.obstacles = obstacle_model or CylinderField(obstacles)
+        self._starts = [tuple(d.start_m) for d in drones]
+        self._start_yaws = [d.start_yaw_rad for d in drones]
         self.pos = np.array([[d.start_m[0], d.start_m[1], 0.0] for d in drones], float)
         self.pos = self.pos.reshape(n, 3)
         self.vel = np.zeros((n, 3))
@@ -75,6 +77,23 @@ class World:
         self.lag_ticks = max(0, int(round(estimate.latency_s / dt_s)))
         self._hist = np.repeat(np.hstack([self.pos, self.vel])[None], self.lag_ticks + 1, axis=0)
         self._tick = 0
+
+    def return_to_start(self, i: int) -> bool:
+        """Put drone ``i`` back on its start pad if it stands on the floor with its motors off
+        (what someone in the lab does before a power cycle); True if it was moved. A boot calls
+        it, so repeated scripts start where the first did, without restarting the simulator."""
+        if self.motors_on[i] or self.carried[i] or self.pos[i, 2] > 0.05:
+            return False
+        start = self._starts[i]
+        self.pos[i] = (start[0], start[1], 0.0)
+        self.vel[i] = self.acc[i] = 0.0
+        self.yaw[i], self.yaw_rate[i] = self._start_yaws[i], 0.0
+        self.ref_pos[i], self.ref_vel[i], self.ref_acc[i] = self.pos[i], 0.0, 0.0
+        self.ref_yaw[i], self.ref_yaw_rate[i] = self.yaw[i], 0.0
+        self.est_offset[i] = self.est_offset_vel[i] = 0.0
+        self.est_pos[i], self.est_vel[i] = self.pos[i], 0.0
+        self._hist[:, i] = np.hstack([self.pos[i], self.vel[i]])
+        return True
 
     def step(self, dt_s: float) -> list[int]:
         p = self.p

@@ -75,6 +75,8 @@ SOURCES = {
     "ring": "src/deck/drivers/src/ledring12.c (in every build, deck or not)",
     "pm": "src/hal/src/pm_stm32f4.c",
     "memTst": "src/modules/src/mem.c",
+    "gyro": "src/modules/src/sensors_bmi088_bmp3xx.c (deg/s)",
+    "acc": "src/modules/src/sensors_bmi088_bmp3xx.c (g)",
     "deck": "src/deck/drivers/src/*.c: PARAM_ADD_CORE(PARAM_UINT8 | PARAM_RONLY, bc<Deck>, "
             "&isInit) in each deck driver",
 }
@@ -97,6 +99,8 @@ FIRMWARE_LOG: tuple[FirmwareVariable, ...] = (
     *_vars("pm", LOG_I8, "state"),
     *_vars("pm", LOG_U8, "batteryLevel"),
     *_vars("memTst", LOG_U32, "errCntW"),
+    *_vars("gyro", LOG_F, "x y z"),
+    *_vars("acc", LOG_F, "x y z"),
 )
 
 _ATTITUDE = {"roll": (6.0, 3.0, 0.0, 0.0), "pitch": (6.0, 3.0, 0.0, 0.0),

@@ -17,7 +17,9 @@ take that socket for the session's client).  Commands (nRF firmware ``src/platfo
 A boot starts every volatile part afresh (log blocks, parameter values, trajectory memory and
 definitions, commander, planner, supervisor, estimator); :class:`NonVolatile` is what the
 firmware keeps in its EEPROM across it: stored persistent parameters and the persisted
-Lighthouse geometry and calibration.
+Lighthouse geometry and calibration. One thing is the simulator's, not the firmware's: a boot
+of a drone standing on the floor puts it back on its start pad (someone in the lab carrying it
+back), so that repeated example scripts start where the first one did.
 """
 
 from __future__ import annotations

@@ -200,6 +200,8 @@ class SimServer:
             drone.events = old.events
             drone.events.append((now_s, "boot"))
             self.world.crashed[ep.index] = False  # the supervisor's state is RAM
+            if self.world.return_to_start(ep.index):
+                drone.events.append((now_s, "back on its start pad"))
         return drone
 
     def _power_command(self, ep: _Endpoint, data: bytes, addr: Any) -> bool:

@@ -91,6 +91,13 @@ STOCK_LOG_VARS: tuple[LogVar, ...] = (
     *(LogVar("motor", f"m{k}", U32, thrust) for k in range(1, 5)),
     *(LogVar("motor", f"m{k}req", I32, thrust) for k in range(1, 5)),
     LogVar("memTst", "errCntW", U32, lambda d: d.memory.tester.write_errors),
+    LogVar("gyro", "x", F, _zero),  # the model turns about z only: no roll or pitch rate
+    LogVar("gyro", "y", F, _zero),
+    LogVar("gyro", "z", F, _yaw_rate_dps),
+    LogVar("acc", "x", F, _zero),  # a quadrotor tilts its thrust: no body-x/y specific force
+    LogVar("acc", "y", F, _zero),
+    LogVar("acc", "z", F, lambda d: 1.0 + float(d.acc[2]) / GRAVITY_MPS2 if d.motors_on
+           else 1.0),
 )
 
 STOCK_PARAM_GROUPS = ("pid_attitude", "pid_rate", "posCtlPid", "velCtlPid", "motorPowerSet",

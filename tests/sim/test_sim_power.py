@@ -136,3 +136,24 @@ def test_that_a_boot_restarts_the_controller_and_clears_a_crash(make_server, con
     _power(uri, "reboot_to_fw")
     assert not server.world.feedforward[0], "the build's default controller (PID)"
     assert not server.ground_truth()[0].crashed
+
+
+def test_that_a_reboot_on_the_floor_puts_the_drone_back_on_its_start_pad(make_server, connect):
+    server = make_server(1, starts=[(0.4, 0.3, 0.5)])
+    uri = server.uris[0]
+    scf = connect(uri)
+    assert _takes_off(scf, server)
+    scf.cf.high_level_commander.go_to(0.7, 0.0, 0.0, 0.0, 1.0, relative=True)
+    assert wait_until(lambda: server.ground_truth()[0].position_m[0] > 1.05, 3.0)
+    scf.cf.high_level_commander.land(0.0, 1.0)
+    assert wait_until(lambda: _z(server) < 0.01 and not server.ground_truth()[0].flying, 4.0)
+    moved = server.ground_truth()[0].position_m
+    assert abs(moved[0] - 1.1) < 0.1
+    scf.close_link()
+    _power(uri, "stm_power_cycle")
+    truth = server.ground_truth()[0]
+    assert truth.position_m[:2] == pytest.approx((0.4, 0.3), abs=1e-9)
+    assert truth.position_m[2] == pytest.approx(0.0, abs=1e-9)
+    again = connect(uri)  # and it flies from there, with the estimate at the pad too
+    assert _takes_off(again, server)
+    assert server.ground_truth()[0].position_m[:2] == pytest.approx((0.4, 0.3), abs=0.05)
