@@ -67,11 +67,25 @@ class ChannelSpec:
             "description": f"{self.description} Rate: {self.rate}.",
             "type": "object",
             "properties": {
-                f.name: {**type_schema(f.type), "description": _describe(f)} for f in self.fields
+                **{f.name: {**type_schema(f.type), "description": _describe(f)}
+                   for f in self.fields},
+                "nonfinite": NONFINITE_SCHEMA,
             },
             "required": [f.name for f in self.fields if not f.type.endswith("|null")],
         }
         return json.dumps(schema, separators=(",", ":")).encode("utf-8")
+
+
+NONFINITE_SCHEMA: dict[str, Any] = {
+    "type": "array",
+    "description": "Floats JSON cannot hold (nan, inf), noted instead of written: the field, the "
+                   "index in its array (0.0 stands there; a scalar is left out), and the value; "
+                   "present only when there are any",
+    "items": {"type": "object", "properties": {
+        "field": {"type": "string"}, "index": {"type": "integer"},
+        "value": {"type": "string", "enum": ["nan", "inf", "-inf"]}},
+        "required": ["field", "value"]},
+}
 
 
 def _describe(f: Field) -> str:

@@ -4,8 +4,10 @@ Messages are strict JSON (what Foxglove parses) that validate against their chan
 field without a value (None) is left out of its object and the reader gives back None; a
 dataclass field at a non-finite default (``Box.z_max_m = inf``) is left out too and the rebuild
 restores it, so a mission survives the round trip exactly. Any other float JSON cannot hold
-(inf, nan) is written as ``{"$float": "inf"}`` and read back as the float: lossless, but not
-valid against a ``number`` field (the validation test of a real flight shows none occur).
+(inf, nan: a lost UAV's position in a tick's arrays) is noted in the message's ``nonfinite``
+list, ``{"field", "index", "value"}``, with 0.0 in its array place (a scalar is left out), and
+the reader puts it back: lossless, and still valid against the schema. Only inside nested
+objects (a mission's non-default infinity) is it written as ``{"$float": "inf"}``.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ import numpy as np
 
 FLOAT_TAG = "$float"
 _TAG_BYTES = b'"$float"'
+NONFINITE_KEY = "nonfinite"
+_NONFINITE_BYTES = b'"nonfinite"'
 _encoder = json.JSONEncoder(allow_nan=False, separators=(",", ":"), default=lambda o: _plain(o))
 
 
@@ -113,8 +117,49 @@ def encode(payload: Mapping[str, Any]) -> bytes:
     try:
         text = dump(payload)
     except ValueError:  # a non-finite float somewhere
-        text = dump(_tag_non_finite(payload))
+        payload = _note_non_finite(payload)
+        try:
+            text = dump(payload)
+        except ValueError:  # deeper than a top-level array: tagged in place
+            text = dump(_tag_non_finite(payload))
     return text.encode("utf-8")
+
+
+def _is_non_finite(value: Any) -> bool:
+    return isinstance(value, float) and not math.isfinite(value)
+
+
+def _note_non_finite(payload: Mapping[str, Any]) -> dict[str, Any]:
+    """Top-level non-finite scalars left out and array items set to 0.0, each noted in
+    ``nonfinite`` (see the module docstring)."""
+    out: dict[str, Any] = {}
+    notes: list[dict[str, Any]] = []
+    for key, value in payload.items():
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        if _is_non_finite(value):
+            notes.append({"field": key, "value": repr(float(value))})
+            continue
+        if isinstance(value, (list, tuple)) and any(_is_non_finite(v) for v in value):
+            items = list(value)
+            for i, item in enumerate(items):
+                if _is_non_finite(item):
+                    notes.append({"field": key, "index": i, "value": repr(float(item))})
+                    items[i] = 0.0
+            value = items
+        out[key] = value
+    if notes:
+        out[NONFINITE_KEY] = notes
+    return out
+
+
+def _restore_non_finite(message: dict[str, Any]) -> None:
+    for note in message.pop(NONFINITE_KEY, ()):
+        value = float(note["value"])
+        if "index" in note:
+            message[note["field"]][note["index"]] = value
+        else:
+            message[note["field"]] = value
 
 
 def _untag(obj: dict[str, Any]) -> Any:
@@ -131,6 +176,8 @@ def decode(data: bytes) -> dict[str, Any]:
         value = json.loads(data)
     if not isinstance(value, dict):
         raise ValueError("message is not a JSON object")
+    if _NONFINITE_BYTES in data:
+        _restore_non_finite(value)
     return value
 
 

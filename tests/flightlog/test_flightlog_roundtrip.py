@@ -415,3 +415,27 @@ def test_that_the_mission_payload_is_the_dataclass_dict(tmp_path):
     expected = dataclass_to_dict(small_mission())
     assert recorded["zone"]["z_max_m"] == math.inf
     assert recorded == expected
+
+
+def test_that_a_lost_uavs_nan_position_reads_back_and_its_message_still_validates(tmp_path):
+    from jsonschema import Draft202012Validator
+    from mcap.reader import make_reader
+
+    path = tmp_path / "lost.mcap"
+    pos = np.array([[0.5, 0.6, 0.7], [np.nan, np.nan, 0.4]])
+    with FlightLogWriter(path, run_info={}) as log:
+        log.tick_input(5, 0, ["cf1", "cf2"], pos, np.zeros((2, 3)), np.array([0.0, np.inf]),
+                       [1, None], [7, None], [True, False])
+        log.pose(6, "cf1", math.nan, 0.5, 0.3, 0, 0, 0, 0, 7)
+    ticks = read_flight_log(path).tick_inputs()
+    np.testing.assert_array_equal(ticks.position_m[0], pos)
+    assert ticks.yaw_rad[0, 1] == math.inf
+    assert math.isnan(read_flight_log(path).poses("cf1").position_m[0, 0])
+    with open(path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            body = json.loads(message.data)
+            assert "$float" not in message.data.decode()
+            if channel.topic == "/rrtapf/tick":
+                Draft202012Validator(json.loads(schema.data)).validate(body)
+                assert {"field": "x_m", "index": 1, "value": "nan"} in body["nonfinite"]
+                assert body["x_m"] == [0.5, 0.0]
