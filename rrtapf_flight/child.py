@@ -17,8 +17,13 @@ from collections.abc import Sequence
 from multiprocessing.connection import Connection
 
 
-def start_child(module: str, args: Sequence[str] = (), *, pass_fds: Sequence[int] = (),
-                new_session: bool = False) -> tuple[subprocess.Popen, Connection]:
+def start_child(
+    module: str,
+    args: Sequence[str] = (),
+    *,
+    pass_fds: Sequence[int] = (),
+    new_session: bool = False,
+) -> tuple[subprocess.Popen, Connection]:
     """Start ``python -m module FD *args``; returns the process and this end's connection.
 
     ``pass_fds``: more descriptors the child inherits. ``new_session``: the child leaves the
@@ -27,8 +32,10 @@ def start_child(module: str, args: Sequence[str] = (), *, pass_fds: Sequence[int
     try:
         process = subprocess.Popen(
             [sys.executable, "-m", module, str(child.fileno()), *args],
-            pass_fds=(child.fileno(), *pass_fds), stdin=subprocess.DEVNULL,
-            start_new_session=new_session)
+            pass_fds=(child.fileno(), *pass_fds),
+            stdin=subprocess.DEVNULL,
+            start_new_session=new_session,
+        )
     except BaseException:
         parent.close()
         raise

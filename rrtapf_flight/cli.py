@@ -15,8 +15,15 @@ from rrtapf_flight import __version__
 from rrtapf_flight.commands.args import OneLineParser
 from rrtapf_flight.errors import MissionError, RrtapfError
 
-COMMAND_MODULES: tuple[str, ...] = ("plan", "fly", "rehearse", "sim", "replay", "paper_sim",
-                                    "bench")
+COMMAND_MODULES: tuple[str, ...] = (
+    "plan",
+    "fly",
+    "rehearse",
+    "sim",
+    "replay",
+    "paper_sim",
+    "bench",
+)
 """Subcommands, in the order the help lists them (module names under rrtapf_flight.commands)."""
 
 
@@ -26,8 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Plan and fly Crazyflie swarms with RRT + Catmull-Rom + improved APF.",
     )
     parser.add_argument("--version", action="version", version=f"rrtapf {__version__}")
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True,
-                                       parser_class=OneLineParser)
+    subparsers = parser.add_subparsers(
+        dest="command", metavar="COMMAND", required=True, parser_class=OneLineParser
+    )
     for name in COMMAND_MODULES:
         importlib.import_module(f"rrtapf_flight.commands.{name}").add_parser(subparsers)
     return parser

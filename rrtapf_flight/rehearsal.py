@@ -84,9 +84,17 @@ class CaseResult:
         return not self.problems
 
     def as_dict(self) -> dict[str, Any]:
-        return {"case": self.case.label, "log": self.log_path, "exit_status": self.exit_status,
-                "outcome": self.outcome, "ok": self.ok, "problems": self.problems,
-                "duration_s": self.duration_s, "uavs_down": self.uavs_down, "uavs": self.uavs}
+        return {
+            "case": self.case.label,
+            "log": self.log_path,
+            "exit_status": self.exit_status,
+            "outcome": self.outcome,
+            "ok": self.ok,
+            "problems": self.problems,
+            "duration_s": self.duration_s,
+            "uavs_down": self.uavs_down,
+            "uavs": self.uavs,
+        }
 
 
 def _uav_count(mission: str) -> int:
@@ -100,19 +108,29 @@ def cases(missions: Sequence[str], quick: bool = False) -> list[Case]:
     if quick:
         first = missions[0]
         last = _uav_count(first) - 1
-        return [Case(first, fault=f"{last}:drop@3"), Case(first, fault="0:stall=0.3@2"),
-                Case(first, fault=f"{last}:lighthouse-loss@3"),
-                Case(first, fault="0:low-battery=3.0@1"),
-                Case(first, signal_name="SIGTERM", phase="preflight"),
-                Case(first, signal_name="SIGINT", signal_count=2, phase="navigate")]
+        return [
+            Case(first, fault=f"{last}:drop@3"),
+            Case(first, fault="0:stall=0.3@2"),
+            Case(first, fault=f"{last}:lighthouse-loss@3"),
+            Case(first, fault="0:low-battery=3.0@1"),
+            Case(first, signal_name="SIGTERM", phase="preflight"),
+            Case(first, signal_name="SIGINT", signal_count=2, phase="navigate"),
+        ]
     out = []
     for mission in missions:
         n = _uav_count(mission)
         indices = sorted({0, n // 2, n - 1})
-        out += [Case(mission, fault=f"{i}:{kind}@{t:g}")
-                for kind in FAULTS for t in FAULT_TIMES_S for i in indices]
-        out += [Case(mission, signal_name=name, signal_count=count, phase=phase)
-                for phase in PHASES for name, count in SIGNALS]
+        out += [
+            Case(mission, fault=f"{i}:{kind}@{t:g}")
+            for kind in FAULTS
+            for t in FAULT_TIMES_S
+            for i in indices
+        ]
+        out += [
+            Case(mission, signal_name=name, signal_count=count, phase=phase)
+            for phase in PHASES
+            for name, count in SIGNALS
+        ]
     return out
 
 
@@ -120,8 +138,11 @@ def _phases(log_path: Path) -> list[str]:
     from rrtapf_flight.flightlog import read_flight_log
 
     try:
-        return [m["phase"] for m in read_flight_log(log_path).messages("/rrtapf/phase")
-                if m.get("uav_id") is None]
+        return [
+            m["phase"]
+            for m in read_flight_log(log_path).messages("/rrtapf/phase")
+            if m.get("uav_id") is None
+        ]
     except Exception:  # noqa: BLE001 - the file is being written, or not yet there
         return []
 
@@ -154,13 +175,28 @@ def run_case(case: Case, workdir: Path) -> CaseResult:
     from rrtapf_flight.flightlog import read_flight_log
 
     log_path = workdir / (case.label.replace(" ", "_").replace(":", "-") + ".mcap")
-    command = [sys.executable, "-m", "rrtapf_flight.cli", "fly", case.mission, "--sim",
-               "--quiet", "--json", "--log", str(log_path)]
+    command = [
+        sys.executable,
+        "-m",
+        "rrtapf_flight.cli",
+        "fly",
+        case.mission,
+        "--sim",
+        "--quiet",
+        "--json",
+        "--log",
+        str(log_path),
+    ]
     if case.fault:
         command += ["--sim-fault", case.fault]
     started = time.monotonic()
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
     problems = []
     if case.signal_name:
         missed = _send_signals(process, case, log_path)
@@ -172,8 +208,9 @@ def run_case(case: Case, workdir: Path) -> CaseResult:
         process.kill()
         out, err = process.communicate()
         problems.append(f"no exit within {RUN_TIMEOUT_S:g} s")
-    result = CaseResult(case, process.returncode, None, str(log_path), problems,
-                        time.monotonic() - started)
+    result = CaseResult(
+        case, process.returncode, None, str(log_path), problems, time.monotonic() - started
+    )
     if "Traceback" in err:
         problems.append("traceback: " + err.strip().splitlines()[-1])
     try:
@@ -188,8 +225,9 @@ def run_case(case: Case, workdir: Path) -> CaseResult:
     _check_summary(out, result)
     _check_truth(log, result)
     if case.signal_name and case.phase != "land" and result.outcome != "interrupted":
-        problems.append(f"{case.signal_name} in {case.phase} ended {result.outcome}, "
-                        "not interrupted")
+        problems.append(
+            f"{case.signal_name} in {case.phase} ended {result.outcome}, not interrupted"
+        )
     if process.returncode not in expected_exit(result.outcome, case.signal_name):
         problems.append(f"exit status {process.returncode} for outcome {result.outcome}")
     return result
@@ -229,8 +267,13 @@ def _check_truth(log: Any, result: CaseResult) -> None:
             result.uavs_down += 1
 
 
-def rehearse(missions: Sequence[str], quick: bool = False, jobs: int = 2,
-             progress: Any = None, logs_dir: str | None = None) -> list[CaseResult]:
+def rehearse(
+    missions: Sequence[str],
+    quick: bool = False,
+    jobs: int = 2,
+    progress: Any = None,
+    logs_dir: str | None = None,
+) -> list[CaseResult]:
     """Run every case, ``jobs`` at a time; ``progress(result)`` after each. ``logs_dir``
     keeps every run's flight log there (named after its case); None: a temporary directory,
     from which the log of a failed case is kept in ``$TMPDIR/rrtapf-rehearse-failed``."""
@@ -265,8 +308,10 @@ def table(results: Sequence[CaseResult]) -> str:
     lines = ["| case | exit | outcome | UAVs down | result |", "| --- | --- | --- | --- | --- |"]
     for r in results:
         verdict = "ok" if r.ok else "FAIL: " + "; ".join(r.problems)
-        lines.append(f"| {r.case.label} | {r.exit_status} | {r.outcome} | "
-                     f"{r.uavs_down}/{r.uavs} | {verdict} |")
+        lines.append(
+            f"| {r.case.label} | {r.exit_status} | {r.outcome} | "
+            f"{r.uavs_down}/{r.uavs} | {verdict} |"
+        )
     passed = sum(r.ok for r in results)
     lines.append("")
     lines.append(f"{passed} of {len(results)} runs passed every check.")

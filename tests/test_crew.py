@@ -11,9 +11,14 @@ from rrtapf_flight.runner.crew import Crew, Phase
 from rrtapf_flight.runner.guarded_log import GuardedLog
 
 MISSION = Mission(
-    name="crew", source_path="hand-built", zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
-    goal_m=(1.7, 1.7), safe_zone=Box(1.4, 2.0, 1.4, 2.0),
-    uavs=(Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.2, 0.5)),), obstacles=())
+    name="crew",
+    source_path="hand-built",
+    zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
+    goal_m=(1.7, 1.7),
+    safe_zone=Box(1.4, 2.0, 1.4, 2.0),
+    uavs=(Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.2, 0.5)),),
+    obstacles=(),
+)
 
 
 @pytest.fixture
@@ -46,10 +51,17 @@ def test_that_a_uav_without_a_fresh_pose_counts_as_landed_once_its_landing_has_e
 
 def _two_uav_crew(tmp_path):
     mission = Mission(
-        name="crew2", source_path="hand-built", zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
-        goal_m=(1.7, 1.7), safe_zone=Box(1.4, 2.0, 1.4, 2.0),
-        uavs=(Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.2, 0.5)),
-              Uav("cf2", "udp://127.0.0.1:2", (0.6, 0.2, 0.5))), obstacles=())
+        name="crew2",
+        source_path="hand-built",
+        zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
+        goal_m=(1.7, 1.7),
+        safe_zone=Box(1.4, 2.0, 1.4, 2.0),
+        uavs=(
+            Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.2, 0.5)),
+            Uav("cf2", "udp://127.0.0.1:2", (0.6, 0.2, 0.5)),
+        ),
+        obstacles=(),
+    )
     writer = FlightLogWriter(tmp_path / "crew2.mcap", run_info={})
     return Crew(mission, [None, None], GuardedLog(writer)), writer
 
@@ -102,8 +114,9 @@ def test_that_a_lost_uav_counts_along_the_way_it_coasts(tmp_path):
     crew, writer = _two_uav_crew(tmp_path)
     crew.states[0].phase = Phase.FLYING
     crew.states[1].phase = Phase.FLYING
-    crew.observe(np.array([[1.0, 1.0, 0.4], [1.4, 1.05, 0.5]]),
-                 np.array([[0.2, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    crew.observe(
+        np.array([[1.0, 1.0, 0.4], [1.4, 1.05, 0.5]]), np.array([[0.2, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    )
     crew.lose(0, "link lost")
     (x, y), below = crew.landing_spot(1)
     assert below == "cf1" and y > 1.05 + 0.15  # pushed off the coasting path, sideways

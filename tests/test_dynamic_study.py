@@ -26,8 +26,7 @@ def test_that_each_variant_changes_only_what_it_names(tmp_path):
     assert frozen.uavs == moving.uavs and frozen.planner == moving.planner
 
 
-def test_that_the_truth_clearance_pairs_each_uav_truth_with_the_obstacles_of_its_instant(
-        tmp_path):
+def test_that_the_truth_clearance_pairs_each_uav_truth_with_the_obstacles_of_its_instant(tmp_path):
     mission = load_mission(CROSSING)
     walker = mission.tracked_indices()[0]
     radius = mission.obstacles[walker].radius_m
@@ -36,8 +35,7 @@ def test_that_the_truth_clearance_pairs_each_uav_truth_with_the_obstacles_of_its
     centers = mission.obstacle_centers_m()
     with FlightLogWriter(str(path), run_info={}) as log:
         log.mission(mission, seed=1)
-        for k, (wx, uav_x, z) in enumerate([(1.0, 1.5, 0.5), (1.2, 1.5, 0.5),
-                                            (1.45, 1.5, 0.01)]):
+        for k, (wx, uav_x, z) in enumerate([(1.0, 1.5, 0.5), (1.2, 1.5, 0.5), (1.45, 1.5, 0.01)]):
             centers[walker] = (wx, 0.6)
             log.obstacle_truth(1000 + k, ids, centers)
             log.truth(1000 + k, "cf1", (uav_x, 0.6, z), (0.0, 0.0, 0.0), False)
@@ -48,12 +46,27 @@ def test_that_the_truth_clearance_pairs_each_uav_truth_with_the_obstacles_of_its
 
 
 def test_that_the_summary_counts_successes_collisions_and_latencies():
-    runs = [{"outcome": "completed", "success": True, "crashed": [], "truth_clearance_m": 0.3,
-             "replans": 2, "replan_latency_s": [0.02, 0.04], "loop_p99_ms": 1.0},
-            {"outcome": "crashed", "success": False, "crashed": ["cf2"],
-             "truth_clearance_m": -0.01, "replans": 0, "replan_latency_s": [],
-             "loop_p99_ms": 3.0},
-            {"outcome": "error", "seed": 3, "exit": 2, "error": ["boom"]}]
+    runs = [
+        {
+            "outcome": "completed",
+            "success": True,
+            "crashed": [],
+            "truth_clearance_m": 0.3,
+            "replans": 2,
+            "replan_latency_s": [0.02, 0.04],
+            "loop_p99_ms": 1.0,
+        },
+        {
+            "outcome": "crashed",
+            "success": False,
+            "crashed": ["cf2"],
+            "truth_clearance_m": -0.01,
+            "replans": 0,
+            "replan_latency_s": [],
+            "loop_p99_ms": 3.0,
+        },
+        {"outcome": "error", "seed": 3, "exit": 2, "error": ["boom"]},
+    ]
     s = summarize(runs)
     assert (s["runs"], s["succeeded"], s["runs_with_collisions"], s["errors"]) == (3, 1, 1, 1)
     assert s["clearance_worst_m"] == -0.01 and s["clearance_median_m"] == pytest.approx(0.145)

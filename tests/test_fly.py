@@ -62,8 +62,11 @@ def fly_with_fault(mission, tmp_path, index, fault, **options):
             sim.inject(index, fault)
 
     try:
-        report = fly_mission(mission, FlightOptions(sim=True, status=False, log_path=log_path,
-                                                    on_tick=inject, **options), sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(sim=True, status=False, log_path=log_path, on_tick=inject, **options),
+            sim_server=sim,
+        )
         time.sleep(0.3)
         return report, read_flight_log(log_path), sim
     except BaseException:
@@ -73,8 +76,12 @@ def fly_with_fault(mission, tmp_path, index, fault, **options):
 
 def test_that_table3_flies_to_the_goal_and_lands_through_the_console_script(tmp_path, mission):
     log_path = tmp_path / "table3.mcap"
-    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
-                             str(log_path)], capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stdout + result.stderr
     summary = json.loads(result.stdout)
     assert summary["outcome"] == "completed" and summary["success"]
@@ -103,8 +110,7 @@ def test_that_table3_flies_to_the_goal_and_lands_through_the_console_script(tmp_
     assert [r for r in log.messages("/rrtapf/preflight") if not r["ok"]] == []
 
 
-def test_that_a_lost_link_lands_the_others_and_leaves_the_drone_to_its_watchdog(tmp_path,
-                                                                                mission):
+def test_that_a_lost_link_lands_the_others_and_leaves_the_drone_to_its_watchdog(tmp_path, mission):
     report, log, sim = fly_with_fault(mission, tmp_path, 1, LinkDrop())
     try:
         lost = kinds(log, "link_lost")
@@ -138,9 +144,17 @@ def test_that_a_dead_link_worker_is_a_lost_link_and_the_others_land(tmp_path, mi
             os.kill(link_worker_pid("cf2"), signal.SIGKILL)
 
     try:
-        report = fly_mission(mission, FlightOptions(
-            sim=True, status=False, log_path=str(tmp_path / "flight.mcap"), link_workers=3,
-            on_tick=kill_cf2_worker), sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(
+                sim=True,
+                status=False,
+                log_path=str(tmp_path / "flight.mcap"),
+                link_workers=3,
+                on_tick=kill_cf2_worker,
+            ),
+            sim_server=sim,
+        )
         lost = kinds(read_flight_log(tmp_path / "flight.mcap"), "link_lost")
         assert [(e["uav_id"], e["reaction"]) for e in lost] == [("cf2", "land_all")]
         assert "link worker exited (exit code -9)" in lost[0]["message"]
@@ -157,8 +171,7 @@ def test_that_the_continue_policy_flies_on_without_the_lost_uav(tmp_path, missio
     keep_going = replace(mission, safety=replace(mission.safety, on_link_loss="continue"))
     report, log, sim = fly_with_fault(keep_going, tmp_path, 0, LinkDrop())
     try:
-        assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "link_lost")] == [
-            ("cf1", "none")]
+        assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "link_lost")] == [("cf1", "none")]
         assert report.outcome == "partial"  # the others completed; cf1 never got there
         assert report.phases == {"cf1": "lost", "cf2": "landed", "cf3": "landed"}
         assert [u for u, facts in report.uavs.items() if facts.reached_goal] == ["cf2", "cf3"]
@@ -179,19 +192,26 @@ def test_that_lighthouse_loss_lands_that_uav(tmp_path, mission):
         assert sim.ground_truth()[0].position_m[2] < 0.05
         # ... while the others hold their positions
         lost_at = events[0]["log_time_ns"]
-        held = [r["waiting"] for r in log.messages("/rrtapf/reference")
-                if r["uav_id"] == "cf2" and r["log_time_ns"] > lost_at]
+        held = [
+            r["waiting"]
+            for r in log.messages("/rrtapf/reference")
+            if r["uav_id"] == "cf2" and r["log_time_ns"] > lost_at
+        ]
         assert held[:50] == [True] * 50
     finally:
         sim.stop()
 
 
 def test_that_losing_every_pose_packet_holds_then_lands_that_uav(tmp_path, mission):
-    report, log, sim = fly_with_fault(mission, tmp_path, 2, PacketLoss(1.0, streams={"log"}),
-                                      time_limit_s=8)
+    report, log, sim = fly_with_fault(
+        mission, tmp_path, 2, PacketLoss(1.0, streams={"log"}), time_limit_s=8
+    )
     try:
-        order = [(e["kind"], e["reaction"]) for e in log.events()
-                 if e["uav_id"] == "cf3" and e["kind"].startswith("stale_pose")]
+        order = [
+            (e["kind"], e["reaction"])
+            for e in log.events()
+            if e["uav_id"] == "cf3" and e["kind"].startswith("stale_pose")
+        ]
         assert order[:2] == [("stale_pose_hold", "hold"), ("stale_pose_land", "land_uav")]
         assert set(report.phases.values()) == {"landed"}
         assert_down(sim, [0, 1, 2])
@@ -204,9 +224,11 @@ def test_that_moderate_packet_loss_still_reaches_the_goal(tmp_path, mission):
     try:
         for index in range(3):
             sim.inject(index, PacketLoss(0.2))
-        report = fly_mission(mission, FlightOptions(sim=True, status=False,
-                                                    log_path=str(tmp_path / "f.mcap")),
-                             sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(sim=True, status=False, log_path=str(tmp_path / "f.mcap")),
+            sim_server=sim,
+        )
         assert report.success, report
         assert_down(sim, [0, 1, 2])
     finally:
@@ -215,26 +237,46 @@ def test_that_moderate_packet_loss_still_reaches_the_goal(tmp_path, mission):
 
 def test_that_low_battery_injected_from_the_command_line_lands_that_uav(tmp_path):
     log_path = tmp_path / "battery.mcap"
-    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
-                             str(log_path), "--sim-fault", "1:low-battery=3.0@2"],
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [
+            RRTAPF,
+            "fly",
+            TABLE3,
+            "--sim",
+            "--quiet",
+            "--json",
+            "--log",
+            str(log_path),
+            "--sim-fault",
+            "1:low-battery=3.0@2",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     summary = json.loads(result.stdout)
     assert {f["phase"] for f in summary["uavs"].values()} == {"landed"}
     assert summary["crashed"] == []
     log = read_flight_log(log_path)
     assert [e["uav_id"] for e in kinds(log, "sim_fault")] == ["cf2"]
     assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "low_battery")] == [
-        ("cf2", "land_uav")]
+        ("cf2", "land_uav")
+    ]
     for uav in ("cf1", "cf2", "cf3"):
         assert log.truth(uav).position_m[-1][2] < LOGGED_DOWN_M
 
 
 def test_that_a_bad_sim_fault_is_a_one_line_usage_error():
-    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--sim-fault", "7:drop"],
-                            capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        [RRTAPF, "fly", TABLE3, "--sim", "--sim-fault", "7:drop"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
-        "rrtapf: --sim-fault 7:drop: drone index must be in 0..2"]
+        "rrtapf: --sim-fault 7:drop: drone index must be in 0..2"
+    ]
 
 
 def test_that_a_uav_that_never_connects_aborts_before_anything_takes_off(tmp_path, mission):
@@ -243,9 +285,13 @@ def test_that_a_uav_that_never_connects_aborts_before_anything_takes_off(tmp_pat
     port = silent.getsockname()[1]
     log_path = tmp_path / "aborted.mcap"
     with SimServer.from_mission(mission) as sim:
-        options = FlightOptions(sim=True, status=False, log_path=str(log_path),
-                                connect_timeout_s=2.0,
-                                uri_overrides={"cf2": f"udp://127.0.0.1:{port}"})
+        options = FlightOptions(
+            sim=True,
+            status=False,
+            log_path=str(log_path),
+            connect_timeout_s=2.0,
+            uri_overrides={"cf2": f"udp://127.0.0.1:{port}"},
+        )
         with pytest.raises(LinkError, match="cf2"):
             fly_mission(mission, options, sim_server=sim)
         assert all(not t.flying for t in sim.ground_truth())
@@ -259,20 +305,26 @@ def test_that_a_failed_preflight_names_the_uav_and_nothing_takes_off(tmp_path, m
     with SimServer.from_mission(mission) as sim:
         sim.inject(2, LowBattery(3.4))
         with pytest.raises(PreflightError, match="cf3.*battery"):
-            fly_mission(mission, FlightOptions(sim=True, status=False,
-                                               log_path=str(tmp_path / "p.mcap")),
-                        sim_server=sim)
+            fly_mission(
+                mission,
+                FlightOptions(sim=True, status=False, log_path=str(tmp_path / "p.mcap")),
+                sim_server=sim,
+            )
         assert all(not t.flying for t in sim.ground_truth())
-    failed = [r for r in read_flight_log(tmp_path / "p.mcap").messages("/rrtapf/preflight")
-              if not r["ok"]]
+    failed = [
+        r for r in read_flight_log(tmp_path / "p.mcap").messages("/rrtapf/preflight") if not r["ok"]
+    ]
     assert [(r["uav_id"], r["check"]) for r in failed] == [("cf3", "battery")]
 
 
 def _start_and_wait_for_navigation(tmp_path):
     log_path = tmp_path / "interrupted.mcap"
-    process = subprocess.Popen([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
-                                str(log_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
+    process = subprocess.Popen(
+        [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         time.sleep(0.5)
@@ -327,9 +379,13 @@ def test_that_a_flight_log_that_fails_mid_flight_lands_every_uav(tmp_path, missi
                     pass
 
     with SimServer.from_mission(mission) as sim:
-        report = fly_mission(mission, FlightOptions(sim=True, status=False,
-                                                    log_path=str(log_path),
-                                                    on_tick=break_the_log_file), sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(
+                sim=True, status=False, log_path=str(log_path), on_tick=break_the_log_file
+            ),
+            sim_server=sim,
+        )
         time.sleep(0.3)
         assert report.outcome == "land_all" and "flight log failed" in report.message
         assert set(report.phases.values()) == {"landed"}

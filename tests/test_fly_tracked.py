@@ -40,8 +40,11 @@ def fly(mission, tmp_path, on_tick=None, before=None):
     try:
         if before is not None:
             before(sim)
-        report = fly_mission(mission, FlightOptions(sim=True, status=False, log_path=log_path,
-                                                    on_tick=on_tick), sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(sim=True, status=False, log_path=log_path, on_tick=on_tick),
+            sim_server=sim,
+        )
         return report, read_flight_log(log_path), sim
     except BaseException:
         sim.stop()
@@ -86,8 +89,11 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
     assert not scenes.stale.any()
     # where the controller placed it, against where the simulator had it at about that time
     truth = log.messages("/rrtapf/obstacle_truth")
-    truth_x = np.interp(log.tick_inputs().t_ns[:len(x)].astype(float),
-                        [float(m["log_time_ns"]) for m in truth], [m["x_m"][walker] for m in truth])
+    truth_x = np.interp(
+        log.tick_inputs().t_ns[: len(x)].astype(float),
+        [float(m["log_time_ns"]) for m in truth],
+        [m["x_m"][walker] for m in truth],
+    )
     assert np.median(np.abs(x - truth_x)) < 0.03
     assert truth_now[walker, 0] != pytest.approx(mission.obstacles[walker].center_m[0])
     # read like a UAV, never commanded
@@ -105,8 +111,11 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
     assert rerun(log).matches
     # the landing follows the last setpoint before the firmware's 0.5 s level-out watchdog
     last_tick = log.tick_inputs().t_ns[-1]
-    landing = [m["log_time_ns"] for m in log.messages("/rrtapf/phase")
-               if m["phase"] == "landing" and m["log_time_ns"] > last_tick]
+    landing = [
+        m["log_time_ns"]
+        for m in log.messages("/rrtapf/phase")
+        if m["phase"] == "landing" and m["log_time_ns"] > last_tick
+    ]
     assert len(landing) == 3 and max(landing) - last_tick < 0.5e9
     assert replan_workers() == []  # the worker did not outlive the flight
     # replay --plot draws the walker's track and the re-planned paths
@@ -155,7 +164,8 @@ def test_that_a_tracker_that_loses_its_positioning_lands_every_uav(tmp_path, mis
 
 
 def test_that_a_tracked_obstacle_without_positioning_stops_the_mission_before_takeoff(
-        tmp_path, mission):
+    tmp_path, mission
+):
     def before(sim):
         sim.inject(WALKER, LighthouseLoss())
 
@@ -167,9 +177,23 @@ def test_that_a_tracked_obstacle_without_positioning_stops_the_mission_before_ta
 
 
 def test_that_an_observer_link_offers_nothing_that_commands():
-    commands = {"takeoff", "land", "go_to", "send_position_setpoint", "send_full_state_setpoint",
-                "notify_setpoint_stop", "stop_motors", "emergency_stop", "emergency_keepalive",
-                "arm", "set_param", "reset_estimator", "start_telemetry", "open", "close"}
+    commands = {
+        "takeoff",
+        "land",
+        "go_to",
+        "send_position_setpoint",
+        "send_full_state_setpoint",
+        "notify_setpoint_stop",
+        "stop_motors",
+        "emergency_stop",
+        "emergency_keepalive",
+        "arm",
+        "set_param",
+        "reset_estimator",
+        "start_telemetry",
+        "open",
+        "close",
+    }
     assert not commands & set(dir(ObserverLink))
     with pytest.raises(AttributeError):
         ObserverLink(object()).extra = 1  # no place to hang a link on by hand

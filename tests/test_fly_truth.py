@@ -49,8 +49,9 @@ def test_that_takeoff_works_after_a_plain_cflib_session_closed_the_link(tmp_path
         with SyncCrazyflie(uri, cf=Crazyflie(rw_cache=str(tmp_path / "cache"))) as scf:
             scf.wait_for_params()
         log_path = tmp_path / "after-session.mcap"
-        report = fly_mission(mission, FlightOptions(sim=True, status=False,
-                                                    log_path=str(log_path)), sim_server=sim)
+        report = fly_mission(
+            mission, FlightOptions(sim=True, status=False, log_path=str(log_path)), sim_server=sim
+        )
         assert report.outcome == "completed", report.message
         assert set(report.phases.values()) == {"landed"}
         assert not any(t.crashed for t in sim.ground_truth())
@@ -63,8 +64,7 @@ def _wait_for_phase(log_path: Path, phase: str, process: subprocess.Popen) -> No
     while time.monotonic() < deadline and process.poll() is None:
         if log_path.exists():
             try:
-                phases = [m["phase"] for m in
-                          read_flight_log(log_path).messages("/rrtapf/phase")]
+                phases = [m["phase"] for m in read_flight_log(log_path).messages("/rrtapf/phase")]
             except Exception:  # noqa: BLE001 - the file is being written
                 phases = []
             if phase in phases:
@@ -77,9 +77,12 @@ def _wait_for_phase(log_path: Path, phase: str, process: subprocess.Popen) -> No
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_that_a_signal_during_preflight_writes_the_outcome(tmp_path, signum):
     log_path = tmp_path / "preflight-signal.mcap"
-    process = subprocess.Popen([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
-                                str(log_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
+    process = subprocess.Popen(
+        [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     _wait_for_phase(log_path, "preflight", process)
     process.send_signal(signum)
     out, err = process.communicate(timeout=60)
@@ -92,9 +95,12 @@ def test_that_a_signal_during_preflight_writes_the_outcome(tmp_path, signum):
 
 def test_that_a_signal_during_takeoff_is_an_interruption_not_a_failed_takeoff(tmp_path):
     log_path = tmp_path / "takeoff-signal.mcap"
-    process = subprocess.Popen([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
-                                str(log_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
+    process = subprocess.Popen(
+        [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     _wait_for_phase(log_path, "takeoff", process)
     process.send_signal(signal.SIGTERM)
     out, err = process.communicate(timeout=90)
@@ -108,9 +114,23 @@ def test_that_a_signal_during_takeoff_is_an_interruption_not_a_failed_takeoff(tm
 
 def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
     log_path = tmp_path / "battery.mcap"
-    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log",
-                             str(log_path), "--sim-fault", "0:low-battery=3.0@0.5"],
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [
+            RRTAPF,
+            "fly",
+            TABLE3,
+            "--sim",
+            "--quiet",
+            "--json",
+            "--log",
+            str(log_path),
+            "--sim-fault",
+            "0:low-battery=3.0@0.5",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 1, result.stdout + result.stderr
     summary = json.loads(result.stdout)
     assert summary["outcome"] == "partial" and not summary["success"]
@@ -122,13 +142,29 @@ def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
     outcome = read_flight_log(log_path).outcome()
     assert outcome["status"] == "partial"
     assert {u["uav_id"]: u["reached_goal"] for u in outcome["uavs"]} == {
-        "cf1": False, "cf2": True, "cf3": True}
+        "cf1": False,
+        "cf2": True,
+        "cf3": True,
+    }
 
 
 def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path):
-    result = subprocess.run([RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--log",
-                             str(tmp_path / "f.mcap"), "--sim-fault", "0:low-battery=3.0@0.5"],
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [
+            RRTAPF,
+            "fly",
+            TABLE3,
+            "--sim",
+            "--quiet",
+            "--log",
+            str(tmp_path / "f.mcap"),
+            "--sim-fault",
+            "0:low-battery=3.0@0.5",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 1
     cf1 = next(line for line in result.stdout.splitlines() if line.strip().startswith("cf1"))
     assert "en route" in cf1 and "(estimate" in cf1 and "ground truth" in cf1, cf1
@@ -140,15 +176,16 @@ def test_that_a_drone_that_requires_arming_is_armed_in_preflight(tmp_path, missi
     high-level commander answers EBUSY and the takeoff never starts."""
     log_path = tmp_path / "arming.mcap"
     with SimServer.from_mission(mission, require_arming=True) as sim:
-        report = fly_mission(mission, FlightOptions(sim=True, status=False,
-                                                    log_path=str(log_path)), sim_server=sim)
+        report = fly_mission(
+            mission, FlightOptions(sim=True, status=False, log_path=str(log_path)), sim_server=sim
+        )
         assert report.outcome == "completed", report.message
         assert not any(t.crashed for t in sim.ground_truth())
-    arming = [r for r in read_flight_log(log_path).messages("/rrtapf/preflight")
-              if r["check"] == "arming"]
+    arming = [
+        r for r in read_flight_log(log_path).messages("/rrtapf/preflight") if r["check"] == "arming"
+    ]
     assert len(arming) == 3 and all(r["ok"] for r in arming)
-    assert all("arming request answered success=True, armed=True" in r["message"]
-               for r in arming)
+    assert all("arming request answered success=True, armed=True" in r["message"] for r in arming)
 
 
 def test_that_full_state_feedforward_tracks_the_reference_closely(tmp_path, mission):
@@ -159,8 +196,9 @@ def test_that_full_state_feedforward_tracks_the_reference_closely(tmp_path, miss
 
     log_path = tmp_path / "tracking.mcap"
     with SimServer.from_mission(mission) as sim:
-        report = fly_mission(mission, FlightOptions(sim=True, status=False,
-                                                    log_path=str(log_path)), sim_server=sim)
+        report = fly_mission(
+            mission, FlightOptions(sim=True, status=False, log_path=str(log_path)), sim_server=sim
+        )
     assert report.outcome == "completed", report.message
     log = read_flight_log(log_path)
     errors = []
@@ -190,12 +228,16 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
 
     log_path = tmp_path / "blind.mcap"
     with SimServer.from_mission(mission) as sim:
+
         def inject(tick):
             if tick == 100:
                 sim.inject(0, LighthouseLoss())
 
-        report = fly_mission(mission, FlightOptions(sim=True, status=False, on_tick=inject,
-                                                    log_path=str(log_path)), sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(sim=True, status=False, on_tick=inject, log_path=str(log_path)),
+            sim_server=sim,
+        )
         assert not any(t.crashed for t in sim.ground_truth())
         assert all(t.position_m[2] < 0.05 for t in sim.ground_truth())
     log = read_flight_log(log_path)
@@ -206,35 +248,46 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
     at_loss = position[np.searchsorted(t_ns, lost[0]["log_time_ns"])]
     down = np.nonzero((t_ns > lost[0]["log_time_ns"]) & (position[:, 2] < 0.05))[0][0]
     assert np.hypot(*(position[down, :2] - at_loss[:2])) < 0.15  # straight down, by truth
-    descent = [r for r in log.messages("/rrtapf/setpoint")
-               if r["uav_id"] == "cf1" and r["kind"] == "blind_descent"]
+    descent = [
+        r
+        for r in log.messages("/rrtapf/setpoint")
+        if r["uav_id"] == "cf1" and r["kind"] == "blind_descent"
+    ]
     assert descent and descent[-1]["z_m"] < 0.0
     cf1 = report.uavs["cf1"]
     assert cf1.phase == "landed" and not cf1.reached_goal and not cf1.estimate_reliable
     assert report.outcome == "partial"
     assert report.uavs["cf2"].reached_goal and report.uavs["cf3"].reached_goal
-    held = [r["waiting"] for r in log.messages("/rrtapf/reference")
-            if r["uav_id"] == "cf2" and r["log_time_ns"] > lost[0]["log_time_ns"]]
+    held = [
+        r["waiting"]
+        for r in log.messages("/rrtapf/reference")
+        if r["uav_id"] == "cf2" and r["log_time_ns"] > lost[0]["log_time_ns"]
+    ]
     assert held[:25] == [True] * 25 and not all(held)  # held while cf1 came down, then on
 
 
-def test_that_the_runner_holds_each_uavs_yaw_through_its_full_state_quaternion(tmp_path,
-                                                                             mission):
+def test_that_the_runner_holds_each_uavs_yaw_through_its_full_state_quaternion(tmp_path, mission):
     """The drones stand at yaw 0.5 rad; the full-state setpoints carry that yaw as their
     orientation, so it holds (a quaternion of the wrong yaw would turn them)."""
     from rrtapf_flight.sim import CylinderSpec, SimDroneSpec
 
     drones = [SimDroneSpec(start_m=tuple(u.start_m), start_yaw_rad=0.5) for u in mission.uavs]
-    obstacles = [CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m)
-                 for o in mission.obstacles]
+    obstacles = [
+        CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m) for o in mission.obstacles
+    ]
     yaws = []
     with SimServer(drones, obstacles) as sim:
+
         def watch(tick):
             yaws.extend(t.yaw_rad for t in sim.ground_truth())
 
-        report = fly_mission(mission, FlightOptions(sim=True, status=False, on_tick=watch,
-                                                    log_path=str(tmp_path / "yaw.mcap")),
-                             sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(
+                sim=True, status=False, on_tick=watch, log_path=str(tmp_path / "yaw.mcap")
+            ),
+            sim_server=sim,
+        )
     assert report.outcome == "completed", report.message
     assert max(abs(y - 0.5) for y in yaws) < 0.05
 
@@ -275,6 +328,7 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
 
     samples = []
     with SimServer.from_mission(mission) as sim:
+
         def inject(tick):
             if tick == 100:
                 sim.inject(0, LinkDrop(duration_s=0.3))
@@ -282,9 +336,13 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
                 samples.append((sim.time_s(), [s["setpoints_received"] for s in sim.stats()]))
 
         log_path = tmp_path / "stall.mcap"
-        report = fly_mission(mission, FlightOptions(sim=True, status=False, on_tick=inject,
-                                                    sim_link="radio", log_path=str(log_path)),
-                             sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(
+                sim=True, status=False, on_tick=inject, sim_link="radio", log_path=str(log_path)
+            ),
+            sim_server=sim,
+        )
     assert report.outcome == "completed", report.message
     (_, first), (_, last) = samples[0], samples[-1]
     ticks = len(samples) - 1

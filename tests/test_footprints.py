@@ -24,7 +24,8 @@ def test_that_a_coasting_footprint_runs_along_the_last_velocity_until_the_fall()
     assert f.nearest_m(np.array([0.0, 1.0])) == pytest.approx((1.0, 1.0))  # before its start
     assert f.nearest_m(np.array([5.0, 0.0])) == pytest.approx(f.b_m)  # past its end
     assert Footprint.coasting("cf1", (1.0, 1.0), (math.nan, 0.1)).b_m == pytest.approx(
-        (1.0, 1.0 + 0.1 * LOST_COAST_S))
+        (1.0, 1.0 + 0.1 * LOST_COAST_S)
+    )
 
 
 def test_that_a_spot_already_clear_is_kept():
@@ -34,16 +35,20 @@ def test_that_a_spot_already_clear_is_kept():
 
 @pytest.mark.parametrize("gap_m", [0.0, 0.05, 0.2, 0.2499])
 def test_that_a_spot_too_close_moves_no_further_than_it_must(gap_m):
-    spot, cleared = clear_spot((1.0 + gap_m, 1.0), [Footprint.point("cf1", (1.0, 1.0))], 0.25,
-                               LOW, HIGH)
+    spot, cleared = clear_spot(
+        (1.0 + gap_m, 1.0), [Footprint.point("cf1", (1.0, 1.0))], 0.25, LOW, HIGH
+    )
     assert cleared == "cf1"
     assert math.dist(spot, (1.0, 1.0)) >= 0.25
     assert math.dist(spot, (1.0 + gap_m, 1.0)) <= 0.25 - gap_m + 0.025 + 1e-9  # one ring step
 
 
 def test_that_the_spot_clears_every_footprint_and_stays_in_the_zone():
-    footprints = [Footprint.point("cf1", (1.0, 1.0)), Footprint.point("cf2", (1.3, 1.0)),
-                  Footprint.coasting("cf3", (1.6, 0.8), (0.0, 0.1))]
+    footprints = [
+        Footprint.point("cf1", (1.0, 1.0)),
+        Footprint.point("cf2", (1.3, 1.0)),
+        Footprint.coasting("cf3", (1.6, 0.8), (0.0, 0.1)),
+    ]
     spot, cleared = clear_spot((1.15, 1.0), footprints, 0.25, LOW, HIGH)
     assert cleared in ("cf1", "cf2")
     assert all(math.dist(spot, f.nearest_m(np.array(spot))) >= 0.25 for f in footprints)
@@ -58,7 +63,11 @@ def test_that_a_spot_on_a_coasting_path_moves_sideways():
 
 
 def test_that_with_no_clear_spot_in_reach_the_widest_gap_is_taken():
-    crowd = [Footprint.point(f"cf{k}", (x, y)) for k, (x, y) in enumerate(
-        (x, y) for x in np.arange(0.1, 2.0, 0.1) for y in np.arange(0.1, 2.0, 0.1))]
+    crowd = [
+        Footprint.point(f"cf{k}", (x, y))
+        for k, (x, y) in enumerate(
+            (x, y) for x in np.arange(0.1, 2.0, 0.1) for y in np.arange(0.1, 2.0, 0.1)
+        )
+    ]
     spot, _ = clear_spot((1.0, 1.0), crowd, 0.25, LOW, HIGH)
     assert LOW[0] <= spot[0] <= HIGH[0]

@@ -31,12 +31,42 @@ CPU_LIMIT_S = 2.0
 """CPU seconds one case may take: far above a real rejection, far below a hang."""
 
 HOSTILE = [
-    "&a [1, 2]", "*a", "&a [*a, *a]", "[" * 50 + "]" * 50, "9" * 5000, "-9" * 2000,
-    "!!python/object:os.system ls", "!!binary aGVsbG8=", "2026-12-15", "~", "{}", "[]",
-    "{a: {b: {c: {d: {e: 1}}}}}", "1e400", "-.inf", ".nan", "'\u202e\u0000'", "\t",
-    "%YAML 1.1", "---", "...", "? [a]: b", "!!set {a, b}", "0x7fffffffffffffffff", "yes",
-    "[18, 42, 0]", "[18, 42]", "[18, 42, 20, 1]", "radio://0/80/9M/E7", "udp://x:0",
-    "[0, 1e9]", "[5, 5]", "-1", "0", "1e-12", "1000000000",
+    "&a [1, 2]",
+    "*a",
+    "&a [*a, *a]",
+    "[" * 50 + "]" * 50,
+    "9" * 5000,
+    "-9" * 2000,
+    "!!python/object:os.system ls",
+    "!!binary aGVsbG8=",
+    "2026-12-15",
+    "~",
+    "{}",
+    "[]",
+    "{a: {b: {c: {d: {e: 1}}}}}",
+    "1e400",
+    "-.inf",
+    ".nan",
+    "'\u202e\u0000'",
+    "\t",
+    "%YAML 1.1",
+    "---",
+    "...",
+    "? [a]: b",
+    "!!set {a, b}",
+    "0x7fffffffffffffffff",
+    "yes",
+    "[18, 42, 0]",
+    "[18, 42]",
+    "[18, 42, 20, 1]",
+    "radio://0/80/9M/E7",
+    "udp://x:0",
+    "[0, 1e9]",
+    "[5, 5]",
+    "-1",
+    "0",
+    "1e-12",
+    "1000000000",
 ]
 
 
@@ -65,8 +95,12 @@ def mutate(text: str, rng: random.Random) -> str:
         else:
             lines[k] = rng.choice(HOSTILE)
     else:  # a number in the line scaled wildly
-        lines[k] = re.sub(r"\d+", lambda m: str(int(m.group()) * rng.choice(
-            [0, -1, 1000, 10**9, 10**30])), lines[k], count=1)
+        lines[k] = re.sub(
+            r"\d+",
+            lambda m: str(int(m.group()) * rng.choice([0, -1, 1000, 10**9, 10**30])),
+            lines[k],
+            count=1,
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -92,29 +126,83 @@ def test_that_a_mutated_mission_loads_or_is_one_line_naming_file_line_and_field(
 
 
 def _value(rng: random.Random) -> str:
-    return rng.choice(["-1", "0", "1", "nan", "inf", "-inf", "1e308", "x", "", "3.5", "99999",
-                       "0:drop@nan", "0:loss=2", "9:drop", "0:stall=0", "0:melt", "1:drop@1e9",
-                       "0:latency=nan", "cf1=bluetooth://x", "cf9=udp://1.2.3.4:5",
-                       "/nonexistent_dir/x.mcap", "-5", "2:lighthouse-loss=-1@2", "10" * 30])
+    return rng.choice(
+        [
+            "-1",
+            "0",
+            "1",
+            "nan",
+            "inf",
+            "-inf",
+            "1e308",
+            "x",
+            "",
+            "3.5",
+            "99999",
+            "0:drop@nan",
+            "0:loss=2",
+            "9:drop",
+            "0:stall=0",
+            "0:melt",
+            "1:drop@1e9",
+            "0:latency=nan",
+            "cf1=bluetooth://x",
+            "cf9=udp://1.2.3.4:5",
+            "/nonexistent_dir/x.mcap",
+            "-5",
+            "2:lighthouse-loss=-1@2",
+            "10" * 30,
+        ]
+    )
 
 
 INVALID = {
-    "--seed": "-5", "--time-limit": "nan", "--connect-timeout": "-1",
-    "--sim-fault": "0:drop@nan", "--uri": "cf1=bluetooth://x", "--log": "/nonexistent_dir/x.mcap",
-    "--sim-link": "tcp", "--plot": "/nonexistent_dir/p.png", "--count": "0",
-    "--base-port": "70000", "--fault": "0:melt", "--duration": "inf", "--seeds": "0",
-    "--first-seed": "-1", "--workers": "0", "--max-epochs": "x", "--scenario": "medium",
-    "--tolerance": "nan", "--collision-distance": "0", "--spacing": "-1", "--jobs": "0",
-    "--preset": "mine", "--set": "goal_gradient=steep",
+    "--seed": "-5",
+    "--time-limit": "nan",
+    "--connect-timeout": "-1",
+    "--sim-fault": "0:drop@nan",
+    "--uri": "cf1=bluetooth://x",
+    "--log": "/nonexistent_dir/x.mcap",
+    "--sim-link": "tcp",
+    "--plot": "/nonexistent_dir/p.png",
+    "--count": "0",
+    "--base-port": "70000",
+    "--fault": "0:melt",
+    "--duration": "inf",
+    "--seeds": "0",
+    "--first-seed": "-1",
+    "--workers": "0",
+    "--max-epochs": "x",
+    "--scenario": "medium",
+    "--tolerance": "nan",
+    "--collision-distance": "0",
+    "--spacing": "-1",
+    "--jobs": "0",
+    "--preset": "mine",
+    "--set": "goal_gradient=steep",
 }
 """One value of each option that must be refused."""
 COMMANDS = {
-    "fly": ["--seed", "--time-limit", "--connect-timeout", "--sim-fault", "--uri", "--log",
-            "--sim-link"],
+    "fly": [
+        "--seed",
+        "--time-limit",
+        "--connect-timeout",
+        "--sim-fault",
+        "--uri",
+        "--log",
+        "--sim-link",
+    ],
     "plan": ["--seed", "--plot"],
     "sim": ["--count", "--base-port", "--seed", "--fault", "--duration"],
-    "paper-sim": ["--seeds", "--first-seed", "--workers", "--max-epochs", "--scenario",
-                  "--preset", "--set"],
+    "paper-sim": [
+        "--seeds",
+        "--first-seed",
+        "--workers",
+        "--max-epochs",
+        "--scenario",
+        "--preset",
+        "--set",
+    ],
     "replay": ["--tolerance", "--collision-distance", "--spacing"],
     "rehearse": ["--jobs"],
 }

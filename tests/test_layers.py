@@ -73,8 +73,12 @@ def test_that_no_package_imports_a_higher_layer():
 
 def test_that_the_core_imports_no_cflib_socket_thread_or_clock():
     banned = ("cflib", "socket", "threading", "time", "subprocess", "multiprocessing")
-    wrong = [f"{path.relative_to(PACKAGE)} imports {name}"
-             for path in PACKAGE.rglob("*.py") if _package(path) in PURE
-             for name in _imports(path) if name.split(".")[0] in banned
-             and MEASURES_ITSELF.get(str(path.relative_to(PACKAGE))) != name]
+    wrong = [
+        f"{path.relative_to(PACKAGE)} imports {name}"
+        for path in PACKAGE.rglob("*.py")
+        if _package(path) in PURE
+        for name in _imports(path)
+        if name.split(".")[0] in banned
+        and MEASURES_ITSELF.get(str(path.relative_to(PACKAGE))) != name
+    ]
     assert wrong == []

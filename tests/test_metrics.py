@@ -67,8 +67,9 @@ def test_that_obstacle_contacts_are_counted_separately_with_moving_obstacles():
 
 def test_that_mean_distance_to_goal_averages_over_robots():
     traj = np.array([[[0, 0], [3, 4]], [[0, 6], [0, 10]]], dtype=float)
-    np.testing.assert_allclose(mean_distance_to_goal_m(traj, np.array([0.0, 10.0])),
-                               [(10 + np.hypot(3, 6)) / 2, 2.0])
+    np.testing.assert_allclose(
+        mean_distance_to_goal_m(traj, np.array([0.0, 10.0])), [(10 + np.hypot(3, 6)) / 2, 2.0]
+    )
 
 
 def test_that_a_distribution_reports_median_and_percentiles():

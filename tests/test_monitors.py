@@ -110,11 +110,11 @@ def test_that_uavs_not_flying_are_not_monitored():
 
 def test_that_a_landing_uav_too_close_to_a_flying_one_is_a_separation_event():
     close = np.array([[0.3, 0.3, 0.5], [0.3, 0.4, 0.5]])
-    snap = snapshot(flying=np.array([True, False]), position_m=close,
-                    in_air=np.array([True, True]))
+    snap = snapshot(flying=np.array([True, False]), position_m=close, in_air=np.array([True, True]))
     assert kinds(run(snap)[0]) == [("separation", "cf1/cf2", "land_all")]
-    grounded = snapshot(flying=np.array([True, False]), position_m=close,
-                        in_air=np.array([True, False]))
+    grounded = snapshot(
+        flying=np.array([True, False]), position_m=close, in_air=np.array([True, False])
+    )
     assert run(grounded)[0] == []
 
 
@@ -128,8 +128,9 @@ def test_that_the_closest_approach_is_3d_between_uavs_and_horizontal_to_obstacle
     assert closest_approach_m(points[:1], CENTERS[:0], RADII[:0]) == (np.inf, np.inf)
 
 
-@pytest.mark.parametrize("centre_to_surface_m, fires", [(0.09, True), (0.094, True),
-                                                         (0.096, False), (0.2, False)])
+@pytest.mark.parametrize(
+    "centre_to_surface_m, fires", [(0.09, True), (0.094, True), (0.096, False), (0.2, False)]
+)
 def test_that_the_clearance_monitor_counts_the_uavs_radius(centre_to_surface_m, fires):
     """The default radius 0.065 m plus the 0.03 m clearance: it fires 9.5 cm from the surface,
     while the propellers are still 3 cm away (it used to fire at 3 cm, after contact)."""
@@ -156,17 +157,25 @@ def test_that_a_battery_exactly_at_the_threshold_is_not_low():
     p = SafetyParams(low_battery_v=3.25)
     assert run(snapshot(battery_v=np.array([3.25, 3.9])), p)[0] == []
     assert kinds(run(snapshot(battery_v=np.array([3.2499, 3.9])), p)[0]) == [
-        ("low_battery", "cf1", "land_uav")]
+        ("low_battery", "cf1", "land_uav")
+    ]
 
 
 EDGE = 2**-10
 """Just past an edge (a binary fraction: the comparison is exact)."""
 
 
-@pytest.mark.parametrize("edge, past", [
-    ((0.0, 1.0, 0.5), (-EDGE, 1.0, 0.5)), ((2.0, 1.0, 0.5), (2.0 + EDGE, 1.0, 0.5)),
-    ((1.5, 0.0, 0.5), (1.5, -EDGE, 0.5)), ((1.5, 2.0, 0.5), (1.5, 2.0 + EDGE, 0.5)),
-    ((1.5, 1.5, 0.0), (1.5, 1.5, -EDGE)), ((1.5, 1.5, 1.5), (1.5, 1.5, 1.5 + EDGE))])
+@pytest.mark.parametrize(
+    "edge, past",
+    [
+        ((0.0, 1.0, 0.5), (-EDGE, 1.0, 0.5)),
+        ((2.0, 1.0, 0.5), (2.0 + EDGE, 1.0, 0.5)),
+        ((1.5, 0.0, 0.5), (1.5, -EDGE, 0.5)),
+        ((1.5, 2.0, 0.5), (1.5, 2.0 + EDGE, 0.5)),
+        ((1.5, 1.5, 0.0), (1.5, 1.5, -EDGE)),
+        ((1.5, 1.5, 1.5), (1.5, 1.5, 1.5 + EDGE)),
+    ],
+)
 def test_that_every_edge_of_the_flight_zone_is_inside(edge, past):
     def kinds_at(point):
         return [e.kind for e in run(snapshot(position_m=np.array([point, [1.5, 0.3, 0.5]])))[0]]
@@ -206,11 +215,33 @@ def test_that_an_obstacle_counts_up_to_and_including_its_top():
 
 def test_that_two_uavs_exactly_at_the_minimum_separation_are_not_too_close():
     at = np.array([[0.5, 0.5, 0.5], [0.5, 0.625, 0.5]])
-    assert check(snapshot(position_m=at), SafetyParams(), 0.125, ZONE, CENTERS, RADII,
-                 HEIGHTS, frozenset())[0] == []
+    assert (
+        check(
+            snapshot(position_m=at),
+            SafetyParams(),
+            0.125,
+            ZONE,
+            CENTERS,
+            RADII,
+            HEIGHTS,
+            frozenset(),
+        )[0]
+        == []
+    )
     inside = np.array([[0.5, 0.5, 0.5], [0.5, 0.625 - EDGE, 0.5]])
-    assert [e.kind for e in check(snapshot(position_m=inside), SafetyParams(), 0.125, ZONE,
-                                  CENTERS, RADII, HEIGHTS, frozenset())[0]] == ["separation"]
+    assert [
+        e.kind
+        for e in check(
+            snapshot(position_m=inside),
+            SafetyParams(),
+            0.125,
+            ZONE,
+            CENTERS,
+            RADII,
+            HEIGHTS,
+            frozenset(),
+        )[0]
+    ] == ["separation"]
 
 
 def test_that_a_landing_uav_counts_for_separation_while_its_pose_is_no_older_than_the_limit():
@@ -218,8 +249,12 @@ def test_that_a_landing_uav_counts_for_separation_while_its_pose_is_no_older_tha
     p = SafetyParams(stale_pose_land_s=0.5)
 
     def events(age: float) -> list:
-        snap = snapshot(flying=np.array([True, False]), position_m=close,
-                        pose_age_s=np.array([0.01, age]), in_air=np.array([True, True]))
+        snap = snapshot(
+            flying=np.array([True, False]),
+            position_m=close,
+            pose_age_s=np.array([0.01, age]),
+            in_air=np.array([True, True]),
+        )
         return run(snap, p)[0]
 
     assert [e.kind for e in events(0.5)] == ["separation"]
@@ -229,6 +264,9 @@ def test_that_a_landing_uav_counts_for_separation_while_its_pose_is_no_older_tha
 def test_that_a_uav_neither_flying_nor_landing_has_no_link_to_lose():
     grounded = snapshot(flying=np.array([False, True]), link_up=np.array([False, True]))
     assert run(grounded)[0] == []  # landing=None: only the flying ones are commanded
-    landing = snapshot(flying=np.array([False, True]), link_up=np.array([False, True]),
-                       landing=np.array([True, False]))
+    landing = snapshot(
+        flying=np.array([False, True]),
+        link_up=np.array([False, True]),
+        landing=np.array([True, False]),
+    )
     assert kinds(run(landing)[0]) == [("link_lost", "cf1", "land_all")]

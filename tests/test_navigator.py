@@ -67,8 +67,9 @@ def test_that_references_never_move_faster_than_the_speed_limit(mission_and_path
     assert speeds.max() <= mission.control.max_speed_mps + 1e-9
 
 
-@pytest.mark.parametrize(("source", "seen_at"), [("reference", 0.0), ("measured", 1.0),
-                                                  ("blend", 0.5)])
+@pytest.mark.parametrize(
+    ("source", "seen_at"), [("reference", 0.0), ("measured", 1.0), ("blend", 0.5)]
+)
 def test_that_others_repel_from_the_chosen_position(mission_and_paths, source, seen_at):
     """cf2 measured 10 cm off its reference towards cf1: with ``measured`` cf1 is repelled from
     the measured pose, with ``reference`` from the reference, with ``blend`` from between."""
@@ -79,8 +80,9 @@ def test_that_others_repel_from_the_chosen_position(mission_and_paths, source, s
     pushed[1] = starts[1] + 0.10 * towards
     forces = {}
     for name, measured in (("still", starts), ("pushed", pushed)):
-        m = replace(mission, apf=replace(mission.apf, robot_repulsion_from=source,
-                                         perturbation="never"))
+        m = replace(
+            mission, apf=replace(mission.apf, robot_repulsion_from=source, perturbation="never")
+        )
         forces[name] = Navigator(m, paths, m.seed).tick(measured).forces.repulsive_robots[0]
     # reference: no change; otherwise cf1 is pushed harder, away from cf2
     stronger = np.hypot(*forces["pushed"]) - np.hypot(*forces["still"])
@@ -88,9 +90,11 @@ def test_that_others_repel_from_the_chosen_position(mission_and_paths, source, s
         assert stronger == pytest.approx(0.0, abs=1e-12)
     else:
         assert stronger > 0.0
-    m = replace(mission, apf=replace(mission.apf, robot_repulsion_from=source,
-                                     perturbation="never"))
+    m = replace(
+        mission, apf=replace(mission.apf, robot_repulsion_from=source, perturbation="never")
+    )
     out = Navigator(m, paths, m.seed).tick(np.full_like(starts, np.nan))
-    still = Navigator(replace(mission, apf=replace(mission.apf, perturbation="never")), paths,
-                      mission.seed).tick(np.full_like(starts, np.nan))
+    still = Navigator(
+        replace(mission, apf=replace(mission.apf, perturbation="never")), paths, mission.seed
+    ).tick(np.full_like(starts, np.nan))
     np.testing.assert_allclose(out.forces.total, still.forces.total, err_msg="no pose: reference")

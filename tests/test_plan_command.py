@@ -25,8 +25,9 @@ def rrtapf() -> str:
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([rrtapf(), "plan", *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(
+        [rrtapf(), "plan", *args], cwd=REPO, capture_output=True, text=True, timeout=120
+    )
 
 
 def test_that_plan_prints_one_row_of_figures_per_table3_uav():
@@ -60,8 +61,9 @@ def test_that_plan_json_gives_each_uav_its_paths_in_metres():
 def test_that_the_same_seed_prints_the_same_paths():
     first = json.loads(run(str(TABLE3), "--json", "--seed", "9").stdout)
     second = json.loads(run(str(TABLE3), "--json", "--seed", "9").stdout)
-    assert [u["smooth_path_m"] for u in first["uavs"]] == [u["smooth_path_m"] for u in
-                                                            second["uavs"]]
+    assert [u["smooth_path_m"] for u in first["uavs"]] == [
+        u["smooth_path_m"] for u in second["uavs"]
+    ]
 
 
 def test_that_plan_draws_the_figure(tmp_path):
@@ -108,8 +110,9 @@ def test_that_plot_without_matplotlib_is_one_line_usage_error(tmp_path):
         "from rrtapf_flight.cli import main\n"
         f"sys.exit(main(['plan', {str(TABLE3)!r}, '--plot', {str(tmp_path / 'p.png')!r}]))\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
-                            text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 2
     assert result.stderr.strip().count("\n") == 0
     assert "matplotlib" in result.stderr and "Traceback" not in result.stderr

@@ -72,8 +72,9 @@ def test_that_a_margin_of_half_the_zone_leaves_no_zone():
 
 
 def test_that_a_uav_exactly_at_the_tracking_bound_does_not_hold_its_reference():
-    params = ControlParams(velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=100.0,
-                           max_tracking_error_m=0.25)
+    params = ControlParams(
+        velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=100.0, max_tracking_error_m=0.25
+    )
     refs = initial_references(np.array([[1.0, 1.0]]))
     force = np.array([[0.5, 0.0]])
     at_bound = step_references(refs, force, np.array([[1.0, 0.75]]), params, ZONE, DT)
@@ -90,13 +91,16 @@ def test_that_the_acceleration_feed_forward_is_the_velocity_change_over_the_peri
 
 
 def test_that_the_feed_forward_of_a_reference_stopped_at_once_is_capped_at_max_accel():
-    params = ControlParams(velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0,
-                           max_tracking_error_m=0.1)
+    params = ControlParams(
+        velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0, max_tracking_error_m=0.1
+    )
     moving = initial_references(np.array([[1.0, 1.0]]))
     for _ in range(30):  # up to 0.6 m/s
-        moving = step_references(moving, np.array([[0.6, 0.0]]), moving.position_m, params,
-                                 ZONE, DT)
-    held = step_references(moving, np.array([[0.6, 0.0]]), moving.position_m - [0.5, 0.0],
-                           params, ZONE, DT)
+        moving = step_references(
+            moving, np.array([[0.6, 0.0]]), moving.position_m, params, ZONE, DT
+        )
+    held = step_references(
+        moving, np.array([[0.6, 0.0]]), moving.position_m - [0.5, 0.0], params, ZONE, DT
+    )
     assert held.waiting[0] and held.velocity_mps[0, 0] == 0.0
     np.testing.assert_allclose(held.acceleration_mps2[0], [-2.0, 0.0])

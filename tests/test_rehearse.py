@@ -21,8 +21,12 @@ TABLE3 = str(REPO / "missions" / "table3.yaml")
 
 
 def test_that_the_quick_rehearsal_passes_every_check():
-    result = subprocess.run([RRTAPF, "rehearse", TABLE3, "--quick", "--json"],
-                            capture_output=True, text=True, timeout=600)
+    result = subprocess.run(
+        [RRTAPF, "rehearse", TABLE3, "--quick", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     runs = json.loads(result.stdout)
     assert len(runs) == 6
     failed = [(r["case"], r["problems"], r["log"]) for r in runs if not r["ok"]]
@@ -41,7 +45,12 @@ def test_that_the_full_matrix_covers_every_fault_time_uav_signal_and_phase():
     assert {f.split(":")[0] for f in faults} == {"0", "1", "2"}
     signals = [(c.signal_name, c.signal_count, c.phase) for c in matrix if c.signal_name]
     assert len(signals) == 4 * 5 and {p for *_, p in signals} == {
-        "connect", "preflight", "takeoff", "navigate", "land"}
+        "connect",
+        "preflight",
+        "takeoff",
+        "navigate",
+        "land",
+    }
 
 
 def test_that_only_completed_exits_zero_and_a_signal_exits_128_plus_its_number():
@@ -50,12 +59,14 @@ def test_that_only_completed_exits_zero_and_a_signal_exits_128_plus_its_number()
     assert expected_exit("interrupted", "SIGTERM") == {143}
     assert expected_exit("interrupted", "SIGHUP") == {129}
     assert Case(TABLE3, signal_name="SIGINT", signal_count=2, phase="land").label == (
-        "table3 2xSIGINT@land")
+        "table3 2xSIGINT@land"
+    )
 
 
 def test_that_a_bad_mission_is_one_line_before_anything_runs(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\n")
-    result = subprocess.run([RRTAPF, "rehearse", str(bad)], capture_output=True, text=True,
-                            timeout=60)
+    result = subprocess.run(
+        [RRTAPF, "rehearse", str(bad)], capture_output=True, text=True, timeout=60
+    )
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1

@@ -45,16 +45,27 @@ def test_that_an_obstacle_on_the_path_ahead_blocks_it_within_the_horizon_only():
 
 
 def test_that_an_obstacle_inside_the_clearance_ring_of_the_start_is_shrunk_to_let_it_out():
-    radii = room_to_leave((0.0, 0.0), np.array([[0.2, 0.0], [1.0, 0.0]]),
-                          np.array([0.15, 0.15]), 0.1)
+    radii = room_to_leave(
+        (0.0, 0.0), np.array([[0.2, 0.0], [1.0, 0.0]]), np.array([0.15, 0.15]), 0.1
+    )
     assert radii[0] == pytest.approx(0.1, abs=1e-5) and radii[1] == 0.15
     assert room_to_leave((0.0, 0.0), np.array([[0.05, 0.0]]), np.array([0.15]), 0.1)[0] == 0
 
 
 def request(number=1, centers=((1.0, 1.0),), radii=(0.3,)):
-    return ReplanRequest(0, "cf1", number, 10, "blocked", (0.2, 0.2), (1.8, 1.8),
-                         (0.0, 2.0, 0.0, 2.0), np.array(centers, dtype=float),
-                         np.array(radii, dtype=float), 7)
+    return ReplanRequest(
+        0,
+        "cf1",
+        number,
+        10,
+        "blocked",
+        (0.2, 0.2),
+        (1.8, 1.8),
+        (0.0, 2.0, 0.0, 2.0),
+        np.array(centers, dtype=float),
+        np.array(radii, dtype=float),
+        7,
+    )
 
 
 def test_that_a_replan_avoids_the_obstacles_where_they_are_and_is_reproducible():
@@ -64,7 +75,8 @@ def test_that_a_replan_avoids_the_obstacles_where_they_are_and_is_reproducible()
     assert first.message == "planned"
     assert np.array_equal(first.path_m, again.path_m)  # a function of the logged inputs
     assert first.path_m[0] == pytest.approx((0.2, 0.2)) and first.path_m[-1] == pytest.approx(
-        (1.8, 1.8))
+        (1.8, 1.8)
+    )
     world = World2D(0.0, 2.0, 0.0, 2.0, np.array([[1.0, 1.0]]), np.array([0.3]))
     assert world.path_clearance(first.path_m) >= 0.05 - 1e-9
     other = replan(request(number=2), rrt, smoothing)
@@ -108,14 +120,14 @@ def control():
 def tick(control_, navigator, k, now_s, scene, flying=None):
     flying = np.ones(3, bool) if flying is None else flying
     control_.apply(k, now_s, k)
-    out = navigator.tick(navigator.references.position_m.copy(), flying, flying,
-                         obstacles=scene)
+    out = navigator.tick(navigator.references.position_m.copy(), flying, flying, obstacles=scene)
     control_.check(k, now_s, out, scene, flying)
     return out
 
 
 def test_that_an_obstacle_walking_onto_a_path_asks_for_one_replan_and_the_answer_is_swapped_in(
-        control):
+    control,
+):
     ctl, mission, navigator, worker, log = control
     tracks = ObstacleTracks(mission)
     walker = mission.tracked_indices()[0]
@@ -142,8 +154,9 @@ def test_that_an_unanswered_replan_is_late_and_asked_again_after_the_interval(co
     ctl, mission, navigator, worker, log = control
     tracks = ObstacleTracks(mission)
     path = navigator.paths_m[1]
-    scene = tracks.scene(np.array([[*path[len(path) // 4], 1.0]]), np.zeros((1, 3)),
-                         np.array([0.0]))
+    scene = tracks.scene(
+        np.array([[*path[len(path) // 4], 1.0]]), np.zeros((1, 3)), np.array([0.0])
+    )
     for k in range(0, 80):
         tick(ctl, navigator, k, 0.02 * k, scene)
     late = [r for r in log.records if r["status"] == "late" and r["uav_id"] == "cf2"]
@@ -158,8 +171,9 @@ def test_that_a_uav_without_progress_for_the_stall_time_is_replanned(control):
     held = navigator.references.position_m.copy()
     for k in range(200):  # 4 s without moving the references: no progress
         ctl.apply(k, 0.02 * k, k)
-        navigator.references = type(navigator.references)(held.copy(), np.zeros_like(held),
-                                                          navigator.references.waiting)
+        navigator.references = type(navigator.references)(
+            held.copy(), np.zeros_like(held), navigator.references.waiting
+        )
         out = navigator.tick(held, np.ones(3, bool), np.ones(3, bool), obstacles=scene)
         ctl.check(k, 0.02 * k, out, scene, np.ones(3, bool))
     stalled = [r for r in worker.requests if r.trigger == "stalled"]
@@ -203,7 +217,8 @@ def test_that_a_mission_without_tracked_obstacles_starts_its_worker_at_the_first
         while not [r for r in log.records if r["status"] == "applied"] and now < 20.0:
             ctl.apply(k, now, k)
             navigator.references = type(navigator.references)(
-                held.copy(), np.zeros_like(held), navigator.references.waiting)
+                held.copy(), np.zeros_like(held), navigator.references.waiting
+            )
             out = navigator.tick(held, np.ones(3, bool), np.ones(3, bool), obstacles=scene)
             ctl.check(k, now, out, scene, np.ones(3, bool))
             if ctl.worker is not None:

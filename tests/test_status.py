@@ -34,8 +34,17 @@ class _Crew:
 def _update(printer, ages):
     crew = _Crew([_State("cf1", _Phase.FLYING), _State("cf2", _Phase.LANDING)])
     position = np.array([[1.0, 1.0, 0.5], [2.0, 2.0, 0.5]])
-    printer.update(3.0, crew, position, np.zeros((2, 3)), np.array([4.0, 3.9]),
-                   np.array([[1.0, 1.1], [2.0, 2.0]]), (1.0, 2.0), 50.0, pose_age_s=ages)
+    printer.update(
+        3.0,
+        crew,
+        position,
+        np.zeros((2, 3)),
+        np.array([4.0, 3.9]),
+        np.array([[1.0, 1.1], [2.0, 2.0]]),
+        (1.0, 2.0),
+        50.0,
+        pose_age_s=ages,
+    )
 
 
 def test_that_each_phase_is_said_once_as_it_begins_and_flying_is_left_to_the_swarm():
@@ -46,7 +55,10 @@ def test_that_each_phase_is_said_once_as_it_begins_and_flying_is_left_to_the_swa
     printer.phase("landing", "cf2", "low_battery")
     printer.phase("landed", "cf2")
     assert out.getvalue().splitlines() == [
-        "rrtapf: planning", "rrtapf: cf2 landing (low_battery)", "rrtapf: cf2 landed"]
+        "rrtapf: planning",
+        "rrtapf: cf2 landing (low_battery)",
+        "rrtapf: cf2 landed",
+    ]
 
 
 def test_that_a_stale_pose_shows_how_long_it_is_unseen_instead_of_its_last_numbers():

@@ -34,16 +34,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--uri", default="udp://127.0.0.1:19850")
     parser.add_argument("--seconds", type=float, default=8.0, help="how long to stay connected")
-    parser.add_argument("--fly", action="store_true",
-                        help="take off to 0.5 m and land with the client's high-level commander")
+    parser.add_argument(
+        "--fly",
+        action="store_true",
+        help="take off to 0.5 m and land with the client's high-level commander",
+    )
     ns = parser.parse_args(argv)
 
     from PyQt6.QtWidgets import QApplication
 
     errors: list[str] = []
     sys.excepthook = lambda *exc: errors.append("".join(traceback.format_exception(*exc)))
-    threading.excepthook = lambda a: errors.append("".join(
-        traceback.format_exception(a.exc_type, a.exc_value, a.exc_traceback)))
+    threading.excepthook = lambda a: errors.append(
+        "".join(traceback.format_exception(a.exc_type, a.exc_value, a.exc_traceback))
+    )
     collect = _Collect()
     logging.getLogger().addHandler(collect)
 
@@ -79,12 +83,15 @@ def main(argv: list[str] | None = None) -> int:
         facts["log variables"] = sum(len(g) for g in cf.log.toc.toc.values())
         facts["parameters"] = sum(len(g) for g in cf.param.toc.toc.values())
         facts["memories"] = len(cf.mem.mems)
-        flight_tab = next((t for t in window.loaded_tab_toolboxes.values()
-                           if type(t).__name__ == "FlightTab"), None)
+        flight_tab = next(
+            (t for t in window.loaded_tab_toolboxes.values() if type(t).__name__ == "FlightTab"),
+            None,
+        )
         if flight_tab is not None:
             combo = flight_tab._assist_mode_combo
-            facts["assist modes"] = [combo.itemText(i) for i in range(combo.count())
-                                     if combo.model().item(i).isEnabled()]
+            facts["assist modes"] = [
+                combo.itemText(i) for i in range(combo.count()) if combo.model().item(i).isEnabled()
+            ]
 
     heights: list[float] = []
 
@@ -96,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
             block.add_variable("stateEstimate.z", "float")
             cf.log.add_config(block)
             block.data_received_cb.add_callback(
-                lambda ts, data, conf: heights.append(data["stateEstimate.z"]))
+                lambda ts, data, conf: heights.append(data["stateEstimate.z"])
+            )
             block.start()
             flight = window.loaded_tab_toolboxes["Flight Control"]
             window.tab_widget.setCurrentWidget(flight)
@@ -125,8 +133,14 @@ def main(argv: list[str] | None = None) -> int:
         QTimer.singleShot(1000, app.quit)
 
     stay_ms = int(ns.seconds * 1000)
-    for at_ms, step in ((1000, connect), (6000, show_tabs), (10000, inspect),
-                        (10500, take_off), (14000, land), (17000 + stay_ms, finish)):
+    for at_ms, step in (
+        (1000, connect),
+        (6000, show_tabs),
+        (10000, inspect),
+        (10500, take_off),
+        (14000, land),
+        (17000 + stay_ms, finish),
+    ):
         QTimer.singleShot(at_ms, step)
     app.exec()
     out = sys.__stdout__  # the client's console tab takes sys.stdout over
@@ -136,8 +150,11 @@ def main(argv: list[str] | None = None) -> int:
         print(line, file=out)
     for text in errors:
         print(text, file=out)
-    ok = connected.is_set() and not errors and not any(
-        r.startswith(("ERROR", "CRITICAL")) for r in collect.records)
+    ok = (
+        connected.is_set()
+        and not errors
+        and not any(r.startswith(("ERROR", "CRITICAL")) for r in collect.records)
+    )
     print("clean" if ok else "NOT clean", file=out)
     return 0 if ok else 1
 

@@ -41,9 +41,15 @@ def run(script: Path, timeout_s: float, sigint_after_s: float | None) -> dict:
         watcher = threading.Thread(target=_watch, args=(server, stop, truth), daemon=True)
         watcher.start()
         env = dict(os.environ, CFLIB_URI=f"udp://127.0.0.1:{PORT}", PYTHONUNBUFFERED="1")
-        proc = subprocess.Popen([sys.executable, str(script.resolve())], cwd=script.parent,
-                                env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)
+        proc = subprocess.Popen(
+            [sys.executable, str(script.resolve())],
+            cwd=script.parent,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         try:
             try:
                 output, _ = proc.communicate(timeout=sigint_after_s or timeout_s)
@@ -63,34 +69,47 @@ def run(script: Path, timeout_s: float, sigint_after_s: float | None) -> dict:
     lines = [line for line in output.splitlines() if line.strip()]
     z = [t.position_m[2] for t in truth]
     return {
-        "script": str(script), "status": status, "last_line": lines[-1] if lines else "",
+        "script": str(script),
+        "status": status,
+        "last_line": lines[-1] if lines else "",
         "max_z_m": max(z, default=0.0),
         "x_m": (min(t.position_m[0] for t in truth), max(t.position_m[0] for t in truth)),
         "y_m": (min(t.position_m[1] for t in truth), max(t.position_m[1] for t in truth)),
-        "yaw_deg": (min(math.degrees(t.yaw_rad) for t in truth),
-                    max(math.degrees(t.yaw_rad) for t in truth)),
-        "end_m": truth[-1].position_m, "crashed": any(t.crashed for t in truth),
-        "locked": any(t.locked for t in truth), "events": events,
+        "yaw_deg": (
+            min(math.degrees(t.yaw_rad) for t in truth),
+            max(math.degrees(t.yaw_rad) for t in truth),
+        ),
+        "end_m": truth[-1].position_m,
+        "crashed": any(t.crashed for t in truth),
+        "locked": any(t.locked for t in truth),
+        "events": events,
     }
 
 
 def _report(r: dict) -> str:
     def span(lo_hi: tuple[float, float]) -> str:
         return f"{lo_hi[0]:+.2f}..{lo_hi[1]:+.2f}"
+
     end = ", ".join(f"{v:+.2f}" for v in r["end_m"])
-    return (f"{r['script']}\n  exit {r['status']}; last line: {r['last_line'][:100]}\n"
-            f"  ground truth: max height {r['max_z_m']:.2f} m, x {span(r['x_m'])} m, "
-            f"y {span(r['y_m'])} m, yaw {span(r['yaw_deg'])} deg, ended at ({end}) m"
-            f"{', CRASHED' if r['crashed'] else ''}{', LOCKED' if r['locked'] else ''}\n"
-            f"  simulator events: {', '.join(r['events']) or 'none'}")
+    return (
+        f"{r['script']}\n  exit {r['status']}; last line: {r['last_line'][:100]}\n"
+        f"  ground truth: max height {r['max_z_m']:.2f} m, x {span(r['x_m'])} m, "
+        f"y {span(r['y_m'])} m, yaw {span(r['yaw_deg'])} deg, ended at ({end}) m"
+        f"{', CRASHED' if r['crashed'] else ''}{', LOCKED' if r['locked'] else ''}\n"
+        f"  simulator events: {', '.join(r['events']) or 'none'}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scripts", nargs="+", type=Path)
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds per script")
-    parser.add_argument("--sigint-after", type=float, default=None,
-                        help="send Ctrl-C to a script still running after this many seconds")
+    parser.add_argument(
+        "--sigint-after",
+        type=float,
+        default=None,
+        help="send Ctrl-C to a script still running after this many seconds",
+    )
     args = parser.parse_args(argv)
     for script in args.scripts:
         if not script.is_file():

@@ -43,8 +43,11 @@ def main(argv: list[str]) -> int:
     after = _rrtapf_processes()
     elapsed = time.monotonic() - started
     per_tick = 1.0 / os.sysconf("SC_CLK_TCK")
-    shares = sorted(((after[pid][0] - before[pid][0]) * per_tick / elapsed * 100, pid,
-                     after[pid][1]) for pid in after if pid in before)
+    shares = sorted(
+        ((after[pid][0] - before[pid][0]) * per_tick / elapsed * 100, pid, after[pid][1])
+        for pid in after
+        if pid in before
+    )
     for share, pid, command in reversed(shares):
         print(f"{share:6.1f} %  {pid:>7}  {command}")
     print(f"{sum(s for s, _, _ in shares):6.1f} %  total")

@@ -24,8 +24,7 @@ def main() -> int:
     while i < len(lines) and lines[i].startswith("|"):
         i += 1
     end = last + len("\n".join(lines[:i]))
-    DOC.write_text(text[:first] + channels_markdown().rstrip("\n") + text[end:],
-                   encoding="utf-8")
+    DOC.write_text(text[:first] + channels_markdown().rstrip("\n") + text[end:], encoding="utf-8")
     return 0
 
 

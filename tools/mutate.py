@@ -32,8 +32,10 @@ PACKAGE = ROOT / "rrtapf_flight"
 TARGETS = {
     "runner/monitors.py": ["tests/test_monitors.py"],
     "controller/reference.py": ["tests/test_reference.py", "tests/test_navigator.py"],
-    "planning/world.py": ["tests/planning/test_planning_world.py",
-                          "tests/planning/test_planning_broadphase.py"],
+    "planning/world.py": [
+        "tests/planning/test_planning_world.py",
+        "tests/planning/test_planning_broadphase.py",
+    ],
     "mission/yamlnodes.py": ["tests/test_mission.py", "tests/test_fuzz_inputs.py"],
     "apf/forces.py": ["tests/apf"],
     "apf/scalar.py": ["tests/apf"],
@@ -43,20 +45,45 @@ TARGETS = {
 """Mutated file -> the test files run against each of its mutants."""
 TIMEOUT_S = 120.0
 
-_COMPARE_SWAPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt,
-                  ast.Eq: ast.NotEq, ast.NotEq: ast.Eq, ast.Is: ast.IsNot, ast.IsNot: ast.Is,
-                  ast.In: ast.NotIn, ast.NotIn: ast.In}
+_COMPARE_SWAPS = {
+    ast.Lt: ast.LtE,
+    ast.LtE: ast.Lt,
+    ast.Gt: ast.GtE,
+    ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq,
+    ast.NotEq: ast.Eq,
+    ast.Is: ast.IsNot,
+    ast.IsNot: ast.Is,
+    ast.In: ast.NotIn,
+    ast.NotIn: ast.In,
+}
 _BINOP_SWAPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult}
-EQUIVALENT_KEYWORDS = {"strict", "frozen", "slots", "kw_only", "exist_ok", "flush", "eq",
-                       "init", "repr", "daemon", "stacklevel"}
+EQUIVALENT_KEYWORDS = {
+    "strict",
+    "frozen",
+    "slots",
+    "kw_only",
+    "exist_ok",
+    "flush",
+    "eq",
+    "init",
+    "repr",
+    "daemon",
+    "stacklevel",
+}
 """Keyword arguments whose value changes nothing a test can see: ``zip(..., strict=True)`` on
 equal lengths, dataclass options, logging and thread flags. Their constants are not mutated."""
 
 
 def _equivalent_constants(tree: ast.AST) -> set[int]:
     """ids of constant nodes that are values of :data:`EQUIVALENT_KEYWORDS`."""
-    return {id(k.value) for node in ast.walk(tree) if isinstance(node, ast.Call)
-            for k in node.keywords if k.arg in EQUIVALENT_KEYWORDS}
+    return {
+        id(k.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        for k in node.keywords
+        if k.arg in EQUIVALENT_KEYWORDS
+    }
 
 
 @dataclass(frozen=True)
@@ -80,17 +107,26 @@ def _points(tree: ast.AST) -> Iterator[tuple[ast.AST, str, str]]:
                     new = _COMPARE_SWAPS[type(op)].__name__
                     yield node, f"compare:{k}", f"{type(op).__name__} -> {new}"
         elif isinstance(node, ast.BoolOp):
-            yield node, "boolop", f"{type(node.op).__name__} -> " + (
-                "Or" if isinstance(node.op, ast.And) else "And")
+            yield (
+                node,
+                "boolop",
+                f"{type(node.op).__name__} -> " + ("Or" if isinstance(node.op, ast.And) else "And"),
+            )
         elif isinstance(node, ast.BinOp) and type(node.op) in _BINOP_SWAPS:
-            yield node, "binop", f"{type(node.op).__name__} -> " + (
-                _BINOP_SWAPS[type(node.op)].__name__)
+            yield (
+                node,
+                "binop",
+                f"{type(node.op).__name__} -> " + (_BINOP_SWAPS[type(node.op)].__name__),
+            )
         elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
             yield node, "not", "drop not"
         elif isinstance(node, ast.Constant) and isinstance(node.value, bool):
             yield node, "bool", f"{node.value} -> {not node.value}"
-        elif (isinstance(node, ast.Constant) and isinstance(node.value, int | float)
-              and not isinstance(node.value, bool)):
+        elif (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, int | float)
+            and not isinstance(node.value, bool)
+        ):
             yield node, "number", f"{node.value!r} -> {_bumped(node.value)!r}"
         elif isinstance(node, ast.If | ast.While | ast.IfExp):
             yield node, "negate", "negate the condition"
@@ -153,9 +189,13 @@ def _docstring_lines(source: str) -> set[int]:
     lines: set[int] = set()
     for node in ast.walk(ast.parse(source)):
         body = getattr(node, "body", None)
-        if isinstance(body, list) and body and isinstance(body[0], ast.Expr) and isinstance(
-                getattr(body[0], "value", None), ast.Constant) and isinstance(
-                body[0].value.value, str):
+        if (
+            isinstance(body, list)
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(getattr(body[0], "value", None), ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
             lines.update(range(body[0].lineno, body[0].end_lineno + 1))
     return lines
 
@@ -163,9 +203,23 @@ def _docstring_lines(source: str) -> set[int]:
 def run_tests(tests: list[str]) -> bool:
     """True when the tests fail (the mutant is killed)."""
     try:
-        done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
-                               "no:cacheprovider", "-o", "addopts=", *tests], cwd=ROOT,
-                              capture_output=True, timeout=TIMEOUT_S)
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "pytest",
+                "-x",
+                "-q",
+                "-p",
+                "no:cacheprovider",
+                "-o",
+                "addopts=",
+                *tests,
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            timeout=TIMEOUT_S,
+        )
     except subprocess.TimeoutExpired:
         return True  # a hang is noticed too
     return done.returncode != 0
@@ -204,8 +258,11 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             path.write_text(original)
         survivors += len(alive)
-        print(f"{rel}: {len(todo)} mutants, {killed} killed, {len(alive)} survived "
-              f"({time.monotonic() - started:.0f} s)", flush=True)
+        print(
+            f"{rel}: {len(todo)} mutants, {killed} killed, {len(alive)} survived "
+            f"({time.monotonic() - started:.0f} s)",
+            flush=True,
+        )
     return 0 if survivors == 0 else 1
 
 

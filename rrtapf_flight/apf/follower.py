@@ -49,12 +49,12 @@ class PathTrack:
                 raise ValueError(f"path {i} is empty")
             z = xy[:, 0] + 1j * xy[:, 1]
             points[i, : len(z)] = z
-            points[i, len(z):] = z[-1]
+            points[i, len(z) :] = z[-1]
             arc = np.concatenate(([0.0], np.cumsum(np.abs(np.diff(z)))))
             idx = np.searchsorted(arc, arc + lookahead_m, side="left")
             np.minimum(idx, len(z) - 1, out=idx)
             ahead[i, : len(z)] = idx
-            ahead[i, len(z):] = len(z) - 1
+            ahead[i, len(z) :] = len(z) - 1
             last[i] = len(z) - 1
             if len(z) > 1:
                 steps.append(arc[-1] / (len(z) - 1))

@@ -113,8 +113,13 @@ class ApfWorkspace:
             [params.eta_robot, params.eta_robot * params.safe_robot_repulsion_factor]
         )
         pairs = n_robots * (m + n_robots)
-        self.path = "scalar" if pairs <= SCALAR_MAX_PAIRS else \
-            "dense" if pairs <= DENSE_MAX_PAIRS else "sparse"
+        self.path = (
+            "scalar"
+            if pairs <= SCALAR_MAX_PAIRS
+            else "dense"
+            if pairs <= DENSE_MAX_PAIRS
+            else "sparse"
+        )
         """Which evaluation :func:`apf_step` uses: ``scalar`` (pure Python,
         :mod:`rrtapf_flight.apf.scalar`), ``dense`` (every pair at once) or ``sparse`` (only
         the pairs within reach). All give the same forces; the choice is speed only."""
@@ -123,10 +128,17 @@ class ApfWorkspace:
         """What multiplies eq. 9's unit vector a2: d rho_g / d|q - q_g| for the exact gradient
         of eq. 8, 1 as printed."""
         self.scalar_constants = (
-            params.distance_factor_m / u, self.attraction_d_lut.tolist(),
-            self.obstacle_lut.tolist(), self.robot_lut.tolist(), params.goal_distance,
-            goal_factor, float(params.n), 0.5 * params.n, params.robot_repulsion == "eq9",
-            self.goal_term_factor)
+            params.distance_factor_m / u,
+            self.attraction_d_lut.tolist(),
+            self.obstacle_lut.tolist(),
+            self.robot_lut.tolist(),
+            params.goal_distance,
+            goal_factor,
+            float(params.n),
+            0.5 * params.n,
+            params.robot_repulsion == "eq9",
+            self.goal_term_factor,
+        )
         self.offset_list = self.offset.tolist()
         self.inv_influence_list = self.inv_influence.tolist()
         self.obstacle_limit = float(limit[:m].max()) if m else 0.0
@@ -190,32 +202,69 @@ def _repulsion_sums(
     s1 = np.zeros((2, n), dtype=np.complex128)
     s2 = np.zeros((2, n))
     if m:
-        near = tree.sparse_distance_matrix(cKDTree(np.column_stack((others.real[:m],
-                                                                   others.imag[:m]))),
-                                           ws.obstacle_limit, output_type="ndarray")
+        near = tree.sparse_distance_matrix(
+            cKDTree(np.column_stack((others.real[:m], others.imag[:m]))),
+            ws.obstacle_limit,
+            output_type="ndarray",
+        )
         near = near[~safe[near["i"]]]
-        _accumulate(near["i"], p[near["i"]] - others[near["j"]], near["v"],
-                    ws.offset[near["j"]], ws.inv_influence[near["j"]], rho_min, s1[0], s2[0])
+        _accumulate(
+            near["i"],
+            p[near["i"]] - others[near["j"]],
+            near["v"],
+            ws.offset[near["j"]],
+            ws.inv_influence[near["j"]],
+            rho_min,
+            s1[0],
+            s2[0],
+        )
     if robots_apart:
         robots = others[m:]
-        near = tree.sparse_distance_matrix(cKDTree(np.column_stack((robots.real, robots.imag))),
-                                           ws.robot_limit, output_type="ndarray")
+        near = tree.sparse_distance_matrix(
+            cKDTree(np.column_stack((robots.real, robots.imag))),
+            ws.robot_limit,
+            output_type="ndarray",
+        )
         near = near[near["i"] != near["j"]]
-        _accumulate(near["i"], p[near["i"]] - robots[near["j"]], near["v"], ws.offset[m],
-                    ws.inv_influence[m], rho_min, s1[1], s2[1])
+        _accumulate(
+            near["i"],
+            p[near["i"]] - robots[near["j"]],
+            near["v"],
+            ws.offset[m],
+            ws.inv_influence[m],
+            rho_min,
+            s1[1],
+            s2[1],
+        )
         return s1.T, s2.T
     pairs = tree.query_pairs(ws.robot_limit, output_type="ndarray")
     if pairs.size:
         i, j = pairs[:, 0], pairs[:, 1]
         delta = p[i] - p[j]
         both = np.concatenate((i, j))
-        _accumulate(both, np.concatenate((delta, -delta)), np.tile(np.abs(delta), 2),
-                    ws.offset[m], ws.inv_influence[m], rho_min, s1[1], s2[1])
+        _accumulate(
+            both,
+            np.concatenate((delta, -delta)),
+            np.tile(np.abs(delta), 2),
+            ws.offset[m],
+            ws.inv_influence[m],
+            rho_min,
+            s1[1],
+            s2[1],
+        )
     return s1.T, s2.T
 
 
-def _accumulate(rows: np.ndarray, delta: np.ndarray, dc: np.ndarray, offset, inv_influence,
-                rho_min: float, s1: np.ndarray, s2: np.ndarray) -> None:
+def _accumulate(
+    rows: np.ndarray,
+    delta: np.ndarray,
+    dc: np.ndarray,
+    offset,
+    inv_influence,
+    rho_min: float,
+    s1: np.ndarray,
+    s2: np.ndarray,
+) -> None:
     """Adds eq. 9's two pair terms (see :func:`_repulsion_sums`) of each pair to its row."""
     rho = dc - offset
     np.maximum(rho, rho_min, out=rho)
@@ -263,8 +312,17 @@ def apf_step(
     if ws is None or not ws.matches(n_robots, obstacle_radii_m, params):
         ws = ApfWorkspace(n_robots, obstacle_radii_m, params)
     if ws.path == "scalar":
-        return _scalar_step(positions_m, local_goals_m, final_goal_m, obstacle_centers_m,
-                            in_safe_zone, params, rng, ws, robot_positions_m)
+        return _scalar_step(
+            positions_m,
+            local_goals_m,
+            final_goal_m,
+            obstacle_centers_m,
+            in_safe_zone,
+            params,
+            rng,
+            ws,
+            robot_positions_m,
+        )
     u = params.length_unit_m
     p = as_complex(positions_m)
     lg = as_complex(local_goals_m)
@@ -297,8 +355,11 @@ def apf_step(
     else:
         to_goal = goal - p
         dist_goal = np.abs(to_goal)
-        rho_g = dist_goal * (u / params.goal_scale_m) \
-            if params.goal_distance == "final_scaled" else dist_goal
+        rho_g = (
+            dist_goal * (u / params.goal_scale_m)
+            if params.goal_distance == "final_scaled"
+            else dist_goal
+        )
     a2 = to_goal / np.maximum(dist_goal, _TINY)
     if ws.goal_term_factor != 1.0:
         a2 = a2 * ws.goal_term_factor
@@ -309,8 +370,9 @@ def apf_step(
     robots = p if not apart else as_complex(robot_positions_m) * (1.0 / u)
     others = np.concatenate((centers, robots))
     eq9_robots = params.robot_repulsion == "eq9"
-    s1, s2 = _repulsion_sums(p, others, ws, params.min_distance_m / u, safe,
-                             eq9_robots or apart, apart)
+    s1, s2 = _repulsion_sums(
+        p, others, ws, params.min_distance_m / u, safe, eq9_robots or apart, apart
+    )
     half_n = 0.5 * nn
     # eq. 9 = eta rho_g^(n-1) (rho_g S1 + n/2 S2 a2); zero in the safe zone.
     f_obs = rho_g * s1[:, 0]
@@ -329,8 +391,15 @@ def apf_step(
     return _finish(unperturbed, f_att, f_obs, f_rob, safe, params, rng)
 
 
-def _finish(unperturbed: np.ndarray, f_att: np.ndarray, f_obs: np.ndarray, f_rob: np.ndarray,
-            safe: np.ndarray, params: ApfParams, rng: np.random.Generator | None) -> ApfForces:
+def _finish(
+    unperturbed: np.ndarray,
+    f_att: np.ndarray,
+    f_obs: np.ndarray,
+    f_rob: np.ndarray,
+    safe: np.ndarray,
+    params: ApfParams,
+    rng: np.random.Generator | None,
+) -> ApfForces:
     """Equilibrium test on the unperturbed force, then eqs. 6-7's perturbation (complex (N,)
     arrays in); the same for every path of :func:`apf_step`."""
     n_robots = unperturbed.shape[0]
@@ -364,9 +433,14 @@ def _complex_list(points: np.ndarray, inv_u: float) -> list[complex]:
 
 
 def _scalar_step(
-    positions_m: np.ndarray, local_goals_m: np.ndarray, final_goal_m: np.ndarray,
-    obstacle_centers_m: np.ndarray, in_safe_zone: np.ndarray, params: ApfParams,
-    rng: np.random.Generator | None, ws: ApfWorkspace,
+    positions_m: np.ndarray,
+    local_goals_m: np.ndarray,
+    final_goal_m: np.ndarray,
+    obstacle_centers_m: np.ndarray,
+    in_safe_zone: np.ndarray,
+    params: ApfParams,
+    rng: np.random.Generator | None,
+    ws: ApfWorkspace,
     robot_positions_m: np.ndarray | None = None,
 ) -> ApfForces:
     """:func:`apf_step` for a small scene, through :func:`scalar_forces` (same results)."""
@@ -374,11 +448,17 @@ def _scalar_step(
     safe = np.asarray(in_safe_zone, dtype=bool)
     gx, gy = np.asarray(final_goal_m, dtype=np.float64).tolist()
     total, f_att, f_obs, f_rob = scalar_forces(
-        _complex_list(positions_m, inv_u), _complex_list(local_goals_m, inv_u),
-        complex(gx * inv_u, gy * inv_u), _complex_list(obstacle_centers_m, inv_u),
-        ws.offset_list, ws.inv_influence_list, safe.tolist(), params.min_distance_m * inv_u,
+        _complex_list(positions_m, inv_u),
+        _complex_list(local_goals_m, inv_u),
+        complex(gx * inv_u, gy * inv_u),
+        _complex_list(obstacle_centers_m, inv_u),
+        ws.offset_list,
+        ws.inv_influence_list,
+        safe.tolist(),
+        params.min_distance_m * inv_u,
         ws.scalar_constants,
-        None if robot_positions_m is None else _complex_list(robot_positions_m, inv_u))
+        None if robot_positions_m is None else _complex_list(robot_positions_m, inv_u),
+    )
     n = len(total)
     rows = np.array(total + f_att + f_obs + f_rob, dtype=np.complex128).reshape(4, n)
     return _finish(rows[0], rows[1], rows[2], rows[3], safe, params, rng)

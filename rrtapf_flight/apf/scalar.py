@@ -18,9 +18,16 @@ _TINY = 1e-12
 
 
 def scalar_forces(
-    p: Sequence[complex], lg: Sequence[complex], goal: complex, centers: Sequence[complex],
-    offsets: Sequence[float], inv_influence: Sequence[float], safe: Sequence[bool],
-    rho_min: float, constants: tuple, robots: Sequence[complex] | None = None,
+    p: Sequence[complex],
+    lg: Sequence[complex],
+    goal: complex,
+    centers: Sequence[complex],
+    offsets: Sequence[float],
+    inv_influence: Sequence[float],
+    safe: Sequence[bool],
+    rho_min: float,
+    constants: tuple,
+    robots: Sequence[complex] | None = None,
 ) -> tuple[list[complex], list[complex], list[complex], list[complex]]:
     """(unperturbed, attractive, obstacle repulsion, robot repulsion) per robot, complex.
 
@@ -30,8 +37,18 @@ def scalar_forces(
     ``constants``: see :meth:`rrtapf_flight.apf.forces.ApfWorkspace.scalar_constants`;
     ``robots``: where the robots repel from (default ``p``).
     """
-    (d, att_lut, obs_lut, rob_lut, goal_mode, goal_factor, nn, half_n, eq9_robots,
-     goal_term_factor) = constants
+    (
+        d,
+        att_lut,
+        obs_lut,
+        rob_lut,
+        goal_mode,
+        goal_factor,
+        nn,
+        half_n,
+        eq9_robots,
+        goal_term_factor,
+    ) = constants
     m = len(centers)
     others = list(centers) + list(p if robots is None else robots)
     total, attractive, obstacle, robot = [], [], [], []

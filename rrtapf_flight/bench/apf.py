@@ -68,8 +68,7 @@ def apf_step_python(
     pts = [(float(x) / u, float(y) / u) for x, y in positions]
     gx, gy = float(final_goal[0]) / u, float(final_goal[1]) / u
     obs = [
-        (float(x) / u, float(y) / u, float(r) / u)
-        for (x, y), r in zip(centers, radii, strict=True)
+        (float(x) / u, float(y) / u, float(r) / u) for (x, y), r in zip(centers, radii, strict=True)
     ]
     forces, norms = [], []
     for i, (x, y) in enumerate(pts):
@@ -148,11 +147,23 @@ def apf_step_naive_numpy(
 
     n = p.shape[0]
     eta = np.full(n, params.eta)
-    f = f + eq9(p[:, None, :] - c[None, :, :], r[None, :] + rr, params.influence_m / u, eta,
-                True, ~safe[:, None])
+    f = f + eq9(
+        p[:, None, :] - c[None, :, :],
+        r[None, :] + rr,
+        params.influence_m / u,
+        eta,
+        True,
+        ~safe[:, None],
+    )
     gain = np.where(safe, params.eta_robot * params.safe_robot_repulsion_factor, params.eta_robot)
-    f = f + eq9(p[:, None, :] - p[None, :, :], 2 * rr, params.sensing_range_m / u, gain,
-                params.robot_repulsion == "eq9", np.ones((n, n), dtype=bool))
+    f = f + eq9(
+        p[:, None, :] - p[None, :, :],
+        2 * rr,
+        params.sensing_range_m / u,
+        gain,
+        params.robot_repulsion == "eq9",
+        np.ones((n, n), dtype=bool),
+    )
     return f, np.linalg.norm(f, axis=1)
 
 
@@ -191,13 +202,19 @@ def run(repeat: int = 2000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -> 
             naive = _time_calls(lambda a=args: apf_step_naive_numpy(*a, params), reps)
             py_reps = max(5, min(repeat, 200000 // (n * (n + m))))
             loop = _time_calls(lambda a=args: apf_step_python(*a, params), py_reps)
-            rows.append({
-                "robots": n, "obstacles": m,
-                "apf_step_median_us": fast[0], "apf_step_p95_us": fast[1],
-                "apf_step_no_workspace_median_us": cold[0],
-                "naive_numpy_median_us": naive[0], "naive_numpy_p95_us": naive[1],
-                "python_loop_median_us": loop[0], "python_loop_p95_us": loop[1],
-            })
+            rows.append(
+                {
+                    "robots": n,
+                    "obstacles": m,
+                    "apf_step_median_us": fast[0],
+                    "apf_step_p95_us": fast[1],
+                    "apf_step_no_workspace_median_us": cold[0],
+                    "naive_numpy_median_us": naive[0],
+                    "naive_numpy_p95_us": naive[1],
+                    "python_loop_median_us": loop[0],
+                    "python_loop_p95_us": loop[1],
+                }
+            )
     return rows
 
 
@@ -214,9 +231,11 @@ def curve(repeat: int = 1000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -
         args = random_inputs(np.random.default_rng(seed + n), n, CURVE_OBSTACLES)
         ws = ApfWorkspace(n, args[4], params)
         reps = max(30, min(repeat, 200000 // (n * (n + CURVE_OBSTACLES))))
-        calls = (lambda a=args, w=ws: apf_step(*a, params, None, w),
-                 lambda a=args: apf_step_naive_numpy(*a, params),
-                 lambda a=args: apf_step_python(*a, params))
+        calls = (
+            lambda a=args, w=ws: apf_step(*a, params, None, w),
+            lambda a=args: apf_step_naive_numpy(*a, params),
+            lambda a=args: apf_step_python(*a, params),
+        )
         times = np.empty((reps, len(calls)))
         for k in range(reps):
             for j, call in enumerate(calls):
@@ -224,26 +243,41 @@ def curve(repeat: int = 1000, seed: int = 0, params: ApfParams = PAPER_PARAMS) -
                 call()
                 times[k, j] = time.perf_counter() - t0
         ours, naive, loop = (np.median(times, axis=0) * 1e6).tolist()
-        rows.append({"robots": n, "obstacles": CURVE_OBSTACLES, "path": ws.path,
-                     "apf_step_median_us": ours, "naive_numpy_median_us": naive,
-                     "python_loop_median_us": loop, "ratio_to_best": ours / min(naive, loop)})
+        rows.append(
+            {
+                "robots": n,
+                "obstacles": CURVE_OBSTACLES,
+                "path": ws.path,
+                "apf_step_median_us": ours,
+                "naive_numpy_median_us": naive,
+                "python_loop_median_us": loop,
+                "ratio_to_best": ours / min(naive, loop),
+            }
+        )
     return rows
 
 
 def format_curve(rows: list[dict]) -> str:
-    lines = ["", f"APF step by N ({CURVE_OBSTACLES} obstacles), median us: ours (path) | naive "
-             "numpy | Python loop | ours / faster reference"]
+    lines = [
+        "",
+        f"APF step by N ({CURVE_OBSTACLES} obstacles), median us: ours (path) | naive "
+        "numpy | Python loop | ours / faster reference",
+    ]
     for r in rows:
-        lines.append(f"  N {r['robots']:>3}: {r['apf_step_median_us']:>8.1f} ({r['path']:<6}) | "
-                     f"{r['naive_numpy_median_us']:>8.1f} | {r['python_loop_median_us']:>9.1f} "
-                     f"| {r['ratio_to_best']:.2f}")
+        lines.append(
+            f"  N {r['robots']:>3}: {r['apf_step_median_us']:>8.1f} ({r['path']:<6}) | "
+            f"{r['naive_numpy_median_us']:>8.1f} | {r['python_loop_median_us']:>9.1f} "
+            f"| {r['ratio_to_best']:.2f}"
+        )
     return "\n".join(lines)
 
 
 def format_rows(rows: list[dict]) -> str:
-    head = (f"{'N':>4} {'M':>4} | {'apf_step med':>12} {'p95':>8} | {'no ws med':>9} "
-            f"| {'naive np med':>12} {'p95':>8} | {'py loop med':>11} {'p95':>9}"
-            "   (microseconds per step)")
+    head = (
+        f"{'N':>4} {'M':>4} | {'apf_step med':>12} {'p95':>8} | {'no ws med':>9} "
+        f"| {'naive np med':>12} {'p95':>8} | {'py loop med':>11} {'p95':>9}"
+        "   (microseconds per step)"
+    )
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(

@@ -63,8 +63,10 @@ def truth_clearance_m(log: Any) -> float:
     mission = log.mission()
     tracked = mission.tracked_indices()
     radii = mission.obstacle_radii_m()
-    centers_at = {m["log_time_ns"]: np.column_stack([m["x_m"], m["y_m"]])
-                  for m in log.messages("/rrtapf/obstacle_truth")}
+    centers_at = {
+        m["log_time_ns"]: np.column_stack([m["x_m"], m["y_m"]])
+        for m in log.messages("/rrtapf/obstacle_truth")
+    }
     best = np.inf
     for m in log.messages("/rrtapf/truth"):
         centers = centers_at.get(m["log_time_ns"])
@@ -93,22 +95,43 @@ def truth_separation_m(log: Any) -> float:
 def _loop_p99_ms(log: Any) -> float:
     periods = np.array([m["period_s"] for m in log.messages("/rrtapf/loop")], dtype=float)
     nominal = 1.0 / log.mission().control.rate_hz
-    return float(np.percentile(np.abs(periods[1:] - nominal), 99) * 1e3) if len(periods) > 1 \
+    return (
+        float(np.percentile(np.abs(periods[1:] - nominal), 99) * 1e3)
+        if len(periods) > 1
         else float("nan")
+    )
 
 
-def fly_seed(mission_file: str, seed: int, folder: Path, extra: tuple[str, ...] = ()
-             ) -> dict[str, Any]:
+def fly_seed(
+    mission_file: str, seed: int, folder: Path, extra: tuple[str, ...] = ()
+) -> dict[str, Any]:
     """One ``rrtapf fly --sim`` (``extra``: more of its options, e.g. a fault), summarised."""
     log_path = folder / f"{Path(mission_file).stem}-seed{seed}.mcap"
-    command = [sys.executable, "-m", "rrtapf_flight.cli", "fly", mission_file, "--sim",
-               "--seed", str(seed), "--quiet", "--json", "--log", str(log_path), *extra]
+    command = [
+        sys.executable,
+        "-m",
+        "rrtapf_flight.cli",
+        "fly",
+        mission_file,
+        "--sim",
+        "--seed",
+        str(seed),
+        "--quiet",
+        "--json",
+        "--log",
+        str(log_path),
+        *extra,
+    ]
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     try:
         summary = json.loads(done.stdout)
     except json.JSONDecodeError:
-        return {"seed": seed, "exit": done.returncode, "outcome": "error",
-                "error": done.stderr.strip().splitlines()[-1:] or ["no output"]}
+        return {
+            "seed": seed,
+            "exit": done.returncode,
+            "outcome": "error",
+            "error": done.stderr.strip().splitlines()[-1:] or ["no output"],
+        }
     log = read_flight_log(str(log_path))
     kept = None
     if not summary["success"]:  # the log of a failed run outlives the temporary directory
@@ -116,15 +139,22 @@ def fly_seed(mission_file: str, seed: int, folder: Path, extra: tuple[str, ...] 
         folder_kept.mkdir(exist_ok=True)
         kept = str(folder_kept / f"{folder.name}-{log_path.name}")
         shutil.copyfile(log_path, kept)
-    return {"seed": seed, "exit": done.returncode, "outcome": summary["outcome"],
-            "message": summary.get("message", ""), "log": kept,
-            "success": summary["success"], "crashed": summary.get("crashed", []),
-            "truth_clearance_m": truth_clearance_m(log),
-            "replans": sum(1 for m in log.messages("/rrtapf/replan")
-                           if m["status"] == "applied"),
-            "replan_latency_s": [m["latency_s"] for m in log.messages("/rrtapf/replan")
-                                 if m["status"] == "applied"],
-            "loop_p99_ms": _loop_p99_ms(log), "min_separation_truth_m": truth_separation_m(log)}
+    return {
+        "seed": seed,
+        "exit": done.returncode,
+        "outcome": summary["outcome"],
+        "message": summary.get("message", ""),
+        "log": kept,
+        "success": summary["success"],
+        "crashed": summary.get("crashed", []),
+        "truth_clearance_m": truth_clearance_m(log),
+        "replans": sum(1 for m in log.messages("/rrtapf/replan") if m["status"] == "applied"),
+        "replan_latency_s": [
+            m["latency_s"] for m in log.messages("/rrtapf/replan") if m["status"] == "applied"
+        ],
+        "loop_p99_ms": _loop_p99_ms(log),
+        "min_separation_truth_m": truth_separation_m(log),
+    }
 
 
 def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict[str, Any]:
@@ -146,16 +176,18 @@ def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict
 def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
     clear = np.array([r.get("truth_clearance_m", np.nan) for r in runs], dtype=float)
     finite = clear[np.isfinite(clear)]
-    return {"runs": len(runs), "succeeded": sum(bool(r.get("success")) for r in runs),
-            "runs_with_collisions": sum(bool(r.get("crashed")) for r in runs),
-            "errors": sum(r["outcome"] == "error" for r in runs),
-            "clearance_median_m": float(np.median(finite)) if len(finite) else None,
-            "clearance_worst_m": float(finite.min()) if len(finite) else None,
-            "replans_median": float(np.median([r.get("replans", 0) for r in runs])),
-            "replan_latency_p50_ms": _percentile_ms(runs, 50),
-            "replan_latency_p99_ms": _percentile_ms(runs, 99),
-            "loop_p99_ms_median": float(np.nanmedian([r.get("loop_p99_ms", np.nan)
-                                                      for r in runs]))}
+    return {
+        "runs": len(runs),
+        "succeeded": sum(bool(r.get("success")) for r in runs),
+        "runs_with_collisions": sum(bool(r.get("crashed")) for r in runs),
+        "errors": sum(r["outcome"] == "error" for r in runs),
+        "clearance_median_m": float(np.median(finite)) if len(finite) else None,
+        "clearance_worst_m": float(finite.min()) if len(finite) else None,
+        "replans_median": float(np.median([r.get("replans", 0) for r in runs])),
+        "replan_latency_p50_ms": _percentile_ms(runs, 50),
+        "replan_latency_p99_ms": _percentile_ms(runs, 99),
+        "loop_p99_ms_median": float(np.nanmedian([r.get("loop_p99_ms", np.nan) for r in runs])),
+    }
 
 
 def _percentile_ms(runs: list[dict[str, Any]], q: float) -> float | None:
@@ -164,27 +196,38 @@ def _percentile_ms(runs: list[dict[str, Any]], q: float) -> float | None:
 
 
 def table(result: dict[str, Any]) -> str:
-    lines = [f"{result['mission']}, {result['seeds']} seeds per variant",
-             "| variant | every UAV at the goal and landed | runs with a collision (ground "
-             "truth) | clearance to a moving obstacle, median / worst (m, centre to surface, "
-             "ground truth) | re-plans per run (median) | request to new path, p50 / p99 "
-             "(ms) | loop period error p99 (ms, median of runs) |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"{result['mission']}, {result['seeds']} seeds per variant",
+        "| variant | every UAV at the goal and landed | runs with a collision (ground "
+        "truth) | clearance to a moving obstacle, median / worst (m, centre to surface, "
+        "ground truth) | re-plans per run (median) | request to new path, p50 / p99 "
+        "(ms) | loop period error p99 (ms, median of runs) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for variant, runs in result["variants"].items():
         s = summarize(runs)
-        clear = ("-" if s["clearance_median_m"] is None else
-                 f"{s['clearance_median_m']:.3f} / {s['clearance_worst_m']:.3f}")
-        latency = ("-" if s["replan_latency_p50_ms"] is None else
-                   f"{s['replan_latency_p50_ms']:.0f} / {s['replan_latency_p99_ms']:.0f}")
-        lines.append(f"| {variant} | {s['succeeded']} / {s['runs']} | "
-                     f"{s['runs_with_collisions']} | {clear} | {s['replans_median']:g} | "
-                     f"{latency} | {s['loop_p99_ms_median']:.2f} |")
+        clear = (
+            "-"
+            if s["clearance_median_m"] is None
+            else f"{s['clearance_median_m']:.3f} / {s['clearance_worst_m']:.3f}"
+        )
+        latency = (
+            "-"
+            if s["replan_latency_p50_ms"] is None
+            else f"{s['replan_latency_p50_ms']:.0f} / {s['replan_latency_p99_ms']:.0f}"
+        )
+        lines.append(
+            f"| {variant} | {s['succeeded']} / {s['runs']} | "
+            f"{s['runs_with_collisions']} | {clear} | {s['replans_median']:g} | "
+            f"{latency} | {s['loop_p99_ms_median']:.2f} |"
+        )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.dynamic",
-                                     description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m rrtapf_flight.bench.dynamic", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--mission", default="missions/dynamic-crossing.yaml")
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--jobs", type=int, default=2)

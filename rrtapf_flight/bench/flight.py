@@ -58,21 +58,25 @@ def load_bench_mission(spec: str) -> Any:
     name, _, count = spec.partition(":")
     mission = load_mission(str(MISSIONS / f"{name}.yaml"))
     if count:
-        mission = replace(mission, uavs=mission.uavs[:int(count)])
+        mission = replace(mission, uavs=mission.uavs[: int(count)])
     if pose_hz:
-        mission = replace(mission, control=replace(mission.control,
-                                                   pose_rate_hz=float(pose_hz)))
+        mission = replace(mission, control=replace(mission.control, pose_rate_hz=float(pose_hz)))
     return mission
 
 
-def run_one(mission_name: str, in_process: bool = False, link_workers: int | None = None
-            ) -> dict[str, Any]:
+def run_one(
+    mission_name: str, in_process: bool = False, link_workers: int | None = None
+) -> dict[str, Any]:
     """One ``--sim`` flight; ``in_process``: the simulator as a thread of this process (what
     ``fly --sim`` avoids), for comparison."""
     mission = load_bench_mission(mission_name)
     with tempfile.TemporaryDirectory() as tmp:
-        options = FlightOptions(sim=True, status=False, log_path=str(Path(tmp) / "bench.mcap"),
-                                link_workers=link_workers)
+        options = FlightOptions(
+            sim=True,
+            status=False,
+            log_path=str(Path(tmp) / "bench.mcap"),
+            link_workers=link_workers,
+        )
         if in_process:
             with SimServer.from_mission(mission) as sim:
                 report = fly_mission(mission, options, sim_server=sim)
@@ -101,8 +105,9 @@ def run_one(mission_name: str, in_process: bool = False, link_workers: int | Non
     }
 
 
-def navigator_tick_us(mission_name: str, repetitions: int = 300, sleep_s: float = 0.0
-                      ) -> list[float]:
+def navigator_tick_us(
+    mission_name: str, repetitions: int = 300, sleep_s: float = 0.0
+) -> list[float]:
     """Median and p95 (microseconds) of one Navigator.tick, perfectly tracked UAVs."""
     mission = load_bench_mission(mission_name)
     navigator = Navigator(mission, [p.smooth_path_m for p in plan_mission(mission)], mission.seed)
@@ -119,8 +124,11 @@ def navigator_tick_us(mission_name: str, repetitions: int = 300, sleep_s: float 
     return [float(np.percentile(times, q) * 1e6) for q in (50, 95)]
 
 
-def run(missions: tuple[str, ...] = DEFAULT_MISSIONS, in_process: bool = False,
-        link_workers: int | None = None) -> list[dict[str, Any]]:
+def run(
+    missions: tuple[str, ...] = DEFAULT_MISSIONS,
+    in_process: bool = False,
+    link_workers: int | None = None,
+) -> list[dict[str, Any]]:
     rows = []
     for name in missions:
         row = run_one(name, in_process, link_workers)
@@ -154,13 +162,19 @@ def tracking(controllers: tuple[str, ...] = ("pid", "mellinger")) -> list[dict[s
         flown = replace(mission, control=replace(mission.control, onboard_controller=controller))
         with tempfile.TemporaryDirectory() as tmp:
             log_path = Path(tmp) / "tracking.mcap"
-            report = fly_mission(flown, FlightOptions(sim=True, status=False,
-                                                      log_path=str(log_path)))
+            report = fly_mission(
+                flown, FlightOptions(sim=True, status=False, log_path=str(log_path))
+            )
             errors = tracking_error_m(log_path)
-        rows.append({"controller": controller, "outcome": report.outcome,
-                     "mean_cm": float(errors.mean() * 100),
-                     "p95_cm": float(np.percentile(errors, 95) * 100),
-                     "max_cm": float(errors.max() * 100)})
+        rows.append(
+            {
+                "controller": controller,
+                "outcome": report.outcome,
+                "mean_cm": float(errors.mean() * 100),
+                "p95_cm": float(np.percentile(errors, 95) * 100),
+                "max_cm": float(errors.max() * 100),
+            }
+        )
     return rows
 
 
@@ -174,17 +188,30 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
     out: dict[str, Any] = {"uavs": len(ids), "stalled": ids[stalled], "stall_s": duration_s}
     for name, faults in (("with_stall", (fault,)), ("without", ())):
         with tempfile.TemporaryDirectory() as tmp:
-            report = fly_mission(mission, FlightOptions(
-                sim=True, status=False, sim_link="radio", sim_faults=faults,
-                log_path=str(Path(tmp) / "stall.mcap")))
+            report = fly_mission(
+                mission,
+                FlightOptions(
+                    sim=True,
+                    status=False,
+                    sim_link="radio",
+                    sim_faults=faults,
+                    log_path=str(Path(tmp) / "stall.mcap"),
+                ),
+            )
         nav = report.navigation
         if nav is None:
             raise RuntimeError(f"stall: the flight did not navigate ({report.message})")
 
         def errors_ms(uavs: list[str], nav: Any = nav) -> np.ndarray:
-            return np.array([abs(b - a - nav.nominal_period_s) * 1e3 for uav in uavs
-                             for a, b in zip(nav.setpoint_sent_s[uav],
-                                             nav.setpoint_sent_s[uav][1:], strict=False)])
+            return np.array(
+                [
+                    abs(b - a - nav.nominal_period_s) * 1e3
+                    for uav in uavs
+                    for a, b in zip(
+                        nav.setpoint_sent_s[uav], nav.setpoint_sent_s[uav][1:], strict=False
+                    )
+                ]
+            )
 
         errors = errors_ms(others)
         loop = summarize(report)["loop"]
@@ -192,43 +219,58 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
             "outcome": report.outcome,
             "others_period_error_ms": [float(np.percentile(errors, q)) for q in (50, 99)]
             + [float(errors.max())],
-            "stalled_longest_gap_ms": float(errors_ms([ids[stalled]]).max()
-                                            + nav.nominal_period_s * 1e3),
-            "loop_period_error_ms": [loop["period_error_ms"][k] for k in ("p50", "p99", "max")]}
+            "stalled_longest_gap_ms": float(
+                errors_ms([ids[stalled]]).max() + nav.nominal_period_s * 1e3
+            ),
+            "loop_period_error_ms": [loop["period_error_ms"][k] for k in ("p50", "p99", "max")],
+        }
     return out
 
 
 def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> str:
     lines = ["", "tracking error |reference - ground truth|, Table III --sim (cm):"]
     for r in track:
-        lines.append(f"  {r['controller']:<10} mean {r['mean_cm']:.1f}  p95 {r['p95_cm']:.1f}  "
-                     f"max {r['max_cm']:.1f}  ({r['outcome']})")
-    lines += ["", f"stall: swarm10 over simradio://, {stalled['stalled']} silent for "
-              f"{stalled['stall_s']:g} s, and the same flight without it:"]
+        lines.append(
+            f"  {r['controller']:<10} mean {r['mean_cm']:.1f}  p95 {r['p95_cm']:.1f}  "
+            f"max {r['max_cm']:.1f}  ({r['outcome']})"
+        )
+    lines += [
+        "",
+        f"stall: swarm10 over simradio://, {stalled['stalled']} silent for "
+        f"{stalled['stall_s']:g} s, and the same flight without it:",
+    ]
     for name in ("with_stall", "without"):
         run = stalled[name]
         others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
         loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])
-        lines.append(f"  {name.replace('_', ' '):<10}: setpoint period error of the other "
-                     f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
-                     f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
-                     f"error ms p50/p99/max {loop} ({run['outcome']})")
+        lines.append(
+            f"  {name.replace('_', ' '):<10}: setpoint period error of the other "
+            f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
+            f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
+            f"error ms p50/p99/max {loop} ({run['outcome']})"
+        )
     return "\n".join(lines)
 
 
 def format_rows(rows: list[dict[str, Any]]) -> str:
-    head = (f"{'mission':<14} {'UAVs':>4} {'rate Hz':>8} {'period err ms p50/p99/max':>26} "
-            f"{'compute ms p50/p99':>19} {'send ms p50/p99':>16} {'pose age ms p50/p99':>20} "
-            f"{'pose->setpoint ms p50/p99':>26} {'overruns':>8} {'pose period ms':>14}")
+    head = (
+        f"{'mission':<14} {'UAVs':>4} {'rate Hz':>8} {'period err ms p50/p99/max':>26} "
+        f"{'compute ms p50/p99':>19} {'send ms p50/p99':>16} {'pose age ms p50/p99':>20} "
+        f"{'pose->setpoint ms p50/p99':>26} {'overruns':>8} {'pose period ms':>14}"
+    )
     lines = [head]
     for r in rows:
+
         def pair(values: list[float]) -> str:
             return "/".join(f"{v:.2f}" for v in values)
-        lines.append(f"{r['mission']:<14} {r['uavs']:>4} {r['rate_hz']:>8.2f} "
-                     f"{pair(r['period_error_ms']):>26} {pair(r['compute_ms']):>19} "
-                     f"{pair(r['send_ms']):>16} {pair(r['pose_age_ms']):>20} "
-                     f"{pair(r['pose_to_setpoint_ms']):>26} {r['overruns']:>8} "
-                     f"{r['pose_period_ms']:>14.0f}")
+
+        lines.append(
+            f"{r['mission']:<14} {r['uavs']:>4} {r['rate_hz']:>8.2f} "
+            f"{pair(r['period_error_ms']):>26} {pair(r['compute_ms']):>19} "
+            f"{pair(r['send_ms']):>16} {pair(r['pose_age_ms']):>20} "
+            f"{pair(r['pose_to_setpoint_ms']):>26} {r['overruns']:>8} "
+            f"{r['pose_period_ms']:>14.0f}"
+        )
     lines.append("")
     lines.append("navigator tick alone, us p50/p95: tight loop | after a 19 ms sleep")
     for r in rows:
@@ -239,18 +281,34 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.flight",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--missions", nargs="+", default=list(DEFAULT_MISSIONS),
-                        metavar="NAME[:N][@HZ]",
-                        help="missions/NAME.yaml, or its first N UAVs; @HZ: poses at HZ")
-    parser.add_argument("--link-workers", type=int, default=None, metavar="N",
-                        help="link worker processes (default one per 5 UAVs; 0: none)")
+    parser = argparse.ArgumentParser(
+        prog="python -m rrtapf_flight.bench.flight", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument(
+        "--missions",
+        nargs="+",
+        default=list(DEFAULT_MISSIONS),
+        metavar="NAME[:N][@HZ]",
+        help="missions/NAME.yaml, or its first N UAVs; @HZ: poses at HZ",
+    )
+    parser.add_argument(
+        "--link-workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="link worker processes (default one per 5 UAVs; 0: none)",
+    )
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--in-process", action="store_true",
-                        help="run the simulator as a thread of this process (for comparison)")
-    parser.add_argument("--skip-experiments", action="store_true",
-                        help="only the loop figures (no tracking and stall flights)")
+    parser.add_argument(
+        "--in-process",
+        action="store_true",
+        help="run the simulator as a thread of this process (for comparison)",
+    )
+    parser.add_argument(
+        "--skip-experiments",
+        action="store_true",
+        help="only the loop figures (no tracking and stall flights)",
+    )
     args = parser.parse_args(argv)
     rows = run(tuple(args.missions), args.in_process, args.link_workers)
     if args.skip_experiments:

@@ -33,8 +33,7 @@ MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
 def goal_spacing_m(mission: Mission, max_ticks: int = 3000) -> tuple[float, float]:
     """(closest horizontal pair distance, seconds) when every UAV is at the goal."""
-    navigator = Navigator(mission, [p.smooth_path_m for p in plan_mission(mission)],
-                          mission.seed)
+    navigator = Navigator(mission, [p.smooth_path_m for p in plan_mission(mission)], mission.seed)
     measured = mission.starts_m()[:, :2].copy()
     for _ in range(max_ticks):
         out = navigator.tick(measured)
@@ -49,18 +48,30 @@ def goal_spacing_m(mission: Mission, max_ticks: int = 3000) -> tuple[float, floa
 
 def _fly(mission: Mission, time_limit_s: float, faults: tuple = ()) -> tuple[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
-        report = fly_mission(mission, FlightOptions(
-            sim=True, status=False, log_path=str(Path(tmp) / "f.mcap"),
-            time_limit_s=time_limit_s, sim_faults=faults))
+        report = fly_mission(
+            mission,
+            FlightOptions(
+                sim=True,
+                status=False,
+                log_path=str(Path(tmp) / "f.mcap"),
+                time_limit_s=time_limit_s,
+                sim_faults=faults,
+            ),
+        )
     duration = report.navigation.duration_s if report.navigation else float("nan")
     return report.outcome, duration
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.flight_choices",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="+", choices=("spacing", "gain", "settle"),
-                        default=["spacing", "gain", "settle"])
+    parser = argparse.ArgumentParser(
+        prog="python -m rrtapf_flight.bench.flight_choices", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        choices=("spacing", "gain", "settle"),
+        default=["spacing", "gain", "settle"],
+    )
     args = parser.parse_args(argv)
     table3 = load_mission(str(MISSIONS / "table3.yaml"))
     if "spacing" in args.only:
@@ -68,8 +79,10 @@ def main(argv: list[str] | None = None) -> int:
         for radius_m in (0.05, 0.12):
             mission = replace(table3, apf=replace(table3.apf, robot_radius_m=radius_m))
             spacing, seconds = goal_spacing_m(mission)
-            print(f"   robot radius {radius_m * 100:.0f} cm: closest pair {spacing:.3f} m apart "
-                  f"horizontally, at the goal after {seconds:.1f} s")
+            print(
+                f"   robot radius {radius_m * 100:.0f} cm: closest pair {spacing:.3f} m apart "
+                f"horizontally, at the goal after {seconds:.1f} s"
+            )
     if "gain" in args.only:
         print("2. Table III --sim, cf1's link dropped at 2 s, policy continue, limit 40 s")
         keep_going = replace(table3, safety=replace(table3.safety, on_link_loss="continue"))

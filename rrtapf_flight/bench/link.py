@@ -23,13 +23,16 @@ from rrtapf_flight.sim import SimDroneSpec, SimServer
 
 def _fmt(values: Sequence[float], scale: float = 1.0, unit: str = "") -> str:
     arr = np.asarray(values, dtype=float) * scale
-    return (f"median {np.median(arr):7.2f}{unit}  p95 {np.percentile(arr, 95):7.2f}{unit}  "
-            f"max {arr.max():7.2f}{unit}  (n={arr.size})")
+    return (
+        f"median {np.median(arr):7.2f}{unit}  p95 {np.percentile(arr, 95):7.2f}{unit}  "
+        f"max {arr.max():7.2f}{unit}  (n={arr.size})"
+    )
 
 
 def _drones(count: int) -> list[SimDroneSpec]:
-    return [SimDroneSpec(start_m=(0.3 + 0.3 * (i % 6), 0.3 + 0.3 * (i // 6), 0.4))
-            for i in range(count)]
+    return [
+        SimDroneSpec(start_m=(0.3 + 0.3 * (i % 6), 0.3 + 0.3 * (i // 6), 0.4)) for i in range(count)
+    ]
 
 
 def bench_connect(count: int, repeats: int, cache_dir: str | None) -> list[float]:
@@ -70,8 +73,10 @@ def bench_stream(count: int, window_s: float) -> dict[str, list[float]]:
                         ages.append(now - pose.t_receive_s)
                 k += 1
             elapsed = time.monotonic() - t0
-            rates = [(link.stats().pose_samples - c0) / elapsed
-                     for link, c0 in zip(swarm, counts0, strict=True)]
+            rates = [
+                (link.stats().pose_samples - c0) / elapsed
+                for link, c0 in zip(swarm, counts0, strict=True)
+            ]
             resets = [link.reset_estimator(10.0).duration_s for link in list(swarm)[:3]]
             closes = []
             for link in swarm:  # the with-block's close is then a no-op
@@ -92,12 +97,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         cold = bench_connect(count, args.repeats, None)
         print(f"  connect, no TOC cache     {_fmt(cold, 1e3, ' ms')}")
         with tempfile.TemporaryDirectory() as cache:
-            print(f"  connect, warm TOC cache   "
-                  f"{_fmt(bench_connect(count, args.repeats, cache), 1e3, ' ms')}")
+            print(
+                f"  connect, warm TOC cache   "
+                f"{_fmt(bench_connect(count, args.repeats, cache), 1e3, ' ms')}"
+            )
         stream = bench_stream(count, args.window_s)
         print(f"  pose rate per link        {_fmt(stream['rate_hz'], 1.0, ' Hz')}")
-        print(f"  pose age at a 50 Hz tick  {_fmt(stream['age_s'], 1e3, ' ms')}  "
-              f"p99 {np.percentile(np.asarray(stream['age_s']) * 1e3, 99):.2f} ms")
+        print(
+            f"  pose age at a 50 Hz tick  {_fmt(stream['age_s'], 1e3, ' ms')}  "
+            f"p99 {np.percentile(np.asarray(stream['age_s']) * 1e3, 99):.2f} ms"
+        )
         print(f"  estimator reset           {_fmt(stream['reset_s'], 1.0, ' s')}")
         print(f"  close one link            {_fmt(stream['close_s'], 1e3, ' ms')}")
     return 0

@@ -61,9 +61,9 @@ class FoxgloveViewer:
         deadline = time.monotonic() + self._give_up_s
         while time.monotonic() < deadline and not self._done.is_set():
             try:
-                async with websockets.connect(f"ws://127.0.0.1:{self.port}",
-                                              subprotocols=["foxglove.sdk.v1"],
-                                              max_queue=1) as ws:
+                async with websockets.connect(
+                    f"ws://127.0.0.1:{self.port}", subprotocols=["foxglove.sdk.v1"], max_queue=1
+                ) as ws:
                     await self._receive(ws)
                 return
             except OSError:
@@ -103,9 +103,18 @@ class FoxgloveViewer:
 
 
 def _viewer_process(port: int, stall: bool) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "rrtapf_flight.bench.live", "--viewer",
-                             str(port), *(["--stall"] if stall else [])],
-                            stdout=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "rrtapf_flight.bench.live",
+            "--viewer",
+            str(port),
+            *(["--stall"] if stall else []),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
 
 
 def run_one(mission_name: str, mode: str) -> dict[str, Any]:
@@ -115,8 +124,12 @@ def run_one(mission_name: str, mode: str) -> dict[str, Any]:
     received = 0
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            options = FlightOptions(sim=True, status=False, log_path=str(Path(tmp) / "b.mcap"),
-                                    live=None if viewer is None else ("127.0.0.1", port))
+            options = FlightOptions(
+                sim=True,
+                status=False,
+                log_path=str(Path(tmp) / "b.mcap"),
+                live=None if viewer is None else ("127.0.0.1", port),
+            )
             report = fly_mission(mission, options)
     finally:
         if viewer is not None and mode == "stalled viewer":
@@ -128,11 +141,13 @@ def run_one(mission_name: str, mode: str) -> dict[str, Any]:
     loop = summarize(report)["loop"]
     if loop is None:
         raise RuntimeError(f"{mission_name}: the flight did not navigate ({report.message})")
-    return {"outcome": report.outcome,
-            "period_error_ms": [loop["period_error_ms"][q] for q in ("p50", "p99", "max")],
-            "compute_ms": [loop["compute_ms"][q] for q in ("p50", "p99")],
-            "overruns": loop["overruns"],
-            "viewer_messages": received}
+    return {
+        "outcome": report.outcome,
+        "period_error_ms": [loop["period_error_ms"][q] for q in ("p50", "p99", "max")],
+        "compute_ms": [loop["compute_ms"][q] for q in ("p50", "p99")],
+        "overruns": loop["overruns"],
+        "viewer_messages": received,
+    }
 
 
 def run(mission_name: str, runs: int) -> dict[str, dict[str, Any]]:
@@ -171,12 +186,16 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(summary, indent=2))
         return 0
     print(f"{ns.mission}, {ns.runs} flight(s) per mode, medians")
-    print(f"{'mode':<16} {'period error p50/p99/max ms':>28} {'compute p50/p99 ms':>19} "
-          f"{'overruns':>8} {'viewer msgs':>11}")
+    print(
+        f"{'mode':<16} {'period error p50/p99/max ms':>28} {'compute p50/p99 ms':>19} "
+        f"{'overruns':>8} {'viewer msgs':>11}"
+    )
     for mode, s in summary.items():
         pe, cp = s["period_error_ms"], s["compute_ms"]
-        print(f"{mode:<16} {pe[0]:>10.2f} {pe[1]:>7.2f} {pe[2]:>8.2f} {cp[0]:>10.2f} "
-              f"{cp[1]:>7.2f} {s['overruns']:>8.0f} {s['viewer_messages']:>11.0f}")
+        print(
+            f"{mode:<16} {pe[0]:>10.2f} {pe[1]:>7.2f} {pe[2]:>8.2f} {cp[0]:>10.2f} "
+            f"{cp[1]:>7.2f} {s['overruns']:>8.0f} {s['viewer_messages']:>11.0f}"
+        )
     return 0
 
 

@@ -48,8 +48,7 @@ def tick_messages(uavs: int, tick: int) -> list[tuple[str, bytes]]:
     class _Capture:
         """Stands in for the file: keeps each encoded message with its topic."""
 
-        def append(self, topic: str, t_ns: int | None, data: object, flush: bool = False
-                   ) -> None:
+        def append(self, topic: str, t_ns: int | None, data: object, flush: bool = False) -> None:
             if isinstance(data, bytes):
                 captured.append((topic, data))
 
@@ -69,10 +68,29 @@ def tick_messages(uavs: int, tick: int) -> list[tuple[str, bytes]]:
             log.reference(t, tick, uav, (px, py, pz), (0.1, 0.2, 0.0))
             log.setpoint(t, uav, (px, py, pz), 0.0, tick=tick)
             log.truth(t, uav, (px, py, pz), (0.1, 0.2, 0.0), False)
-        log.tick_input(t, tick, ids, pos, pos * 0.1, np.zeros(uavs), [t] * uavs,
-                       [tick * 10] * uavs, [True] * uavs)
-        log.forces(t, tick, ids, f2, f2, f2, f2, perturbation=f2,
-                   unperturbed_norm=f2[:, 0], equilibrium=[False] * uavs)
+        log.tick_input(
+            t,
+            tick,
+            ids,
+            pos,
+            pos * 0.1,
+            np.zeros(uavs),
+            [t] * uavs,
+            [tick * 10] * uavs,
+            [True] * uavs,
+        )
+        log.forces(
+            t,
+            tick,
+            ids,
+            f2,
+            f2,
+            f2,
+            f2,
+            perturbation=f2,
+            unperturbed_norm=f2[:, 0],
+            equilibrium=[False] * uavs,
+        )
         log.loop(t, tick, 0.02, 0.0004, False, lateness_s=0.0001)
         log._file = real_file
         log.close()
@@ -90,9 +108,13 @@ class _Sink:
             from rrtapf_flight.bench.handwritten_mcap import JsonMcapFile
 
             self._file = JsonMcapFile(
-                path, library="bench", metadata_name="rrtapf", metadata_items={},
+                path,
+                library="bench",
+                metadata_name="rrtapf",
+                metadata_items={},
                 channels=[(t, *schemas[t]) for t in topics],
-                flush_period_ns=100_000_000, buffer_bytes=1 << 16,
+                flush_period_ns=100_000_000,
+                buffer_bytes=1 << 16,
             )
             ids = self._file.ids
             self.append = lambda topic, t_ns, data: self._file.append_message(
@@ -102,9 +124,13 @@ class _Sink:
         elif kind == "flight log":
             from rrtapf_flight.flightlog.mcapfile import McapFile
 
-            self._file = McapFile(path, metadata_name="rrtapf", metadata_items={},
-                                  channels=[(t, *schemas[t]) for t in topics],
-                                  flush_period_ns=100_000_000)
+            self._file = McapFile(
+                path,
+                metadata_name="rrtapf",
+                metadata_items={},
+                channels=[(t, *schemas[t]) for t in topics],
+                flush_period_ns=100_000_000,
+            )
             self.append = self._file.append
             self.close = self._file.close
         elif kind == "mcap-zstd":
@@ -134,15 +160,20 @@ class _Sink:
             self._ctx = ctx = foxglove.Context()
             options = (
                 MCAPWriteOptions(use_chunks=False, compression=None)
-                if kind == "foxglove-unchunked" else MCAPWriteOptions()
+                if kind == "foxglove-unchunked"
+                else MCAPWriteOptions()
             )
-            writer = foxglove.open_mcap(path, allow_overwrite=True, context=ctx,
-                                        writer_options=options)
+            writer = foxglove.open_mcap(
+                path, allow_overwrite=True, context=ctx, writer_options=options
+            )
             chans = {
                 topic: foxglove.Channel(
-                    topic, message_encoding="json", context=ctx,
-                    schema=foxglove.Schema(name=schemas[topic][0], encoding="jsonschema",
-                                           data=schemas[topic][1]),
+                    topic,
+                    message_encoding="json",
+                    context=ctx,
+                    schema=foxglove.Schema(
+                        name=schemas[topic][0], encoding="jsonschema", data=schemas[topic][1]
+                    ),
                 )
                 for topic in topics
             }
@@ -224,9 +255,19 @@ def measure_kill_loss(kind: str, uavs: int, kills: int, seed: int = 0) -> dict[s
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / f"kill{k}.mcap"
             proc = subprocess.Popen(
-                [sys.executable, "-m", "rrtapf_flight.bench.logwriter", "--child", kind,
-                 "--uavs", str(uavs), "--path", str(path)],
-                stdout=subprocess.PIPE, text=True,
+                [
+                    sys.executable,
+                    "-m",
+                    "rrtapf_flight.bench.logwriter",
+                    "--child",
+                    kind,
+                    "--uavs",
+                    str(uavs),
+                    "--path",
+                    str(path),
+                ],
+                stdout=subprocess.PIPE,
+                text=True,
             )
             assert proc.stdout is not None
             proc.stdout.readline()
@@ -262,12 +303,16 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(results, indent=2))
         return 0
     print(f"{args.uavs} UAVs, {args.ticks} ticks, {args.kills} kills per writer")
-    print(f"{'writer':<20} {'p50 us':>8} {'p95 us':>8} {'p99 us':>8} {'MB/min':>8} "
-          f"{'kill loss median s':>19} {'worst s':>8}")
+    print(
+        f"{'writer':<20} {'p50 us':>8} {'p95 us':>8} {'p99 us':>8} {'MB/min':>8} "
+        f"{'kill loss median s':>19} {'worst s':>8}"
+    )
     for kind, r in results.items():
-        print(f"{kind:<20} {r['p50_us']:>8.1f} {r['p95_us']:>8.1f} {r['p99_us']:>8.1f} "
-              f"{r['mb_per_minute']:>8.2f} {r['kill_loss_median_s']:>19.3f} "
-              f"{r['kill_loss_worst_s']:>8.3f}")
+        print(
+            f"{kind:<20} {r['p50_us']:>8.1f} {r['p95_us']:>8.1f} {r['p99_us']:>8.1f} "
+            f"{r['mb_per_minute']:>8.2f} {r['kill_loss_median_s']:>19.3f} "
+            f"{r['kill_loss_worst_s']:>8.3f}"
+        )
     return 0
 
 

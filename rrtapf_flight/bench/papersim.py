@@ -30,22 +30,31 @@ def run(seeds: int = 3, scenarios: tuple[str, ...] = ("low", "high")) -> list[di
             epochs.append(result.epochs)
             steps.append(result.step_time_s)
         step = np.concatenate(steps) * 1e6
-        rows.append({
-            "scenario": scenario, "seeds": seeds,
-            "run_median_s": float(np.median(walls)), "run_p95_s": float(np.percentile(walls, 95)),
-            "epochs_median": float(np.median(epochs)),
-            "step_median_us": float(np.median(step)), "step_p95_us": float(np.percentile(step, 95)),
-        })
+        rows.append(
+            {
+                "scenario": scenario,
+                "seeds": seeds,
+                "run_median_s": float(np.median(walls)),
+                "run_p95_s": float(np.percentile(walls, 95)),
+                "epochs_median": float(np.median(epochs)),
+                "step_median_us": float(np.median(step)),
+                "step_p95_us": float(np.percentile(step, 95)),
+            }
+        )
     return rows
 
 
 def format_rows(rows: list[dict]) -> str:
-    lines = [f"{'scenario':<8} {'seeds':>5} {'run med s':>10} {'p95 s':>7} {'epochs':>7} "
-             f"{'step med us':>12} {'p95 us':>8}"]
+    lines = [
+        f"{'scenario':<8} {'seeds':>5} {'run med s':>10} {'p95 s':>7} {'epochs':>7} "
+        f"{'step med us':>12} {'p95 us':>8}"
+    ]
     for r in rows:
-        lines.append(f"{r['scenario']:<8} {r['seeds']:>5} {r['run_median_s']:>10.2f} "
-                     f"{r['run_p95_s']:>7.2f} {r['epochs_median']:>7.0f} "
-                     f"{r['step_median_us']:>12.1f} {r['step_p95_us']:>8.1f}")
+        lines.append(
+            f"{r['scenario']:<8} {r['seeds']:>5} {r['run_median_s']:>10.2f} "
+            f"{r['run_p95_s']:>7.2f} {r['epochs_median']:>7.0f} "
+            f"{r['step_median_us']:>12.1f} {r['step_p95_us']:>8.1f}"
+        )
     return "\n".join(lines)
 
 

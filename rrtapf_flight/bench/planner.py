@@ -53,13 +53,18 @@ def _load(name: str) -> Any:
     name, _, obstacles = name.partition("@")
     mission = load_mission(str(MISSIONS / f"{name}.yaml"))
     if obstacles:
-        mission = replace(mission, random_layout=replace(mission.random_layout,
-                                                         obstacles=int(obstacles)))
+        mission = replace(
+            mission, random_layout=replace(mission.random_layout, obstacles=int(obstacles))
+        )
     return mission
 
 
-CASES = (("table3", "table3"), ("paper-low", "random 10 obstacles"),
-         ("paper-high", "random 20 obstacles"), ("paper-high@80", "random 80 obstacles"))
+CASES = (
+    ("table3", "table3"),
+    ("paper-low", "random 10 obstacles"),
+    ("paper-high", "random 20 obstacles"),
+    ("paper-high@80", "random 80 obstacles"),
+)
 """(mission, label) of every planner case: Table III at its step, random 100 x 100 maps at
 step 1 with 10, 20 and 80 obstacles."""
 
@@ -76,8 +81,9 @@ def problems(
         if mission.uavs:
             world = World2D.from_mission(mission)
             children = np.random.SeedSequence(seed).spawn(len(mission.uavs))
-            for uav, start, child in zip(mission.uavs, mission.starts_m()[:, :2], children,
-                                         strict=True):
+            for uav, start, child in zip(
+                mission.uavs, mission.starts_m()[:, :2], children, strict=True
+            ):
                 yield seed, uav.id, np.random.default_rng(child), start, world
         else:
             starts, centers, radii = random_scenario(mission, np.random.default_rng(seed))
@@ -96,7 +102,10 @@ def _stats(times_s: list[float]) -> tuple[float, float]:
 
 
 def naive_rrt(
-    start: np.ndarray, goal: np.ndarray, world: World2D, params: RrtParams,
+    start: np.ndarray,
+    goal: np.ndarray,
+    world: World2D,
+    params: RrtParams,
     rng: np.random.Generator,
 ) -> tuple[bool, int]:
     """The RRT one writes first (for comparison only): same algorithm, no care for speed.
@@ -132,11 +141,11 @@ def naive_rrt(
     return False, params.max_iterations
 
 
-def _ours(name: str, repetitions: int, goal_bias: float | None, smooth: bool,
-          algorithm: str = "rrt") -> dict[str, Any]:
+def _ours(
+    name: str, repetitions: int, goal_bias: float | None, smooth: bool, algorithm: str = "rrt"
+) -> dict[str, Any]:
     mission = _load(name)
-    params = mission.planner if goal_bias is None else replace(mission.planner,
-                                                               goal_bias=goal_bias)
+    params = mission.planner if goal_bias is None else replace(mission.planner, goal_bias=goal_bias)
     params = replace(params, algorithm=algorithm)
     planner = plan_rrt_connect if algorithm == "rrt-connect" else plan_rrt
     per_uav: dict[str, dict[str, list[float]]] = {}
@@ -160,7 +169,10 @@ def _ours(name: str, repetitions: int, goal_bias: float | None, smooth: bool,
             rec["smooth"].append(t3 - t2)
             rec["total"].append(t3 - t2 + t1 - t0)
     return {
-        "per_uav": per_uav, "solved": solved, "plans": total, "goal_bias": params.goal_bias,
+        "per_uav": per_uav,
+        "solved": solved,
+        "plans": total,
+        "goal_bias": params.goal_bias,
         "median_iterations": float(np.median(iterations)) if iterations else math.nan,
         "rrt_times": [t for r in per_uav.values() for t in r["rrt"]],
     }
@@ -181,12 +193,26 @@ def _naive(name: str, repetitions: int) -> dict[str, Any]:
     return {"solved": solved, "plans": total, "times": times}
 
 
-def _row(case: str, planner: str, bias: float, solved: int, plans: int,
-         times: list[float], extra: dict[str, Any] | None = None) -> dict[str, Any]:
+def _row(
+    case: str,
+    planner: str,
+    bias: float,
+    solved: int,
+    plans: int,
+    times: list[float],
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     med, p95 = _stats(times)
-    row = {"case": case, "planner": planner, "goal_bias": bias, "plans": plans,
-           "solved": solved, "success_rate": solved / plans if plans else math.nan,
-           "median_ms": med, "p95_ms": p95}
+    row = {
+        "case": case,
+        "planner": planner,
+        "goal_bias": bias,
+        "plans": plans,
+        "solved": solved,
+        "success_rate": solved / plans if plans else math.nan,
+        "median_ms": med,
+        "p95_ms": p95,
+    }
     row.update(extra or {})
     return row
 
@@ -198,23 +224,64 @@ def run(repetitions: int = 100, ompl: bool = True, naive: bool = True) -> list[d
     for uav_id, rec in t3["per_uav"].items():
         rrt_med, rrt_p95 = _stats(rec["rrt"])
         sm_med, sm_p95 = _stats(rec["smooth"])
-        rows.append(_row(f"table3 {uav_id}", "rrt+smoothing", t3["goal_bias"],
-                         len(rec["total"]), repetitions, rec["total"],
-                         {"rrt_median_ms": rrt_med, "rrt_p95_ms": rrt_p95,
-                          "smoothing_median_ms": sm_med, "smoothing_p95_ms": sm_p95}))
+        rows.append(
+            _row(
+                f"table3 {uav_id}",
+                "rrt+smoothing",
+                t3["goal_bias"],
+                len(rec["total"]),
+                repetitions,
+                rec["total"],
+                {
+                    "rrt_median_ms": rrt_med,
+                    "rrt_p95_ms": rrt_p95,
+                    "smoothing_median_ms": sm_med,
+                    "smoothing_p95_ms": sm_p95,
+                },
+            )
+        )
     for name, case in CASES:
         for bias in (0.0, None):
-            r = t3 if (name == "table3" and bias is None) else _ours(name, repetitions, bias,
-                                                                   smooth=False)
-            rows.append(_row(case, "rrt (ours)", r["goal_bias"], r["solved"], r["plans"],
-                             r["rrt_times"], {"median_iterations": r["median_iterations"]}))
+            r = (
+                t3
+                if (name == "table3" and bias is None)
+                else _ours(name, repetitions, bias, smooth=False)
+            )
+            rows.append(
+                _row(
+                    case,
+                    "rrt (ours)",
+                    r["goal_bias"],
+                    r["solved"],
+                    r["plans"],
+                    r["rrt_times"],
+                    {"median_iterations": r["median_iterations"]},
+                )
+            )
         r = _ours(name, repetitions, None, smooth=False, algorithm="rrt-connect")
-        rows.append(_row(case, "rrt-connect (ours)", 0.0, r["solved"], r["plans"],
-                         r["rrt_times"], {"median_iterations": r["median_iterations"]}))
+        rows.append(
+            _row(
+                case,
+                "rrt-connect (ours)",
+                0.0,
+                r["solved"],
+                r["plans"],
+                r["rrt_times"],
+                {"median_iterations": r["median_iterations"]},
+            )
+        )
         if naive:
             nv = _naive(name, repetitions)
-            rows.append(_row(case, "plain numpy rrt", _load(name).planner.goal_bias,
-                             nv["solved"], nv["plans"], nv["times"]))
+            rows.append(
+                _row(
+                    case,
+                    "plain numpy rrt",
+                    _load(name).planner.goal_bias,
+                    nv["solved"],
+                    nv["plans"],
+                    nv["times"],
+                )
+            )
     if ompl:
         rows.extend(_ompl_rows(repetitions))
     return rows
@@ -227,9 +294,17 @@ def _ompl_rows(repetitions: int) -> list[dict[str, Any]]:
     except ImportError:
         return []
     proc = subprocess.run(
-        [sys.executable, "-m", "rrtapf_flight.bench.planner", "--ompl-worker",
-         "--repetitions", str(repetitions)],
-        capture_output=True, text=True, timeout=3600,
+        [
+            sys.executable,
+            "-m",
+            "rrtapf_flight.bench.planner",
+            "--ompl-worker",
+            "--repetitions",
+            str(repetitions),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=3600,
     )
     for line in proc.stdout.splitlines():
         if line.startswith("{"):
@@ -253,17 +328,17 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
         mission = _load(name)
         p = mission.planner
         for label, rng_range, bias, kind in (
-                ("ompl rrt (range = step)", p.step_m, p.goal_bias, "rrt"),
-                ("ompl rrt (ompl defaults)", 0.0, 0.05, "rrt"),
-                ("ompl rrtconnect (range = step)", p.step_m, 0.0, "rrt-connect")):
+            ("ompl rrt (range = step)", p.step_m, p.goal_bias, "rrt"),
+            ("ompl rrt (ompl defaults)", 0.0, 0.05, "rrt"),
+            ("ompl rrtconnect (range = step)", p.step_m, 0.0, "rrt-connect"),
+        ):
             times: list[float] = []
             ours: list[float] = []
             solved = total = 0
             mine_params = replace(p, algorithm=kind)
             planner = plan_rrt_connect if kind == "rrt-connect" else plan_rrt
             for _seed, _uav, rng, start, world in problems(name, repetitions):
-                ok, dt = _ompl_solve(ob, og, world, start, mission.goal_m, p, rng_range, bias,
-                                     kind)
+                ok, dt = _ompl_solve(ob, og, world, start, mission.goal_m, p, rng_range, bias, kind)
                 total += 1
                 if ok:
                     solved += 1
@@ -273,15 +348,35 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
                 if mine.solved:
                     ours.append(time.perf_counter() - t0)
             med, p95 = _stats(ours)
-            rows.append(_row(case, label, bias, solved, total, times,
-                             {"time_limit_s": OMPL_TIME_LIMIT_S, "ours_interleaved_median_ms": med,
-                              "ours_interleaved_p95_ms": p95}))
+            rows.append(
+                _row(
+                    case,
+                    label,
+                    bias,
+                    solved,
+                    total,
+                    times,
+                    {
+                        "time_limit_s": OMPL_TIME_LIMIT_S,
+                        "ours_interleaved_median_ms": med,
+                        "ours_interleaved_p95_ms": p95,
+                    },
+                )
+            )
     return rows
 
 
-def _ompl_solve(ob: Any, og: Any, world: World2D, start: np.ndarray, goal: Any,
-                p: RrtParams, rng_range: float, bias: float, kind: str = "rrt"
-                ) -> tuple[bool, float]:
+def _ompl_solve(
+    ob: Any,
+    og: Any,
+    world: World2D,
+    start: np.ndarray,
+    goal: Any,
+    p: RrtParams,
+    rng_range: float,
+    bias: float,
+    kind: str = "rrt",
+) -> tuple[bool, float]:
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
     bounds.setLow(0, world.x_min_m)
@@ -290,8 +385,10 @@ def _ompl_solve(ob: Any, og: Any, world: World2D, start: np.ndarray, goal: Any,
     bounds.setHigh(1, world.y_max_m)
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    circles = [(float(c[0]), float(c[1]), float(r) + p.clearance_m)
-               for c, r in zip(world.centers_m, world.radii_m, strict=True)]
+    circles = [
+        (float(c[0]), float(c[1]), float(r) + p.clearance_m)
+        for c, r in zip(world.centers_m, world.radii_m, strict=True)
+    ]
 
     def valid(state: Any) -> bool:
         x, y = state[0], state[1]
@@ -323,19 +420,27 @@ def _ompl_solve(ob: Any, og: Any, world: World2D, start: np.ndarray, goal: Any,
 
 
 def format_rows(rows: list[dict[str, Any]]) -> str:
-    head = (f"{'case':<22}{'planner':<26}{'bias':>5}{'success':>15}{'median':>10}{'p95':>9}"
-            "   (ms; time to a path)")
+    head = (
+        f"{'case':<22}{'planner':<26}{'bias':>5}{'success':>15}{'median':>10}{'p95':>9}"
+        "   (ms; time to a path)"
+    )
     lines = [head, "-" * len(head)]
     for r in rows:
         success = f"{r['solved']}/{r['plans']} {100 * r['success_rate']:.1f}%"
-        line = (f"{r['case']:<22}{r['planner']:<26}{r['goal_bias']:>5.2f}{success:>15}"
-                f"{r['median_ms']:>10.2f}{r['p95_ms']:>9.2f}")
+        line = (
+            f"{r['case']:<22}{r['planner']:<26}{r['goal_bias']:>5.2f}{success:>15}"
+            f"{r['median_ms']:>10.2f}{r['p95_ms']:>9.2f}"
+        )
         if "rrt_median_ms" in r:
-            line += (f"   rrt {r['rrt_median_ms']:.2f}/{r['rrt_p95_ms']:.2f}, smoothing "
-                     f"{r['smoothing_median_ms']:.2f}/{r['smoothing_p95_ms']:.2f}")
+            line += (
+                f"   rrt {r['rrt_median_ms']:.2f}/{r['rrt_p95_ms']:.2f}, smoothing "
+                f"{r['smoothing_median_ms']:.2f}/{r['smoothing_p95_ms']:.2f}"
+            )
         if "ours_interleaved_median_ms" in r:
-            line += (f"   ours interleaved {r['ours_interleaved_median_ms']:.2f}/"
-                     f"{r['ours_interleaved_p95_ms']:.2f}")
+            line += (
+                f"   ours interleaved {r['ours_interleaved_median_ms']:.2f}/"
+                f"{r['ours_interleaved_p95_ms']:.2f}"
+            )
         if "median_iterations" in r:
             line += f"   median iterations {r['median_iterations']:.0f}"
         lines.append(line)

@@ -41,29 +41,37 @@ def study(mission_path: str, seeds: int, jobs: int, push: str) -> dict[str, Any]
             file = folder / Path(mission_path).name
             file.write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")
             with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-                out["runs"][source] = list(pool.map(
-                    lambda s, f=str(file), d=folder: fly_seed(f, s, d, ("--sim-fault", push)),
-                    range(seeds)))
+                out["runs"][source] = list(
+                    pool.map(
+                        lambda s, f=str(file), d=folder: fly_seed(f, s, d, ("--sim-fault", push)),
+                        range(seeds),
+                    )
+                )
     return out
 
 
 def table(result: dict[str, Any]) -> str:
-    lines = [f"{result['mission']}, {result['seeds']} seeds per variant, fault {result['push']}",
-             "| repulsion from | completed | runs with a collision (ground truth) | min UAV "
-             "separation, median / worst (m, 3-D, ground truth) |",
-             "| --- | --- | --- | --- |"]
+    lines = [
+        f"{result['mission']}, {result['seeds']} seeds per variant, fault {result['push']}",
+        "| repulsion from | completed | runs with a collision (ground truth) | min UAV "
+        "separation, median / worst (m, 3-D, ground truth) |",
+        "| --- | --- | --- | --- |",
+    ]
     for source, runs in result["runs"].items():
         sep = np.array([r.get("min_separation_truth_m", np.nan) for r in runs], dtype=float)
         sep = sep[np.isfinite(sep)]
         shown = f"{np.median(sep):.3f} / {sep.min():.3f}" if len(sep) else "-"
-        lines.append(f"| {source} | {sum(bool(r.get('success')) for r in runs)} / {len(runs)} "
-                     f"| {sum(bool(r.get('crashed')) for r in runs)} | {shown} |")
+        lines.append(
+            f"| {source} | {sum(bool(r.get('success')) for r in runs)} / {len(runs)} "
+            f"| {sum(bool(r.get('crashed')) for r in runs)} | {shown} |"
+        )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.repulsion",
-                                     description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m rrtapf_flight.bench.repulsion", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--mission", default="missions/table3.yaml")
     parser.add_argument("--seeds", type=int, default=6)
     parser.add_argument("--jobs", type=int, default=2)

@@ -20,8 +20,14 @@ from typing import Any
 LOG_PERIOD_MS = 10
 SETPOINT_RATE_HZ = 50.0
 WARMUP_S = 1.5
-POSE_VARS = ("stateEstimate.x", "stateEstimate.y", "stateEstimate.z",
-             "stateEstimate.vx", "stateEstimate.vy", "stateEstimate.vz")
+POSE_VARS = (
+    "stateEstimate.x",
+    "stateEstimate.y",
+    "stateEstimate.z",
+    "stateEstimate.vx",
+    "stateEstimate.vy",
+    "stateEstimate.vz",
+)
 
 
 def _p95(values: list[float]) -> float:
@@ -90,18 +96,30 @@ def run_one(count: int, duration_s: float) -> dict[str, float]:
         streamer = threading.Thread(target=stream, daemon=True)
         streamer.start()
         time.sleep(WARMUP_S)
-        s0, cpu0, steps0, w0 = server.stats(), server.cpu_time_s(), server.physics_steps, \
-            time.perf_counter()
+        s0, cpu0, steps0, w0 = (
+            server.stats(),
+            server.cpu_time_s(),
+            server.physics_steps,
+            time.perf_counter(),
+        )
         time.sleep(duration_s)
-        s1, cpu1, steps1, w1 = server.stats(), server.cpu_time_s(), server.physics_steps, \
-            time.perf_counter()
+        s1, cpu1, steps1, w1 = (
+            server.stats(),
+            server.cpu_time_s(),
+            server.physics_steps,
+            time.perf_counter(),
+        )
         stop.set()
         streamer.join(timeout=2)
         wall = w1 - w0
-        sent = [(b["log_packets_sent"] - a["log_packets_sent"]) / wall for a, b in zip(s0, s1,
-                                                                                        strict=True)]
-        setpoints = [(b["setpoints_received"] - a["setpoints_received"]) / wall
-                     for a, b in zip(s0, s1, strict=True)]
+        sent = [
+            (b["log_packets_sent"] - a["log_packets_sent"]) / wall
+            for a, b in zip(s0, s1, strict=True)
+        ]
+        setpoints = [
+            (b["setpoints_received"] - a["setpoints_received"]) / wall
+            for a, b in zip(s0, s1, strict=True)
+        ]
         received, gaps = [], []
         for arr in arrivals:
             times = arr.between(w0, w1)
@@ -129,16 +147,20 @@ def run_one(count: int, duration_s: float) -> dict[str, float]:
         server.stop()
 
 
-def run(drone_counts: tuple[int, ...] = (3, 10), duration_s: float = 10.0
-        ) -> list[dict[str, float]]:
+def run(
+    drone_counts: tuple[int, ...] = (3, 10), duration_s: float = 10.0
+) -> list[dict[str, float]]:
     return [run_one(n, duration_s) for n in drone_counts]
 
 
 COLUMNS = (
     ("drones", "drones", "{:d}"),
     ("log sent Hz (med/min)", ("log_rate_sent_hz_median", "log_rate_sent_hz_min"), "{:.1f}/{:.1f}"),
-    ("log recv Hz (med/min)", ("log_rate_received_hz_median", "log_rate_received_hz_min"),
-     "{:.1f}/{:.1f}"),
+    (
+        "log recv Hz (med/min)",
+        ("log_rate_received_hz_median", "log_rate_received_hz_min"),
+        "{:.1f}/{:.1f}",
+    ),
     ("gap ms (med/p95)", ("log_gap_ms_median", "log_gap_ms_p95"), "{:.1f}/{:.1f}"),
     ("setpoints Hz", "setpoint_rate_received_hz_median", "{:.1f}"),
     ("physics Hz", "physics_rate_hz", "{:.1f}"),

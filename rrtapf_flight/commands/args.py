@@ -161,19 +161,25 @@ def fault_spec(text: str) -> FaultSpec:
     if not colon or not index_text.strip().isdigit():
         raise argparse.ArgumentTypeError(f"{text!r}: expected INDEX:KIND[=VALUE][@S]")
     if kind not in FAULT_KINDS:
-        raise argparse.ArgumentTypeError(f"{text!r}: unknown kind {kind!r}; valid: "
-                                         f"{', '.join(FAULT_KINDS)}")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: unknown kind {kind!r}; valid: {', '.join(FAULT_KINDS)}"
+        )
     if kind in _NEEDS_VALUE and not value_text:
-        raise argparse.ArgumentTypeError(f"{text!r}: {kind} needs a value ({kind}="
-                                         f"{FAULT_KINDS[kind].split(':')[0]})")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: {kind} needs a value ({kind}={FAULT_KINDS[kind].split(':')[0]})"
+        )
     value = None
     if value_text:
         try:
             value = _number(value_text)
         except argparse.ArgumentTypeError as err:
             raise argparse.ArgumentTypeError(f"{text!r}: {err}") from None
-        limits = {"loss": (0.0, 1.0), "latency": (0.0, 10.0), "low-battery": (2.5, 4.3),
-                  "push": (0.0, 5.0)}
+        limits = {
+            "loss": (0.0, 1.0),
+            "latency": (0.0, 10.0),
+            "low-battery": (2.5, 4.3),
+            "push": (0.0, 5.0),
+        }
         low, high = limits.get(kind, (0.0, math.inf))
         positive = kind in ("drop", "stall", "lighthouse-loss", "push")
         if not low <= value <= high or (positive and not value > 0):

@@ -30,11 +30,19 @@ SECTIONS = ("apf", "planner", "papersim", "sim", "flight", "flightlog")
 
 def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "bench", help="run the benchmarks and print medians and tails",
+        "bench",
+        help="run the benchmarks and print medians and tails",
         description="Run the project's benchmarks (APF step, planner, paper-sim, simulator, "
-        "flight loop) and print medians and tails with the machine they ran on.")
-    parser.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS),
-                        metavar="SECTION", help=f"sections to run ({', '.join(SECTIONS)})")
+        "flight loop) and print medians and tails with the machine they ran on.",
+    )
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        choices=SECTIONS,
+        default=list(SECTIONS),
+        metavar="SECTION",
+        help=f"sections to run ({', '.join(SECTIONS)})",
+    )
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (about 2 min)")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(func=run)
@@ -53,8 +61,14 @@ def machine() -> dict[str, Any]:
     except OSError:
         pass
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "numpy": numpy.__version__, "system": platform.platform(), "load_average": load}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "system": platform.platform(),
+        "load_average": load,
+    }
 
 
 def _section(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
@@ -83,9 +97,13 @@ def _section(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
         from rrtapf_flight.flightlog import bench as log_bench
 
         results = log_bench.run(2000 if quick else 20000, 10)
-        table = "\n".join([f"{'record':<40} {'median us':>10} {'p95 us':>10}"] + [
-            f"{record:<40} {s['median_us']:>10.2f} {s['p95_us']:>10.2f}"
-            for record, s in results.items()])
+        table = "\n".join(
+            [f"{'record':<40} {'median us':>10} {'p95 us':>10}"]
+            + [
+                f"{record:<40} {s['median_us']:>10.2f} {s['p95_us']:>10.2f}"
+                for record, s in results.items()
+            ]
+        )
         return [{"record": k, **v} for k, v in results.items()], table
     from rrtapf_flight.bench import flight
 
@@ -93,8 +111,10 @@ def _section(name: str, quick: bool) -> tuple[list[dict[str, Any]], str]:
     if quick:
         return rows, flight.format_rows(rows)
     track, stalled = flight.tracking(), flight.stall()
-    return ([*rows, {"tracking": track, "stall": stalled}],
-            flight.format_rows(rows) + flight.format_experiments(track, stalled))
+    return (
+        [*rows, {"tracking": track, "stall": stalled}],
+        flight.format_rows(rows) + flight.format_experiments(track, stalled),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -104,8 +124,10 @@ def run(args: argparse.Namespace) -> int:
     info = machine()
     results: dict[str, Any] = {"machine": info}
     if not args.json:
-        print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}, "
-              f"numpy {info['numpy']}, load average {info['load_average']}")
+        print(
+            f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}, "
+            f"numpy {info['numpy']}, load average {info['load_average']}"
+        )
     for name in args.only:
         started = time.perf_counter()
         rows, table = _section(name, args.quick)

@@ -33,40 +33,86 @@ def add_parser(subparsers: Any) -> None:
         "50 Hz and land. Ctrl-C once: land every UAV; twice: stop every motor.",
     )
     parser.add_argument("mission", metavar="MISSION", help="mission YAML file")
-    parser.add_argument("--sim", action="store_true",
-                        help="fly simulated Crazyflies (started here, at the start points)")
-    parser.add_argument("--uri", action="append", default=[], metavar="ID=URI",
-                        help="override one UAV's URI, e.g. cf1=radio://0/80/2M/E7E7E7E701")
-    parser.add_argument("--log", metavar="FILE.mcap", default=None, type=args.new_file,
-                        help="flight log path, in an existing directory (default: "
-                        "logs/<mission>-<UTC time>.mcap, logs/ created if needed)")
-    parser.add_argument("--seed", type=args.non_negative_int, default=None,
-                        help="random seed, >= 0 (default: the mission's seed)")
-    parser.add_argument("--time-limit", type=args.positive_seconds, default=None, metavar="S",
-                        help="navigation time limit in seconds (default: the mission's)")
-    parser.add_argument("--connect-timeout", type=args.positive_seconds, default=10.0,
-                        metavar="S", help="how long each UAV may take to connect, in seconds "
-                        "(default 10); a UAV that has not connected by then is named and "
-                        "nothing takes off")
-    parser.add_argument("--sim-fault", action="append", default=[], type=args.fault_spec,
-                        metavar="INDEX:KIND[=VALUE][@S]",
-                        help="--sim only: inject a fault into simulated UAV INDEX, S seconds into "
-                        "the navigation (default 0), e.g. 1:drop@3, 0:loss=0.5@2, "
-                        "2:lighthouse-loss@4, 0:low-battery=3.0, 1:stall=0.3@2. Kinds: "
-                        + args.fault_help())
-    parser.add_argument("--sim-link", choices=("udp", "radio"), default=None,
-                        help="--sim only: reach the simulated drones over cflib's udp:// driver, "
-                        "or over simradio:// (a Crazyradio's acknowledged uplink: sends block "
-                        "while a drone does not answer); default udp, radio with a stall fault")
-    parser.add_argument("--link-workers", type=args.non_negative_int, default=None, metavar="N",
-                        help="processes that own the cflib links (every UAV of one Crazyradio "
-                        "in the same one); default one per 5 UAVs; 0: the links run in the "
-                        "flight process, beside the 50 Hz loop")
-    parser.add_argument("--live", nargs="?", const=f"{DEFAULT_HOST}:{DEFAULT_PORT}",
-                        default=None, type=args.live_address, metavar="[HOST:]PORT",
-                        help="serve the flight's channels (the 3-D scene included) to Foxglove "
-                        "over a WebSocket while it flies; default 127.0.0.1:8765 (loopback: "
-                        "give a host to serve beyond this machine)")
+    parser.add_argument(
+        "--sim",
+        action="store_true",
+        help="fly simulated Crazyflies (started here, at the start points)",
+    )
+    parser.add_argument(
+        "--uri",
+        action="append",
+        default=[],
+        metavar="ID=URI",
+        help="override one UAV's URI, e.g. cf1=radio://0/80/2M/E7E7E7E701",
+    )
+    parser.add_argument(
+        "--log",
+        metavar="FILE.mcap",
+        default=None,
+        type=args.new_file,
+        help="flight log path, in an existing directory (default: "
+        "logs/<mission>-<UTC time>.mcap, logs/ created if needed)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=args.non_negative_int,
+        default=None,
+        help="random seed, >= 0 (default: the mission's seed)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=args.positive_seconds,
+        default=None,
+        metavar="S",
+        help="navigation time limit in seconds (default: the mission's)",
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=args.positive_seconds,
+        default=10.0,
+        metavar="S",
+        help="how long each UAV may take to connect, in seconds "
+        "(default 10); a UAV that has not connected by then is named and "
+        "nothing takes off",
+    )
+    parser.add_argument(
+        "--sim-fault",
+        action="append",
+        default=[],
+        type=args.fault_spec,
+        metavar="INDEX:KIND[=VALUE][@S]",
+        help="--sim only: inject a fault into simulated UAV INDEX, S seconds into "
+        "the navigation (default 0), e.g. 1:drop@3, 0:loss=0.5@2, "
+        "2:lighthouse-loss@4, 0:low-battery=3.0, 1:stall=0.3@2. Kinds: " + args.fault_help(),
+    )
+    parser.add_argument(
+        "--sim-link",
+        choices=("udp", "radio"),
+        default=None,
+        help="--sim only: reach the simulated drones over cflib's udp:// driver, "
+        "or over simradio:// (a Crazyradio's acknowledged uplink: sends block "
+        "while a drone does not answer); default udp, radio with a stall fault",
+    )
+    parser.add_argument(
+        "--link-workers",
+        type=args.non_negative_int,
+        default=None,
+        metavar="N",
+        help="processes that own the cflib links (every UAV of one Crazyradio "
+        "in the same one); default one per 5 UAVs; 0: the links run in the "
+        "flight process, beside the 50 Hz loop",
+    )
+    parser.add_argument(
+        "--live",
+        nargs="?",
+        const=f"{DEFAULT_HOST}:{DEFAULT_PORT}",
+        default=None,
+        type=args.live_address,
+        metavar="[HOST:]PORT",
+        help="serve the flight's channels (the 3-D scene included) to Foxglove "
+        "over a WebSocket while it flies; default 127.0.0.1:8765 (loopback: "
+        "give a host to serve beyond this machine)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no live status")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
@@ -77,8 +123,10 @@ def run(ns: argparse.Namespace) -> int:
 
     mission = load_mission(ns.mission)
     if not mission.uavs:
-        raise UsageError(f"{ns.mission}: the mission has no UAVs to fly (a random_layout is "
-                         "for rrtapf paper-sim)")
+        raise UsageError(
+            f"{ns.mission}: the mission has no UAVs to fly (a random_layout is "
+            "for rrtapf paper-sim)"
+        )
     overrides = {}
     known = {u.id for u in mission.uavs}
     for item in ns.uri:
@@ -99,11 +147,19 @@ def run(ns: argparse.Namespace) -> int:
         raise UsageError("--sim-link needs --sim")
     stalls = any(spec.kind == "stall" for spec in ns.sim_fault)
     sim_link = ns.sim_link or ("radio" if stalls else "udp")
-    options = FlightOptions(sim=ns.sim, uri_overrides=overrides, log_path=ns.log,
-                            seed=ns.seed, time_limit_s=ns.time_limit,
-                            connect_timeout_s=ns.connect_timeout, status=not ns.quiet,
-                            sim_faults=faults, sim_link=sim_link,
-                            link_workers=ns.link_workers, live=ns.live)
+    options = FlightOptions(
+        sim=ns.sim,
+        uri_overrides=overrides,
+        log_path=ns.log,
+        seed=ns.seed,
+        time_limit_s=ns.time_limit,
+        connect_timeout_s=ns.connect_timeout,
+        status=not ns.quiet,
+        sim_faults=faults,
+        sim_link=sim_link,
+        link_workers=ns.link_workers,
+        live=ns.live,
+    )
     # Outside the flight, a signal has nothing left to stop: the flight's own handlers (see
     # rrtapf_flight/runner/interrupts.py) give way to "ignore" on their exit, so that a late
     # second Ctrl-C cannot turn the exit status and the summary into a traceback.
@@ -124,11 +180,12 @@ def run(ns: argparse.Namespace) -> int:
     return 0 if report.success else 1
 
 
-def _sim_fault(spec: args.FaultSpec, mission: Any, time_limit_s: float
-               ) -> tuple[int, int, Any]:
+def _sim_fault(spec: args.FaultSpec, mission: Any, time_limit_s: float) -> tuple[int, int, Any]:
     """A parsed ``--sim-fault`` -> (navigation tick, index, fault)."""
     fault = spec.build(len(mission.uavs), "--sim-fault")
     if spec.at_s > time_limit_s:
-        raise UsageError(f"--sim-fault {spec.text}: @{spec.at_s:g} s is after the navigation's "
-                         f"time limit ({time_limit_s:g} s): it would never be injected")
+        raise UsageError(
+            f"--sim-fault {spec.text}: @{spec.at_s:g} s is after the navigation's "
+            f"time limit ({time_limit_s:g} s): it would never be injected"
+        )
     return int(round(spec.at_s * mission.control.rate_hz)), spec.index, fault

@@ -26,27 +26,68 @@ def add_parser(subparsers: Any) -> None:
         "beside the paper's values, with the share of runs that reach force equilibrium "
         "near the goal, the epochs used and the compute time per step.",
     )
-    parser.add_argument("--scenario", choices=("low", "high"), default="low",
-                        help="Table I scenario (missions/paper-<scenario>.yaml; default low)")
-    parser.add_argument("--mission", metavar="FILE", default=None,
-                        help="use this mission file (with a random_layout) instead")
-    parser.add_argument("--seeds", type=arg_types.positive_int, default=10, metavar="N",
-                        help="number of random layouts (default 10)")
-    parser.add_argument("--first-seed", type=arg_types.non_negative_int, default=0, metavar="S",
-                        help="first seed (default 0)")
-    parser.add_argument("--workers", type=arg_types.positive_int, default=None, metavar="K",
-                        help="worker processes (default: the number of CPUs)")
-    parser.add_argument("--max-epochs", type=arg_types.positive_int, default=None, metavar="E",
-                        help="epoch budget per run (default: Table I's 10000)")
-    parser.add_argument("--plot", metavar="DIR", default=None,
-                        help="write Fig. 2/4/5-like PNGs for the first seed into DIR")
-    parser.add_argument("--preset", choices=("rrtapf", "paper-literal"), default="rrtapf",
-                        help="rrtapf: the scenario file's choices (docs/method.md); "
-                        "paper-literal: every open choice as the paper prints it")
-    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                        dest="settings",
-                        help="change one choice after the preset, e.g. goal_gradient=exact, "
-                        "sim.max_step_m=1, planner.goal_bias=0.1 (repeatable)")
+    parser.add_argument(
+        "--scenario",
+        choices=("low", "high"),
+        default="low",
+        help="Table I scenario (missions/paper-<scenario>.yaml; default low)",
+    )
+    parser.add_argument(
+        "--mission",
+        metavar="FILE",
+        default=None,
+        help="use this mission file (with a random_layout) instead",
+    )
+    parser.add_argument(
+        "--seeds",
+        type=arg_types.positive_int,
+        default=10,
+        metavar="N",
+        help="number of random layouts (default 10)",
+    )
+    parser.add_argument(
+        "--first-seed",
+        type=arg_types.non_negative_int,
+        default=0,
+        metavar="S",
+        help="first seed (default 0)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=arg_types.positive_int,
+        default=None,
+        metavar="K",
+        help="worker processes (default: the number of CPUs)",
+    )
+    parser.add_argument(
+        "--max-epochs",
+        type=arg_types.positive_int,
+        default=None,
+        metavar="E",
+        help="epoch budget per run (default: Table I's 10000)",
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="DIR",
+        default=None,
+        help="write Fig. 2/4/5-like PNGs for the first seed into DIR",
+    )
+    parser.add_argument(
+        "--preset",
+        choices=("rrtapf", "paper-literal"),
+        default="rrtapf",
+        help="rrtapf: the scenario file's choices (docs/method.md); "
+        "paper-literal: every open choice as the paper prints it",
+    )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        dest="settings",
+        help="change one choice after the preset, e.g. goal_gradient=exact, "
+        "sim.max_step_m=1, planner.goal_bias=0.1 (repeatable)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(func=run)
 
@@ -80,8 +121,9 @@ def run(args: argparse.Namespace) -> int:
     mission, params = apply_settings(mission, params, args.settings)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     bar = ProgressBar(len(seeds), f"paper-sim {scenario}")
-    results = run_seeds(mission, seeds, params, args.workers or os.cpu_count(),
-                        on_result=lambda _r: bar.update())
+    results = run_seeds(
+        mission, seeds, params, args.workers or os.cpu_count(), on_result=lambda _r: bar.update()
+    )
     bar.close()
     summary = summarize(args.scenario if args.mission is None else scenario, results)
     summary["preset"] = args.preset

@@ -33,11 +33,20 @@ def add_parser(subparsers: Any) -> None:
         "minimum clearance and planning time.",
     )
     parser.add_argument("mission", metavar="MISSION", help="mission YAML file")
-    parser.add_argument("--seed", type=arg_types.non_negative_int, default=None,
-                        help="random seed (default: the mission's seed)")
+    parser.add_argument(
+        "--seed",
+        type=arg_types.non_negative_int,
+        default=None,
+        help="random seed (default: the mission's seed)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
-    parser.add_argument("--plot", metavar="FILE.png", default=None, type=arg_types.new_file,
-                        help="draw zone, obstacles, trees and paths to this PNG (matplotlib)")
+    parser.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        type=arg_types.new_file,
+        help="draw zone, obstacles, trees and paths to this PNG (matplotlib)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -53,13 +62,27 @@ def run(args: argparse.Namespace) -> int:
     mission = load_mission(args.mission)
     seed = mission.seed if args.seed is None else int(args.seed)
     ids, starts, world = planning_problem(mission, seed)
-    plans = plan_paths(ids, starts, np.asarray(mission.goal_m, dtype=float), world,
-                       mission.planner, mission.smoothing, seed)
+    plans = plan_paths(
+        ids,
+        starts,
+        np.asarray(mission.goal_m, dtype=float),
+        world,
+        mission.planner,
+        mission.smoothing,
+        seed,
+    )
     if args.plot is not None:
         from rrtapf_flight.plots.plan_plot import plot_plans
 
-        plot_plans(args.plot, world, mission.goal_m, plans, mission.planner.clearance_m,
-                   safe_zone=mission.safe_zone, title=f"{mission.name}, seed {seed}")
+        plot_plans(
+            args.plot,
+            world,
+            mission.goal_m,
+            plans,
+            mission.planner.clearance_m,
+            safe_zone=mission.safe_zone,
+            title=f"{mission.name}, seed {seed}",
+        )
     loads = _radio_budget(mission)
     if args.json:
         document = report(mission, seed, plans, args.plot)
@@ -82,8 +105,11 @@ def _radio_budget(mission: Any) -> list[Any]:
 def planning_problem(mission: Any, seed: int) -> tuple[list[str], np.ndarray, World2D]:
     """UAV ids, (N, 2) starts and the world: the mission's own, or a draw of its random layout."""
     if mission.uavs or mission.random_layout is None:
-        return [u.id for u in mission.uavs], mission.starts_m()[:, :2], World2D.from_mission(
-            mission)
+        return (
+            [u.id for u in mission.uavs],
+            mission.starts_m()[:, :2],
+            World2D.from_mission(mission),
+        )
     starts, centers, radii = random_scenario(mission, np.random.default_rng(seed))
     zone = mission.zone
     world = World2D(zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m, centers, radii)
@@ -140,8 +166,11 @@ def format_table(mission: Any, seed: int, plans: list[UavPlan], plot: str | None
         f"{'min clearance':>15}{'time':>10}",
     ]
     for plan in plans:
-        clearance = (f"{plan.min_clearance_m:.3f} m" if math.isfinite(plan.min_clearance_m)
-                     else "no obstacles")
+        clearance = (
+            f"{plan.min_clearance_m:.3f} m"
+            if math.isfinite(plan.min_clearance_m)
+            else "no obstacles"
+        )
         lines.append(
             f"{plan.uav_id:<8}{plan.nodes_m.shape[0]:>7}{plan.iterations:>12}"
             f"{plan.raw_length_m:>11.3f} m{plan.smooth_length_m:>9.3f} m{clearance:>15}"

@@ -24,19 +24,31 @@ machine two at a time made swarm10's loop overrun 25 times in a row and abort (l
 
 def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "rehearse", help="fly a mission on the simulator under every fault and signal",
+        "rehearse",
+        help="fly a mission on the simulator under every fault and signal",
         description="Fly MISSION with rrtapf fly --sim once per fault (link drop, radio stall, "
         "packet loss, latency, Lighthouse loss, low battery; several times and UAVs) and per "
         "signal and phase, and check that every run lands every UAV (ground truth), without "
-        "a crash or a traceback, with a readable log whose outcome the exit status matches.")
+        "a crash or a traceback, with a readable log whose outcome the exit status matches.",
+    )
     parser.add_argument("missions", nargs="+", metavar="MISSION", help="mission YAML file(s)")
-    parser.add_argument("--quick", action="store_true",
-                        help="six cases on the first mission (what CI runs)")
-    parser.add_argument("--jobs", type=arg_types.positive_int, default=DEFAULT_JOBS,
-                        metavar="K", help="flights at a time (default: one per two CPUs, "
-                        f"{DEFAULT_JOBS} here; more starve each flight's 50 Hz loop)")
-    parser.add_argument("--keep-logs", metavar="DIR", default=None,
-                        help="keep every run's flight log in DIR (default: discarded)")
+    parser.add_argument(
+        "--quick", action="store_true", help="six cases on the first mission (what CI runs)"
+    )
+    parser.add_argument(
+        "--jobs",
+        type=arg_types.positive_int,
+        default=DEFAULT_JOBS,
+        metavar="K",
+        help="flights at a time (default: one per two CPUs, "
+        f"{DEFAULT_JOBS} here; more starve each flight's 50 Hz loop)",
+    )
+    parser.add_argument(
+        "--keep-logs",
+        metavar="DIR",
+        default=None,
+        help="keep every run's flight log in DIR (default: discarded)",
+    )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.set_defaults(func=run)
 
@@ -50,11 +62,15 @@ def run(args: argparse.Namespace) -> int:
 
     def progress(result: Any) -> None:
         verdict = "ok" if result.ok else "FAIL " + "; ".join(result.problems)
-        print(f"{result.case.label}: exit {result.exit_status}, {result.outcome}, "
-              f"{result.duration_s:.0f} s: {verdict}", file=sys.stderr)
+        print(
+            f"{result.case.label}: exit {result.exit_status}, {result.outcome}, "
+            f"{result.duration_s:.0f} s: {verdict}",
+            file=sys.stderr,
+        )
 
-    results = rehearse(args.missions, quick=args.quick, jobs=args.jobs, progress=progress,
-                       logs_dir=args.keep_logs)
+    results = rehearse(
+        args.missions, quick=args.quick, jobs=args.jobs, progress=progress, logs_dir=args.keep_logs
+    )
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))
     else:

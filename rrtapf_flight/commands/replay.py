@@ -28,24 +28,52 @@ def add_parser(subparsers: Any) -> None:
         "like the paper's, CSV files, or a re-run of the controller on the recorded poses.",
     )
     parser.add_argument("log", metavar="LOG", help="flight log (.mcap)")
-    parser.add_argument("--json", action="store_true",
-                        help="print the report (or with --rerun its comparison) as JSON")
-    parser.add_argument("--plot", metavar="DIR", default=None,
-                        help="write Figs. 2/3, 4, 5, 7, 8 as PNG files into DIR")
-    parser.add_argument("--export", nargs=2, metavar=("FORMAT", "DIR"), default=None,
-                        help="write one file per channel into DIR (FORMAT: csv)")
-    parser.add_argument("--rerun", action="store_true",
-                        help="re-run today's controller on the recorded inputs and compare")
-    parser.add_argument("--tolerance", type=arg_types.non_negative_number, default=0.0,
-                        metavar="X",
-                        help="--rerun: largest difference that still matches (default 0: exact)")
-    parser.add_argument("--collision-distance", type=arg_types.positive_number, default=None,
-                        metavar="M",
-                        help="collision rule: horizontal centre distance below M metres "
-                        "(default: the mission's control.min_separation)")
-    parser.add_argument("--spacing", type=arg_types.non_negative_number, default=None, metavar="M",
-                        help="measure path smoothness and distance flown on points M metres "
-                        "apart (default 0.05; 0: every sample)")
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print the report (or with --rerun its comparison) as JSON",
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="DIR",
+        default=None,
+        help="write Figs. 2/3, 4, 5, 7, 8 as PNG files into DIR",
+    )
+    parser.add_argument(
+        "--export",
+        nargs=2,
+        metavar=("FORMAT", "DIR"),
+        default=None,
+        help="write one file per channel into DIR (FORMAT: csv)",
+    )
+    parser.add_argument(
+        "--rerun",
+        action="store_true",
+        help="re-run today's controller on the recorded inputs and compare",
+    )
+    parser.add_argument(
+        "--tolerance",
+        type=arg_types.non_negative_number,
+        default=0.0,
+        metavar="X",
+        help="--rerun: largest difference that still matches (default 0: exact)",
+    )
+    parser.add_argument(
+        "--collision-distance",
+        type=arg_types.positive_number,
+        default=None,
+        metavar="M",
+        help="collision rule: horizontal centre distance below M metres "
+        "(default: the mission's control.min_separation)",
+    )
+    parser.add_argument(
+        "--spacing",
+        type=arg_types.non_negative_number,
+        default=None,
+        metavar="M",
+        help="measure path smoothness and distance flown on points M metres "
+        "apart (default 0.05; 0: every sample)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -70,8 +98,11 @@ def run(args: argparse.Namespace) -> int:
     log = read_flight_log(args.log)
     series = flight_series(log)
     if log.truncated:
-        print(f"rrtapf: {log.path}: the log is truncated (its writer did not close it); "
-              "replaying up to its last complete record", file=sys.stderr)
+        print(
+            f"rrtapf: {log.path}: the log is truncated (its writer did not close it); "
+            "replaying up to its last complete record",
+            file=sys.stderr,
+        )
     options = ReplayOptions(
         collision_distance_m=args.collision_distance,
         smoothness_spacing_m=DEFAULT_SPACING_M if args.spacing is None else args.spacing,

@@ -31,26 +31,52 @@ runs in x alone), so scripts run against neighbouring drones keep clear."""
 
 
 def add_parser(subparsers: Any) -> None:
-    p = subparsers.add_parser("sim", help="run simulated Crazyflies (CRTP over UDP) until Ctrl-C",
-                              description=DESCRIPTION + arg_types.fault_help())
+    p = subparsers.add_parser(
+        "sim",
+        help="run simulated Crazyflies (CRTP over UDP) until Ctrl-C",
+        description=DESCRIPTION + arg_types.fault_help(),
+    )
     p.add_argument("mission", nargs="?", help="mission YAML: one drone per UAV at its start")
-    p.add_argument("--count", type=arg_types.positive_int,
-                   help=f"N drones in a row along x, {COUNT_SPACING_M:g} m apart (without a "
-                   "mission)")
+    p.add_argument(
+        "--count",
+        type=arg_types.positive_int,
+        help=f"N drones in a row along x, {COUNT_SPACING_M:g} m apart (without a mission)",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--base-port", type=arg_types.port, default=19850,
-                   help="UDP port of drone 0; drone i is on base+i (default 19850)")
-    p.add_argument("--allow-remote", action="store_true",
-                   help="allow binding a non-loopback address")
-    p.add_argument("--seed", type=arg_types.non_negative_int, default=0,
-                   help="seed of noise and packet loss (>= 0)")
-    p.add_argument("--fault", action="append", default=[], type=arg_types.fault_spec,
-                   metavar="INDEX:KIND[=VALUE][@S]",
-                   help="inject a fault, e.g. 0:loss=0.2, 1:drop@10, 2:low-battery=3.1@5")
-    p.add_argument("--require-arming", action="store_true",
-                   help="drones that need an arming request before they fly (like a Bolt)")
-    p.add_argument("--duration", type=arg_types.positive_seconds, default=None,
-                   help="stop after this many seconds (default: run until Ctrl-C)")
+    p.add_argument(
+        "--base-port",
+        type=arg_types.port,
+        default=19850,
+        help="UDP port of drone 0; drone i is on base+i (default 19850)",
+    )
+    p.add_argument(
+        "--allow-remote", action="store_true", help="allow binding a non-loopback address"
+    )
+    p.add_argument(
+        "--seed",
+        type=arg_types.non_negative_int,
+        default=0,
+        help="seed of noise and packet loss (>= 0)",
+    )
+    p.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        type=arg_types.fault_spec,
+        metavar="INDEX:KIND[=VALUE][@S]",
+        help="inject a fault, e.g. 0:loss=0.2, 1:drop@10, 2:low-battery=3.1@5",
+    )
+    p.add_argument(
+        "--require-arming",
+        action="store_true",
+        help="drones that need an arming request before they fly (like a Bolt)",
+    )
+    p.add_argument(
+        "--duration",
+        type=arg_types.positive_seconds,
+        default=None,
+        help="stop after this many seconds (default: run until Ctrl-C)",
+    )
     p.add_argument("--json", action="store_true", help="print the URIs as one JSON document")
     p.set_defaults(func=run)
 
@@ -68,15 +94,18 @@ def parse_fault(text: str, count: int, option: str = "--fault") -> tuple[int, An
 def build_server(args: argparse.Namespace) -> Any:
     from rrtapf_flight.sim import SimDroneSpec, SimServer
 
-    opts = {"host": args.host, "allow_remote": args.allow_remote, "seed": args.seed,
-            "require_arming": args.require_arming}
+    opts = {
+        "host": args.host,
+        "allow_remote": args.allow_remote,
+        "seed": args.seed,
+        "require_arming": args.require_arming,
+    }
     if args.mission and args.count is not None:
         raise UsageError("give either MISSION or --count, not both")
     if args.mission:
         from rrtapf_flight.mission import load_mission
 
-        return SimServer.from_mission(load_mission(args.mission), base_port=args.base_port,
-                                      **opts)
+        return SimServer.from_mission(load_mission(args.mission), base_port=args.base_port, **opts)
     if args.count is None:
         raise UsageError("give a MISSION file or --count N (N >= 1)")
     drones = [SimDroneSpec(start_m=(COUNT_SPACING_M * i, 0.0, 0.0)) for i in range(args.count)]
@@ -85,8 +114,9 @@ def build_server(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     server = build_server(args)
-    faults = [(spec.at_s, spec.index, spec.build(len(server.specs), "--fault"))
-              for spec in args.fault]
+    faults = [
+        (spec.at_s, spec.index, spec.build(len(server.specs), "--fault")) for spec in args.fault
+    ]
     stop = threading.Event()
     previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
     timers: list[threading.Timer] = []

@@ -116,8 +116,13 @@ class Navigator:
             counted = np.asarray(present, dtype=bool) | (
                 True if active is None else np.asarray(active, dtype=bool)
             )
-        forces = self._forces(refs.position_m, local_goals, safe, counted,
-                              self._repelling_positions(refs.position_m, measured_xy_m))
+        forces = self._forces(
+            refs.position_m,
+            local_goals,
+            safe,
+            counted,
+            self._repelling_positions(refs.position_m, measured_xy_m),
+        )
         control = mission.control
         refs = step_references(
             refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s, self._limits
@@ -142,8 +147,9 @@ class Navigator:
             in_safe_zone=safe,
         )
 
-    def _repelling_positions(self, references: np.ndarray, measured: np.ndarray
-                             ) -> np.ndarray | None:
+    def _repelling_positions(
+        self, references: np.ndarray, measured: np.ndarray
+    ) -> np.ndarray | None:
         """Where each UAV repels the others from (``apf.robot_repulsion_from``); None: from
         its reference. A UAV without a measured pose (NaN) repels from its reference."""
         source = self.mission.apf.robot_repulsion_from
@@ -164,9 +170,18 @@ class Navigator:
         the robots repel from (default: ``positions``)."""
         apf = self.mission.apf
         if counted is None or counted.all():
-            return apf_step(positions, local_goals, self._goal, self._centers, self._radii,
-                            safe, apf, self.rng, self._workspace(len(positions)),
-                            robot_positions_m=repelling)
+            return apf_step(
+                positions,
+                local_goals,
+                self._goal,
+                self._centers,
+                self._radii,
+                safe,
+                apf,
+                self.rng,
+                self._workspace(len(positions)),
+                robot_positions_m=repelling,
+            )
         rows = np.nonzero(counted)[0]
         some = apf_step(
             positions[rows],

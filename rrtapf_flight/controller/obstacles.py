@@ -38,16 +38,18 @@ class ObstacleScene:
     """(M, 2) measured velocity of each obstacle (0: fixed, stale or unknown); None: not
     known (a scene read back from a log)."""
 
-    def swept(self, indices: np.ndarray, horizon_s: float, steps: int = 4
-              ) -> tuple[np.ndarray, np.ndarray]:
+    def swept(
+        self, indices: np.ndarray, horizon_s: float, steps: int = 4
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Every obstacle, plus circles where the ``indices`` ones will be over the next
         ``horizon_s`` at their velocities: (centres (M + S, 2), radii (M + S,))."""
         velocity = self.velocities_mps
         if velocity is None or not len(indices) or horizon_s <= 0.0:
             return self.centers_m, self.radii_m
         times = horizon_s * np.arange(1, steps + 1) / steps
-        ahead = (self.centers_m[indices][None] + times[:, None, None]
-                 * velocity[indices][None]).reshape(-1, 2)
+        ahead = (
+            self.centers_m[indices][None] + times[:, None, None] * velocity[indices][None]
+        ).reshape(-1, 2)
         radii = np.tile(self.radii_m[indices], steps)
         return np.vstack([self.centers_m, ahead]), np.concatenate([self.radii_m, radii])
 
@@ -68,8 +70,13 @@ class ObstacleTracks:
         self.moving = np.zeros(m, dtype=bool)
         """(M,) bool: the tracked obstacles."""
         self.moving[self.tracked] = True
-        fixed = [self.centers_m.copy(), self.radii_m.copy(), np.full(m, np.nan),
-                 np.zeros(m, dtype=bool), np.zeros((m, 2))]
+        fixed = [
+            self.centers_m.copy(),
+            self.radii_m.copy(),
+            np.full(m, np.nan),
+            np.zeros(m, dtype=bool),
+            np.zeros((m, 2)),
+        ]
         for array in fixed:
             array.setflags(write=False)  # shared by every tick that has no tracked obstacle
         self._fixed = ObstacleScene(*fixed)
@@ -82,8 +89,9 @@ class ObstacleTracks:
         """Every obstacle where the mission puts it (no poses); one object, never changed."""
         return self._fixed
 
-    def scene(self, positions_m: np.ndarray, velocities_mps: np.ndarray, ages_s: np.ndarray
-              ) -> ObstacleScene:
+    def scene(
+        self, positions_m: np.ndarray, velocities_mps: np.ndarray, ages_s: np.ndarray
+    ) -> ObstacleScene:
         """The obstacles now, from the (T, 2+) positions and velocities of the tracked ones
         (their latest poses, NaN where none arrived) and the (T,) ages of those poses (inf:
         none)."""
@@ -97,13 +105,16 @@ class ObstacleTracks:
         seen = np.all(np.isfinite(position), axis=1)
         stale = ~seen | ~(age <= self._stale_after)
         fresh = seen & ~stale
-        moved = np.where((fresh & self._predict & np.all(np.isfinite(velocity), axis=1))[:, None],
-                         position + velocity * np.where(np.isfinite(age), age, 0.0)[:, None],
-                         position)
+        moved = np.where(
+            (fresh & self._predict & np.all(np.isfinite(velocity), axis=1))[:, None],
+            position + velocity * np.where(np.isfinite(age), age, 0.0)[:, None],
+            position,
+        )
         rows = self.tracked
         centers[rows[seen]] = moved[seen]
-        growth = np.minimum(self._max_speed * np.where(np.isfinite(age), age, np.inf),
-                            MAX_INFLATION_M)
+        growth = np.minimum(
+            self._max_speed * np.where(np.isfinite(age), age, np.inf), MAX_INFLATION_M
+        )
         radii[rows[stale]] += growth[stale]
         ages = np.full(len(radii), np.nan)
         ages[rows] = age

@@ -99,10 +99,10 @@ def step_references(
     acceleration = (velocity - refs.velocity_mps) / dt_s
     # a held or clamped reference stops at once: its feed-forward says only max_accel of that
     accel_norm = np.sqrt(np.einsum("ij,ij->i", acceleration, acceleration))
-    acceleration *= (params.max_accel_mps2 / np.maximum(accel_norm, params.max_accel_mps2)
-                     )[:, None]
-    return References(position_m=clamped, velocity_mps=velocity, waiting=waiting,
-                      acceleration_mps2=acceleration)
+    acceleration *= (params.max_accel_mps2 / np.maximum(accel_norm, params.max_accel_mps2))[:, None]
+    return References(
+        position_m=clamped, velocity_mps=velocity, waiting=waiting, acceleration_mps2=acceleration
+    )
 
 
 def setpoints(

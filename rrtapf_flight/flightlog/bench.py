@@ -46,9 +46,10 @@ def run(reps: int, uavs: int) -> dict[str, dict[str, float]]:
     vel = rng.uniform(-0.3, 0.3, (uavs, 3))
     f2 = rng.normal(size=(uavs, 2))
     results: dict[str, dict[str, float]] = {}
-    with tempfile.TemporaryDirectory() as tmp, FlightLogWriter(
-        Path(tmp) / "bench.mcap", run_info={"command": "bench"}
-    ) as log:
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        FlightLogWriter(Path(tmp) / "bench.mcap", run_info={"command": "bench"}) as log,
+    ):
         x, y, z = (float(v) for v in pos[0])
 
         def pose(i: int) -> None:
@@ -64,12 +65,31 @@ def run(reps: int, uavs: int) -> dict[str, dict[str, float]]:
             log.loop(i * TICK_NS, i, 0.02, 0.0004, False, lateness_s=0.0001)
 
         def tick_input(i: int) -> None:
-            log.tick_input(i * TICK_NS, i, ids, pos, vel, np.zeros(uavs),
-                           [i * TICK_NS] * uavs, [i * 10] * uavs, [True] * uavs)
+            log.tick_input(
+                i * TICK_NS,
+                i,
+                ids,
+                pos,
+                vel,
+                np.zeros(uavs),
+                [i * TICK_NS] * uavs,
+                [i * 10] * uavs,
+                [True] * uavs,
+            )
 
         def forces(i: int) -> None:
-            log.forces(i * TICK_NS, i, ids, f2, f2, f2, f2, perturbation=f2,
-                       unperturbed_norm=f2[:, 0], equilibrium=[False] * uavs)
+            log.forces(
+                i * TICK_NS,
+                i,
+                ids,
+                f2,
+                f2,
+                f2,
+                f2,
+                perturbation=f2,
+                unperturbed_norm=f2[:, 0],
+                equilibrium=[False] * uavs,
+            )
 
         def whole_tick(i: int) -> None:
             t = (i + 1) * TICK_NS

@@ -67,8 +67,10 @@ class ChannelSpec:
             "description": f"{self.description} Rate: {self.rate}.",
             "type": "object",
             "properties": {
-                **{f.name: {**type_schema(f.type), "description": _describe(f)}
-                   for f in self.fields},
+                **{
+                    f.name: {**type_schema(f.type), "description": _describe(f)}
+                    for f in self.fields
+                },
                 "nonfinite": NONFINITE_SCHEMA,
             },
             "required": [f.name for f in self.fields if not f.type.endswith("|null")],
@@ -79,12 +81,17 @@ class ChannelSpec:
 NONFINITE_SCHEMA: dict[str, Any] = {
     "type": "array",
     "description": "Floats JSON cannot hold (nan, inf), noted instead of written: the field, the "
-                   "index in its array (0.0 stands there; a scalar is left out), and the value; "
-                   "present only when there are any",
-    "items": {"type": "object", "properties": {
-        "field": {"type": "string"}, "index": {"type": "integer"},
-        "value": {"type": "string", "enum": ["nan", "inf", "-inf"]}},
-        "required": ["field", "value"]},
+    "index in its array (0.0 stands there; a scalar is left out), and the value; "
+    "present only when there are any",
+    "items": {
+        "type": "object",
+        "properties": {
+            "field": {"type": "string"},
+            "index": {"type": "integer"},
+            "value": {"type": "string", "enum": ["nan", "inf", "-inf"]},
+        },
+        "required": ["field", "value"],
+    },
 }
 
 
@@ -153,20 +160,29 @@ FORCE_KINDS = (
 
 CHANNELS: tuple[ChannelSpec, ...] = (
     ChannelSpec(
-        "/rrtapf/mission", "rrtapf.Mission", "once, before planning",
+        "/rrtapf/mission",
+        "rrtapf.Mission",
+        "once, before planning",
         "The mission as loaded (SI units) and the seed of the run.",
         (
-            _f("mission", "mission", "SI", "The Mission dataclass as an object (a float JSON "
-               "cannot hold is written {\"$float\": \"inf\"})"),
+            _f(
+                "mission",
+                "mission",
+                "SI",
+                "The Mission dataclass as an object (a float JSON "
+                'cannot hold is written {"$float": "inf"})',
+            ),
             _f("seed", "integer", "", "Seed of the planner and of the APF perturbation"),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/plan", "rrtapf.Plan", "once per UAV, before connecting",
+        "/rrtapf/plan",
+        "rrtapf.Plan",
+        "once per UAV, before connecting",
         "The RRT path and its Catmull-Rom smoothing for one UAV (horizontal plane, start first).",
         (
             UAV,
-            _f("status", "string", "", "Planner status, e.g. \"exact solution\""),
+            _f("status", "string", "", 'Planner status, e.g. "exact solution"'),
             _f("raw_x_m", "number[]", "m", "RRT path, x of each point"),
             _f("raw_y_m", "number[]", "m", "RRT path, y of each point"),
             _f("smooth_x_m", "number[]", "m", "Smoothed, resampled path the APF follows, x"),
@@ -180,18 +196,22 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/preflight", "rrtapf.Preflight", "once per UAV and check",
+        "/rrtapf/preflight",
+        "rrtapf.Preflight",
+        "once per UAV and check",
         "The result of one preflight check.",
         (
             UAV,
-            _f("check", "string", "", "Check name, e.g. \"battery\", \"lighthouse\""),
+            _f("check", "string", "", 'Check name, e.g. "battery", "lighthouse"'),
             _f("ok", "boolean", "", "Whether the check passed"),
             _f("value", "number|null", "", "Measured value (V, m, a status bit mask, ...)"),
             _f("message", "string", "", "What was checked and found"),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/phase", "rrtapf.Phase", "at each transition",
+        "/rrtapf/phase",
+        "rrtapf.Phase",
+        "at each transition",
         "A transition of the mission state machine (swarm or one UAV).",
         (
             UAV_OR_NONE,
@@ -200,18 +220,27 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/pose", "rrtapf.Pose", "every pose received (the log block rate, 50-100 Hz) "
-        "per UAV", "One state estimate as received from the Crazyflie; log time = receive time.",
+        "/rrtapf/pose",
+        "rrtapf.Pose",
+        "every pose received (the log block rate, 50-100 Hz) per UAV",
+        "One state estimate as received from the Crazyflie; log time = receive time.",
         (
             UAV,
             *STATE_ESTIMATE,
-            _f("yaw_rad", "number|null", "rad", "Yaw (left out: the pose log block does not "
-               "carry it; it comes with the status block)"),
+            _f(
+                "yaw_rad",
+                "number|null",
+                "rad",
+                "Yaw (left out: the pose log block does not "
+                "carry it; it comes with the status block)",
+            ),
             _f("estimator_ts_ms", "integer", "ms", "Firmware timestamp of the log packet"),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/tick", "rrtapf.TickInput", "every loop tick (50 Hz)",
+        "/rrtapf/tick",
+        "rrtapf.TickInput",
+        "every loop tick (50 Hz)",
         "The inputs of one loop tick: the latest pose of every UAV as the controller used it.",
         (
             TICK,
@@ -223,17 +252,32 @@ CHANNELS: tuple[ChannelSpec, ...] = (
             _f("vy_mps", "number[]", "m/s", "Pose velocity y per UAV"),
             _f("vz_mps", "number[]", "m/s", "Pose velocity z per UAV"),
             _f("yaw_rad", "number[]", "rad", "Pose yaw per UAV"),
-            _f("pose_receive_ns", "integer[]", "ns", "Log time at which each pose was "
-               "received (-1: none yet)"),
-            _f("estimator_ts_ms", "integer[]", "ms", "Firmware timestamp of each pose "
-               "(-1: none yet)"),
+            _f(
+                "pose_receive_ns",
+                "integer[]",
+                "ns",
+                "Log time at which each pose was received (-1: none yet)",
+            ),
+            _f(
+                "estimator_ts_ms",
+                "integer[]",
+                "ms",
+                "Firmware timestamp of each pose (-1: none yet)",
+            ),
             _f("active", "boolean[]", "", "Whether the controller commands this UAV this tick"),
-            _f("present", "boolean[]", "", "Whether this UAV counts as a robot in the APF this "
-               "tick (in the air: navigating, landing or recently lost)"),
+            _f(
+                "present",
+                "boolean[]",
+                "",
+                "Whether this UAV counts as a robot in the APF this "
+                "tick (in the air: navigating, landing or recently lost)",
+            ),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/forces", "rrtapf.Forces", "every loop tick (50 Hz)",
+        "/rrtapf/forces",
+        "rrtapf.Forces",
+        "every loop tick (50 Hz)",
         "APF forces of one tick for all UAVs (eqs. 4-11), in the APF's force unit, one array per "
         "component so that Foxglove can plot them (e.g. /rrtapf/forces.total_x[0]).",
         (
@@ -244,17 +288,32 @@ CHANNELS: tuple[ChannelSpec, ...] = (
                 for name, kind, what in FORCE_KINDS
                 for axis in ("x", "y")
             ),
-            _f("unperturbed_norm", "number[]|null", "force", "|total - perturbation| per UAV, "
-               "the quantity of the equilibrium test"),
+            _f(
+                "unperturbed_norm",
+                "number[]|null",
+                "force",
+                "|total - perturbation| per UAV, the quantity of the equilibrium test",
+            ),
             _f("equilibrium", "boolean[]|null", "", "Force-equilibrium test per UAV"),
-            _f("in_safe_zone", "boolean[]|null", "", "The UAV's reference was inside the safe "
-               "zone for this tick's forces"),
-            _f("at_goal", "boolean[]|null", "", "The navigator's goal test per UAV: in the safe "
-               "zone, at equilibrium or settled (the runner's end condition)"),
+            _f(
+                "in_safe_zone",
+                "boolean[]|null",
+                "",
+                "The UAV's reference was inside the safe zone for this tick's forces",
+            ),
+            _f(
+                "at_goal",
+                "boolean[]|null",
+                "",
+                "The navigator's goal test per UAV: in the safe "
+                "zone, at equilibrium or settled (the runner's end condition)",
+            ),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/reference", "rrtapf.Reference", "every loop tick (50 Hz) per UAV",
+        "/rrtapf/reference",
+        "rrtapf.Reference",
+        "every loop tick (50 Hz) per UAV",
         "The controller's reference for one UAV: its output before the geofence clamp.",
         (
             TICK,
@@ -271,7 +330,9 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/setpoint", "rrtapf.Setpoint", "every loop tick (50 Hz) per UAV",
+        "/rrtapf/setpoint",
+        "rrtapf.Setpoint",
+        "every loop tick (50 Hz) per UAV",
         "A setpoint as handed to the UAV's sender: full_state (cflib send_full_state_setpoint: "
         "position, velocity and acceleration feed-forward, yaw as the orientation quaternion) "
         "or blind_descent (a UAV without positioning brought straight down).",
@@ -293,7 +354,9 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/loop", "rrtapf.Loop", "every loop tick (50 Hz)",
+        "/rrtapf/loop",
+        "rrtapf.Loop",
+        "every loop tick (50 Hz)",
         "Timing of one loop tick.",
         (
             TICK,
@@ -305,30 +368,45 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/event", "rrtapf.Event", "when it happens",
+        "/rrtapf/event",
+        "rrtapf.Event",
+        "when it happens",
         "A safety monitor or mission event and the reaction taken.",
         (
-            _f("kind", "string", "", "The runner's monitor kinds (geofence, stale_pose_hold, "
-               "stale_pose_land, link_lost, positioning_lost, separation, clearance, "
-               "low_battery, loop_overrun, loop_overrun_abort) and others such as interrupt"),
+            _f(
+                "kind",
+                "string",
+                "",
+                "The runner's monitor kinds (geofence, stale_pose_hold, "
+                "stale_pose_land, link_lost, positioning_lost, separation, clearance, "
+                "low_battery, loop_overrun, loop_overrun_abort) and others such as interrupt",
+            ),
             UAV_OR_NONE,
             _f("message", "string", "", "What happened, with the numbers"),
             _f("reaction", "string", "", "none, hold, land_uav, land_all, emergency_stop, ..."),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/battery", "rrtapf.Battery", "as received (about 1-10 Hz) per UAV",
+        "/rrtapf/battery",
+        "rrtapf.Battery",
+        "as received (about 1-10 Hz) per UAV",
         "Battery state of one UAV.",
         (
             UAV,
             _f("vbat_v", "number", "V", "pm.vbat"),
-            _f("pm_state", "integer|null", "", "pm.state (0 battery, 1 charging, 2 charged, "
-               "3 low power)"),
+            _f(
+                "pm_state",
+                "integer|null",
+                "",
+                "pm.state (0 battery, 1 charging, 2 charged, 3 low power)",
+            ),
             _f("low", "boolean", "", "Below the mission's low-battery threshold"),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/link_stats", "rrtapf.LinkStats", "about 1 Hz per UAV",
+        "/rrtapf/link_stats",
+        "rrtapf.LinkStats",
+        "about 1 Hz per UAV",
         "Link statistics of one UAV; null where the link does not report it.",
         (
             UAV,
@@ -341,7 +419,9 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/truth", "rrtapf.Truth", "every loop tick (50 Hz) per UAV, --sim only",
+        "/rrtapf/truth",
+        "rrtapf.Truth",
+        "every loop tick (50 Hz) per UAV, --sim only",
         "The simulator's ground truth for one UAV (never seen by the controller).",
         (
             UAV,
@@ -355,8 +435,9 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/obstacle_pose", "rrtapf.ObstaclePose", "every pose received from a tracked "
-        "obstacle's Crazyflie (the log block rate)",
+        "/rrtapf/obstacle_pose",
+        "rrtapf.ObstaclePose",
+        "every pose received from a tracked obstacle's Crazyflie (the log block rate)",
         "One state estimate of a tracked obstacle's Crazyflie; log time = receive time.",
         (
             OBSTACLE,
@@ -365,46 +446,60 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/obstacles", "rrtapf.Obstacles", "every loop tick (50 Hz), missions with "
-        "tracked obstacles only",
+        "/rrtapf/obstacles",
+        "rrtapf.Obstacles",
+        "every loop tick (50 Hz), missions with tracked obstacles only",
         "Every obstacle as the controller used it at one tick (tracked ones from their latest "
         "pose, predicted and grown while stale: rrtapf_flight/controller/obstacles.py).",
         (
             TICK,
-            _f("obstacle_ids", "string[]", "", "Obstacle ids; the arrays below are in this "
-               "order"),
+            _f("obstacle_ids", "string[]", "", "Obstacle ids; the arrays below are in this order"),
             _f("x_m", "number[]", "m", "Centre x"),
             _f("y_m", "number[]", "m", "Centre y"),
             _f("radius_m", "number[]", "m", "Radius the APF avoids (grown while stale)"),
-            _f("pose_age_s", "number[]", "s", "Age of the pose the centre comes from "
-               "(-1: a fixed obstacle)"),
+            _f(
+                "pose_age_s",
+                "number[]",
+                "s",
+                "Age of the pose the centre comes from (-1: a fixed obstacle)",
+            ),
             _f("stale", "boolean[]", "", "The tracked obstacle's pose is stale"),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/obstacle_truth", "rrtapf.ObstacleTruth", "every loop tick (50 Hz), --sim "
-        "missions with tracked obstacles only",
-        "The simulator's ground truth of every obstacle's centre (never seen by the "
-        "controller).",
+        "/rrtapf/obstacle_truth",
+        "rrtapf.ObstacleTruth",
+        "every loop tick (50 Hz), --sim missions with tracked obstacles only",
+        "The simulator's ground truth of every obstacle's centre (never seen by the controller).",
         (
-            _f("obstacle_ids", "string[]", "", "Obstacle ids; the arrays below are in this "
-               "order"),
+            _f("obstacle_ids", "string[]", "", "Obstacle ids; the arrays below are in this order"),
             _f("x_m", "number[]", "m", "True centre x"),
             _f("y_m", "number[]", "m", "True centre y"),
         ),
     ),
     ChannelSpec(
-        "/rrtapf/replan", "rrtapf.Replan", "at each re-plan's outcome",
+        "/rrtapf/replan",
+        "rrtapf.Replan",
+        "at each re-plan's outcome",
         "A re-plan in flight (rrtapf_flight/runner/replanning.py): what asked for it and what "
         "came of it at this tick; an applied path is followed from this tick on.",
         (
             TICK,
             UAV,
             _f("number", "integer", "", "The how-manyth re-plan of the flight"),
-            _f("trigger", "string", "", "blocked (a tracked obstacle on the path ahead) or "
-               "stalled (no progress: a local minimum)"),
-            _f("status", "string", "", "applied, failed (no path), late (no answer by "
-               "replan.deadline)"),
+            _f(
+                "trigger",
+                "string",
+                "",
+                "blocked (a tracked obstacle on the path ahead) or "
+                "stalled (no progress: a local minimum)",
+            ),
+            _f(
+                "status",
+                "string",
+                "",
+                "applied, failed (no path), late (no answer by replan.deadline)",
+            ),
             _f("requested_tick", "integer", "", "The tick that asked for it"),
             _f("start_x_m", "number", "m", "Start of the new path (the UAV's reference)"),
             _f("start_y_m", "number", "m", "Start of the new path"),
@@ -417,14 +512,21 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         ),
     ),
     ChannelSpec(
-        "/rrtapf/outcome", "rrtapf.Outcome", "once, at the end",
+        "/rrtapf/outcome",
+        "rrtapf.Outcome",
+        "once, at the end",
         "How the run ended.",
         (
             _f("status", "string", "", "success, aborted, interrupted, failed, ..."),
             _f("message", "string", "", "One line for the user"),
             _f("duration_s", "number|null", "s", "Takeoff to landed"),
-            _f("uavs", "uav_outcome[]", "", "Per UAV: uav_id, landed, reached_goal, message "
-               "(and any other facts the runner adds)"),
+            _f(
+                "uavs",
+                "uav_outcome[]",
+                "",
+                "Per UAV: uav_id, landed, reached_goal, message "
+                "(and any other facts the runner adds)",
+            ),
         ),
     ),
 )

@@ -73,8 +73,9 @@ def _make_fast_encode() -> Callable[[Any], str] | None:
     if maker is None:
         return None
     try:
-        c_encode = maker(None, _plain, json.encoder.encode_basestring_ascii, None, ":", ",",
-                         False, False, False)
+        c_encode = maker(
+            None, _plain, json.encoder.encode_basestring_ascii, None, ":", ",", False, False, False
+        )
         probe = {"a": [1.5, "\u00e9", None, True, np.int64(3)], "b": {"c": -0.0}}
         if "".join(c_encode(probe, 0)) != _encoder.encode(probe):
             return None
@@ -94,8 +95,12 @@ def omit_none(obj: Any) -> Any:
         out = {}
         for f in dataclasses.fields(obj):
             value = getattr(obj, f.name)
-            if value is None or (isinstance(value, float) and not math.isfinite(value)
-                                 and isinstance(f.default, float) and value == f.default):
+            if value is None or (
+                isinstance(value, float)
+                and not math.isfinite(value)
+                and isinstance(f.default, float)
+                and value == f.default
+            ):
                 continue
             out[f.name] = omit_none(value)
         return out

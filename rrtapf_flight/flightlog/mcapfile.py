@@ -88,8 +88,9 @@ class McapFile:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             options = MCAPWriteOptions(use_chunks=False, compression=None, profile="")
-            self._writer = fg.open_mcap(path, allow_overwrite=True, context=self.context,
-                                        writer_options=options)
+            self._writer = fg.open_mcap(
+                path, allow_overwrite=True, context=self.context, writer_options=options
+            )
             self._writer.write_metadata(metadata_name, dict(metadata_items))
             self._writer.flush()
         except (OSError, RuntimeError) as exc:
@@ -101,7 +102,9 @@ class McapFile:
         called directly (its Python wrapper costs half the append)."""
         for topic, name, schema in channels:
             channel = fg.Channel(
-                topic, message_encoding="json", context=self.context,
+                topic,
+                message_encoding="json",
+                context=self.context,
                 schema=fg.Schema(name=name, encoding="jsonschema", data=schema),
             )
             self._channels[topic] = channel
@@ -169,8 +172,9 @@ class McapFile:
         """Write the waiting messages up to ``up_to_ns`` (all: None), oldest first."""
         pending = self._pending
         pending.sort()  # by time, then arrival (the arrival numbers are unique)
-        count = len(pending) if up_to_ns is None else bisect.bisect_right(
-            pending, (up_to_ns, math.inf))
+        count = (
+            len(pending) if up_to_ns is None else bisect.bisect_right(pending, (up_to_ns, math.inf))
+        )
         last = self.last_time_ns
         for time_ns, _, log_fn, payload in pending[:count]:
             if time_ns < last:

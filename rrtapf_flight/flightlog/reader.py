@@ -134,8 +134,7 @@ class FlightLog:
         channel_id = self._topic_id(topic)
         out: list[dict[str, Any]] = []
         spec = ch.BY_TOPIC.get(topic)
-        optional = () if spec is None else [f.name for f in spec.fields
-                                            if f.type.endswith("|null")]
+        optional = () if spec is None else [f.name for f in spec.fields if f.type.endswith("|null")]
         if channel_id is not None:
             idx = self._index[channel_id]
             data = self._data
@@ -294,8 +293,9 @@ class FlightLog:
             pose_receive_ns=ints("pose_receive_ns"),
             estimator_ts_ms=ints("estimator_ts_ms"),
             active=np.array([m["active"] for m in msgs], bool).reshape(len(msgs), n),
-            present=np.array([m.get("present", [True] * n) for m in msgs],
-                             bool).reshape(len(msgs), n),
+            present=np.array([m.get("present", [True] * n) for m in msgs], bool).reshape(
+                len(msgs), n
+            ),
         )
 
     def obstacle_scenes(self) -> ObstacleScenes:
@@ -311,11 +311,13 @@ class FlightLog:
             return np.array(rows, dtype=float).reshape(t, m)
 
         return ObstacleScenes(
-            tick=np.array([msg["tick"] for msg in msgs], dtype=np.int64), obstacle_ids=ids,
+            tick=np.array([msg["tick"] for msg in msgs], dtype=np.int64),
+            obstacle_ids=ids,
             centers_m=np.stack([floats("x_m"), floats("y_m")], axis=-1).reshape(t, m, 2),
             radii_m=floats("radius_m"),
             pose_age_s=floats("pose_age_s", none=(None, -1)),  # None: format 2, -1: 3
-            stale=np.array([msg["stale"] for msg in msgs], dtype=bool).reshape(t, m))
+            stale=np.array([msg["stale"] for msg in msgs], dtype=bool).reshape(t, m),
+        )
 
     def force_series(self, kind: str) -> np.ndarray:
         """(T, N, 2) array of one force component over the ticks (``kind``: "attractive",
@@ -370,5 +372,3 @@ def parse_flight_log(data: bytes, name: str = "<bytes>") -> FlightLog:
         return FlightLog(Path(name), raw, scan(Path(name), raw))
     except rec.RecordError as exc:
         raise FlightLogError(f"{name}: corrupt flight log: {exc}") from exc
-
-

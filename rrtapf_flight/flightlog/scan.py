@@ -110,11 +110,14 @@ def scan(path: Path, data: bytes) -> Scan:
             (data_end_crc,) = _U32.unpack_from(data, body)
         pos = end
     footer_at = size - len(rec.MAGIC) - rec.RECORD_PREFIX.size - 20
-    if truncated and footer_at > 0 and data.endswith(rec.MAGIC) and data[footer_at] == (
-            rec.OP_FOOTER):  # a whole file whose records do not lead to its Footer: damage
+    if (
+        truncated
+        and footer_at > 0
+        and data.endswith(rec.MAGIC)
+        and data[footer_at] == (rec.OP_FOOTER)
+    ):  # a whole file whose records do not lead to its Footer: damage
         _check_summary_crc(path, data, footer_at + rec.RECORD_PREFIX.size, 20)
-        raise FlightLogError(f"{path}: corrupt flight log: a record's length runs past the "
-                             "Footer")
+        raise FlightLogError(f"{path}: corrupt flight log: a record's length runs past the Footer")
     if not truncated and data_end_at is not None and data_end_crc != 0:
         if zlib.crc32(memoryview(data)[:data_end_at]) != data_end_crc:
             raise FlightLogError(f"{path}: corrupt flight log: data section CRC mismatch")
@@ -184,9 +187,10 @@ def _check_summary_crc(path: Path, data: bytes, footer_body: int, length: int) -
     (summary_crc,) = _U32.unpack_from(data, footer_body + 16)
     if summary_start == 0 or summary_crc == 0:
         return  # no summary, or a writer that did not compute the CRC
-    if summary_start > footer_body or zlib.crc32(
-        memoryview(data)[summary_start:footer_body + 16]
-    ) != summary_crc:
+    if (
+        summary_start > footer_body
+        or zlib.crc32(memoryview(data)[summary_start : footer_body + 16]) != summary_crc
+    ):
         raise FlightLogError(f"{path}: corrupt flight log: summary section CRC mismatch")
 
 

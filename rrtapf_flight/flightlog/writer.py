@@ -140,8 +140,9 @@ class FlightLogWriter(ClosedOnExit):
     def mission(self, mission: Any, *, seed: int, t_ns: int | None = None) -> None:
         """The mission as loaded (a Mission dataclass or its dict) and the run's seed."""
         t_log = self._log_ns(t_ns)
-        self._write_log_time(ch.MISSION, t_log, {"mission": omit_none(mission),
-                                                 "seed": int(seed)}, flush=True)
+        self._write_log_time(
+            ch.MISSION, t_log, {"mission": omit_none(mission), "seed": int(seed)}, flush=True
+        )
         safety = getattr(mission, "safety", None)
         self._scene.mission(t_log, mission, getattr(safety, "uav_radius_m", 0.065))
 
@@ -176,8 +177,9 @@ class FlightLogWriter(ClosedOnExit):
             "iterations": iterations,
             "nodes": nodes,
             "raw_length_m": path_length_m(raw) if raw_length_m is None else raw_length_m,
-            "smooth_length_m": (path_length_m(smooth) if smooth_length_m is None
-                                else smooth_length_m),
+            "smooth_length_m": (
+                path_length_m(smooth) if smooth_length_m is None else smooth_length_m
+            ),
             "planning_time_s": planning_time_s,
             "min_clearance_m": min_clearance_m,
         }
@@ -214,8 +216,13 @@ class FlightLogWriter(ClosedOnExit):
         """The result of one preflight check; ``value`` is the number measured, or None."""
         if value is not None:
             value = float(value)
-        payload = {"uav_id": uav_id, "check": check, "ok": bool(ok), "value": value,
-                   "message": message}
+        payload = {
+            "uav_id": uav_id,
+            "check": check,
+            "ok": bool(ok),
+            "value": value,
+            "message": message,
+        }
         self.write(ch.PREFLIGHT, t_ns, payload, flush=True)
 
     def phase(
@@ -239,10 +246,17 @@ class FlightLogWriter(ClosedOnExit):
         estimator_ts_ms: int,
     ) -> None:
         """One pose as received; ``t_ns`` is the receive time on the runner's clock."""
-        payload = {"uav_id": uav_id, "x_m": x_m, "y_m": y_m, "z_m": z_m, "vx_mps": vx_mps,
-                   "vy_mps": vy_mps, "vz_mps": vz_mps,
-                   "yaw_rad": yaw_rad if math.isfinite(yaw_rad) else None,
-                   "estimator_ts_ms": estimator_ts_ms}
+        payload = {
+            "uav_id": uav_id,
+            "x_m": x_m,
+            "y_m": y_m,
+            "z_m": z_m,
+            "vx_mps": vx_mps,
+            "vy_mps": vy_mps,
+            "vz_mps": vz_mps,
+            "yaw_rad": yaw_rad if math.isfinite(yaw_rad) else None,
+            "estimator_ts_ms": estimator_ts_ms,
+        }
         t_log = t_ns + self.log_time_offset_ns
         self._write_log_time(ch.POSE, t_log, payload)
         if math.isfinite(x_m + y_m + z_m):
@@ -269,16 +283,21 @@ class FlightLogWriter(ClosedOnExit):
         count = len(uav_ids)
         pos = np.asarray(position_m, dtype=float).reshape(count, 3)
         vel = np.asarray(velocity_mps, dtype=float).reshape(count, 3)
-        payload = {"tick": tick, "uav_ids": list(uav_ids),
-                   "x_m": pos[:, 0].tolist(), "y_m": pos[:, 1].tolist(), "z_m": pos[:, 2].tolist(),
-                   "vx_mps": vel[:, 0].tolist(), "vy_mps": vel[:, 1].tolist(),
-                   "vz_mps": vel[:, 2].tolist(),
-                   "yaw_rad": np.asarray(yaw_rad, dtype=float).reshape(count).tolist(),
-                   "pose_receive_ns": _ints_or_minus_one(pose_receive_ns,
-                                                         self.log_time_offset_ns),
-                   "estimator_ts_ms": _ints_or_minus_one(estimator_ts_ms),
-                   "active": [bool(a) for a in active],
-                   "present": [True] * count if present is None else [bool(p) for p in present]}
+        payload = {
+            "tick": tick,
+            "uav_ids": list(uav_ids),
+            "x_m": pos[:, 0].tolist(),
+            "y_m": pos[:, 1].tolist(),
+            "z_m": pos[:, 2].tolist(),
+            "vx_mps": vel[:, 0].tolist(),
+            "vy_mps": vel[:, 1].tolist(),
+            "vz_mps": vel[:, 2].tolist(),
+            "yaw_rad": np.asarray(yaw_rad, dtype=float).reshape(count).tolist(),
+            "pose_receive_ns": _ints_or_minus_one(pose_receive_ns, self.log_time_offset_ns),
+            "estimator_ts_ms": _ints_or_minus_one(estimator_ts_ms),
+            "active": [bool(a) for a in active],
+            "present": [True] * count if present is None else [bool(p) for p in present],
+        }
         self.write(ch.TICK_INPUT, t_ns, payload)
 
     def forces(
@@ -312,16 +331,28 @@ class FlightLogWriter(ClosedOnExit):
         payload["unperturbed_norm"] = (
             None if unperturbed_norm is None else np.asarray(unperturbed_norm, float).tolist()
         )
-        for key, flags in (("equilibrium", equilibrium), ("in_safe_zone", in_safe_zone),
-                           ("at_goal", at_goal)):
+        for key, flags in (
+            ("equilibrium", equilibrium),
+            ("in_safe_zone", in_safe_zone),
+            ("at_goal", at_goal),
+        ):
             payload[key] = None if flags is None else [bool(f) for f in flags]
         t_log = t_ns + self.log_time_offset_ns
         self._write_log_time(ch.FORCES, t_log, payload)
-        self._scene.forces(t_log, uav_ids, lambda: np.column_stack([payload["total_x"],
-                                                                    payload["total_y"]]))
+        self._scene.forces(
+            t_log, uav_ids, lambda: np.column_stack([payload["total_x"], payload["total_y"]])
+        )
 
-    def apf_forces(self, t_ns: int, tick: int, uav_ids: Sequence[str], forces: Any, *,
-                   in_safe_zone: Any = None, at_goal: Any = None) -> None:
+    def apf_forces(
+        self,
+        t_ns: int,
+        tick: int,
+        uav_ids: Sequence[str],
+        forces: Any,
+        *,
+        in_safe_zone: Any = None,
+        at_goal: Any = None,
+    ) -> None:
         """:meth:`forces` from an :class:`~rrtapf_flight.apf.forces.ApfForces` (duck-typed),
         with the navigator's safe-zone mask and goal test."""
         self.forces(
@@ -354,9 +385,19 @@ class FlightLogWriter(ClosedOnExit):
         """The controller's reference for one UAV at one tick (before the geofence clamp)."""
         x, y, z = position_m
         vx, vy, vz = velocity_mps
-        payload = {"tick": tick, "uav_id": uav_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx,
-                   "vy_mps": vy, "vz_mps": vz, "local_goal_m": local_goal_m,
-                   "path_index": path_index, "waiting": waiting}
+        payload = {
+            "tick": tick,
+            "uav_id": uav_id,
+            "x_m": x,
+            "y_m": y,
+            "z_m": z,
+            "vx_mps": vx,
+            "vy_mps": vy,
+            "vz_mps": vz,
+            "local_goal_m": local_goal_m,
+            "path_index": path_index,
+            "waiting": waiting,
+        }
         self.write(ch.REFERENCE, t_ns, payload)
 
     def references(
@@ -375,8 +416,9 @@ class FlightLogWriter(ClosedOnExit):
         waits = [None] * len(uav_ids) if waiting is None else [bool(w) for w in waiting]
         for uav_id, p, v, w in zip(uav_ids, positions, velocities, waits, strict=True):
             self.reference(t_ns, tick, uav_id, p, v, waiting=w)
-        self._scene.frames(t_ns + self.log_time_offset_ns,
-                           [f"{uav_id}/reference" for uav_id in uav_ids], positions)
+        self._scene.frames(
+            t_ns + self.log_time_offset_ns, [f"{uav_id}/reference" for uav_id in uav_ids], positions
+        )
 
     def setpoints(
         self,
@@ -397,14 +439,25 @@ class FlightLogWriter(ClosedOnExit):
         positions = _rows(position_m, count, "position_m")
         zeros = [[0.0, 0.0, 0.0]] * count
         velocities = zeros if velocity_mps is None else _rows(velocity_mps, count, "velocity")
-        accels = (zeros if acceleration_mps2 is None
-                  else _rows(acceleration_mps2, count, "acceleration"))
+        accels = (
+            zeros if acceleration_mps2 is None else _rows(acceleration_mps2, count, "acceleration")
+        )
         yaws = [0.0] * count if yaw_rad is None else [float(y) for y in yaw_rad]
         flags = [False] * count if clamped is None else [bool(c) for c in clamped]
-        for uav_id, p, v, a, yaw, c in zip(uav_ids, positions, velocities, accels, yaws, flags,
-                                           strict=True):
-            self.setpoint(t_ns, uav_id, p, yaw, velocity_mps=v, acceleration_mps2=a, tick=tick,
-                          kind=kind, clamped=c)
+        for uav_id, p, v, a, yaw, c in zip(
+            uav_ids, positions, velocities, accels, yaws, flags, strict=True
+        ):
+            self.setpoint(
+                t_ns,
+                uav_id,
+                p,
+                yaw,
+                velocity_mps=v,
+                acceleration_mps2=a,
+                tick=tick,
+                kind=kind,
+                clamped=c,
+            )
 
     def setpoint(
         self,
@@ -425,9 +478,22 @@ class FlightLogWriter(ClosedOnExit):
         x, y, z = position_m
         vx, vy, vz = velocity_mps
         ax, ay, az = acceleration_mps2
-        payload = {"tick": tick, "uav_id": uav_id, "kind": kind, "x_m": x, "y_m": y, "z_m": z,
-                   "vx_mps": vx, "vy_mps": vy, "vz_mps": vz, "ax_mps2": ax, "ay_mps2": ay,
-                   "az_mps2": az, "yaw_rad": yaw_rad, "clamped": clamped}
+        payload = {
+            "tick": tick,
+            "uav_id": uav_id,
+            "kind": kind,
+            "x_m": x,
+            "y_m": y,
+            "z_m": z,
+            "vx_mps": vx,
+            "vy_mps": vy,
+            "vz_mps": vz,
+            "ax_mps2": ax,
+            "ay_mps2": ay,
+            "az_mps2": az,
+            "yaw_rad": yaw_rad,
+            "clamped": clamped,
+        }
         self.write(ch.SETPOINT, t_ns, payload)
 
     def loop(
@@ -442,14 +508,17 @@ class FlightLogWriter(ClosedOnExit):
         max_pose_age_s: float | None = None,
     ) -> None:
         """Timing of one loop tick."""
-        payload = {"tick": tick, "period_s": period_s, "compute_s": compute_s,
-                   "overrun": bool(overrun), "lateness_s": lateness_s,
-                   "max_pose_age_s": max_pose_age_s}
+        payload = {
+            "tick": tick,
+            "period_s": period_s,
+            "compute_s": compute_s,
+            "overrun": bool(overrun),
+            "lateness_s": lateness_s,
+            "max_pose_age_s": max_pose_age_s,
+        }
         self.write(ch.LOOP, t_ns, payload)
 
-    def event(
-        self, t_ns: int, kind: str, uav_id: str | None, message: str, reaction: str
-    ) -> None:
+    def event(self, t_ns: int, kind: str, uav_id: str | None, message: str, reaction: str) -> None:
         """A safety-monitor or mission event and the reaction taken (flushed at once)."""
         payload = {"kind": kind, "uav_id": uav_id, "message": message, "reaction": reaction}
         self.write(ch.EVENT, t_ns, payload, flush=True)
@@ -459,7 +528,12 @@ class FlightLogWriter(ClosedOnExit):
         self.event(t_ns, event.kind, event.uav_id, event.message, event.reaction)
 
     def battery(
-        self, t_ns: int, uav_id: str, vbat_v: float, *, pm_state: int | None = None,
+        self,
+        t_ns: int,
+        uav_id: str,
+        vbat_v: float,
+        *,
+        pm_state: int | None = None,
         low: bool = False,
     ) -> None:
         """Battery voltage and power-management state of one UAV."""
@@ -479,9 +553,15 @@ class FlightLogWriter(ClosedOnExit):
         latency_ms: float | None = None,
     ) -> None:
         """Link statistics of one UAV (None for what the link does not report)."""
-        payload = {"uav_id": uav_id, "connected": bool(connected), "pose_rate_hz": pose_rate_hz,
-                   "rx_packets": rx_packets, "tx_packets": tx_packets,
-                   "link_quality": link_quality, "latency_ms": latency_ms}
+        payload = {
+            "uav_id": uav_id,
+            "connected": bool(connected),
+            "pose_rate_hz": pose_rate_hz,
+            "rx_packets": rx_packets,
+            "tx_packets": tx_packets,
+            "link_quality": link_quality,
+            "latency_ms": latency_ms,
+        }
         self.write(ch.LINK_STATS, t_ns, payload)
 
     def truth(
@@ -495,56 +575,132 @@ class FlightLogWriter(ClosedOnExit):
         """The simulator's ground truth for one UAV (``--sim`` runs only)."""
         x, y, z = position_m
         vx, vy, vz = velocity_mps
-        payload = {"uav_id": uav_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx, "vy_mps": vy,
-                   "vz_mps": vz, "crashed": bool(crashed)}
+        payload = {
+            "uav_id": uav_id,
+            "x_m": x,
+            "y_m": y,
+            "z_m": z,
+            "vx_mps": vx,
+            "vy_mps": vy,
+            "vz_mps": vz,
+            "crashed": bool(crashed),
+        }
         t_log = t_ns + self.log_time_offset_ns
         self._write_log_time(ch.TRUTH, t_log, payload)
         self._scene.frame_thinned(t_log, f"{uav_id}/truth", (x, y, z))
 
-    def obstacle_pose(self, t_ns: int, obstacle_id: str, position_m: Sequence[float],
-                      velocity_mps: Sequence[float], estimator_ts_ms: int) -> None:
+    def obstacle_pose(
+        self,
+        t_ns: int,
+        obstacle_id: str,
+        position_m: Sequence[float],
+        velocity_mps: Sequence[float],
+        estimator_ts_ms: int,
+    ) -> None:
         """One pose of a tracked obstacle as received (``t_ns``: receive time)."""
         x, y, z = position_m
         vx, vy, vz = velocity_mps
-        self.write(ch.OBSTACLE_POSE, t_ns, {
-            "obstacle_id": obstacle_id, "x_m": x, "y_m": y, "z_m": z, "vx_mps": vx,
-            "vy_mps": vy, "vz_mps": vz, "estimator_ts_ms": estimator_ts_ms})
+        self.write(
+            ch.OBSTACLE_POSE,
+            t_ns,
+            {
+                "obstacle_id": obstacle_id,
+                "x_m": x,
+                "y_m": y,
+                "z_m": z,
+                "vx_mps": vx,
+                "vy_mps": vy,
+                "vz_mps": vz,
+                "estimator_ts_ms": estimator_ts_ms,
+            },
+        )
 
-    def obstacles(self, t_ns: int, tick: int, obstacle_ids: Sequence[str], centers_m: Any,
-                  radii_m: Any, pose_ages_s: Any, stale: Any) -> None:
+    def obstacles(
+        self,
+        t_ns: int,
+        tick: int,
+        obstacle_ids: Sequence[str],
+        centers_m: Any,
+        radii_m: Any,
+        pose_ages_s: Any,
+        stale: Any,
+    ) -> None:
         """Every obstacle as the controller used it at ``tick``."""
         centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
         ages = [-1.0 if not math.isfinite(a) else float(a) for a in np.asarray(pose_ages_s)]
         t_log = t_ns + self.log_time_offset_ns
         stale_flags = [bool(v) for v in stale]
-        self._write_log_time(ch.OBSTACLES, t_log, {
-            "tick": tick, "obstacle_ids": list(obstacle_ids), "x_m": centers[:, 0].tolist(),
-            "y_m": centers[:, 1].tolist(), "radius_m": np.asarray(radii_m, float).tolist(),
-            "pose_age_s": ages, "stale": stale_flags})
-        self._scene.obstacles(t_log, list(obstacle_ids), centers, radii_m, stale_flags,
-                              [a >= 0 for a in ages])
+        self._write_log_time(
+            ch.OBSTACLES,
+            t_log,
+            {
+                "tick": tick,
+                "obstacle_ids": list(obstacle_ids),
+                "x_m": centers[:, 0].tolist(),
+                "y_m": centers[:, 1].tolist(),
+                "radius_m": np.asarray(radii_m, float).tolist(),
+                "pose_age_s": ages,
+                "stale": stale_flags,
+            },
+        )
+        self._scene.obstacles(
+            t_log, list(obstacle_ids), centers, radii_m, stale_flags, [a >= 0 for a in ages]
+        )
 
     def obstacle_truth(self, t_ns: int, obstacle_ids: Sequence[str], centers_m: Any) -> None:
         """The simulator's ground truth of every obstacle's centre (``--sim`` only)."""
         centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
-        self.write(ch.OBSTACLE_TRUTH, t_ns, {
-            "obstacle_ids": list(obstacle_ids), "x_m": centers[:, 0].tolist(),
-            "y_m": centers[:, 1].tolist()})
+        self.write(
+            ch.OBSTACLE_TRUTH,
+            t_ns,
+            {
+                "obstacle_ids": list(obstacle_ids),
+                "x_m": centers[:, 0].tolist(),
+                "y_m": centers[:, 1].tolist(),
+            },
+        )
 
-    def replan(self, t_ns: int, tick: int, uav_id: str, *, number: int, trigger: str,
-               status: str, requested_tick: int, start_m: Sequence[float], latency_s: float,
-               planning_time_s: float | None = None, iterations: int | None = None,
-               path_m: Any = None, message: str = "") -> None:
+    def replan(
+        self,
+        t_ns: int,
+        tick: int,
+        uav_id: str,
+        *,
+        number: int,
+        trigger: str,
+        status: str,
+        requested_tick: int,
+        start_m: Sequence[float],
+        latency_s: float,
+        planning_time_s: float | None = None,
+        iterations: int | None = None,
+        path_m: Any = None,
+        message: str = "",
+    ) -> None:
         """A re-plan's outcome at ``tick`` (an ``applied`` one with its new path)."""
         path = np.zeros((0, 2)) if path_m is None else np.asarray(path_m, float).reshape(-1, 2)
         if len(path):
             self._scene.plan(t_ns + self.log_time_offset_ns, uav_id, np.zeros((0, 2)), path)
-        self.write(ch.REPLAN, t_ns, {
-            "tick": tick, "uav_id": uav_id, "number": number, "trigger": trigger,
-            "status": status, "requested_tick": requested_tick, "start_x_m": start_m[0],
-            "start_y_m": start_m[1], "latency_s": latency_s, "planning_time_s": planning_time_s,
-            "iterations": iterations, "x_m": path[:, 0].tolist(), "y_m": path[:, 1].tolist(),
-            "message": message})
+        self.write(
+            ch.REPLAN,
+            t_ns,
+            {
+                "tick": tick,
+                "uav_id": uav_id,
+                "number": number,
+                "trigger": trigger,
+                "status": status,
+                "requested_tick": requested_tick,
+                "start_x_m": start_m[0],
+                "start_y_m": start_m[1],
+                "latency_s": latency_s,
+                "planning_time_s": planning_time_s,
+                "iterations": iterations,
+                "x_m": path[:, 0].tolist(),
+                "y_m": path[:, 1].tolist(),
+                "message": message,
+            },
+        )
 
     def outcome(
         self,
@@ -557,10 +713,8 @@ class FlightLogWriter(ClosedOnExit):
     ) -> None:
         """How the run ended; ``uavs`` maps each UAV id to facts such as ``{"landed": True,
         "reached_goal": True, "message": "..."}`` (written as a list with ``uav_id``)."""
-        per_uav = [omit_none({"uav_id": uav_id, **facts})
-                   for uav_id, facts in (uavs or {}).items()]
-        payload = {"status": status, "message": message, "duration_s": duration_s,
-                   "uavs": per_uav}
+        per_uav = [omit_none({"uav_id": uav_id, **facts}) for uav_id, facts in (uavs or {}).items()]
+        payload = {"status": status, "message": message, "duration_s": duration_s, "uavs": per_uav}
         self.write(ch.OUTCOME, t_ns, payload, flush=True)
 
     # -- the machinery --------------------------------------------------------------------
@@ -582,8 +736,9 @@ class FlightLogWriter(ClosedOnExit):
             t_ns = self._clock_ns()
         return None if t_ns is None else t_ns + self.log_time_offset_ns
 
-    def _write_log_time(self, topic: str, t_log_ns: int | None, payload: Mapping[str, Any], *,
-                        flush: bool = False) -> None:
+    def _write_log_time(
+        self, topic: str, t_log_ns: int | None, payload: Mapping[str, Any], *, flush: bool = False
+    ) -> None:
         try:
             self._file.append(topic, t_log_ns, encode(payload), flush)
         except FlightLogError as exc:

@@ -23,6 +23,8 @@ BATTERY_V = 8
 POSITIONING_OK = 9
 ROW = 10
 """Columns of one UAV's row (float64)."""
+
+
 @dataclass(frozen=True)
 class Telemetry:
     """A snapshot: arrays per UAV in mission order (NaN / -1 where nothing arrived yet)."""
@@ -77,20 +79,39 @@ class TelemetryBoard:
         write = self._rows.write
 
         def on_pose(sample: Any) -> None:
-            write(index, ((POSITION, sample.position_m), (VELOCITY, sample.velocity_mps),
-                          (RECEIVE_S, sample.t_receive_s), (TIMESTAMP_MS, sample.timestamp_ms)))
+            write(
+                index,
+                (
+                    (POSITION, sample.position_m),
+                    (VELOCITY, sample.velocity_mps),
+                    (RECEIVE_S, sample.t_receive_s),
+                    (TIMESTAMP_MS, sample.timestamp_ms),
+                ),
+            )
+
         return on_pose
 
     def status_listener(self, index: int) -> Callable[[Any], None]:
         write = self._rows.write
 
         def on_status(sample: Any) -> None:
-            write(index, ((BATTERY_V, sample.battery_v),
-                          (POSITIONING_OK, sample.lighthouse_status in (None, 2))))
+            write(
+                index,
+                (
+                    (BATTERY_V, sample.battery_v),
+                    (POSITIONING_OK, sample.lighthouse_status in (None, 2)),
+                ),
+            )
+
         return on_status
 
     def snapshot(self) -> Telemetry:
         rows = self._rows.read()
-        return Telemetry(rows[:, POSITION], rows[:, VELOCITY], rows[:, RECEIVE_S],
-                         rows[:, TIMESTAMP_MS].astype(np.int64), rows[:, BATTERY_V],
-                         rows[:, POSITIONING_OK] != 0.0)
+        return Telemetry(
+            rows[:, POSITION],
+            rows[:, VELOCITY],
+            rows[:, RECEIVE_S],
+            rows[:, TIMESTAMP_MS].astype(np.int64),
+            rows[:, BATTERY_V],
+            rows[:, POSITIONING_OK] != 0.0,
+        )

@@ -48,8 +48,7 @@ class LinkDemand:
         return max(self.uplink_pps, self.downlink_pps)
 
 
-def link_demand(setpoint_hz: float, pose_hz: float, status_hz: float = STATUS_HZ
-                ) -> LinkDemand:
+def link_demand(setpoint_hz: float, pose_hz: float, status_hz: float = STATUS_HZ) -> LinkDemand:
     return LinkDemand(setpoint_hz + PING_HZ, pose_hz + status_hz + PING_HZ)
 
 
@@ -81,23 +80,37 @@ class RadioLoad:
     def line(self) -> str:
         """One line for the operator: the load and, if it is too much, what to change."""
         uavs = len(self.uav_ids) - self.observers
-        who = " and ".join(part for part in (
-            f"{uavs} UAVs" if uavs else "",
-            f"{self.observers} tracked obstacles" if self.observers else "") if part)
-        share = (f"{self.radio}: {who} ({', '.join(self.uav_ids)}) ask "
-                 f"for about {self.exchanges_pps:.0f} packets/s of the ~{self.capacity_pps:.0f} "
-                 f"one Crazyradio carries ({self.fraction:.0%})")
+        who = " and ".join(
+            part
+            for part in (
+                f"{uavs} UAVs" if uavs else "",
+                f"{self.observers} tracked obstacles" if self.observers else "",
+            )
+            if part
+        )
+        share = (
+            f"{self.radio}: {who} ({', '.join(self.uav_ids)}) ask "
+            f"for about {self.exchanges_pps:.0f} packets/s of the ~{self.capacity_pps:.0f} "
+            f"one Crazyradio carries ({self.fraction:.0%})"
+        )
         if self.over_budget:
-            return (f"WARNING: {share}: over budget. Put some UAVs on another Crazyradio "
-                    "(radio://1/...), lower control.pose_rate, or fly fewer UAVs per radio")
+            return (
+                f"WARNING: {share}: over budget. Put some UAVs on another Crazyradio "
+                "(radio://1/...), lower control.pose_rate, or fly fewer UAVs per radio"
+            )
         if self.fraction > WARN_FRACTION:
             return f"note: {share}: close to full"
         return share
 
     def as_dict(self) -> dict[str, object]:
-        return {"radio": self.radio, "uav_ids": list(self.uav_ids),
-                "exchanges_pps": self.exchanges_pps, "capacity_pps": self.capacity_pps,
-                "fraction": self.fraction, "over_budget": self.over_budget}
+        return {
+            "radio": self.radio,
+            "uav_ids": list(self.uav_ids),
+            "exchanges_pps": self.exchanges_pps,
+            "capacity_pps": self.capacity_pps,
+            "fraction": self.fraction,
+            "over_budget": self.over_budget,
+        }
 
 
 def dongle(uri: str) -> str | None:
@@ -107,9 +120,12 @@ def dongle(uri: str) -> str | None:
     return f"radio://{urlsplit(uri).netloc}"
 
 
-def radio_loads(uavs: Iterable[tuple[str, str]], demand: LinkDemand,
-                observers: Iterable[tuple[str, str]] = (),
-                observer_load: LinkDemand | None = None) -> list[RadioLoad]:
+def radio_loads(
+    uavs: Iterable[tuple[str, str]],
+    demand: LinkDemand,
+    observers: Iterable[tuple[str, str]] = (),
+    observer_load: LinkDemand | None = None,
+) -> list[RadioLoad]:
     """One :class:`RadioLoad` per dongle the ``(uav_id, uri)`` pairs (then the tracked
     obstacles' ``(obstacle_id, uri)``) use, in first-use order."""
     groups: dict[str, list[tuple[str, float, bool]]] = {}
@@ -119,6 +135,12 @@ def radio_loads(uavs: Iterable[tuple[str, str]], demand: LinkDemand,
         radio = dongle(uri)
         if radio is not None:
             groups.setdefault(radio, []).append((name, need.exchanges_pps, observer))
-    return [RadioLoad(radio, tuple(n for n, _, o in sorted(items, key=lambda t: t[2])),
-                      sum(pps for _, pps, _ in items), observers=sum(o for _, _, o in items))
-            for radio, items in groups.items()]
+    return [
+        RadioLoad(
+            radio,
+            tuple(n for n, _, o in sorted(items, key=lambda t: t[2])),
+            sum(pps for _, pps, _ in items),
+            observers=sum(o for _, _, o in items),
+        )
+        for radio, items in groups.items()
+    ]

@@ -23,19 +23,29 @@ from typing import Protocol
 class Commandable(Protocol):
     """The part of :class:`~rrtapf_flight.link.protocol.Link` that commands the drone."""
 
-    def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None
-                ) -> None: ...
+    def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None: ...
 
-    def land(self, height_m: float, duration_s: float, yaw_rad: float | None = None
-             ) -> None: ...
+    def land(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None: ...
 
-    def go_to(self, x_m: float, y_m: float, z_m: float, yaw_rad: float, duration_s: float,
-              *, relative: bool = False, linear: bool = False) -> None: ...
+    def go_to(
+        self,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        yaw_rad: float,
+        duration_s: float,
+        *,
+        relative: bool = False,
+        linear: bool = False,
+    ) -> None: ...
 
-    def send_full_state_setpoint(self, position_m: tuple[float, float, float],
-                                 velocity_mps: tuple[float, float, float],
-                                 acceleration_mps2: tuple[float, float, float],
-                                 yaw_rad: float) -> None: ...
+    def send_full_state_setpoint(
+        self,
+        position_m: tuple[float, float, float],
+        velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float],
+        yaw_rad: float,
+    ) -> None: ...
 
     def notify_setpoint_stop(self, remain_valid_ms: int = 0) -> None: ...
 
@@ -101,8 +111,9 @@ class FullState:
     name = "full_state_setpoint"
 
     def apply(self, link: Commandable) -> None:
-        link.send_full_state_setpoint(self.position_m, self.velocity_mps,
-                                      self.acceleration_mps2, self.yaw_rad)
+        link.send_full_state_setpoint(
+            self.position_m, self.velocity_mps, self.acceleration_mps2, self.yaw_rad
+        )
 
 
 @dataclass(frozen=True)

@@ -150,6 +150,7 @@ class CrazyflieLink(ClosedOnExit):
         self.link_lost.clear()
         self.link_lost_reason = None
         self._losses = 0
+
         def capture_driver(_pk: object) -> None:
             # cflib forgets a driver that fails (refused port), possibly before open_link
             # returns; teardown still needs it to wake cflib's handler thread at once.
@@ -180,7 +181,8 @@ class CrazyflieLink(ClosedOnExit):
         self._last_packet_s = self._clock()
         self._watch_stop.clear()
         self._watch_thread = threading.Thread(
-            target=self._watch_silence, name=f"rrtapf-link-watch-{self.uav_id}", daemon=True)
+            target=self._watch_silence, name=f"rrtapf-link-watch-{self.uav_id}", daemon=True
+        )
         self._watch_thread.start()
 
     def close(self) -> None:
@@ -224,8 +226,12 @@ class CrazyflieLink(ClosedOnExit):
     def is_connected(self) -> bool:
         """Open, fully connected, and not lost."""
         cf = self._cf
-        return (cf is not None and cf.link is not None and cf.is_connected()
-                and not self.link_lost.is_set())
+        return (
+            cf is not None
+            and cf.link is not None
+            and cf.is_connected()
+            and not self.link_lost.is_set()
+        )
 
     @property
     def protocol_version(self) -> int | None:
@@ -277,8 +283,7 @@ class CrazyflieLink(ClosedOnExit):
                 continue
             silent = self._clock() - last > self.silence_timeout_s
             if silent and not self.link_lost.is_set():
-                self._declare_lost(
-                    f"nothing received for more than {self.silence_timeout_s:g} s")
+                self._declare_lost(f"nothing received for more than {self.silence_timeout_s:g} s")
             elif not silent and self.link_lost.is_set():
                 self._declare_restored()
 
@@ -314,8 +319,9 @@ class CrazyflieLink(ClosedOnExit):
             except (KeyError, AttributeError) as err:
                 raise LinkError(f"{self._who()}: cannot set {name}: {err}") from err
             if not echoed.wait(timeout_s):
-                raise LinkError(f"{self._who()}: {name} = {value} not acknowledged within "
-                                f"{timeout_s:g} s")
+                raise LinkError(
+                    f"{self._who()}: {name} = {value} not acknowledged within {timeout_s:g} s"
+                )
         finally:
             cf.param.remove_update_callback(group=group, name=short, cb=on_update)
 
@@ -331,7 +337,10 @@ class CrazyflieLink(ClosedOnExit):
     # ------------------------------------------------------------------ telemetry
 
     def start_telemetry(
-        self, pose_period_ms: int = 10, status_period_ms: int = 100, timeout_s: float = 2.0,
+        self,
+        pose_period_ms: int = 10,
+        status_period_ms: int = 100,
+        timeout_s: float = 2.0,
     ) -> None:
         """Start the pose block (``stateEstimate.x/y/z/vx/vy/vz``, 24 bytes, default 100 Hz) and
         the status block (battery, yaw, supervisor and Lighthouse state; default 10 Hz); wait
@@ -380,8 +389,11 @@ class CrazyflieLink(ClosedOnExit):
             last_packet_age_s=None if last is None else self._clock() - last,
             latency_p95_ms=latency,
             link_quality_pct=self._link_quality,
-            listener_errors=(self._lost_listeners.errors + self._restored_listeners.errors
-                             + self._telemetry.listener_errors),
+            listener_errors=(
+                self._lost_listeners.errors
+                + self._restored_listeners.errors
+                + self._telemetry.listener_errors
+            ),
             losses=self._losses,
         )
 
@@ -413,14 +425,20 @@ class CrazyflieLink(ClosedOnExit):
         try:
             result = wait_for_variance_convergence(
                 start_block=lambda on_data: start_log_block(
-                    self._require_cf(), config, on_data, min(2.0, timeout_s), self._who()),
-                window=window, threshold=threshold, deadline_s=started_s + timeout_s,
-                timeout_s=timeout_s, clock=self._clock, who=self._who(),
+                    self._require_cf(), config, on_data, min(2.0, timeout_s), self._who()
+                ),
+                window=window,
+                threshold=threshold,
+                deadline_s=started_s + timeout_s,
+                timeout_s=timeout_s,
+                clock=self._clock,
+                who=self._who(),
             )
         finally:
             self._stop_block(config)
-        return EstimatorReset(duration_s=self._clock() - started_s, samples=result.samples,
-                              variance=result.variance)
+        return EstimatorReset(
+            duration_s=self._clock() - started_s, samples=result.samples, variance=result.variance
+        )
 
     def _stop_block(self, config: LogConfig) -> None:
         if config.cf is not None and self._cf is not None and self._cf.link is not None:
@@ -444,8 +462,9 @@ class CrazyflieLink(ClosedOnExit):
         try:
             cf.supervisor.send_arming_request(True)
             if not answered.wait(timeout_s):
-                raise LinkError(f"{self._who()}: no answer to the arming request within "
-                                f"{timeout_s:g} s")
+                raise LinkError(
+                    f"{self._who()}: no answer to the arming request within {timeout_s:g} s"
+                )
         finally:
             cf.remove_port_callback(CRTPPort.SUPERVISOR, on_supervisor)
         return answer["success"], answer["armed"]
@@ -463,12 +482,20 @@ class CrazyflieLink(ClosedOnExit):
         self._require_cf().high_level_commander.land(height_m, duration_s, yaw=yaw_rad)
 
     def go_to(
-        self, x_m: float, y_m: float, z_m: float, yaw_rad: float, duration_s: float,
-        *, relative: bool = False, linear: bool = False,
+        self,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        yaw_rad: float,
+        duration_s: float,
+        *,
+        relative: bool = False,
+        linear: bool = False,
     ) -> None:
         """High-level go_to (smooth 7th-order polynomial unless ``linear``); yaw in radians."""
         self._require_cf().high_level_commander.go_to(
-            x_m, y_m, z_m, yaw_rad, duration_s, relative=relative, linear=linear)
+            x_m, y_m, z_m, yaw_rad, duration_s, relative=relative, linear=linear
+        )
 
     def send_position_setpoint(self, x_m: float, y_m: float, z_m: float, yaw_deg: float) -> None:
         """Low-level absolute position setpoint (world frame); yaw in **degrees**. It pre-empts
@@ -476,8 +503,11 @@ class CrazyflieLink(ClosedOnExit):
         self._require_cf().commander.send_position_setpoint(x_m, y_m, z_m, yaw_deg)
 
     def send_full_state_setpoint(
-        self, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
-        acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+        self,
+        position_m: tuple[float, float, float],
+        velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float],
+        yaw_rad: float,
     ) -> None:
         """Low-level full-state setpoint (world frame): position, velocity and acceleration
         feed-forward, level attitude at heading ``yaw_rad`` (sent as the quaternion, zero body
@@ -486,11 +516,15 @@ class CrazyflieLink(ClosedOnExit):
         half = 0.5 * yaw_rad
         orientation = (0.0, 0.0, math.sin(half), math.cos(half))
         self._require_cf().commander.send_full_state_setpoint(
-            position_m, velocity_mps, acceleration_mps2, orientation, 0.0, 0.0, 0.0)
+            position_m, velocity_mps, acceleration_mps2, orientation, 0.0, 0.0, 0.0
+        )
 
     def try_send_full_state_setpoint(
-        self, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
-        acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+        self,
+        position_m: tuple[float, float, float],
+        velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float],
+        yaw_rad: float,
     ) -> bool:
         """:meth:`send_full_state_setpoint`, only if it cannot block; False: nothing was sent.
 
@@ -536,12 +570,15 @@ class CrazyflieLink(ClosedOnExit):
 
 
 def full_state_packet(
-    position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
-    acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+    position_m: tuple[float, float, float],
+    velocity_mps: tuple[float, float, float],
+    acceleration_mps2: tuple[float, float, float],
+    yaw_rad: float,
 ) -> CRTPPacket:
     """The packet cflib's ``Commander.send_full_state_setpoint`` sends (generic commander
     type 6: mm, mm/s, mm/s^2 as int16, the compressed quaternion of a level attitude at
     ``yaw_rad``, zero body rates); tests/link compare the two byte for byte."""
+
     def mm(vector: tuple[float, float, float]) -> tuple[int, int, int]:
         return int(vector[0] * 1000), int(vector[1] * 1000), int(vector[2] * 1000)
 
@@ -550,6 +587,15 @@ def full_state_packet(
     pk = CRTPPacket()
     pk.port = CRTPPort.COMMANDER_GENERIC
     pk.channel = SET_SETPOINT_CHANNEL
-    pk.data = struct.pack("<BhhhhhhhhhIhhh", TYPE_FULL_STATE, *mm(position_m), *mm(velocity_mps),
-                          *mm(acceleration_mps2), quaternion, 0, 0, 0)
+    pk.data = struct.pack(
+        "<BhhhhhhhhhIhhh",
+        TYPE_FULL_STATE,
+        *mm(position_m),
+        *mm(velocity_mps),
+        *mm(acceleration_mps2),
+        quaternion,
+        0,
+        0,
+        0,
+    )
     return pk

@@ -69,12 +69,14 @@ def wait_for_variance_convergence(
         if settled():
             return Convergence(samples=count[0], variance=history[-1])
         if not history:
-            raise LinkError(f"{who}: estimator reset: no kalman.varP* samples within "
-                            f"{timeout_s:.1f} s")
+            raise LinkError(
+                f"{who}: estimator reset: no kalman.varP* samples within {timeout_s:.1f} s"
+            )
         sx, sy, sz = spans(history)
         last = history[-1]
         raise LinkError(
             f"{who}: estimator did not converge within {timeout_s:.1f} s "
             f"({count[0]} samples; spread over the last {len(history)} of varPX/PY/PZ "
             f"{sx:.2g}/{sy:.2g}/{sz:.2g}, needs < {threshold:g}; last {last[0]:.2g}/"
-            f"{last[1]:.2g}/{last[2]:.2g})")
+            f"{last[1]:.2g}/{last[2]:.2g})"
+        )

@@ -184,8 +184,7 @@ class KinematicLink(ClosedOnExit):
         return not self._dropped
 
     def _ramp(self, end: Sequence[float], duration_s: float, then_off: bool) -> None:
-        self._motion = ("ramp", tuple(self._pos), tuple(end), self._clock(), duration_s,
-                        then_off)
+        self._motion = ("ramp", tuple(self._pos), tuple(end), self._clock(), duration_s, then_off)
 
     def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None:
         with self._lock:
@@ -200,8 +199,15 @@ class KinematicLink(ClosedOnExit):
                 self._ramp((self._pos[0], self._pos[1], height_m), duration_s, True)
 
     def go_to(
-        self, x_m: float, y_m: float, z_m: float, yaw_rad: float, duration_s: float,
-        *, relative: bool = False, linear: bool = False,
+        self,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        yaw_rad: float,
+        duration_s: float,
+        *,
+        relative: bool = False,
+        linear: bool = False,
     ) -> None:
         with self._lock:
             if self._command() and self._motors_on:
@@ -219,8 +225,11 @@ class KinematicLink(ClosedOnExit):
                 self._motion = ("track", (x_m, y_m, z_m))
 
     def send_full_state_setpoint(
-        self, position_m: Sequence[float], velocity_mps: Sequence[float],
-        acceleration_mps2: Sequence[float], yaw_rad: float,
+        self,
+        position_m: Sequence[float],
+        velocity_mps: Sequence[float],
+        acceleration_mps2: Sequence[float],
+        yaw_rad: float,
     ) -> None:
         with self._lock:
             if self._command() and not self._locked:
@@ -258,19 +267,28 @@ class KinematicLink(ClosedOnExit):
                 self._keepalive_s = self._clock()
 
     def reset_estimator(
-        self, timeout_s: float = 10.0, *, period_ms: int = 100, window: int = 10,
+        self,
+        timeout_s: float = 10.0,
+        *,
+        period_ms: int = 100,
+        window: int = 10,
         threshold: float = 0.001,
     ) -> EstimatorReset:
         with self._lock:
             if not self._command():
-                raise LinkError(f"{self._who()}: estimator reset: no kalman.varP* samples "
-                                f"within {timeout_s:.1f} s")
+                raise LinkError(
+                    f"{self._who()}: estimator reset: no kalman.varP* samples "
+                    f"within {timeout_s:.1f} s"
+                )
         return EstimatorReset(duration_s=0.0, samples=window, variance=(1e-4, 1e-4, 1e-4))
 
     # ---- telemetry (produced on the caller's thread at the requested periods)
 
     def start_telemetry(
-        self, pose_period_ms: int = 10, status_period_ms: int = 100, timeout_s: float = 2.0,
+        self,
+        pose_period_ms: int = 10,
+        status_period_ms: int = 100,
+        timeout_s: float = 2.0,
     ) -> None:
         check_period_ms(pose_period_ms, "pose")
         check_period_ms(status_period_ms, "status")
@@ -293,17 +311,23 @@ class KinematicLink(ClosedOnExit):
                 velocity = (0.0, 0.0, 0.0)
                 if self._pose is not None and stamp > self._pose.timestamp_ms:
                     dt = (stamp - self._pose.timestamp_ms) / 1000
-                    velocity = tuple((a - b) / dt for a, b in  # type: ignore[assignment]
-                                     zip(self._pos, self._pose.position_m, strict=True))
+                    velocity = tuple(
+                        (a - b) / dt
+                        for a, b in zip(self._pos, self._pose.position_m, strict=True)  # type: ignore[assignment]
+                    )
                 new_pose = self._pose = PoseSample(now, stamp, tuple(self._pos), velocity)
                 self._pose_count += 1
             assert self._status_period_ms is not None
             stamp = t_ms - t_ms % self._status_period_ms
             if self._status is None or stamp > self._status.timestamp_ms:
-                bits = _READY_BITS | (0x0010 if self._motors_on else 0) | (
-                    0x0040 if self._locked else 0)
+                bits = (
+                    _READY_BITS
+                    | (0x0010 if self._motors_on else 0)
+                    | (0x0040 if self._locked else 0)
+                )
                 new_status = self._status = StatusSample(
-                    now, stamp, self.battery_v, 0, self._yaw_rad, bits, 2, 0x3, 0x3)
+                    now, stamp, self.battery_v, 0, self._yaw_rad, bits, 2, 0x3, 0x3
+                )
                 self._status_count += 1
         if new_pose is not None:
             self._pose_listeners(new_pose)
@@ -330,16 +354,17 @@ class KinematicLink(ClosedOnExit):
         self._produce()
         return self._status
 
-    def _wait(self, read: Callable[[], object], what: str, timeout_s: float,
-              after_s: float | None):
+    def _wait(self, read: Callable[[], object], what: str, timeout_s: float, after_s: float | None):
         polls = max(1, math.ceil(timeout_s / 0.005))  # bounded whatever the clock does
         for _ in range(polls + 1):
             sample = read()
             if sample is not None and (after_s is None or sample.t_receive_s > after_s):
                 return sample
             time.sleep(0.005)
-        raise LinkError(f"{self._who()}: no {what} sample within {timeout_s:g} s "
-                        "(telemetry not started, or the link is silent)")
+        raise LinkError(
+            f"{self._who()}: no {what} sample within {timeout_s:g} s "
+            "(telemetry not started, or the link is silent)"
+        )
 
     def wait_for_pose(self, timeout_s: float, after_s: float | None = None) -> PoseSample:
         return self._wait(self.latest_pose, "pose", timeout_s, after_s)
@@ -351,12 +376,22 @@ class KinematicLink(ClosedOnExit):
         self._produce()
         return LinkStats(
             packets_received=self._pose_count + self._status_count,
-            pose_samples=self._pose_count, status_samples=self._status_count,
-            last_packet_age_s=None, latency_p95_ms=None, link_quality_pct=None,
-            listener_errors=sum(x.errors for x in (self._pose_listeners, self._status_listeners,
-                                                   self._lost_listeners,
-                                                   self._restored_listeners)),
-            losses=self._losses)
+            pose_samples=self._pose_count,
+            status_samples=self._status_count,
+            last_packet_age_s=None,
+            latency_p95_ms=None,
+            link_quality_pct=None,
+            listener_errors=sum(
+                x.errors
+                for x in (
+                    self._pose_listeners,
+                    self._status_listeners,
+                    self._lost_listeners,
+                    self._restored_listeners,
+                )
+            ),
+            losses=self._losses,
+        )
 
     # ---- for tests: the true state (what a simulator's ground truth would say)
 

@@ -83,8 +83,9 @@ class ObserverLink:
         return f"ObserverLink({self.obstacle_id!r}, {self.uri!r})"
 
 
-def run_observer_preflight(observer: ObserverLink, params: PreflightParams | None = None
-                           ) -> list[PreflightResult]:
+def run_observer_preflight(
+    observer: ObserverLink, params: PreflightParams | None = None
+) -> list[PreflightResult]:
     """The checks of a tracked obstacle: ``lighthouse`` (its positioning feeds the estimator)
     and ``pose`` (fresh poses arrive). Nothing is sent to it: no estimator reset, no arming."""
     params = params or PreflightParams()
@@ -97,16 +98,20 @@ def run_observer_preflight(observer: ObserverLink, params: PreflightParams | Non
         add("lighthouse", False, None, f"no status from the tracked obstacle: {err}")
     try:
         pose = observer.wait_for_pose(params.pose_timeout_s, after_s=began_s)
-        add("pose", True, tuple(round(v, 3) for v in pose.position_m),
-            "poses arrive: at ({:.2f}, {:.2f}, {:.2f}) m".format(*pose.position_m))
+        add(
+            "pose",
+            True,
+            tuple(round(v, 3) for v in pose.position_m),
+            "poses arrive: at ({:.2f}, {:.2f}, {:.2f}) m".format(*pose.position_m),
+        )
     except RrtapfError as err:
         add("pose", False, None, f"no fresh pose: {err}")
     return results
 
 
-def observer_pairs(obstacles: Sequence, uri_overrides: dict[str, str] | None = None
-                   ) -> list[tuple[str, str]]:
+def observer_pairs(
+    obstacles: Sequence, uri_overrides: dict[str, str] | None = None
+) -> list[tuple[str, str]]:
     """(obstacle id, URI) of every tracked obstacle of a mission, in mission order."""
     overrides = uri_overrides or {}
-    return [(o.id, overrides.get(o.id, o.tracked.uri)) for o in obstacles
-            if o.tracked is not None]
+    return [(o.id, overrides.get(o.id, o.tracked.uri)) for o in obstacles if o.tracked is not None]

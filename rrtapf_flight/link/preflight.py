@@ -48,8 +48,16 @@ from rrtapf_flight.link.protocol import Link
 from rrtapf_flight.link.samples import LIGHTHOUSE_STATUS_NAMES, PM_STATE_NAMES
 from rrtapf_flight.mission.model import Box
 
-CHECKS = ("battery", "supervisor", "lighthouse", "estimator", "zone", "start", "controller",
-          "arming")
+CHECKS = (
+    "battery",
+    "supervisor",
+    "lighthouse",
+    "estimator",
+    "zone",
+    "start",
+    "controller",
+    "arming",
+)
 SUPERVISOR_CAN_ARM = 0x0001
 SUPERVISOR_ARMED = 0x0002
 
@@ -97,6 +105,7 @@ def result_collector(name: str) -> tuple[list[PreflightResult], Any]:
         result = PreflightResult(name, check, ok, value, message)  # type: ignore[arg-type]
         results.append(result)
         return result
+
     return results, add
 
 
@@ -134,9 +143,14 @@ def run_preflight(
     return results
 
 
-def _check_position(link: Link, add, lighthouse: PreflightResult | None,
-                    expected_start_m: Sequence[float], zone: Box,
-                    params: PreflightParams) -> None:
+def _check_position(
+    link: Link,
+    add,
+    lighthouse: PreflightResult | None,
+    expected_start_m: Sequence[float],
+    zone: Box,
+    params: PreflightParams,
+) -> None:
     """``estimator``, then ``zone`` and ``start`` on a pose received after the reset."""
     if lighthouse is None or not lighthouse.ok:
         add("estimator", False, None, "not run: needs a working Lighthouse fix first")
@@ -145,15 +159,22 @@ def _check_position(link: Link, add, lighthouse: PreflightResult | None,
         return
     try:
         reset = link.reset_estimator(
-            params.estimator_timeout_s, period_ms=params.estimator_period_ms,
-            window=params.estimator_window, threshold=params.estimator_threshold)
+            params.estimator_timeout_s,
+            period_ms=params.estimator_period_ms,
+            window=params.estimator_window,
+            threshold=params.estimator_threshold,
+        )
     except RrtapfError as err:
         add("estimator", False, None, str(err))
         add("zone", False, None, "not run: needs a converged estimator")
         add("start", False, None, "not run: needs a converged estimator")
         return
-    add("estimator", True, reset.duration_s,
-        f"converged {reset.duration_s:.1f} s after the reset ({reset.samples} samples)")
+    add(
+        "estimator",
+        True,
+        reset.duration_s,
+        f"converged {reset.duration_s:.1f} s after the reset ({reset.samples} samples)",
+    )
     try:
         pose = link.wait_for_pose(params.pose_timeout_s, after_s=link.now())
     except RrtapfError as err:
@@ -173,8 +194,12 @@ def _check_controller(link: Link, add, params: PreflightParams) -> None:
     except RrtapfError as err:
         add("controller", False, wanted, f"cannot set stabilizer.controller = {wanted}: {err}")
         return
-    add("controller", True, wanted, f"stabilizer.controller = {wanted} "
-        f"({CONTROLLER_NAMES.get(wanted, 'other')})")
+    add(
+        "controller",
+        True,
+        wanted,
+        f"stabilizer.controller = {wanted} ({CONTROLLER_NAMES.get(wanted, 'other')})",
+    )
 
 
 CONTROLLER_NAMES = {0: "auto", 1: "PID", 2: "Mellinger", 3: "INDI", 4: "Brescianini", 5: "Lee"}
@@ -206,11 +231,19 @@ def _check_arming(link: Link, add, params: PreflightParams) -> None:
     now_armed = bool((after.supervisor_info or 0) & SUPERVISOR_ARMED)
     answer = f"arming request answered success={success}, armed={armed}"
     if now_armed:
-        add("arming", True, after.supervisor_info, f"{answer}; supervisor "
-            f"0x{after.supervisor_info:04X}")
+        add(
+            "arming",
+            True,
+            after.supervisor_info,
+            f"{answer}; supervisor 0x{after.supervisor_info:04X}",
+        )
     else:
-        add("arming", False, after.supervisor_info, f"{answer}, but the supervisor reports "
-            f"0x{after.supervisor_info or 0:04X}: not armed")
+        add(
+            "arming",
+            False,
+            after.supervisor_info,
+            f"{answer}, but the supervisor reports 0x{after.supervisor_info or 0:04X}: not armed",
+        )
 
 
 def _check_battery(add, battery_v: float, pm_state: int, params: PreflightParams) -> None:
@@ -218,19 +251,30 @@ def _check_battery(add, battery_v: float, pm_state: int, params: PreflightParams
     if pm_state in (3, 4):
         add("battery", False, battery_v, f"battery {battery_v:.2f} V reports {state}")
     elif battery_v < params.min_battery_v:
-        add("battery", False, battery_v,
-            f"battery {battery_v:.2f} V is below {params.min_battery_v:.2f} V: charge or swap it")
+        add(
+            "battery",
+            False,
+            battery_v,
+            f"battery {battery_v:.2f} V is below {params.min_battery_v:.2f} V: charge or swap it",
+        )
     else:
         add("battery", True, battery_v, f"battery {battery_v:.2f} V ({state})")
 
 
 def _check_supervisor(add, info: int | None) -> None:
     if info is None:
-        add("supervisor", True, None,
-            "no supervisor.info in the log TOC (old firmware); not checked")
+        add(
+            "supervisor",
+            True,
+            None,
+            "no supervisor.info in the log TOC (old firmware); not checked",
+        )
         return
-    bad = [name for bit, name in ((0x0040, "locked (reboot it)"), (0x0080, "crashed"),
-                                  (0x0020, "tumbled")) if info & bit]
+    bad = [
+        name
+        for bit, name in ((0x0040, "locked (reboot it)"), (0x0080, "crashed"), (0x0020, "tumbled"))
+        if info & bit
+    ]
     if bad:
         add("supervisor", False, info, f"supervisor 0x{info:04X}: {', '.join(bad)}")
     else:
@@ -241,18 +285,29 @@ def check_lighthouse(add, status: int | None, params: PreflightParams):
     if not params.require_lighthouse:
         return add("lighthouse", True, status, "not required by the preflight parameters")
     if status is None:
-        return add("lighthouse", False, None,
-                   "no lighthouse.status in the log TOC (no Lighthouse deck?); set "
-                   "require_lighthouse false for another positioning system")
+        return add(
+            "lighthouse",
+            False,
+            None,
+            "no lighthouse.status in the log TOC (no Lighthouse deck?); set "
+            "require_lighthouse false for another positioning system",
+        )
     name = LIGHTHOUSE_STATUS_NAMES.get(status, "unknown")
     if status < params.min_lighthouse_status:
-        return add("lighthouse", False, status,
-                   f"Lighthouse status {status} ({name}); needs >= {params.min_lighthouse_status}")
+        return add(
+            "lighthouse",
+            False,
+            status,
+            f"Lighthouse status {status} ({name}); needs >= {params.min_lighthouse_status}",
+        )
     return add("lighthouse", True, status, f"Lighthouse status {status} ({name})")
 
 
 def _check_zone_and_start(
-    add, position_m: tuple[float, float, float], expected_start_m: Sequence[float], zone: Box,
+    add,
+    position_m: tuple[float, float, float],
+    expected_start_m: Sequence[float],
+    zone: Box,
     params: PreflightParams,
 ) -> None:
     x, y, z = position_m
@@ -261,19 +316,31 @@ def _check_zone_and_start(
     if zone.contains_xy(x, y) and z_ok:
         add("zone", True, position_m, f"pose {where} is inside the flight zone")
     else:
-        add("zone", False, position_m,
+        add(
+            "zone",
+            False,
+            position_m,
             f"pose {where} is outside the flight zone x {zone.x_min_m:g}..{zone.x_max_m:g}, "
-            f"y {zone.y_min_m:g}..{zone.y_max_m:g}, z {zone.z_min_m:g}..{zone.z_max_m:g} m")
+            f"y {zone.y_min_m:g}..{zone.y_max_m:g}, z {zone.z_min_m:g}..{zone.z_max_m:g} m",
+        )
     sx, sy = float(expected_start_m[0]), float(expected_start_m[1])
     distance_m = math.hypot(x - sx, y - sy)
     if distance_m <= params.start_tolerance_m:
-        add("start", True, distance_m,
-            f"{distance_m:.3f} m from the start point ({sx:.3f}, {sy:.3f})")
+        add(
+            "start",
+            True,
+            distance_m,
+            f"{distance_m:.3f} m from the start point ({sx:.3f}, {sy:.3f})",
+        )
     else:
-        add("start", False, distance_m,
+        add(
+            "start",
+            False,
+            distance_m,
             f"pose {where} is {distance_m:.2f} m from the start point ({sx:.3f}, {sy:.3f}) m; "
             f"tolerance {params.start_tolerance_m:.2f} m: is this the right drone, or "
-            "did the Lighthouse frame move?")
+            "did the Lighthouse frame move?",
+        )
 
 
 def require_ok(results: Sequence[PreflightResult]) -> None:

@@ -55,7 +55,10 @@ class Link(Protocol):
         ...
 
     def start_telemetry(
-        self, pose_period_ms: int = 10, status_period_ms: int = 100, timeout_s: float = 2.0,
+        self,
+        pose_period_ms: int = 10,
+        status_period_ms: int = 100,
+        timeout_s: float = 2.0,
     ) -> None: ...
 
     def add_pose_listener(self, listener: PoseListener) -> None: ...
@@ -78,13 +81,16 @@ class Link(Protocol):
         """The first pose received after ``after_s``; ``LinkError`` after ``timeout_s``."""
         ...
 
-    def wait_for_status(self, timeout_s: float, after_s: float | None = None) -> StatusSample:
-        ...
+    def wait_for_status(self, timeout_s: float, after_s: float | None = None) -> StatusSample: ...
 
     def stats(self) -> LinkStats: ...
 
     def reset_estimator(
-        self, timeout_s: float = 10.0, *, period_ms: int = 100, window: int = 10,
+        self,
+        timeout_s: float = 10.0,
+        *,
+        period_ms: int = 100,
+        window: int = 10,
         threshold: float = 0.001,
     ) -> EstimatorReset:
         """Reset the estimator and wait (bounded) until it settles; ``LinkError`` if not."""
@@ -98,23 +104,32 @@ class Link(Protocol):
         """The supervisor's arming request: (success, is_armed) as the drone answered."""
         ...
 
-    def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None:
-        ...
+    def takeoff(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None: ...
 
-    def land(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None:
-        ...
+    def land(self, height_m: float, duration_s: float, yaw_rad: float | None = None) -> None: ...
 
     def go_to(
-        self, x_m: float, y_m: float, z_m: float, yaw_rad: float, duration_s: float,
-        *, relative: bool = False, linear: bool = False,
+        self,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        yaw_rad: float,
+        duration_s: float,
+        *,
+        relative: bool = False,
+        linear: bool = False,
     ) -> None: ...
 
-    def send_position_setpoint(self, x_m: float, y_m: float, z_m: float, yaw_deg: float) -> None:
-        ...
+    def send_position_setpoint(
+        self, x_m: float, y_m: float, z_m: float, yaw_deg: float
+    ) -> None: ...
 
     def send_full_state_setpoint(
-        self, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
-        acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+        self,
+        position_m: tuple[float, float, float],
+        velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float],
+        yaw_rad: float,
     ) -> None:
         """Position with velocity and acceleration feed-forward; yaw in radians."""
         ...

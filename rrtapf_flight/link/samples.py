@@ -10,8 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 POSE_VARIABLES = (
-    "stateEstimate.x", "stateEstimate.y", "stateEstimate.z",
-    "stateEstimate.vx", "stateEstimate.vy", "stateEstimate.vz",
+    "stateEstimate.x",
+    "stateEstimate.y",
+    "stateEstimate.z",
+    "stateEstimate.vx",
+    "stateEstimate.vy",
+    "stateEstimate.vz",
 )
 """The pose log block: six floats, 24 of the 26 bytes a log packet carries (world frame, m, m/s).
 The full-precision floats are used rather than ``stateEstimateZ`` (int16 mm) because they fit in
@@ -21,7 +25,10 @@ STATUS_REQUIRED = ("pm.vbat", "pm.state", "stateEstimate.yaw")
 """Status variables every Crazyflie firmware has (float V, int8, float deg)."""
 
 STATUS_OPTIONAL = (
-    "supervisor.info", "lighthouse.status", "lighthouse.bsReceive", "lighthouse.bsActive",
+    "supervisor.info",
+    "lighthouse.status",
+    "lighthouse.bsReceive",
+    "lighthouse.bsActive",
 )
 """Status variables only some builds have (no Lighthouse deck, old firmware): logged when the
 drone's log TOC lists them, reported as None otherwise. 2+1+2+2 bytes."""

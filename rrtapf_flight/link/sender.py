@@ -61,8 +61,9 @@ class SenderStats:
 class LinkSender:
     """Sends the commands posted for one link from a thread of its own."""
 
-    def __init__(self, link: Any, name: str = "", clock: Callable[[], float] = time.monotonic
-                 ) -> None:
+    def __init__(
+        self, link: Any, name: str = "", clock: Callable[[], float] = time.monotonic
+    ) -> None:
         self.link = link
         self._clock = clock
         self._cond = threading.Condition()
@@ -73,11 +74,16 @@ class LinkSender:
         self._busy_since: float | None = None
         self._stopping = False
         self._sent_s: deque[float] = deque(maxlen=SEND_TIMES_KEPT)
-        self._counts = {"posted": 0, "sent": 0, "inline": 0, "replaced": 0, "commands": 0,
-                        "failures": 0}
+        self._counts = {
+            "posted": 0,
+            "sent": 0,
+            "inline": 0,
+            "replaced": 0,
+            "commands": 0,
+            "failures": 0,
+        }
         self._longest_s = 0.0
-        self._thread = threading.Thread(target=self._run, name=f"rrtapf-send-{name}",
-                                        daemon=True)
+        self._thread = threading.Thread(target=self._run, name=f"rrtapf-send-{name}", daemon=True)
         self._thread.start()
 
     # ---- the caller's side (the 50 Hz loop): never blocks on the link
@@ -103,11 +109,16 @@ class LinkSender:
         if try_send is None:
             return False
         try:
-            sent = try_send(setpoint.position_m, setpoint.velocity_mps,
-                            setpoint.acceleration_mps2, setpoint.yaw_rad)
+            sent = try_send(
+                setpoint.position_m,
+                setpoint.velocity_mps,
+                setpoint.acceleration_mps2,
+                setpoint.yaw_rad,
+            )
         except Exception as exc:  # noqa: BLE001 - reported like a failed send
-            self._failures.append(SendFailure(self._clock(), setpoint.name,
-                                              f"{type(exc).__name__}: {exc}"))
+            self._failures.append(
+                SendFailure(self._clock(), setpoint.name, f"{type(exc).__name__}: {exc}")
+            )
             self._counts["failures"] += 1
             return True
         if sent:
@@ -152,8 +163,15 @@ class LinkSender:
 
     def stats(self) -> SenderStats:
         c = self._counts
-        return SenderStats(c["posted"], c["sent"], c["inline"], c["replaced"], c["commands"],
-                           c["failures"], self._longest_s)
+        return SenderStats(
+            c["posted"],
+            c["sent"],
+            c["inline"],
+            c["replaced"],
+            c["commands"],
+            c["failures"],
+            self._longest_s,
+        )
 
     def stop(self) -> None:
         """Finish what is pending, then end the thread (see :meth:`join`)."""
@@ -191,8 +209,10 @@ class LinkSender:
     def _pause(self, duration_s: float) -> None:
         """Wait ``duration_s``, or until an urgent command (or the stop) comes."""
         with self._cond:
-            self._cond.wait_for(lambda: self._stopping or (
-                bool(self._commands) and self._commands[0][0] < 0), duration_s)
+            self._cond.wait_for(
+                lambda: self._stopping or (bool(self._commands) and self._commands[0][0] < 0),
+                duration_s,
+            )
 
     def _run(self) -> None:
         while True:
@@ -208,8 +228,9 @@ class LinkSender:
                 item.apply(self.link)
             except Exception as exc:  # noqa: BLE001 - reported to the runner, which reacts
                 with self._cond:
-                    self._failures.append(SendFailure(self._clock(), item.name,
-                                                      f"{type(exc).__name__}: {exc}"))
+                    self._failures.append(
+                        SendFailure(self._clock(), item.name, f"{type(exc).__name__}: {exc}")
+                    )
                     self._counts["failures"] += 1
             else:
                 if isinstance(item, FullState):

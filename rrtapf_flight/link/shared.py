@@ -136,7 +136,7 @@ class SharedArrays:
         flat = np.frombuffer(self._map, dtype=np.float64)
         areas, start = [], 0
         for size in SIZES:
-            areas.append(flat[start:start + count * size].reshape(count, size))
+            areas.append(flat[start : start + count * size].reshape(count, size))
             start += count * size
         self.telemetry = SeqRows(areas[0])
         self.poses = areas[1][:, :-1].reshape(count, RING, POSE_FIELDS)
@@ -152,8 +152,9 @@ class SharedArrays:
         os.ftruncate(fd, 8 * count * sum(SIZES))
         arrays = cls(fd, count)
         board.empty_rows(count, out=arrays.telemetry.data)
-        arrays.link.data[:, [c - 1 for c in (BLOCKED_SINCE_S, LAST_PACKET_S, LATENCY_MS,
-                                             QUALITY_PCT)]] = math.nan
+        arrays.link.data[
+            :, [c - 1 for c in (BLOCKED_SINCE_S, LAST_PACKET_S, LATENCY_MS, QUALITY_PCT)]
+        ] = math.nan
         return arrays
 
     @classmethod
@@ -185,10 +186,15 @@ class SharedArrays:
 
         def record(sample: PoseSample) -> None:
             n = int(written[index])
-            ring[n % RING] = (sample.t_receive_s, sample.timestamp_ms, *sample.position_m,
-                              *sample.velocity_mps)
+            ring[n % RING] = (
+                sample.t_receive_s,
+                sample.timestamp_ms,
+                *sample.position_m,
+                *sample.velocity_mps,
+            )
             fence()
             written[index] = n + 1
+
         return record
 
     def take_setpoint(self, index: int, after_seq: int) -> tuple[int, np.ndarray] | None:
@@ -203,11 +209,25 @@ class SharedArrays:
 
     # ---- the flight process's side
 
-    def put_setpoint(self, index: int, seq: int, position_m: Any, velocity_mps: Any,
-                     acceleration_mps2: Any, yaw_rad: float) -> None:
-        self.setpoints.write(index, ((slice(1, 4), position_m), (slice(4, 7), velocity_mps),
-                                     (slice(7, 10), acceleration_mps2), (10, yaw_rad),
-                                     (0, seq)))
+    def put_setpoint(
+        self,
+        index: int,
+        seq: int,
+        position_m: Any,
+        velocity_mps: Any,
+        acceleration_mps2: Any,
+        yaw_rad: float,
+    ) -> None:
+        self.setpoints.write(
+            index,
+            (
+                (slice(1, 4), position_m),
+                (slice(4, 7), velocity_mps),
+                (slice(7, 10), acceleration_mps2),
+                (10, yaw_rad),
+                (0, seq),
+            ),
+        )
 
     def poses_since(self, index: int, seen: int) -> tuple[int, np.ndarray, int]:
         """(poses written so far, the records after the first ``seen``, how many records were
@@ -233,12 +253,15 @@ class SharedArrays:
         row = self.link_row(index)
         last = float(row[LAST_PACKET_S])
         return LinkStats(
-            packets_received=int(row[PACKETS]), pose_samples=int(row[POSE_SAMPLES]),
+            packets_received=int(row[PACKETS]),
+            pose_samples=int(row[POSE_SAMPLES]),
             status_samples=int(row[STATUS_SAMPLES]),
             last_packet_age_s=None if math.isnan(last) else max(0.0, now_s - last),
             latency_p95_ms=_nan_to_none(row[LATENCY_MS]),
             link_quality_pct=_nan_to_none(row[QUALITY_PCT]),
-            listener_errors=int(row[LISTENER_ERRORS]), losses=int(row[LOSSES]))
+            listener_errors=int(row[LISTENER_ERRORS]),
+            losses=int(row[LOSSES]),
+        )
 
 
 def pose_from_record(record: np.ndarray) -> PoseSample:

@@ -78,8 +78,7 @@ class SimRadioDriver(UdpDriver):
         self._start_threads()
 
     def _start_threads(self) -> None:
-        self._receiver = threading.Thread(target=self._receive, name="SimRadioReceive",
-                                          daemon=True)
+        self._receiver = threading.Thread(target=self._receive, name="SimRadioReceive", daemon=True)
         self._sender = threading.Thread(target=self._send, name="SimRadioSend", daemon=True)
         self._receiver.start()
         self._sender.start()
@@ -126,8 +125,12 @@ class SimRadioDriver(UdpDriver):
 
     def _wait_ack(self, seq: int) -> bool:
         with self._ack:
-            return self._ack.wait_for(lambda: self._acked == seq or self._stop.is_set(),
-                                      self._ack_timeout_s) and self._acked == seq
+            return (
+                self._ack.wait_for(
+                    lambda: self._acked == seq or self._stop.is_set(), self._ack_timeout_s
+                )
+                and self._acked == seq
+            )
 
     def _receive(self) -> None:
         sock = self.socket

@@ -53,19 +53,24 @@ class SwarmLinks(ClosedOnExit):
     SENDER_DRAIN_S = 1.0
     """Closing waits at most this long for the senders to send what is pending."""
 
-    def __init__(self, links: Sequence[Link], pool: LinkWorkerPool | None = None,
-                 observers: int = 0) -> None:
+    def __init__(
+        self, links: Sequence[Link], pool: LinkWorkerPool | None = None, observers: int = 0
+    ) -> None:
         every = tuple(links)
         count = len(every) - observers
         self._all = every
         self.links: tuple[Link, ...] = every[:count]
-        self.observers: tuple[ObserverLink, ...] = tuple(ObserverLink(link)
-                                                         for link in every[count:])
+        self.observers: tuple[ObserverLink, ...] = tuple(
+            ObserverLink(link) for link in every[count:]
+        )
         """The tracked obstacles' links (the last ``observers`` opened): read-only."""
         self.pool = pool
         """The worker processes that own the links (None: they live in this process)."""
-        self.senders: tuple = tuple(pool.senders[:count]) if pool is not None else tuple(
-            LinkSender(link, link.uav_id) for link in self.links)
+        self.senders: tuple = (
+            tuple(pool.senders[:count])
+            if pool is not None
+            else tuple(LinkSender(link, link.uav_id) for link in self.links)
+        )
         self.connect_duration_s: float | None = None
         """Wall time of the parallel open (all links fully connected, telemetry started)."""
         self._board: TelemetryBoard | None = None
@@ -114,18 +119,29 @@ class SwarmLinks(ClosedOnExit):
                 if link_workers:
                     parse_uri(uri, uav_id)
                 else:
-                    links.append(link_factory(
-                        uav_id, uri, open_timeout_s=timeout_s,
-                        silence_timeout_s=silence_timeout_s, toc_cache_dir=toc_cache_dir,
-                        clock=clock))
+                    links.append(
+                        link_factory(
+                            uav_id,
+                            uri,
+                            open_timeout_s=timeout_s,
+                            silence_timeout_s=silence_timeout_s,
+                            toc_cache_dir=toc_cache_dir,
+                            clock=clock,
+                        )
+                    )
             except LinkError as err:
                 problems.append(str(err))
         if problems:
             raise LinkError("; ".join(problems))
         pool = None
         if link_workers:
-            pool = LinkWorkerPool(pairs, link_workers, silence_timeout_s=silence_timeout_s,
-                                  toc_cache_dir=toc_cache_dir, open_timeout_s=timeout_s)
+            pool = LinkWorkerPool(
+                pairs,
+                link_workers,
+                silence_timeout_s=silence_timeout_s,
+                toc_cache_dir=toc_cache_dir,
+                open_timeout_s=timeout_s,
+            )
             links = list(pool.links)
 
         def open_one(link: Link) -> None:
@@ -145,8 +161,11 @@ class SwarmLinks(ClosedOnExit):
             if pool is not None:
                 pool.close()
             raise
-        failed = [(link, err) for link, err in zip(links, outcomes, strict=True)
-                  if isinstance(err, BaseException)]
+        failed = [
+            (link, err)
+            for link, err in zip(links, outcomes, strict=True)
+            if isinstance(err, BaseException)
+        ]
         if failed:
             _parallel(lambda link: link.close(), links, "rrtapf-close")
             if pool is not None:
@@ -156,8 +175,9 @@ class SwarmLinks(ClosedOnExit):
                     raise err
             names = ", ".join(link.uav_id for link, _ in failed)
             details = "; ".join(str(err) for _, err in failed)
-            raise LinkError(f"{len(failed)} of {len(links)} UAVs did not connect ({names}): "
-                            f"{details}")
+            raise LinkError(
+                f"{len(failed)} of {len(links)} UAVs did not connect ({names}): {details}"
+            )
         swarm = cls(links, pool, observers=len(tracked))
         swarm.connect_duration_s = clock() - started_s
         return swarm
@@ -171,8 +191,7 @@ class SwarmLinks(ClosedOnExit):
     def observer_board(self) -> TelemetryBoard:
         """The latest poses of the tracked obstacles (a :class:`TrackSource`)."""
         if self._observer_board is None:
-            self._observer_board = self._make_board(self._all[len(self.links):],
-                                                    len(self.links))
+            self._observer_board = self._make_board(self._all[len(self.links) :], len(self.links))
         return self._observer_board
 
     def _make_board(self, links: Sequence[Link], first: int) -> TelemetryBoard:
@@ -206,8 +225,9 @@ class SwarmLinks(ClosedOnExit):
         A check that raises unexpectedly becomes a failed result, never a silent gap."""
 
         def one(link: Link) -> list[PreflightResult]:
-            return run_preflight(link, expected_start_m=expected_starts_m[link.uav_id],
-                                 zone=zone, params=params)
+            return run_preflight(
+                link, expected_start_m=expected_starts_m[link.uav_id], zone=zone, params=params
+            )
 
         def observe(observer: ObserverLink) -> list[PreflightResult]:
             return run_observer_preflight(observer, params)
@@ -218,9 +238,15 @@ class SwarmLinks(ClosedOnExit):
         results: dict[str, list[PreflightResult]] = {}
         for name, outcome in zip(names, outcomes, strict=True):
             if isinstance(outcome, BaseException):
-                outcome = [PreflightResult(name, "preflight", False, None,
-                                           f"preflight raised {type(outcome).__name__}: "
-                                           f"{outcome}")]
+                outcome = [
+                    PreflightResult(
+                        name,
+                        "preflight",
+                        False,
+                        None,
+                        f"preflight raised {type(outcome).__name__}: {outcome}",
+                    )
+                ]
             results[name] = outcome
         return results
 
@@ -238,4 +264,3 @@ class SwarmLinks(ClosedOnExit):
 
     def __enter__(self) -> SwarmLinks:
         return self
-

@@ -30,7 +30,6 @@ from rrtapf_flight.link.samples import (
 logger = logging.getLogger(__name__)
 
 
-
 def check_period_ms(period_ms: int, what: str) -> None:
     """Log periods are whole multiples of 10 ms, 10..2540 ms (one byte of 10 ms units)."""
     if not (10 <= period_ms <= 2540 and period_ms % 10 == 0):
@@ -38,7 +37,11 @@ def check_period_ms(period_ms: int, what: str) -> None:
 
 
 def start_log_block(
-    cf: Crazyflie, config: LogConfig, on_data: Callable, timeout_s: float, who: str,
+    cf: Crazyflie,
+    config: LogConfig,
+    on_data: Callable,
+    timeout_s: float,
+    who: str,
 ) -> None:
     """Add and start one log block; wait (bounded) until the drone confirms the start."""
     started = threading.Event()
@@ -92,7 +95,11 @@ class Telemetry:
     # ---- the blocks
 
     def start(
-        self, cf: Crazyflie, pose_period_ms: int, status_period_ms: int, timeout_s: float,
+        self,
+        cf: Crazyflie,
+        pose_period_ms: int,
+        status_period_ms: int,
+        timeout_s: float,
     ) -> None:
         """Start the pose block (:data:`POSE_VARIABLES`) and the status block (the required
         variables and whichever optional ones the drone's TOC lists)."""
@@ -121,8 +128,11 @@ class Telemetry:
             t_receive_s=self._clock(),
             timestamp_ms=timestamp_ms,
             position_m=(data["stateEstimate.x"], data["stateEstimate.y"], data["stateEstimate.z"]),
-            velocity_mps=(data["stateEstimate.vx"], data["stateEstimate.vy"],
-                          data["stateEstimate.vz"]),
+            velocity_mps=(
+                data["stateEstimate.vx"],
+                data["stateEstimate.vy"],
+                data["stateEstimate.vz"],
+            ),
         )
         with self._lock:
             self._pose = sample
@@ -189,6 +199,8 @@ class Telemetry:
 
         with self._lock:
             if not self._lock.wait_for(ready, timeout=timeout_s):
-                raise LinkError(f"{self._who}: no {what} sample within {timeout_s:g} s "
-                                "(telemetry not started, or the link is silent)")
+                raise LinkError(
+                    f"{self._who}: no {what} sample within {timeout_s:g} s "
+                    "(telemetry not started, or the link is silent)"
+                )
             return getattr(self, attr)

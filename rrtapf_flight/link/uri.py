@@ -46,13 +46,17 @@ class LinkUri:
     scheme: UriScheme
 
 
-_DRIVERS: dict[str, type[CRTPDriver]] = {"radio": RadioDriver, "udp": UdpDriver,
-                                          "usb": UsbDriver, "tcp": TcpDriver,
-                                          "simradio": SimRadioDriver}
+_DRIVERS: dict[str, type[CRTPDriver]] = {
+    "radio": RadioDriver,
+    "udp": UdpDriver,
+    "usb": UsbDriver,
+    "tcp": TcpDriver,
+    "simradio": SimRadioDriver,
+}
 
-SCHEMES: Mapping[str, UriScheme] = MappingProxyType({
-    name: UriScheme(name, form, _DRIVERS[name], check) for name, (form, check) in FORMS.items()
-})
+SCHEMES: Mapping[str, UriScheme] = MappingProxyType(
+    {name: UriScheme(name, form, _DRIVERS[name], check) for name, (form, check) in FORMS.items()}
+)
 """Every scheme we accept, in the order they are listed in error messages."""
 
 

@@ -52,12 +52,31 @@ PUMP_POLL_S = 0.01
 """The setpoint mailbox is looked at this often even without a wake-up."""
 ORPHAN_LAND_S = 2.5
 """Landing duration when the flight process is gone."""
-CALLS = frozenset({
-    "open", "close", "start_telemetry", "wait_for_pose", "wait_for_status", "reset_estimator",
-    "set_param", "get_param", "arm", "takeoff", "land", "go_to", "send_position_setpoint",
-    "send_full_state_setpoint", "notify_setpoint_stop", "stop_motors", "emergency_stop",
-    "emergency_keepalive", "latest_status", "setpoint_send_times_s", "sender_stats",
-})
+CALLS = frozenset(
+    {
+        "open",
+        "close",
+        "start_telemetry",
+        "wait_for_pose",
+        "wait_for_status",
+        "reset_estimator",
+        "set_param",
+        "get_param",
+        "arm",
+        "takeoff",
+        "land",
+        "go_to",
+        "send_position_setpoint",
+        "send_full_state_setpoint",
+        "notify_setpoint_stop",
+        "stop_motors",
+        "emergency_stop",
+        "emergency_keepalive",
+        "latest_status",
+        "setpoint_send_times_s",
+        "sender_stats",
+    }
+)
 """What the flight process may call on a worker's link."""
 
 
@@ -78,8 +97,14 @@ class _Uav:
 
 
 class Worker:
-    def __init__(self, conn: Any, arrays: sh.SharedArrays, wake_fd: int,
-                 assignments: list[tuple[int, str, str]], options: dict[str, Any]) -> None:
+    def __init__(
+        self,
+        conn: Any,
+        arrays: sh.SharedArrays,
+        wake_fd: int,
+        assignments: list[tuple[int, str, str]],
+        options: dict[str, Any],
+    ) -> None:
         self.conn = conn
         self.arrays = arrays
         self.wake_fd = wake_fd
@@ -114,23 +139,32 @@ class Worker:
         def lost(_uav_id: str, reason: str) -> None:
             self._publish_state(self.uavs[index])
             self.send(("lost", index, reason))
+
         return lost
 
     def _restored_forwarder(self, index: int) -> Callable[[str], None]:
         def restored(_uav_id: str) -> None:
             self._publish_state(self.uavs[index])
             self.send(("restored", index))
+
         return restored
 
     # ---- threads
 
     def run(self) -> None:
-        threads = [threading.Thread(target=self._pump, name="rrtapf-worker-pump", daemon=True),
-                   threading.Thread(target=self._publisher, name="rrtapf-worker-publish",
-                                    daemon=True)]
-        threads += [threading.Thread(target=self._serve_calls, args=(uav,), daemon=True,
-                                     name=f"rrtapf-worker-calls-{uav.link.uav_id}")
-                    for uav in self.uavs.values()]
+        threads = [
+            threading.Thread(target=self._pump, name="rrtapf-worker-pump", daemon=True),
+            threading.Thread(target=self._publisher, name="rrtapf-worker-publish", daemon=True),
+        ]
+        threads += [
+            threading.Thread(
+                target=self._serve_calls,
+                args=(uav,),
+                daemon=True,
+                name=f"rrtapf-worker-calls-{uav.link.uav_id}",
+            )
+            for uav in self.uavs.values()
+        ]
         for thread in threads:
             thread.start()
         orphaned = True
@@ -171,8 +205,14 @@ class Worker:
             try:
                 value = self._call(uav, name, args, kwargs)
             except Exception as exc:  # noqa: BLE001 - reported to the caller, which raises
-                self.send(("reply", request, False,
-                           (type(exc).__name__, str(exc), isinstance(exc, RrtapfError))))
+                self.send(
+                    (
+                        "reply",
+                        request,
+                        False,
+                        (type(exc).__name__, str(exc), isinstance(exc, RrtapfError)),
+                    )
+                )
             else:
                 self.send(("reply", request, True, value))
 
@@ -213,8 +253,9 @@ class Worker:
         values = row.tolist()
         uav.sent_seq = seq
         uav.streaming = True
-        uav.sender.post_setpoint(FullState(tuple(values[0:3]), tuple(values[3:6]),
-                                           tuple(values[6:9]), values[9]))
+        uav.sender.post_setpoint(
+            FullState(tuple(values[0:3]), tuple(values[3:6]), tuple(values[6:9]), values[9])
+        )
 
     def _pump(self) -> None:
         """Send each UAV's newest setpoint whenever the loop has written some."""
@@ -233,8 +274,11 @@ class Worker:
 
     def _publish_state(self, uav: _Uav) -> None:
         link = uav.link
-        state = ((sh.OPEN if link.is_open else 0) | (sh.CONNECTED if link.is_connected else 0)
-                 | (sh.LOST if link.link_lost.is_set() else 0))
+        state = (
+            (sh.OPEN if link.is_open else 0)
+            | (sh.CONNECTED if link.is_connected else 0)
+            | (sh.LOST if link.link_lost.is_set() else 0)
+        )
         self.arrays.publish(uav.index, {sh.STATE: state})
 
     def _publisher(self) -> None:
@@ -246,17 +290,26 @@ class Worker:
                 sender = uav.sender.stats()
                 blocked = uav.sender.blocked_for_s()
                 age = stats.last_packet_age_s
-                self.arrays.publish(uav.index, {
-                    sh.BLOCKED_SINCE_S: now - blocked if blocked > 0.0 else math.nan,
-                    sh.PACKETS: stats.packets_received, sh.POSE_SAMPLES: stats.pose_samples,
-                    sh.STATUS_SAMPLES: stats.status_samples,
-                    sh.LAST_PACKET_S: math.nan if age is None else now - age,
-                    sh.LATENCY_MS: _or_nan(stats.latency_p95_ms),
-                    sh.QUALITY_PCT: _or_nan(stats.link_quality_pct),
-                    sh.LISTENER_ERRORS: stats.listener_errors, sh.LOSSES: stats.losses,
-                    sh.SENT: sender.setpoints_sent, sh.INLINE: sender.setpoints_inline,
-                    sh.REPLACED: sender.setpoints_replaced, sh.COMMANDS: sender.commands_sent,
-                    sh.FAILURES: sender.failures, sh.LONGEST_SEND_S: sender.longest_send_s})
+                self.arrays.publish(
+                    uav.index,
+                    {
+                        sh.BLOCKED_SINCE_S: now - blocked if blocked > 0.0 else math.nan,
+                        sh.PACKETS: stats.packets_received,
+                        sh.POSE_SAMPLES: stats.pose_samples,
+                        sh.STATUS_SAMPLES: stats.status_samples,
+                        sh.LAST_PACKET_S: math.nan if age is None else now - age,
+                        sh.LATENCY_MS: _or_nan(stats.latency_p95_ms),
+                        sh.QUALITY_PCT: _or_nan(stats.link_quality_pct),
+                        sh.LISTENER_ERRORS: stats.listener_errors,
+                        sh.LOSSES: stats.losses,
+                        sh.SENT: sender.setpoints_sent,
+                        sh.INLINE: sender.setpoints_inline,
+                        sh.REPLACED: sender.setpoints_replaced,
+                        sh.COMMANDS: sender.commands_sent,
+                        sh.FAILURES: sender.failures,
+                        sh.LONGEST_SEND_S: sender.longest_send_s,
+                    },
+                )
                 for failure in uav.sender.take_failures():
                     self.send(("failure", uav.index, failure))
 
@@ -269,8 +322,9 @@ class Worker:
             uav.sender.stop()
         for uav in self.uavs.values():
             uav.sender.join(max(0.0, deadline - time.monotonic()))
-        closers = [threading.Thread(target=uav.link.close, daemon=True)
-                   for uav in self.uavs.values()]
+        closers = [
+            threading.Thread(target=uav.link.close, daemon=True) for uav in self.uavs.values()
+        ]
         for thread in closers:
             thread.start()
         for thread in closers:
@@ -278,8 +332,7 @@ class Worker:
 
     def _land_orphans(self) -> None:
         """The flight process died: land what was streaming setpoints, where it is."""
-        landing = [uav for uav in self.uavs.values()
-                   if uav.streaming and uav.link.is_connected]
+        landing = [uav for uav in self.uavs.values() if uav.streaming and uav.link.is_connected]
         for uav in landing:
             uav.sender.post(Land(ORPHAN_LAND_S), urgent=False)
         if landing:

@@ -63,26 +63,38 @@ def default_workers(count: int) -> int:
 class _WorkerHandle:
     """One worker process, its connection, its wake pipe and what is to be written to it."""
 
-    def __init__(self, arrays: sh.SharedArrays, assignments: list[tuple[int, str, str]],
-                 options: dict[str, Any]) -> None:
+    def __init__(
+        self,
+        arrays: sh.SharedArrays,
+        assignments: list[tuple[int, str, str]],
+        options: dict[str, Any],
+    ) -> None:
         self.indices = [index for index, _, _ in assignments]
         wake_r, self._wake_w = os.pipe()
         os.set_blocking(self._wake_w, False)
-        config = {"fd": arrays.fd, "count": arrays.count, "wake_fd": wake_r,
-                  "uavs": assignments, "options": options}
+        config = {
+            "fd": arrays.fd,
+            "count": arrays.count,
+            "wake_fd": wake_r,
+            "uavs": assignments,
+            "options": options,
+        }
         try:
-            self.process, self.conn = start_child("rrtapf_flight.link.worker",
-                                                  [json.dumps(config)],
-                                                  pass_fds=[wake_r, arrays.fd],
-                                                  new_session=True)
+            self.process, self.conn = start_child(
+                "rrtapf_flight.link.worker",
+                [json.dumps(config)],
+                pass_fds=[wake_r, arrays.fd],
+                new_session=True,
+            )
         finally:
             os.close(wake_r)
         self.outbox: queue.SimpleQueue = queue.SimpleQueue()
         self.alive = True
         self.pending = False
         """Setpoints were written since the last wake-up."""
-        self.writer = threading.Thread(target=self._write, daemon=True,
-                                       name=f"rrtapf-worker-writer-{self.indices[0]}")
+        self.writer = threading.Thread(
+            target=self._write, daemon=True, name=f"rrtapf-worker-writer-{self.indices[0]}"
+        )
         self.writer.start()
 
     def wake(self) -> None:
@@ -132,9 +144,15 @@ def worker_groups(uris: Sequence[str], workers: int) -> list[list[int]]:
 class LinkWorkerPool:
     """Worker processes owning the cflib links of ``uavs`` (``(uav_id, uri)``, mission order)."""
 
-    def __init__(self, uavs: Sequence[tuple[str, str]], workers: int, *,
-                 silence_timeout_s: float = 1.0, toc_cache_dir: str | None = None,
-                 open_timeout_s: float = 10.0) -> None:
+    def __init__(
+        self,
+        uavs: Sequence[tuple[str, str]],
+        workers: int,
+        *,
+        silence_timeout_s: float = 1.0,
+        toc_cache_dir: str | None = None,
+        open_timeout_s: float = 10.0,
+    ) -> None:
         pairs = list(uavs)
         if not pairs:
             raise LinkError("a link worker pool needs at least one UAV")
@@ -143,8 +161,11 @@ class LinkWorkerPool:
         self._futures: dict[int, tuple[_WorkerHandle, Future]] = {}
         self._futures_lock = threading.Lock()
         self._closed = False
-        options = {"open_timeout_s": open_timeout_s, "silence_timeout_s": silence_timeout_s,
-                   "toc_cache_dir": toc_cache_dir}
+        options = {
+            "open_timeout_s": open_timeout_s,
+            "silence_timeout_s": silence_timeout_s,
+            "toc_cache_dir": toc_cache_dir,
+        }
         self._handles: list[_WorkerHandle] = []
         self.links: list[WorkerLink] = [None] * len(pairs)  # type: ignore[list-item]
         self.senders: list[WorkerSender] = [None] * len(pairs)  # type: ignore[list-item]
@@ -154,8 +175,9 @@ class LinkWorkerPool:
             for i in group:
                 self.links[i] = WorkerLink(self, handle, i, *pairs[i])
                 self.senders[i] = WorkerSender(self, handle, i, pairs[i][0])
-        self._office = threading.Thread(target=self._post_office, daemon=True,
-                                        name="rrtapf-post-office")
+        self._office = threading.Thread(
+            target=self._post_office, daemon=True, name="rrtapf-post-office"
+        )
         self._office.start()
 
     @property
@@ -172,8 +194,16 @@ class LinkWorkerPool:
 
     # ---- calls
 
-    def call(self, handle: _WorkerHandle, index: int, name: str, args: tuple,
-             kwargs: dict[str, Any], wait_s: float, who: str) -> Any:
+    def call(
+        self,
+        handle: _WorkerHandle,
+        index: int,
+        name: str,
+        args: tuple,
+        kwargs: dict[str, Any],
+        wait_s: float,
+        who: str,
+    ) -> Any:
         if not handle.alive:
             raise LinkError(f"{who}: link worker exited")
         request = next(self._requests)
@@ -184,8 +214,9 @@ class LinkWorkerPool:
         try:
             ok, value = future.result(timeout=wait_s)
         except FutureTimeout:
-            raise LinkError(f"{who}: link worker did not answer {name} within "
-                            f"{wait_s:g} s") from None
+            raise LinkError(
+                f"{who}: link worker did not answer {name} within {wait_s:g} s"
+            ) from None
         finally:
             with self._futures_lock:
                 self._futures.pop(request, None)
@@ -238,8 +269,7 @@ class LinkWorkerPool:
             if link._pose_listeners.empty:
                 seen[link.index] = int(self.arrays.poses_written[link.index])
                 continue
-            written, records, overwritten = self.arrays.poses_since(link.index,
-                                                                    seen[link.index])
+            written, records, overwritten = self.arrays.poses_since(link.index, seen[link.index])
             seen[link.index] = written
             link.poses_missed += overwritten
             for record in records:
@@ -298,8 +328,9 @@ class WorkerLink:
     or from what the worker sent; every other call is answered by the worker's link, so the
     errors are its errors (a ``LinkError`` naming the UAV)."""
 
-    def __init__(self, pool: LinkWorkerPool, handle: _WorkerHandle, index: int, uav_id: str,
-                 uri: str) -> None:
+    def __init__(
+        self, pool: LinkWorkerPool, handle: _WorkerHandle, index: int, uav_id: str, uri: str
+    ) -> None:
         self._pool, self._handle, self.index = pool, handle, index
         self.uav_id, self.uri = uav_id, uri
         self.link_lost = threading.Event()
@@ -321,8 +352,9 @@ class WorkerLink:
         return f"UAV {self.uav_id} ({self.uri})"
 
     def _call(self, name: str, *args: Any, wait_s: float = 0.0, **kwargs: Any) -> Any:
-        return self._pool.call(self._handle, self.index, name, args, kwargs,
-                               wait_s + CALL_MARGIN_S, self._who())
+        return self._pool.call(
+            self._handle, self.index, name, args, kwargs, wait_s + CALL_MARGIN_S, self._who()
+        )
 
     # ---- state
 
@@ -359,10 +391,14 @@ class WorkerLink:
     # ---- telemetry
 
     def start_telemetry(
-        self, pose_period_ms: int = 10, status_period_ms: int = 100, timeout_s: float = 2.0,
+        self,
+        pose_period_ms: int = 10,
+        status_period_ms: int = 100,
+        timeout_s: float = 2.0,
     ) -> None:
-        self._call("start_telemetry", pose_period_ms, status_period_ms, timeout_s,
-                   wait_s=2 * timeout_s)
+        self._call(
+            "start_telemetry", pose_period_ms, status_period_ms, timeout_s, wait_s=2 * timeout_s
+        )
 
     def add_pose_listener(self, listener: PoseListener) -> None:
         """``listener(sample)`` for every pose, on the post office's thread, within about
@@ -391,8 +427,9 @@ class WorkerLink:
         if math.isnan(row[bd.RECEIVE_S]):
             return None
         r = row.tolist()
-        return PoseSample(r[bd.RECEIVE_S], int(r[bd.TIMESTAMP_MS]), (r[0], r[1], r[2]),
-                          (r[3], r[4], r[5]))
+        return PoseSample(
+            r[bd.RECEIVE_S], int(r[bd.TIMESTAMP_MS]), (r[0], r[1], r[2]), (r[3], r[4], r[5])
+        )
 
     def latest_status(self) -> StatusSample | None:
         return self._status
@@ -409,11 +446,21 @@ class WorkerLink:
     # ---- calls answered by the worker's link
 
     def reset_estimator(
-        self, timeout_s: float = 10.0, *, period_ms: int = 100, window: int = 10,
+        self,
+        timeout_s: float = 10.0,
+        *,
+        period_ms: int = 100,
+        window: int = 10,
         threshold: float = 0.001,
     ) -> EstimatorReset:
-        return self._call("reset_estimator", timeout_s, period_ms=period_ms, window=window,
-                          threshold=threshold, wait_s=timeout_s + 4.0)
+        return self._call(
+            "reset_estimator",
+            timeout_s,
+            period_ms=period_ms,
+            window=window,
+            threshold=threshold,
+            wait_s=timeout_s + 4.0,
+        )
 
     def set_param(self, name: str, value: float | int, timeout_s: float = 2.0) -> None:
         self._call("set_param", name, value, timeout_s, wait_s=timeout_s)
@@ -431,21 +478,29 @@ class WorkerLink:
         self._call("land", height_m, duration_s, yaw_rad)
 
     def go_to(
-        self, x_m: float, y_m: float, z_m: float, yaw_rad: float, duration_s: float,
-        *, relative: bool = False, linear: bool = False,
+        self,
+        x_m: float,
+        y_m: float,
+        z_m: float,
+        yaw_rad: float,
+        duration_s: float,
+        *,
+        relative: bool = False,
+        linear: bool = False,
     ) -> None:
-        self._call("go_to", x_m, y_m, z_m, yaw_rad, duration_s, relative=relative,
-                   linear=linear)
+        self._call("go_to", x_m, y_m, z_m, yaw_rad, duration_s, relative=relative, linear=linear)
 
     def send_position_setpoint(self, x_m: float, y_m: float, z_m: float, yaw_deg: float) -> None:
         self._call("send_position_setpoint", x_m, y_m, z_m, yaw_deg)
 
     def send_full_state_setpoint(
-        self, position_m: tuple[float, float, float], velocity_mps: tuple[float, float, float],
-        acceleration_mps2: tuple[float, float, float], yaw_rad: float,
+        self,
+        position_m: tuple[float, float, float],
+        velocity_mps: tuple[float, float, float],
+        acceleration_mps2: tuple[float, float, float],
+        yaw_rad: float,
     ) -> None:
-        self._call("send_full_state_setpoint", position_m, velocity_mps, acceleration_mps2,
-                   yaw_rad)
+        self._call("send_full_state_setpoint", position_m, velocity_mps, acceleration_mps2, yaw_rad)
 
     def notify_setpoint_stop(self, remain_valid_ms: int = 0) -> None:
         self._call("notify_setpoint_stop", remain_valid_ms)
@@ -487,8 +542,7 @@ class WorkerSender:
     setpoint goes into the shared mailbox (the worker sends it at once), a command through
     the pipe, stamped with the last setpoint before it so that the worker keeps their order."""
 
-    def __init__(self, pool: LinkWorkerPool, handle: _WorkerHandle, index: int,
-                 name: str) -> None:
+    def __init__(self, pool: LinkWorkerPool, handle: _WorkerHandle, index: int, name: str) -> None:
         self._pool, self._handle, self.index, self.name = pool, handle, index, name
         self._seq = 0
         self._posted = 0
@@ -498,9 +552,14 @@ class WorkerSender:
     def post_setpoint(self, setpoint: Any) -> None:
         self._seq += 1
         self._posted += 1
-        self._pool.arrays.put_setpoint(self.index, self._seq, setpoint.position_m,
-                                       setpoint.velocity_mps, setpoint.acceleration_mps2,
-                                       setpoint.yaw_rad)
+        self._pool.arrays.put_setpoint(
+            self.index,
+            self._seq,
+            setpoint.position_m,
+            setpoint.velocity_mps,
+            setpoint.acceleration_mps2,
+            setpoint.yaw_rad,
+        )
         self._handle.pending = True
 
     def flush(self) -> None:
@@ -534,9 +593,15 @@ class WorkerSender:
 
     def stats(self) -> SenderStats:
         row = self._pool.arrays.link_row(self.index)
-        return SenderStats(self._posted, int(row[sh.SENT]), int(row[sh.INLINE]),
-                           int(row[sh.REPLACED]), int(row[sh.COMMANDS]), int(row[sh.FAILURES]),
-                           float(row[sh.LONGEST_SEND_S]))
+        return SenderStats(
+            self._posted,
+            int(row[sh.SENT]),
+            int(row[sh.INLINE]),
+            int(row[sh.REPLACED]),
+            int(row[sh.COMMANDS]),
+            int(row[sh.FAILURES]),
+            float(row[sh.LONGEST_SEND_S]),
+        )
 
     def stop(self) -> None:
         """Nothing here: the worker drains its sender when the link closes."""

@@ -68,8 +68,9 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     goal = f.point(goal_node, 2, scale)
     safe_zone = _box(items["safe_zone"], scale, with_z=False)
     uavs, start_nodes = _uavs(items["uavs"], scale)
-    obstacles = parse_obstacles(items.get("obstacles"), scale, zone,
-                                {u.uri: u.id for u in uavs}, _box)
+    obstacles = parse_obstacles(
+        items.get("obstacles"), scale, zone, {u.uri: u.id for u in uavs}, _box
+    )
     layout = _random_layout(items["random_layout"], scale) if "random_layout" in items else None
     planner = f.parameters(items.get("planner"), RrtParams, scale)
     mission = Mission(
@@ -132,8 +133,7 @@ def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
         yaw = None
         if "yaw_deg" in items:
             yaw = math.radians(f.number(items["yaw_deg"], minimum=-180.0, maximum=180.0))
-        uavs.append(Uav(id=uav_id, uri=uri, start_m=(start[0], start[1], start[2]),
-                        yaw_rad=yaw))
+        uavs.append(Uav(id=uav_id, uri=uri, start_m=(start[0], start[1], start[2]), yaw_rad=yaw))
         start_nodes.append(items["start"])
     return tuple(uavs), start_nodes
 
@@ -213,26 +213,35 @@ MAX_PATH_POINTS = 500_000
 
 def _check_extent(mission: Mission, items: dict[str, Node], scale: float) -> None:
     zone = mission.zone
-    for axis, low, high in (("x", zone.x_min_m, zone.x_max_m), ("y", zone.y_min_m, zone.y_max_m),
-                            ("z", zone.z_min_m, zone.z_max_m)):
+    for axis, low, high in (
+        ("x", zone.x_min_m, zone.x_max_m),
+        ("y", zone.y_min_m, zone.y_max_m),
+        ("z", zone.z_min_m, zone.z_max_m),
+    ):
         if high - low > MAX_ZONE_M:
             raise items["flight_zone"].error(
                 f"{axis} spans {(high - low) / scale:g} {mission.units}: a flight zone is at "
-                f"most {MAX_ZONE_M / scale:g} {mission.units} across")
+                f"most {MAX_ZONE_M / scale:g} {mission.units} across"
+            )
     margin = mission.control.zone_margin_m
-    smallest = min(zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m,
-                   zone.z_max_m - zone.z_min_m)
+    smallest = min(
+        zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m, zone.z_max_m - zone.z_min_m
+    )
     if 2 * margin >= smallest:
         node = items.get("control", items["flight_zone"])
-        raise node.error(f"zone_margin {margin / scale:g} {mission.units} leaves no flight zone "
-                         f"(the zone's smallest extent is {smallest / scale:g} {mission.units})")
+        raise node.error(
+            f"zone_margin {margin / scale:g} {mission.units} leaves no flight zone "
+            f"(the zone's smallest extent is {smallest / scale:g} {mission.units})"
+        )
     diagonal = math.hypot(zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m)
     spacing = mission.smoothing.spacing_m
     if diagonal / spacing > MAX_PATH_POINTS:
         node = items.get("smoothing", items["flight_zone"])
-        raise node.error(f"spacing {spacing / scale:g} {mission.units} is too fine for this zone: "
-                         f"a path across it would have {diagonal / spacing:.0f} points (at most "
-                         f"{MAX_PATH_POINTS})")
+        raise node.error(
+            f"spacing {spacing / scale:g} {mission.units} is too fine for this zone: "
+            f"a path across it would have {diagonal / spacing:.0f} points (at most "
+            f"{MAX_PATH_POINTS})"
+        )
 
 
 def _check_altitude(mission: Mission, uav: Uav, node: Node, scale: float) -> None:
@@ -244,14 +253,18 @@ def _check_altitude(mission: Mission, uav: Uav, node: Node, scale: float) -> Non
     low = mission.zone.z_min_m + mission.control.zone_margin_m
     high = mission.zone.z_max_m - mission.control.zone_margin_m
     if z < mission.safety.min_altitude_m:
-        raise node.error(f"start altitude {z / scale:g} {units} of {uav.id} is below "
-                         f"safety.min_altitude ({mission.safety.min_altitude_m / scale:g} "
-                         f"{units}): its z is the altitude it flies at (lower "
-                         "safety.min_altitude to fly that low on purpose)")
+        raise node.error(
+            f"start altitude {z / scale:g} {units} of {uav.id} is below "
+            f"safety.min_altitude ({mission.safety.min_altitude_m / scale:g} "
+            f"{units}): its z is the altitude it flies at (lower "
+            "safety.min_altitude to fly that low on purpose)"
+        )
     if not low <= z <= high:
-        raise node.error(f"start altitude {z / scale:g} {units} of {uav.id} is outside the "
-                         f"flight zone minus control.zone_margin ({low / scale:g} to "
-                         f"{high / scale:g} {units}): the geofence would move it")
+        raise node.error(
+            f"start altitude {z / scale:g} {units} of {uav.id} is outside the "
+            f"flight zone minus control.zone_margin ({low / scale:g} to "
+            f"{high / scale:g} {units}): the geofence would move it"
+        )
 
 
 def _pt(point_m: tuple[float, ...], scale: float, units: str) -> str:

@@ -46,38 +46,44 @@ class ObstacleMotion:
         return list(zip(self.waypoints_x_m, self.waypoints_y_m, strict=True))
 
 
-def bounce(velocity_mps: tuple[float, float], bounds_m: tuple[float, float, float, float]
-           ) -> ObstacleMotion:
+def bounce(
+    velocity_mps: tuple[float, float], bounds_m: tuple[float, float, float, float]
+) -> ObstacleMotion:
     return ObstacleMotion("bounce", velocity_mps=tuple(velocity_mps), bounds_m=tuple(bounds_m))
 
 
-def waypoints(points_m: list[tuple[float, float]], speed_mps: float, repeat: str = "reverse"
-              ) -> ObstacleMotion:
-    return ObstacleMotion("waypoints", waypoints_x_m=tuple(p[0] for p in points_m),
-                          waypoints_y_m=tuple(p[1] for p in points_m), speed_mps=speed_mps,
-                          repeat=repeat)  # type: ignore[arg-type]
+def waypoints(
+    points_m: list[tuple[float, float]], speed_mps: float, repeat: str = "reverse"
+) -> ObstacleMotion:
+    return ObstacleMotion(
+        "waypoints",
+        waypoints_x_m=tuple(p[0] for p in points_m),
+        waypoints_y_m=tuple(p[1] for p in points_m),
+        speed_mps=speed_mps,
+        repeat=repeat,
+    )  # type: ignore[arg-type]
 
 
 STILL = ObstacleMotion("waypoints")
 """The script of a tracked obstacle without a motion: it stays where it is."""
 
 
-def motion_state(motion: ObstacleMotion, center_m: tuple[float, float], radius_m: float, t_s: float
-                 ) -> tuple[tuple[float, float], tuple[float, float]]:
+def motion_state(
+    motion: ObstacleMotion, center_m: tuple[float, float], radius_m: float, t_s: float
+) -> tuple[tuple[float, float], tuple[float, float]]:
     """((x, y), (vx, vy)) of an obstacle that starts at ``center_m`` at ``t_s`` = 0."""
     t_s = max(0.0, t_s)
     if motion.kind == "bounce":
         x_min, x_max, y_min, y_max = motion.bounds_m
-        x, vx = _fold(center_m[0], motion.velocity_mps[0], t_s, x_min + radius_m,
-                      x_max - radius_m)
-        y, vy = _fold(center_m[1], motion.velocity_mps[1], t_s, y_min + radius_m,
-                      y_max - radius_m)
+        x, vx = _fold(center_m[0], motion.velocity_mps[0], t_s, x_min + radius_m, x_max - radius_m)
+        y, vy = _fold(center_m[1], motion.velocity_mps[1], t_s, y_min + radius_m, y_max - radius_m)
         return (x, y), (vx, vy)
     return _along(motion, center_m, t_s)
 
 
-def _fold(start: float, velocity: float, t_s: float, low: float, high: float
-          ) -> tuple[float, float]:
+def _fold(
+    start: float, velocity: float, t_s: float, low: float, high: float
+) -> tuple[float, float]:
     """Position and velocity on one axis of a point bouncing between ``low`` and ``high``."""
     width = high - low
     if width <= 0.0 or velocity == 0.0:
@@ -88,8 +94,9 @@ def _fold(start: float, velocity: float, t_s: float, low: float, high: float
     return low + 2.0 * width - travelled, -velocity
 
 
-def _along(motion: ObstacleMotion, center_m: tuple[float, float], t_s: float
-           ) -> tuple[tuple[float, float], tuple[float, float]]:
+def _along(
+    motion: ObstacleMotion, center_m: tuple[float, float], t_s: float
+) -> tuple[tuple[float, float], tuple[float, float]]:
     points = [tuple(center_m), *motion.points_m]
     if motion.repeat == "loop":
         points.append(tuple(center_m))
@@ -113,8 +120,7 @@ def _along(motion: ObstacleMotion, center_m: tuple[float, float], t_s: float
             f = s / length
             ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
             speed = sign * motion.speed_mps
-            return ((a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])),
-                    (speed * ux, speed * uy))
+            return ((a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])), (speed * ux, speed * uy))
         s -= length
     end = points[-1]
     return (float(end[0]), float(end[1])), (0.0, 0.0)

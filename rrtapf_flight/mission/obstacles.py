@@ -30,8 +30,9 @@ from rrtapf_flight.mission.yamlnodes import Node
 MAX_WAYPOINTS = 1000
 
 
-def parse_obstacles(node: Node | None, scale: float, zone: Box, uav_uris: dict[str, str],
-                    box: object) -> tuple[Obstacle, ...]:
+def parse_obstacles(
+    node: Node | None, scale: float, zone: Box, uav_uris: dict[str, str], box: object
+) -> tuple[Obstacle, ...]:
     """The obstacles of the file; ``uav_uris`` maps each UAV's URI to its id (a tracker may
     not share one), ``box`` parses a ``{x: [..], y: [..]}`` node into a :class:`Box`."""
     if node is None:
@@ -49,7 +50,8 @@ def parse_obstacles(node: Node | None, scale: float, zone: Box, uav_uris: dict[s
         name = f.string(items["id"]) if "id" in items else f"obstacle{index}"
         if name in ids:
             raise (items["id"] if "id" in items else entry).error(
-                f"duplicate obstacle id {name!r} (first on line {ids[name].line})")
+                f"duplicate obstacle id {name!r} (first on line {ids[name].line})"
+            )
         ids[name] = entry
         tracked = None
         if "tracked" in items:
@@ -59,15 +61,16 @@ def parse_obstacles(node: Node | None, scale: float, zone: Box, uav_uris: dict[s
             if tracked is None:
                 raise items["motion"].error(
                     "a moving obstacle must be tracked (add tracked: {uri: ...}): the flight "
-                    "stack sees an obstacle move only through its live poses")
+                    "stack sees an obstacle move only through its live poses"
+                )
             motion = _motion(items["motion"], scale, zone, box)
-        obstacles.append(Obstacle((center[0], center[1]), radius, height, motion, tracked,
-                                  name))
+        obstacles.append(Obstacle((center[0], center[1]), radius, height, motion, tracked, name))
     return tuple(obstacles)
 
 
-def _tracked(node: Node, scale: float, uav_uris: dict[str, str], seen: dict[str, str],
-             name: str) -> Tracked:
+def _tracked(
+    node: Node, scale: float, uav_uris: dict[str, str], seen: dict[str, str], name: str
+) -> Tracked:
     items = f.mapping(node, ("uri",), ("max_speed", "stale_after", "predict"))
     uri = f.string(items["uri"])
     problem = uri_problem(uri)
@@ -75,14 +78,21 @@ def _tracked(node: Node, scale: float, uav_uris: dict[str, str], seen: dict[str,
         raise items["uri"].error(problem)
     owner = uav_uris.get(uri) or seen.get(uri)
     if owner is not None:
-        raise items["uri"].error(f"URI {uri!r} is already {owner}'s: a tracked obstacle has "
-                                 "its own Crazyflie")
+        raise items["uri"].error(
+            f"URI {uri!r} is already {owner}'s: a tracked obstacle has its own Crazyflie"
+        )
     seen[uri] = f"obstacle {name}"
     defaults = Tracked(uri)
-    speed = (f.number(items["max_speed"], minimum=0.0, maximum=100.0 / scale) * scale
-             if "max_speed" in items else defaults.max_speed_mps)
-    stale = (f.number(items["stale_after"], minimum=0.0, maximum=10.0, exclusive=True)
-             if "stale_after" in items else defaults.stale_after_s)
+    speed = (
+        f.number(items["max_speed"], minimum=0.0, maximum=100.0 / scale) * scale
+        if "max_speed" in items
+        else defaults.max_speed_mps
+    )
+    stale = (
+        f.number(items["stale_after"], minimum=0.0, maximum=10.0, exclusive=True)
+        if "stale_after" in items
+        else defaults.stale_after_s
+    )
     predict = f.boolean(items["predict"]) if "predict" in items else defaults.predict
     return Tracked(uri, speed, stale, predict)
 
@@ -107,5 +117,6 @@ def _motion(node: Node, scale: float, zone: Box, box: object) -> ObstacleMotion:
     if max(abs(v) for v in velocity) > 100.0:
         raise items["velocity"].error(f"at most {100.0 / scale:g} units/s")
     bounds = box(items["bounds"], scale, with_z=False) if "bounds" in items else zone
-    return bounce((velocity[0], velocity[1]),
-                  (bounds.x_min_m, bounds.x_max_m, bounds.y_min_m, bounds.y_max_m))
+    return bounce(
+        (velocity[0], velocity[1]), (bounds.x_min_m, bounds.x_max_m, bounds.y_min_m, bounds.y_max_m)
+    )

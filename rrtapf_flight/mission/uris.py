@@ -24,8 +24,9 @@ def simradio_options(uri: str) -> tuple[float, int]:
     query = parse_qs(urlsplit(uri).query)
     unknown = set(query) - {"ack_timeout_ms", "retries"}
     if unknown:
-        raise ValueError(f"unknown option(s) {', '.join(sorted(unknown))} "
-                         "(valid: ack_timeout_ms, retries)")
+        raise ValueError(
+            f"unknown option(s) {', '.join(sorted(unknown))} (valid: ack_timeout_ms, retries)"
+        )
     try:
         timeout_ms = float(query.get("ack_timeout_ms", [SIMRADIO_ACK_TIMEOUT_MS])[0])
         retries = int(query.get("retries", [SIMRADIO_RETRIES])[0])
@@ -94,13 +95,15 @@ def _usb_problem(uri: str) -> str | None:
     return None
 
 
-FORMS: Mapping[str, tuple[str, Callable[[str], str | None]]] = MappingProxyType({
-    "radio": ("radio://DONGLE/CHANNEL/RATE/ADDRESS", _radio_problem),
-    "udp": ("udp://HOST:PORT", _host_port_problem),
-    "usb": ("usb://N", _usb_problem),
-    "tcp": ("tcp://HOST:PORT", _host_port_problem),
-    "simradio": ("simradio://HOST:PORT[?ack_timeout_ms=MS&retries=N]", _simradio_problem),
-})
+FORMS: Mapping[str, tuple[str, Callable[[str], str | None]]] = MappingProxyType(
+    {
+        "radio": ("radio://DONGLE/CHANNEL/RATE/ADDRESS", _radio_problem),
+        "udp": ("udp://HOST:PORT", _host_port_problem),
+        "usb": ("usb://N", _usb_problem),
+        "tcp": ("tcp://HOST:PORT", _host_port_problem),
+        "simradio": ("simradio://HOST:PORT[?ack_timeout_ms=MS&retries=N]", _simradio_problem),
+    }
+)
 """Every scheme we accept, in the order they are listed in messages: (form, check)."""
 
 

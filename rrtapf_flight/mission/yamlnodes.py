@@ -85,14 +85,16 @@ def read_text(path: str) -> str:
     except OSError as exc:
         raise MissionError(path, 1, FILE, f"cannot read mission file: {exc.strerror}") from None
     if len(data) > MAX_FILE_BYTES:
-        raise MissionError(path, 1, FILE, f"larger than {MAX_FILE_BYTES // 1024} KiB: not a "
-                           "mission file") from None
+        raise MissionError(
+            path, 1, FILE, f"larger than {MAX_FILE_BYTES // 1024} KiB: not a mission file"
+        ) from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
-        raise MissionError(path, line, FILE, "not a text file (byte 0x"
-                           f"{data[exc.start]:02X} is not UTF-8)") from None
+        raise MissionError(
+            path, line, FILE, f"not a text file (byte 0x{data[exc.start]:02X} is not UTF-8)"
+        ) from None
 
 
 class _Position:
@@ -139,8 +141,9 @@ def _check_events(text: str, path: str) -> None:
         if isinstance(event, yaml.DocumentStartEvent):
             documents += 1
             if documents > 1:
-                raise MissionError(path, line, TOP, "a second YAML document: a mission file "
-                                   "holds one")
+                raise MissionError(
+                    path, line, TOP, "a second YAML document: a mission file holds one"
+                )
         if isinstance(event, yaml.CollectionEndEvent):
             position.close()
             continue
@@ -149,21 +152,31 @@ def _check_events(text: str, path: str) -> None:
         where = position.path(event) or TOP
         if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
             name = event.anchor
-            raise MissionError(path, line, where, f"YAML anchors and aliases (&{name}, "
-                               f"*{name}) are not allowed in a mission file: write the value out")
+            raise MissionError(
+                path,
+                line,
+                where,
+                f"YAML anchors and aliases (&{name}, "
+                f"*{name}) are not allowed in a mission file: write the value out",
+            )
         if isinstance(event, yaml.CollectionStartEvent):
             position.open(event, "" if where == TOP else where)
             if position.depth > MAX_DEPTH:
                 shown = where[:40] + "..."  # 32 levels make a path of 63+ characters
-                raise MissionError(path, line, shown, f"nested more than {MAX_DEPTH} levels "
-                                   "deep: not a mission file")
+                raise MissionError(
+                    path,
+                    line,
+                    shown,
+                    f"nested more than {MAX_DEPTH} levels deep: not a mission file",
+                )
 
 
 def _syntax_error(path: str, exc: yaml.YAMLError, text: str) -> MissionError:
     if isinstance(exc, yaml.reader.ReaderError):  # a character YAML does not allow
         line = text.count("\n", 0, max(0, exc.position)) + 1
-        return MissionError(path, line, TOP, f"character #x{exc.character:04X} is not allowed "
-                            "in YAML")
+        return MissionError(
+            path, line, TOP, f"character #x{exc.character:04X} is not allowed in YAML"
+        )
     # The context mark is where the broken construct began (an unclosed bracket's line); the
     # problem mark is where the parser noticed, named in the message when it differs.
     began = getattr(exc, "context_mark", None)
@@ -202,8 +215,9 @@ def _construct(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader)
     try:
         return loader.construct_object(node)
     except yaml.constructor.ConstructorError as exc:
-        raise MissionError(source, line, path or TOP,
-                           f"cannot read this value: {exc.problem}") from None
+        raise MissionError(
+            source, line, path or TOP, f"cannot read this value: {exc.problem}"
+        ) from None
     except (ValueError, OverflowError, TypeError) as exc:
         why = "a number with too many digits" if "digits" in str(exc) else str(exc)
         raise MissionError(source, line, path or TOP, f"cannot read this value: {why}") from None

@@ -26,8 +26,12 @@ from rrtapf_flight.papersim.scenario import PaperSimParams
 PRESETS: dict[str, tuple[str, ...]] = {
     "rrtapf": (),
     "paper-literal": (
-        "goal_distance=final", "goal_gradient=unit", "robot_repulsion=eq9",
-        "perturbation=every_step", "sim.equilibrium_force=perturbed", f"sim.max_step_m={math.inf}",
+        "goal_distance=final",
+        "goal_gradient=unit",
+        "robot_repulsion=eq9",
+        "perturbation=every_step",
+        "sim.equilibrium_force=perturbed",
+        f"sim.max_step_m={math.inf}",
         "planner.goal_bias=0",
     ),
 }
@@ -60,8 +64,7 @@ def _check_range(obj: object, name: str, value: object, where: str) -> None:
         raise UsageError(f"{where}{name}={value}: must be {bound}")
     if high is not None and value > high:
         raise UsageError(f"{where}{name}={value}: must be <= {high:g}")
-    if isinstance(getattr(obj, name), float) and name.endswith("_m") and value < 0 \
-            and low is None:
+    if isinstance(getattr(obj, name), float) and name.endswith("_m") and value < 0 and low is None:
         raise UsageError(f"{where}{name}={value}: a length must be >= 0")
 
 
@@ -80,8 +83,9 @@ def _replace(obj: object, name: str, text: str, where: str) -> object:
     return dataclasses.replace(obj, **{name: value})
 
 
-def apply(mission: Mission, sim: PaperSimParams, field: str, text: str
-          ) -> tuple[Mission, PaperSimParams]:
+def apply(
+    mission: Mission, sim: PaperSimParams, field: str, text: str
+) -> tuple[Mission, PaperSimParams]:
     """``(mission, sim)`` with ``field`` set to the value written ``text``; ``speed=LO:HI`` is
     the obstacle speed range; ``a+b=V`` sets both fields."""
     if field == "speed":
@@ -99,8 +103,9 @@ def apply(mission: Mission, sim: PaperSimParams, field: str, text: str
     return mission, sim
 
 
-def apply_settings(mission: Mission, sim: PaperSimParams, settings: Iterable[str]
-                   ) -> tuple[Mission, PaperSimParams]:
+def apply_settings(
+    mission: Mission, sim: PaperSimParams, settings: Iterable[str]
+) -> tuple[Mission, PaperSimParams]:
     """Apply ``FIELD=VALUE`` settings in order."""
     for setting in settings:
         field, sep, text = setting.partition("=")
@@ -110,8 +115,9 @@ def apply_settings(mission: Mission, sim: PaperSimParams, settings: Iterable[str
     return mission, sim
 
 
-def apply_preset(mission: Mission, sim: PaperSimParams, name: str
-                 ) -> tuple[Mission, PaperSimParams]:
+def apply_preset(
+    mission: Mission, sim: PaperSimParams, name: str
+) -> tuple[Mission, PaperSimParams]:
     if name not in PRESETS:
         raise UsageError(f"unknown preset {name!r} (known: {', '.join(PRESETS)})")
     return apply_settings(mission, sim, PRESETS[name])

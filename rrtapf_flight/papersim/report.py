@@ -25,8 +25,11 @@ def summarize(scenario: str, results: Sequence[SeedResult]) -> dict:
     paper = PAPER_TABLE2.get(scenario, {})
     paper_smooth = np.asarray(paper.get("smoothness", ()), dtype=float)
     medians = np.array([d["median"] for d in per_robot], dtype=float)
-    rmse = float(np.sqrt(np.mean((medians - paper_smooth) ** 2))) if (
-        len(medians) == len(paper_smooth) and len(medians)) else float("nan")
+    rmse = (
+        float(np.sqrt(np.mean((medians - paper_smooth) ** 2)))
+        if (len(medians) == len(paper_smooth) and len(medians))
+        else float("nan")
+    )
     return {
         "scenario": scenario,
         "seeds": len(results),
@@ -80,26 +83,38 @@ def format_summary(s: dict) -> str:
         ref = f"{smooth_paper[i]:.4f}" if i < len(smooth_paper) else "-"
         lines.append(f"{'smoothness robot ' + str(i + 1) + ' (rad)':<34} {_dist(d):<30} {ref}")
     ref_all = f"{np.mean(smooth_paper):.4f} (mean)" if smooth_paper else "-"
-    lines.append(f"{'smoothness all robots (rad)':<34} {_dist(s['smoothness_all_rad']):<30} "
-                 f"{ref_all}")
-    lines.append(f"{'smoothness RMSE to Table II (rad)':<34} "
-                 f"{s['smoothness_rmse_to_paper_rad']:<30.4f} (per-robot medians)")
-    lines.append(f"{'robot-robot collisions / run':<34} {s['robot_collisions_mean']:<30.2f} "
-                 f"{paper['collisions_mean']:.2f}")
-    lines.append(f"{'robot-obstacle contacts / run':<34} {s['obstacle_contacts_mean']:<30.2f} "
-                 f"- ({s['runs_with_obstacle_contact']} runs with a contact)")
+    lines.append(
+        f"{'smoothness all robots (rad)':<34} {_dist(s['smoothness_all_rad']):<30} {ref_all}"
+    )
+    lines.append(
+        f"{'smoothness RMSE to Table II (rad)':<34} "
+        f"{s['smoothness_rmse_to_paper_rad']:<30.4f} (per-robot medians)"
+    )
+    lines.append(
+        f"{'robot-robot collisions / run':<34} {s['robot_collisions_mean']:<30.2f} "
+        f"{paper['collisions_mean']:.2f}"
+    )
+    lines.append(
+        f"{'robot-obstacle contacts / run':<34} {s['obstacle_contacts_mean']:<30.2f} "
+        f"- ({s['runs_with_obstacle_contact']} runs with a contact)"
+    )
     share = f"{100 * s['success_share']:.1f} %"
     lines.append(f"{'runs at equilibrium near goal':<34} {share:<30} -")
     lines.append(f"{'epochs used':<34} {_dist(s['epochs'], 0):<30} <= 10000")
-    lines.append(f"{'min robot-robot distance':<34} {_dist(s['min_robot_distance_m'], 2):<30} "
-                 f"> 1 (collision rule)")
-    lines.append(f"{'min robot-obstacle clearance':<34} "
-                 f"{_dist(s['min_obstacle_clearance_m'], 2):<30} (centre to surface)")
+    lines.append(
+        f"{'min robot-robot distance':<34} {_dist(s['min_robot_distance_m'], 2):<30} "
+        f"> 1 (collision rule)"
+    )
+    lines.append(
+        f"{'min robot-obstacle clearance':<34} "
+        f"{_dist(s['min_obstacle_clearance_m'], 2):<30} (centre to surface)"
+    )
     t = s["step_time_us"]
     lo, hi = paper["step_time_s_range"] or (float("nan"), float("nan"))
     timing = f"median {t['median']:.0f}, p95 {t['p95']:.0f}"
-    lines.append(f"{'compute per step (us)':<34} {timing:<30} "
-                 f"{lo * 1e3:g}-{hi * 1e3:g} ms (MATLAB)")
+    lines.append(
+        f"{'compute per step (us)':<34} {timing:<30} {lo * 1e3:g}-{hi * 1e3:g} ms (MATLAB)"
+    )
     if s["failed_seeds"]:
         lines.append(f"seeds without success: {s['failed_seeds'][:20]}")
     for f in s["planning_failures"][:5]:

@@ -77,14 +77,19 @@ class SeedResult:
     def deterministic(self) -> dict[str, object]:
         """The fields that must be identical for the same seed (for tests and comparisons)."""
         return {
-            "seed": self.seed, "planned": self.planned, "success": self.success,
-            "epochs": self.epochs, "smoothness_rad": self.smoothness_rad,
+            "seed": self.seed,
+            "planned": self.planned,
+            "success": self.success,
+            "epochs": self.epochs,
+            "smoothness_rad": self.smoothness_rad,
             "robot_collisions": self.robot_collisions,
             "obstacle_contacts": self.obstacle_contacts,
             "min_robot_distance_m": self.min_robot_distance_m,
             "min_obstacle_clearance_m": self.min_obstacle_clearance_m,
-            "path_length_m": self.path_length_m, "clipped_steps": self.clipped_steps,
-            "layout_attempts": self.layout_attempts, "error": self.error,
+            "path_length_m": self.path_length_m,
+            "clipped_steps": self.clipped_steps,
+            "layout_attempts": self.layout_attempts,
+            "error": self.error,
         }
 
 
@@ -95,8 +100,13 @@ def _box(b) -> tuple[float, float, float, float]:
 def _grown_safe_zone(mission: Mission, margin_m: float) -> Mission:
     """The mission with its safe zone grown by ``margin_m`` (where obstacles may not start)."""
     b = mission.safe_zone
-    grown = dataclasses.replace(b, x_min_m=b.x_min_m - margin_m, x_max_m=b.x_max_m + margin_m,
-                                y_min_m=b.y_min_m - margin_m, y_max_m=b.y_max_m + margin_m)
+    grown = dataclasses.replace(
+        b,
+        x_min_m=b.x_min_m - margin_m,
+        x_max_m=b.x_max_m + margin_m,
+        y_min_m=b.y_min_m - margin_m,
+        y_max_m=b.y_max_m + margin_m,
+    )
     return dataclasses.replace(mission, safe_zone=grown)
 
 
@@ -116,8 +126,12 @@ def run_seed(
     zone = _box(mission.zone)
     safe_box = _box(mission.safe_zone)
     margin = sim.obstacle_safe_margin_m
-    obstacle_keep_out = (safe_box[0] - margin, safe_box[1] + margin,
-                         safe_box[2] - margin, safe_box[3] + margin)
+    obstacle_keep_out = (
+        safe_box[0] - margin,
+        safe_box[1] + margin,
+        safe_box[2] - margin,
+        safe_box[3] + margin,
+    )
     goal = np.asarray(mission.goal_m, dtype=float)
     plans = None
     error = ""
@@ -129,13 +143,33 @@ def run_seed(
         ids = [f"robot{i + 1}" for i in range(len(starts))]
         world = World2D(*zone, centers_m=centers, radii_m=radii)
         try:
-            plans = plan_paths(ids, starts, goal, world, mission.planner, mission.smoothing,
-                               int(plan_ss.generate_state(attempts)[-1]))
+            plans = plan_paths(
+                ids,
+                starts,
+                goal,
+                world,
+                mission.planner,
+                mission.smoothing,
+                int(plan_ss.generate_state(attempts)[-1]),
+            )
         except PlanningError as err:
             error = f"layout {attempts}: {err}"
     if plans is None:
-        return SeedResult(seed, False, False, 0, (), 0, 0, float("nan"), float("nan"), (), 0,
-                          layout_attempts=attempts, error=error)
+        return SeedResult(
+            seed,
+            False,
+            False,
+            0,
+            (),
+            0,
+            0,
+            float("nan"),
+            float("nan"),
+            (),
+            0,
+            layout_attempts=attempts,
+            error=error,
+        )
     apf = mission.apf
     follower = PathFollower.for_params([p.smooth_path_m for p in plans], apf)
     noise_rng = np.random.default_rng(noise_ss)
@@ -179,8 +213,9 @@ def run_seed(
             clipped += int(too_long.sum())
             step[too_long] *= (sim.max_step_m / length[too_long])[:, None]
         pos = np.clip(pos + step, lo, hi)
-        centers, velocities = move_obstacles(centers, velocities, radii, zone,
-                                             obstacle_keep_out, sim.epoch_s)
+        centers, velocities = move_obstacles(
+            centers, velocities, radii, zone, obstacle_keep_out, sim.epoch_s
+        )
         epochs += 1
         traj[epochs] = pos
         obs_traj[epochs] = centers
@@ -190,8 +225,16 @@ def run_seed(
     clear = metrics.obstacle_clearances_m(traj, obs_traj, radii) if len(radii) else None
     trace = None
     if record:
-        trace = Trace(traj, obs_traj, radii, [p.smooth_path_m for p in plans],
-                      [p.raw_path_m for p in plans], goal, safe_box, zone)
+        trace = Trace(
+            traj,
+            obs_traj,
+            radii,
+            [p.smooth_path_m for p in plans],
+            [p.raw_path_m for p in plans],
+            goal,
+            safe_box,
+            zone,
+        )
     return SeedResult(
         seed=seed,
         planned=True,
@@ -199,8 +242,9 @@ def run_seed(
         epochs=epochs,
         smoothness_rad=tuple(float(s) for s in metrics.smoothness_per_robot(traj)),
         robot_collisions=metrics.count_robot_collisions(traj, sim.collision_distance_m),
-        obstacle_contacts=metrics.count_obstacle_contacts(traj, obs_traj, radii,
-                                                          sim.contact_radius_m),
+        obstacle_contacts=metrics.count_obstacle_contacts(
+            traj, obs_traj, radii, sim.contact_radius_m
+        ),
         min_robot_distance_m=float(pair.min()),
         min_obstacle_clearance_m=float(clear.min()) if clear is not None else float("inf"),
         path_length_m=tuple(metrics.path_length_m(traj[:, i]) for i in range(n)),

@@ -25,7 +25,11 @@ from rrtapf_flight.papersim.scenario import PaperSimParams, load_scenario
 
 
 def sweep(
-    scenario: str, seeds: int, specs: list[str], workers: int | None, preset: str = "rrtapf",
+    scenario: str,
+    seeds: int,
+    specs: list[str],
+    workers: int | None,
+    preset: str = "rrtapf",
     settings: tuple[str, ...] = (),
 ) -> list[dict]:
     base, base_sim = apply_preset(load_scenario(scenario), PaperSimParams(), preset)
@@ -36,8 +40,9 @@ def sweep(
         for text in values.split(","):
             mission, sim = apply(base, base_sim, field, text)
             bar = ProgressBar(seeds, f"{scenario} {field}={text}")
-            results = run_seeds(mission, range(seeds), sim, workers,
-                                on_result=lambda _r, b=bar: b.update())
+            results = run_seeds(
+                mission, range(seeds), sim, workers, on_result=lambda _r, b=bar: b.update()
+            )
             bar.close()
             s = summarize(scenario, results)
             runs = {r.seed: r.deterministic() for r in results}
@@ -45,7 +50,8 @@ def sweep(
     first = rows[0]["runs_by_seed"] if rows else {}
     for row in rows:
         row["runs_differing_from_first"] = sum(
-            run != first.get(seed) for seed, run in row["runs_by_seed"].items())
+            run != first.get(seed) for seed, run in row["runs_by_seed"].items()
+        )
     return rows
 
 
@@ -76,12 +82,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=30)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--preset", default="rrtapf", help="the settings swept from")
-    parser.add_argument("--set", action="append", default=[], dest="settings",
-                        metavar="FIELD=VALUE", help="a base setting after the preset")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        dest="settings",
+        metavar="FIELD=VALUE",
+        help="a base setting after the preset",
+    )
     parser.add_argument("specs", nargs="+", metavar="FIELD=V1,V2")
     args = parser.parse_args(argv)
-    rows = sweep(args.scenario, args.seeds, args.specs, args.workers, args.preset,
-                 tuple(args.settings))
+    rows = sweep(
+        args.scenario, args.seeds, args.specs, args.workers, args.preset, tuple(args.settings)
+    )
     print(format_markdown(args.scenario, rows))
     return 0
 

@@ -15,16 +15,19 @@ class ControlParams:
     Following a path the conical attraction is d K_att = 1 force unit, so 0.5 m/s asks for more
     than ``max_speed_mps``; near the goal a larger gain makes the stiff robot-robot repulsion
     chatter (explicit integration), and the equilibrium test then never passes (2.0 did)."""
-    max_speed_mps: float = field(default=0.3, metadata={"min": 0.0, "min_exclusive": True,
-                                                         "max": 5.0})
+    max_speed_mps: float = field(
+        default=0.3, metadata={"min": 0.0, "min_exclusive": True, "max": 5.0}
+    )
     """Speed limit of every UAV's reference."""
-    max_accel_mps2: float = field(default=1.0, metadata={"min": 0.0, "min_exclusive": True,
-                                                          "max": 20.0})
+    max_accel_mps2: float = field(
+        default=1.0, metadata={"min": 0.0, "min_exclusive": True, "max": 20.0}
+    )
     """Acceleration limit of every UAV's reference."""
     zone_margin_m: float = 0.1
     """References and setpoints stay this far inside the flight zone."""
-    pose_rate_hz: float = field(default=100.0, metadata={"min": 0.0, "min_exclusive": True,
-                                                          "max": 100.0})
+    pose_rate_hz: float = field(
+        default=100.0, metadata={"min": 0.0, "min_exclusive": True, "max": 100.0}
+    )
     """Rate of the pose log block (rounded to the firmware's 10 ms steps). Each pose is a
     radio packet: a Crazyradio's budget counts it (``rrtapf plan`` prints the budget)."""
     onboard_controller: Literal["mellinger", "pid", "keep"] = "mellinger"
@@ -37,13 +40,15 @@ class ControlParams:
     """A reference waits for its UAV when the UAV lags behind it by more than this."""
     takeoff_duration_s: float = field(default=2.0, metadata={"min": 0.5, "max": 60.0})
     landing_duration_s: float = field(default=2.5, metadata={"min": 0.5, "max": 60.0})
-    time_limit_s: float = field(default=120.0, metadata={"min": 0.0, "min_exclusive": True,
-                                                         "max": 86400.0})
+    time_limit_s: float = field(
+        default=120.0, metadata={"min": 0.0, "min_exclusive": True, "max": 86400.0}
+    )
     """The mission ends (and lands) after this long in the navigation phase."""
     min_separation_m: float = 0.15
     """Two UAVs closer than this (3-D) are a safety event."""
-    settle_window_s: float = field(default=2.0, metadata={"min": 0.0, "min_exclusive": True,
-                                                           "max": 60.0})
+    settle_window_s: float = field(
+        default=2.0, metadata={"min": 0.0, "min_exclusive": True, "max": 60.0}
+    )
     settle_distance_m: float = 0.02
     """A UAV in the safe zone whose reference moved less than ``settle_distance_m`` over the
     last ``settle_window_s``, and was not held for its UAV in that time, counts as at the goal
@@ -81,8 +86,9 @@ class SafetyParams:
     on_positioning_loss: Literal["continue", "land_all"] = "continue"
     """Mission policy when a UAV loses its positioning: it comes down blind; the others hold
     (for at most ``blind_hold_s``) and then fly on, or land as well."""
-    blind_descent_speed_mps: float = field(default=0.5,
-                                           metadata={"min": 0.0, "min_exclusive": True})
+    blind_descent_speed_mps: float = field(
+        default=0.5, metadata={"min": 0.0, "min_exclusive": True}
+    )
     """A UAV without positioning descends level at this speed, with no horizontal position
     control (its drifting estimate cannot steer it), then its motors stop."""
     landing_clearance_m: float = 0.25

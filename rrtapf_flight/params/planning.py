@@ -68,8 +68,9 @@ class ReplanParams:
     horizon_m: float = field(default=1.0, metadata={"min": 0.0, "min_exclusive": True})
     """How far along its remaining smoothed path a UAV looks for a moved obstacle that now
     blocks it (within ``planner.clearance``): farther blockages may still walk away."""
-    block_fraction: float = field(default=0.5, metadata={"min": 0.0, "min_exclusive": True,
-                                                         "max": 1.0})
+    block_fraction: float = field(
+        default=0.5, metadata={"min": 0.0, "min_exclusive": True, "max": 1.0}
+    )
     """A path is blocked when a tracked obstacle comes within this fraction of
     ``planner.clearance`` of it: a path just planned with the whole clearance is not planned
     again for an obstacle standing still, whose measured pose jitters by a few millimetres."""
@@ -78,8 +79,9 @@ class ReplanParams:
     in a local minimum: it is re-planned."""
     min_interval_s: float = field(default=1.0, metadata={"min": 0.0})
     """At most one re-plan per UAV in this time (a failed or late one is retried after it)."""
-    deadline_s: float = field(default=0.5, metadata={"min": 0.0, "min_exclusive": True,
-                                                     "max": 10.0})
+    deadline_s: float = field(
+        default=0.5, metadata={"min": 0.0, "min_exclusive": True, "max": 10.0}
+    )
     """A re-plan that has not answered by then is late: logged, dropped, retried."""
     obstacle_margin_m: float = field(default=0.1, metadata={"min": 0.0})
     """Tracked obstacles are planned around grown by this much (they keep moving while the

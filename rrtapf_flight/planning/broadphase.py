@@ -35,8 +35,14 @@ class ShortMotionChecker:
         height = world.y_max_m - world.y_min_m
         self._x0 = world.x_min_m
         self._y0 = world.y_min_m
-        self._circles = list(zip(world.centers_m[:, 0].tolist(), world.centers_m[:, 1].tolist(),
-                                 world.radii_m.tolist(), strict=True))
+        self._circles = list(
+            zip(
+                world.centers_m[:, 0].tolist(),
+                world.centers_m[:, 1].tolist(),
+                world.radii_m.tolist(),
+                strict=True,
+            )
+        )
         self._cache: dict[int, tuple[tuple[float, float, float], ...]] = {}
         if world.obstacle_count <= _ALL_CANDIDATES_MAX:
             # One cell, every circle a candidate: the check is exact over all circles.
@@ -64,8 +70,9 @@ class ShortMotionChecker:
         self._starts = np.searchsorted(cells, np.arange(self._nx * self._ny + 1)).tolist()
         self._circle_index = circles.tolist()
 
-    def check(self, ax: float, ay: float, bx: float, by: float, length: float
-              ) -> tuple[bool, float]:
+    def check(
+        self, ax: float, ay: float, bx: float, by: float, length: float
+    ) -> tuple[bool, float]:
         """(free with the margin, lower bound of b's clearance); one counted segment check."""
         i = int((ax - self._x0) * self._inv_cell)
         j = int((ay - self._y0) * self._inv_cell)
@@ -74,7 +81,7 @@ class ShortMotionChecker:
         key = i * self._ny + j
         cands = self._cache.get(key)
         if cands is None:
-            idx = self._circle_index[self._starts[key]:self._starts[key + 1]]
+            idx = self._circle_index[self._starts[key] : self._starts[key + 1]]
             cands = tuple(self._circles[m] for m in idx)
             self._cache[key] = cands
         dx = bx - ax

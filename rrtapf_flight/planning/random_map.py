@@ -88,7 +88,9 @@ def _bounds(obj: Any) -> tuple[float, float, float, float]:
 
 
 def _clear(
-    cx: float, cy: float, r: float,
+    cx: float,
+    cy: float,
+    r: float,
     placed: list[tuple[float, float, float]],
     circles: list[tuple[float, float, float]],
     boxes: list[tuple[float, float, float, float]],

@@ -55,9 +55,15 @@ class ReplanResult:
     iterations: int
 
 
-def blocking_obstacle(path_m: np.ndarray, from_index: int, horizon_m: float,
-                      centers_m: np.ndarray, radii_m: np.ndarray, clearance_m: float,
-                      candidates: np.ndarray) -> int | None:
+def blocking_obstacle(
+    path_m: np.ndarray,
+    from_index: int,
+    horizon_m: float,
+    centers_m: np.ndarray,
+    radii_m: np.ndarray,
+    clearance_m: float,
+    candidates: np.ndarray,
+) -> int | None:
     """The first of the ``candidates`` obstacles (indices) that the next ``horizon_m`` of the
     path from point ``from_index`` on passes within ``clearance_m`` of (segments included);
     None: clear."""
@@ -81,8 +87,9 @@ def blocking_obstacle(path_m: np.ndarray, from_index: int, horizon_m: float,
     return int(candidates[near[0]]) if len(near) else None
 
 
-def room_to_leave(start_m: tuple[float, float], centers_m: np.ndarray, radii_m: np.ndarray,
-                  clearance_m: float) -> np.ndarray:
+def room_to_leave(
+    start_m: tuple[float, float], centers_m: np.ndarray, radii_m: np.ndarray, clearance_m: float
+) -> np.ndarray:
     """The radii to plan around: an obstacle that came closer to the UAV than the planning
     clearance is shrunk so that the start is just clear of it (the RRT refuses a start inside
     a clearance ring; the APF, not the path, keeps the UAV off the obstacle meanwhile)."""
@@ -97,14 +104,27 @@ def room_to_leave(start_m: tuple[float, float], centers_m: np.ndarray, radii_m: 
 def replan(request: ReplanRequest, rrt: RrtParams, smoothing: SmoothingParams) -> ReplanResult:
     """Plan ``request``'s UAV from its start to the goal around the obstacles as they are."""
     x_min, x_max, y_min, y_max = request.zone_m
-    world = World2D(x_min, x_max, y_min, y_max, request.centers_m,
-                    room_to_leave(request.start_m, request.centers_m, request.radii_m,
-                                  rrt.clearance_m))
-    seq = np.random.SeedSequence([int(request.seed), REPLAN_STREAM, request.uav_index,
-                                  request.number])
+    world = World2D(
+        x_min,
+        x_max,
+        y_min,
+        y_max,
+        request.centers_m,
+        room_to_leave(request.start_m, request.centers_m, request.radii_m, rrt.clearance_m),
+    )
+    seq = np.random.SeedSequence(
+        [int(request.seed), REPLAN_STREAM, request.uav_index, request.number]
+    )
     try:
-        plan = plan_one(request.uav_id, np.asarray(request.start_m), np.asarray(request.goal_m),
-                        world, rrt, smoothing, np.random.default_rng(seq))
+        plan = plan_one(
+            request.uav_id,
+            np.asarray(request.start_m),
+            np.asarray(request.goal_m),
+            world,
+            rrt,
+            smoothing,
+            np.random.default_rng(seq),
+        )
     except PlanningError as err:
         return ReplanResult(request, None, str(err), rrt.max_iterations)
     return ReplanResult(request, plan.smooth_path_m, "planned", plan.iterations)

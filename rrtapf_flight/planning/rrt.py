@@ -95,8 +95,9 @@ def nearest_node(nodes_m: np.ndarray, sample_m: np.ndarray) -> int:
     return int(np.argmin(np.einsum("ij,ij->i", d, d)))
 
 
-def problem(start_m: np.ndarray, goal_m: np.ndarray, params: RrtParams
-            ) -> tuple[float, float, float, float, float, float]:
+def problem(
+    start_m: np.ndarray, goal_m: np.ndarray, params: RrtParams
+) -> tuple[float, float, float, float, float, float]:
     """(start x, y, goal x, y, clearance, step) as floats; a step that is not positive is a
     ValueError."""
     sx, sy = (float(v) for v in np.asarray(start_m, dtype=float).reshape(2))
@@ -195,10 +196,8 @@ def plan_rrt(
                 lower.append(bound)
                 ddx = gx - px
                 ddy = gy - py
-                if ddx * ddx + ddy * ddy <= tolerance2 and _reaches_goal(checker, px, py, gx,
-                                                                          gy):
-                    return _finish(tree, tree.n - 1, gx, gy, b0 + c0 + j + 1, world,
-                                   checks_before)
+                if ddx * ddx + ddy * ddy <= tolerance2 and _reaches_goal(checker, px, py, gx, gy):
+                    return _finish(tree, tree.n - 1, gx, gy, b0 + c0 + j + 1, world, checks_before)
     return _result(tree, PlannerStatus.TIMEOUT, budget, world, checks_before)
 
 
@@ -280,28 +279,40 @@ class _Tree:
         return best.tolist(), best_d2.tolist()
 
 
-def _result(tree: _Tree, status: PlannerStatus, iterations: int, world: World2D,
-            checks_before: int, path: np.ndarray | None = None) -> RrtResult:
+def _result(
+    tree: _Tree,
+    status: PlannerStatus,
+    iterations: int,
+    world: World2D,
+    checks_before: int,
+    path: np.ndarray | None = None,
+) -> RrtResult:
     return RrtResult(
         status=status,
         path_m=np.zeros((0, 2)) if path is None else path,
-        nodes_m=tree.nodes[:tree.n].copy(),
-        parents=tree.parents[:tree.n].copy(),
+        nodes_m=tree.nodes[: tree.n].copy(),
+        parents=tree.parents[: tree.n].copy(),
         iterations=iterations,
         segment_checks=world.counters.segment_checks - checks_before,
     )
 
 
-def _reaches_goal(checker: ShortMotionChecker, px: float, py: float, gx: float, gy: float
-                  ) -> bool:
+def _reaches_goal(checker: ShortMotionChecker, px: float, py: float, gx: float, gy: float) -> bool:
     """Step 6 of the paper's algorithm, for a node within the tolerance: it sees the goal."""
     if px == gx and py == gy:
         return True
     return checker.check(px, py, gx, gy, math.hypot(gx - px, gy - py))[0]
 
 
-def _finish(tree: _Tree, last: int, gx: float, gy: float, iterations: int, world: World2D,
-            checks_before: int) -> RrtResult:
+def _finish(
+    tree: _Tree,
+    last: int,
+    gx: float,
+    gy: float,
+    iterations: int,
+    world: World2D,
+    checks_before: int,
+) -> RrtResult:
     """Append the goal after node ``last`` (unless it is the goal) and read the path back."""
     if last == 0 or (tree.xs[last], tree.ys[last]) != (gx, gy):
         tree.add(gx, gy, last)

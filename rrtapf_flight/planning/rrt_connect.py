@@ -42,14 +42,20 @@ def plan_rrt_connect(
     steps since; clearance is 1-Lipschitz): a step that cannot reach an obstacle needs no
     segment test (as in :mod:`rrtapf_flight.planning.rrt`)."""
 
-    def result(status: PlannerStatus, iterations: int, path: np.ndarray | None = None
-               ) -> RrtResult:
+    def result(status: PlannerStatus, iterations: int, path: np.ndarray | None = None) -> RrtResult:
         a, b = trees
-        nodes = np.concatenate((a.nodes[:a.n], b.nodes[:b.n]))
-        parents = np.concatenate((a.parents[:a.n],
-                                  np.where(b.parents[:b.n] >= 0, b.parents[:b.n] + a.n, -1)))
-        return RrtResult(status, np.zeros((0, 2)) if path is None else path, nodes, parents,
-                         iterations, world.counters.segment_checks - checks_before)
+        nodes = np.concatenate((a.nodes[: a.n], b.nodes[: b.n]))
+        parents = np.concatenate(
+            (a.parents[: a.n], np.where(b.parents[: b.n] >= 0, b.parents[: b.n] + a.n, -1))
+        )
+        return RrtResult(
+            status,
+            np.zeros((0, 2)) if path is None else path,
+            nodes,
+            parents,
+            iterations,
+            world.counters.segment_checks - checks_before,
+        )
 
     if not world.is_free(np.array([sx, sy]), margin):
         return result(PlannerStatus.INVALID_START, 0)
@@ -60,8 +66,11 @@ def plan_rrt_connect(
     checker = ShortMotionChecker(world, margin, step)
     distance = math.hypot(gx - sx, gy - sy)
     if distance == 0.0 or (distance <= step and checker.check(sx, sy, gx, gy, distance)[0]):
-        return result(PlannerStatus.EXACT_SOLUTION, 0, np.array([[sx, sy], [gx, gy]])
-                      if distance else np.array([[sx, sy]]))
+        return result(
+            PlannerStatus.EXACT_SOLUTION,
+            0,
+            np.array([[sx, sy], [gx, gy]]) if distance else np.array([[sx, sy]]),
+        )
 
     zone = (world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m)
     active = 0
@@ -72,21 +81,40 @@ def plan_rrt_connect(
         for k in range(len(xs)):
             grown, other = trees[active], trees[1 - active]
             new = _extend(grown, lower[active], xs[k], ys[k], step, checker, zone, margin)
-            joint = None if new is None else _connect(other, lower[1 - active], grown.xs[new],
-                                                      grown.ys[new], step, checker, zone,
-                                                      world, margin)
+            joint = (
+                None
+                if new is None
+                else _connect(
+                    other,
+                    lower[1 - active],
+                    grown.xs[new],
+                    grown.ys[new],
+                    step,
+                    checker,
+                    zone,
+                    world,
+                    margin,
+                )
+            )
             if joint is not None:
                 start_tree, goal_tree = trees
                 joint_start, joint_goal = (new, joint) if active == 0 else (joint, new)
-                path = np.concatenate((_chain(start_tree, joint_start)[::-1],
-                                       _chain(goal_tree, joint_goal)[1:]))
+                path = np.concatenate(
+                    (_chain(start_tree, joint_start)[::-1], _chain(goal_tree, joint_goal)[1:])
+                )
                 return result(PlannerStatus.EXACT_SOLUTION, b0 + k + 1, path)
             active = 1 - active
     return result(PlannerStatus.TIMEOUT, budget)
 
 
-def _step_towards(tree: _Tree, near: int, qx: float, qy: float, step: float,
-                  zone: tuple[float, float, float, float]) -> tuple[float, float, float] | None:
+def _step_towards(
+    tree: _Tree,
+    near: int,
+    qx: float,
+    qy: float,
+    step: float,
+    zone: tuple[float, float, float, float],
+) -> tuple[float, float, float] | None:
     """Eq. 1 from node ``near`` towards (qx, qy): the new point and the step's length."""
     nx, ny = tree.xs[near], tree.ys[near]
     dx, dy = qx - nx, qy - ny
@@ -102,8 +130,16 @@ def _step_towards(tree: _Tree, near: int, qx: float, qy: float, step: float,
     return px, py, length
 
 
-def _free_step(tree: _Tree, lower: list[float], near: int, px: float, py: float,
-               length: float, checker: ShortMotionChecker, margin: float) -> bool:
+def _free_step(
+    tree: _Tree,
+    lower: list[float],
+    near: int,
+    px: float,
+    py: float,
+    length: float,
+    checker: ShortMotionChecker,
+    margin: float,
+) -> bool:
     """Adds the step from node ``near`` to (px, py) when it keeps the margin."""
     bound = lower[near] - length
     if bound < margin:
@@ -115,9 +151,16 @@ def _free_step(tree: _Tree, lower: list[float], near: int, px: float, py: float,
     return True
 
 
-def _extend(tree: _Tree, lower: list[float], qx: float, qy: float, step: float,
-            checker: ShortMotionChecker, zone: tuple[float, float, float, float],
-            margin: float) -> int | None:
+def _extend(
+    tree: _Tree,
+    lower: list[float],
+    qx: float,
+    qy: float,
+    step: float,
+    checker: ShortMotionChecker,
+    zone: tuple[float, float, float, float],
+    margin: float,
+) -> int | None:
     """One step of ``tree`` from its nearest node (eq. 2) towards the sample; the new node's
     index, or None when the step is blocked."""
     near = tree.nearest_one(qx, qy)
@@ -127,9 +170,17 @@ def _extend(tree: _Tree, lower: list[float], qx: float, qy: float, step: float,
     return tree.n - 1
 
 
-def _connect(tree: _Tree, lower: list[float], qx: float, qy: float, step: float,
-             checker: ShortMotionChecker, zone: tuple[float, float, float, float],
-             world: World2D, margin: float) -> int | None:
+def _connect(
+    tree: _Tree,
+    lower: list[float],
+    qx: float,
+    qy: float,
+    step: float,
+    checker: ShortMotionChecker,
+    zone: tuple[float, float, float, float],
+    world: World2D,
+    margin: float,
+) -> int | None:
     """Steps of ``tree`` towards (qx, qy) until a node of it is that point (its index) or a
     step is blocked (None). When the whole straight line is free (one exact segment test), its
     steps are added at once; the same nodes as stepping along it."""

@@ -92,7 +92,7 @@ def _greedy_shortcut(path: np.ndarray, world: World2D, margin_m: float) -> np.nd
     i = 0
     last = path.shape[0] - 1
     while i < last:
-        later = path[i + 1:]
+        later = path[i + 1 :]
         free = world.segments_are_free(np.broadcast_to(path[i], later.shape), later, margin_m)
         visible = np.flatnonzero(free)
         i = i + 1 + int(visible[-1]) if visible.size else i + 1
@@ -208,7 +208,7 @@ def _insert_midpoints(
     """Split the control-polygon edges around each bad piece (eq. 3 uses P_i-1 .. P_i+2)."""
     split = np.zeros(ctrl.shape[0] - 1, dtype=bool)
     for p in bad_pieces:
-        split[max(p - 1, 0):min(p + 2, split.shape[0])] = True
+        split[max(p - 1, 0) : min(p + 2, split.shape[0])] = True
     points = [ctrl[0]]
     flags: list[bool] = []
     for j in range(ctrl.shape[0] - 1):
@@ -231,8 +231,9 @@ def _build(
     k = ctrl.shape[0]
     padded = np.vstack([ctrl[:1], ctrl, ctrl[-1:]])  # duplicated end points
     chords = np.hypot(*np.diff(ctrl, axis=0).T)
-    counts = np.maximum(np.ceil(4.0 * chords / spacing).astype(int),
-                        max(int(params.samples_per_segment), 1))
+    counts = np.maximum(
+        np.ceil(4.0 * chords / spacing).astype(int), max(int(params.samples_per_segment), 1)
+    )
     piece = np.repeat(np.arange(k - 1), counts)
     offsets = np.repeat(np.cumsum(counts) - counts, counts)
     t = (np.arange(piece.shape[0]) - offsets) / np.repeat(counts, counts)

@@ -96,8 +96,10 @@ class World2D:
         """(K,) bool: which of the (K, 2) points lie in the closed flight zone."""
         p = np.asarray(points_m, dtype=float).reshape(-1, 2)
         return (
-            (p[:, 0] >= self.x_min_m) & (p[:, 0] <= self.x_max_m)
-            & (p[:, 1] >= self.y_min_m) & (p[:, 1] <= self.y_max_m)
+            (p[:, 0] >= self.x_min_m)
+            & (p[:, 0] <= self.x_max_m)
+            & (p[:, 1] >= self.y_min_m)
+            & (p[:, 1] <= self.y_max_m)
         )
 
     def clearance(self, points_m: np.ndarray) -> np.ndarray:
@@ -129,8 +131,10 @@ class World2D:
         ax, ay = float(a_m[0]), float(a_m[1])
         bx, by = float(b_m[0]), float(b_m[1])
         if not (
-            self.x_min_m <= ax <= self.x_max_m and self.y_min_m <= ay <= self.y_max_m
-            and self.x_min_m <= bx <= self.x_max_m and self.y_min_m <= by <= self.y_max_m
+            self.x_min_m <= ax <= self.x_max_m
+            and self.y_min_m <= ay <= self.y_max_m
+            and self.x_min_m <= bx <= self.x_max_m
+            and self.y_min_m <= by <= self.y_max_m
         ):
             c.segments_invalid += 1
             return False
@@ -138,8 +142,7 @@ class World2D:
             free = _segment_clear_loop(self._circles, ax, ay, bx, by, margin_m)  # type: ignore[attr-defined]
         else:
             free = bool(
-                self.segment_clearances(np.array([[ax, ay]]), np.array([[bx, by]]))[0]
-                >= margin_m
+                self.segment_clearances(np.array([[ax, ay]]), np.array([[bx, by]]))[0] >= margin_m
             )
         if free:
             c.segments_valid += 1
@@ -190,7 +193,11 @@ class World2D:
 
 def _segment_clear_loop(
     circles: tuple[tuple[float, float, float], ...],
-    ax: float, ay: float, bx: float, by: float, margin_m: float,
+    ax: float,
+    ay: float,
+    bx: float,
+    by: float,
+    margin_m: float,
 ) -> bool:
     """Scalar form of :meth:`World2D.segment_clearances` for a handful of circles."""
     dx = bx - ax
@@ -207,4 +214,3 @@ def _segment_clear_loop(
         if math.sqrt(acx * acx + acy * acy) - r < margin_m:
             return False
     return True
-

@@ -42,18 +42,44 @@ def _scene(ax, trace, upto: int, title: str, labels: bool = False) -> None:
 
     x0, x1, y0, y1 = trace.zone_m
     sx0, sx1, sy0, sy1 = trace.safe_zone_m
-    ax.add_patch(Rectangle((sx0, sy0), sx1 - sx0, sy1 - sy0, color="tab:green", alpha=0.12,
-                           label="safe zone" if labels else None))
-    for k, (c, r) in enumerate(zip(trace.obstacle_centers_m[upto], trace.obstacle_radii_m,
-                                   strict=True)):
-        ax.add_patch(Circle(tuple(c), r, color="0.35", alpha=0.8,
-                            label="obstacle (now)" if labels and k == 0 else None))
+    ax.add_patch(
+        Rectangle(
+            (sx0, sy0),
+            sx1 - sx0,
+            sy1 - sy0,
+            color="tab:green",
+            alpha=0.12,
+            label="safe zone" if labels else None,
+        )
+    )
+    for k, (c, r) in enumerate(
+        zip(trace.obstacle_centers_m[upto], trace.obstacle_radii_m, strict=True)
+    ):
+        ax.add_patch(
+            Circle(
+                tuple(c),
+                r,
+                color="0.35",
+                alpha=0.8,
+                label="obstacle (now)" if labels and k == 0 else None,
+            )
+        )
     colors = [f"C{i}" for i in range(trace.positions_m.shape[1])]
     for i, color in enumerate(colors):
-        ax.plot(*trace.smooth_paths_m[i].T, color=color, lw=0.6, ls="--", alpha=0.6,
-                label="smoothed RRT path" if labels and i == 0 else None)
-        ax.plot(*trace.positions_m[: upto + 1, i].T, color=color, lw=1.2,
-                label=f"robot {i + 1}" if labels else None)
+        ax.plot(
+            *trace.smooth_paths_m[i].T,
+            color=color,
+            lw=0.6,
+            ls="--",
+            alpha=0.6,
+            label="smoothed RRT path" if labels and i == 0 else None,
+        )
+        ax.plot(
+            *trace.positions_m[: upto + 1, i].T,
+            color=color,
+            lw=1.2,
+            label=f"robot {i + 1}" if labels else None,
+        )
         ax.plot(*trace.positions_m[upto, i], "o", color=color, ms=4)
     ax.plot(*trace.goal_m, "*", color="k", ms=10, label="goal" if labels else None)
     ax.set_xlim(x0, x1)
@@ -74,8 +100,13 @@ def plot_fig2(path: str, trace: Any) -> None:
         k = int(round(share * epochs))
         _scene(ax, trace, k, f"{int(share * 100)} % (epoch {k})")
     _scene(axes[3], trace, epochs, f"full paths ({epochs} epochs)", labels=True)
-    fig.legend(*axes[3].get_legend_handles_labels(), loc="lower center",
-               ncol=min(10, 4 + trace.positions_m.shape[1]), fontsize=8, frameon=False)
+    fig.legend(
+        *axes[3].get_legend_handles_labels(),
+        loc="lower center",
+        ncol=min(10, 4 + trace.positions_m.shape[1]),
+        fontsize=8,
+        frameon=False,
+    )
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -108,8 +139,11 @@ def plot_fig5(path: str, step_time_s: np.ndarray) -> None:
         ax.set_ylim(max(micros.min() * 0.8, 1e-3), micros.max() * 1.5)
         median = float(np.median(micros))
         ax.axhline(median, color="k", lw=0.6, ls="--")
-        ax.set_title(f"median {median:.0f} \u00b5s, max {micros.max():.0f} \u00b5s "
-                     "(the paper's MATLAB: 10-40 ms)", fontsize=8)
+        ax.set_title(
+            f"median {median:.0f} \u00b5s, max {micros.max():.0f} \u00b5s "
+            "(the paper's MATLAB: 10-40 ms)",
+            fontsize=8,
+        )
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -123,8 +157,11 @@ def plot_all(directory: str, result: Any) -> list[str]:
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"seed{result.seed}"
-    paths = [str(out / f"fig2_{stem}.png"), str(out / f"fig4_{stem}.png"),
-             str(out / f"fig5_{stem}.png")]
+    paths = [
+        str(out / f"fig2_{stem}.png"),
+        str(out / f"fig4_{stem}.png"),
+        str(out / f"fig5_{stem}.png"),
+    ]
     plot_fig2(paths[0], result.trace)
     plot_fig4(paths[1], result.trace)
     plot_fig5(paths[2], result.step_time_s)

@@ -13,8 +13,18 @@ import numpy as np
 
 from rrtapf_flight.errors import UsageError
 
-_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
-           "tab:pink", "tab:olive", "tab:cyan", "tab:gray")
+_COLORS = (
+    "tab:blue",
+    "tab:orange",
+    "tab:green",
+    "tab:red",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "tab:gray",
+)
 
 
 def require_matplotlib() -> None:
@@ -46,23 +56,51 @@ def plot_plans(
 
     fig, ax = plt.subplots(figsize=(9.0, 7.0))
     try:
-        ax.add_patch(Rectangle(
-            (world.x_min_m, world.y_min_m), world.x_max_m - world.x_min_m,
-            world.y_max_m - world.y_min_m, fill=False, edgecolor="black", linewidth=1.5,
-            label="flight zone",
-        ))
+        ax.add_patch(
+            Rectangle(
+                (world.x_min_m, world.y_min_m),
+                world.x_max_m - world.x_min_m,
+                world.y_max_m - world.y_min_m,
+                fill=False,
+                edgecolor="black",
+                linewidth=1.5,
+                label="flight zone",
+            )
+        )
         if safe_zone is not None:
-            ax.add_patch(Rectangle(
-                (safe_zone.x_min_m, safe_zone.y_min_m), safe_zone.x_max_m - safe_zone.x_min_m,
-                safe_zone.y_max_m - safe_zone.y_min_m, facecolor="tab:green", alpha=0.12,
-                edgecolor="tab:green", linestyle=":", label="safe zone",
-            ))
+            ax.add_patch(
+                Rectangle(
+                    (safe_zone.x_min_m, safe_zone.y_min_m),
+                    safe_zone.x_max_m - safe_zone.x_min_m,
+                    safe_zone.y_max_m - safe_zone.y_min_m,
+                    facecolor="tab:green",
+                    alpha=0.12,
+                    edgecolor="tab:green",
+                    linestyle=":",
+                    label="safe zone",
+                )
+            )
         for k, (center, radius) in enumerate(zip(world.centers_m, world.radii_m, strict=True)):
-            ax.add_patch(Circle(tuple(center), radius, color="dimgray", alpha=0.8,
-                                label="obstacle" if k == 0 else None))
-            ax.add_patch(Circle(tuple(center), radius + clearance_m, fill=False,
-                                edgecolor="dimgray", linestyle="--", linewidth=0.8,
-                                label="clearance" if k == 0 else None))
+            ax.add_patch(
+                Circle(
+                    tuple(center),
+                    radius,
+                    color="dimgray",
+                    alpha=0.8,
+                    label="obstacle" if k == 0 else None,
+                )
+            )
+            ax.add_patch(
+                Circle(
+                    tuple(center),
+                    radius + clearance_m,
+                    fill=False,
+                    edgecolor="dimgray",
+                    linestyle="--",
+                    linewidth=0.8,
+                    label="clearance" if k == 0 else None,
+                )
+            )
         for k, plan in enumerate(plans):
             color = _COLORS[k % len(_COLORS)]
             nodes = np.asarray(plan.nodes_m)
@@ -75,13 +113,32 @@ def plot_plans(
                 ax.plot(xs, ys, color=color, alpha=0.25, linewidth=0.5)
             raw = np.asarray(plan.raw_path_m)
             smooth = np.asarray(plan.smooth_path_m)
-            ax.plot(raw[:, 0], raw[:, 1], color=color, linestyle="--", linewidth=1.0,
-                    label=f"{plan.uav_id} RRT path")
-            ax.plot(smooth[:, 0], smooth[:, 1], color=color, linewidth=2.0,
-                    label=f"{plan.uav_id} smoothed")
+            ax.plot(
+                raw[:, 0],
+                raw[:, 1],
+                color=color,
+                linestyle="--",
+                linewidth=1.0,
+                label=f"{plan.uav_id} RRT path",
+            )
+            ax.plot(
+                smooth[:, 0],
+                smooth[:, 1],
+                color=color,
+                linewidth=2.0,
+                label=f"{plan.uav_id} smoothed",
+            )
             ax.plot(raw[0, 0], raw[0, 1], marker="o", color=color, markersize=7)
-        ax.plot(goal_m[0], goal_m[1], marker="*", color="gold", markeredgecolor="black",
-                markersize=16, linestyle="none", label="goal")
+        ax.plot(
+            goal_m[0],
+            goal_m[1],
+            marker="*",
+            color="gold",
+            markeredgecolor="black",
+            markersize=16,
+            linestyle="none",
+            label="goal",
+        )
         pad = 0.03 * max(world.x_max_m - world.x_min_m, world.y_max_m - world.y_min_m)
         ax.set_xlim(world.x_min_m - pad, world.x_max_m + pad)
         ax.set_ylim(world.y_min_m - pad, world.y_max_m + pad)

@@ -59,13 +59,15 @@ def moving_overlay(log: Any, series: Any) -> dict[str, Any] | None:
         return None
     centers = obstacle_centers_per_tick(log, series)
     ids = [u.id for u in mission.uavs]
-    replans = [(ids.index(m["uav_id"]), np.column_stack([m["x_m"], m["y_m"]]))
-               for m in log.messages("/rrtapf/replan") if m["status"] == "applied"]
+    replans = [
+        (ids.index(m["uav_id"]), np.column_stack([m["x_m"], m["y_m"]]))
+        for m in log.messages("/rrtapf/replan")
+        if m["status"] == "applied"
+    ]
     return {"tracked": mission.tracked_indices(), "centers_m": centers, "replans": replans}
 
 
-def _moving(ax: Any, mission: Any, overlay: dict[str, Any] | None, upto: int | None = None
-            ) -> None:
+def _moving(ax: Any, mission: Any, overlay: dict[str, Any] | None, upto: int | None = None) -> None:
     """Tracked obstacles (their tracks up to tick ``upto``, a disc where they are then) and
     the re-planned paths."""
     from matplotlib.patches import Circle
@@ -80,8 +82,9 @@ def _moving(ax: Any, mission: Any, overlay: dict[str, Any] | None, upto: int | N
         if not len(track):
             continue
         ax.plot(*track.T, color="tab:red", lw=0.8, alpha=0.6)
-        ax.add_patch(Circle(tuple(track[0]), radius, fill=False, edgecolor="tab:red", lw=0.8,
-                            ls=":"))
+        ax.add_patch(
+            Circle(tuple(track[0]), radius, fill=False, edgecolor="tab:red", lw=0.8, ls=":")
+        )
         ax.add_patch(Circle(tuple(track[-1]), radius, color="tab:red", alpha=0.5))
     if upto is None:
         for index, path in overlay["replans"]:
@@ -93,15 +96,32 @@ def _scene(ax: Any, mission: Any, plans: list[tuple[np.ndarray, np.ndarray]]) ->
     from matplotlib.patches import Circle, Rectangle
 
     z, s = mission.zone, mission.safe_zone
-    ax.add_patch(Rectangle((z.x_min_m, z.y_min_m), z.x_max_m - z.x_min_m, z.y_max_m - z.y_min_m,
-                           fill=False, edgecolor="black", linewidth=1.2))
-    ax.add_patch(Rectangle((s.x_min_m, s.y_min_m), s.x_max_m - s.x_min_m, s.y_max_m - s.y_min_m,
-                           facecolor="tab:green", alpha=0.12, edgecolor="tab:green",
-                           linestyle=":"))
+    ax.add_patch(
+        Rectangle(
+            (z.x_min_m, z.y_min_m),
+            z.x_max_m - z.x_min_m,
+            z.y_max_m - z.y_min_m,
+            fill=False,
+            edgecolor="black",
+            linewidth=1.2,
+        )
+    )
+    ax.add_patch(
+        Rectangle(
+            (s.x_min_m, s.y_min_m),
+            s.x_max_m - s.x_min_m,
+            s.y_max_m - s.y_min_m,
+            facecolor="tab:green",
+            alpha=0.12,
+            edgecolor="tab:green",
+            linestyle=":",
+        )
+    )
     for obstacle in mission.obstacles:
         if obstacle.tracked is None:  # a tracked one is drawn where it went (_moving)
-            ax.add_patch(Circle(tuple(obstacle.center_m), obstacle.radius_m, color="0.35",
-                                alpha=0.8))
+            ax.add_patch(
+                Circle(tuple(obstacle.center_m), obstacle.radius_m, color="0.35", alpha=0.8)
+            )
     for i, (raw, smooth) in enumerate(plans):
         ax.plot(*raw.T, color=f"C{i}", lw=0.6, ls=":", alpha=0.6)
         ax.plot(*smooth.T, color=f"C{i}", lw=0.8, ls="--", alpha=0.6)
@@ -127,8 +147,9 @@ def _save(fig: Any, plt: Any, path: Path) -> str:
     return str(path)
 
 
-def plot_trajectories(path: Path, mission: Any, plans: list, series: Any,
-                      overlay: dict[str, Any] | None = None) -> str:
+def plot_trajectories(
+    path: Path, mission: Any, plans: list, series: Any, overlay: dict[str, Any] | None = None
+) -> str:
     """Fig. 7: the flown trajectories, the planned paths, the obstacles (moving ones' tracks,
     re-planned paths)."""
     plt = _pyplot()
@@ -141,15 +162,18 @@ def plot_trajectories(path: Path, mission: Any, plans: list, series: Any,
         ax.plot(*mission.uavs[i].start_m[:2], "o", color=f"C{i}", ms=5)
     title = f"{mission.name}: flown (solid), smoothed plan (dashed), RRT (dotted)"
     if overlay is not None:
-        title += f"\nmoving obstacles (red: track, disc at the end), {len(overlay['replans'])} " \
-                 "re-planned paths (dash-dot)"
+        title += (
+            f"\nmoving obstacles (red: track, disc at the end), {len(overlay['replans'])} "
+            "re-planned paths (dash-dot)"
+        )
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
     return _save(fig, plt, path)
 
 
-def plot_snapshots(path: Path, mission: Any, plans: list, series: Any,
-                   overlay: dict[str, Any] | None = None) -> str:
+def plot_snapshots(
+    path: Path, mission: Any, plans: list, series: Any, overlay: dict[str, Any] | None = None
+) -> str:
     """Figs. 2-3: positions and trajectories so far at 20 / 50 / 80 % of the navigation."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(PROGRESS), figsize=(4.2 * len(PROGRESS), 4.4))
@@ -164,8 +188,9 @@ def plot_snapshots(path: Path, mission: Any, plans: list, series: Any,
             here = series.position_m[min(upto, len(t_s) - 1), i, :2] if len(t_s) else None
             if here is not None:
                 ax.plot(*here, "o", color=f"C{i}", ms=5)
-        ax.set_title(f"{fraction:.0%} progress (t = {t_s[upto] if len(t_s) else 0:.1f} s)",
-                     fontsize=9)
+        ax.set_title(
+            f"{fraction:.0%} progress (t = {t_s[upto] if len(t_s) else 0:.1f} s)", fontsize=9
+        )
     return _save(fig, plt, path)
 
 
@@ -206,8 +231,10 @@ def plot_tracking_error(path: Path, mission: Any, series: Any) -> str:
     plt = _pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11.0, 5.5), sharex=True)
     flown = _flown(series)
-    readings = (np.abs(np.asarray(mission.goal_m, dtype=float)[:2] - flown),
-                np.abs(series.reference_m[..., :2] - flown))
+    readings = (
+        np.abs(np.asarray(mission.goal_m, dtype=float)[:2] - flown),
+        np.abs(series.reference_m[..., :2] - flown),
+    )
     titles = ("|goal - pose| (the paper's Fig. 8 reading)", "|reference - pose| (tracking)")
     for col, (error, title) in enumerate(zip(readings, titles, strict=True)):
         for axis, name in enumerate(("x", "y")):
@@ -222,8 +249,13 @@ def plot_tracking_error(path: Path, mission: Any, series: Any) -> str:
     return _save(fig, plt, path)
 
 
-def plot_all(directory: str | os.PathLike[str], mission: Any, plans: list,
-             series: Any, overlay: dict[str, Any] | None = None) -> list[str]:
+def plot_all(
+    directory: str | os.PathLike[str],
+    mission: Any,
+    plans: list,
+    series: Any,
+    overlay: dict[str, Any] | None = None,
+) -> list[str]:
     """Write every figure into ``directory`` (created); returns the paths.
 
     ``plans``: (raw (K, 2), smoothed (P, 2)) per UAV in mission order; ``series``: a

@@ -32,8 +32,11 @@ def spread(values: np.ndarray) -> dict[str, float | None]:
     arr = arr[np.isfinite(arr)]
     if not arr.size:
         return {"mean": None, "p95": None, "max": None}
-    return {"mean": float(arr.mean()), "p95": float(np.percentile(arr, 95)),
-            "max": float(arr.max())}
+    return {
+        "mean": float(arr.mean()),
+        "p95": float(np.percentile(arr, 95)),
+        "max": float(arr.max()),
+    }
 
 
 def decimate_by_distance(trajectory_m: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -64,8 +67,12 @@ def tracking_error(reference_xy_m: np.ndarray, pose_xy_m: np.ndarray) -> dict[st
     """
     error = np.asarray(reference_xy_m, dtype=float) - np.asarray(pose_xy_m, dtype=float)
     error = error[np.all(np.isfinite(error), axis=1)]
-    return {"x_m": spread(np.abs(error[:, 0])), "y_m": spread(np.abs(error[:, 1])),
-            "norm_m": spread(np.hypot(error[:, 0], error[:, 1])), "samples": int(len(error))}
+    return {
+        "x_m": spread(np.abs(error[:, 0])),
+        "y_m": spread(np.abs(error[:, 1])),
+        "norm_m": spread(np.hypot(error[:, 0], error[:, 1])),
+        "samples": int(len(error)),
+    }
 
 
 def final_run_start(flags: np.ndarray) -> int | None:
@@ -84,8 +91,9 @@ def goal_tests(series: FlightSeries) -> tuple[np.ndarray, np.ndarray]:
     return series.equilibrium & series.in_safe_zone, series.at_goal
 
 
-def time_to_equilibrium_s(t_s: np.ndarray, goal: np.ndarray,
-                          active: np.ndarray) -> tuple[list[float | None], float | None]:
+def time_to_equilibrium_s(
+    t_s: np.ndarray, goal: np.ndarray, active: np.ndarray
+) -> tuple[list[float | None], float | None]:
     """Per UAV and for the swarm: time from the first tick to the start of the final run of
     ticks at equilibrium in the safe zone (None if the run does not end there).
 
@@ -118,8 +126,9 @@ def collisions(xy_m: np.ndarray, threshold_m: float) -> tuple[int, list[dict[str
         for b in range(a + 1, n):
             both = xy_m[:, [a, b]]
             both = both[np.all(np.isfinite(both), axis=(1, 2))]
-            pairs.append({"pair": [a, b],
-                          "count": metrics.count_robot_collisions(both, threshold_m)})
+            pairs.append(
+                {"pair": [a, b], "count": metrics.count_robot_collisions(both, threshold_m)}
+            )
     return sum(p["count"] for p in pairs), pairs
 
 
@@ -141,8 +150,9 @@ def min_pair_distances_m(position_m: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return horizontal, spatial
 
 
-def min_obstacle_clearances_m(xy_m: np.ndarray, centers_m: np.ndarray,
-                              radii_m: np.ndarray) -> np.ndarray:
+def min_obstacle_clearances_m(
+    xy_m: np.ndarray, centers_m: np.ndarray, radii_m: np.ndarray
+) -> np.ndarray:
     """(M,) smallest distance of a (T, 2) trajectory to each obstacle's surface (inf: no
     samples); ``centers_m`` (M, 2), or (T, M, 2) for obstacles that move: where each was at
     each sample."""
@@ -173,15 +183,19 @@ def loop_stats(series: FlightSeries, rate_hz: float) -> dict[str, Any]:
         "ticks": int(series.count),
         "nominal_rate_hz": rate_hz,
         "rate_hz": float(len(periods) / periods.sum()) if periods.sum() > 0 else None,
-        "jitter_ms": {k: None if v is None else v * ms
-                      for k, v in spread(np.abs(periods - nominal_s)).items()},
+        "jitter_ms": {
+            k: None if v is None else v * ms for k, v in spread(np.abs(periods - nominal_s)).items()
+        },
         "overruns": int(series.overrun.sum()),
-        "compute_ms": {k: None if v is None else v * ms
-                       for k, v in spread(series.compute_s).items()},
-        "lateness_ms": {k: None if v is None else v * ms
-                        for k, v in spread(series.lateness_s).items()},
-        "pose_age_ms": {k: None if v is None else v * ms
-                        for k, v in spread(series.max_pose_age_s).items()},
+        "compute_ms": {
+            k: None if v is None else v * ms for k, v in spread(series.compute_s).items()
+        },
+        "lateness_ms": {
+            k: None if v is None else v * ms for k, v in spread(series.lateness_s).items()
+        },
+        "pose_age_ms": {
+            k: None if v is None else v * ms for k, v in spread(series.max_pose_age_s).items()
+        },
     }
 
 

@@ -74,16 +74,27 @@ def message_row(message: dict[str, Any], origin_ns: int) -> dict[str, Any]:
 
 def plan_rows(message: dict[str, Any], origin_ns: int) -> list[dict[str, Any]]:
     """``plan.csv`` rows: one per point of the raw and of the smoothed path."""
-    scalars = {k: v for k, v in message.items()
-               if k not in (ch.TIME_KEY, "uav_id") and not isinstance(v, list)}
+    scalars = {
+        k: v
+        for k, v in message.items()
+        if k not in (ch.TIME_KEY, "uav_id") and not isinstance(v, list)
+    }
     rows = []
     for path in ("raw", "smooth"):
         xs, ys = message.get(f"{path}_x_m") or [], message.get(f"{path}_y_m") or []
         for k, (x, y) in enumerate(zip(xs, ys, strict=True)):
-            rows.append({ch.TIME_KEY: message[ch.TIME_KEY],
-                         "t_s": (message[ch.TIME_KEY] - origin_ns) / 1e9,
-                         "uav_id": message["uav_id"], "path": path, "index": k, "x_m": x,
-                         "y_m": y, **scalars})
+            rows.append(
+                {
+                    ch.TIME_KEY: message[ch.TIME_KEY],
+                    "t_s": (message[ch.TIME_KEY] - origin_ns) / 1e9,
+                    "uav_id": message["uav_id"],
+                    "path": path,
+                    "index": k,
+                    "x_m": x,
+                    "y_m": y,
+                    **scalars,
+                }
+            )
     return rows
 
 
@@ -91,8 +102,7 @@ def mission_rows(message: dict[str, Any]) -> list[dict[str, Any]]:
     """``mission.csv`` rows: one (field, value) per scalar of the mission, and the seed."""
     flat: dict[str, Any] = {}
     flatten(message.get("mission") or {}, "mission", flat, None)
-    rows = [{"field": key.removeprefix("mission."), "value": value}
-            for key, value in flat.items()]
+    rows = [{"field": key.removeprefix("mission."), "value": value} for key, value in flat.items()]
     rows.append({"field": "seed", "value": message.get("seed")})
     return rows
 
@@ -108,8 +118,7 @@ def _write(path: Path, rows: list[dict[str, Any]]) -> None:
             writer.writerow([cell(row.get(c)) for c in columns])
 
 
-def export_csv(log: FlightLog, directory: str | os.PathLike[str],
-               origin_ns: int = 0) -> list[str]:
+def export_csv(log: FlightLog, directory: str | os.PathLike[str], origin_ns: int = 0) -> list[str]:
     """Write one CSV per non-empty channel of ``log`` into ``directory`` (created); returns the
     paths written. :class:`UsageError` if the directory cannot be written."""
     out_dir = Path(directory)

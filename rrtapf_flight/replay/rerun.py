@@ -66,10 +66,14 @@ class RerunResult:
             "tolerance": self.tolerance,
             "matches": self.matches,
             "first_divergent_tick": self.first_divergent_tick,
-            "uavs": {u.uav_id: {"ticks_compared": u.ticks_compared,
-                                "max_difference": dict(u.max_difference),
-                                "first_divergent_tick": u.first_divergent_tick}
-                     for u in self.uavs},
+            "uavs": {
+                u.uav_id: {
+                    "ticks_compared": u.ticks_compared,
+                    "max_difference": dict(u.max_difference),
+                    "first_divergent_tick": u.first_divergent_tick,
+                }
+                for u in self.uavs
+            },
         }
 
 
@@ -103,13 +107,16 @@ def rerun_outputs(log: FlightLog, series: FlightSeries) -> dict[str, np.ndarray]
         if scenes is not None:
             obstacles = scenes.get(int(series.tick[k]))
             if obstacles is None:
-                raise FlightLogError(f"{log.path}: tick {int(series.tick[k])} has no "
-                                     "/rrtapf/obstacles record (a mission with tracked "
-                                     "obstacles needs one per tick)")
+                raise FlightLogError(
+                    f"{log.path}: tick {int(series.tick[k])} has no "
+                    "/rrtapf/obstacles record (a mission with tracked "
+                    "obstacles needs one per tick)"
+                )
         for index, path in new_paths.get(int(series.tick[k]), ()):
             navigator.replace_path(index, path)  # as the runner did, before this tick
-        result = navigator.tick(series.position_m[k][:, :2], active, series.present[k],
-                                obstacles=obstacles)
+        result = navigator.tick(
+            series.position_m[k][:, :2], active, series.present[k], obstacles=obstacles
+        )
         refs = result.references
         out["reference_m"][k] = np.column_stack([refs.position_m, navigator.altitudes_m])
         out["reference_velocity_mps"][k] = np.column_stack([refs.velocity_mps, np.zeros(n)])
@@ -124,9 +131,12 @@ def _recorded_scenes(log: FlightLog, mission: Any) -> dict[int, ObstacleScene] |
     if not mission.tracked_indices():
         return None
     recorded = log.obstacle_scenes()
-    return {int(tick): ObstacleScene(recorded.centers_m[i], recorded.radii_m[i],
-                                     recorded.pose_age_s[i], recorded.stale[i])
-            for i, tick in enumerate(recorded.tick)}
+    return {
+        int(tick): ObstacleScene(
+            recorded.centers_m[i], recorded.radii_m[i], recorded.pose_age_s[i], recorded.stale[i]
+        )
+        for i, tick in enumerate(recorded.tick)
+    }
 
 
 def _applied_replans(log: FlightLog, ids: list[str]) -> dict[int, list[tuple[int, np.ndarray]]]:
@@ -148,8 +158,9 @@ def _difference(recorded: np.ndarray, replayed: np.ndarray) -> np.ndarray:
     return diff.max(axis=2) if diff.shape[2] else np.zeros(diff.shape[:2])
 
 
-def rerun(log: FlightLog, tolerance: float = 0.0,
-          series: FlightSeries | None = None) -> RerunResult:
+def rerun(
+    log: FlightLog, tolerance: float = 0.0, series: FlightSeries | None = None
+) -> RerunResult:
     """Re-run the controller on the recorded inputs and compare (see the module docstring).
 
     A tick whose outputs were not all recorded (the last tick of a truncated log) is compared on
@@ -164,31 +175,41 @@ def rerun(log: FlightLog, tolerance: float = 0.0,
         diffs[name] = _difference(np.where(missing, replayed[name], recorded), replayed[name])
     uavs = []
     for i, uav in enumerate(series.uav_ids):
-        worst = np.max(np.stack([d[:, i] for d in diffs.values()]), axis=0) if series.count \
+        worst = (
+            np.max(np.stack([d[:, i] for d in diffs.values()]), axis=0)
+            if series.count
             else np.zeros(0)
+        )
         over = np.nonzero(worst > tolerance)[0]
-        uavs.append(UavRerun(
-            uav_id=uav,
-            ticks_compared=series.count,
-            max_difference={name: float(d[:, i].max()) if series.count else 0.0
-                            for name, d in diffs.items()},
-            first_divergent_tick=int(series.tick[over[0]]) if len(over) else None,
-        ))
+        uavs.append(
+            UavRerun(
+                uav_id=uav,
+                ticks_compared=series.count,
+                max_difference={
+                    name: float(d[:, i].max()) if series.count else 0.0 for name, d in diffs.items()
+                },
+                first_divergent_tick=int(series.tick[over[0]]) if len(over) else None,
+            )
+        )
     return RerunResult(ticks=series.count, tolerance=tolerance, uavs=uavs)
 
 
 def format_rerun(result: dict[str, Any]) -> str:
     """The ``--rerun`` comparison (its :meth:`RerunResult.as_dict`) for a terminal."""
-    verdict = ("outputs match" + (" exactly" if result["tolerance"] == 0 else
-                                  f" within {result['tolerance']:g}")
-               if result["matches"] else
-               f"outputs DIVERGE from tick {result['first_divergent_tick']}")
+    verdict = (
+        "outputs match"
+        + (" exactly" if result["tolerance"] == 0 else f" within {result['tolerance']:g}")
+        if result["matches"]
+        else f"outputs DIVERGE from tick {result['first_divergent_tick']}"
+    )
     lines = [f"re-run of {result['ticks']} ticks through today's controller: {verdict}"]
     for uav, u in result["uavs"].items():
         d = u["max_difference"]
         first = u["first_divergent_tick"]
-        lines.append(f"  {uav}: max difference reference {d['reference_m']:.3g} m, velocity "
-                     f"{d['reference_velocity_mps']:.3g} m/s, setpoint {d['setpoint_m']:.3g} m, "
-                     f"force {d['total_force']:.3g}; "
-                     + ("no divergence" if first is None else f"first diverges at tick {first}"))
+        lines.append(
+            f"  {uav}: max difference reference {d['reference_m']:.3g} m, velocity "
+            f"{d['reference_velocity_mps']:.3g} m/s, setpoint {d['setpoint_m']:.3g} m, "
+            f"force {d['total_force']:.3g}; "
+            + ("no divergence" if first is None else f"first diverges at tick {first}")
+        )
     return "\n".join(lines)

@@ -73,8 +73,9 @@ class FlightSeries:
         return self.active[:, index] & np.all(np.isfinite(xy), axis=1)
 
 
-def _per_uav(log: FlightLog, topic: str, rows: dict[int, int], ids: list[str],
-             fields: tuple[str, ...]) -> np.ndarray:
+def _per_uav(
+    log: FlightLog, topic: str, rows: dict[int, int], ids: list[str], fields: tuple[str, ...]
+) -> np.ndarray:
     out = np.full((len(rows), len(ids), len(fields)), np.nan)
     column = {uav: i for i, uav in enumerate(ids)}
     for m in log.messages(topic):
@@ -86,8 +87,9 @@ def _per_uav(log: FlightLog, topic: str, rows: dict[int, int], ids: list[str],
     return out
 
 
-def _per_tick(log: FlightLog, topic: str, rows: dict[int, int],
-              fields: tuple[str, ...]) -> np.ndarray:
+def _per_tick(
+    log: FlightLog, topic: str, rows: dict[int, int], fields: tuple[str, ...]
+) -> np.ndarray:
     out = np.full((len(rows), len(fields)), np.nan)
     for m in log.messages(topic):
         row = rows.get(m.get("tick"))
@@ -100,8 +102,9 @@ FLAGS = ("equilibrium", "in_safe_zone", "at_goal")
 """Per-UAV booleans of ``/rrtapf/forces`` (False where a record lacks them)."""
 
 
-def _forces(log: FlightLog, rows: dict[int, int], ids: list[str]
-            ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _forces(
+    log: FlightLog, rows: dict[int, int], ids: list[str]
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     total = np.full((len(rows), len(ids), 2), np.nan)
     flags = {key: np.zeros((len(rows), len(ids)), dtype=bool) for key in FLAGS}
     for m in log.messages(ch.FORCES):
@@ -120,11 +123,13 @@ def flight_series(log: FlightLog) -> FlightSeries:
     inputs = log.tick_inputs()
     ids = inputs.uav_ids or log.uav_ids()
     rows = {int(t): k for k, t in enumerate(inputs.tick)}
-    reference = _per_uav(log, ch.REFERENCE, rows, ids,
-                         ("x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "waiting"))
+    reference = _per_uav(
+        log, ch.REFERENCE, rows, ids, ("x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "waiting")
+    )
     setpoint = _per_uav(log, ch.SETPOINT, rows, ids, ("x_m", "y_m", "z_m"))
-    loop = _per_tick(log, ch.LOOP, rows,
-                     ("period_s", "compute_s", "overrun", "lateness_s", "max_pose_age_s"))
+    loop = _per_tick(
+        log, ch.LOOP, rows, ("period_s", "compute_s", "overrun", "lateness_s", "max_pose_age_s")
+    )
     total, flags = _forces(log, rows, ids)
     n = len(ids)
     position = inputs.position_m if inputs.position_m.size else np.empty((0, n, 3))

@@ -111,8 +111,13 @@ def link_loss_reaction(on_link_loss: str) -> str:
 class Crew:
     """The links, senders and states of all UAVs of a mission, in mission order."""
 
-    def __init__(self, mission: Mission, links: Sequence[Any], log: GuardedLog,
-                 senders: Sequence[LinkSender] = ()) -> None:
+    def __init__(
+        self,
+        mission: Mission,
+        links: Sequence[Any],
+        log: GuardedLog,
+        senders: Sequence[LinkSender] = (),
+    ) -> None:
         self.mission = mission
         self.links = list(links)
         self.senders = list(senders)
@@ -134,9 +139,18 @@ class Crew:
     def in_the_air(self, now_s: float) -> np.ndarray:
         """(N,) bool: UAVs that may be in the air: taking off, flying, landing, or lost less
         than ``LOST_AIRBORNE_S`` ago (after that the firmware watchdog has stopped them)."""
-        return np.array([s.phase in AIRBORNE or (
-            s.phase is Phase.LOST and s.lost_since_s is not None
-            and now_s - s.lost_since_s < LOST_AIRBORNE_S) for s in self.states], dtype=bool)
+        return np.array(
+            [
+                s.phase in AIRBORNE
+                or (
+                    s.phase is Phase.LOST
+                    and s.lost_since_s is not None
+                    and now_s - s.lost_since_s < LOST_AIRBORNE_S
+                )
+                for s in self.states
+            ],
+            dtype=bool,
+        )
 
     def set_phase(self, index: int, phase: Phase, message: str = "") -> None:
         state = self.states[index]
@@ -185,8 +199,12 @@ class Crew:
             for failure in sender.take_failures():
                 uav = self.ids[index]
                 final = failure.command in (Land.name, StopMotors.name, EmergencyStop.name)
-                self.event("uav_error", uav, f"{failure.command} failed: {failure.error}",
-                           "left_to_firmware" if final else "land_uav")
+                self.event(
+                    "uav_error",
+                    uav,
+                    f"{failure.command} failed: {failure.error}",
+                    "left_to_firmware" if final else "land_uav",
+                )
                 if final:
                     self.lose(index, f"{failure.command} failed; left to the firmware")
                 else:
@@ -200,11 +218,15 @@ class Crew:
             return
         reaction = link_loss_reaction(self.mission.safety.on_link_loss)
         if state.last_xy_m is not None:
-            state.footprint = Footprint.coasting(state.uav_id, state.last_xy_m,
-                                                 state.last_vxy_mps)
+            state.footprint = Footprint.coasting(state.uav_id, state.last_xy_m, state.last_vxy_mps)
         self.set_phase(index, Phase.LOST, message)
-        self.event("link_lost", state.uav_id, f"{message}; the UAV is left to its firmware "
-                   "watchdog (level out after 0.5 s, motors off after 2 s)", reaction)
+        self.event(
+            "link_lost",
+            state.uav_id,
+            f"{message}; the UAV is left to its firmware "
+            "watchdog (level out after 0.5 s, motors off after 2 s)",
+            reaction,
+        )
         if reaction == "land_all":
             self.request_stop("land_all", f"link_lost: {state.uav_id}")
 
@@ -235,8 +257,12 @@ class Crew:
             distance = math.dist((x, y), state.last_xy_m)
             state.clearing_s = max(1.0, distance / CLEARING_SPEED_MPS)
             z = self._altitude_m(index)
-            self.event("landing_spot", state.uav_id, f"moves {distance:.2f} m clear of "
-                       f"{below} (on the floor below it) before landing", "go_to")
+            self.event(
+                "landing_spot",
+                state.uav_id,
+                f"moves {distance:.2f} m clear of {below} (on the floor below it) before landing",
+                "go_to",
+            )
             self.command(index, GoTo((x, y, z), state.yaw_rad, state.clearing_s))
             self.command(index, Pause(state.clearing_s))
         self.command(index, Land(self.mission.control.landing_duration_s))
@@ -259,8 +285,11 @@ class Crew:
             if state.phase is Phase.LOST and state.footprint is not None:
                 out.append(state.footprint)
             elif state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LANDING):
-                where = (state.blind_from_m[:2] if state.blind_from_m is not None
-                         else state.land_xy_m or state.last_xy_m)
+                where = (
+                    state.blind_from_m[:2]
+                    if state.blind_from_m is not None
+                    else state.land_xy_m or state.last_xy_m
+                )
                 if where is not None:
                     out.append(Footprint.point(state.uav_id, where))
         return out
@@ -274,9 +303,13 @@ class Crew:
         if here is None or not footprints:
             return None
         zone, margin = self.mission.zone, self.mission.control.zone_margin_m
-        return clear_spot(here, footprints, self.mission.safety.landing_clearance_m,
-                          (zone.x_min_m + margin, zone.y_min_m + margin),
-                          (zone.x_max_m - margin, zone.y_max_m - margin))
+        return clear_spot(
+            here,
+            footprints,
+            self.mission.safety.landing_clearance_m,
+            (zone.x_min_m + margin, zone.y_min_m + margin),
+            (zone.x_max_m - margin, zone.y_max_m - margin),
+        )
 
     def predicted_xy(self, index: int, now_s: float) -> tuple[float, float] | None:
         """Where a lost UAV may be now: along its coasting footprint (None for the others)."""
@@ -295,7 +328,8 @@ class Crew:
         xy_ok = np.isfinite(xy).all(axis=1).tolist()
         vxy_ok = np.isfinite(vxy).all(axis=1).tolist()
         for state, seen, (x, y), moving, (vx, vy) in zip(
-                self.states, xy_ok, xy.tolist(), vxy_ok, vxy.tolist(), strict=True):
+            self.states, xy_ok, xy.tolist(), vxy_ok, vxy.tolist(), strict=True
+        ):
             if seen and state.blind_from_m is None and state.phase is not Phase.LOST:
                 state.last_xy_m = (x, y)
                 if moving:
@@ -315,8 +349,9 @@ class Crew:
             self.land(index, reason)
 
     def emergency_stop(self, index: int, reason: str) -> None:
-        if self.states[index].phase in AIRBORNE and self.command(index, EmergencyStop(),
-                                                                 urgent=True):
+        if self.states[index].phase in AIRBORNE and self.command(
+            index, EmergencyStop(), urgent=True
+        ):
             self.set_phase(index, Phase.STOPPED, reason)
 
     def emergency_stop_all(self, reason: str) -> None:
@@ -326,8 +361,7 @@ class Crew:
     # ---- landings in progress
 
     def landing_deadline_s(self, state: UavState) -> float:
-        return ((state.landing_since_s or 0.0) + self._landing_time_s(state)
-                + LANDING_MARGIN_S)
+        return (state.landing_since_s or 0.0) + self._landing_time_s(state) + LANDING_MARGIN_S
 
     def _landing_time_s(self, state: UavState) -> float:
         if state.blind_from_m is None:
@@ -348,13 +382,19 @@ class Crew:
             self.set_phase(index, Phase.LANDED, "blind descent over, motors stopped")
             return
         vz = -speed if z > BLIND_FLOOR_M else 0.0
-        self.send_setpoint(index, FullState((x, y, z), (0.0, 0.0, vz), (0.0, 0.0, 0.0),
-                                            state.yaw_rad))
-        self.log.setpoint(now_ns(), state.uav_id, (x, y, z), state.yaw_rad,
-                          velocity_mps=(0.0, 0.0, vz), kind="blind_descent")
+        self.send_setpoint(
+            index, FullState((x, y, z), (0.0, 0.0, vz), (0.0, 0.0, 0.0), state.yaw_rad)
+        )
+        self.log.setpoint(
+            now_ns(),
+            state.uav_id,
+            (x, y, z),
+            state.yaw_rad,
+            velocity_mps=(0.0, 0.0, vz),
+            kind="blind_descent",
+        )
 
-    def tick_landings(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray
-                      ) -> None:
+    def tick_landings(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray) -> None:
         """Advance every landing: blind descents stream their next setpoint; a UAV seen on the
         floor is landed (:meth:`update_landing`); one past its deadline has its motors stopped."""
         for index, state in enumerate(self.states):
@@ -364,13 +404,15 @@ class Crew:
         self.update_landing(now_s, positions_m, pose_age_s)
         for index, state in enumerate(self.states):
             if state.phase is Phase.LANDING and now_s > self.landing_deadline_s(state):
-                self.event("landing_timeout", state.uav_id,
-                           f"still landing {now_s - state.landing_since_s:.1f} s after it "
-                           "began", "emergency_stop")
+                self.event(
+                    "landing_timeout",
+                    state.uav_id,
+                    f"still landing {now_s - state.landing_since_s:.1f} s after it began",
+                    "emergency_stop",
+                )
                 self.emergency_stop(index, "landing timeout")
 
-    def update_landing(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray
-                       ) -> None:
+    def update_landing(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray) -> None:
         """High-level landings that are down become landed. Without a fresh pose (older than
         ``safety.stale_pose_land``) a UAV counts as landed once its landing has surely ended;
         with one that still shows it in the air it stays landing (the deadline of

@@ -82,7 +82,8 @@ class FlightOptions:
     time_limit_s: float | None = None
     connect_timeout_s: float = 10.0
     toc_cache_dir: str | None = field(
-        default_factory=lambda: str(Path.home() / ".cache" / "rrtapf" / "toc"))
+        default_factory=lambda: str(Path.home() / ".cache" / "rrtapf" / "toc")
+    )
     """cflib's TOC cache (keyed by the TOC's CRC): a radio link skips the TOC download after
     the first connect. None: no cache."""
     status: bool = True
@@ -122,12 +123,16 @@ class UavOutcome:
     crashed: bool = False
 
     def as_dict(self) -> dict[str, Any]:
-        return {"phase": self.phase, "reached_goal": self.reached_goal,
-                "landing_reason": self.landing_reason,
-                "distance_to_goal_m": self.distance_to_goal_m, "distance_source": "estimate",
-                "estimate_reliable": self.estimate_reliable,
-                "truth_distance_to_goal_m": self.truth_distance_to_goal_m,
-                "crashed": self.crashed}
+        return {
+            "phase": self.phase,
+            "reached_goal": self.reached_goal,
+            "landing_reason": self.landing_reason,
+            "distance_to_goal_m": self.distance_to_goal_m,
+            "distance_source": "estimate",
+            "estimate_reliable": self.estimate_reliable,
+            "truth_distance_to_goal_m": self.truth_distance_to_goal_m,
+            "crashed": self.crashed,
+        }
 
 
 @dataclass
@@ -153,8 +158,11 @@ class FlightReport:
 
     @property
     def success(self) -> bool:
-        return (self.outcome == "completed" and not self.crashed
-                and all(u.reached_goal for u in self.uavs.values()))
+        return (
+            self.outcome == "completed"
+            and not self.crashed
+            and all(u.reached_goal for u in self.uavs.values())
+        )
 
 
 def default_log_path(mission: Mission) -> str:
@@ -162,8 +170,13 @@ def default_log_path(mission: Mission) -> str:
     return str(Path("logs") / f"{mission.name}-{stamp}.mcap")
 
 
-def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = None,
-                stream: TextIO | None = None) -> FlightReport:
+def fly_mission(
+    mission: Mission,
+    options: FlightOptions,
+    *,
+    sim_server: Any = None,
+    stream: TextIO | None = None,
+) -> FlightReport:
     """Fly ``mission``; raises for what stops it before takeoff (planning, links, preflight,
     a signal: :class:`FlightSignal`). Whatever happens, the log gets an outcome.
 
@@ -177,11 +190,21 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
     with ExitStack() as stack:
         interrupts = stack.enter_context(FlightInterrupts())
         simulated = bool(options.sim or sim_server is not None)
-        run_info = {"command": "fly", "version": __version__, "sim": simulated,
-                    "sim_link": options.sim_link if simulated else None, "seed": seed,
-                    "mission_file": mission.source_path, **clock_anchor()}
-        writer = FlightLogWriter(log_path, run_info=run_info, clock_ns=now_ns,
-                                 log_time_offset_ns=run_info["log_time_offset_ns"])
+        run_info = {
+            "command": "fly",
+            "version": __version__,
+            "sim": simulated,
+            "sim_link": options.sim_link if simulated else None,
+            "seed": seed,
+            "mission_file": mission.source_path,
+            **clock_anchor(),
+        }
+        writer = FlightLogWriter(
+            log_path,
+            run_info=run_info,
+            clock_ns=now_ns,
+            log_time_offset_ns=run_info["log_time_offset_ns"],
+        )
         printer = StatusPrinter(stream) if options.status else None
         log = GuardedLog(writer, stream, on_phase=printer.phase if printer else None)
         stack.callback(_close_log, writer, log)
@@ -190,42 +213,79 @@ def fly_mission(mission: Mission, options: FlightOptions, *, sim_server: Any = N
             if options.live is not None:
                 live = LiveView(writer, *options.live)
                 stack.callback(live.close)
-                log.event(now_ns(), "live_view", None, f"serving the flight's channels on "
-                          f"{live.url}", "none")
-                print(f"rrtapf: live view on {live.url} (Foxglove: Open connection, Foxglove "
-                      "WebSocket)", file=stream or sys.stderr)
+                log.event(
+                    now_ns(),
+                    "live_view",
+                    None,
+                    f"serving the flight's channels on {live.url}",
+                    "none",
+                )
+                print(
+                    f"rrtapf: live view on {live.url} (Foxglove: Open connection, Foxglove "
+                    "WebSocket)",
+                    file=stream or sys.stderr,
+                )
             log.phase("plan", t_ns=now_ns())
             plans = plan_mission(mission, seed)
             for plan in plans:
-                log.plan(plan.uav_id, plan.raw_path_m, plan.smooth_path_m,
-                         iterations=plan.iterations, nodes=len(plan.nodes_m),
-                         planning_time_s=plan.planning_time_s,
-                         min_clearance_m=plan.min_clearance_m)
+                log.plan(
+                    plan.uav_id,
+                    plan.raw_path_m,
+                    plan.smooth_path_m,
+                    iterations=plan.iterations,
+                    nodes=len(plan.nodes_m),
+                    planning_time_s=plan.planning_time_s,
+                    min_clearance_m=plan.min_clearance_m,
+                )
             sim = sim_server
             if sim is None and options.sim:
                 from rrtapf_flight.sim import SimProcess
 
-                sim = stack.enter_context(SimProcess.from_mission(mission,
-                                                                  **options.sim_options))
+                sim = stack.enter_context(SimProcess.from_mission(mission, **options.sim_options))
             n = len(mission.uavs)
             default_uris = sim.uris[:n] if sim is not None else [u.uri for u in mission.uavs]
             if sim is not None and options.sim_link == "radio":
                 default_uris = [u.replace("udp://", "simradio://", 1) for u in default_uris]
-            uris = [options.uri_overrides.get(u.id, uri)
-                    for u, uri in zip(mission.uavs, default_uris, strict=True)]
+            uris = [
+                options.uri_overrides.get(u.id, uri)
+                for u, uri in zip(mission.uavs, default_uris, strict=True)
+            ]
             observers = observer_pairs(mission.obstacles, options.uri_overrides)
             if sim is not None:  # the carried drones follow the UAVs (their links stay UDP)
-                observers = [(name, uri) for (name, _), uri in
-                             zip(observers, sim.uris[n:], strict=True)]
-            log.event(now_ns(), "links", None, "URIs: " + ", ".join(
-                f"{name}={uri}" for name, uri in
-                [*zip((u.id for u in mission.uavs), uris, strict=True), *observers]), "none")
+                observers = [
+                    (name, uri) for (name, _), uri in zip(observers, sim.uris[n:], strict=True)
+                ]
+            log.event(
+                now_ns(),
+                "links",
+                None,
+                "URIs: "
+                + ", ".join(
+                    f"{name}={uri}"
+                    for name, uri in [
+                        *zip((u.id for u in mission.uavs), uris, strict=True),
+                        *observers,
+                    ]
+                ),
+                "none",
+            )
             for load in radio_budget(mission, uris, observers):
                 log.event(now_ns(), "radio_budget", None, load.line(), "none")
                 if load.fraction > WARN_FRACTION:
                     print(f"rrtapf: {load.line()}", file=stream or sys.stderr)
-            return _flight(mission, options, plans, uris, observers, log, log_path, sim, seed,
-                           printer, interrupts)
+            return _flight(
+                mission,
+                options,
+                plans,
+                uris,
+                observers,
+                log,
+                log_path,
+                sim,
+                seed,
+                printer,
+                interrupts,
+            )
         except RrtapfError as err:
             log.outcome("aborted", str(err), t_ns=now_ns())
             raise
@@ -246,10 +306,13 @@ def clock_anchor() -> dict[str, Any]:
     wall-clock start and the host."""
     wall_ns, mono_ns = time.time_ns(), time.monotonic_ns()
     started = datetime.fromtimestamp(wall_ns / 1e9, tz=timezone.utc)
-    return {"start_time_utc": started.isoformat(timespec="milliseconds"),
-            "start_unix_ns": wall_ns, "host": socket.gethostname(),
-            "log_time_offset_ns": wall_ns - mono_ns,
-            "log_time": "Unix epoch ns: the monotonic clock plus log_time_offset_ns"}
+    return {
+        "start_time_utc": started.isoformat(timespec="milliseconds"),
+        "start_unix_ns": wall_ns,
+        "host": socket.gethostname(),
+        "log_time_offset_ns": wall_ns - mono_ns,
+        "log_time": "Unix epoch ns: the monotonic clock plus log_time_offset_ns",
+    }
 
 
 def _close_log(writer: FlightLogWriter, log: GuardedLog) -> None:
@@ -261,8 +324,14 @@ def _close_log(writer: FlightLogWriter, log: GuardedLog) -> None:
             raise
 
 
-def _open_swarm(ids: list[str], uris: list[str], observers: list[tuple[str, str]],
-                options: FlightOptions, log: GuardedLog, pose_period_ms: int) -> SwarmLinks:
+def _open_swarm(
+    ids: list[str],
+    uris: list[str],
+    observers: list[tuple[str, str]],
+    options: FlightOptions,
+    log: GuardedLog,
+    pose_period_ms: int,
+) -> SwarmLinks:
     cache = options.toc_cache_dir
     if cache is not None:
         try:
@@ -270,11 +339,17 @@ def _open_swarm(ids: list[str], uris: list[str], observers: list[tuple[str, str]
         except OSError:
             cache = None  # not writable: connect without the cache
     try:
-        workers = (default_workers(len(ids)) if options.link_workers is None
-                   else options.link_workers)
-        return SwarmLinks.open(zip(ids, uris, strict=True), timeout_s=options.connect_timeout_s,
-                               toc_cache_dir=cache, pose_period_ms=pose_period_ms,
-                               link_workers=workers, observers=observers)
+        workers = (
+            default_workers(len(ids)) if options.link_workers is None else options.link_workers
+        )
+        return SwarmLinks.open(
+            zip(ids, uris, strict=True),
+            timeout_s=options.connect_timeout_s,
+            toc_cache_dir=cache,
+            pose_period_ms=pose_period_ms,
+            link_workers=workers,
+            observers=observers,
+        )
     except LinkError as err:
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
         raise
@@ -282,25 +357,49 @@ def _open_swarm(ids: list[str], uris: list[str], observers: list[tuple[str, str]
 
 def _pose_logger(log: GuardedLog, uav_id: str) -> Callable[[Any], None]:
     """Every pose into the log (on cflib's thread, or a link worker pool's post office)."""
+
     def on_pose(sample: Any) -> None:
         x, y, z = sample.position_m
         vx, vy, vz = sample.velocity_mps
-        log.pose(int(sample.t_receive_s * 1e9), uav_id, x, y, z, vx, vy, vz, math.nan,
-                 sample.timestamp_ms)
+        log.pose(
+            int(sample.t_receive_s * 1e9),
+            uav_id,
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            math.nan,
+            sample.timestamp_ms,
+        )
+
     return on_pose
 
 
 def _obstacle_pose_logger(log: GuardedLog, obstacle_id: str) -> Callable[[Any], None]:
     def on_pose(sample: Any) -> None:
-        log.obstacle_pose(int(sample.t_receive_s * 1e9), obstacle_id, sample.position_m,
-                          sample.velocity_mps, sample.timestamp_ms)
+        log.obstacle_pose(
+            int(sample.t_receive_s * 1e9),
+            obstacle_id,
+            sample.position_m,
+            sample.velocity_mps,
+            sample.timestamp_ms,
+        )
+
     return on_pose
 
 
 def _status_logger(log: GuardedLog, uav_id: str) -> Callable[[Any], None]:
     def on_status(sample: Any) -> None:
-        log.battery(int(sample.t_receive_s * 1e9), uav_id, sample.battery_v,
-                    pm_state=sample.pm_state, low=sample.pm_state == 3)
+        log.battery(
+            int(sample.t_receive_s * 1e9),
+            uav_id,
+            sample.battery_v,
+            pm_state=sample.pm_state,
+            low=sample.pm_state == 3,
+        )
+
     return on_status
 
 
@@ -309,21 +408,35 @@ def pose_period_ms(mission: Mission) -> int:
     return int(min(2540, max(10, round(100.0 / mission.control.pose_rate_hz) * 10)))
 
 
-def radio_budget(mission: Mission, uris: list[str],
-                 observers: list[tuple[str, str]] | None = None) -> list[RadioLoad]:
+def radio_budget(
+    mission: Mission, uris: list[str], observers: list[tuple[str, str]] | None = None
+) -> list[RadioLoad]:
     """The load of every Crazyradio the mission's URIs use (:mod:`rrtapf_flight.link.budget`),
     the tracked obstacles' included (``observers``; default: their URIs in the mission)."""
     pose_hz = 1000.0 / pose_period_ms(mission)
     demand = link_demand(mission.control.rate_hz, pose_hz)
     tracked = observer_pairs(mission.obstacles) if observers is None else observers
-    return radio_loads(zip((u.id for u in mission.uavs), uris, strict=True), demand,
-                       tracked, observer_demand(pose_hz))
+    return radio_loads(
+        zip((u.id for u in mission.uavs), uris, strict=True),
+        demand,
+        tracked,
+        observer_demand(pose_hz),
+    )
 
 
-def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris: list[str],
-            observers: list[tuple[str, str]], log: GuardedLog, log_path: str, sim: Any,
-            seed: int, printer: StatusPrinter | None, interrupts: FlightInterrupts
-            ) -> FlightReport:
+def _flight(
+    mission: Mission,
+    options: FlightOptions,
+    plans: list[UavPlan],
+    uris: list[str],
+    observers: list[tuple[str, str]],
+    log: GuardedLog,
+    log_path: str,
+    sim: Any,
+    seed: int,
+    printer: StatusPrinter | None,
+    interrupts: FlightInterrupts,
+) -> FlightReport:
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
     with _open_swarm(ids, uris, observers, options, log, pose_period_ms(mission)) as swarm:
@@ -355,9 +468,18 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
                 hooks = _TickHooks(truth, options, sim)
                 if sim is not None and tracks is not None:
                     sim.start_motion()  # the carried obstacles set off with the navigation
-                result = navigate(crew, board, navigator, interrupts, printer, time_limit,
-                                  on_tick=hooks, tracks=tracks,
-                                  observers=list(swarm.observers), replans=replans)
+                result = navigate(
+                    crew,
+                    board,
+                    navigator,
+                    interrupts,
+                    printer,
+                    time_limit,
+                    on_tick=hooks,
+                    tracks=tracks,
+                    observers=list(swarm.observers),
+                    replans=replans,
+                )
                 notes.extend(hooks.report_missed(mission.control.rate_hz))
                 outcome, message = result.reason, result.message
             elif interrupts.count:
@@ -378,19 +500,35 @@ def _flight(mission: Mission, options: FlightOptions, plans: list[UavPlan], uris
             _wait_landed(crew, board, interrupts, truth)
         report = _report(crew, board, truth, result, outcome, message, log_path, interrupts)
         report.notes = notes
-        log.outcome(report.outcome, report.message,
-                    duration_s=result.duration_s if result else None,
-                    uavs={uav: {"phase": u.phase, "landed": u.phase == "landed",
-                                "reached_goal": u.reached_goal,
-                                "landing_reason": u.landing_reason,
-                                "message": _uav_message(u)} for uav, u in report.uavs.items()},
-                    t_ns=now_ns())
+        log.outcome(
+            report.outcome,
+            report.message,
+            duration_s=result.duration_s if result else None,
+            uavs={
+                uav: {
+                    "phase": u.phase,
+                    "landed": u.phase == "landed",
+                    "reached_goal": u.reached_goal,
+                    "landing_reason": u.landing_reason,
+                    "message": _uav_message(u),
+                }
+                for uav, u in report.uavs.items()
+            },
+            t_ns=now_ns(),
+        )
         return report
 
 
-def _report(crew: Crew, board: TelemetryBoard, truth: _TruthRecorder,
-            result: NavigationResult | None, outcome: str, message: str, log_path: str,
-            interrupts: FlightInterrupts) -> FlightReport:
+def _report(
+    crew: Crew,
+    board: TelemetryBoard,
+    truth: _TruthRecorder,
+    result: NavigationResult | None,
+    outcome: str,
+    message: str,
+    log_path: str,
+    interrupts: FlightInterrupts,
+) -> FlightReport:
     """Per-UAV facts and the run's outcome, no more than the measurements show."""
     mission = crew.mission
     positions = board.snapshot().position_m
@@ -399,26 +537,41 @@ def _report(crew: Crew, board: TelemetryBoard, truth: _TruthRecorder,
     uavs: dict[str, UavOutcome] = {}
     for i, state in enumerate(crew.states):
         landed = state.phase is Phase.LANDED
-        reached = (landed and state.landing_reason == MISSION_END and outcome == "completed"
-                   and at_goal.get(state.uav_id, False))
+        reached = (
+            landed
+            and state.landing_reason == MISSION_END
+            and outcome == "completed"
+            and at_goal.get(state.uav_id, False)
+        )
         seen = math.isfinite(positions[i, 0])
         uavs[state.uav_id] = UavOutcome(
-            phase=state.phase.value, reached_goal=bool(reached),
+            phase=state.phase.value,
+            reached_goal=bool(reached),
             landing_reason=state.landing_reason,
             distance_to_goal_m=math.dist(positions[i, :2], mission.goal_m) if seen else None,
             estimate_reliable=not state.blind,
-            truth_distance_to_goal_m=(math.dist(truth_xy[i], mission.goal_m)
-                                      if truth_xy is not None else None),
-            crashed=state.uav_id in truth.crashed)
+            truth_distance_to_goal_m=(
+                math.dist(truth_xy[i], mission.goal_m) if truth_xy is not None else None
+            ),
+            crashed=state.uav_id in truth.crashed,
+        )
     if outcome == "completed" and not all(u.reached_goal for u in uavs.values()):
         missed = [uav for uav, u in uavs.items() if not u.reached_goal]
         outcome = "partial"
         message = f"{message}; not at the goal: {', '.join(missed)}"
     if truth.crashed:
-        outcome, message = "crashed", f"{message}; crashed (ground truth): " + ", ".join(
-            sorted(truth.crashed))
-    report = FlightReport(outcome, message, log_path, uavs, result,
-                          signal_name=interrupts.name if outcome == "interrupted" else None)
+        outcome, message = (
+            "crashed",
+            f"{message}; crashed (ground truth): " + ", ".join(sorted(truth.crashed)),
+        )
+    report = FlightReport(
+        outcome,
+        message,
+        log_path,
+        uavs,
+        result,
+        signal_name=interrupts.name if outcome == "interrupted" else None,
+    )
     truth.fill(report)
     return report
 
@@ -445,8 +598,13 @@ class _TickHooks:
         self.truth.record_soon()
         for index, fault in self.pending.pop(tick, ()):
             self.sim.inject(index, fault)
-            self.truth.log.event(now_ns(), "sim_fault", self.truth.ids[index],
-                                 f"injected {fault} into the simulator", "none")
+            self.truth.log.event(
+                now_ns(),
+                "sim_fault",
+                self.truth.ids[index],
+                f"injected {fault} into the simulator",
+                "none",
+            )
         if self.options.on_tick is not None:
             self.options.on_tick(tick)
 
@@ -455,20 +613,24 @@ class _TickHooks:
         missed = []
         for tick, faults in sorted(self.pending.items()):
             for index, fault in faults:
-                text = (f"{fault} on {self.truth.ids[index]} at {tick / rate_hz:g} s was never "
-                        "injected: the navigation had ended")
-                self.truth.log.event(now_ns(), "sim_fault_missed", self.truth.ids[index], text,
-                                     "none")
+                text = (
+                    f"{fault} on {self.truth.ids[index]} at {tick / rate_hz:g} s was never "
+                    "injected: the navigation had ended"
+                )
+                self.truth.log.event(
+                    now_ns(), "sim_fault_missed", self.truth.ids[index], text, "none"
+                )
                 missed.append(text)
         return missed
 
 
 def _preflight(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> None:
     log.phase("preflight", t_ns=now_ns())
-    params = PreflightParams(min_battery_v=mission.safety.min_battery_preflight_v,
-                             start_tolerance_m=mission.safety.start_tolerance_m,
-                             onboard_controller=ONBOARD_CONTROLLERS[
-                                 mission.control.onboard_controller])
+    params = PreflightParams(
+        min_battery_v=mission.safety.min_battery_preflight_v,
+        start_tolerance_m=mission.safety.start_tolerance_m,
+        onboard_controller=ONBOARD_CONTROLLERS[mission.control.onboard_controller],
+    )
     starts = {u.id: u.start_m for u in mission.uavs}
     results = swarm.preflight(starts, mission.zone, params)
     failures = []
@@ -484,8 +646,9 @@ def _preflight(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> None:
         raise PreflightError(first.uav_id, f"{first.check}: {first.message}{others}")
 
 
-def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
-              truth: _TruthRecorder) -> bool:
+def _take_off(
+    crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts, truth: _TruthRecorder
+) -> bool:
     """High-level takeoff of every UAV to its start altitude, after handing each commander
     to the high-level commander; True when all are airborne."""
     control = crew.mission.control
@@ -493,11 +656,17 @@ def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
     altitudes = np.clip(crew.mission.starts_m()[:, 2], low[2], high[2])  # the geofence
     for i, state in enumerate(crew.states):
         crew.set_phase(i, Phase.TAKING_OFF, f"to {altitudes[i]:.2f} m")
-        crew.event("commander_handover", state.uav_id, "notify_setpoint_stop before the "
-                   "high-level takeoff: a low-level priority left by an earlier session would "
-                   "make the firmware drop it", "none")
-        crew.command(i, Takeoff(float(altitudes[i]), control.takeoff_duration_s,
-                                yaw_rad=state.yaw_rad))
+        crew.event(
+            "commander_handover",
+            state.uav_id,
+            "notify_setpoint_stop before the "
+            "high-level takeoff: a low-level priority left by an earlier session would "
+            "make the firmware drop it",
+            "none",
+        )
+        crew.command(
+            i, Takeoff(float(altitudes[i]), control.takeoff_duration_s, yaw_rad=state.yaw_rad)
+        )
     deadline = time.monotonic() + control.takeoff_duration_s + TAKEOFF_MARGIN_S
     while time.monotonic() < deadline:
         if interrupts.count:
@@ -518,24 +687,27 @@ def _take_off(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
     return False
 
 
-def _wait_landed(crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts,
-                 truth: _TruthRecorder) -> None:
+def _wait_landed(
+    crew: Crew, board: TelemetryBoard, interrupts: FlightInterrupts, truth: _TruthRecorder
+) -> None:
     """Wait for every landing UAV to be down (each landing has its own deadline, then its
     motors stop), and for every lost one to have been stopped by its firmware watchdog
     (``LOST_AIRBORNE_S``); a second signal stops every motor."""
-    landing_s = max((crew.landing_deadline_s(s) for s in crew.states
-                     if s.phase is Phase.LANDING), default=time.monotonic())
+    landing_s = max(
+        (crew.landing_deadline_s(s) for s in crew.states if s.phase is Phase.LANDING),
+        default=time.monotonic(),
+    )
     deadline = max(landing_s, time.monotonic() + LOST_AIRBORNE_S) + LANDING_MARGIN_S
     while crew.in_the_air(time.monotonic()).any():
         if interrupts.count >= 2 and crew.mask(*AIRBORNE).any():
-            crew.event("interrupted", None, f"second {interrupts.name}: emergency stop",
-                       "emergency_stop")
+            crew.event(
+                "interrupted", None, f"second {interrupts.name}: emergency stop", "emergency_stop"
+            )
             crew.emergency_stop_all(f"second {interrupts.name}")
             break
         now = time.monotonic()
         if now > deadline:
-            crew.event("landing_timeout", None, "landing did not finish in time",
-                       "emergency_stop")
+            crew.event("landing_timeout", None, "landing did not finish in time", "emergency_stop")
             crew.emergency_stop_all("landing timeout")
             break
         crew.react_to_failures()
@@ -587,8 +759,7 @@ class _TruthRecorder:
         if self.sim is None:
             return
         if self._thread is None:
-            self._thread = threading.Thread(target=self._serve, daemon=True,
-                                            name="rrtapf-truth")
+            self._thread = threading.Thread(target=self._serve, daemon=True, name="rrtapf-truth")
             self._thread.start()
         self._wanted.set()
 
@@ -611,7 +782,7 @@ class _TruthRecorder:
 
     def _record(self) -> None:
         t_ns = now_ns()
-        truths = self.sim.ground_truth()[:len(self.ids)]  # then the carried obstacles
+        truths = self.sim.ground_truth()[: len(self.ids)]  # then the carried obstacles
         if self.tracked:
             self.centers = np.array(self.sim.obstacle_truth(), dtype=float).reshape(-1, 2)
             self.log.obstacle_truth(t_ns, self.obstacle_ids, self.centers)
@@ -645,5 +816,12 @@ class _TruthRecorder:
         report.crashed = sorted(self.crashed)
 
 
-__all__ = ["AIRBORNE", "FlightOptions", "FlightReport", "FlightSignal", "UavOutcome",
-           "default_log_path", "fly_mission"]
+__all__ = [
+    "AIRBORNE",
+    "FlightOptions",
+    "FlightReport",
+    "FlightSignal",
+    "UavOutcome",
+    "default_log_path",
+    "fly_mission",
+]

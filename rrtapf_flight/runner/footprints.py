@@ -37,8 +37,13 @@ class Footprint:
         return cls(uav_id, xy, xy)
 
     @classmethod
-    def coasting(cls, uav_id: str, xy_m: Sequence[float], velocity_mps: Sequence[float],
-                 coast_s: float = LOST_COAST_S) -> Footprint:
+    def coasting(
+        cls,
+        uav_id: str,
+        xy_m: Sequence[float],
+        velocity_mps: Sequence[float],
+        coast_s: float = LOST_COAST_S,
+    ) -> Footprint:
         """From its last pose along its last velocity for ``coast_s`` (a lost UAV)."""
         vx, vy = (float(v) if math.isfinite(v) else 0.0 for v in velocity_mps[:2])
         x, y = float(xy_m[0]), float(xy_m[1])
@@ -61,8 +66,13 @@ def _gap_m(xy_m: np.ndarray, footprints: Sequence[Footprint]) -> float:
     return min(math.dist(xy_m, f.nearest_m(xy_m)) for f in footprints)
 
 
-def clear_spot(here_m: Sequence[float], footprints: Sequence[Footprint], clearance_m: float,
-               low_m: Sequence[float], high_m: Sequence[float]) -> Spot | None:
+def clear_spot(
+    here_m: Sequence[float],
+    footprints: Sequence[Footprint],
+    clearance_m: float,
+    low_m: Sequence[float],
+    high_m: Sequence[float],
+) -> Spot | None:
     """The spot nearest ``here_m`` that is at least ``clearance_m`` from every footprint and
     inside [``low_m``, ``high_m``] (searched on rings of 16 directions, a tenth of the
     clearance apart, out to four clearances; failing that, the candidate with the widest gap),
@@ -74,8 +84,9 @@ def clear_spot(here_m: Sequence[float], footprints: Sequence[Footprint], clearan
     angles = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
     best, best_gap = here, _gap_m(here, footprints)
     for radius in np.arange(1, 41) * clearance_m / 10:
-        ring = np.clip(here + radius * np.column_stack([np.cos(angles), np.sin(angles)]),
-                       low_m[:2], high_m[:2])
+        ring = np.clip(
+            here + radius * np.column_stack([np.cos(angles), np.sin(angles)]), low_m[:2], high_m[:2]
+        )
         gaps = [_gap_m(point, footprints) for point in ring]
         k = int(np.argmax(gaps))
         if gaps[k] >= clearance_m:

@@ -18,16 +18,22 @@ from rrtapf_flight.flightlog import FlightLogWriter
 class GuardedLog:
     """``on_phase(phase, uav_id, message)``: told of every phase written (the live status)."""
 
-    def __init__(self, log: FlightLogWriter, stream: TextIO | None = None, *,
-                 on_phase: Callable[[str, str | None, str], None] | None = None) -> None:
+    def __init__(
+        self,
+        log: FlightLogWriter,
+        stream: TextIO | None = None,
+        *,
+        on_phase: Callable[[str, str | None, str], None] | None = None,
+    ) -> None:
         self._log = log
         self._stream = stream
         self._on_phase = on_phase
         self.failure: str | None = None
         self.path = log.path
 
-    def phase(self, phase: str, *, uav_id: str | None = None, message: str = "",
-              t_ns: int | None = None) -> None:
+    def phase(
+        self, phase: str, *, uav_id: str | None = None, message: str = "", t_ns: int | None = None
+    ) -> None:
         self._guarded("phase")(phase, uav_id=uav_id, message=message, t_ns=t_ns)
         if self._on_phase is not None:
             self._on_phase(phase, uav_id, message)
@@ -47,8 +53,10 @@ class GuardedLog:
                 return method(*args, **kwargs)
             except Exception as exc:  # noqa: BLE001 - flight control must go on
                 self.failure = f"{type(exc).__name__}: {exc}"
-                print(f"rrtapf: the flight log failed, nothing more is written: {self.failure}",
-                      file=self._stream or sys.stderr)
+                print(
+                    f"rrtapf: the flight log failed, nothing more is written: {self.failure}",
+                    file=self._stream or sys.stderr,
+                )
                 return None
 
         return guarded

@@ -53,8 +53,12 @@ class LiveView:
 
         try:
             self._server = foxglove.start_server(
-                name="rrtapf-flight", host=host, port=port, context=log.context,
-                server_listener=_Listener())
+                name="rrtapf-flight",
+                host=host,
+                port=port,
+                context=log.context,
+                server_listener=_Listener(),
+            )
         except Exception as exc:  # noqa: BLE001 - foxglove-sdk raises its own error types
             raise RrtapfError(f"live view: cannot serve on {host}:{port}: {exc}") from exc
         self.host = host

@@ -95,8 +95,12 @@ def link_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     """A UAV under our command (flying or landing) whose link is down."""
     commanded = snap.flying | (snap.landing if snap.landing is not None else False)
     for i in np.nonzero(commanded & ~snap.link_up)[0]:
-        yield MonitorEvent("link_lost", snap.uav_ids[i], "link lost",
-                           "land_all" if limits.params.on_link_loss == "land_all" else "none")
+        yield MonitorEvent(
+            "link_lost",
+            snap.uav_ids[i],
+            "link lost",
+            "land_all" if limits.params.on_link_loss == "land_all" else "none",
+        )
 
 
 def stale_pose(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
@@ -106,35 +110,56 @@ def stale_pose(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     ages = snap.pose_age_s
     for i in np.nonzero(watched & (ages > p.stale_pose_hold_s))[0]:
         land = ages[i] > p.stale_pose_land_s
-        yield MonitorEvent("stale_pose_land" if land else "stale_pose_hold", snap.uav_ids[i],
-                           f"no pose for {ages[i]:.2f} s", "land_uav" if land else "hold")
+        yield MonitorEvent(
+            "stale_pose_land" if land else "stale_pose_hold",
+            snap.uav_ids[i],
+            f"no pose for {ages[i]:.2f} s",
+            "land_uav" if land else "hold",
+        )
 
 
 def low_battery(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     threshold = limits.params.low_battery_v
     for i in np.nonzero(_watched(snap) & (snap.battery_v < threshold))[0]:
-        yield MonitorEvent("low_battery", snap.uav_ids[i],
-                           f"battery {snap.battery_v[i]:.2f} V < {threshold} V", "land_uav")
+        yield MonitorEvent(
+            "low_battery",
+            snap.uav_ids[i],
+            f"battery {snap.battery_v[i]:.2f} V < {threshold} V",
+            "land_uav",
+        )
 
 
 def positioning_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     if snap.positioning_ok is None:
         return
     for i in np.nonzero(_watched(snap) & ~snap.positioning_ok)[0]:
-        yield MonitorEvent("positioning_lost", snap.uav_ids[i],
-                           "the Lighthouse no longer feeds the estimator", "land_uav")
+        yield MonitorEvent(
+            "positioning_lost",
+            snap.uav_ids[i],
+            "the Lighthouse no longer feeds the estimator",
+            "land_uav",
+        )
 
 
 def geofence(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     """A measured pose outside the flight zone (every edge inclusive)."""
     zone = limits.zone
     x, y, z = snap.position_m.T
-    inside = ((x >= zone.x_min_m) & (x <= zone.x_max_m) & (y >= zone.y_min_m)
-              & (y <= zone.y_max_m) & (z >= zone.z_min_m) & (z <= zone.z_max_m))
+    inside = (
+        (x >= zone.x_min_m)
+        & (x <= zone.x_max_m)
+        & (y >= zone.y_min_m)
+        & (y <= zone.y_max_m)
+        & (z >= zone.z_min_m)
+        & (z <= zone.z_max_m)
+    )
     for i in np.nonzero(_seen(snap) & ~inside)[0]:
-        yield MonitorEvent("geofence", snap.uav_ids[i],
-                           f"pose ({x[i]:.2f}, {y[i]:.2f}, {z[i]:.2f}) m is outside the zone",
-                           "land_uav")
+        yield MonitorEvent(
+            "geofence",
+            snap.uav_ids[i],
+            f"pose ({x[i]:.2f}, {y[i]:.2f}, {z[i]:.2f}) m is outside the zone",
+            "land_uav",
+        )
 
 
 def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
@@ -148,18 +173,26 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     p = limits.params
     pos = snap.position_m
     centers = limits.obstacle_centers_m
-    surface = np.hypot(pos[:, None, 0] - centers[None, :, 0],
-                       pos[:, None, 1] - centers[None, :, 1]) - radii
-    near = (surface < p.uav_radius_m + p.min_obstacle_clearance_m)
+    surface = (
+        np.hypot(pos[:, None, 0] - centers[None, :, 0], pos[:, None, 1] - centers[None, :, 1])
+        - radii
+    )
+    near = surface < p.uav_radius_m + p.min_obstacle_clearance_m
     near &= (pos[:, None, 2] <= limits.obstacle_heights_m) & _seen(snap)[:, None]
     for i in np.nonzero(near.any(axis=1))[0]:
         k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
         gap = surface[i, k] - p.uav_radius_m
-        text = (f"centre {surface[i, k]:.3f} m from obstacle {k}'s surface (edge {gap:.3f} m "
-                f"with a {p.uav_radius_m:g} m radius)")
+        text = (
+            f"centre {surface[i, k]:.3f} m from obstacle {k}'s surface (edge {gap:.3f} m "
+            f"with a {p.uav_radius_m:g} m radius)"
+        )
         if limits.obstacle_moving is not None and limits.obstacle_moving[k]:
-            yield MonitorEvent("moving_obstacle_close", snap.uav_ids[i], text + ": the APF "
-                               "pushes it away (landing would leave it in the way)", "none")
+            yield MonitorEvent(
+                "moving_obstacle_close",
+                snap.uav_ids[i],
+                text + ": the APF pushes it away (landing would leave it in the way)",
+                "none",
+            )
         else:
             yield MonitorEvent("clearance", snap.uav_ids[i], text, "land_uav")
 
@@ -179,22 +212,34 @@ def separation(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     some_flying = flying[index][:, None] | flying[index][None, :]
     close = np.triu((distance < limits.min_separation_m) & some_flying, k=1)
     for a, b in zip(*np.nonzero(close), strict=True):
-        yield MonitorEvent("separation", f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}",
-                           f"{distance[a, b]:.3f} m apart (< {limits.min_separation_m} m)",
-                           "land_all")
+        yield MonitorEvent(
+            "separation",
+            f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}",
+            f"{distance[a, b]:.3f} m apart (< {limits.min_separation_m} m)",
+            "land_all",
+        )
 
 
 def overruns(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     count = snap.consecutive_overruns
     if count >= limits.params.max_consecutive_overruns:
-        yield MonitorEvent("loop_overrun_abort", None, f"{count} loop overruns in a row",
-                           "land_all")
+        yield MonitorEvent(
+            "loop_overrun_abort", None, f"{count} loop overruns in a row", "land_all"
+        )
     elif count:
         yield MonitorEvent("loop_overrun", None, "the loop missed its deadline", "none")
 
 
-MONITORS: tuple[Monitor, ...] = (link_lost, stale_pose, low_battery, positioning_lost, geofence,
-                                 clearance, separation, overruns)
+MONITORS: tuple[Monitor, ...] = (
+    link_lost,
+    stale_pose,
+    low_battery,
+    positioning_lost,
+    geofence,
+    clearance,
+    separation,
+    overruns,
+)
 """Every monitor, in the order their events are reported within a tick."""
 
 
@@ -210,8 +255,15 @@ def check(
     obstacle_moving: np.ndarray | None = None,
 ) -> tuple[list[MonitorEvent], frozenset[tuple[str, str | None]]]:
     """Evaluate every monitor; returns the events that started now and the active set."""
-    limits = Limits(params, min_separation_m, zone, obstacle_centers_m, obstacle_radii_m,
-                    obstacle_heights_m, obstacle_moving)
+    limits = Limits(
+        params,
+        min_separation_m,
+        zone,
+        obstacle_centers_m,
+        obstacle_radii_m,
+        obstacle_heights_m,
+        obstacle_moving,
+    )
     conditions: dict[tuple[str, str | None], MonitorEvent] = {}
     for monitor in MONITORS:
         for event in monitor(snap, limits):

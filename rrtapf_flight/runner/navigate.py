@@ -96,20 +96,28 @@ class TickInputs:
 class NavigationLoop:
     """The loop of one navigation phase; :meth:`run` returns when one end condition holds."""
 
-    def __init__(self, crew: Crew, board: TelemetryBoard, navigator: Navigator,
-                 interrupts: FlightInterrupts, status: StatusPrinter | None,
-                 time_limit_s: float, on_tick: Callable[[int], None] | None = None,
-                 tracks: TrackSource | None = None,
-                 observers: Sequence[ObserverLink] = (),
-                 replans: ReplanControl | None = None) -> None:
+    def __init__(
+        self,
+        crew: Crew,
+        board: TelemetryBoard,
+        navigator: Navigator,
+        interrupts: FlightInterrupts,
+        status: StatusPrinter | None,
+        time_limit_s: float,
+        on_tick: Callable[[int], None] | None = None,
+        tracks: TrackSource | None = None,
+        observers: Sequence[ObserverLink] = (),
+        replans: ReplanControl | None = None,
+    ) -> None:
         mission = crew.mission
         self.crew, self.board, self.navigator = crew, board, navigator
         self.interrupts, self.status, self.on_tick = interrupts, status, on_tick
         self.time_limit_s = time_limit_s
         self.schedule = RateSchedule(mission.control.rate_hz, MonotonicClock())
         self.radii = mission.obstacle_radii_m()
-        self.heights = np.array([o.height_m if o.height_m is not None else math.inf
-                                 for o in mission.obstacles])
+        self.heights = np.array(
+            [o.height_m if o.height_m is not None else math.inf for o in mission.obstacles]
+        )
         self.tracks, self.observers, self.replans = tracks, list(observers), replans
         self.obstacle_tracks = ObstacleTracks(mission)
         self.stale_obstacles: set[int] = set()
@@ -137,8 +145,13 @@ class NavigationLoop:
             compute = time.perf_counter() - inputs.t0_perf_s
             self._command(inputs, out)
             if self.replans is not None:
-                self.replans.check(inputs.timing.tick, inputs.now_s, out, inputs.obstacles,
-                                   self.crew.mask(Phase.FLYING))
+                self.replans.check(
+                    inputs.timing.tick,
+                    inputs.now_s,
+                    out,
+                    inputs.obstacles,
+                    self.crew.mask(Phase.FLYING),
+                )
             time.sleep(0)  # let the senders take the GIL now, before the logging
             send = time.perf_counter() - inputs.t0_perf_s - compute
             self._log(inputs, out, measured_xy, compute)
@@ -158,8 +171,18 @@ class NavigationLoop:
         link_up = np.array([link.is_connected for link in self.crew.links])
         overran = timing.overrun
         self.consecutive_overruns = self.consecutive_overruns + 1 if overran else 0
-        return TickInputs(timing, t0, now, now_ns(), telemetry, received, ages, link_up,
-                          self.crew.in_the_air(now), self._obstacles(now))
+        return TickInputs(
+            timing,
+            t0,
+            now,
+            now_ns(),
+            telemetry,
+            received,
+            ages,
+            link_up,
+            self.crew.in_the_air(now),
+            self._obstacles(now),
+        )
 
     def _obstacles(self, now_s: float) -> ObstacleScene:
         if self.tracks is None:
@@ -182,17 +205,35 @@ class NavigationLoop:
         self._watch_senders()
         self._watch_obstacles(inputs.obstacles)
         snapshot = monitors.TickSnapshot(
-            crew.ids, crew.mask(Phase.FLYING), telemetry.position_m, inputs.ages_s,
-            telemetry.battery_v, inputs.link_up, self.consecutive_overruns,
-            telemetry.positioning_ok, inputs.in_air, crew.mask(Phase.LANDING))
+            crew.ids,
+            crew.mask(Phase.FLYING),
+            telemetry.position_m,
+            inputs.ages_s,
+            telemetry.battery_v,
+            inputs.link_up,
+            self.consecutive_overruns,
+            telemetry.positioning_ok,
+            inputs.in_air,
+            crew.mask(Phase.LANDING),
+        )
         events, self.conditions = monitors.check(
-            snapshot, mission.safety, mission.control.min_separation_m, mission.zone,
-            inputs.obstacles.centers_m, self.radii, self.heights, self.conditions,
-            self.obstacle_tracks.moving)
+            snapshot,
+            mission.safety,
+            mission.control.min_separation_m,
+            mission.zone,
+            inputs.obstacles.centers_m,
+            self.radii,
+            self.heights,
+            self.conditions,
+            self.obstacle_tracks.moving,
+        )
         for event in events:
             self._react(event, inputs)
-        holding = {crew.index(uav) for kind, uav in self.conditions
-                   if kind == "stale_pose_hold" and uav in crew.ids}
+        holding = {
+            crew.index(uav)
+            for kind, uav in self.conditions
+            if kind == "stale_pose_hold" and uav in crew.ids
+        }
         return holding | self._held_for_blind(inputs.now_s)
 
     def _react(self, event: monitors.MonitorEvent, inputs: TickInputs) -> None:
@@ -205,8 +246,9 @@ class NavigationLoop:
         crew.event(event.kind, event.uav_id, event.message, event.reaction)
         if event.kind == "positioning_lost" and index is not None:
             x, y = inputs.telemetry.position_m[index, :2]
-            crew.land_blind(index, event.kind,
-                            (float(x), float(y), float(self.navigator.altitudes_m[index])))
+            crew.land_blind(
+                index, event.kind, (float(x), float(y), float(self.navigator.altitudes_m[index]))
+            )
             self.blind_since[index] = inputs.now_s
             if crew.mission.safety.on_positioning_loss == "land_all":
                 crew.request_stop("land_all", f"positioning_lost: {event.uav_id}")
@@ -220,11 +262,15 @@ class NavigationLoop:
         its estimate, which they avoid, drifts."""
         crew = self.crew
         limit = crew.mission.safety.blind_hold_s
-        waiting = [i for i, since in self.blind_since.items()
-                   if crew.states[i].phase is Phase.LANDING and now_s - since < limit]
+        waiting = [
+            i
+            for i, since in self.blind_since.items()
+            if crew.states[i].phase is Phase.LANDING and now_s - since < limit
+        ]
         if not waiting:
-            self.blind_since = {i: s for i, s in self.blind_since.items()
-                                if crew.states[i].phase is Phase.LANDING}
+            self.blind_since = {
+                i: s for i, s in self.blind_since.items() if crew.states[i].phase is Phase.LANDING
+            }
             return set()
         return set(np.nonzero(crew.mask(Phase.FLYING))[0].tolist())
 
@@ -235,8 +281,13 @@ class NavigationLoop:
             blocked = sender.blocked_for_s()
             if blocked >= SEND_BLOCKED_S and index not in self.blocked:
                 self.blocked.add(index)
-                crew.event("send_blocked", crew.ids[index], f"a send has waited {blocked:.2f} "
-                           "s: the link is stalling (the other UAVs are not held up)", "none")
+                crew.event(
+                    "send_blocked",
+                    crew.ids[index],
+                    f"a send has waited {blocked:.2f} "
+                    "s: the link is stalling (the other UAVs are not held up)",
+                    "none",
+                )
             elif blocked < SEND_BLOCKED_S:
                 self.blocked.discard(index)
 
@@ -246,9 +297,14 @@ class NavigationLoop:
         crew, ids = self.crew, self.obstacle_tracks.ids
         stale = set(np.flatnonzero(scene.stale).tolist())
         for k in sorted(stale - self.stale_obstacles):
-            crew.event("obstacle_stale", None, f"{ids[k]}: its pose is {scene.ages_s[k]:.2f} s "
-                       f"old: avoided {scene.radii_m[k] - self.radii[k]:.2f} m wider, at its "
-                       "last known place, until a fresh pose arrives", "inflate")
+            crew.event(
+                "obstacle_stale",
+                None,
+                f"{ids[k]}: its pose is {scene.ages_s[k]:.2f} s "
+                f"old: avoided {scene.radii_m[k] - self.radii[k]:.2f} m wider, at its "
+                "last known place, until a fresh pose arrives",
+                "inflate",
+            )
         for k in sorted(self.stale_obstacles - stale):
             crew.event("obstacle_fresh", None, f"{ids[k]}: fresh poses again", "none")
         self.stale_obstacles = stale
@@ -265,17 +321,21 @@ class NavigationLoop:
             self.lost_observers.add(j)
             name = observer.obstacle_id
             if policy == "land_all":
-                crew.event(kind, None, f"{name}: {why}: it may move where nobody sees it",
-                           "land_all")
+                crew.event(
+                    kind, None, f"{name}: {why}: it may move where nobody sees it", "land_all"
+                )
                 crew.request_stop("land_all", f"{kind}: {name}")
             else:
-                crew.event(kind, None, f"{name}: {why}: avoided at its last known place, "
-                           "grown by its possible travel", "inflate")
+                crew.event(
+                    kind,
+                    None,
+                    f"{name}: {why}: avoided at its last known place, grown by its possible travel",
+                    "inflate",
+                )
 
     # ---- navigate and command
 
-    def _navigate(self, inputs: TickInputs, holding: set[int]
-                  ) -> tuple[NavigatorTick, np.ndarray]:
+    def _navigate(self, inputs: TickInputs, holding: set[int]) -> tuple[NavigatorTick, np.ndarray]:
         """One navigator tick; the UAVs in the air count as robots (a blind one at the spot
         its descent holds, not at its drifting estimate; a lost one where it coasts to). UAVs
         on the floor do not: the others fly over them, and land clear of them
@@ -290,8 +350,9 @@ class NavigationLoop:
             predicted = crew.predicted_xy(i, inputs.now_s)
             if predicted is not None:  # a lost UAV coasts on, then falls
                 measured_xy[i] = predicted
-        out = self.navigator.tick(measured_xy, crew.mask(Phase.FLYING), inputs.in_air,
-                                  obstacles=inputs.obstacles)
+        out = self.navigator.tick(
+            measured_xy, crew.mask(Phase.FLYING), inputs.in_air, obstacles=inputs.obstacles
+        )
         return out, measured_xy
 
     def _command(self, inputs: TickInputs, out: NavigatorTick) -> None:
@@ -299,60 +360,105 @@ class NavigationLoop:
         reference velocity and acceleration as feed-forward, the held yaw)."""
         crew = self.crew
         refs = out.references
-        accel = refs.acceleration_mps2 if refs.acceleration_mps2 is not None else (
-            np.zeros_like(refs.velocity_mps))
+        accel = (
+            refs.acceleration_mps2
+            if refs.acceleration_mps2 is not None
+            else (np.zeros_like(refs.velocity_mps))
+        )
         for i in np.nonzero(crew.mask(Phase.FLYING))[0]:
             x, y, z = (float(v) for v in out.setpoints_m[i])
             vx, vy = (float(v) for v in refs.velocity_mps[i])
             ax, ay = (float(v) for v in accel[i])
-            crew.send_setpoint(i, FullState((x, y, z), (vx, vy, 0.0), (ax, ay, 0.0),
-                                            crew.states[i].yaw_rad))
+            crew.send_setpoint(
+                i, FullState((x, y, z), (vx, vy, 0.0), (ax, ay, 0.0), crew.states[i].yaw_rad)
+            )
             if inputs.received[i]:
                 self.result.latency_s.append(time.monotonic() - inputs.telemetry.receive_s[i])
         crew.flush_setpoints()
 
     # ---- log and record
 
-    def _log(self, inputs: TickInputs, out: NavigatorTick, measured_xy: np.ndarray,
-             compute_s: float) -> None:
+    def _log(
+        self, inputs: TickInputs, out: NavigatorTick, measured_xy: np.ndarray, compute_s: float
+    ) -> None:
         crew, log, ids = self.crew, self.crew.log, self.crew.ids
         n, t_ns, tick = len(crew), inputs.t_ns, inputs.timing.tick
         telemetry = inputs.telemetry
         flying = crew.mask(Phase.FLYING)
         used = np.column_stack([measured_xy, telemetry.position_m[:, 2]])
-        receive_ns = [int(t * 1e9) if ok else None
-                      for t, ok in zip(telemetry.receive_s, inputs.received, strict=True)]
+        receive_ns = [
+            int(t * 1e9) if ok else None
+            for t, ok in zip(telemetry.receive_s, inputs.received, strict=True)
+        ]
         estimator_ms = [int(ts) if ts >= 0 else None for ts in telemetry.timestamp_ms]
-        log.tick_input(t_ns, tick, ids, used, telemetry.velocity_mps, np.zeros(n), receive_ns,
-                       estimator_ms, flying, inputs.in_air)
-        log.apf_forces(t_ns, tick, ids, out.forces, in_safe_zone=out.in_safe_zone,
-                       at_goal=out.at_goal)
+        log.tick_input(
+            t_ns,
+            tick,
+            ids,
+            used,
+            telemetry.velocity_mps,
+            np.zeros(n),
+            receive_ns,
+            estimator_ms,
+            flying,
+            inputs.in_air,
+        )
+        log.apf_forces(
+            t_ns, tick, ids, out.forces, in_safe_zone=out.in_safe_zone, at_goal=out.at_goal
+        )
         if self.tracks is not None:
             scene = inputs.obstacles
-            log.obstacles(t_ns, tick, self.obstacle_tracks.ids, scene.centers_m, scene.radii_m,
-                          scene.ages_s, scene.stale)
+            log.obstacles(
+                t_ns,
+                tick,
+                self.obstacle_tracks.ids,
+                scene.centers_m,
+                scene.radii_m,
+                scene.ages_s,
+                scene.stale,
+            )
         refs = out.references
-        log.references(t_ns, tick, ids,
-                       np.column_stack([refs.position_m, self.navigator.altitudes_m]),
-                       np.column_stack([refs.velocity_mps, np.zeros(n)]), waiting=refs.waiting)
+        log.references(
+            t_ns,
+            tick,
+            ids,
+            np.column_stack([refs.position_m, self.navigator.altitudes_m]),
+            np.column_stack([refs.velocity_mps, np.zeros(n)]),
+            waiting=refs.waiting,
+        )
         sent = np.nonzero(flying)[0]
-        accel = refs.acceleration_mps2 if refs.acceleration_mps2 is not None else (
-            np.zeros_like(refs.velocity_mps))
-        log.setpoints(t_ns, tick, [ids[i] for i in sent], out.setpoints_m[sent],
-                      velocity_mps=np.column_stack([refs.velocity_mps, np.zeros(n)])[sent],
-                      acceleration_mps2=np.column_stack([accel, np.zeros(n)])[sent],
-                      yaw_rad=[crew.states[i].yaw_rad for i in sent])
+        accel = (
+            refs.acceleration_mps2
+            if refs.acceleration_mps2 is not None
+            else (np.zeros_like(refs.velocity_mps))
+        )
+        log.setpoints(
+            t_ns,
+            tick,
+            [ids[i] for i in sent],
+            out.setpoints_m[sent],
+            velocity_mps=np.column_stack([refs.velocity_mps, np.zeros(n)])[sent],
+            acceleration_mps2=np.column_stack([accel, np.zeros(n)])[sent],
+            yaw_rad=[crew.states[i].yaw_rad for i in sent],
+        )
         seen_ages = inputs.ages_s[flying & np.isfinite(inputs.ages_s)]
         timing = inputs.timing
-        log.loop(t_ns, tick, timing.period_s, compute_s, timing.overrun,
-                 lateness_s=timing.start_s - timing.due_s,
-                 max_pose_age_s=float(seen_ages.max()) if len(seen_ages) else None)
+        log.loop(
+            t_ns,
+            tick,
+            timing.period_s,
+            compute_s,
+            timing.overrun,
+            lateness_s=timing.start_s - timing.due_s,
+            max_pose_age_s=float(seen_ages.max()) if len(seen_ages) else None,
+        )
         log.flush()
         if log.failure is not None:
             crew.request_stop("land_all", f"the flight log failed: {log.failure}")
 
-    def _record(self, inputs: TickInputs, out: NavigatorTick, compute_s: float,
-                send_s: float) -> None:
+    def _record(
+        self, inputs: TickInputs, out: NavigatorTick, compute_s: float, send_s: float
+    ) -> None:
         result, crew, tick = self.result, self.crew, inputs.timing.tick
         flying = crew.mask(Phase.FLYING)
         result.ticks = tick + 1
@@ -365,8 +471,7 @@ class NavigationLoop:
             result.at_goal[crew.ids[i]] = bool(out.at_goal[i])
         position = inputs.telemetry.position_m
         seen = position[flying & np.all(np.isfinite(position), axis=1)]
-        separation, clearance = closest_approach_m(seen, inputs.obstacles.centers_m,
-                                                   self.radii)
+        separation, clearance = closest_approach_m(seen, inputs.obstacles.centers_m, self.radii)
         result.min_separation_m = min(result.min_separation_m, separation)
         result.min_clearance_m = min(result.min_clearance_m, clearance)
         if tick % LINK_STATS_EVERY == 0:
@@ -376,10 +481,17 @@ class NavigationLoop:
         if self.status is not None:
             period = inputs.timing.period_s
             telemetry = inputs.telemetry
-            self.status.update(inputs.now_s - self.started, crew, position,
-                               telemetry.velocity_mps, telemetry.battery_v,
-                               out.references.position_m, crew.mission.goal_m,
-                               1.0 / period if period > 0 else 0.0, pose_age_s=inputs.ages_s)
+            self.status.update(
+                inputs.now_s - self.started,
+                crew,
+                position,
+                telemetry.velocity_mps,
+                telemetry.battery_v,
+                out.references.position_m,
+                crew.mission.goal_m,
+                1.0 / period if period > 0 else 0.0,
+                pose_age_s=inputs.ages_s,
+            )
 
     # ---- end
 
@@ -405,8 +517,9 @@ class NavigationLoop:
     def _finish(self, reason: str, message: str) -> NavigationResult:
         result = self.result
         for uav, sender in zip(self.crew.ids, self.crew.senders, strict=True):
-            result.setpoint_sent_s[uav] = [t for t in sender.setpoint_send_times_s()
-                                           if t >= self.started]
+            result.setpoint_sent_s[uav] = [
+                t for t in sender.setpoint_send_times_s() if t >= self.started
+            ]
         result.reason = reason
         result.message = message
         result.duration_s = time.monotonic() - self.started
@@ -417,17 +530,34 @@ class NavigationLoop:
         return result
 
 
-def navigate(crew: Crew, board: TelemetryBoard, navigator: Navigator,
-             interrupts: FlightInterrupts, status: StatusPrinter | None, time_limit_s: float,
-             on_tick: Callable[[int], None] | None = None, tracks: TrackSource | None = None,
-             observers: Sequence[ObserverLink] = (),
-             replans: ReplanControl | None = None) -> NavigationResult:
+def navigate(
+    crew: Crew,
+    board: TelemetryBoard,
+    navigator: Navigator,
+    interrupts: FlightInterrupts,
+    status: StatusPrinter | None,
+    time_limit_s: float,
+    on_tick: Callable[[int], None] | None = None,
+    tracks: TrackSource | None = None,
+    observers: Sequence[ObserverLink] = (),
+    replans: ReplanControl | None = None,
+) -> NavigationResult:
     """Run the loop until one of its end conditions; ``on_tick(tick)`` runs after each tick's
     work (the ``--sim`` ground-truth recorder, and hooks of the caller). ``tracks``: the
     latest poses of the mission's tracked obstacles (``observers``: their links); ``replans``:
     the re-planning of the paths in flight (None: none)."""
-    return NavigationLoop(crew, board, navigator, interrupts, status, time_limit_s,
-                          on_tick, tracks, observers, replans).run()
+    return NavigationLoop(
+        crew,
+        board,
+        navigator,
+        interrupts,
+        status,
+        time_limit_s,
+        on_tick,
+        tracks,
+        observers,
+        replans,
+    ).run()
 
 
 def _log_link_stats(crew: Crew, t_ns: int) -> None:
@@ -439,13 +569,20 @@ def _log_link_stats(crew: Crew, t_ns: int) -> None:
         if previous is not None:
             window_s = LINK_STATS_EVERY / crew.mission.control.rate_hz
             rate = (stats.pose_samples - previous) / window_s
-        crew.log.link_stats(t_ns, uav, connected=link.is_connected, pose_rate_hz=rate,
-                            rx_packets=stats.packets_received,
-                            link_quality=stats.link_quality_pct, latency_ms=stats.latency_p95_ms)
+        crew.log.link_stats(
+            t_ns,
+            uav,
+            connected=link.is_connected,
+            pose_rate_hz=rate,
+            rx_packets=stats.packets_received,
+            link_quality=stats.link_quality_pct,
+            latency_ms=stats.latency_p95_ms,
+        )
 
 
-def closest_approach_m(points_m: np.ndarray, centers_m: np.ndarray, radii_m: np.ndarray
-                       ) -> tuple[float, float]:
+def closest_approach_m(
+    points_m: np.ndarray, centers_m: np.ndarray, radii_m: np.ndarray
+) -> tuple[float, float]:
     """(smallest 3-D distance between two of the (K, 3) points, smallest horizontal distance
     of a point to an obstacle surface); inf where there is nothing to measure."""
     separation = clearance = math.inf

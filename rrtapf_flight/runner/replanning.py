@@ -45,8 +45,9 @@ class ReplanWorker:
     """The worker process and the threads that talk to it (the loop never waits on a pipe)."""
 
     def __init__(self, rrt: Any, smoothing: Any) -> None:
-        self.process, self.conn = start_child("rrtapf_flight.runner.replan_worker",
-                                              new_session=True)
+        self.process, self.conn = start_child(
+            "rrtapf_flight.runner.replan_worker", new_session=True
+        )
         self.answers: queue.SimpleQueue = queue.SimpleQueue()
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()
         self._outbox.put((rrt, smoothing))
@@ -84,8 +85,7 @@ class ReplanWorker:
             self.process.kill()
         except OSError:
             pass
-        threading.Thread(target=self.process.wait, daemon=True,
-                         name="rrtapf-replan-reap").start()
+        threading.Thread(target=self.process.wait, daemon=True, name="rrtapf-replan-reap").start()
 
 
 @dataclass
@@ -99,8 +99,14 @@ class _Pending:
 class ReplanControl:
     """The re-planning of one navigation phase (see the module docstring)."""
 
-    def __init__(self, mission: Any, navigator: Navigator, seed: int, log: Any,
-                 worker: ReplanWorker | None = None) -> None:
+    def __init__(
+        self,
+        mission: Any,
+        navigator: Navigator,
+        seed: int,
+        log: Any,
+        worker: ReplanWorker | None = None,
+    ) -> None:
         self.mission, self.navigator, self.seed, self.log = mission, navigator, seed, log
         self.params = mission.replan
         self.tracked = np.array(mission.tracked_indices(), dtype=int)
@@ -121,8 +127,7 @@ class ReplanControl:
         self._worker_started_s = -np.inf
 
     @classmethod
-    def start(cls, mission: Any, navigator: Navigator, seed: int, log: Any
-              ) -> ReplanControl | None:
+    def start(cls, mission: Any, navigator: Navigator, seed: int, log: Any) -> ReplanControl | None:
         """The re-planning of a mission (None when ``replan.enabled`` is off). With tracked
         obstacles the worker starts now, warm before takeoff; without, only at the first
         stall (its start costs a second of CPU that most flights never need)."""
@@ -152,15 +157,30 @@ class ReplanControl:
         for index, pending in list(self.pending.items()):
             if now_s - pending.sent_s > self.params.deadline_s + pending.allowance_s:
                 del self.pending[index]
-                self._record(t_ns, tick, pending.request, "late", now_s - pending.sent_s, None,
-                             None, f"no answer within {self.params.deadline_s:g} s")
+                self._record(
+                    t_ns,
+                    tick,
+                    pending.request,
+                    "late",
+                    now_s - pending.sent_s,
+                    None,
+                    None,
+                    f"no answer within {self.params.deadline_s:g} s",
+                )
         if not worker.alive and not self.lost:
             self.lost = True
-            self.log.event(t_ns, "replan_lost", None, "the re-planning worker process ended: "
-                           "no more re-plans in this flight (the APF flies on)", "none")
+            self.log.event(
+                t_ns,
+                "replan_lost",
+                None,
+                "the re-planning worker process ended: "
+                "no more re-plans in this flight (the APF flies on)",
+                "none",
+            )
 
-    def _answered(self, result: ReplanResult, planning_s: float, tick: int, now_s: float,
-                  t_ns: int) -> None:
+    def _answered(
+        self, result: ReplanResult, planning_s: float, tick: int, now_s: float, t_ns: int
+    ) -> None:
         request = result.request
         pending = self.pending.get(request.uav_index)
         if pending is None or pending.request.number != request.number:
@@ -168,8 +188,7 @@ class ReplanControl:
         del self.pending[request.uav_index]
         latency = now_s - pending.sent_s
         if result.path_m is None:
-            self._record(t_ns, tick, request, "failed", latency, planning_s, result,
-                         result.message)
+            self._record(t_ns, tick, request, "failed", latency, planning_s, result, result.message)
             return
         self.navigator.replace_path(request.uav_index, result.path_m)
         self.progress[request.uav_index] = -1
@@ -178,8 +197,9 @@ class ReplanControl:
 
     # ---- after a tick
 
-    def check(self, tick: int, now_s: float, out: NavigatorTick, scene: ObstacleScene,
-              flying: np.ndarray) -> None:
+    def check(
+        self, tick: int, now_s: float, out: NavigatorTick, scene: ObstacleScene, flying: np.ndarray
+    ) -> None:
         """Ask for a re-plan of every flying UAV that needs one (and may have one now)."""
         if self.lost:
             return
@@ -195,25 +215,58 @@ class ReplanControl:
             if i in self.pending or recent:
                 continue
             trigger = None
-            if (now_s - self.progress_s[i] > self.params.stall_time_s and not out.at_goal[i]
-                    and not out.in_safe_zone[i]):
+            if (
+                now_s - self.progress_s[i] > self.params.stall_time_s
+                and not out.at_goal[i]
+                and not out.in_safe_zone[i]
+            ):
                 trigger = "stalled"
-            elif look and not out.in_safe_zone[i] and blocking_obstacle(
-                    self.navigator.paths_m[i], int(indices[i]), self.params.horizon_m,
-                    centers, radii, self.block_clearance_m, moving) is not None:
+            elif (
+                look
+                and not out.in_safe_zone[i]
+                and blocking_obstacle(
+                    self.navigator.paths_m[i],
+                    int(indices[i]),
+                    self.params.horizon_m,
+                    centers,
+                    radii,
+                    self.block_clearance_m,
+                    moving,
+                )
+                is not None
+            ):
                 trigger = "blocked"
             if trigger is not None:
                 self._ask(int(i), tick, now_s, trigger, out, centers, radii, moving)
 
-    def _ask(self, index: int, tick: int, now_s: float, trigger: str, out: NavigatorTick,
-             centers: np.ndarray, radii: np.ndarray, moving: np.ndarray) -> None:
+    def _ask(
+        self,
+        index: int,
+        tick: int,
+        now_s: float,
+        trigger: str,
+        out: NavigatorTick,
+        centers: np.ndarray,
+        radii: np.ndarray,
+        moving: np.ndarray,
+    ) -> None:
         self.count += 1
         radii = np.array(radii, dtype=float)
         radii[moving] += self.params.obstacle_margin_m
         x, y = (float(v) for v in out.references.position_m[index])
-        request = ReplanRequest(index, self.mission.uavs[index].id, self.count, tick, trigger,
-                                (x, y), tuple(self.mission.goal_m), self._zone,
-                                np.array(centers, dtype=float), radii, self.seed)
+        request = ReplanRequest(
+            index,
+            self.mission.uavs[index].id,
+            self.count,
+            tick,
+            trigger,
+            (x, y),
+            tuple(self.mission.goal_m),
+            self._zone,
+            np.array(centers, dtype=float),
+            radii,
+            self.seed,
+        )
         pending = self.pending[index] = _Pending(request, now_s)
         self.last_s[index] = now_s
         if self.worker is None:
@@ -223,15 +276,33 @@ class ReplanControl:
         pending.allowance_s = max(0.0, self._worker_started_s + WORKER_START_S - now_s)
         self.worker.submit(request)
 
-    def _record(self, t_ns: int, tick: int, request: ReplanRequest, status: str,
-                latency_s: float, planning_s: float | None, result: ReplanResult | None,
-                message: str) -> None:
+    def _record(
+        self,
+        t_ns: int,
+        tick: int,
+        request: ReplanRequest,
+        status: str,
+        latency_s: float,
+        planning_s: float | None,
+        result: ReplanResult | None,
+        message: str,
+    ) -> None:
         path = result.path_m if result is not None and result.path_m is not None else None
-        self.log.replan(t_ns, tick, request.uav_id, number=request.number,
-                        trigger=request.trigger, status=status, requested_tick=request.tick,
-                        start_m=request.start_m, latency_s=latency_s, planning_time_s=planning_s,
-                        iterations=result.iterations if result is not None else None,
-                        path_m=path, message=message)
+        self.log.replan(
+            t_ns,
+            tick,
+            request.uav_id,
+            number=request.number,
+            trigger=request.trigger,
+            status=status,
+            requested_tick=request.tick,
+            start_m=request.start_m,
+            latency_s=latency_s,
+            planning_time_s=planning_s,
+            iterations=result.iterations if result is not None else None,
+            path_m=path,
+            message=message,
+        )
 
     def close(self) -> None:
         if self.worker is not None:

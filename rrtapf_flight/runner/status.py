@@ -19,14 +19,26 @@ import numpy as np
 
 from rrtapf_flight.runner.crew import Crew
 
-SWARM_PHASES = {"plan": "planning", "connect": "connecting", "preflight": "preflight checks",
-                "takeoff": "taking off", "navigate": "navigating", "land": "landing"}
+SWARM_PHASES = {
+    "plan": "planning",
+    "connect": "connecting",
+    "preflight": "preflight checks",
+    "takeoff": "taking off",
+    "navigate": "navigating",
+    "land": "landing",
+}
 """The swarm's phases as the log names them, and as the status says them."""
 
 
 class StatusPrinter:
-    def __init__(self, stream: TextIO | None = None, *, redraw_period_s: float = 0.25,
-                 line_period_s: float = 2.0, stale_after_s: float = 0.25) -> None:
+    def __init__(
+        self,
+        stream: TextIO | None = None,
+        *,
+        redraw_period_s: float = 0.25,
+        line_period_s: float = 2.0,
+        stale_after_s: float = 0.25,
+    ) -> None:
         self.stream = stream or sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.period_s = redraw_period_s if self.tty else line_period_s
@@ -46,9 +58,18 @@ class StatusPrinter:
         self.stream.flush()
         self._lines_drawn = 0  # the next block is drawn below this line, not over it
 
-    def update(self, t_s: float, crew: Crew, position_m: np.ndarray, velocity_mps: np.ndarray,
-               battery_v: np.ndarray, reference_xy_m: np.ndarray, goal_m: tuple[float, float],
-               loop_hz: float, pose_age_s: np.ndarray | None = None) -> None:
+    def update(
+        self,
+        t_s: float,
+        crew: Crew,
+        position_m: np.ndarray,
+        velocity_mps: np.ndarray,
+        battery_v: np.ndarray,
+        reference_xy_m: np.ndarray,
+        goal_m: tuple[float, float],
+        loop_hz: float,
+        pose_age_s: np.ndarray | None = None,
+    ) -> None:
         if t_s < self._next_s:
             return
         self._next_s = t_s + self.period_s
@@ -62,20 +83,31 @@ class StatusPrinter:
             goal = math.dist((x, y), goal_m) if not stale else math.nan
             error = math.dist((x, y), reference_xy_m[i]) if not stale else math.nan
             speed = float(np.linalg.norm(velocity_mps[i, :2]))
-            unseen = ("no pose yet" if not math.isfinite(age)
-                      else f"no pose for {age:.1f} s") if stale else ""
-            facts.append((state.uav_id, state.phase.value, goal, speed, battery_v[i], error,
-                          unseen))
+            unseen = (
+                ("no pose yet" if not math.isfinite(age) else f"no pose for {age:.1f} s")
+                if stale
+                else ""
+            )
+            facts.append(
+                (state.uav_id, state.phase.value, goal, speed, battery_v[i], error, unseen)
+            )
         if not self.tty:
-            parts = [f"{uav} {phase} " + (unseen or f"{goal:.2f} m")
-                     for uav, phase, goal, _, _, _, unseen in facts]
+            parts = [
+                f"{uav} {phase} " + (unseen or f"{goal:.2f} m")
+                for uav, phase, goal, _, _, _, unseen in facts
+            ]
             self.stream.write(f"{header}  " + "; ".join(parts) + "\n")
             self.stream.flush()
             return
         block = [header] + [
-            f"{uav:>6} {phase:<10} " + (unseen or (
-                f"goal {goal:5.2f} m  speed {speed:4.2f} m/s  "
-                f"battery {volts:4.2f} V  tracking {error * 100:5.1f} cm"))
+            f"{uav:>6} {phase:<10} "
+            + (
+                unseen
+                or (
+                    f"goal {goal:5.2f} m  speed {speed:4.2f} m/s  "
+                    f"battery {volts:4.2f} V  tracking {error * 100:5.1f} cm"
+                )
+            )
             for uav, phase, goal, speed, volts, error, unseen in facts
         ]
         if self._lines_drawn:

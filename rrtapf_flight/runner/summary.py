@@ -22,8 +22,11 @@ def _percentiles_ms(values: list[float], reference: float = 0.0) -> dict[str, fl
     arr = (np.asarray(values) - reference) * 1e3
     if reference:
         arr = np.abs(arr)
-    return {"p50": float(np.percentile(arr, 50)), "p99": float(np.percentile(arr, 99)),
-            "max": float(arr.max())}
+    return {
+        "p50": float(np.percentile(arr, 50)),
+        "p99": float(np.percentile(arr, 99)),
+        "max": float(arr.max()),
+    }
 
 
 def _finite(value: float | None) -> float | None:
@@ -36,8 +39,11 @@ def loop_summary(report: FlightReport) -> dict[str, Any] | None:
     if nav is None or nav.ticks <= 1:
         return None
     periods = nav.periods_s[1:]
-    setpoint_periods = [float(b - a) for times in nav.setpoint_sent_s.values()
-                        for a, b in zip(times, times[1:], strict=False)]
+    setpoint_periods = [
+        float(b - a)
+        for times in nav.setpoint_sent_s.values()
+        for a, b in zip(times, times[1:], strict=False)
+    ]
     return {
         "ticks": nav.ticks,
         "rate_hz": (nav.ticks - 1) / sum(periods) if sum(periods) > 0 else None,
@@ -46,8 +52,9 @@ def loop_summary(report: FlightReport) -> dict[str, Any] | None:
         "send_ms": _percentiles_ms(nav.send_s),
         "pose_age_ms": _percentiles_ms(nav.pose_ages_s),
         "pose_to_setpoint_ms": _percentiles_ms(nav.latency_s),
-        "setpoint_period_error_ms": _percentiles_ms(setpoint_periods,
-                                                    reference=nav.nominal_period_s),
+        "setpoint_period_error_ms": _percentiles_ms(
+            setpoint_periods, reference=nav.nominal_period_s
+        ),
         "overruns": nav.overruns,
     }
 
@@ -84,8 +91,11 @@ def uav_line(uav: str, facts: dict[str, Any]) -> str:
     if distance is None:
         where = ", never seen"
     else:
-        source = "estimate" if facts["estimate_reliable"] else (
-            "estimate after its positioning was lost: unreliable")
+        source = (
+            "estimate"
+            if facts["estimate_reliable"]
+            else ("estimate after its positioning was lost: unreliable")
+        )
         truth = facts["truth_distance_to_goal_m"]
         beside = f"; ground truth {truth:.2f} m" if truth is not None else ""
         where = f", {distance:.2f} m from the goal ({source}{beside})"
@@ -94,8 +104,10 @@ def uav_line(uav: str, facts: dict[str, Any]) -> str:
 
 
 def format_summary(summary: dict[str, Any]) -> str:
-    lines = [f"outcome: {summary['outcome']} ({summary['message']})"
-             + (f" after {summary['duration_s']:.1f} s" if summary["duration_s"] else "")]
+    lines = [
+        f"outcome: {summary['outcome']} ({summary['message']})"
+        + (f" after {summary['duration_s']:.1f} s" if summary["duration_s"] else "")
+    ]
     lines += [uav_line(uav, facts) for uav, facts in summary["uavs"].items()]
 
     def metres(value: float | None) -> str:
@@ -107,24 +119,29 @@ def format_summary(summary: dict[str, Any]) -> str:
         f"min separation {metres(summary['min_separation_m'])} (estimate"
         + (f"; ground truth {metres(truth_sep)})" if truth_sep is not None else ")")
         + f"; min centre-to-obstacle distance {metres(summary['min_clearance_m'])} (estimate"
-        + (f"; ground truth {metres(truth_clear)})" if truth_clear is not None else ")"))
+        + (f"; ground truth {metres(truth_clear)})" if truth_clear is not None else ")")
+    )
     if summary["crashed"]:
         lines.append(f"CRASHED (ground truth): {', '.join(summary['crashed'])}")
     loop = summary["loop"]
     if loop:
         err, cpu, age = loop["period_error_ms"], loop["compute_ms"], loop["pose_age_ms"]
         send = loop["send_ms"]
-        text = (f"loop: {loop['rate_hz']:.2f} Hz over {loop['ticks']} ticks, period error "
-                f"p50 {err['p50']:.2f} / p99 {err['p99']:.2f} / max {err['max']:.2f} ms, compute "
-                f"p50 {cpu['p50']:.2f} / p99 {cpu['p99']:.2f} ms, posting p50 {send['p50']:.2f} "
-                f"/ p99 {send['p99']:.2f} ms")
+        text = (
+            f"loop: {loop['rate_hz']:.2f} Hz over {loop['ticks']} ticks, period error "
+            f"p50 {err['p50']:.2f} / p99 {err['p99']:.2f} / max {err['max']:.2f} ms, compute "
+            f"p50 {cpu['p50']:.2f} / p99 {cpu['p99']:.2f} ms, posting p50 {send['p50']:.2f} "
+            f"/ p99 {send['p99']:.2f} ms"
+        )
         if age:
             text += f", pose age p50 {age['p50']:.1f} / p99 {age['p99']:.1f} ms"
         lines.append(text + f", {loop['overruns']} overruns")
         sent = loop["setpoint_period_error_ms"]
         if sent:
-            lines.append(f"setpoints handed to cflib, per UAV: period error p50 "
-                         f"{sent['p50']:.2f} / p99 {sent['p99']:.2f} / max {sent['max']:.2f} ms")
+            lines.append(
+                f"setpoints handed to cflib, per UAV: period error p50 "
+                f"{sent['p50']:.2f} / p99 {sent['p99']:.2f} / max {sent['max']:.2f} ms"
+            )
     lines += [f"note: {note}" for note in summary["notes"]]
     lines.append(f"log: {summary['log']}")
     return "\n".join(lines)

@@ -31,10 +31,17 @@ GROUND_EPS_M = 0.005
 class World:
     """State arrays of shape (N, 3) / (N,) for N drones, and the static cylinders."""
 
-    def __init__(self, drones: list[SimDroneSpec], obstacles: list[CylinderSpec],
-                 dynamics: DynamicsParams, estimate: EstimateParams, dt_s: float,
-                 rng: np.random.Generator, closed_loop: ClosedLoop | None = None,
-                 obstacle_model: ObstacleModel | None = None) -> None:
+    def __init__(
+        self,
+        drones: list[SimDroneSpec],
+        obstacles: list[CylinderSpec],
+        dynamics: DynamicsParams,
+        estimate: EstimateParams,
+        dt_s: float,
+        rng: np.random.Generator,
+        closed_loop: ClosedLoop | None = None,
+        obstacle_model: ObstacleModel | None = None,
+    ) -> None:
         n = len(drones)
         self.n = n
         self.p = dynamics
@@ -121,8 +128,9 @@ class World:
         if not self._carriers:
             return
         for i, spec in self._carriers:
-            (x, y), (vx, vy) = motion_state(spec.carried, spec.start_m[:2],
-                                            spec.carried_radius_m, self.carry_time_s)
+            (x, y), (vx, vy) = motion_state(
+                spec.carried, spec.start_m[:2], spec.carried_radius_m, self.carry_time_s
+            )
             self.pos[i] = (x, y, spec.start_m[2])
             self.vel[i] = (vx, vy, 0.0)
             self.acc[i] = 0.0

@@ -52,10 +52,18 @@ Schedule = Callable[[float, Callable[[float], None]], None]
 class SimDrone:
     """Firmware state of drone ``index`` of ``world``."""
 
-    def __init__(self, index: int, world: World, battery: Battery, schedule: Schedule,
-                 reply: Callable[[bytes], None], stream: Callable[[bytes], None],
-                 require_arming: bool = False, nonvolatile: NonVolatile | None = None,
-                 boot_s: float = 0.0) -> None:
+    def __init__(
+        self,
+        index: int,
+        world: World,
+        battery: Battery,
+        schedule: Schedule,
+        reply: Callable[[bytes], None],
+        stream: Callable[[bytes], None],
+        require_arming: bool = False,
+        nonvolatile: NonVolatile | None = None,
+        boot_s: float = 0.0,
+    ) -> None:
         self.index = index
         self.nonvolatile = nonvolatile or NonVolatile()
         """What survives a reboot (stored parameters, persisted Lighthouse data)."""
@@ -72,7 +80,8 @@ class SimDrone:
         for k, word in enumerate((0x00330025, 0x33375118, 0x3030 + index)):
             self.params.values[PARAM_IDS[("cpu", f"id{k}")]] = word  # the STM32's unique id
         world.feedforward[index] = int(self.param("stabilizer", "controller")) in (
-            FEEDFORWARD_CONTROLLERS)  # a boot starts with the build's controller
+            FEEDFORWARD_CONTROLLERS
+        )  # a boot starts with the build's controller
         self.planner = Planner()
         self.memory = MemoryTable(self.nonvolatile)
         self.trajectory_definitions: dict[int, tuple[int, int, int]] = {}
@@ -118,14 +127,18 @@ class SimDrone:
     def kalman_variance(self, position: bool) -> float:
         settled = KALMAN_SETTLED_POS_VAR if position else KALMAN_SETTLED_VEL_VAR
         var = settled + (KALMAN_INIT_VAR - settled) * math.exp(
-            -(self.now_s - self._kalman_reset_s) / KALMAN_TAU_S)
+            -(self.now_s - self._kalman_reset_s) / KALMAN_TAU_S
+        )
         if self._lighthouse_lost_s is not None:
             var += KALMAN_LOST_GROWTH_PER_S * (self.now_s - self._lighthouse_lost_s)
         return var
 
     def is_flying(self) -> bool:
-        return (not self.locked and not self.crashed
-                and self.now_s - self._motors_last_on_s < FLYING_HYSTERESIS_S)
+        return (
+            not self.locked
+            and not self.crashed
+            and self.now_s - self._motors_last_on_s < FLYING_HYSTERESIS_S
+        )
 
     def can_fly(self) -> bool:
         return self.armed and not self.locked and not self.crashed
@@ -194,9 +207,21 @@ class SimDrone:
                 self._offer(STOP, 1, now_s)
             else:
                 pos, vel, acc = out
-                self._offer(Setpoint(True, MODE_POS, MODE_POS, tuple(pos[:3]), tuple(vel[:3]),
-                                     tuple(acc[:3]), YAW_ABS, float(pos[3]), float(vel[3])),
-                            1, now_s)
+                self._offer(
+                    Setpoint(
+                        True,
+                        MODE_POS,
+                        MODE_POS,
+                        tuple(pos[:3]),
+                        tuple(vel[:3]),
+                        tuple(acc[:3]),
+                        YAW_ABS,
+                        float(pos[3]),
+                        float(vel[3]),
+                    ),
+                    1,
+                    now_s,
+                )
         self.level_out = False
         if self.priority >= 2 and self.setpoint.motors and self.is_flying():
             age = now_s - self.setpoint_time_s
@@ -221,8 +246,12 @@ class SimDrone:
         if self._was_flying and not flying and self.armed:
             self.armed = False
             self.events.append((now_s, "landed: disarmed"))
-        elif (self.armed and not flying and not self._was_flying
-              and now_s - self._armed_s > PREFLIGHT_TIMEOUT_S):
+        elif (
+            self.armed
+            and not flying
+            and not self._was_flying
+            and now_s - self._armed_s > PREFLIGHT_TIMEOUT_S
+        ):
             self.armed = False
             self.events.append((now_s, "preflight timeout: disarmed"))
         self._was_flying = flying
@@ -338,13 +367,24 @@ class SimDrone:
         if not payload:
             return
         if channel == 0:
-            self._toc(0x50, payload, LOG_CRC, [(v.type_code, v.group, v.name) for v in LOG_VARS],
-                      extra=bytes((16, 128)))
+            self._toc(
+                0x50,
+                payload,
+                LOG_CRC,
+                [(v.type_code, v.group, v.name) for v in LOG_VARS],
+                extra=bytes((16, 128)),
+            )
         elif channel == 1:
             self._reply(bytes((header,)) + self.logs.control(payload, now_s))
 
-    def _toc(self, header: int, payload: bytes, crc: int,
-             items: list[tuple[int, str, str]], extra: bytes = b"") -> None:
+    def _toc(
+        self,
+        header: int,
+        payload: bytes,
+        crc: int,
+        items: list[tuple[int, str, str]],
+        extra: bytes = b"",
+    ) -> None:
         cmd = payload[0]
         if cmd == 0x03:
             self._reply(bytes((header,)) + struct.pack("<BHI", 3, len(items), crc) + extra)
@@ -391,24 +431,23 @@ class SimDrone:
             sp = STOP
         self._offer(sp, 2, now_s)
 
-    def _commander_generic(self, header: int, channel: int, payload: bytes, now_s: float
-                           ) -> None:
+    def _commander_generic(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         if channel == 0:
             sp = decode_generic(payload)
             if sp is not None:
                 self.setpoints_received += 1
                 self._offer(sp, 2, now_s)
         elif channel == 1 and payload and payload[0] == 0:
-            self.planner.set_from_estimate(self.est_pos, float(self.world.yaw[self.index]),
-                                           self.est_vel)
+            self.planner.set_from_estimate(
+                self.est_pos, float(self.world.yaw[self.index]), self.est_vel
+            )
             self.priority = 1
 
     def _high_level(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         if not payload:
             return
         ret = high_level_command(self, payload, now_s)
-        self._reply(bytes((header,)) + bytes((payload[0], *(payload[1:3].ljust(2, b"\x00")),
-                                              ret)))
+        self._reply(bytes((header,)) + bytes((payload[0], *(payload[1:3].ljust(2, b"\x00")), ret)))
 
     def _localization(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         if channel == 0 and len(payload) >= 12:
@@ -448,8 +487,14 @@ class SimDrone:
 
 
 _PORTS = {
-    15: SimDrone._link, 13: SimDrone._platform, 5: SimDrone._log, 2: SimDrone._param,
-    4: SimDrone._mem, 3: SimDrone._commander_rpyt, 7: SimDrone._commander_generic,
-    8: SimDrone._high_level, 6: SimDrone._localization, 9: SimDrone._supervisor,
+    15: SimDrone._link,
+    13: SimDrone._platform,
+    5: SimDrone._log,
+    2: SimDrone._param,
+    4: SimDrone._mem,
+    3: SimDrone._commander_rpyt,
+    7: SimDrone._commander_generic,
+    8: SimDrone._high_level,
+    6: SimDrone._localization,
+    9: SimDrone._supervisor,
 }
-

@@ -19,9 +19,22 @@ P_U16_RO_CORE, P_U32_RO_CORE, P_U8, P_F_PERSISTENT_CORE = 0x69, 0x6A, 0x08, 0x36
 P_U8_PERSISTENT_CORE = 0x38
 P_U8_RO_CORE = 0x68
 
-DECK_DRIVERS = ("bcActiveMarker", "bcAI", "bcBuzzer", "bcCPPM", "bcDWM1000", "bcFlow",
-                "bcFlow2", "bcGTGPS", "bcLedRing", "bcLighthouse4", "bcMultiranger",
-                "bcUSD", "bcZRanger", "bcZRanger2")
+DECK_DRIVERS = (
+    "bcActiveMarker",
+    "bcAI",
+    "bcBuzzer",
+    "bcCPPM",
+    "bcDWM1000",
+    "bcFlow",
+    "bcFlow2",
+    "bcGTGPS",
+    "bcLedRing",
+    "bcLighthouse4",
+    "bcMultiranger",
+    "bcUSD",
+    "bcZRanger",
+    "bcZRanger2",
+)
 """The ``deck.bc<Deck>`` parameter of each deck driver a stock Crazyflie 2.x build links in: every
 one is listed, nonzero only for the decks attached (here, the Lighthouse deck alone)."""
 
@@ -38,13 +51,15 @@ class FirmwareVariable:
         return f"{self.group}.{self.name}"
 
 
-def _vars(group: str, type_byte: int, names: str, default: float = 0.0
-          ) -> tuple[FirmwareVariable, ...]:
+def _vars(
+    group: str, type_byte: int, names: str, default: float = 0.0
+) -> tuple[FirmwareVariable, ...]:
     return tuple(FirmwareVariable(group, n, type_byte, default) for n in names.split())
 
 
-def _gains(group: str, axes: str, gains: dict[str, tuple[float, ...]]
-           ) -> tuple[FirmwareVariable, ...]:
+def _gains(
+    group: str, axes: str, gains: dict[str, tuple[float, ...]]
+) -> tuple[FirmwareVariable, ...]:
     """``{axis: (kp, ki, kd, kff)}`` -> float|persistent params ``axis_kp`` ... ``axis_kff``."""
     out = []
     for axis in axes.split():
@@ -53,11 +68,13 @@ def _gains(group: str, axes: str, gains: dict[str, tuple[float, ...]]
     return tuple(out)
 
 
-def _pid(group: str, prefix: str, values: tuple[float, ...], ff: str = "Kff"
-         ) -> tuple[FirmwareVariable, ...]:
+def _pid(
+    group: str, prefix: str, values: tuple[float, ...], ff: str = "Kff"
+) -> tuple[FirmwareVariable, ...]:
     names = (f"{prefix}Kp", f"{prefix}Ki", f"{prefix}Kd", f"{prefix}{ff}")
-    return tuple(FirmwareVariable(group, n, P_F_PERSISTENT, v)
-                 for n, v in zip(names, values, strict=True))
+    return tuple(
+        FirmwareVariable(group, n, P_F_PERSISTENT, v) for n, v in zip(names, values, strict=True)
+    )
 
 
 SOURCES = {
@@ -78,20 +95,28 @@ SOURCES = {
     "gyro": "src/modules/src/sensors_bmi088_bmp3xx.c (deg/s)",
     "acc": "src/modules/src/sensors_bmi088_bmp3xx.c (g)",
     "deck": "src/deck/drivers/src/*.c: PARAM_ADD_CORE(PARAM_UINT8 | PARAM_RONLY, bc<Deck>, "
-            "&isInit) in each deck driver",
+    "&isInit) in each deck driver",
 }
 
 FIRMWARE_LOG: tuple[FirmwareVariable, ...] = (
     *_vars("stabilizer", LOG_F, "roll pitch yaw thrust rtStab"),
     *_vars("stabilizer", LOG_U32, "intToOut"),
     *_vars("stateEstimate", LOG_F, "x y z vx vy vz ax ay az roll pitch yaw qx qy qz qw"),
-    *_vars("controller", LOG_F, "cmd_thrust cmd_roll cmd_pitch cmd_yaw r_roll r_pitch r_yaw "
-                                "accelz actuatorThrust roll pitch yaw rollRate pitchRate "
-                                "yawRate"),
+    *_vars(
+        "controller",
+        LOG_F,
+        "cmd_thrust cmd_roll cmd_pitch cmd_yaw r_roll r_pitch r_yaw "
+        "accelz actuatorThrust roll pitch yaw rollRate pitchRate "
+        "yawRate",
+    ),
     *_vars("controller", LOG_I16, "ctr_yaw"),
-    *_vars("posCtl", LOG_F, "targetVX targetVY targetVZ targetX targetY targetZ bodyVX bodyVY "
-                            "bodyX bodyY Xp Xi Xd Xff Yp Yi Yd Yff Zp Zi Zd Zff VXp VXi VXd "
-                            "VXff VYp VYi VYd VYff VZp VZi VZd VZff"),
+    *_vars(
+        "posCtl",
+        LOG_F,
+        "targetVX targetVY targetVZ targetX targetY targetZ bodyVX bodyVY "
+        "bodyX bodyY Xp Xi Xd Xff Yp Yi Yd Yff Zp Zi Zd Zff VXp VXi VXd "
+        "VXff VYp VYi VYd VYff VZp VZi VZd VZff",
+    ),
     *_vars("motor", LOG_U32, "m1 m2 m3 m4"),
     *_vars("motor", LOG_I32, "m1req m2req m3req m4req"),
     *_vars("pm", LOG_F, "vbat extVbat extCurr chargeCurrent"),
@@ -103,10 +128,16 @@ FIRMWARE_LOG: tuple[FirmwareVariable, ...] = (
     *_vars("acc", LOG_F, "x y z"),
 )
 
-_ATTITUDE = {"roll": (6.0, 3.0, 0.0, 0.0), "pitch": (6.0, 3.0, 0.0, 0.0),
-             "yaw": (6.0, 1.0, 0.35, 0.0)}
-_RATE = {"roll": (250.0, 500.0, 2.5, 0.0), "pitch": (250.0, 500.0, 2.5, 0.0),
-         "yaw": (120.0, 16.7, 0.0, 0.0)}
+_ATTITUDE = {
+    "roll": (6.0, 3.0, 0.0, 0.0),
+    "pitch": (6.0, 3.0, 0.0, 0.0),
+    "yaw": (6.0, 1.0, 0.35, 0.0),
+}
+_RATE = {
+    "roll": (250.0, 500.0, 2.5, 0.0),
+    "pitch": (250.0, 500.0, 2.5, 0.0),
+    "yaw": (120.0, 16.7, 0.0, 0.0),
+}
 
 FIRMWARE_PARAMS: tuple[FirmwareVariable, ...] = (
     *_vars("stabilizer", P_U8_CORE, "estimator controller stop"),
@@ -142,17 +173,22 @@ FIRMWARE_PARAMS: tuple[FirmwareVariable, ...] = (
     FirmwareVariable("pm", "lowVoltage", P_F_PERSISTENT_CORE, 3.2),
     FirmwareVariable("pm", "criticalLowVoltage", P_F_PERSISTENT_CORE, 3.0),
     FirmwareVariable("memTst", "resetW", P_U8, 0),
-    *(FirmwareVariable("deck", name, P_U8_RO_CORE, int(name == "bcLighthouse4"))
-      for name in DECK_DRIVERS),
+    *(
+        FirmwareVariable("deck", name, P_U8_RO_CORE, int(name == "bcLighthouse4"))
+        for name in DECK_DRIVERS
+    ),
 )
 
 NOT_SIMULATED: dict[str, str] = {
     "stabilizer.rtStab": "a loop-rate counter of the firmware's stabilizer task",
     "stabilizer.intToOut": "an interrupt-to-output latency counter",
     "controller.ctr_yaw": "an internal integer yaw command of stabilizer.c",
-    **{f"posCtl.{a}{t}": "the position PID's internal terms; the simulated closed loop is a "
-       "model, not the PID" for a in ("X", "Y", "Z", "VX", "VY", "VZ")
-       for t in ("p", "i", "d", "ff")},
+    **{
+        f"posCtl.{a}{t}": "the position PID's internal terms; the simulated closed loop is a "
+        "model, not the PID"
+        for a in ("X", "Y", "Z", "VX", "VY", "VZ")
+        for t in ("p", "i", "d", "ff")
+    },
     "pm.extVbat": "no external battery input is simulated",
     "pm.extVbatMV": "no external battery input is simulated",
     "pm.extCurr": "no current sensor is simulated",

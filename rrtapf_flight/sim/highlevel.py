@@ -34,8 +34,13 @@ def _in_group(drone: Any, mask: int) -> bool:
 
 
 _FLOAT_OFFSETS = {
-    TAKEOFF_2: (1, 5, 10), LAND_2: (1, 5, 10), TAKEOFF_VEL: (1, 6, 11), LAND_VEL: (1, 6, 11),
-    GO_TO_2: (3, 7, 11, 15, 19), GO_TO_1: (2, 6, 10, 14, 18), SPIRAL: (3, 7, 11, 15, 19),
+    TAKEOFF_2: (1, 5, 10),
+    LAND_2: (1, 5, 10),
+    TAKEOFF_VEL: (1, 6, 11),
+    LAND_VEL: (1, 6, 11),
+    GO_TO_2: (3, 7, 11, 15, 19),
+    GO_TO_1: (2, 6, 10, 14, 18),
+    SPIRAL: (3, 7, 11, 15, 19),
 }
 """Command -> byte offsets of its float arguments in the body (after the command byte)."""
 
@@ -43,8 +48,11 @@ _FLOAT_OFFSETS = {
 def _non_finite(cmd: int, body: bytes) -> bool:
     """Whether a float argument of a takeoff, land, go_to or spiral is NaN or infinite (the
     firmware would plan with it and fly NaN setpoints; the simulator refuses instead)."""
-    values = [struct.unpack_from("<f", body, o)[0] for o in _FLOAT_OFFSETS.get(cmd, ())
-              if o + 4 <= len(body)]
+    values = [
+        struct.unpack_from("<f", body, o)[0]
+        for o in _FLOAT_OFFSETS.get(cmd, ())
+        if o + 4 <= len(body)
+    ]
     return not all(math.isfinite(v) for v in values)
 
 
@@ -52,8 +60,13 @@ def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
     """Apply one HL command to ``drone`` (a SimDrone); returns the firmware's ret code."""
     cmd, body = payload[0], payload[1:]
     if _non_finite(cmd, body):
-        drone.events.append((now_s, f"high-level command {cmd} with a NaN or infinite "
-                                    "argument refused (the firmware would fly it)"))
+        drone.events.append(
+            (
+                now_s,
+                f"high-level command {cmd} with a NaN or infinite "
+                "argument refused (the firmware would fly it)",
+            )
+        )
         return ENOEXEC
     try:
         if cmd == SET_GROUP_MASK:
@@ -72,27 +85,37 @@ def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
             if _in_group(drone, mask):
                 start = drone.planner.current_setpoint()
                 goal = np.array([start[0], start[1], height])
-                drone.planner.plan(goal, None if use_current else yaw, duration, now_s,
-                                   FLYING if cmd == TAKEOFF_2 else LANDING)
+                drone.planner.plan(
+                    goal,
+                    None if use_current else yaw,
+                    duration,
+                    now_s,
+                    FLYING if cmd == TAKEOFF_2 else LANDING,
+                )
             return 0
         if cmd in (TAKEOFF_VEL, LAND_VEL):
-            mask, height, relative, yaw, use_current, velocity = struct.unpack(
-                "<BfBfBf", body[:15])
+            mask, height, relative, yaw, use_current, velocity = struct.unpack("<BfBfBf", body[:15])
             if _in_group(drone, mask):
                 start = drone.planner.current_setpoint()
                 z = start[2] + height if relative else height
                 if velocity <= 0.0:
-                    velocity = drone.param("hlCommander",
-                                           "vtoff" if cmd == TAKEOFF_VEL else "vland")
+                    velocity = drone.param(
+                        "hlCommander", "vtoff" if cmd == TAKEOFF_VEL else "vland"
+                    )
                 duration = abs(z - start[2]) / max(velocity, 1e-3)
-                drone.planner.plan(np.array([start[0], start[1], z]),
-                                   None if use_current else yaw, duration, now_s,
-                                   FLYING if cmd == TAKEOFF_VEL else LANDING)
+                drone.planner.plan(
+                    np.array([start[0], start[1], z]),
+                    None if use_current else yaw,
+                    duration,
+                    now_s,
+                    FLYING if cmd == TAKEOFF_VEL else LANDING,
+                )
             return 0
         if cmd in (GO_TO_2, GO_TO_1):
             if cmd == GO_TO_2:
                 mask, relative, linear, x, y, z, yaw, duration = struct.unpack(
-                    "<BBBfffff", body[:23])
+                    "<BBBfffff", body[:23]
+                )
             else:
                 mask, relative, x, y, z, yaw, duration = struct.unpack("<BBfffff", body[:22])
                 linear = 0
@@ -106,19 +129,21 @@ def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
             return 0
         if cmd == SPIRAL:
             mask, sideways, clockwise, angle, r0, rf, ascent, duration = struct.unpack(
-                "<BBBfffff", body[:23])
+                "<BBBfffff", body[:23]
+            )
             if _in_group(drone, mask):
-                drone.planner.plan_spiral(bool(sideways), bool(clockwise), angle, r0, rf, ascent,
-                                          duration, now_s)
+                drone.planner.plan_spiral(
+                    bool(sideways), bool(clockwise), angle, r0, rf, ascent, duration, now_s
+                )
             return 0
         if cmd == START_TRAJECTORY_2:
             mask, rel_pos, rel_yaw, reverse, traj_id, scale = struct.unpack("<BBBBBf", body[:9])
-            return _start(drone, now_s, mask, bool(rel_pos), bool(rel_yaw), bool(reverse),
-                          traj_id, scale)
+            return _start(
+                drone, now_s, mask, bool(rel_pos), bool(rel_yaw), bool(reverse), traj_id, scale
+            )
         if cmd == START_TRAJECTORY_1:
             mask, rel_pos, reverse, traj_id, scale = struct.unpack("<BBBBf", body[:8])
-            return _start(drone, now_s, mask, bool(rel_pos), False, bool(reverse), traj_id,
-                          scale)
+            return _start(drone, now_s, mask, bool(rel_pos), False, bool(reverse), traj_id, scale)
     except (struct.error, IndexError):
         return ENOEXEC
     return ENOEXEC
@@ -137,8 +162,16 @@ def _define(drone: Any, body: bytes) -> int:
     return 0
 
 
-def _start(drone: Any, now_s: float, mask: int, relative_position: bool, relative_yaw: bool,
-           reverse: bool, traj_id: int, time_scale: float) -> int:
+def _start(
+    drone: Any,
+    now_s: float,
+    mask: int,
+    relative_position: bool,
+    relative_yaw: bool,
+    reverse: bool,
+    traj_id: int,
+    time_scale: float,
+) -> int:
     """START_TRAJECTORY: fly a defined trajectory from now, relative to the current setpoint
     if asked.  An id beyond the table or an undefined one does nothing (ret 0); a compressed
     trajectory reversed or time-scaled is ENOEXEC.  A trajectory that reads past the memory
@@ -150,8 +183,13 @@ def _start(drone: Any, now_s: float, mask: int, relative_position: bool, relativ
         return 0
     kind, offset, n_pieces = definition
     if not time_scale > 0.0 or not math.isfinite(time_scale):
-        drone.events.append((now_s, f"trajectory {traj_id}: time scale {time_scale} not flown "
-                                    "(the firmware would divide by it)"))
+        drone.events.append(
+            (
+                now_s,
+                f"trajectory {traj_id}: time scale {time_scale} not flown "
+                "(the firmware would divide by it)",
+            )
+        )
         return 0
     memory = bytes(drone.memory.trajectory.data)
     if kind == TYPE_COMPRESSED:
@@ -164,6 +202,15 @@ def _start(drone: Any, now_s: float, mask: int, relative_position: bool, relativ
         n_bytes = max(n_pieces, 1) * POLY4D_PIECE_BYTES
     if overruns(memory, offset, n_bytes):
         drone.events.append((now_s, f"trajectory {traj_id} reads past the trajectory memory"))
-    drone.planner.fly(start_trajectory(pieces, now_s, time_scale, reverse, relative_position,
-                                       relative_yaw, drone.planner.current_setpoint()))
+    drone.planner.fly(
+        start_trajectory(
+            pieces,
+            now_s,
+            time_scale,
+            reverse,
+            relative_position,
+            relative_yaw,
+            drone.planner.current_setpoint(),
+        )
+    )
     return 0

@@ -34,16 +34,24 @@ DEFAULT_GEOMETRY = (
 """Two base stations in opposite upper corners of a lab, facing the flight space."""
 
 
-def pack_geometry(origin: tuple[float, ...], rows: tuple[tuple[float, ...], ...],
-                  valid: bool) -> bytes:
-    return struct.pack("<3f", *origin) + b"".join(struct.pack("<3f", *r) for r in rows) + bytes(
-        (int(valid),))
+def pack_geometry(
+    origin: tuple[float, ...], rows: tuple[tuple[float, ...], ...], valid: bool
+) -> bytes:
+    return (
+        struct.pack("<3f", *origin)
+        + b"".join(struct.pack("<3f", *r) for r in rows)
+        + bytes((int(valid),))
+    )
 
 
-def pack_calibration(sweeps: tuple[tuple[float, ...], tuple[float, ...]], uid: int,
-                     valid: bool) -> bytes:
-    return (struct.pack("<7f", *sweeps[0]) + struct.pack("<7f", *sweeps[1])
-            + struct.pack("<I?", uid, valid))
+def pack_calibration(
+    sweeps: tuple[tuple[float, ...], tuple[float, ...]], uid: int, valid: bool
+) -> bytes:
+    return (
+        struct.pack("<7f", *sweeps[0])
+        + struct.pack("<7f", *sweeps[1])
+        + struct.pack("<I?", uid, valid)
+    )
 
 
 class LighthouseMemory:
@@ -93,7 +101,7 @@ class LighthouseMemory:
         if found is None:
             return None
         record, offset = found
-        return bytes(record[offset:offset + length])
+        return bytes(record[offset : offset + length])
 
     def write(self, addr: int, data: bytes) -> bool:
         found = self._page(addr, len(data))
@@ -102,7 +110,7 @@ class LighthouseMemory:
         record, offset = found
         if any(record is g for g in self.geometry):
             record[-1] = 0  # invalid until the chunk with the valid byte arrives
-        record[offset:offset + len(data)] = data
+        record[offset : offset + len(data)] = data
         return True
 
     def valid_mask(self, calibration: bool) -> int:

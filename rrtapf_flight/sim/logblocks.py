@@ -41,8 +41,12 @@ class LogBlocks:
     stream: packet loss may drop it).
     """
 
-    def __init__(self, drone: Any, schedule: Callable[[float, Callable[[float], None]], None],
-                 send: Callable[[bytes], None]) -> None:
+    def __init__(
+        self,
+        drone: Any,
+        schedule: Callable[[float, Callable[[float], None]], None],
+        send: Callable[[bytes], None],
+    ) -> None:
         self._drone = drone
         self._schedule = schedule
         self._send = send

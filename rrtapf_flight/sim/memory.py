@@ -52,12 +52,12 @@ class RawMemory:
     def read(self, addr: int, length: int) -> bytes | None:
         if addr < 0 or addr + length > self.size:
             return None
-        return bytes(self.data[addr:addr + length])
+        return bytes(self.data[addr : addr + length])
 
     def write(self, addr: int, data: bytes) -> bool:
         if addr < 0 or addr + len(data) > self.size:
             return False
-        self.data[addr:addr + len(data)] = data
+        self.data[addr : addr + len(data)] = data
         return True
 
 
@@ -102,13 +102,17 @@ class MemoryTable:
             if region is not None and length <= MAX_CHUNK_BYTES:
                 data = region.read(addr, length)
             status = STATUS_OK if data is not None else EIO
-            return bytes((0x40 | READ_CHANNEL,)) + struct.pack("<BIB", mem_id, addr, status) + (
-                data or b"")
+            return (
+                bytes((0x40 | READ_CHANNEL,))
+                + struct.pack("<BIB", mem_id, addr, status)
+                + (data or b"")
+            )
         if channel == WRITE_CHANNEL:
             data = payload[5:]
             ok = region is not None and len(data) <= MAX_CHUNK_BYTES and region.write(addr, data)
             return bytes((0x40 | WRITE_CHANNEL,)) + struct.pack(
-                "<BIB", mem_id, addr, STATUS_OK if ok else EIO)
+                "<BIB", mem_id, addr, STATUS_OK if ok else EIO
+            )
         return None
 
     def _info(self, payload: bytes) -> bytes | None:
@@ -121,6 +125,9 @@ class MemoryTable:
             if mem_id >= len(self.regions):
                 return bytes((0x40, CMD_GET_INFO, mem_id))
             region = self.regions[mem_id]
-            return bytes((0x40,)) + struct.pack("<BBBI", CMD_GET_INFO, mem_id, region.mem_type,
-                                                region.size) + bytes(8)
+            return (
+                bytes((0x40,))
+                + struct.pack("<BBBI", CMD_GET_INFO, mem_id, region.mem_type, region.size)
+                + bytes(8)
+            )
         return None

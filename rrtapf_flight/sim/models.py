@@ -68,10 +68,16 @@ def _mellinger(world: Any, params: DynamicsParams) -> np.ndarray:
     err = world.ref_pos - (world.pos + world.est_offset)
     v_err = world.ref_vel - (world.vel + world.est_offset_vel)
     acc = np.empty_like(err)
-    acc[:, :2] = (world.ref_acc[:, :2] + params.mellinger_kp_xy * err[:, :2]
-                  + params.mellinger_kd_xy * v_err[:, :2])
-    acc[:, 2] = (world.ref_acc[:, 2] + params.mellinger_kp_z * err[:, 2]
-                 + params.mellinger_kd_z * v_err[:, 2])
+    acc[:, :2] = (
+        world.ref_acc[:, :2]
+        + params.mellinger_kp_xy * err[:, :2]
+        + params.mellinger_kd_xy * v_err[:, :2]
+    )
+    acc[:, 2] = (
+        world.ref_acc[:, 2]
+        + params.mellinger_kp_z * err[:, 2]
+        + params.mellinger_kd_z * v_err[:, 2]
+    )
     level = world.mode_xy != MODE_POS
     acc[level, :2] = -params.drag_per_s * world.vel[level, :2]
     return acc
@@ -128,10 +134,12 @@ class CylinderField:
         cylinders = list(cylinders)
         self.xy = np.array([c.center_m for c in cylinders], float).reshape(-1, 2)
         self.radius = np.array([c.radius_m for c in cylinders], float)
-        self.top = np.array([np.inf if c.height_m is None else c.height_m for c in cylinders],
-                            float)
-        self._carried = [(k, c.carried_by) for k, c in enumerate(cylinders)
-                         if c.carried_by is not None]
+        self.top = np.array(
+            [np.inf if c.height_m is None else c.height_m for c in cylinders], float
+        )
+        self._carried = [
+            (k, c.carried_by) for k, c in enumerate(cylinders) if c.carried_by is not None
+        ]
 
     def follow(self, pos: np.ndarray) -> None:
         for k, drone in self._carried:
@@ -140,8 +148,9 @@ class CylinderField:
     def touching(self, pos: np.ndarray, radius_m: float) -> np.ndarray:
         if not len(self.radius):
             return np.zeros(len(pos), bool)
-        d_xy = np.hypot(pos[:, None, 0] - self.xy[None, :, 0],
-                        pos[:, None, 1] - self.xy[None, :, 1])
+        d_xy = np.hypot(
+            pos[:, None, 0] - self.xy[None, :, 0], pos[:, None, 1] - self.xy[None, :, 1]
+        )
         inside = (d_xy < self.radius[None, :] + radius_m) & (pos[:, None, 2] < self.top[None, :])
         return inside.any(axis=1)
 

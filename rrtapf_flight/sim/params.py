@@ -15,9 +15,12 @@ ENOENT, EACCES, EINVAL = 2, 13, 22
 class ParamTable:
     """Current values of every parameter in :data:`PARAMS` (ids = TOC order)."""
 
-    def __init__(self, reply: Callable[[bytes], None],
-                 on_write: Callable[[str, str, float], None],
-                 stored: dict[int, float] | None = None) -> None:
+    def __init__(
+        self,
+        reply: Callable[[bytes], None],
+        on_write: Callable[[str, str, float], None],
+        stored: dict[int, float] | None = None,
+    ) -> None:
         self._reply = reply
         self._on_write = on_write
         self.stored = {} if stored is None else stored
@@ -72,8 +75,11 @@ class ParamTable:
             parts = payload[1:].split(b"\x00", 2)
             if len(parts) < 3 or not parts[2]:
                 return
-            group, name, rest = parts[0].decode(errors="replace"), parts[1].decode(
-                errors="replace"), parts[2]
+            group, name, rest = (
+                parts[0].decode(errors="replace"),
+                parts[1].decode(errors="replace"),
+                parts[2],
+            )
             prefix = h + payload[: 1 + len(parts[0]) + 1 + len(parts[1]) + 1]
             pid = PARAM_IDS.get((group, name))
             if pid is None:
@@ -123,7 +129,12 @@ class ParamTable:
                 default = struct.pack(p.fmt, p.default if p.is_float else int(p.default))
                 if pid in self.stored:
                     value = self.stored[pid]
-                    self._reply(h + idb + b"\x01" + default + struct.pack(
-                        p.fmt, value if p.is_float else int(value)))
+                    self._reply(
+                        h
+                        + idb
+                        + b"\x01"
+                        + default
+                        + struct.pack(p.fmt, value if p.is_float else int(value))
+                    )
                 else:
                     self._reply(h + idb + b"\x00" + default)

@@ -20,18 +20,30 @@ from rrtapf_flight.sim.trajectory import Piece
 IDLE, FLYING, LANDING, DISABLED = "idle", "flying", "landing", "disabled"
 
 
-def no_jerk_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray,
-                         v1: np.ndarray, a1: np.ndarray, duration_s: float) -> np.ndarray:
+def no_jerk_coefficients(
+    p0: np.ndarray,
+    v0: np.ndarray,
+    a0: np.ndarray,
+    p1: np.ndarray,
+    v1: np.ndarray,
+    a1: np.ndarray,
+    duration_s: float,
+) -> np.ndarray:
     """Coefficients c[0..7] (each an array like ``p0``, lowest order first) of the degree-7
     polynomial from (p0, v0, a0, jerk 0) to (p1, v1, a1, jerk 0) in ``duration_s``."""
     t = max(duration_s, 1e-3)
     c0, c1, c2 = p0, v0, a0 / 2
-    lhs = np.array([[t**4, t**5, t**6, t**7],
-                    [4 * t**3, 5 * t**4, 6 * t**5, 7 * t**6],
-                    [12 * t**2, 20 * t**3, 30 * t**4, 42 * t**5],
-                    [24 * t, 60 * t**2, 120 * t**3, 210 * t**4]])
-    rhs = np.array([p1 - (c0 + c1 * t + c2 * t * t), v1 - (c1 + 2 * c2 * t), a1 - 2 * c2,
-                    np.zeros_like(p0)])
+    lhs = np.array(
+        [
+            [t**4, t**5, t**6, t**7],
+            [4 * t**3, 5 * t**4, 6 * t**5, 7 * t**6],
+            [12 * t**2, 20 * t**3, 30 * t**4, 42 * t**5],
+            [24 * t, 60 * t**2, 120 * t**3, 210 * t**4],
+        ]
+    )
+    rhs = np.array(
+        [p1 - (c0 + c1 * t + c2 * t * t), v1 - (c1 + 2 * c2 * t), a1 - 2 * c2, np.zeros_like(p0)]
+    )
     c4_7 = np.linalg.solve(lhs, rhs)
     return np.array([c0, c1, c2, np.zeros_like(p0), *c4_7])
 
@@ -87,15 +99,23 @@ class Planner:
         self.state = IDLE
         self.segment = None
 
-    def set_from_estimate(self, pos: np.ndarray, yaw_rad: float, vel: np.ndarray | None = None
-                          ) -> None:
+    def set_from_estimate(
+        self, pos: np.ndarray, yaw_rad: float, vel: np.ndarray | None = None
+    ) -> None:
         """Start the next plan from the state estimate (while idle, or after notify-stop)."""
         self.last = np.array([pos[0], pos[1], pos[2], yaw_rad], float)
         self.last_vel = np.zeros(4) if vel is None else np.array([vel[0], vel[1], vel[2], 0.0])
         self.last_acc = np.zeros(4)
 
-    def plan(self, goal_xyz: np.ndarray, goal_yaw_rad: float | None, duration_s: float,
-             now_s: float, state: str, linear: bool = False) -> None:
+    def plan(
+        self,
+        goal_xyz: np.ndarray,
+        goal_yaw_rad: float | None,
+        duration_s: float,
+        now_s: float,
+        state: str,
+        linear: bool = False,
+    ) -> None:
         """Plan from the current setpoint to ``goal`` (yaw None: keep the current yaw)."""
         if self.active() and self.segment is not None:
             p0, v0, a0 = self.segment.evaluate(now_s)
@@ -109,8 +129,15 @@ class Planner:
             coeffs = np.array([np.asarray(p0, float), p1])
         else:
             rest = np.zeros(4)
-            coeffs = no_jerk_coefficients(np.asarray(p0, float), np.asarray(v0, float),
-                                          np.asarray(a0, float), p1, rest, rest, duration_s)
+            coeffs = no_jerk_coefficients(
+                np.asarray(p0, float),
+                np.asarray(v0, float),
+                np.asarray(a0, float),
+                p1,
+                rest,
+                rest,
+                duration_s,
+            )
         self.segment = Segment(now_s, max(duration_s, 0.0), coeffs, linear)
         self.state = state
         self.trajectory_finished = False
@@ -122,8 +149,17 @@ class Planner:
             return np.asarray(self.segment.evaluate(now_s)[0], float)
         return self.last
 
-    def plan_spiral(self, sideways: bool, clockwise: bool, angle_rad: float, r0_m: float,
-                    rf_m: float, ascent_m: float, duration_s: float, now_s: float) -> None:
+    def plan_spiral(
+        self,
+        sideways: bool,
+        clockwise: bool,
+        angle_rad: float,
+        r0_m: float,
+        rf_m: float,
+        ascent_m: float,
+        duration_s: float,
+        now_s: float,
+    ) -> None:
         """``plan_spiral_from`` (planner.c): one no-jerk degree-7 segment from the current
         setpoint to the end of the arc, with the spiral's velocity and acceleration at both
         ends (the centre beside the drone, or ahead of it when ``sideways``)."""
@@ -142,13 +178,17 @@ class Planner:
             if sideways:
                 offset = (-sense * r * c, -sense * r * s)
                 vel = (sense * (r * s * omz - dr * c), sense * (-r * c * omz - dr * s))
-                acc = (sense * (r * c * omz * omz + 2 * dr * s * omz),
-                       sense * (r * s * omz * omz - 2 * dr * c * omz))
+                acc = (
+                    sense * (r * c * omz * omz + 2 * dr * s * omz),
+                    sense * (r * s * omz * omz - 2 * dr * c * omz),
+                )
             else:
                 offset = (-sense * r * s, sense * r * c)
                 vel = (-sense * (r * c * omz + dr * s), sense * (-r * s * omz + dr * c))
-                acc = (sense * (r * s * omz * omz - 2 * dr * c * omz),
-                       sense * (-r * c * omz * omz - 2 * dr * s * omz))
+                acc = (
+                    sense * (r * s * omz * omz - 2 * dr * c * omz),
+                    sense * (-r * c * omz * omz - 2 * dr * s * omz),
+                )
             return np.array(offset), np.array(vel), np.array(acc)
 
         off0, vel0, acc0 = ring(r0, phi0)

@@ -28,8 +28,16 @@ from rrtapf_flight.sim.faults import Fault
 from rrtapf_flight.sim.server import mission_world
 from rrtapf_flight.sim.specs import CylinderSpec, DroneTruth, SimDroneSpec
 
-REQUESTS = ("ground_truth", "inject", "clear_faults", "time_s", "stats", "cpu_time_s",
-            "start_motion", "obstacle_truth")
+REQUESTS = (
+    "ground_truth",
+    "inject",
+    "clear_faults",
+    "time_s",
+    "stats",
+    "cpu_time_s",
+    "start_motion",
+    "obstacle_truth",
+)
 """The SimServer methods a parent may call."""
 START_TIMEOUT_S = 30.0
 """A fresh interpreter imports numpy and binds the sockets well within this."""
@@ -38,8 +46,9 @@ START_TIMEOUT_S = 30.0
 class SimProcess:
     """:class:`SimServer` run in a spawned child process; start with ``with`` or :meth:`start`."""
 
-    def __init__(self, drones: Sequence[SimDroneSpec], obstacles: Sequence[CylinderSpec] = (),
-                 **options: Any) -> None:
+    def __init__(
+        self, drones: Sequence[SimDroneSpec], obstacles: Sequence[CylinderSpec] = (), **options: Any
+    ) -> None:
         self._args = (list(drones), list(obstacles), dict(options))
         self._conn: Any = None
         self._process: Any = None
@@ -132,8 +141,12 @@ class SimProcess:
     def __enter__(self) -> SimProcess:
         return self.start()
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.stop()
 
 
@@ -167,4 +180,3 @@ def serve(conn: Any, drones: list, obstacles: list, options: dict) -> None:
                 conn.send(("error", f"{name}: {type(exc).__name__}: {exc}"))
     finally:
         server.stop()
-

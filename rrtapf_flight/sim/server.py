@@ -64,10 +64,19 @@ def mission_world(mission: Any) -> tuple[list[SimDroneSpec], list[CylinderSpec]]
         if o.tracked is not None:
             carrier = len(drones)
             z = min(o.height_m, 1.0) if o.height_m is not None else 1.0
-            drones.append(SimDroneSpec(start_m=(*o.center_m, z), carried=o.motion or STILL,
-                                       carried_radius_m=o.radius_m))
-        obstacles.append(CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m,
-                                      height_m=o.height_m, carried_by=carrier))
+            drones.append(
+                SimDroneSpec(
+                    start_m=(*o.center_m, z), carried=o.motion or STILL, carried_radius_m=o.radius_m
+                )
+            )
+        obstacles.append(
+            CylinderSpec(
+                center_m=tuple(o.center_m),
+                radius_m=o.radius_m,
+                height_m=o.height_m,
+                carried_by=carrier,
+            )
+        )
     return drones, obstacles
 
 
@@ -121,14 +130,22 @@ class _Endpoint:
 class SimServer:
     """N simulated Crazyflies; see the package docstring for the API and the fault model."""
 
-    def __init__(self, drones: Iterable[SimDroneSpec], obstacles: Iterable[CylinderSpec] = (),
-                 host: str = "127.0.0.1", base_port: int | None = None, *,
-                 allow_remote: bool = False, seed: int = 0,
-                 dynamics: DynamicsParams | None = None, estimate: EstimateParams | None = None,
-                 physics_rate_hz: float = PHYSICS_RATE_HZ,
-                 closed_loop: ClosedLoop | None = None,
-                 obstacle_model: ObstacleModel | None = None,
-                 require_arming: bool = False) -> None:
+    def __init__(
+        self,
+        drones: Iterable[SimDroneSpec],
+        obstacles: Iterable[CylinderSpec] = (),
+        host: str = "127.0.0.1",
+        base_port: int | None = None,
+        *,
+        allow_remote: bool = False,
+        seed: int = 0,
+        dynamics: DynamicsParams | None = None,
+        estimate: EstimateParams | None = None,
+        physics_rate_hz: float = PHYSICS_RATE_HZ,
+        closed_loop: ClosedLoop | None = None,
+        obstacle_model: ObstacleModel | None = None,
+        require_arming: bool = False,
+    ) -> None:
         self.specs = list(drones)
         if not self.specs:
             raise UsageError("the simulator needs at least one drone")
@@ -136,14 +153,23 @@ class SimServer:
         self.host = host
         self.base_port = base_port
         if not allow_remote and not _is_loopback(host):
-            raise UsageError(f"refusing to bind {host}: not a loopback address "
-                             "(pass allow_remote=True / --allow-remote to expose the simulator)")
+            raise UsageError(
+                f"refusing to bind {host}: not a loopback address "
+                "(pass allow_remote=True / --allow-remote to expose the simulator)"
+            )
         self.seed = seed
         self.require_arming = require_arming
         self.dt_s = 1.0 / physics_rate_hz
-        self.world = World(self.specs, self.obstacles, dynamics or DynamicsParams(),
-                           estimate or EstimateParams(), self.dt_s, np.random.default_rng(seed),
-                           closed_loop, obstacle_model)
+        self.world = World(
+            self.specs,
+            self.obstacles,
+            dynamics or DynamicsParams(),
+            estimate or EstimateParams(),
+            self.dt_s,
+            np.random.default_rng(seed),
+            closed_loop,
+            obstacle_model,
+        )
         self._lock = threading.RLock()
         self._heap: list[tuple[float, int, Callable[[float], None]]] = []
         self._seq = 0
@@ -162,8 +188,7 @@ class SimServer:
         """When the next physics step is due (simulator time)."""
 
     @classmethod
-    def from_mission(cls, mission: Any, base_port: int | None = None, **opts: Any
-                     ) -> SimServer:
+    def from_mission(cls, mission: Any, base_port: int | None = None, **opts: Any) -> SimServer:
         """:func:`mission_world`: the UAVs, then the tracked obstacles' carried drones."""
         drones, obstacles = mission_world(mission)
         return cls(drones, obstacles, base_port=base_port, **opts)
@@ -186,16 +211,22 @@ class SimServer:
         self._thread.start()
         return self
 
-    def _firmware(self, ep: _Endpoint, battery: Battery, old: SimDrone | None = None,
-                  now_s: float = 0.0) -> SimDrone:
+    def _firmware(
+        self, ep: _Endpoint, battery: Battery, old: SimDrone | None = None, now_s: float = 0.0
+    ) -> SimDrone:
         """Drone ``ep.index``'s flight firmware, fresh from a boot (keeping ``old``'s
         non-volatile memory, battery and event history)."""
-        drone = SimDrone(ep.index, self.world, battery, self._schedule,
-                         reply=lambda d: self._send(ep, d, None),
-                         stream=lambda d: self._send(ep, d, "log"),
-                         require_arming=self.require_arming,
-                         nonvolatile=old.nonvolatile if old is not None else None,
-                         boot_s=now_s)
+        drone = SimDrone(
+            ep.index,
+            self.world,
+            battery,
+            self._schedule,
+            reply=lambda d: self._send(ep, d, None),
+            stream=lambda d: self._send(ep, d, "log"),
+            require_arming=self.require_arming,
+            nonvolatile=old.nonvolatile if old is not None else None,
+            boot_s=now_s,
+        )
         if old is not None:
             drone.events = old.events
             drone.events.append((now_s, "boot"))
@@ -251,8 +282,10 @@ class SimServer:
         if self.base_port is not None:
             socks = _bind_range(self.host, self.base_port, n)
             if socks is None:
-                raise LinkError(f"cannot bind UDP {self.host}:{self.base_port}.."
-                                f"{self.base_port + n - 1}: a port is in use")
+                raise LinkError(
+                    f"cannot bind UDP {self.host}:{self.base_port}.."
+                    f"{self.base_port + n - 1}: a port is in use"
+                )
             return socks
         rng = random.Random()
         for _ in range(100):
@@ -278,14 +311,20 @@ class SimServer:
         """True state of every drone (the simulator's side channel; never sent over CRTP)."""
         with self._lock:
             w, t = self.world, self.time_s()
-            return [DroneTruth(
-                time_s=t, position_m=tuple(map(float, w.pos[i])),
-                velocity_mps=tuple(map(float, w.vel[i])), yaw_rad=float(w.yaw[i]),
-                crashed=bool(w.crashed[i]),
-                flying=bool(d.motors_on or w.pos[i, 2] > 0.005), locked=d.locked,
-                battery_v=d.battery.voltage_v(d.motors_on),
-                estimate_m=tuple(map(float, w.est_pos[i])),
-            ) for i, d in enumerate(self.drones)]
+            return [
+                DroneTruth(
+                    time_s=t,
+                    position_m=tuple(map(float, w.pos[i])),
+                    velocity_mps=tuple(map(float, w.vel[i])),
+                    yaw_rad=float(w.yaw[i]),
+                    crashed=bool(w.crashed[i]),
+                    flying=bool(d.motors_on or w.pos[i, 2] > 0.005),
+                    locked=d.locked,
+                    battery_v=d.battery.voltage_v(d.motors_on),
+                    estimate_m=tuple(map(float, w.est_pos[i])),
+                )
+                for i, d in enumerate(self.drones)
+            ]
 
     def start_motion(self) -> None:
         """Start the carry scripts (until now every carried drone waits at its start)."""
@@ -306,11 +345,16 @@ class SimServer:
 
     def stats(self) -> list[dict[str, int]]:
         with self._lock:
-            return [{"log_packets_sent": d.logs.packets_sent,
-                     "setpoints_received": d.setpoints_received,
-                     "packets_in": ep.packets_in, "packets_out": ep.packets_out,
-                     "packets_dropped": ep.dropped}
-                    for d, ep in zip(self.drones, self._endpoints, strict=True)]
+            return [
+                {
+                    "log_packets_sent": d.logs.packets_sent,
+                    "setpoints_received": d.setpoints_received,
+                    "packets_in": ep.packets_in,
+                    "packets_out": ep.packets_out,
+                    "packets_dropped": ep.dropped,
+                }
+                for d, ep in zip(self.drones, self._endpoints, strict=True)
+            ]
 
     def cpu_time_s(self) -> float:
         """CPU time used so far by the simulator thread."""
@@ -347,8 +391,10 @@ class SimServer:
         """Unit vector from drone ``index`` towards the nearest other flown drone (+x if alone;
         a tracked obstacle's carried drone does not count)."""
         pos = self.world.pos[:, :2]
-        others = np.array([k for k, spec in enumerate(self.specs)
-                           if k != index and spec.carried is None], dtype=int)
+        others = np.array(
+            [k for k, spec in enumerate(self.specs) if k != index and spec.carried is None],
+            dtype=int,
+        )
         if not len(others):
             return np.array([1.0, 0.0])
         offsets = pos[others] - pos[index]
@@ -432,8 +478,9 @@ class SimServer:
             ep.packets_in += 1
             drone = self.drones[ep.index]
             if ep.latency_s > 0.0:
-                self._schedule(self.time_s() + ep.latency_s,
-                               lambda t, d=data, dr=drone: dr.handle(d, t))
+                self._schedule(
+                    self.time_s() + ep.latency_s, lambda t, d=data, dr=drone: dr.handle(d, t)
+                )
             else:
                 self._guarded(lambda t, d=data, dr=drone: dr.handle(d, t), self.time_s())
 
@@ -463,8 +510,7 @@ class SimServer:
             return
         if ep.latency_s > 0.0:
             addr = ep.client
-            self._schedule(self.time_s() + ep.latency_s,
-                           lambda _t: self._send_now(ep, data, addr))
+            self._schedule(self.time_s() + ep.latency_s, lambda _t: self._send_now(ep, data, addr))
         else:
             self._send_now(ep, data, ep.client)
 

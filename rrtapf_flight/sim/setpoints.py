@@ -62,35 +62,62 @@ def decode_generic(payload: bytes) -> Setpoint | None:
         if len(body) < 16:
             return None
         x, y, z, yaw_deg = struct.unpack_from("<ffff", body)
-        return Setpoint(True, MODE_POS, MODE_POS, (x, y, z), yaw_mode=YAW_ABS,
-                        yaw_rad=math.radians(yaw_deg))
+        return Setpoint(
+            True, MODE_POS, MODE_POS, (x, y, z), yaw_mode=YAW_ABS, yaw_rad=math.radians(yaw_deg)
+        )
     if kind in (1, 8):
         vx, vy, vz, rate = struct.unpack("<ffff", body)
         rate = -rate if kind == 1 else rate
-        return Setpoint(True, MODE_VEL, MODE_VEL, vel=(vx, vy, vz),
-                        yaw_rate_radps=math.radians(rate))
+        return Setpoint(
+            True, MODE_VEL, MODE_VEL, vel=(vx, vy, vz), yaw_rate_radps=math.radians(rate)
+        )
     if kind in (2, 9):
         roll, pitch, rate, z = struct.unpack("<ffff", body)
         ax, ay = _attitude_acc(roll, pitch)
-        return Setpoint(True, MODE_ACC, MODE_POS, pos=(0.0, 0.0, z), acc=(ax, ay, 0.0),
-                        yaw_rate_radps=math.radians(-rate if kind == 2 else rate),
-                        body_frame=True)
+        return Setpoint(
+            True,
+            MODE_ACC,
+            MODE_POS,
+            pos=(0.0, 0.0, z),
+            acc=(ax, ay, 0.0),
+            yaw_rate_radps=math.radians(-rate if kind == 2 else rate),
+            body_frame=True,
+        )
     if kind == 4:
         roll, pitch, rate, vz = struct.unpack("<ffff", body)
         ax, ay = _attitude_acc(roll, pitch)
-        return Setpoint(True, MODE_ACC, MODE_VEL, vel=(0.0, 0.0, vz), acc=(ax, ay, 0.0),
-                        yaw_rate_radps=math.radians(rate), body_frame=True)
+        return Setpoint(
+            True,
+            MODE_ACC,
+            MODE_VEL,
+            vel=(0.0, 0.0, vz),
+            acc=(ax, ay, 0.0),
+            yaw_rate_radps=math.radians(rate),
+            body_frame=True,
+        )
     if kind in (5, 10):
         vx, vy, rate, z = struct.unpack("<ffff", body)
-        return Setpoint(True, MODE_VEL, MODE_POS, pos=(0.0, 0.0, z), vel=(vx, vy, 0.0),
-                        yaw_rate_radps=math.radians(-rate if kind == 5 else rate),
-                        body_frame=True)
+        return Setpoint(
+            True,
+            MODE_VEL,
+            MODE_POS,
+            pos=(0.0, 0.0, z),
+            vel=(vx, vy, 0.0),
+            yaw_rate_radps=math.radians(-rate if kind == 5 else rate),
+            body_frame=True,
+        )
     if kind == 6:
         f = struct.unpack("<hhhhhhhhhIhhh", body)
-        return Setpoint(True, MODE_POS, MODE_POS, pos=tuple(v / 1000.0 for v in f[0:3]),
-                        vel=tuple(v / 1000.0 for v in f[3:6]),
-                        acc=tuple(v / 1000.0 for v in f[6:9]), yaw_mode=YAW_ABS,
-                        yaw_rad=quaternion_yaw_rad(decompress_quaternion(f[9])))
+        return Setpoint(
+            True,
+            MODE_POS,
+            MODE_POS,
+            pos=tuple(v / 1000.0 for v in f[0:3]),
+            vel=tuple(v / 1000.0 for v in f[3:6]),
+            acc=tuple(v / 1000.0 for v in f[6:9]),
+            yaw_mode=YAW_ABS,
+            yaw_rad=quaternion_yaw_rad(decompress_quaternion(f[9])),
+        )
     if kind == 11:
         roll, pitch, rate, thrust, _rate_mode = struct.unpack("<fffHB", body)
         return attitude_thrust(roll, pitch, rate, thrust)
@@ -125,14 +152,21 @@ def quaternion_yaw_rad(q: tuple[float, float, float, float]) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def attitude_thrust(roll_deg: float, pitch_deg: float, yaw_rate_dps: float,
-                    thrust: float) -> Setpoint:
+def attitude_thrust(
+    roll_deg: float, pitch_deg: float, yaw_rate_dps: float, thrust: float
+) -> Setpoint:
     """Attitude + thrust command (legacy RPYT, manual type 11); thrust < 1000 is motors off."""
     if thrust < 1000:
         return STOP
     ax, ay = _attitude_acc(roll_deg, pitch_deg)
-    return Setpoint(True, MODE_ACC, MODE_ACC, acc=(ax, ay, _thrust_acc(min(thrust, 60000.0))),
-                    yaw_rate_radps=math.radians(yaw_rate_dps), body_frame=True)
+    return Setpoint(
+        True,
+        MODE_ACC,
+        MODE_ACC,
+        acc=(ax, ay, _thrust_acc(min(thrust, 60000.0))),
+        yaw_rate_radps=math.radians(yaw_rate_dps),
+        body_frame=True,
+    )
 
 
 def decode_rpyt(payload: bytes) -> Setpoint | None:

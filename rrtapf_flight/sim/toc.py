@@ -33,14 +33,26 @@ from rrtapf_flight.sim.tocdefs import (
     quaternion,
 )
 
-__all__ = ["GRAVITY_MPS2", "LOG_TYPES", "PARAM_EXTENDED", "PARAM_READ_ONLY", "PARAM_TYPES",
-           "compress_quaternion", "quaternion"]
+__all__ = [
+    "GRAVITY_MPS2",
+    "LOG_TYPES",
+    "PARAM_EXTENDED",
+    "PARAM_READ_ONLY",
+    "PARAM_TYPES",
+    "compress_quaternion",
+    "quaternion",
+]
 
 
 def toc_item(item_id: int, type_byte: int, group: str, name: str) -> bytes:
     """The v2 TOC item reply ``[0x02, id u16, type, group, 0, name, 0]`` (ends on the NUL)."""
-    return (struct.pack("<BHB", 0x02, item_id, type_byte) + group.encode() + b"\x00"
-            + name.encode() + b"\x00")
+    return (
+        struct.pack("<BHB", 0x02, item_id, type_byte)
+        + group.encode()
+        + b"\x00"
+        + name.encode()
+        + b"\x00"
+    )
 
 
 def toc_crc(entries: list[tuple[int, str, str]], salt: bytes) -> int:
@@ -97,7 +109,6 @@ def _bs(mask_attr: str) -> Callable[[Any], float]:
     return lambda d: 0x3 if getattr(d, mask_attr) else 0
 
 
-
 LOG_VARS: tuple[LogVar, ...] = (
     LogVar("stateEstimate", "x", F, _est(0)),
     LogVar("stateEstimate", "y", F, _est(1)),
@@ -127,8 +138,7 @@ LOG_VARS: tuple[LogVar, ...] = (
     LogVar("stateEstimateZ", "quat", U32, lambda d: compress_quaternion(*quaternion(d))),
     LogVar("stateEstimateZ", "rateRoll", I16, lambda d: 0.0),
     LogVar("stateEstimateZ", "ratePitch", I16, lambda d: 0.0),
-    LogVar("stateEstimateZ", "rateYaw", I16,
-           lambda d: 1000.0 * float(d.world.yaw_rate[d.index])),
+    LogVar("stateEstimateZ", "rateYaw", I16, lambda d: 1000.0 * float(d.world.yaw_rate[d.index])),
     LogVar("ctrltarget", "x", F, _ref(0)),
     LogVar("ctrltarget", "y", F, _ref(1)),
     LogVar("ctrltarget", "z", F, _ref(2)),

@@ -44,11 +44,13 @@ def _attitude_deg(k: int, sign: float = 1.0) -> Callable[[Any], float]:
 
 def _body(values: str, axis: int) -> Callable[[Any], float]:
     """x (axis 0) or y (1) of the estimated position or velocity in the yaw-aligned frame."""
+
     def get(d: Any) -> float:
         v = d.est_pos if values == "pos" else d.est_vel
         yaw = float(d.world.yaw[d.index])
         c, s = math.cos(yaw), math.sin(yaw)
         return float(c * v[0] + s * v[1]) if axis == 0 else float(-s * v[0] + c * v[1])
+
     return get
 
 
@@ -80,10 +82,16 @@ STOCK_LOG_VARS: tuple[LogVar, ...] = (
     LogVar("controller", "rollRate", F, _zero),
     LogVar("controller", "pitchRate", F, _zero),
     LogVar("controller", "yawRate", F, _yaw_rate_dps),
-    *(LogVar("posCtl", f"target{a.upper()}", F,
-             lambda d, k=k: float(d.world.ref_pos[d.index, k])) for k, a in enumerate("xyz")),
-    *(LogVar("posCtl", f"targetV{a.upper()}", F,
-             lambda d, k=k: float(d.world.ref_vel[d.index, k])) for k, a in enumerate("xyz")),
+    *(
+        LogVar("posCtl", f"target{a.upper()}", F, lambda d, k=k: float(d.world.ref_pos[d.index, k]))
+        for k, a in enumerate("xyz")
+    ),
+    *(
+        LogVar(
+            "posCtl", f"targetV{a.upper()}", F, lambda d, k=k: float(d.world.ref_vel[d.index, k])
+        )
+        for k, a in enumerate("xyz")
+    ),
     LogVar("posCtl", "bodyX", F, _body("pos", 0)),
     LogVar("posCtl", "bodyY", F, _body("pos", 1)),
     LogVar("posCtl", "bodyVX", F, _body("vel", 0)),
@@ -96,13 +104,24 @@ STOCK_LOG_VARS: tuple[LogVar, ...] = (
     LogVar("gyro", "z", F, _yaw_rate_dps),
     LogVar("acc", "x", F, _zero),  # a quadrotor tilts its thrust: no body-x/y specific force
     LogVar("acc", "y", F, _zero),
-    LogVar("acc", "z", F, lambda d: 1.0 + float(d.acc[2]) / GRAVITY_MPS2 if d.motors_on
-           else 1.0),
+    LogVar("acc", "z", F, lambda d: 1.0 + float(d.acc[2]) / GRAVITY_MPS2 if d.motors_on else 1.0),
 )
 
-STOCK_PARAM_GROUPS = ("pid_attitude", "pid_rate", "posCtlPid", "velCtlPid", "motorPowerSet",
-                      "cpu", "ring", "pm", "memTst", "deck")
+STOCK_PARAM_GROUPS = (
+    "pid_attitude",
+    "pid_rate",
+    "posCtlPid",
+    "velCtlPid",
+    "motorPowerSet",
+    "cpu",
+    "ring",
+    "pm",
+    "memTst",
+    "deck",
+)
 
 STOCK_PARAMS: tuple[ParamDef, ...] = tuple(
     ParamDef(v.group, v.name, v.type_byte, v.default)
-    for v in FIRMWARE_PARAMS if v.group in STOCK_PARAM_GROUPS)
+    for v in FIRMWARE_PARAMS
+    if v.group in STOCK_PARAM_GROUPS
+)

@@ -10,14 +10,29 @@ from dataclasses import dataclass
 from typing import Any
 
 LOG_TYPES: dict[int, tuple[str, int]] = {
-    1: ("B", 1), 2: ("H", 2), 3: ("I", 4), 4: ("b", 1),
-    5: ("h", 2), 6: ("i", 4), 7: ("f", 4), 8: ("e", 2),
+    1: ("B", 1),
+    2: ("H", 2),
+    3: ("I", 4),
+    4: ("b", 1),
+    5: ("h", 2),
+    6: ("i", 4),
+    7: ("f", 4),
+    8: ("e", 2),
 }
 """Log type code -> (struct code, size)."""
 
 PARAM_TYPES: dict[int, str] = {
-    0x08: "B", 0x09: "H", 0x0A: "I", 0x0B: "Q", 0x00: "b", 0x01: "h", 0x02: "i", 0x03: "q",
-    0x05: "e", 0x06: "f", 0x07: "d",
+    0x08: "B",
+    0x09: "H",
+    0x0A: "I",
+    0x0B: "Q",
+    0x00: "b",
+    0x01: "h",
+    0x02: "i",
+    0x03: "q",
+    0x05: "e",
+    0x06: "f",
+    0x07: "d",
 }
 """Param value code (type byte & 0x0F) -> struct code."""
 
@@ -83,9 +98,12 @@ def quaternion(drone: Any) -> tuple[float, float, float, float]:
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
-
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
 
 
 F, I16, U8, U16, U32, I8, I32 = 7, 5, 1, 2, 3, 4, 6

@@ -41,7 +41,7 @@ MAX_COMPRESSED_PIECES = 4096 // 3
 
 def _padded(memory: bytes, start: int, length: int) -> bytes:
     """``length`` bytes from ``start``; outside the memory, zeros."""
-    inside = memory[max(start, 0):max(start + length, 0)]
+    inside = memory[max(start, 0) : max(start + length, 0)]
     before = bytes(max(0, min(-start, length)))
     return before + inside + bytes(length - len(before) - len(inside))
 
@@ -77,8 +77,9 @@ def decode_poly4d(memory: bytes, offset: int, n_pieces: int) -> list[Piece]:
         raw = _padded(memory, offset + k * POLY4D_PIECE_BYTES, POLY4D_PIECE_BYTES)
         values = struct.unpack("<33f", raw)
         # NaN or infinite coefficients (garbage memory) read as 0: the firmware would fly them
-        coeffs = np.nan_to_num(np.array(values[:32], float).reshape(AXES, 8), nan=0.0,
-                               posinf=0.0, neginf=0.0)
+        coeffs = np.nan_to_num(
+            np.array(values[:32], float).reshape(AXES, 8), nan=0.0, posinf=0.0, neginf=0.0
+        )
         duration_s = float(values[32]) if math.isfinite(values[32]) else 0.0
         pieces.append(Piece(duration_s if n_pieces > 0 else 0.0, coeffs))
     return pieces
@@ -168,8 +169,9 @@ class FlownTrajectory:
             t -= span
         return None
 
-    def _transform(self, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _transform(
+        self, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a = self.yaw_shift_rad
         if a != 0.0:
             c, s = math.cos(a), math.sin(a)
@@ -188,8 +190,11 @@ class FlownTrajectory:
             return self._transform(end_piece.evaluate(tau), np.zeros(AXES), np.zeros(AXES))
         piece, tau = found
         sign = -1.0 if self.reversed else 1.0
-        return self._transform(piece.evaluate(tau), sign * piece.evaluate(tau, 1) / self.time_scale,
-                               piece.evaluate(tau, 2) / self.time_scale**2)
+        return self._transform(
+            piece.evaluate(tau),
+            sign * piece.evaluate(tau, 1) / self.time_scale,
+            piece.evaluate(tau, 2) / self.time_scale**2,
+        )
 
     def finished(self, t_s: float) -> bool:
         return t_s - self.t0_s >= self.duration_s
@@ -200,9 +205,15 @@ class FlownTrajectory:
         return piece.evaluate(piece.duration_s if self.reversed else 0.0)
 
 
-def start_trajectory(pieces: list[Piece], now_s: float, time_scale: float, reversed_: bool,
-                     relative_position: bool, relative_yaw: bool,
-                     current_setpoint: np.ndarray) -> FlownTrajectory:
+def start_trajectory(
+    pieces: list[Piece],
+    now_s: float,
+    time_scale: float,
+    reversed_: bool,
+    relative_position: bool,
+    relative_yaw: bool,
+    current_setpoint: np.ndarray,
+) -> FlownTrajectory:
     """The trajectory as ``plan_start_trajectory`` flies it from ``now_s``.  Relative: shifted
     by the current setpoint minus the trajectory's start point; with relative yaw too (forward
     only), also turned by the shortest angle from the start yaw to the current yaw, about the

@@ -67,9 +67,7 @@ def test_that_local_goal_distance_uses_the_local_goal_for_rho_and_a2():
     params = dataclasses.replace(UNIT, goal_distance="local")
     forces = one_robot((0, 0), (0, -3), (0, 10), [(-2, 0)], [1.0], params)
     a = 1.0 - 1.0 / 25.0
-    np.testing.assert_allclose(
-        forces.repulsive_obstacles[0], [0.5 * a * 9.0, -(0.5 * a**2 * 3.0)]
-    )
+    np.testing.assert_allclose(forces.repulsive_obstacles[0], [0.5 * a * 9.0, -(0.5 * a**2 * 3.0)])
 
 
 def test_that_eq10_gives_no_repulsion_beyond_the_influence_distance():
@@ -94,8 +92,15 @@ def test_that_eq11_total_adds_attraction_and_both_repulsions_computed_by_hand():
     """Robot A at the origin: local goal (1, 0) (eq. 5, within d), the obstacle's surface 1 to
     its left, final goal (0, 10) (eq. 9, final_scaled), robot B 3 below it (plain law)."""
     positions = np.array([[0.0, 0.0], [0.0, -3.0]])
-    forces = apf_step(positions, np.array([[1.0, 0.0], [0.0, -3.0]]), np.array([0.0, 10.0]),
-                      np.array([[-2.0, 0.0]]), np.array([1.0]), np.array([False, False]), UNIT)
+    forces = apf_step(
+        positions,
+        np.array([[1.0, 0.0], [0.0, -3.0]]),
+        np.array([0.0, 10.0]),
+        np.array([[-2.0, 0.0]]),
+        np.array([1.0]),
+        np.array([False, False]),
+        UNIT,
+    )
     attraction = np.array([0.5 * 1.0, 0.0])
     a, rho_g = 1.0 - 1.0 / 25.0, 10.0 / 25.0
     obstacle = np.array([0.5 * a * rho_g**2, 0.5 * a**2 * rho_g])
@@ -106,8 +111,13 @@ def test_that_eq11_total_adds_attraction_and_both_repulsions_computed_by_hand():
 def two_robots(gap, safe=False, params=UNIT):
     positions = np.array([[10.0, 10.0], [10.0 + gap, 10.0]])
     return apf_step(
-        positions, positions.copy(), np.array([50.0, 50.0]), np.zeros((0, 2)), np.zeros(0),
-        np.array([safe, safe]), params,
+        positions,
+        positions.copy(),
+        np.array([50.0, 50.0]),
+        np.zeros((0, 2)),
+        np.zeros(0),
+        np.array([safe, safe]),
+        params,
     )
 
 
@@ -158,15 +168,27 @@ def test_that_when_stuck_perturbs_only_stuck_robots_outside_the_safe_zone():
     positions = np.array([[5.0, 5.0], [20.0, 5.0], [90.0, 90.0]])
     local_goals = np.array([[5.0, 5.0], [21.0, 5.0], [90.0, 90.0]])
     forces = apf_step(
-        positions, local_goals, np.array([90.0, 90.0]), np.zeros((0, 2)), np.zeros(0),
-        np.array([False, False, True]), params, np.random.default_rng(0),
+        positions,
+        local_goals,
+        np.array([90.0, 90.0]),
+        np.zeros((0, 2)),
+        np.zeros(0),
+        np.array([False, False, True]),
+        params,
+        np.random.default_rng(0),
     )
     assert np.abs(forces.perturbation[0]).max() > 0.0  # stuck
     assert np.all(forces.perturbation[1] == 0.0)  # moving
     assert np.all(forces.perturbation[2] == 0.0)  # in the safe zone
     never = apf_step(
-        positions, local_goals, np.array([90.0, 90.0]), np.zeros((0, 2)), np.zeros(0),
-        np.array([False, False, True]), UNIT, np.random.default_rng(0),
+        positions,
+        local_goals,
+        np.array([90.0, 90.0]),
+        np.zeros((0, 2)),
+        np.zeros(0),
+        np.array([False, False, True]),
+        UNIT,
+        np.random.default_rng(0),
     )
     assert np.all(never.perturbation == 0.0)
 
@@ -200,8 +222,12 @@ def test_that_the_forces_do_not_depend_on_the_length_unit_when_the_scene_scales_
     rng = np.random.default_rng(7)
     positions, local_goals, goal, centers, radii, safe = random_inputs(rng, 6, 20)
     cm = dataclasses.replace(
-        UNIT, **{f.name: getattr(UNIT, f.name) * 0.01 for f in dataclasses.fields(UNIT)
-                 if f.name.endswith("_m")}
+        UNIT,
+        **{
+            f.name: getattr(UNIT, f.name) * 0.01
+            for f in dataclasses.fields(UNIT)
+            if f.name.endswith("_m")
+        },
     )
     grid = apf_step(positions, local_goals, goal, centers, radii, safe, UNIT)
     flight = apf_step(
@@ -228,8 +254,19 @@ def test_that_the_same_rng_seed_gives_the_same_perturbed_forces():
 
 
 def test_that_in_box_mask_includes_the_edges_and_tells_x_from_y():
-    points = np.array([[1.0, 5.0], [3.0, 5.0], [0.999, 5.0], [3.001, 5.0],
-                       [2.0, 4.0], [2.0, 8.0], [2.0, 3.999], [2.0, 8.001], [5.0, 2.0]])
+    points = np.array(
+        [
+            [1.0, 5.0],
+            [3.0, 5.0],
+            [0.999, 5.0],
+            [3.001, 5.0],
+            [2.0, 4.0],
+            [2.0, 8.0],
+            [2.0, 3.999],
+            [2.0, 8.001],
+            [5.0, 2.0],
+        ]
+    )
     mask = in_box_mask(points, 1.0, 3.0, 4.0, 8.0)
     assert mask.tolist() == [True, True, False, False, True, True, False, False, False]
 
@@ -254,8 +291,11 @@ def test_that_a_workspace_for_another_scene_is_never_reused():
     expected = apf_step(*scene, UNIT).total
     other_radii = scene[4] * 2.0
     other_params = dataclasses.replace(UNIT, influence_m=5.0)
-    for stale in (ApfWorkspace(6, other_radii, UNIT), ApfWorkspace(6, scene[4], other_params),
-                  ApfWorkspace(5, scene[4], UNIT)):
+    for stale in (
+        ApfWorkspace(6, other_radii, UNIT),
+        ApfWorkspace(6, scene[4], other_params),
+        ApfWorkspace(5, scene[4], UNIT),
+    ):
         np.testing.assert_allclose(apf_step(*scene, UNIT, None, stale).total, expected)
 
 
@@ -263,13 +303,20 @@ def test_that_the_length_unit_divides_every_length_before_the_equations():
     """A 2 m unit halves the scene: the force on a robot equals the one in the half-size scene."""
     rng = np.random.default_rng(8)
     positions, local_goals, goal, centers, radii, safe = random_inputs(rng, 6, 20)
-    lengths = {f.name: getattr(UNIT, f.name) for f in dataclasses.fields(UNIT)
-               if f.name.endswith("_m") and f.name != "length_unit_m"}
-    half = dataclasses.replace(UNIT, robot_radius_m=0.3, **{
-        k: v * 0.5 for k, v in lengths.items() if k != "robot_radius_m"})
+    lengths = {
+        f.name: getattr(UNIT, f.name)
+        for f in dataclasses.fields(UNIT)
+        if f.name.endswith("_m") and f.name != "length_unit_m"
+    }
+    half = dataclasses.replace(
+        UNIT,
+        robot_radius_m=0.3,
+        **{k: v * 0.5 for k, v in lengths.items() if k != "robot_radius_m"},
+    )
     doubled = dataclasses.replace(UNIT, length_unit_m=2.0, robot_radius_m=0.6)
-    small = apf_step(positions * 0.5, local_goals * 0.5, goal * 0.5, centers * 0.5,
-                     radii * 0.5, safe, half)
+    small = apf_step(
+        positions * 0.5, local_goals * 0.5, goal * 0.5, centers * 0.5, radii * 0.5, safe, half
+    )
     big = apf_step(positions, local_goals, goal, centers, radii, safe, doubled)
     np.testing.assert_allclose(big.total, small.total, rtol=1e-9, atol=1e-12)
     assert np.abs(big.repulsive_obstacles).max() > 0.0
@@ -296,8 +343,9 @@ PATH_SCENES = [(1, 0), (2, 3), (3, 10), (6, 20), (30, 200), (120, 60)]
 EXACT = dataclasses.replace(UNIT, goal_gradient="exact")
 
 
-@pytest.mark.parametrize("params", [*VARIANTS, EXACT,
-                                    dataclasses.replace(EXACT, robot_repulsion="eq9")])
+@pytest.mark.parametrize(
+    "params", [*VARIANTS, EXACT, dataclasses.replace(EXACT, robot_repulsion="eq9")]
+)
 @pytest.mark.parametrize(("n", "m"), PATH_SCENES)
 def test_that_the_scalar_dense_and_tree_paths_give_the_same_forces(params, n, m):
     """Every field of the result, perturbation included, whichever path a scene takes."""
@@ -317,18 +365,26 @@ def test_that_the_scalar_dense_and_tree_paths_give_the_same_forces(params, n, m)
     for path in ("scalar", "dense", "sparse"):
         ws = ApfWorkspace(n, radii, params)
         ws.path = path
-        results[path] = apf_step(positions, local_goals, goal, centers, radii, safe, params,
-                                 np.random.default_rng(3), ws)
+        results[path] = apf_step(
+            positions, local_goals, goal, centers, radii, safe, params, np.random.default_rng(3), ws
+        )
     reference = results["dense"]
     scale = max(1.0, np.abs(reference.total).max())
     for path, got in results.items():
         for field in dataclasses.fields(got):
-            np.testing.assert_allclose(getattr(got, field.name), getattr(reference, field.name),
-                                       atol=1e-12 * scale, rtol=1e-12, err_msg=(path, field.name))
+            np.testing.assert_allclose(
+                getattr(got, field.name),
+                getattr(reference, field.name),
+                atol=1e-12 * scale,
+                rtol=1e-12,
+                err_msg=(path, field.name),
+            )
 
 
-@pytest.mark.parametrize(("n", "m", "path"), [(1, 0, "scalar"), (3, 10, "scalar"),
-                                              (6, 20, "dense"), (100, 200, "sparse")])
+@pytest.mark.parametrize(
+    ("n", "m", "path"),
+    [(1, 0, "scalar"), (3, 10, "scalar"), (6, 20, "dense"), (100, 200, "sparse")],
+)
 def test_that_a_scene_takes_the_path_its_size_calls_for(n, m, path):
     assert ApfWorkspace(n, np.ones(m), UNIT).path == path
 
@@ -348,9 +404,16 @@ def test_that_the_exact_goal_gradient_is_minus_the_gradient_of_eq8(q):
     center, radius, goal = np.array([0.0, 0.0]), 1.0, np.array([60.0, 70.0])
     q = np.array(q)
     h = 1e-6
-    grad = np.array([(_eq8_potential(q + h * e, center, radius, goal, EXACT)
-                      - _eq8_potential(q - h * e, center, radius, goal, EXACT)) / (2 * h)
-                     for e in np.eye(2)])
+    grad = np.array(
+        [
+            (
+                _eq8_potential(q + h * e, center, radius, goal, EXACT)
+                - _eq8_potential(q - h * e, center, radius, goal, EXACT)
+            )
+            / (2 * h)
+            for e in np.eye(2)
+        ]
+    )
     exact = one_robot(q, q, goal, [center], [radius], EXACT).repulsive_obstacles[0]
     np.testing.assert_allclose(exact, -grad, rtol=1e-6, atol=1e-12)
     printed = one_robot(q, q, goal, [center], [radius], UNIT).repulsive_obstacles[0]
@@ -360,8 +423,9 @@ def test_that_the_exact_goal_gradient_is_minus_the_gradient_of_eq8(q):
     away = (q - center) / np.hypot(*(q - center))
     first_term = UNIT.eta * a * rho_g**2 / rho**2 * away
     # the goal-ward term as printed is goal_scale (25) times the gradient's
-    np.testing.assert_allclose(printed - first_term,
-                               UNIT.goal_scale_m * (exact - first_term), rtol=1e-9)
+    np.testing.assert_allclose(
+        printed - first_term, UNIT.goal_scale_m * (exact - first_term), rtol=1e-9
+    )
     assert np.linalg.norm(printed - first_term) > 1e-6
 
 
@@ -387,8 +451,9 @@ def test_that_robots_repelling_from_other_positions_agree_on_every_path(params, 
         np.testing.assert_allclose(same.total, default.total, atol=1e-9, rtol=1e-9)
     scale = max(1.0, np.abs(results["dense"].total).max())
     for path, got in results.items():
-        np.testing.assert_allclose(got.total, results["dense"].total, atol=1e-12 * scale,
-                                   rtol=1e-12, err_msg=path)
+        np.testing.assert_allclose(
+            got.total, results["dense"].total, atol=1e-12 * scale, rtol=1e-12, err_msg=path
+        )
 
 
 def test_that_a_robot_is_repelled_from_the_others_given_positions_not_its_own():
@@ -396,9 +461,17 @@ def test_that_a_robot_is_repelled_from_the_others_given_positions_not_its_own():
     pose 3 units away: robot 0 feels the plain law from 3 units, never from itself."""
     positions = np.array([[0.0, 0.0], [8.0, 0.0]])
     measured = np.array([[0.5, 0.0], [3.0, 0.0]])
-    forces = apf_step(positions, positions, np.array([50.0, 50.0]), np.zeros((0, 2)),
-                      np.zeros(0), np.array([False, False]), UNIT, None,
-                      robot_positions_m=measured)
+    forces = apf_step(
+        positions,
+        positions,
+        np.array([50.0, 50.0]),
+        np.zeros((0, 2)),
+        np.zeros(0),
+        np.array([False, False]),
+        UNIT,
+        None,
+        robot_positions_m=measured,
+    )
     a = 1.0 / 3.0 - 1.0 / UNIT.sensing_range_m
     np.testing.assert_allclose(forces.repulsive_robots[0], [-UNIT.eta_robot * a / 9.0, 0.0])
     rho = 7.5  # robot 1 at 8 sees robot 0's measured pose at 0.5

@@ -37,14 +37,23 @@ def flight(tmp_path_factory):
     started_ns = time.time_ns()
     status = io.StringIO()
     with SimServer.from_mission(mission) as sim:
-        report = fly_mission(mission, FlightOptions(sim=True, status=True, log_path=str(path),
-                                                    live=("127.0.0.1", port)), sim_server=sim,
-                             stream=status)
+        report = fly_mission(
+            mission,
+            FlightOptions(sim=True, status=True, log_path=str(path), live=("127.0.0.1", port)),
+            sim_server=sim,
+            stream=status,
+        )
     ended_ns = time.time_ns()
     viewer.close()
-    return {"path": path, "report": report, "viewer": viewer, "mission": mission,
-            "status": status.getvalue(),
-            "started_ns": started_ns, "ended_ns": ended_ns}
+    return {
+        "path": path,
+        "report": report,
+        "viewer": viewer,
+        "mission": mission,
+        "status": status.getvalue(),
+        "started_ns": started_ns,
+        "ended_ns": ended_ns,
+    }
 
 
 def _messages(path: Path):
@@ -65,8 +74,16 @@ def test_that_every_message_of_a_real_flight_validates_against_its_channels_sche
         errors = [e.message for e in validator.iter_errors(json.loads(message.data))]
         assert not errors, (channel.topic, errors[:3], message.data[:300])
         counted[channel.topic] = counted.get(channel.topic, 0) + 1
-    for topic in ("/rrtapf/mission", "/rrtapf/plan", "/rrtapf/pose", "/rrtapf/reference",
-                  "/rrtapf/link_stats", "/rrtapf/phase", "/rrtapf/outcome", "/rrtapf/event"):
+    for topic in (
+        "/rrtapf/mission",
+        "/rrtapf/plan",
+        "/rrtapf/pose",
+        "/rrtapf/reference",
+        "/rrtapf/link_stats",
+        "/rrtapf/phase",
+        "/rrtapf/outcome",
+        "/rrtapf/event",
+    ):
         assert counted.get(topic, 0) > 0, topic
     assert set(counted) <= {c.topic for c in CHANNELS}
 
@@ -117,8 +134,7 @@ def test_that_the_3d_scene_is_in_foxglove_well_known_schemas_with_frames_for_eve
         assert schema.name in ("foxglove.SceneUpdate", "foxglove.FrameTransforms")
         if channel.topic not in decoders:
             decoders[channel.topic] = _decoder(schema)
-        scene.setdefault(channel.topic, []).append(
-            decoders[channel.topic].FromString(message.data))
+        scene.setdefault(channel.topic, []).append(decoders[channel.topic].FromString(message.data))
     mission = flight["mission"]
     ids = [u.id for u in mission.uavs]
     static = scene[sc.STATIC][0]  # sent again, unchanged, when the live viewer subscribed
@@ -127,7 +143,8 @@ def test_that_the_3d_scene_is_in_foxglove_well_known_schemas_with_frames_for_eve
     assert {"flight_zone", "safe_zone", "goal"} <= set(entities)
     cylinders = [e.cylinders[0] for k, e in entities.items() if k.startswith("obstacle/")]
     assert sorted(round(c.size.x / 2, 6) for c in cylinders) == sorted(
-        round(o.radius_m, 6) for o in mission.obstacles)
+        round(o.radius_m, 6) for o in mission.obstacles
+    )
     assert {c.pose.position.x for c in cylinders} == {o.center_m[0] for o in mission.obstacles}
     paths = {e.id: e for update in scene[sc.PATHS] for e in update.entities}
     log = read_flight_log(flight["path"])
@@ -170,7 +187,8 @@ def test_that_the_shipped_foxglove_layout_is_generated_and_names_topics_the_log_
     shipped = (REPO / "docs" / "foxglove-layout.json").read_text(encoding="utf-8")
     ids = [u.id for u in flight["mission"].uavs]
     assert json.loads(shipped) == json.loads(foxglove_layout(ids)), (
-        "regenerate with: python tools/foxglove_layout.py -o docs/foxglove-layout.json")
+        "regenerate with: python tools/foxglove_layout.py -o docs/foxglove-layout.json"
+    )
     with open(flight["path"], "rb") as f:
         in_log = {c.topic for c in make_reader(f).get_summary().channels.values()}
     named = layout_topics(shipped)
@@ -184,10 +202,20 @@ def test_that_the_shipped_foxglove_layout_is_generated_and_names_topics_the_log_
 def test_that_the_live_status_says_every_phase_of_the_flight_in_order(flight):
     lines = flight["status"].splitlines()
     said = [line for line in lines if line.startswith("rrtapf: ")]
-    swarm = [line for line in said if line.split(": ", 1)[1] in (
-        "planning", "connecting", "preflight checks", "taking off", "navigating", "landing")]
-    assert swarm == ["rrtapf: planning", "rrtapf: connecting", "rrtapf: preflight checks",
-                     "rrtapf: taking off", "rrtapf: navigating", "rrtapf: landing"]
+    swarm = [
+        line
+        for line in said
+        if line.split(": ", 1)[1]
+        in ("planning", "connecting", "preflight checks", "taking off", "navigating", "landing")
+    ]
+    assert swarm == [
+        "rrtapf: planning",
+        "rrtapf: connecting",
+        "rrtapf: preflight checks",
+        "rrtapf: taking off",
+        "rrtapf: navigating",
+        "rrtapf: landing",
+    ]
     for uav in flight["mission"].uavs:
         assert any(line.startswith(f"rrtapf: {uav.id} landed") for line in said), said
     navigating = [line for line in lines if line.startswith("t ")]

@@ -120,10 +120,19 @@ def test_that_truth_and_columns_select_one_uav(sample_log):
 
 def test_that_apf_forces_are_logged_per_component_and_read_back_as_arrays(tmp_path):
     rng = np.random.default_rng(3)
-    parts = {name: rng.normal(size=(3, 2)) for name in
-             ("total", "attractive", "repulsive_obstacles", "repulsive_robots", "perturbation")}
-    forces = ApfForces(**parts, unperturbed_norm=rng.uniform(size=3),
-                       at_equilibrium=np.array([True, False, False]))
+    parts = {
+        name: rng.normal(size=(3, 2))
+        for name in (
+            "total",
+            "attractive",
+            "repulsive_obstacles",
+            "repulsive_robots",
+            "perturbation",
+        )
+    }
+    forces = ApfForces(
+        **parts, unperturbed_norm=rng.uniform(size=3), at_equilibrium=np.array([True, False, False])
+    )
     path = tmp_path / "f.mcap"
     with FlightLogWriter(path, run_info={}) as log:
         log.apf_forces(100, 0, ["a", "b", "c"], forces)
@@ -162,8 +171,17 @@ def test_that_tick_inputs_come_out_as_arrays_over_ticks_and_uavs(sample_log):
 def test_that_a_tick_with_no_pose_yet_reads_as_minus_one(tmp_path):
     path = tmp_path / "t.mcap"
     with FlightLogWriter(path, run_info={}) as log:
-        log.tick_input(9, 0, ["a", "b"], np.zeros((2, 3)), np.zeros((2, 3)), [0.0, 0.0],
-                       [5, None], [1, None], [True, False])
+        log.tick_input(
+            9,
+            0,
+            ["a", "b"],
+            np.zeros((2, 3)),
+            np.zeros((2, 3)),
+            [0.0, 0.0],
+            [5, None],
+            [1, None],
+            [True, False],
+        )
     ticks = read_flight_log(path).tick_inputs()
     assert ticks.pose_receive_ns.tolist() == [[5, -1]]
     assert ticks.estimator_ts_ms.tolist() == [[1, -1]]
@@ -171,14 +189,18 @@ def test_that_a_tick_with_no_pose_yet_reads_as_minus_one(tmp_path):
 
 def test_that_monitor_events_are_logged_in_order(tmp_path):
     path = tmp_path / "e.mcap"
-    events = [MonitorEvent("separation", None, "cf1-cf2 0.12 m < 0.15 m", "land_all"),
-              MonitorEvent("low_battery", "cf2", "3.1 V < 3.2 V", "land_uav")]
+    events = [
+        MonitorEvent("separation", None, "cf1-cf2 0.12 m < 0.15 m", "land_all"),
+        MonitorEvent("low_battery", "cf2", "3.1 V < 3.2 V", "land_uav"),
+    ]
     with FlightLogWriter(path, run_info={}) as log:
         for k, event in enumerate(events):
             log.monitor_event(100 + k, event)
     got = read_flight_log(path).events()
     assert [(e["kind"], e["uav_id"], e["reaction"]) for e in got] == [
-        ("separation", None, "land_all"), ("low_battery", "cf2", "land_uav")]
+        ("separation", None, "land_all"),
+        ("low_battery", "cf2", "land_uav"),
+    ]
 
 
 def test_that_the_convenience_accessors_give_plans_events_and_outcome(sample_log):
@@ -247,8 +269,9 @@ def test_that_untimed_records_take_the_injected_clock_or_the_latest_log_time(tmp
 
 
 def test_that_negative_log_times_are_refused(tmp_path):
-    with FlightLogWriter(tmp_path / "n.mcap", run_info={}) as log, pytest.raises(
-        FlightLogError, match="negative"
+    with (
+        FlightLogWriter(tmp_path / "n.mcap", run_info={}) as log,
+        pytest.raises(FlightLogError, match="negative"),
     ):
         log.loop(-1, 0, 0.02, 0.0, False)
 
@@ -302,8 +325,7 @@ def test_that_poses_written_from_many_threads_are_all_there_in_order_per_uav(tmp
             log.pose(k, uav, float(k), 0, 0, 0, 0, 0, 0, k)
 
     with FlightLogWriter(path, run_info={}) as log:
-        threads = [threading.Thread(target=callback_thread, args=(log, f"cf{i}"))
-                   for i in range(4)]
+        threads = [threading.Thread(target=callback_thread, args=(log, f"cf{i}")) for i in range(4)]
         for t in threads:
             t.start()
         for t in threads:
@@ -320,8 +342,14 @@ def _check(value: Any, schema: dict[str, Any], where: str, none_ok: bool) -> Non
         assert none_ok, f"{where}: null where the table does not allow it"
         return
     kind = schema["type"]
-    types = {"number": (int, float), "integer": int, "string": str, "boolean": bool,
-             "object": dict, "array": list}
+    types = {
+        "number": (int, float),
+        "integer": int,
+        "string": str,
+        "boolean": bool,
+        "object": dict,
+        "array": list,
+    }
     assert isinstance(value, types[kind]), f"{where}: {value!r} is not {kind}"
     if kind in ("number", "integer"):
         assert not isinstance(value, bool), f"{where}: {value!r} is not {kind}"
@@ -365,11 +393,24 @@ def test_that_every_message_written_matches_its_channel_schema(sample_log):
 
 def test_that_the_schema_check_rejects_wrong_payloads():
     pose = BY_TOPIC["/rrtapf/pose"]
-    good = {"uav_id": "cf1", "x_m": 1.0, "y_m": 0.0, "z_m": 0.0, "vx_mps": 0.0, "vy_mps": 0.0,
-            "vz_mps": 0.0, "yaw_rad": 0.0, "estimator_ts_ms": 5}
+    good = {
+        "uav_id": "cf1",
+        "x_m": 1.0,
+        "y_m": 0.0,
+        "z_m": 0.0,
+        "vx_mps": 0.0,
+        "vy_mps": 0.0,
+        "vz_mps": 0.0,
+        "yaw_rad": 0.0,
+        "estimator_ts_ms": 5,
+    }
     _check_message(pose, good)
-    for bad in ({**good, "x_m": "one"}, {**good, "x_m": None}, {**good, "estimator_ts_ms": 1.5},
-                {**good, "extra": 1}):
+    for bad in (
+        {**good, "x_m": "one"},
+        {**good, "x_m": None},
+        {**good, "estimator_ts_ms": 1.5},
+        {**good, "extra": 1},
+    ):
         with pytest.raises(AssertionError):
             _check_message(pose, bad)
 
@@ -424,8 +465,17 @@ def test_that_a_lost_uavs_nan_position_reads_back_and_its_message_still_validate
     path = tmp_path / "lost.mcap"
     pos = np.array([[0.5, 0.6, 0.7], [np.nan, np.nan, 0.4]])
     with FlightLogWriter(path, run_info={}) as log:
-        log.tick_input(5, 0, ["cf1", "cf2"], pos, np.zeros((2, 3)), np.array([0.0, np.inf]),
-                       [1, None], [7, None], [True, False])
+        log.tick_input(
+            5,
+            0,
+            ["cf1", "cf2"],
+            pos,
+            np.zeros((2, 3)),
+            np.array([0.0, np.inf]),
+            [1, None],
+            [7, None],
+            [True, False],
+        )
         log.pose(6, "cf1", math.nan, 0.5, 0.3, 0, 0, 0, 0, 7)
     ticks = read_flight_log(path).tick_inputs()
     np.testing.assert_array_equal(ticks.position_m[0], pos)

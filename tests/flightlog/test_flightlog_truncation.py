@@ -108,13 +108,16 @@ def test_that_a_file_that_is_not_a_readable_flight_log_is_one_line_naming_it(dat
 
 def test_that_a_newer_format_version_names_both_versions(tmp_path):
     raw = _small_log(tmp_path / "small.mcap")
-    newer = raw.replace(b"format_version\x01\x00\x00\x00" + CURRENT.encode(),
-                        b"format_version\x01\x00\x00\x00" + NEWER.encode())
+    newer = raw.replace(
+        b"format_version\x01\x00\x00\x00" + CURRENT.encode(),
+        b"format_version\x01\x00\x00\x00" + NEWER.encode(),
+    )
     assert newer != raw
     path = tmp_path / "newer.mcap"
     path.write_bytes(newer)
-    with pytest.raises(FlightLogError,
-                       match=rf"newer.mcap: .*version {NEWER} is newer.*up to {CURRENT}"):
+    with pytest.raises(
+        FlightLogError, match=rf"newer.mcap: .*version {NEWER} is newer.*up to {CURRENT}"
+    ):
         read_flight_log(path)
 
 
@@ -157,27 +160,32 @@ def _header_end(raw: bytes) -> int:
 def test_that_our_log_cut_right_after_its_header_is_truncated_not_foreign(tmp_path, extra):
     raw = _small_log(tmp_path / "small.mcap")
     with pytest.raises(FlightLogError, match="truncated inside its header"):
-        parse_flight_log(raw[:_header_end(raw) + extra], "cut.mcap")
+        parse_flight_log(raw[: _header_end(raw) + extra], "cut.mcap")
 
 
 def test_that_a_foreign_mcap_cut_right_after_its_header_is_foreign_not_truncated():
     raw = _written_by_mcap_library(None)
     with pytest.raises(FlightLogError, match="not an rrtapf flight log .*someone-else"):
-        parse_flight_log(raw[:_header_end(raw)], "foreign.mcap")
+        parse_flight_log(raw[: _header_end(raw)], "foreign.mcap")
 
 
 @pytest.mark.parametrize(("version", "ok"), [("0", False), ("1", True), (CURRENT, True)])
 def test_that_format_versions_below_one_are_corrupt_and_older_ones_read(tmp_path, version, ok):
     raw = _small_log(tmp_path / "small.mcap")
     assert len(version) == len(CURRENT)  # the records' lengths stay right
-    changed = raw.replace(b"format_version\x01\x00\x00\x00" + CURRENT.encode(),
-                          b"format_version\x01\x00\x00\x00" + version.encode())
+    changed = raw.replace(
+        b"format_version\x01\x00\x00\x00" + CURRENT.encode(),
+        b"format_version\x01\x00\x00\x00" + version.encode(),
+    )
     changed = changed[:-60]  # cut inside the summary: no data CRC to disagree
     if ok:
         assert parse_flight_log(changed, "v.mcap").format_version == int(version)
     else:
-        with pytest.raises(FlightLogError, match=rf"corrupt rrtapf metadata record: "
-                                                 rf"format_version {version}"):
+        with pytest.raises(
+            FlightLogError,
+            match=rf"corrupt rrtapf metadata record: "
+            rf"format_version {version}",
+        ):
             parse_flight_log(changed, "v.mcap")
 
 
@@ -185,7 +193,7 @@ def test_that_a_data_end_without_a_crc_is_not_checked(tmp_path):
     """MCAP: a DataEnd CRC of 0 means "not computed"; a reader must not compare it."""
     raw = bytearray(_small_log(tmp_path / "small.mcap"))
     at = raw.rindex(bytes([rec.OP_DATA_END]) + struct.pack("<Q", 4))
-    raw[at + 9:at + 13] = bytes(4)
+    raw[at + 9 : at + 13] = bytes(4)
     log = parse_flight_log(bytes(raw), "nocrc.mcap")
     assert not log.truncated and len(log.messages("/rrtapf/pose")) == 3
 

@@ -12,8 +12,9 @@ from rrtapf_flight.mission.model import Box
 ZONE = Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5)
 
 
-def open_link(uav_id: str, uri: str, toc_cache: str | None, *, telemetry: bool = True,
-              **options: object) -> CrazyflieLink:
+def open_link(
+    uav_id: str, uri: str, toc_cache: str | None, *, telemetry: bool = True, **options: object
+) -> CrazyflieLink:
     link = CrazyflieLink(uav_id, uri, toc_cache_dir=toc_cache, **options)
     link.open(5.0)
     if telemetry:

@@ -54,7 +54,8 @@ def test_that_a_link_used_as_a_context_manager_opens_and_closes(sim: SimServer) 
 
 
 def test_that_three_links_open_in_parallel_each_to_its_own_drone(
-    sim: SimServer, toc_cache: str,
+    sim: SimServer,
+    toc_cache: str,
 ) -> None:
     uavs = [(f"cf{i}", sim.uris[i]) for i in range(3)]
 
@@ -91,8 +92,10 @@ def test_that_a_bound_but_silent_port_times_out_instead_of_hanging() -> None:
         with pytest.raises(LinkError) as caught:
             link.open(1.0)  # a hang would fail the run (conftest's guard), not this test
 
-        assert str(caught.value) == f"UAV cf8 ({uri}): no answer within 1 s " \
-                                    "(is the drone on and in range?)"
+        assert (
+            str(caught.value) == f"UAV cf8 ({uri}): no answer within 1 s "
+            "(is the drone on and in range?)"
+        )
         assert silent.recv(64) == b"\xfd\x00"  # cflib's first request: link source
         assert not link.is_open
 
@@ -158,7 +161,8 @@ def test_that_a_simulator_that_goes_away_is_a_lost_link_reported_by_cflib(toc_ca
 
 
 def test_that_a_closed_link_can_be_opened_again_and_keeps_its_listeners(
-    sim: SimServer, toc_cache,
+    sim: SimServer,
+    toc_cache,
 ) -> None:
     link = CrazyflieLink("cf3", sim.uris[3], toc_cache_dir=toc_cache)
     seen = []
@@ -177,8 +181,9 @@ def test_that_a_closed_link_can_be_opened_again_and_keeps_its_listeners(
 
 
 def test_that_ten_links_open_in_parallel_and_all_stream(toc_cache) -> None:
-    drones = [SimDroneSpec(start_m=(0.2 + 0.3 * (i % 5), 0.3 + 0.4 * (i // 5), 0.4))
-              for i in range(10)]
+    drones = [
+        SimDroneSpec(start_m=(0.2 + 0.3 * (i % 5), 0.3 + 0.4 * (i // 5), 0.4)) for i in range(10)
+    ]
     with SimServer(drones=drones) as server:
         uavs = [(f"cf{i}", uri) for i, uri in enumerate(server.uris)]
         with SwarmLinks.open(uavs, timeout_s=10.0, toc_cache_dir=toc_cache) as swarm:

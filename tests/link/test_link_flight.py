@@ -64,8 +64,13 @@ def test_that_go_to_flies_a_high_level_trajectory(sim: SimServer, toc_cache) -> 
 
         link.go_to(x - 0.2, y, 0.6, yaw_rad=0.0, duration_s=1.0)
 
-        assert wait_until(lambda: sim.ground_truth()[ROUND_TRIP].position_m
-                          == pytest.approx((x - 0.2, y, 0.6), abs=0.03), timeout_s=5.0)
+        assert wait_until(
+            lambda: (
+                sim.ground_truth()[ROUND_TRIP].position_m
+                == pytest.approx((x - 0.2, y, 0.6), abs=0.03)
+            ),
+            timeout_s=5.0,
+        )
         link.land(0.0, 1.0)
         assert wait_until(lambda: not sim.ground_truth()[ROUND_TRIP].flying, timeout_s=5.0)
     finally:
@@ -73,7 +78,8 @@ def test_that_go_to_flies_a_high_level_trajectory(sim: SimServer, toc_cache) -> 
 
 
 def test_that_closing_the_link_of_a_flying_drone_does_not_cut_its_motors(
-    sim: SimServer, toc_cache,
+    sim: SimServer,
+    toc_cache,
 ) -> None:
     link = open_link("cf1", sim.uris[CLOSE_IN_FLIGHT], toc_cache)
     take_off(link, sim, CLOSE_IN_FLIGHT)
@@ -94,7 +100,8 @@ def test_that_closing_the_link_of_a_flying_drone_does_not_cut_its_motors(
 
 
 def test_that_emergency_stop_cuts_the_motors_and_locks_the_drone(
-    sim: SimServer, toc_cache,
+    sim: SimServer,
+    toc_cache,
 ) -> None:
     link = open_link("cf2", sim.uris[EMERGENCY], toc_cache)
     try:

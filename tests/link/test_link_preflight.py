@@ -82,8 +82,14 @@ def test_that_a_low_battery_fails_the_battery_check_with_its_voltage(links) -> N
 def test_that_the_battery_threshold_is_a_parameter(links) -> None:
     link = links(LOW_BATTERY)
 
-    results = by_check(run_preflight(link, expected_start_m=STARTS[LOW_BATTERY], zone=ZONE,
-                                     params=PreflightParams(min_battery_v=3.4)))
+    results = by_check(
+        run_preflight(
+            link,
+            expected_start_m=STARTS[LOW_BATTERY],
+            zone=ZONE,
+            params=PreflightParams(min_battery_v=3.4),
+        )
+    )
 
     assert results["battery"].ok
 
@@ -96,22 +102,25 @@ def test_that_a_lost_lighthouse_fails_and_skips_the_estimator(links) -> None:
     assert not results["lighthouse"].ok
     assert results["lighthouse"].value == 0
     assert results["lighthouse"].message == (
-        "Lighthouse status 0 (no base station received); needs >= 2")
+        "Lighthouse status 0 (no base station received); needs >= 2"
+    )
     assert [results[c].ok for c in ("estimator", "zone", "start")] == [False] * 3
     assert results["estimator"].message.startswith("not run")
     with pytest.raises(PreflightError) as caught:
         require_ok(list(results.values()))
     assert caught.value.uav_id == "cf2"
-    assert str(caught.value) == ("preflight cf2: lighthouse: Lighthouse status 0 "
-                                 "(no base station received); needs >= 2")
+    assert str(caught.value) == (
+        "preflight cf2: lighthouse: Lighthouse status 0 (no base station received); needs >= 2"
+    )
 
 
 def test_that_an_estimator_that_never_settles_fails_within_its_timeout(links) -> None:
     link = links(NOT_CONVERGING)
     params = PreflightParams(require_lighthouse=False, estimator_timeout_s=1.5)
 
-    results = by_check(run_preflight(link, expected_start_m=STARTS[NOT_CONVERGING], zone=ZONE,
-                                     params=params))
+    results = by_check(
+        run_preflight(link, expected_start_m=STARTS[NOT_CONVERGING], zone=ZONE, params=params)
+    )
 
     estimator = results["estimator"]
     assert not estimator.ok
@@ -147,8 +156,12 @@ def test_that_a_drone_outside_the_flight_zone_fails_the_zone_check(links) -> Non
 def test_that_without_telemetry_every_check_fails_within_its_timeout(links) -> None:
     link = links(QUIET, telemetry=False)
 
-    results = run_preflight(link, expected_start_m=STARTS[QUIET], zone=ZONE,
-                            params=PreflightParams(status_timeout_s=0.3))
+    results = run_preflight(
+        link,
+        expected_start_m=STARTS[QUIET],
+        zone=ZONE,
+        params=PreflightParams(status_timeout_s=0.3),
+    )
 
     assert [r.ok for r in results] == [False] * len(CHECKS)
     assert "no status sample within 0.3 s" in results[0].message
@@ -167,15 +180,22 @@ def test_that_a_swarm_runs_preflight_on_every_uav_in_parallel(sim: SimServer, to
     assert failed == {"cf0": [], "cf1": ["battery"], "cf3": []}
 
 
-@pytest.mark.parametrize("battery_v, ok", [(3.7, True), (3.7001, True), (3.6999, False),
-                                            (3.0, False)])
+@pytest.mark.parametrize(
+    "battery_v, ok", [(3.7, True), (3.7001, True), (3.6999, False), (3.0, False)]
+)
 def test_that_the_battery_check_passes_at_its_threshold_and_fails_just_below(battery_v, ok):
     from rrtapf_flight.link import KinematicLink
 
     link = KinematicLink("k0", start_m=(0.5, 0.5, 0.0), battery_v=battery_v)
     with link:
         link.start_telemetry()
-        results = {r.check: r for r in run_preflight(
-            link, expected_start_m=(0.5, 0.5, 0.3), zone=ZONE,
-            params=PreflightParams(min_battery_v=3.7))}
+        results = {
+            r.check: r
+            for r in run_preflight(
+                link,
+                expected_start_m=(0.5, 0.5, 0.3),
+                zone=ZONE,
+                params=PreflightParams(min_battery_v=3.7),
+            )
+        }
     assert results["battery"].ok is ok, results["battery"].message

@@ -26,8 +26,7 @@ from rrtapf_flight.sim import SimDroneSpec, SimServer
 PER_KIND = 8
 """Simulated drones per kind of link (one fresh drone per test)."""
 DRONES = 2 * PER_KIND
-STARTS = [(0.3 + 0.2 * (i % PER_KIND), 0.7 + 0.7 * (i // PER_KIND), 0.4)
-          for i in range(DRONES)]
+STARTS = [(0.3 + 0.2 * (i % PER_KIND), 0.7 + 0.7 * (i // PER_KIND), 0.4) for i in range(DRONES)]
 
 
 @pytest.fixture(scope="module")
@@ -92,13 +91,17 @@ def uav(request, sim: SimServer, fresh_index, toc_cache) -> Iterator[Uav]:
 
         def truth():
             return kinematic.true_position_m(), kinematic.flying, kinematic.locked
+
     yield Uav(link, start, truth)
     link.close()
 
 
 def _protocol_members() -> dict[str, object]:
-    return {name: member for name, member in vars(Link).items()
-            if not name.startswith("_") and (callable(member) or isinstance(member, property))}
+    return {
+        name: member
+        for name, member in vars(Link).items()
+        if not name.startswith("_") and (callable(member) or isinstance(member, property))
+    }
 
 
 @pytest.mark.parametrize("implementation", [CrazyflieLink, WorkerLink, KinematicLink])
@@ -202,8 +205,10 @@ def test_that_a_swarm_can_be_built_from_any_link_factory() -> None:
     def factory(uav_id: str, uri: str, **options: object) -> KinematicLink:
         return KinematicLink(uav_id, uri, start_m=starts[uav_id], **options)
 
-    with SwarmLinks.open([("a", "radio://0/80/2M/E7E7E7E701"), ("b", "radio://0/80/2M/E7E7E7E702")],
-                         link_factory=factory) as swarm:
+    with SwarmLinks.open(
+        [("a", "radio://0/80/2M/E7E7E7E701"), ("b", "radio://0/80/2M/E7E7E7E702")],
+        link_factory=factory,
+    ) as swarm:
         results = swarm.preflight(starts, ZONE)
         assert all(link.is_connected for link in swarm)
 

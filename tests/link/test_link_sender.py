@@ -29,8 +29,9 @@ class Recorder:
         self.gate.wait()
         self.calls.append(call)
 
-    def try_send_full_state_setpoint(self, position_m, velocity_mps, acceleration_mps2,
-                                     yaw_rad) -> bool:
+    def try_send_full_state_setpoint(
+        self, position_m, velocity_mps, acceleration_mps2, yaw_rad
+    ) -> bool:
         if not self.inline or not self.gate.is_set():
             return False
         self.calls.append(("inline", position_m))
@@ -71,8 +72,13 @@ def test_that_commands_and_setpoints_leave_in_the_order_they_were_posted():
     sender.post(Land(2.5))
     link.gate.set()
     drain(sender)
-    assert link.calls == [("notify",), ("takeoff", 0.5), ("setpoint", (2.0, 0.0, 0.5)),
-                          ("notify",), ("land",)]
+    assert link.calls == [
+        ("notify",),
+        ("takeoff", 0.5),
+        ("setpoint", (2.0, 0.0, 0.5)),
+        ("notify",),
+        ("land",),
+    ]
     assert sender.stats().setpoints_replaced >= 1
 
 
@@ -135,7 +141,8 @@ def test_that_the_fast_path_packet_is_cflibs_full_state_packet_byte_for_byte(yaw
     capture = Capture()
     half = yaw_rad / 2
     Commander(capture).send_full_state_setpoint(
-        position, velocity, accel, (0.0, 0.0, math.sin(half), math.cos(half)), 0.0, 0.0, 0.0)
+        position, velocity, accel, (0.0, 0.0, math.sin(half), math.cos(half)), 0.0, 0.0, 0.0
+    )
     ours = full_state_packet(position, velocity, accel, yaw_rad)
     theirs = capture.packets[0]
     assert (ours.header, bytes(ours.data)) == (theirs.header, bytes(theirs.data))

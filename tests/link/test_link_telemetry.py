@@ -48,7 +48,8 @@ def test_that_poses_arrive_every_10_ms_of_firmware_time_without_gaps(link: Crazy
 
 
 def test_that_the_latest_pose_matches_the_ground_truth_within_noise(
-    link: CrazyflieLink, sim: SimServer,
+    link: CrazyflieLink,
+    sim: SimServer,
 ) -> None:
     pose = link.wait_for_pose(2.0, after_s=link.now())
     truth = sim.ground_truth()[0]
@@ -107,7 +108,8 @@ def test_that_telemetry_cannot_be_started_twice(link: CrazyflieLink) -> None:
 
 
 def test_that_waiting_without_telemetry_is_bounded_and_periods_are_checked(
-    sim: SimServer, toc_cache: str,
+    sim: SimServer,
+    toc_cache: str,
 ) -> None:
     quiet = open_link("cf1", sim.uris[1], toc_cache, telemetry=False)
     try:
@@ -125,7 +127,8 @@ def test_that_waiting_without_telemetry_is_bounded_and_periods_are_checked(
 
 
 def test_that_a_drone_that_stops_answering_is_declared_lost(
-    sim: SimServer, toc_cache: str,
+    sim: SimServer,
+    toc_cache: str,
 ) -> None:
     lost = open_link("cf2", sim.uris[2], toc_cache, silence_timeout_s=0.3)
     calls: list[tuple[str, str]] = []
@@ -155,7 +158,8 @@ def test_that_a_drone_that_stops_answering_is_declared_lost(
 
 
 def test_that_a_link_silent_for_a_while_is_lost_then_restored(
-    sim: SimServer, toc_cache: str,
+    sim: SimServer,
+    toc_cache: str,
 ) -> None:
     link = open_link("cf3", sim.uris[3], toc_cache, silence_timeout_s=0.3)
     events: list[str] = []

@@ -8,19 +8,22 @@ from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link import SCHEMES, parse_uri
 
 
-@pytest.mark.parametrize("uri", [
-    "radio://0/80/2M/E7E7E7E701",
-    "radio://0/80/2M",
-    "radio://0/80",
-    "radio://0",
-    "radio://1/125/250K/E7E7E7E7E7?rate_limit=100",
-    "udp://127.0.0.1:19850",
-    "udp://localhost:19859",
-    "usb://0",
-    "tcp://192.168.4.1:5000",
-    "simradio://127.0.0.1:19850",
-    "simradio://127.0.0.1:19850?ack_timeout_ms=2.5&retries=100",
-])
+@pytest.mark.parametrize(
+    "uri",
+    [
+        "radio://0/80/2M/E7E7E7E701",
+        "radio://0/80/2M",
+        "radio://0/80",
+        "radio://0",
+        "radio://1/125/250K/E7E7E7E7E7?rate_limit=100",
+        "udp://127.0.0.1:19850",
+        "udp://localhost:19859",
+        "usb://0",
+        "tcp://192.168.4.1:5000",
+        "simradio://127.0.0.1:19850",
+        "simradio://127.0.0.1:19850?ack_timeout_ms=2.5&retries=100",
+    ],
+)
 def test_that_well_formed_uris_of_every_scheme_are_accepted(uri: str) -> None:
     parsed = parse_uri(uri, "cf1")
 
@@ -47,23 +50,26 @@ def test_that_a_uri_without_a_scheme_is_refused() -> None:
         parse_uri("127.0.0.1:19850", "cf1")
 
 
-@pytest.mark.parametrize(("uri", "problem"), [
-    ("radio://0/126/2M", "channel '126' must be an integer 0..125"),
-    ("radio://0/80/3M", "data rate '3M'"),
-    ("radio://0/80/2M/XYZ", "address 'XYZ'"),
-    ("radio://0/80/2M/E7E7E7E701/extra", "too many path parts"),
-    ("radio:///80", "missing dongle"),
-    ("radio://0/80?speed=1", "unknown query option"),
-    ("udp://127.0.0.1", "port must be"),
-    ("udp://127.0.0.1:99999", "port must be"),
-    ("udp://:19850", "missing host"),
-    ("udp://127.0.0.1:19850/x", "only host:port"),
-    ("usb://first", "expected usb://N"),
-    ("tcp://host:port", "port must be"),
-    ("simradio://127.0.0.1:19850?speed=1", "unknown option"),
-    ("simradio://127.0.0.1:19850?retries=0", "retries >= 1"),
-    ("simradio://127.0.0.1", "port must be"),
-])
+@pytest.mark.parametrize(
+    ("uri", "problem"),
+    [
+        ("radio://0/126/2M", "channel '126' must be an integer 0..125"),
+        ("radio://0/80/3M", "data rate '3M'"),
+        ("radio://0/80/2M/XYZ", "address 'XYZ'"),
+        ("radio://0/80/2M/E7E7E7E701/extra", "too many path parts"),
+        ("radio:///80", "missing dongle"),
+        ("radio://0/80?speed=1", "unknown query option"),
+        ("udp://127.0.0.1", "port must be"),
+        ("udp://127.0.0.1:99999", "port must be"),
+        ("udp://:19850", "missing host"),
+        ("udp://127.0.0.1:19850/x", "only host:port"),
+        ("usb://first", "expected usb://N"),
+        ("tcp://host:port", "port must be"),
+        ("simradio://127.0.0.1:19850?speed=1", "unknown option"),
+        ("simradio://127.0.0.1:19850?retries=0", "retries >= 1"),
+        ("simradio://127.0.0.1", "port must be"),
+    ],
+)
 def test_that_a_malformed_uri_says_what_is_wrong_and_shows_the_form(uri: str, problem: str) -> None:
     with pytest.raises(LinkError) as caught:
         parse_uri(uri, "cf2")

@@ -33,8 +33,9 @@ def sim() -> Iterator[SimServer]:
 
 
 def open_pool(sim: SimServer, toc_cache: str, workers: int, count: int = 2) -> LinkWorkerPool:
-    pool = LinkWorkerPool([(f"cf{i}", sim.uris[i]) for i in range(count)], workers,
-                          toc_cache_dir=toc_cache)
+    pool = LinkWorkerPool(
+        [(f"cf{i}", sim.uris[i]) for i in range(count)], workers, toc_cache_dir=toc_cache
+    )
     try:
         for link in pool.links:
             link.open(5.0)
@@ -53,9 +54,11 @@ def hover_setpoint(position_m: tuple[float, float, float]) -> FullState:
 
 
 def test_that_each_crazyradio_stays_in_one_worker_and_groups_are_even():
-    uris = ([f"radio://0/80/2M/E7E7E7E70{i}" for i in range(3)]
-            + [f"radio://1/90/2M/E7E7E7E70{i}" for i in range(2)]
-            + [f"udp://127.0.0.1:{19850 + i}" for i in range(3)])
+    uris = (
+        [f"radio://0/80/2M/E7E7E7E70{i}" for i in range(3)]
+        + [f"radio://1/90/2M/E7E7E7E70{i}" for i in range(2)]
+        + [f"udp://127.0.0.1:{19850 + i}" for i in range(3)]
+    )
 
     groups = worker_groups(uris, 3)
 
@@ -97,8 +100,9 @@ def test_that_the_shared_areas_have_no_name_a_killed_process_could_leave_behind(
 def test_that_a_reader_never_sees_half_of_a_setpoint_written_by_another_process():
     arrays = sh.SharedArrays.create(1)
     try:
-        writer = subprocess.Popen([sys.executable, "-c", WRITER, str(arrays.fd)],
-                                  pass_fds=[arrays.fd])
+        writer = subprocess.Popen(
+            [sys.executable, "-c", WRITER, str(arrays.fd)], pass_fds=[arrays.fd]
+        )
         seen, last = 0, 0
         while writer.poll() is None or seen == 0:
             taken = arrays.take_setpoint(0, 0)
@@ -152,8 +156,7 @@ def test_that_a_landing_is_never_overtaken_by_the_setpoint_posted_before_it(sim,
             sender.post(Land(1.0))
             assert wait_until(lambda: not sim.ground_truth()[0].flying, timeout_s=5.0)
             link.takeoff(0.5, 1.0)
-            assert wait_until(lambda: sim.ground_truth()[0].position_m[2] > 0.45,
-                              timeout_s=4.0)
+            assert wait_until(lambda: sim.ground_truth()[0].position_m[2] > 0.45, timeout_s=4.0)
         assert wait_until(lambda: pool.senders[0].stats().setpoints_sent >= 3, timeout_s=1.0)
         assert not any("watchdog" in text for _, text in sim.events(0))
 
@@ -202,8 +205,9 @@ ORPHAN = textwrap.dedent("""
 
 
 def test_that_a_worker_lands_its_uavs_when_the_flight_process_dies(sim, toc_cache):
-    flight = subprocess.Popen([sys.executable, "-c", ORPHAN, sim.uris[0], toc_cache],
-                              stdout=subprocess.PIPE, text=True)
+    flight = subprocess.Popen(
+        [sys.executable, "-c", ORPHAN, sim.uris[0], toc_cache], stdout=subprocess.PIPE, text=True
+    )
     try:
         assert flight.stdout.readline().strip() == "streaming"
         assert wait_until(lambda: sim.ground_truth()[0].position_m[2] > 0.55, timeout_s=5.0)

@@ -16,8 +16,12 @@ TABLE3_RRT = RrtParams(step_m=0.05, max_iterations=1000, goal_bias=0.1, clearanc
 def table3_world() -> World2D:
     """Table III in metres: 2 x 2 m zone, three poles of radius 10 cm."""
     return World2D(
-        0.0, 2.0, 0.0, 2.0,
-        np.array([[0.8, 0.8], [1.0, 1.2], [1.3, 1.0]]), np.array([0.1, 0.1, 0.1]),
+        0.0,
+        2.0,
+        0.0,
+        2.0,
+        np.array([[0.8, 0.8], [1.0, 1.2], [1.3, 1.0]]),
+        np.array([0.1, 0.1, 0.1]),
     )
 
 
@@ -52,6 +56,8 @@ def sampled_clearance(world: World2D, path: np.ndarray, per_segment: int = 50) -
 def inside_zone(world: World2D, path: np.ndarray) -> bool:
     p = np.asarray(path)
     return bool(
-        np.all(p[:, 0] >= world.x_min_m) and np.all(p[:, 0] <= world.x_max_m)
-        and np.all(p[:, 1] >= world.y_min_m) and np.all(p[:, 1] <= world.y_max_m)
+        np.all(p[:, 0] >= world.x_min_m)
+        and np.all(p[:, 0] <= world.x_max_m)
+        and np.all(p[:, 1] >= world.y_min_m)
+        and np.all(p[:, 1] <= world.y_max_m)
     )

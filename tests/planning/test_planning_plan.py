@@ -21,21 +21,32 @@ SMOOTH = SmoothingParams(spacing_m=0.01)
 
 def table3_mission(**changes) -> Mission:
     mission = Mission(
-        name="table3", source_path="table3.yaml", zone=Box(0, 2, 0, 2, 0, 1.5),
-        goal_m=(1.7, 1.7), safe_zone=Box(1.45, 1.95, 1.45, 1.95),
-        uavs=tuple(Uav(i, f"udp://127.0.0.1:{19850 + k}", (*TABLE3_STARTS[k], 0.2 + 0.25 * k))
-                   for k, i in enumerate(IDS)),
-        obstacles=tuple(Obstacle((x, y), 0.1, 1.5) for x, y in [(0.8, 0.8), (1.0, 1.2),
-                                                               (1.3, 1.0)]),
-        planner=TABLE3_RRT, smoothing=SMOOTH, seed=1, units="cm",
+        name="table3",
+        source_path="table3.yaml",
+        zone=Box(0, 2, 0, 2, 0, 1.5),
+        goal_m=(1.7, 1.7),
+        safe_zone=Box(1.45, 1.95, 1.45, 1.95),
+        uavs=tuple(
+            Uav(i, f"udp://127.0.0.1:{19850 + k}", (*TABLE3_STARTS[k], 0.2 + 0.25 * k))
+            for k, i in enumerate(IDS)
+        ),
+        obstacles=tuple(
+            Obstacle((x, y), 0.1, 1.5) for x, y in [(0.8, 0.8), (1.0, 1.2), (1.3, 1.0)]
+        ),
+        planner=TABLE3_RRT,
+        smoothing=SMOOTH,
+        seed=1,
+        units="cm",
     )
     return replace(mission, **changes)
 
 
 def plans_equal(a, b) -> bool:
     return all(
-        x.uav_id == y.uav_id and np.array_equal(x.raw_path_m, y.raw_path_m)
-        and np.array_equal(x.smooth_path_m, y.smooth_path_m) and x.iterations == y.iterations
+        x.uav_id == y.uav_id
+        and np.array_equal(x.raw_path_m, y.raw_path_m)
+        and np.array_equal(x.smooth_path_m, y.smooth_path_m)
+        and x.iterations == y.iterations
         and np.array_equal(x.nodes_m, y.nodes_m)
         for x, y in zip(a, b, strict=True)
     )
@@ -55,8 +66,9 @@ def test_that_each_uav_draws_from_its_own_child_of_the_seed_sequence():
     plans = plan_paths(IDS, TABLE3_STARTS, TABLE3_GOAL, world, TABLE3_RRT, SMOOTH, 5)
     children = np.random.SeedSequence(5).spawn(3)
     for k, plan in enumerate(plans):
-        alone = plan_rrt(TABLE3_STARTS[k], TABLE3_GOAL, world, TABLE3_RRT,
-                         np.random.default_rng(children[k]))
+        alone = plan_rrt(
+            TABLE3_STARTS[k], TABLE3_GOAL, world, TABLE3_RRT, np.random.default_rng(children[k])
+        )
         assert np.array_equal(plan.raw_path_m, alone.path_m)
     # Different children, different paths, even from nearby starts.
     assert not np.array_equal(plans[0].raw_path_m, plans[1].raw_path_m)
@@ -91,6 +103,9 @@ def test_that_the_error_names_the_uav_that_failed_not_the_first_one():
     world = table3_world()
     starts = TABLE3_STARTS.copy()
     starts[1] = (0.8, 0.95)  # 5 cm from the surface of the pole at (0.8, 0.8): inside clearance
-    with pytest.raises(PlanningError, match=r"^cf2: start \(0.8, 0.95\) m is outside the zone or "
-                       r"within the clearance 0.08 m"):
+    with pytest.raises(
+        PlanningError,
+        match=r"^cf2: start \(0.8, 0.95\) m is outside the zone or "
+        r"within the clearance 0.08 m",
+    ):
         plan_paths(IDS, starts, TABLE3_GOAL, world, TABLE3_RRT, SMOOTH, 1)

@@ -16,8 +16,9 @@ def test_that_random_obstacles_fit_the_bounds_and_keep_their_gaps():
     starts = [np.array([5.0, 5.0]), np.array([15.0, 12.0])]
     keep_out = [Box(80, 100, 80, 100)] + [(s, 1.5) for s in starts]
     for seed in range(20):
-        centers, radii = random_obstacles(np.random.default_rng(seed), 20, (0, 100, 0, 100),
-                                          (2.0, 4.0), keep_out, min_gap_m=0.5)
+        centers, radii = random_obstacles(
+            np.random.default_rng(seed), 20, (0, 100, 0, 100), (2.0, 4.0), keep_out, min_gap_m=0.5
+        )
         assert centers.shape == (20, 2) and radii.shape == (20,)
         assert np.all((radii >= 2.0) & (radii <= 4.0))
         assert np.all(centers - radii[:, None] >= 0) and np.all(centers + radii[:, None] <= 100)

@@ -104,8 +104,9 @@ def test_that_a_goal_walled_in_by_obstacles_times_out_without_raising():
     ring = np.column_stack([1.5 + 0.3 * np.cos(angles), 1.5 + 0.3 * np.sin(angles)])
     world = World2D(0, 2, 0, 2, ring, np.full(24, 0.05))
     params = replace(TABLE3_RRT, max_iterations=300)
-    result = plan_rrt(np.array([0.2, 0.2]), np.array([1.5, 1.5]), world, params,
-                      np.random.default_rng(0))
+    result = plan_rrt(
+        np.array([0.2, 0.2]), np.array([1.5, 1.5]), world, params, np.random.default_rng(0)
+    )
     assert result.status is PlannerStatus.TIMEOUT
     assert result.path_m.shape == (0, 2)
     assert result.iterations == 300
@@ -115,23 +116,26 @@ def test_that_a_goal_walled_in_by_obstacles_times_out_without_raising():
 def test_that_a_start_within_the_clearance_of_an_obstacle_is_an_invalid_start():
     world = table3_world()
     # 0.15 m from the centre of the pole at (0.8, 0.8): 5 cm from its surface, margin 8 cm
-    result = plan_rrt(np.array([0.95, 0.8]), TABLE3_GOAL, world, TABLE3_RRT,
-                      np.random.default_rng(0))
+    result = plan_rrt(
+        np.array([0.95, 0.8]), TABLE3_GOAL, world, TABLE3_RRT, np.random.default_rng(0)
+    )
     assert result.status is PlannerStatus.INVALID_START
     assert result.iterations == 0
 
 
 def test_that_a_goal_outside_the_zone_is_an_invalid_goal():
     world = table3_world()
-    result = plan_rrt(TABLE3_STARTS[0], np.array([2.5, 1.0]), world, TABLE3_RRT,
-                      np.random.default_rng(0))
+    result = plan_rrt(
+        TABLE3_STARTS[0], np.array([2.5, 1.0]), world, TABLE3_RRT, np.random.default_rng(0)
+    )
     assert result.status is PlannerStatus.INVALID_GOAL
 
 
 def test_that_a_start_in_sight_of_a_goal_one_step_away_needs_no_iteration():
     world = table3_world()
-    result = plan_rrt(np.array([1.68, 1.7]), TABLE3_GOAL, world, TABLE3_RRT,
-                      np.random.default_rng(0))
+    result = plan_rrt(
+        np.array([1.68, 1.7]), TABLE3_GOAL, world, TABLE3_RRT, np.random.default_rng(0)
+    )
     assert result.solved and result.iterations == 0
     assert result.path_m.tolist() == [[1.68, 1.7], [1.7, 1.7]]
 
@@ -163,7 +167,8 @@ def reference_rrt(start, goal, world, params, seed):
         parents.append(i)
         n += 1
         if np.hypot(*(goal - new)) <= params.step_m and world.segment_is_free(
-                new, goal, params.clearance_m):
+            new, goal, params.clearance_m
+        ):
             if not np.array_equal(new, goal):
                 nodes[n] = goal
                 parents.append(n - 1)

@@ -59,12 +59,20 @@ def test_that_a_blocked_start_or_goal_and_a_walled_goal_get_their_status():
     world = World2D(0.0, 10.0, 0.0, 10.0, np.array([[5.0, 5.0]]), np.array([1.0]))
     params = replace(CONNECT, step_m=0.5, clearance_m=0.2, max_iterations=300)
     rng = np.random.default_rng(0)
-    assert plan_rrt_connect((5.0, 5.0), (9, 9), world, params, rng).status \
+    assert (
+        plan_rrt_connect((5.0, 5.0), (9, 9), world, params, rng).status
         is PlannerStatus.INVALID_START
-    assert plan_rrt_connect((1, 1), (5.5, 5.0), world, params, rng).status \
+    )
+    assert (
+        plan_rrt_connect((1, 1), (5.5, 5.0), world, params, rng).status
         is PlannerStatus.INVALID_GOAL
-    ring = np.array([[5 + 2.2 * np.cos(a), 5 + 2.2 * np.sin(a)]
-                     for a in np.linspace(0, 2 * np.pi, 24, endpoint=False)])
+    )
+    ring = np.array(
+        [
+            [5 + 2.2 * np.cos(a), 5 + 2.2 * np.sin(a)]
+            for a in np.linspace(0, 2 * np.pi, 24, endpoint=False)
+        ]
+    )
     walled = World2D(0.0, 10.0, 0.0, 10.0, ring, np.full(24, 0.45))
     result = plan_rrt_connect((1, 1), (5.0, 5.0), walled, params, rng)
     assert result.status is PlannerStatus.TIMEOUT and result.iterations == 300
@@ -72,8 +80,9 @@ def test_that_a_blocked_start_or_goal_and_a_walled_goal_get_their_status():
 
 def test_that_a_start_next_to_the_goal_is_one_segment():
     world = table3_world()
-    result = plan_rrt_connect(np.array([1.68, 1.7]), TABLE3_GOAL, world, TABLE3_RRT,
-                              np.random.default_rng(0))
+    result = plan_rrt_connect(
+        np.array([1.68, 1.7]), TABLE3_GOAL, world, TABLE3_RRT, np.random.default_rng(0)
+    )
     assert result.solved and result.iterations == 0
     assert result.path_m.tolist() == [[1.68, 1.7], [1.7, 1.7]]
 
@@ -85,8 +94,7 @@ def test_that_a_mission_can_choose_it(tmp_path):
     from rrtapf_flight.planning.plan import plan_mission
 
     table3 = Path(__file__).resolve().parents[2] / "missions" / "table3.yaml"
-    source = table3.read_text().replace(
-        "planner: {", "planner: {algorithm: rrt-connect, ")
+    source = table3.read_text().replace("planner: {", "planner: {algorithm: rrt-connect, ")
     path = tmp_path / "connect.yaml"
     path.write_text(source)
     mission = load_mission(str(path))

@@ -86,7 +86,7 @@ def test_that_the_plain_spline_of_the_corner_case_violates_the_clearance():
     world, raw, clearance = corner_case()
     padded = np.vstack([raw[:1], raw, raw[-1:]])
     t = np.linspace(0, 1, 200)
-    curve = np.vstack([catmull_rom_point(*padded[j:j + 4], t) for j in range(2)])
+    curve = np.vstack([catmull_rom_point(*padded[j : j + 4], t) for j in range(2)])
     assert world.clearance(curve).min() < 0.05
     assert world.path_clearance(raw) == pytest.approx(0.1)
 
@@ -161,7 +161,7 @@ def test_that_a_long_edge_before_a_short_one_gives_no_loop():
     raw = np.array([[0.0, 0.0], [9.9, 0.0], [10.0, 0.5]])
     padded = np.vstack([raw[:1], raw, raw[-1:]])
     t = np.linspace(0, 1, 400)
-    plain = np.vstack([catmull_rom_point(*padded[j:j + 4], t) for j in range(2)])
+    plain = np.vstack([catmull_rom_point(*padded[j : j + 4], t) for j in range(2)])
     assert total_turn_deg(plain) > 180.0 and plain[:, 0].max() > 10.5
     smooth = smooth_path(raw, world, SmoothingParams(spacing_m=0.05, shortcut=False), 0.0)
     # The polygon turns by atan(0.5 / 0.1) = 78.7 degrees.

@@ -65,8 +65,9 @@ def test_that_the_scalar_and_vectorised_segment_tests_agree_with_brute_force():
         scalar = np.array([world.segment_is_free(p, q, 0.2) for p, q in zip(a, b, strict=True)])
         assert np.array_equal(vectorised, scalar)
         exact = world.segment_clearances(a, b)
-        brute = np.array([sampled_clearance(world, np.stack([p, q]), 2000) for p, q in
-                          zip(a, b, strict=True)])
+        brute = np.array(
+            [sampled_clearance(world, np.stack([p, q]), 2000) for p, q in zip(a, b, strict=True)]
+        )
         assert np.all(exact <= brute + 1e-12)
         assert np.all(brute - exact < 1e-3)
         assert 0 < vectorised.sum() < 300
@@ -85,9 +86,12 @@ def test_that_from_mission_reads_the_zone_and_the_cylinders():
     from rrtapf_flight.mission import Box, Mission, Obstacle, Uav
 
     mission = Mission(
-        name="m", source_path="m.yaml", zone=Box(0, 2, 0, 3), goal_m=(1.0, 1.0),
-        safe_zone=Box(0.5, 1.5, 0.5, 1.5), uavs=(Uav("cf1", "udp://127.0.0.1:19850", (0.1, 0.1,
-                                                                                      0.5)),),
+        name="m",
+        source_path="m.yaml",
+        zone=Box(0, 2, 0, 3),
+        goal_m=(1.0, 1.0),
+        safe_zone=Box(0.5, 1.5, 0.5, 1.5),
+        uavs=(Uav("cf1", "udp://127.0.0.1:19850", (0.1, 0.1, 0.5)),),
         obstacles=(Obstacle((1.0, 2.0), 0.2), Obstacle((0.5, 0.5), 0.1, 1.0)),
     )
     world = World2D.from_mission(mission)

@@ -32,9 +32,13 @@ def sim_flight(tmp_path_factory):
             sim.inject(2, PacketLoss(1.0, streams={"log"}))
 
     try:
-        report = fly_mission(mission, FlightOptions(sim=True, status=False, log_path=str(path),
-                                                    on_tick=inject, time_limit_s=3.5),
-                             sim_server=sim)
+        report = fly_mission(
+            mission,
+            FlightOptions(
+                sim=True, status=False, log_path=str(path), on_tick=inject, time_limit_s=3.5
+            ),
+            sim_server=sim,
+        )
     finally:
         sim.stop()
     return path, report

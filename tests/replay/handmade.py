@@ -42,8 +42,10 @@ def known_mission() -> Mission:
         zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
         goal_m=(1.7, 1.7),
         safe_zone=Box(0.995, 1.5, 0.0, 2.0),
-        uavs=(Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.5, 0.2)),
-              Uav("cf2", "udp://127.0.0.1:2", (0.2, 0.8, 0.6))),
+        uavs=(
+            Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.5, 0.2)),
+            Uav("cf2", "udp://127.0.0.1:2", (0.2, 0.8, 0.6)),
+        ),
         obstacles=(Obstacle((1.0, 1.0), 0.1, 1.5),),
         seed=3,
     )
@@ -53,9 +55,13 @@ def known_positions() -> np.ndarray:
     """(TICKS, 2, 3) true positions of both UAVs."""
     k = np.arange(TICKS)
     cf1 = np.column_stack([0.2 + 0.01 * k, np.full(TICKS, 0.5), np.full(TICKS, 0.2)])
-    cf2 = np.column_stack([np.where(k <= 50, 0.2 + 0.01 * k, 0.7),
-                           np.where(k <= 50, 0.8, 0.8 + 0.01 * (k - 50)),
-                           np.full(TICKS, 0.6)])
+    cf2 = np.column_stack(
+        [
+            np.where(k <= 50, 0.2 + 0.01 * k, 0.7),
+            np.where(k <= 50, 0.8, 0.8 + 0.01 * (k - 50)),
+            np.full(TICKS, 0.6),
+        ]
+    )
     return np.stack([cf1, cf2], axis=1)
 
 
@@ -76,8 +82,18 @@ def write_known_flight(path: Path) -> None:
             active = np.array([True, k < 90])
             for i, uav in enumerate(IDS):
                 log.pose(t_ns - 1, uav, *positions[k, i], 0.0, 0.0, 0.0, 0.0, k)
-            log.tick_input(t_ns, k, IDS, used, np.zeros((2, 3)), np.zeros(2),
-                           [t_ns - 1, t_ns - 1], [k, k], active, np.array([True, True]))
+            log.tick_input(
+                t_ns,
+                k,
+                IDS,
+                used,
+                np.zeros((2, 3)),
+                np.zeros(2),
+                [t_ns - 1, t_ns - 1],
+                [k, k],
+                active,
+                np.array([True, True]),
+            )
             reference = positions[k].copy()
             reference[:, :2] += LEAD_M
             equilibrium = [k == 20 or k >= 70, False]
@@ -85,8 +101,18 @@ def write_known_flight(path: Path) -> None:
             safe = [mission.safe_zone.contains_xy(x, y) for x, y in before]
             at_goal = [equilibrium[0] and safe[0], 60 <= k <= 80]
             zeros = np.zeros((2, 2))
-            log.forces(t_ns, k, IDS, zeros, zeros, zeros, zeros, equilibrium=equilibrium,
-                       in_safe_zone=safe, at_goal=at_goal)
+            log.forces(
+                t_ns,
+                k,
+                IDS,
+                zeros,
+                zeros,
+                zeros,
+                zeros,
+                equilibrium=equilibrium,
+                in_safe_zone=safe,
+                at_goal=at_goal,
+            )
             log.references(t_ns, k, IDS, reference, np.zeros((2, 3)))
             sent = np.nonzero(active)[0]
             log.setpoints(t_ns, k, [IDS[i] for i in sent], reference[sent])
@@ -99,10 +125,21 @@ def write_known_flight(path: Path) -> None:
             if k in (0, 40, 100):
                 log.battery(t_ns, "cf2", {0: 4.1, 40: 3.7, 100: 3.8}[k])
             if k in (50, 100):
-                log.link_stats(t_ns, "cf1", pose_rate_hz=50.0, rx_packets=10 * k,
-                               tx_packets=5 * k, link_quality=99.0, latency_ms=1.1604428291320799)
-        log.outcome("completed", "force equilibrium at the goal", duration_s=2.0,
-                    uavs={u: {"landed": True, "reached_goal": True, "message": ""} for u in IDS})
+                log.link_stats(
+                    t_ns,
+                    "cf1",
+                    pose_rate_hz=50.0,
+                    rx_packets=10 * k,
+                    tx_packets=5 * k,
+                    link_quality=99.0,
+                    latency_ms=1.1604428291320799,
+                )
+        log.outcome(
+            "completed",
+            "force equilibrium at the goal",
+            duration_s=2.0,
+            uavs={u: {"landed": True, "reached_goal": True, "message": ""} for u in IDS},
+        )
 
 
 def navigator_mission() -> Mission:
@@ -112,15 +149,18 @@ def navigator_mission() -> Mission:
         zone=Box(0.0, 2.0, 0.0, 2.0, 0.0, 1.5),
         goal_m=(1.7, 1.7),
         safe_zone=Box(1.45, 1.95, 1.45, 1.95),
-        uavs=(Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.4, 0.3)),
-              Uav("cf2", "udp://127.0.0.1:2", (0.4, 0.2, 0.6))),
+        uavs=(
+            Uav("cf1", "udp://127.0.0.1:1", (0.2, 0.4, 0.3)),
+            Uav("cf2", "udp://127.0.0.1:2", (0.4, 0.2, 0.6)),
+        ),
         obstacles=(Obstacle((1.0, 1.0), 0.1, 1.5),),
         seed=11,
     )
 
 
-def write_navigator_flight(path: Path, ticks: int = 60,
-                           moved_setpoint: tuple | None = None) -> None:
+def write_navigator_flight(
+    path: Path, ticks: int = 60, moved_setpoint: tuple | None = None
+) -> None:
     """``moved_setpoint``: (tick, uav index, dx_m) shifts that one recorded setpoint's x."""
     mission = navigator_mission()
     starts = mission.starts_m()
@@ -135,13 +175,19 @@ def write_navigator_flight(path: Path, ticks: int = 60,
     for k in range(ticks):
         t_ns = T0_NS + k * TICK_NS
         out = navigator.tick(pose[:, :2], active, active)
-        log.tick_input(t_ns, k, IDS, pose, np.zeros((2, 3)), np.zeros(2), [t_ns, t_ns],
-                       [k, k], active, active)
-        log.apf_forces(t_ns, k, IDS, out.forces, in_safe_zone=out.in_safe_zone,
-                       at_goal=out.at_goal)
+        log.tick_input(
+            t_ns, k, IDS, pose, np.zeros((2, 3)), np.zeros(2), [t_ns, t_ns], [k, k], active, active
+        )
+        log.apf_forces(t_ns, k, IDS, out.forces, in_safe_zone=out.in_safe_zone, at_goal=out.at_goal)
         refs = out.references
-        log.references(t_ns, k, IDS, np.column_stack([refs.position_m, navigator.altitudes_m]),
-                       np.column_stack([refs.velocity_mps, np.zeros(2)]), waiting=refs.waiting)
+        log.references(
+            t_ns,
+            k,
+            IDS,
+            np.column_stack([refs.position_m, navigator.altitudes_m]),
+            np.column_stack([refs.velocity_mps, np.zeros(2)]),
+            waiting=refs.waiting,
+        )
         sent = out.setpoints_m.copy()
         if moved_setpoint is not None and moved_setpoint[0] == k:
             sent[moved_setpoint[1], 0] += moved_setpoint[2]

@@ -20,8 +20,9 @@ NEWER = str(FORMAT_VERSION + 1).encode()
 
 
 def replay(*args, cwd=None):
-    return subprocess.run([RRTAPF, "replay", *map(str, args)], capture_output=True, text=True,
-                          timeout=120, cwd=cwd)
+    return subprocess.run(
+        [RRTAPF, "replay", *map(str, args)], capture_output=True, text=True, timeout=120, cwd=cwd
+    )
 
 
 @pytest.fixture(scope="module")
@@ -49,8 +50,9 @@ def test_that_json_is_one_document_with_the_reports_facts(log_path, sim_flight):
     assert report["outcome"]["status"] == sim_flight[1].outcome
     assert set(report["uavs"]) == {"cf1", "cf2", "cf3"}
     # cf3's (another UAV's pose may be late once on a loaded machine: a hold of its own)
-    monitored = [e for e in report["events"]
-                 if e["kind"].startswith("stale_pose") and e["uav_id"] == "cf3"]
+    monitored = [
+        e for e in report["events"] if e["kind"].startswith("stale_pose") and e["uav_id"] == "cf3"
+    ]
     kinds = [(e["kind"], e["uav_id"]) for e in monitored]
     assert kinds[:2] == [("stale_pose_hold", "cf3"), ("stale_pose_land", "cf3")]
     assert 1.9 < monitored[0]["t_s"] < 3.0  # the fault came 2 s into the navigation
@@ -89,20 +91,28 @@ def test_that_plot_writes_the_five_figures(log_path, tmp_path):
     result = replay(log_path, "--plot", tmp_path / "figs")
     assert result.returncode == 0, result.stderr
     names = sorted(p.name for p in (tmp_path / "figs").iterdir())
-    assert names == ["fig2_snapshots.png", "fig4_distance_to_goal.png", "fig5_compute_time.png",
-                     "fig7_trajectories.png", "fig8_tracking_error.png"]
+    assert names == [
+        "fig2_snapshots.png",
+        "fig4_distance_to_goal.png",
+        "fig5_compute_time.png",
+        "fig7_trajectories.png",
+        "fig8_tracking_error.png",
+    ]
     for name in names:
         assert (tmp_path / "figs" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"wrote {tmp_path / 'figs' / name}" in result.stdout
 
 
 def test_that_plot_without_matplotlib_is_a_one_line_usage_error(log_path, tmp_path):
-    code = ("import sys; sys.modules['matplotlib'] = None\n"
-            "from rrtapf_flight.cli import main\n"
-            f"sys.exit(main(['replay', {str(log_path)!r}, '--plot', "
-            f"{str(tmp_path / 'figs')!r}]))\n")
-    result = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
-                            text=True, timeout=120)
+    code = (
+        "import sys; sys.modules['matplotlib'] = None\n"
+        "from rrtapf_flight.cli import main\n"
+        f"sys.exit(main(['replay', {str(log_path)!r}, '--plot', "
+        f"{str(tmp_path / 'figs')!r}]))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 2
     assert result.stderr.strip().count("\n") == 0 and "matplotlib" in result.stderr
     assert "Traceback" not in result.stderr and not (tmp_path / "figs").exists()
@@ -148,15 +158,25 @@ def test_that_a_truncated_log_replays_up_to_its_last_record_and_says_so(log_path
     assert "outputs match exactly" in replay(cut, "--rerun").stdout
 
 
-@pytest.mark.parametrize("make, message", [
-    (lambda data: b"this is a text file\n", "not an MCAP file, so not a flight log"),
-    (lambda data: data[:20], "flight log truncated inside its header"),
-    (lambda data: data.replace(b"format_version\x01\x00\x00\x00" + CURRENT,
-                               b"format_version\x01\x00\x00\x00" + NEWER),
-     "is newer than this program"),
-    (lambda data: data[:5000] + bytes(b ^ 0xFF for b in data[5000:5010]) + data[5010:],
-     "corrupt flight log"),
-], ids=["text", "header-cut", "newer", "corrupted"])
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda data: b"this is a text file\n", "not an MCAP file, so not a flight log"),
+        (lambda data: data[:20], "flight log truncated inside its header"),
+        (
+            lambda data: data.replace(
+                b"format_version\x01\x00\x00\x00" + CURRENT,
+                b"format_version\x01\x00\x00\x00" + NEWER,
+            ),
+            "is newer than this program",
+        ),
+        (
+            lambda data: data[:5000] + bytes(b ^ 0xFF for b in data[5000:5010]) + data[5010:],
+            "corrupt flight log",
+        ),
+    ],
+    ids=["text", "header-cut", "newer", "corrupted"],
+)
 def test_that_a_bad_file_is_one_line_with_exit_status_2(log_path, tmp_path, make, message):
     bad = tmp_path / "bad.mcap"
     changed = make(log_path.read_bytes())
@@ -193,4 +213,5 @@ def test_that_json_lists_the_files_written_beside_the_rerun(tmp_path):
     document = json.loads(result.stdout)
     assert document["matches"] is True
     assert sorted(Path(p).name for p in document["files"]) == sorted(
-        p.name for p in (tmp_path / "out").iterdir())
+        p.name for p in (tmp_path / "out").iterdir()
+    )

@@ -58,7 +58,8 @@ def test_that_plans_are_one_row_per_point_and_the_mission_field_value_pairs(expo
     plan = rows(directory, "plan")
     cf2 = [r for r in plan if r["uav_id"] == "cf2" and r["path"] == "smooth"]
     assert [(float(r["x_m"]), float(r["y_m"])) for r in cf2] == [
-        tuple(p) for p in log.paths("cf2")[1]]
+        tuple(p) for p in log.paths("cf2")[1]
+    ]
     mission = {r["field"]: r["value"] for r in rows(directory, "mission")}
     assert mission["name"] == "known" and mission["uavs.1.id"] == "cf2"
     assert float(mission["uavs.1.start_m.2"]) == 0.6

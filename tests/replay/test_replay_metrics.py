@@ -57,13 +57,16 @@ def test_that_clearances_and_pair_distances_are_the_geometric_minima(report):
     assert pair["uavs"] == ["cf1", "cf2"]
     assert pair["min_horizontal_m"] == pytest.approx(0.3)
     assert pair["min_distance_3d_m"] == pytest.approx(0.5)
-    assert report["uavs"]["cf1"]["min_distance_to_uavs_m"]["cf2"]["horizontal_m"] == \
-        pytest.approx(0.3)
+    assert report["uavs"]["cf1"]["min_distance_to_uavs_m"]["cf2"]["horizontal_m"] == pytest.approx(
+        0.3
+    )
 
 
 def test_that_collisions_follow_the_threshold_once_per_episode(known):
-    at = {d: build_report(known, ReplayOptions(collision_distance_m=d))["collisions"]
-          for d in (0.29, 0.31)}
+    at = {
+        d: build_report(known, ReplayOptions(collision_distance_m=d))["collisions"]
+        for d in (0.29, 0.31)
+    }
     # cf1 and cf2 are 0.3 m apart for ticks 0-50; cf1's missing pose at tick 10 splits nothing
     assert at == {0.29: 0, 0.31: 1}
 
@@ -114,21 +117,26 @@ def test_that_packet_statistics_are_the_last_link_report_where_the_log_has_them(
 
 
 def test_that_battery_voltages_are_first_lowest_and_last(report):
-    assert report["uavs"]["cf2"]["battery"] == {"first_v": 4.1, "min_v": 3.7, "last_v": 3.8,
-                                                "samples": 3}
+    assert report["uavs"]["cf2"]["battery"] == {
+        "first_v": 4.1,
+        "min_v": 3.7,
+        "last_v": 3.8,
+        "samples": 3,
+    }
     assert report["uavs"]["cf1"]["battery"] is None
 
 
 def test_that_events_are_listed_in_order_with_times_from_the_navigation_start(report):
     assert [(e["kind"], e["uav_id"], e["reaction"]) for e in report["events"]] == [
-        ("separation", None, "none"), ("stale_pose_hold", "cf2", "hold")]
+        ("separation", None, "none"),
+        ("stale_pose_hold", "cf2", "hold"),
+    ]
     assert [e["t_s"] for e in report["events"]] == [pytest.approx(0.4), pytest.approx(0.6)]
 
 
 def test_that_the_final_distance_to_goal_is_from_the_last_navigating_pose(report):
     assert report["uavs"]["cf1"]["final_distance_to_goal_m"] == pytest.approx(1.3)
-    assert report["uavs"]["cf2"]["final_distance_to_goal_m"] == pytest.approx(math.hypot(1.0,
-                                                                                        0.51))
+    assert report["uavs"]["cf2"]["final_distance_to_goal_m"] == pytest.approx(math.hypot(1.0, 0.51))
 
 
 def test_that_the_text_report_names_every_uav_and_event(report):
@@ -171,6 +179,7 @@ def test_that_a_flight_aborted_before_navigation_reports_its_event_and_no_metric
     assert report["uavs"]["cf1"]["path_smoothness_rad"] is None
     assert report["uavs"]["cf1"]["tracking_error"]["norm_m"]["mean"] is None
     assert [(e["kind"], e["t_s"]) for e in report["events"]] == [
-        ("preflight_failed", pytest.approx(0.5))]
+        ("preflight_failed", pytest.approx(0.5))
+    ]
     text = format_report(report)
     assert "did not navigate" in text and "preflight_failed  cf1: battery 3.4 V -> abort" in text

@@ -22,8 +22,12 @@ def test_that_a_real_sim_flight_with_a_fault_re_runs_exactly(sim_flight):
     assert result.ticks == len(inputs.tick) > 100
     assert result.matches and result.first_divergent_tick is None
     for uav in result.uavs:
-        assert uav.max_difference == {"reference_m": 0.0, "reference_velocity_mps": 0.0,
-                                      "setpoint_m": 0.0, "total_force": 0.0}
+        assert uav.max_difference == {
+            "reference_m": 0.0,
+            "reference_velocity_mps": 0.0,
+            "setpoint_m": 0.0,
+            "total_force": 0.0,
+        }
 
 
 def test_that_the_reports_goal_test_is_the_navigators_on_every_tick(sim_flight):

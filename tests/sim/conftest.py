@@ -24,8 +24,9 @@ def make_server() -> Iterator[Callable[..., SimServer]]:
     """``make_server(n=1, obstacles=(), **opts)``: a started server on free ports."""
     servers: list[SimServer] = []
 
-    def make(n: int = 1, obstacles: tuple[CylinderSpec, ...] = (), starts: Any = None,
-             **opts: Any) -> SimServer:
+    def make(
+        n: int = 1, obstacles: tuple[CylinderSpec, ...] = (), starts: Any = None, **opts: Any
+    ) -> SimServer:
         starts = starts or [(0.5 * i, 0.0, 0.0) for i in range(n)]
         server = SimServer([SimDroneSpec(start_m=s) for s in starts], list(obstacles), **opts)
         servers.append(server.start())

@@ -31,8 +31,9 @@ class Recorder:
             return dict(self.samples[-1][1]) if self.samples else {}
 
 
-def start_log(scf: SyncCrazyflie, names: list[str], period_ms: int = 10,
-              types: dict[str, str] | None = None) -> Recorder:
+def start_log(
+    scf: SyncCrazyflie, names: list[str], period_ms: int = 10, types: dict[str, str] | None = None
+) -> Recorder:
     conf = LogConfig(name=f"block{period_ms}-{len(names)}", period_in_ms=period_ms)
     for name in names:
         conf.add_variable(name, (types or {}).get(name))
@@ -53,8 +54,9 @@ def wait_until(predicate: Callable[[], bool], timeout_s: float, poll_s: float = 
     return predicate()
 
 
-def stream_position(scf: SyncCrazyflie, xyz: tuple[float, float, float], duration_s: float,
-                    rate_hz: float = 50.0) -> None:
+def stream_position(
+    scf: SyncCrazyflie, xyz: tuple[float, float, float], duration_s: float, rate_hz: float = 50.0
+) -> None:
     """Stream one position setpoint at ``rate_hz`` for ``duration_s`` (absolute schedule)."""
     t0 = time.monotonic()
     k = 0

@@ -29,9 +29,21 @@ def _free_base_port(n: int) -> int:
 def test_that_rrtapf_sim_serves_cflib_and_stops_cleanly_on_ctrl_c():
     base = _free_base_port(2)
     proc = subprocess.Popen(
-        [*RRTAPF, "sim", "--count", "2", "--base-port", str(base),
-         "--json", "--fault", "1:loss=0.1"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            *RRTAPF,
+            "sim",
+            "--count",
+            "2",
+            "--base-port",
+            str(base),
+            "--json",
+            "--fault",
+            "1:loss=0.1",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         uris = json.loads(proc.stdout.readline())["uris"]
         assert uris == [f"udp://127.0.0.1:{base}", f"udp://127.0.0.1:{base + 1}"]
@@ -46,13 +58,19 @@ def test_that_rrtapf_sim_serves_cflib_and_stops_cleanly_on_ctrl_c():
             proc.kill()
 
 
-@pytest.mark.parametrize("argv", [["sim"], ["sim", "--count", "0"],
-                                  ["sim", "--count", "1", "--fault", "3:loss=0.5"],
-                                  ["sim", "--count", "1", "--host", "0.0.0.0"],
-                                  ["sim", "no-such-mission.yaml"],
-                                  ["sim", "--count", "1", "--fault", "0:drop@inf"],
-                                  ["sim", "--count", "1", "--base-port", "70000"],
-                                  ["sim", "--count", "1", "--seed", "-1"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sim"],
+        ["sim", "--count", "0"],
+        ["sim", "--count", "1", "--fault", "3:loss=0.5"],
+        ["sim", "--count", "1", "--host", "0.0.0.0"],
+        ["sim", "no-such-mission.yaml"],
+        ["sim", "--count", "1", "--fault", "0:drop@inf"],
+        ["sim", "--count", "1", "--base-port", "70000"],
+        ["sim", "--count", "1", "--seed", "-1"],
+    ],
+)
 def test_that_bad_sim_arguments_are_one_line_errors_with_status_2(argv):
     done = subprocess.run([*RRTAPF, *argv], capture_output=True, text=True, timeout=30)
     assert done.returncode == 2
@@ -64,8 +82,18 @@ def test_that_fault_options_parse_into_fault_objects():
     assert parse_fault("1:drop=3", 2) == (1, LinkDrop(duration_s=3.0))
     assert parse_fault("1:drop", 2) == (1, LinkDrop())
     assert parse_fault("1:stall=0.3@2", 2) == (1, LinkDrop(duration_s=0.3))
-    for bad in ("5:loss=0.1", "0:loss", "0:melt=1", "x:loss=1", "0:loss=2", "0:drop@nan",
-                "0:latency=nan", "0:drop@-1", "0:stall=0", "0:low-battery=9"):
+    for bad in (
+        "5:loss=0.1",
+        "0:loss",
+        "0:melt=1",
+        "x:loss=1",
+        "0:loss=2",
+        "0:drop@nan",
+        "0:latency=nan",
+        "0:drop@-1",
+        "0:stall=0",
+        "0:low-battery=9",
+    ):
         with pytest.raises(UsageError):
             parse_fault(bad, 2)
 

@@ -18,8 +18,16 @@ from rrtapf_flight.errors import LinkError, UsageError
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 from rrtapf_flight.sim.toc import LOG_VARS, PARAMS
 
-LOG_TYPE_NAMES = {1: "uint8_t", 2: "uint16_t", 3: "uint32_t", 4: "int8_t", 5: "int16_t",
-                  6: "int32_t", 7: "float", 8: "FP16"}
+LOG_TYPE_NAMES = {
+    1: "uint8_t",
+    2: "uint16_t",
+    3: "uint32_t",
+    4: "int8_t",
+    5: "int16_t",
+    6: "int32_t",
+    7: "float",
+    8: "FP16",
+}
 
 
 def _open_many(uris: list[str], cache_dir: str | None) -> list[SyncCrazyflie]:
@@ -82,7 +90,8 @@ def test_that_ten_drones_connect_in_parallel(make_server, tmp_path, use_cache):
         cached_connect = server.stats()[0]["packets_in"] - first_connect
         toc_items = len(LOG_VARS) + len(PARAMS)
         assert cached_connect <= first_connect - toc_items, (
-            "a cache hit skips the TOC item requests")
+            "a cache hit skips the TOC item requests"
+        )
         try:
             assert all(len(scf.cf.log.toc.toc["stateEstimate"]) == 16 for scf in again)
         finally:
@@ -93,8 +102,9 @@ def test_that_parameters_round_trip_through_set_and_get(make_server, connect):
     server = make_server(1)
     scf = connect(server.uris[0])
     updated = threading.Event()
-    scf.cf.param.add_update_callback(group="kalman", name="initialX",
-                                     cb=lambda name, value: updated.set())
+    scf.cf.param.add_update_callback(
+        group="kalman", name="initialX", cb=lambda name, value: updated.set()
+    )
     scf.cf.param.set_value("kalman.initialX", 1.25)
     assert updated.wait(2.0)
     assert float(scf.cf.param.get_value("kalman.initialX")) == pytest.approx(1.25)
@@ -161,8 +171,28 @@ def test_that_malformed_packets_are_survived_and_the_drone_still_connects(make_s
     rng = random.Random(7)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
         for _ in range(3000):
-            header = rng.choice([0x2C, 0x2D, 0x2E, 0x2F, 0x3C, 0x4C, 0x5C, 0x5D, 0x6D, 0x7C,
-                                 0x7D, 0x8C, 0x9C, 0x9D, 0xDC, 0xDD, 0xFD, rng.randrange(256)])
+            header = rng.choice(
+                [
+                    0x2C,
+                    0x2D,
+                    0x2E,
+                    0x2F,
+                    0x3C,
+                    0x4C,
+                    0x5C,
+                    0x5D,
+                    0x6D,
+                    0x7C,
+                    0x7D,
+                    0x8C,
+                    0x9C,
+                    0x9D,
+                    0xDC,
+                    0xDD,
+                    0xFD,
+                    rng.randrange(256),
+                ]
+            )
             body = bytes(rng.randrange(256) for _ in range(rng.randrange(0, 31)))
             sock.sendto(bytes((header,)) + body, ("127.0.0.1", port))
         # the scan probe is answered in order: once its reply is here, the burst is processed

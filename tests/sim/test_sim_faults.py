@@ -73,11 +73,21 @@ def test_that_a_timed_link_drop_ends_after_its_duration(make_server, connect):
 
 
 def test_that_lighthouse_loss_shows_in_the_status_variables_and_the_estimate_drifts(
-        make_server, connect):
+    make_server, connect
+):
     server = make_server(1, seed=1)
     scf = connect(server.uris[0])
-    rec = start_log(scf, ["lighthouse.status", "lighthouse.bsActive", "lighthouse.bsReceive",
-                          "kalman.varPX", "stateEstimate.x"], 50)
+    rec = start_log(
+        scf,
+        [
+            "lighthouse.status",
+            "lighthouse.bsActive",
+            "lighthouse.bsReceive",
+            "kalman.varPX",
+            "stateEstimate.x",
+        ],
+        50,
+    )
     assert wait_until(lambda: rec.latest().get("lighthouse.status") == 2, 1.0)
     assert rec.latest()["lighthouse.bsActive"] == 3
     server.inject(0, LighthouseLoss())
@@ -117,7 +127,8 @@ def test_that_a_physics_step_overdue_when_a_drop_is_injected_does_not_undo_it(ma
 
 
 def test_that_a_push_shoves_a_hovering_drone_towards_its_neighbour_and_it_recovers(
-        make_server, connect):
+    make_server, connect
+):
     """Drone 0 hovers at x = 0 with drone 1 on the floor at x = 1.0: a 0.8 m/s push moves it
     towards x = 1 (centimetres: its velocity loop damps the shove in a fraction of a second;
     no teleport), and its position loop brings it back."""

@@ -22,7 +22,8 @@ def _take_off(scf, server, height_m: float = 0.5, i: int = 0) -> None:
 
 
 def test_that_position_streaming_moves_the_drone_with_a_realistic_time_constant(
-        make_server, connect):
+    make_server, connect
+):
     server = make_server(1)
     scf = connect(server.uris[0])
     _take_off(scf, server)
@@ -35,6 +36,7 @@ def test_that_position_streaming_moves_the_drone_with_a_realistic_time_constant(
         truth = server.ground_truth()[0]
         trace.append((truth.time_s - t0, truth.position_m[0] - x0, truth.velocity_mps[0]))
         time.sleep(0.02)
+
     def progress_at(t_s: float) -> float:
         return next(dx for t, dx, _ in trace if t >= t_s) / 0.4
 
@@ -92,7 +94,8 @@ def test_that_high_level_takeoff_go_to_and_land_follow_their_durations(make_serv
 
 
 def test_that_the_pid_controller_lags_a_trajectory_it_gets_no_feed_forward_for(
-        make_server, connect):
+    make_server, connect
+):
     """Firmware ``position_controller_pid.c``: an absolute-position setpoint's velocity is
     replaced by the position loop's own (k_p 2 1/s), so the drone trails the trajectory by
     about speed / k_p and arrives after it has ended."""
@@ -106,12 +109,12 @@ def test_that_the_pid_controller_lags_a_trajectory_it_gets_no_feed_forward_for(
     lags = [_min_jerk((t - t0) / 2.0) - (x - x0) for t, x in trace]
     assert max(lags) > 0.15, "the peak speed is 0.94 m/s: about 0.4 m behind"
     assert min(lags) > -0.02, "never ahead of the trajectory"
-    assert wait_until(lambda: abs(server.ground_truth()[0].position_m[0] - x0 - 1.0) < 0.02,
-                      3.0)
+    assert wait_until(lambda: abs(server.ground_truth()[0].position_m[0] - x0 - 1.0) < 0.02, 3.0)
 
 
 def test_that_notify_setpoint_stop_hands_control_back_to_the_high_level_commander(
-        make_server, connect):
+    make_server, connect
+):
     server = make_server(1)
     scf = connect(server.uris[0])
     _take_off(scf, server)
@@ -159,8 +162,11 @@ def test_that_emergency_stop_and_its_watchdog_lock_the_drone(make_server, connec
 
 
 def test_that_flying_into_a_cylinder_or_another_drone_is_a_crash(make_server, connect):
-    server = make_server(3, obstacles=(CylinderSpec(center_m=(0.0, 0.6), radius_m=0.1),),
-                         starts=[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.4, 0.0, 0.0)])
+    server = make_server(
+        3,
+        obstacles=(CylinderSpec(center_m=(0.0, 0.6), radius_m=0.1),),
+        starts=[(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.4, 0.0, 0.0)],
+    )
     links = [connect(u) for u in server.uris]
     for scf in links:
         scf.cf.high_level_commander.takeoff(0.4, 1.0)
@@ -208,7 +214,8 @@ def test_that_group_masks_select_which_drones_obey_high_level_commands(make_serv
 
 
 def test_that_yaw_is_degrees_on_the_stream_and_in_the_log_but_radians_for_the_hl(
-        make_server, connect):
+    make_server, connect
+):
     server = make_server(1)
     scf = connect(server.uris[0])
     rec = start_log(scf, ["stateEstimate.yaw"], 20)
@@ -236,7 +243,8 @@ def test_that_writing_stabilizer_stop_is_an_emergency_stop(make_server, connect)
 
 
 def test_that_velocity_and_hover_setpoints_move_the_drone_at_the_commanded_speed(
-        make_server, connect):
+    make_server, connect
+):
     server = make_server(1)
     scf = connect(server.uris[0])
     _take_off(scf, server)
@@ -271,7 +279,8 @@ def test_that_a_full_state_setpoint_sets_the_yaw_from_its_quaternion(make_server
     orientation = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
     t0 = time.monotonic()
     while time.monotonic() - t0 < 1.5:
-        scf.cf.commander.send_full_state_setpoint((x, y, 0.5), (0, 0, 0), (0, 0, 0),
-                                                  orientation, 0.0, 0.0, 0.0)
+        scf.cf.commander.send_full_state_setpoint(
+            (x, y, 0.5), (0, 0, 0), (0, 0, 0), orientation, 0.0, 0.0, 0.0
+        )
         time.sleep(0.02)
     assert server.ground_truth()[0].yaw_rad == pytest.approx(yaw, abs=0.03)

@@ -16,11 +16,13 @@ VAR_ID = {(v.group, v.name): k for k, v in enumerate(LOG_VARS)}
 
 
 def test_that_log_blocks_arrive_at_the_requested_period_with_increasing_timestamps(
-        make_server, connect):
+    make_server, connect
+):
     server = make_server(1)
     scf = connect(server.uris[0])
-    recorders = {period: start_log(scf, ["stateEstimate.x", "pm.vbat"], period)
-                 for period in (10, 50, 1000)}
+    recorders = {
+        period: start_log(scf, ["stateEstimate.x", "pm.vbat"], period) for period in (10, 50, 1000)
+    }
     assert wait_until(lambda: len(recorders[1000].snapshot()) >= 3, 5.0)
     for period, rec in recorders.items():
         stamps = [t for t, _ in rec.snapshot()]
@@ -35,9 +37,19 @@ def test_that_log_blocks_arrive_at_the_requested_period_with_increasing_timestam
 def test_that_packed_types_carry_the_same_pose(make_server, connect):
     server = make_server(1, starts=[(1.234, -0.5, 0.0)])
     scf = connect(server.uris[0])
-    rec = start_log(scf, ["stateEstimate.x", "stateEstimateZ.x", "stateEstimateZ.y",
-                          "supervisor.info", "pm.state", "kalman.varPX"], 10,
-                    types={"stateEstimate.x": "FP16"})
+    rec = start_log(
+        scf,
+        [
+            "stateEstimate.x",
+            "stateEstimateZ.x",
+            "stateEstimateZ.y",
+            "supervisor.info",
+            "pm.state",
+            "kalman.varPX",
+        ],
+        10,
+        types={"stateEstimate.x": "FP16"},
+    )
     assert wait_until(lambda: len(rec.snapshot()) >= 5, 3.0)
     sample = rec.latest()
     assert sample["stateEstimate.x"] == pytest.approx(1.234, abs=0.01)
@@ -81,7 +93,8 @@ def test_that_bad_log_block_requests_get_the_firmware_errors(make_server, connec
     assert _control(scf, bytes((6, 200)) + x) == bytes((6, 200, EEXIST))
     assert _control(scf, bytes((7, 201)) + x) == bytes((7, 201, ENOENT))
     assert _control(scf, bytes((7, 200)) + struct.pack("<BH", 0x77, 9999)) == bytes(
-        (7, 200, ENOENT))
+        (7, 200, ENOENT)
+    )
     assert _control(scf, bytes((7, 200)) + x * 5) == bytes((7, 200, 0))
     assert _control(scf, bytes((7, 200)) + x) == bytes((7, 200, E2BIG))
     assert _control(scf, bytes((3, 202, 10))) == bytes((3, 202, ENOENT))

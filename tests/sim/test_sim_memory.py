@@ -51,8 +51,7 @@ def test_that_the_drone_lists_a_trajectory_and_a_lighthouse_memory(make_server, 
     assert lighthouse.size > 0x1000
 
 
-def test_that_an_uploaded_trajectory_is_flown_relative_to_where_the_drone_is(
-        make_server, connect):
+def test_that_an_uploaded_trajectory_is_flown_relative_to_where_the_drone_is(make_server, connect):
     server = make_server(1, starts=[(1.0, 2.0, 0.0)])
     scf = connect(server.uris[0])
     _upload(scf, _square_pieces(0.6, 1.5))
@@ -73,7 +72,8 @@ def test_that_an_uploaded_trajectory_is_flown_relative_to_where_the_drone_is(
     assert min(xs) == pytest.approx(1.0, abs=0.06) and min(ys) == pytest.approx(2.0, abs=0.06)
     assert samples[-1] == pytest.approx([1.0, 2.0, 0.8], abs=0.05), "the end point is held"
     assert math.cos(server.ground_truth()[0].yaw_rad) == pytest.approx(1.0, abs=0.01), (
-        "a full turn of yaw")
+        "a full turn of yaw"
+    )
     assert scf.cf.supervisor.is_flying
 
 
@@ -108,8 +108,7 @@ def test_that_trajectory_commands_get_the_firmwares_answers(make_server, connect
     replies = []
     scf.cf.add_port_callback(8, lambda pk: replies.append(bytes(pk.data)))
     hl = scf.cf.high_level_commander
-    _upload(scf, [CompressedStart(0.0, 0.0, 0.6, 0.0),
-                  CompressedSegment(1.0, [0.5], [], [], [])])
+    _upload(scf, [CompressedStart(0.0, 0.0, 0.6, 0.0), CompressedSegment(1.0, [0.5], [], [], [])])
     hl.define_trajectory(2, 0, 1, type=hl.TRAJECTORY_TYPE_POLY4D_COMPRESSED)
     hl.define_trajectory(10, 0, 1)
     hl.takeoff(0.6, 1.0)
@@ -124,8 +123,7 @@ def test_that_trajectory_commands_get_the_firmwares_answers(make_server, connect
     assert _truth(server) == pytest.approx([0.0, 0.0, 0.6], abs=0.03)
 
 
-def test_that_a_trajectory_defined_past_the_memory_is_flown_as_read_and_noted(
-        make_server, connect):
+def test_that_a_trajectory_defined_past_the_memory_is_flown_as_read_and_noted(make_server, connect):
     """The firmware flies whatever follows the memory; here zeros: the pieces hold (0, 0, 0)
     relative to the start, so a relative start holds where it is."""
     server = make_server(1)
@@ -135,8 +133,9 @@ def test_that_a_trajectory_defined_past_the_memory_is_flown_as_read_and_noted(
     hl.takeoff(0.6, 1.0)
     assert wait_until(lambda: abs(_truth(server)[2] - 0.6) < 0.03, 3.0)
     hl.start_trajectory(4, relative_position=True)
-    assert wait_until(lambda: any("past the trajectory memory" in e
-                                  for _, e in server.events(0)), 2.0)
+    assert wait_until(
+        lambda: any("past the trajectory memory" in e for _, e in server.events(0)), 2.0
+    )
 
 
 def _read_all(reader) -> dict:
@@ -196,8 +195,7 @@ def test_that_a_spiral_flies_the_firmwares_arc_from_the_current_setpoint(make_se
     assert max(abs(r - 0.5) for r in radii) < 0.08
 
 
-def test_that_a_non_finite_high_level_argument_is_refused_and_the_drone_holds(
-        make_server, connect):
+def test_that_a_non_finite_high_level_argument_is_refused_and_the_drone_holds(make_server, connect):
     server = make_server(1)
     scf = connect(server.uris[0])
     hl = scf.cf.high_level_commander
@@ -205,7 +203,6 @@ def test_that_a_non_finite_high_level_argument_is_refused_and_the_drone_holds(
     assert wait_until(lambda: abs(_truth(server)[2] - 0.6) < 0.03, 3.0)
     hl.go_to(float("nan"), 0.0, 0.6, 0.0, 1.0)
     hl.spiral(math.pi, float("nan"), 0.5, 0.0, 2.0)
-    assert wait_until(lambda: sum("NaN or infinite" in e for _, e in server.events(0)) == 2,
-                      2.0)
+    assert wait_until(lambda: sum("NaN or infinite" in e for _, e in server.events(0)) == 2, 2.0)
     time.sleep(0.3)
     assert _truth(server) == pytest.approx([0.0, 0.0, 0.6], abs=0.03)

@@ -30,8 +30,7 @@ def _takes_off(scf, server) -> bool:
     return wait_until(lambda: _z(server) > 0.45, 3.0)
 
 
-def test_that_a_power_cycle_releases_the_priority_a_closed_session_left_held(
-        make_server, connect):
+def test_that_a_power_cycle_releases_the_priority_a_closed_session_left_held(make_server, connect):
     server = make_server(1)
     uri = server.uris[0]
     first = connect(uri)
@@ -44,7 +43,9 @@ def test_that_a_power_cycle_releases_the_priority_a_closed_session_left_held(
     third = connect(uri)
     assert _takes_off(third, server)
     assert [e for _, e in server.events(0) if e.startswith(("power", "boot"))] == [
-        "power: stm-off", "boot"]
+        "power: stm-off",
+        "boot",
+    ]
 
 
 def test_that_a_reboot_in_flight_drops_the_drone(make_server, connect):
@@ -85,8 +86,10 @@ def test_that_a_boot_keeps_only_what_the_eeprom_keeps(make_server, connect):
     assert stored.wait(2.0)
     helper = LighthouseMemHelper(scf.cf)
     written = threading.Event()
-    helper.write_geos({2: _geometry([1.0, 2.0, 3.0]), 3: _geometry([4.0, 5.0, 6.0])},
-                      lambda ok: ok and written.set())
+    helper.write_geos(
+        {2: _geometry([1.0, 2.0, 3.0]), 3: _geometry([4.0, 5.0, 6.0])},
+        lambda ok: ok and written.set(),
+    )
     assert written.wait(5.0)
     persisted = threading.Event()
     scf.cf.add_port_callback(6, lambda pk: bytes(pk.data[:1]) == b"\x0b" and persisted.set())

@@ -10,7 +10,7 @@ from rrtapf_flight.sim.toc import LOG_VARS, PARAMS
 
 OUR_DEFAULTS_DIFFER = {
     "stabilizer.estimator": "the firmware's 0 (auto) resolves to the Kalman filter (2) on a "
-                            "Lighthouse drone; we report what it resolves to",
+    "Lighthouse drone; we report what it resolves to",
     "stabilizer.controller": "likewise 0 (auto) resolves to PID (1)",
 }
 
@@ -29,13 +29,16 @@ def _compare(kind: str, firmware: tuple) -> list[str]:
     for name, var in reference.items():
         if name not in ours:
             if name not in NOT_SIMULATED:
-                problems.append(f"{kind} {name}: in the firmware ({SOURCES[var.group]}), "
-                                "neither simulated nor named as left out")
+                problems.append(
+                    f"{kind} {name}: in the firmware ({SOURCES[var.group]}), "
+                    "neither simulated nor named as left out"
+                )
             continue
         type_byte, default = ours[name]
         if type_byte != var.type_byte:
-            problems.append(f"{kind} {name}: type 0x{type_byte:02x}, "
-                            f"firmware 0x{var.type_byte:02x}")
+            problems.append(
+                f"{kind} {name}: type 0x{type_byte:02x}, firmware 0x{var.type_byte:02x}"
+            )
         if default is not None and default != var.default and name not in OUR_DEFAULTS_DIFFER:
             problems.append(f"{kind} {name}: default {default}, firmware {var.default}")
     for name in ours:

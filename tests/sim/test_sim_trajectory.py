@@ -24,9 +24,13 @@ def _poly4d_bytes(pieces: list[Poly4D]) -> bytes:
 
 def _cubic_piece() -> Poly4D:
     """x = 1 + 2 t + 3 t^3, y = -t^2, z = 0.5, yaw = 0.1 t over 2 s."""
-    return Poly4D(2.0, Poly4D.Poly([1, 2, 0, 3, 0, 0, 0, 0]),
-                  Poly4D.Poly([0, 0, -1, 0, 0, 0, 0, 0]), Poly4D.Poly([0.5, 0, 0, 0, 0, 0, 0, 0]),
-                  Poly4D.Poly([0, 0.1, 0, 0, 0, 0, 0, 0]))
+    return Poly4D(
+        2.0,
+        Poly4D.Poly([1, 2, 0, 3, 0, 0, 0, 0]),
+        Poly4D.Poly([0, 0, -1, 0, 0, 0, 0, 0]),
+        Poly4D.Poly([0.5, 0, 0, 0, 0, 0, 0, 0]),
+        Poly4D.Poly([0, 0.1, 0, 0, 0, 0, 0, 0]),
+    )
 
 
 def test_that_a_poly4d_piece_is_evaluated_with_its_derivatives_lowest_order_first():
@@ -74,27 +78,39 @@ def test_that_a_relative_trajectory_starts_at_the_current_setpoint_and_the_end_i
     assert flown.finished(7.0) and not flown.finished(6.99)
     absolute = start_trajectory([piece], 5.0, 1.0, False, False, True, setpoint)
     assert absolute.evaluate(5.0)[0] == pytest.approx([1.0, 0.0, 0.5, 0.0]), (
-        "relative yaw needs a relative position")
+        "relative yaw needs a relative position"
+    )
 
 
 def test_that_relative_yaw_turns_the_trajectory_about_the_origin_as_the_firmware_does():
     """traj_eval_transform: rotate about world z through the origin, then shift by the
     difference computed before the rotation: a trajectory that starts at (0, 0) starts at
     the setpoint and heads the new way; one that does not, does not start there."""
-    line = Poly4D(1.0, Poly4D.Poly([0, 1, 0, 0, 0, 0, 0, 0]), Poly4D.Poly([0.0] * 8),
-                  Poly4D.Poly([1.0] + [0.0] * 7), Poly4D.Poly([0.0] * 8))
+    line = Poly4D(
+        1.0,
+        Poly4D.Poly([0, 1, 0, 0, 0, 0, 0, 0]),
+        Poly4D.Poly([0.0] * 8),
+        Poly4D.Poly([1.0] + [0.0] * 7),
+        Poly4D.Poly([0.0] * 8),
+    )
     (piece,) = decode_poly4d(_poly4d_bytes([line]), 0, 1)
     setpoint = np.array([2.0, 3.0, 1.0, math.pi / 2])
     flown = start_trajectory([piece], 0.0, 1.0, False, True, True, setpoint)
     assert flown.evaluate(0.0)[0] == pytest.approx([2.0, 3.0, 1.0, math.pi / 2])
     end, _, _ = flown.evaluate(1.0)
     assert end[:2] == pytest.approx([2.0, 4.0]), "x along the trajectory became +y"
-    offset_line = Poly4D(1.0, Poly4D.Poly([1, 1, 0, 0, 0, 0, 0, 0]), Poly4D.Poly([0.0] * 8),
-                         Poly4D.Poly([1.0] + [0.0] * 7), Poly4D.Poly([0.0] * 8))
+    offset_line = Poly4D(
+        1.0,
+        Poly4D.Poly([1, 1, 0, 0, 0, 0, 0, 0]),
+        Poly4D.Poly([0.0] * 8),
+        Poly4D.Poly([1.0] + [0.0] * 7),
+        Poly4D.Poly([0.0] * 8),
+    )
     (piece,) = decode_poly4d(_poly4d_bytes([offset_line]), 0, 1)
     flown = start_trajectory([piece], 0.0, 1.0, False, True, True, setpoint)
     assert flown.evaluate(0.0)[0][:2] == pytest.approx([1.0, 4.0]), (
-        "shift (1, 3) from the unrotated start, added to the start (1, 0) turned to (0, 1)")
+        "shift (1, 3) from the unrotated start, added to the start (1, 0) turned to (0, 1)"
+    )
 
 
 def test_that_compressed_segments_are_bezier_curves_from_the_previous_end():

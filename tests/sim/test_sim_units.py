@@ -42,8 +42,10 @@ def test_that_toc_crcs_are_distinct_and_follow_the_content():
     assert toc_crc(retyped, b"rrtapf-sim-log") != LOG_CRC
 
 
-@pytest.mark.parametrize("quat", [(0.0, 0.0, 0.0, 1.0), (0.1, -0.2, 0.7, 0.68),
-                                  (-0.5, 0.5, -0.5, 0.5), (0.0, 0.0, -0.9, 0.43)])
+@pytest.mark.parametrize(
+    "quat",
+    [(0.0, 0.0, 0.0, 1.0), (0.1, -0.2, 0.7, 0.68), (-0.5, 0.5, -0.5, 0.5), (0.0, 0.0, -0.9, 0.43)],
+)
 def test_that_compressed_quaternions_equal_cflibs_encoding(quat):
     assert compress_quaternion(*quat) == cflib_compress(list(quat))
 
@@ -84,9 +86,15 @@ OBSTACLE_MODELS = [NoObstacles(), CylinderField([CylinderSpec((3.0, 3.0), 0.2, 1
 
 def _world(closed_loop, n: int = 1) -> World:
     specs = [SimDroneSpec(start_m=(float(i), 0.0, 0.7)) for i in range(n)]
-    return World(specs, [], DynamicsParams(), EstimateParams(position_noise_m=0.0,
-                                                             velocity_noise_mps=0.0),
-                 0.005, np.random.default_rng(0), closed_loop=closed_loop)
+    return World(
+        specs,
+        [],
+        DynamicsParams(),
+        EstimateParams(position_noise_m=0.0, velocity_noise_mps=0.0),
+        0.005,
+        np.random.default_rng(0),
+        closed_loop=closed_loop,
+    )
 
 
 @pytest.mark.parametrize("closed_loop", CLOSED_LOOPS, ids=lambda c: type(c).__name__)
