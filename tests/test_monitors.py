@@ -270,3 +270,19 @@ def test_that_a_uav_neither_flying_nor_landing_has_no_link_to_lose():
         landing=np.array([True, False]),
     )
     assert kinds(run(landing)[0]) == [("link_lost", "cf1", "land_all")]
+
+
+def test_that_near_a_moving_obstacle_the_clearance_monitor_reports_without_landing():
+    centers, radii = np.array([[1.0, 1.0], [0.3, 1.7]]), np.array([0.125, 0.1])
+    heights = np.array([0.5, 0.5])
+    near_both = np.array([[1.0, 0.8, 0.4], [0.3, 1.55, 0.4]])
+    snap = snapshot(position_m=near_both)
+    moving = np.array([False, True])
+    events, _ = check(snap, EXACT, 0.15, ZONE, centers, radii, heights, frozenset(), moving)
+    by_uav = {e.uav_id: e for e in events}
+    assert (by_uav["cf1"].kind, by_uav["cf1"].reaction) == ("clearance", "land_uav")
+    assert (by_uav["cf2"].kind, by_uav["cf2"].reaction) == ("moving_obstacle_close", "none")
+    assert by_uav["cf2"].message.startswith("centre 0.050 m from obstacle 1's surface")
+    assert by_uav["cf2"].message.endswith(
+        ": the APF pushes it away (landing would leave it in the way)"
+    )

@@ -110,36 +110,69 @@ def _grown_safe_zone(mission: Mission, margin_m: float) -> Mission:
     return dataclasses.replace(mission, safe_zone=grown)
 
 
+@dataclass
+class _Layout:
+    """A random layout that planned: robots' starts, obstacles and their velocities, plans."""
+
+    starts: np.ndarray
+    centers: np.ndarray
+    radii: np.ndarray
+    velocities: np.ndarray
+    plans: list
+    attempts: int
+
+
+@dataclass
+class _Run:
+    """What the epoch loop leaves: trajectories of robots and obstacles, and its counters."""
+
+    traj: np.ndarray
+    obs_traj: np.ndarray
+    step_times: np.ndarray
+    epochs: int
+    success: bool
+    clipped: int
+
+
 def run_seed(
     mission: Mission,
     seed: int,
     params: PaperSimParams | None = None,
     record: bool = False,
 ) -> SeedResult:
-    """Simulate one random layout of ``mission`` (which must have a ``random_layout``)."""
+    """Simulate one random layout of ``mission`` (which must have a ``random_layout``):
+    draw and plan a layout, run the APF epochs (eqs. 4-11) until every robot is at force
+    equilibrium near the goal or the epoch budget ends, and measure the run."""
     sim = params or PaperSimParams()
-    layout = mission.random_layout
-    if layout is None:
+    if mission.random_layout is None:
         raise ValueError(f"mission {mission.name} has no random_layout")
     layout_ss, plan_ss, noise_ss = np.random.SeedSequence(seed).spawn(3)
-    layout_rng = np.random.default_rng(layout_ss)
+    layout, attempts, error = _plan_layout(mission, sim, np.random.default_rng(layout_ss), plan_ss)
+    if layout is None:
+        nan = float("nan")
+        return SeedResult(
+            seed, False, False, 0, (), 0, 0, nan, nan, (), 0, layout_attempts=attempts, error=error
+        )
+    run = _simulate(mission, sim, layout, np.random.default_rng(noise_ss))
+    return _measure(mission, sim, seed, layout, run, record)
+
+
+def _plan_layout(
+    mission: Mission,
+    sim: PaperSimParams,
+    layout_rng: np.random.Generator,
+    plan_ss: np.random.SeedSequence,
+) -> tuple[_Layout | None, int, str]:
+    """Draw layouts until one plans (at most ``sim.layout_attempts``): (layout or None,
+    attempts, the last planning error)."""
+    speed_range = mission.random_layout.obstacle_speed_mps
+    grown = _grown_safe_zone(mission, sim.obstacle_safe_margin_m)
     zone = _box(mission.zone)
-    safe_box = _box(mission.safe_zone)
-    margin = sim.obstacle_safe_margin_m
-    obstacle_keep_out = (
-        safe_box[0] - margin,
-        safe_box[1] + margin,
-        safe_box[2] - margin,
-        safe_box[3] + margin,
-    )
     goal = np.asarray(mission.goal_m, dtype=float)
-    plans = None
     error = ""
-    attempts = 0
-    while plans is None and attempts < sim.layout_attempts:
-        attempts += 1
-        starts, centers, radii = random_scenario(_grown_safe_zone(mission, margin), layout_rng)
-        velocities = random_velocities(layout_rng, len(radii), layout.obstacle_speed_mps)
+    for attempts in range(1, sim.layout_attempts + 1):
+        starts, centers, radii = random_scenario(grown, layout_rng)
+        velocities = random_velocities(layout_rng, len(radii), speed_range)
         ids = [f"robot{i + 1}" for i in range(len(starts))]
         world = World2D(*zone, centers_m=centers, radii_m=radii)
         try:
@@ -154,40 +187,43 @@ def run_seed(
             )
         except PlanningError as err:
             error = f"layout {attempts}: {err}"
-    if plans is None:
-        return SeedResult(
-            seed,
-            False,
-            False,
-            0,
-            (),
-            0,
-            0,
-            float("nan"),
-            float("nan"),
-            (),
-            0,
-            layout_attempts=attempts,
-            error=error,
+            continue
+        return (
+            _Layout(starts, centers, np.ascontiguousarray(radii), velocities, plans, attempts),
+            attempts,
+            error,
         )
+    return None, sim.layout_attempts, error
+
+
+def _simulate(
+    mission: Mission, sim: PaperSimParams, layout: _Layout, noise_rng: np.random.Generator
+) -> _Run:
+    """The epoch loop: APF forces at every robot, a step of ``step_rate`` times the force
+    (clipped to ``max_step_m``, kept in the zone), the obstacles moved."""
     apf = mission.apf
-    follower = PathFollower.for_params([p.smooth_path_m for p in plans], apf)
-    noise_rng = np.random.default_rng(noise_ss)
-    radii = np.ascontiguousarray(radii)
-    workspace = ApfWorkspace(len(starts), radii, apf)
-    n = len(starts)
-    max_epochs = sim.max_epochs
+    zone, safe_box = _box(mission.zone), _box(mission.safe_zone)
+    margin = sim.obstacle_safe_margin_m
+    keep_out = (
+        safe_box[0] - margin,
+        safe_box[1] + margin,
+        safe_box[2] - margin,
+        safe_box[3] + margin,
+    )
+    goal = np.asarray(mission.goal_m, dtype=float)
+    follower = PathFollower.for_params([p.smooth_path_m for p in layout.plans], apf)
+    radii, centers, velocities = layout.radii, layout.centers, layout.velocities
+    n, max_epochs = len(layout.starts), sim.max_epochs
+    workspace = ApfWorkspace(n, radii, apf)
     traj = np.empty((max_epochs + 1, n, 2))
     obs_traj = np.empty((max_epochs + 1, len(radii), 2))
     step_times = np.empty(max_epochs)
-    pos = np.ascontiguousarray(starts, dtype=float)
-    traj[0] = pos
-    obs_traj[0] = centers
+    pos = np.ascontiguousarray(layout.starts, dtype=float)
+    traj[0], obs_traj[0] = pos, centers
     lo = np.array([zone[0], zone[2]]) + apf.robot_radius_m
     hi = np.array([zone[1], zone[3]]) - apf.robot_radius_m
     tol_sq = sim.goal_tolerance_m**2
-    clipped = 0
-    epochs = 0
+    clipped = epochs = 0
     success = False
     perf = time.perf_counter
     while epochs < max_epochs:
@@ -198,12 +234,7 @@ def run_seed(
         step_times[epochs] = perf() - t0
         d = pos - goal
         near = safe & (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= tol_sq)
-        if sim.equilibrium_force == "perturbed":
-            tot = forces.total
-            at_eq = np.hypot(tot[:, 0], tot[:, 1]) < apf.equilibrium_threshold
-        else:
-            at_eq = forces.at_equilibrium
-        if np.all(at_eq & near):
+        if np.all(_at_equilibrium(forces, sim, apf) & near):
             success = True
             break
         step = sim.step_rate * forces.total
@@ -214,13 +245,29 @@ def run_seed(
             step[too_long] *= (sim.max_step_m / length[too_long])[:, None]
         pos = np.clip(pos + step, lo, hi)
         centers, velocities = move_obstacles(
-            centers, velocities, radii, zone, obstacle_keep_out, sim.epoch_s
+            centers, velocities, radii, zone, keep_out, sim.epoch_s
         )
         epochs += 1
-        traj[epochs] = pos
-        obs_traj[epochs] = centers
-    traj = traj[: epochs + 1]
-    obs_traj = obs_traj[: epochs + 1]
+        traj[epochs], obs_traj[epochs] = pos, centers
+    return _Run(traj[: epochs + 1], obs_traj[: epochs + 1], step_times, epochs, success, clipped)
+
+
+def _at_equilibrium(forces, sim: PaperSimParams, apf) -> np.ndarray:  # noqa: ANN001
+    """Each robot's equilibrium test: the unperturbed force (the APF's own test) or, with
+    ``equilibrium_force: perturbed``, the total force with the perturbation below the
+    threshold."""
+    if sim.equilibrium_force == "perturbed":
+        tot = forces.total
+        return np.hypot(tot[:, 0], tot[:, 1]) < apf.equilibrium_threshold
+    return forces.at_equilibrium
+
+
+def _measure(
+    mission: Mission, sim: PaperSimParams, seed: int, layout: _Layout, run: _Run, record: bool
+) -> SeedResult:
+    """The paper's measures of a run (smoothness, collisions, contacts, distances, lengths)."""
+    traj, obs_traj, radii = run.traj, run.obs_traj, layout.radii
+    n = traj.shape[1]
     pair = metrics.robot_pair_distances_m(traj) if n > 1 else np.full((1, 1), np.inf)
     clear = metrics.obstacle_clearances_m(traj, obs_traj, radii) if len(radii) else None
     trace = None
@@ -229,17 +276,17 @@ def run_seed(
             traj,
             obs_traj,
             radii,
-            [p.smooth_path_m for p in plans],
-            [p.raw_path_m for p in plans],
-            goal,
-            safe_box,
-            zone,
+            [p.smooth_path_m for p in layout.plans],
+            [p.raw_path_m for p in layout.plans],
+            np.asarray(mission.goal_m, dtype=float),
+            _box(mission.safe_zone),
+            _box(mission.zone),
         )
     return SeedResult(
         seed=seed,
         planned=True,
-        success=success,
-        epochs=epochs,
+        success=run.success,
+        epochs=run.epochs,
         smoothness_rad=tuple(float(s) for s in metrics.smoothness_per_robot(traj)),
         robot_collisions=metrics.count_robot_collisions(traj, sim.collision_distance_m),
         obstacle_contacts=metrics.count_obstacle_contacts(
@@ -248,8 +295,8 @@ def run_seed(
         min_robot_distance_m=float(pair.min()),
         min_obstacle_clearance_m=float(clear.min()) if clear is not None else float("inf"),
         path_length_m=tuple(metrics.path_length_m(traj[:, i]) for i in range(n)),
-        clipped_steps=clipped,
-        layout_attempts=attempts,
-        step_time_s=step_times[: min(epochs + 1, max_epochs)],
+        clipped_steps=run.clipped,
+        layout_attempts=layout.attempts,
+        step_time_s=run.step_times[: min(run.epochs + 1, sim.max_epochs)],
         trace=trace,
     )
