@@ -323,6 +323,32 @@ def apf_step(
             ws,
             robot_positions_m,
         )
+    return _vector_step(
+        positions_m,
+        local_goals_m,
+        final_goal_m,
+        obstacle_centers_m,
+        in_safe_zone,
+        params,
+        rng,
+        ws,
+        robot_positions_m,
+    )
+
+
+def _vector_step(
+    positions_m: np.ndarray,
+    local_goals_m: np.ndarray,
+    final_goal_m: np.ndarray,
+    obstacle_centers_m: np.ndarray,
+    in_safe_zone: np.ndarray,
+    params: ApfParams,
+    rng: np.random.Generator | None,
+    ws: ApfWorkspace,
+    robot_positions_m: np.ndarray | None,
+) -> ApfForces:
+    """The dense and sparse paths of :func:`apf_step`: positions as complex numbers in the
+    APF's length unit, eq. 5, then eq. 9's goal terms and repulsion sums, then eq. 11."""
     u = params.length_unit_m
     p = as_complex(positions_m)
     lg = as_complex(local_goals_m)
@@ -336,18 +362,56 @@ def apf_step(
         goal = goal * inv_u
     safe = np.asarray(in_safe_zone, dtype=bool)
     safe_index = safe.view(np.int8)
-
-    # eq. 5, the gradient of eq. 4: K_att (q_g - q) within d, d K_att (q_g - q)/||q - q_g||
-    # beyond, with K_att d looked up per robot (scaled in the safe zone).
-    d = params.distance_factor_m / u
     e = lg - p
     dist_local = np.abs(e)
-    scale = np.maximum(dist_local, d)
-    np.divide(ws.attraction_d_lut[safe_index], scale, out=scale)
-    f_att = scale * e
+    f_att = _attraction(
+        e, dist_local, ws.attraction_d_lut[safe_index], params.distance_factor_m / u
+    )
+    rho_g, a2, rho_g_n1 = _goal_terms(p, lg, goal, dist_local, params, ws, u)
+    apart = robot_positions_m is not None
+    robots = p if not apart else as_complex(robot_positions_m) * (1.0 / u)
+    others = np.concatenate((centers, robots))
+    eq9_robots = params.robot_repulsion == "eq9"
+    s1, s2 = _repulsion_sums(
+        p, others, ws, params.min_distance_m / u, safe, eq9_robots or apart, apart
+    )
+    half_n = 0.5 * params.n
+    # eq. 9 = eta rho_g^(n-1) (rho_g S1 + n/2 S2 a2); zero in the safe zone.
+    f_obs = rho_g * s1[:, 0]
+    f_obs += (half_n * s2[:, 0]) * a2
+    f_obs *= ws.obstacle_lut[safe_index] * rho_g_n1
+    gain = ws.robot_lut[safe_index]
+    if eq9_robots:
+        f_rob = rho_g * s1[:, 1]
+        f_rob += (half_n * s2[:, 1]) * a2
+        f_rob *= gain * rho_g_n1
+    else:
+        f_rob = gain * s1[:, 1]
+    unperturbed = f_att + f_obs
+    unperturbed += f_rob
+    return _finish(unperturbed, f_att, f_obs, f_rob, safe, params, rng)
 
-    # rho(q, q_g) of eqs. 8-9 and a2, the unit vector towards the goal it measures (times
-    # d rho_g / d|q - q_g| for the exact gradient of eq. 8), per robot.
+
+def _attraction(e: np.ndarray, dist_local: np.ndarray, k_att_d: np.ndarray, d: float) -> np.ndarray:
+    """Eq. 5, the gradient of eq. 4: K_att (q_g - q) within d, d K_att (q_g - q)/||q - q_g||
+    beyond; ``e`` = local goal - q, ``k_att_d`` = K_att d per robot (scaled in the safe
+    zone)."""
+    scale = np.maximum(dist_local, d)
+    np.divide(k_att_d, scale, out=scale)
+    return scale * e
+
+
+def _goal_terms(
+    p: np.ndarray,
+    lg: np.ndarray,
+    goal: complex,
+    dist_local: np.ndarray,
+    params: ApfParams,
+    ws: ApfWorkspace,
+    u: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | float]:
+    """rho(q, q_g) of eqs. 8-9, a2 (the unit vector towards the goal it measures, times
+    d rho_g / d|q - q_g| for the exact gradient of eq. 8) and rho_g^(n-1), per robot."""
     if params.goal_distance == "local":
         to_goal = lg - p
         dist_goal = dist_local
@@ -365,30 +429,7 @@ def apf_step(
         a2 = a2 * ws.goal_term_factor
     nn = params.n
     rho_g_n1 = rho_g if nn == 2.0 else rho_g ** (nn - 1.0)
-
-    apart = robot_positions_m is not None
-    robots = p if not apart else as_complex(robot_positions_m) * (1.0 / u)
-    others = np.concatenate((centers, robots))
-    eq9_robots = params.robot_repulsion == "eq9"
-    s1, s2 = _repulsion_sums(
-        p, others, ws, params.min_distance_m / u, safe, eq9_robots or apart, apart
-    )
-    half_n = 0.5 * nn
-    # eq. 9 = eta rho_g^(n-1) (rho_g S1 + n/2 S2 a2); zero in the safe zone.
-    f_obs = rho_g * s1[:, 0]
-    f_obs += (half_n * s2[:, 0]) * a2
-    f_obs *= ws.obstacle_lut[safe_index] * rho_g_n1
-    gain = ws.robot_lut[safe_index]
-    if eq9_robots:
-        f_rob = rho_g * s1[:, 1]
-        f_rob += (half_n * s2[:, 1]) * a2
-        f_rob *= gain * rho_g_n1
-    else:
-        f_rob = gain * s1[:, 1]
-
-    unperturbed = f_att + f_obs
-    unperturbed += f_rob
-    return _finish(unperturbed, f_att, f_obs, f_rob, safe, params, rng)
+    return rho_g, a2, rho_g_n1
 
 
 def _finish(
