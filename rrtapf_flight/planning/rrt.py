@@ -130,75 +130,106 @@ def plan_rrt(
     if not world.is_free(np.array([gx, gy]), margin):
         return _result(tree, PlannerStatus.INVALID_GOAL, 0, world, checks_before)
 
-    start_clearance = float(world.clearance(tree.nodes[:1])[0])
-    # lower[i] <= clearance of node i (exact where computed; see the module docstring).
-    lower = [start_clearance]
-    xs = tree.xs
-    ys = tree.ys
+    lower = [float(world.clearance(tree.nodes[:1])[0])]
 
     checker = ShortMotionChecker(world, margin, max(step, tolerance))
     tolerance2 = tolerance * tolerance
     if math.hypot(gx - sx, gy - sy) <= tolerance and _reaches_goal(checker, sx, sy, gx, gy):
         return _finish(tree, 0, gx, gy, 0, world, checks_before)
 
+    grow = _Growth(tree, lower, checker, world, margin, step, tolerance2, gx, gy)
     x_lo, x_hi, y_lo, y_hi = world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m
-    chunk = _CHUNK
     for b0 in range(0, budget, _DRAW_BLOCK):
         # Column 0 decides goal bias, columns 1-2 the uniform sample.
         draws = rng.random((min(_DRAW_BLOCK, budget - b0), 3))
         goal_drawn = (draws[:, 0] < params.goal_bias).tolist()
         sample_x = (x_lo + (x_hi - x_lo) * draws[:, 1]).tolist()
         sample_y = (y_lo + (y_hi - y_lo) * draws[:, 2]).tolist()
-        for c0 in range(0, len(goal_drawn), chunk):
-            c1 = min(c0 + chunk, len(goal_drawn))
-            # Eq. 2 for the whole chunk against the nodes that exist now (one call); nodes
-            # added during the chunk are compared in Python below. Same argmin, in order.
-            n0 = tree.n
+        for c0 in range(0, len(goal_drawn), _CHUNK):
+            c1 = min(c0 + _CHUNK, len(goal_drawn))
             qx_chunk = [gx if goal_drawn[j] else sample_x[j] for j in range(c0, c1)]
             qy_chunk = [gy if goal_drawn[j] else sample_y[j] for j in range(c0, c1)]
-            best_old, best_old_d2 = tree.nearest(qx_chunk, qy_chunk)
-            for j in range(c1 - c0):
-                qx = qx_chunk[j]
-                qy = qy_chunk[j]
-                best = best_old[j]
-                best_d2 = best_old_d2[j]
-                for i in range(n0, tree.n):
-                    ddx = xs[i] - qx
-                    ddy = ys[i] - qy
-                    d2 = ddx * ddx + ddy * ddy
-                    if d2 < best_d2:
-                        best_d2 = d2
-                        best = i
-                nx_, ny_ = xs[best], ys[best]
-                # Eq. 1: step towards the sample (the sample itself when closer than a step).
-                dx = qx - nx_
-                dy = qy - ny_
-                dist = math.hypot(dx, dy)
-                if dist == 0.0:
-                    continue
-                if dist > step:
-                    scale = step / dist
-                    px = nx_ + dx * scale
-                    py = ny_ + dy * scale
-                    length = step
-                else:
-                    px, py = qx, qy
-                    length = dist
-                # Rounding must not leave the (convex) zone.
-                px = x_lo if px < x_lo else (x_hi if px > x_hi else px)
-                py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
-                bound = lower[best] - length
-                if bound < margin:
-                    free, bound = checker.check(nx_, ny_, px, py, length)
-                    if not free:
-                        continue
-                tree.add(px, py, best)
-                lower.append(bound)
-                ddx = gx - px
-                ddy = gy - py
-                if ddx * ddx + ddy * ddy <= tolerance2 and _reaches_goal(checker, px, py, gx, gy):
-                    return _finish(tree, tree.n - 1, gx, gy, b0 + c0 + j + 1, world, checks_before)
+            reached = _grow_chunk(grow, qx_chunk, qy_chunk)
+            if reached is not None:
+                return _finish(
+                    tree, tree.n - 1, gx, gy, b0 + c0 + reached + 1, world, checks_before
+                )
     return _result(tree, PlannerStatus.TIMEOUT, budget, world, checks_before)
+
+
+@dataclass
+class _Growth:
+    """What growing the tree needs besides the samples (one per :func:`plan_rrt` call)."""
+
+    tree: _Tree
+    lower: list[float]
+    """lower[i] <= clearance of node i (exact where computed; see the module docstring)."""
+    checker: ShortMotionChecker
+    world: World2D
+    margin: float
+    step: float
+    tolerance2: float
+    gx: float
+    gy: float
+
+
+def _grow_chunk(grow: _Growth, qx_chunk: list[float], qy_chunk: list[float]) -> int | None:
+    """Eqs. 1-2 for a chunk of samples in order: nearest node, a step towards the sample, the
+    motion check, the new node. Returns the index in the chunk of the sample whose node
+    reached the goal, or None.
+
+    Eq. 2 runs for the whole chunk against the nodes that exist at its start (one k-d tree
+    call); nodes added during the chunk are compared here in Python: the same argmin, in the
+    same order, as one nearest-node search per sample."""
+    tree, lower, checker = grow.tree, grow.lower, grow.checker
+    margin, step, tolerance2, gx, gy = grow.margin, grow.step, grow.tolerance2, grow.gx, grow.gy
+    xs, ys = tree.xs, tree.ys
+    world = grow.world
+    x_lo, x_hi, y_lo, y_hi = world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m
+    n0 = tree.n
+    best_old, best_old_d2 = tree.nearest(qx_chunk, qy_chunk)
+    for j in range(len(qx_chunk)):
+        qx = qx_chunk[j]
+        qy = qy_chunk[j]
+        best = best_old[j]
+        best_d2 = best_old_d2[j]
+        for i in range(n0, tree.n):
+            ddx = xs[i] - qx
+            ddy = ys[i] - qy
+            d2 = ddx * ddx + ddy * ddy
+            if d2 < best_d2:
+                best_d2 = d2
+                best = i
+        nx_, ny_ = xs[best], ys[best]
+        # Eq. 1: step towards the sample (the sample itself when closer than a step).
+        dx = qx - nx_
+        dy = qy - ny_
+        dist = math.hypot(dx, dy)
+        if dist == 0.0:
+            continue
+        if dist > step:
+            scale = step / dist
+            px = nx_ + dx * scale
+            py = ny_ + dy * scale
+            length = step
+        else:
+            px, py = qx, qy
+            length = dist
+        # Rounding must not leave the (convex) zone.
+        px = x_lo if px < x_lo else (x_hi if px > x_hi else px)
+        py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
+        bound = lower[best] - length
+        if bound < margin:
+            free, bound = checker.check(nx_, ny_, px, py, length)
+            if not free:
+                continue
+        tree.add(px, py, best)
+        lower.append(bound)
+        ddx = gx - px
+        ddy = gy - py
+        if ddx * ddx + ddy * ddy <= tolerance2 and _reaches_goal(checker, px, py, gx, gy):
+            return j
+    return None
 
 
 class _Tree:
