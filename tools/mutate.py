@@ -11,7 +11,7 @@ the original comes back. A mutant the tests do not fail on *survived*: a test is
 the mutant is equivalent (it changes nothing observable; say why in the report).
 
 Prints one line per survivor (file, line, what changed) and the counts per file. Exit status 0
-when nothing survived. The source is restored even on Ctrl-C.
+when nothing survived. The source is restored even on Ctrl-C or SIGTERM.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import argparse
 import ast
 import copy
 import random
+import signal
 import subprocess
 import sys
 import time
@@ -39,7 +40,11 @@ TARGETS = {
     "mission/yamlnodes.py": ["tests/test_mission.py", "tests/test_fuzz_inputs.py"],
     "apf/forces.py": ["tests/apf"],
     "apf/scalar.py": ["tests/apf"],
-    "flightlog/scan.py": ["tests/flightlog"],
+    "flightlog/scan.py": [  # the reader's tests, not the real flight's (20 s per mutant)
+        "tests/flightlog/test_flightlog_truncation.py",
+        "tests/flightlog/test_flightlog_roundtrip.py",
+        "tests/flightlog/test_flightlog_mcap_conformance.py",
+    ],
     "runner/footprints.py": ["tests/test_crew.py", "tests/test_footprints.py"],
 }
 """Mutated file -> the test files run against each of its mutants."""
@@ -232,6 +237,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max", type=int, default=None, help="at most N mutants per file")
     parser.add_argument("--seed", type=int, default=0, help="which N, with --max")
     args = parser.parse_args(argv)
+    # SIGTERM (a `timeout`, a CI cancel) unwinds like Ctrl-C, so the source is restored
+    signal.signal(signal.SIGTERM, lambda signum, _frame: sys.exit(128 + signum))
     survivors = 0
     for rel in args.only:
         path = PACKAGE / rel

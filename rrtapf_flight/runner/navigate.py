@@ -381,10 +381,17 @@ class NavigationLoop:
     def _log(
         self, inputs: TickInputs, out: NavigatorTick, measured_xy: np.ndarray, compute_s: float
     ) -> None:
+        """The tick into the flight log (after its setpoints went out): what the controller
+        read, what it commanded, how the loop kept time; a failed log lands every UAV."""
+        flying = self.crew.mask(Phase.FLYING)
+        self._log_inputs(inputs, measured_xy, flying)
+        self._log_outputs(inputs, out, flying)
+        self._log_timing(inputs, compute_s, flying)
+
+    def _log_inputs(self, inputs: TickInputs, measured_xy: np.ndarray, flying: np.ndarray) -> None:
+        """The poses the controller used (with their receive times), and the obstacles."""
         crew, log, ids = self.crew, self.crew.log, self.crew.ids
-        n, t_ns, tick = len(crew), inputs.t_ns, inputs.timing.tick
-        telemetry = inputs.telemetry
-        flying = crew.mask(Phase.FLYING)
+        t_ns, tick, telemetry = inputs.t_ns, inputs.timing.tick, inputs.telemetry
         used = np.column_stack([measured_xy, telemetry.position_m[:, 2]])
         receive_ns = [
             int(t * 1e9) if ok else None
@@ -397,14 +404,11 @@ class NavigationLoop:
             ids,
             used,
             telemetry.velocity_mps,
-            np.zeros(n),
+            np.zeros(len(crew)),
             receive_ns,
             estimator_ms,
             flying,
             inputs.in_air,
-        )
-        log.apf_forces(
-            t_ns, tick, ids, out.forces, in_safe_zone=out.in_safe_zone, at_goal=out.at_goal
         )
         if self.tracks is not None:
             scene = inputs.obstacles
@@ -417,35 +421,48 @@ class NavigationLoop:
                 scene.ages_s,
                 scene.stale,
             )
+
+    def _log_outputs(self, inputs: TickInputs, out: NavigatorTick, flying: np.ndarray) -> None:
+        """The forces, the references and the setpoints handed to the flying UAVs' senders."""
+        crew, log, ids = self.crew, self.crew.log, self.crew.ids
+        n, t_ns, tick = len(crew), inputs.t_ns, inputs.timing.tick
+        log.apf_forces(
+            t_ns, tick, ids, out.forces, in_safe_zone=out.in_safe_zone, at_goal=out.at_goal
+        )
         refs = out.references
+        velocity = np.column_stack([refs.velocity_mps, np.zeros(n)])
         log.references(
             t_ns,
             tick,
             ids,
             np.column_stack([refs.position_m, self.navigator.altitudes_m]),
-            np.column_stack([refs.velocity_mps, np.zeros(n)]),
+            velocity,
             waiting=refs.waiting,
         )
         sent = np.nonzero(flying)[0]
         accel = (
             refs.acceleration_mps2
             if refs.acceleration_mps2 is not None
-            else (np.zeros_like(refs.velocity_mps))
+            else np.zeros_like(refs.velocity_mps)
         )
         log.setpoints(
             t_ns,
             tick,
             [ids[i] for i in sent],
             out.setpoints_m[sent],
-            velocity_mps=np.column_stack([refs.velocity_mps, np.zeros(n)])[sent],
+            velocity_mps=velocity[sent],
             acceleration_mps2=np.column_stack([accel, np.zeros(n)])[sent],
             yaw_rad=[crew.states[i].yaw_rad for i in sent],
         )
+
+    def _log_timing(self, inputs: TickInputs, compute_s: float, flying: np.ndarray) -> None:
+        """The loop's timing; then the log goes to the OS, and a failed log lands every UAV."""
+        crew, log = self.crew, self.crew.log
         seen_ages = inputs.ages_s[flying & np.isfinite(inputs.ages_s)]
         timing = inputs.timing
         log.loop(
-            t_ns,
-            tick,
+            inputs.t_ns,
+            timing.tick,
             timing.period_s,
             compute_s,
             timing.overrun,

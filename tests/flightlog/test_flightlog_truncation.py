@@ -244,3 +244,28 @@ def test_that_a_flipped_byte_anywhere_in_the_summary_section_is_detected(tmp_pat
     damaged[summary_start + 20] ^= 0x01
     with pytest.raises(FlightLogError, match="summary section CRC mismatch"):
         parse_flight_log(bytes(damaged), "damaged.mcap")
+
+
+def _footer_at(raw: bytes) -> int:
+    return len(raw) - len(rec.MAGIC) - 9 - 20  # opcode, length, three fields
+
+
+def test_that_a_footer_saying_no_crc_or_no_summary_reads(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    footer = _footer_at(raw)
+    assert raw[footer] == rec.OP_FOOTER
+    no_crc = bytearray(raw)
+    no_crc[footer + 9 + 16 : footer + 9 + 20] = bytes(4)  # 0: the writer did not compute it
+    assert not parse_flight_log(bytes(no_crc), "no_crc.mcap").truncated
+    no_summary = bytearray(raw)
+    no_summary[footer + 9 : footer + 9 + 8] = bytes(8)  # summary start 0: "no summary"
+    assert not parse_flight_log(bytes(no_summary), "no_summary.mcap").truncated
+
+
+def test_that_a_footer_too_short_for_its_fields_is_named_with_its_offset(tmp_path):
+    raw = _small_log(tmp_path / "small.mcap")
+    footer = _footer_at(raw)
+    body = raw[footer + 9 : footer + 9 + 20]
+    short = raw[:footer] + bytes([rec.OP_FOOTER]) + (19).to_bytes(8, "little") + body[:19]
+    with pytest.raises(FlightLogError, match=f"corrupt Footer record at byte {footer}$"):
+        parse_flight_log(short + rec.MAGIC, "short.mcap")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from planning_worlds import sampled_clearance
 
-from rrtapf_flight.planning.world import World2D
+from rrtapf_flight.planning.world import CheckCounters, World2D
 
 
 def unit_circle_world(**kw) -> World2D:
@@ -98,3 +98,101 @@ def test_that_from_mission_reads_the_zone_and_the_cylinders():
     assert (world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m) == (0, 2, 0, 3)
     assert world.centers_m.tolist() == [[1.0, 2.0], [0.5, 0.5]]
     assert world.radii_m.tolist() == [0.2, 0.1]
+
+
+# ---- what mutation testing (tools/mutate.py --only planning/world.py) found untested
+
+
+def test_that_every_kind_of_check_is_counted_once_and_reset_to_zero():
+    assert CheckCounters() == CheckCounters(0, 0, 0, 0)
+    world = unit_circle_world()
+    assert world.is_free(np.array([5.0, 5.0]))
+    assert world.counters.point_checks == 1
+    assert not world.segment_is_free(np.array([-11.0, 0.0]), np.array([5.0, 5.0]))  # leaves
+    assert not world.segment_is_free(np.array([-5.0, 0.0]), np.array([5.0, 0.0]))  # crosses
+    assert world.segment_is_free(np.array([-5.0, 5.0]), np.array([5.0, 5.0]))
+    c = world.counters
+    assert (c.point_checks, c.segment_checks, c.segments_valid, c.segments_invalid) == (1, 3, 1, 2)
+    c.reset()
+    assert c == CheckCounters()
+    assert "counters" not in repr(world)  # benchmark state, not part of the world
+
+
+def test_that_checks_without_a_margin_use_none():
+    world = unit_circle_world()
+    assert world.is_free(np.array([1.5, 0.0]))  # 0.5 m from the surface
+    assert world.segment_is_free(np.array([1.5, -5.0]), np.array([1.5, 5.0]))
+    assert world.segments_are_free(np.array([[1.5, -5.0]]), np.array([[1.5, 5.0]])).all()
+
+
+@pytest.mark.parametrize(
+    "zone", [(0.0, 1.0, 1.0, 1.0), (0.0, 1.0, 2.0, 1.0), (1.0, 1.0, 0.0, 1.0), (2.0, 1.0, 0.0, 1.0)]
+)
+def test_that_a_zone_empty_along_either_axis_is_refused(zone):
+    with pytest.raises(ValueError, match="empty"):
+        World2D(*zone)
+
+
+def test_that_a_zero_length_segment_is_the_test_of_its_point():
+    world = unit_circle_world()
+    point = np.array([1.25, 0.0])
+    assert world.segment_is_free(point, point, 0.25)
+    assert not world.segment_is_free(point, point, 0.5)
+    assert world.path_clearance(np.array([point, point])) == pytest.approx(0.25)
+
+
+EXACT_CIRCLES = [(1, 1.0), (40, 1.0)]
+"""(number of circles, the first one's radius): few circles take the scalar loop, many the
+vectorised path; the extra circles stand far away."""
+
+
+@pytest.mark.parametrize("count, _", EXACT_CIRCLES)
+def test_that_a_segment_exactly_at_the_margin_is_free_on_both_paths(count, _):
+    far = [[50.0 + 3.0 * k, 50.0] for k in range(count - 1)]
+    world = World2D(
+        -10.0, 100.0, -10.0, 100.0, np.array([[1.0, 1.0], *far]), np.array([0.25] * count)
+    )
+    a, b = np.array([0.5, 1.5]), np.array([1.5, 1.5])  # 0.5 from the centre: 0.25 from the surface
+    assert world.segment_is_free(a, b, 0.25)
+    assert not world.segment_is_free(a, b, 0.25 + 2**-20)
+
+
+def test_that_a_paths_clearance_counts_its_segments_and_a_single_point():
+    world = unit_circle_world()
+    assert world.path_clearance(np.array([[3.0, 0.0]])) == pytest.approx(2.0)
+    through = np.array([[-5.0, 1.5], [5.0, 1.5]])  # far ends, the middle 0.5 m from the surface
+    assert world.path_clearance(through) == pytest.approx(0.5)
+
+
+def test_that_a_point_exactly_at_the_margin_is_free_and_so_are_segments_checked_together():
+    world = unit_circle_world()
+    assert world.is_free(np.array([1.25, 0.0]), 0.25)  # clearance exactly 0.25
+    assert not world.is_free(np.array([1.25, 0.0]), 0.25 + 2**-20)
+    a, b = np.array([[1.25, -5.0]]), np.array([[1.25, 5.0]])
+    assert world.segments_are_free(a, b, 0.25).all()
+    assert not world.segments_are_free(a, b, 0.25 + 2**-20).any()
+
+
+def test_that_segments_may_start_and_end_on_the_zones_edges():
+    world = World2D(0.0, 4.0, 10.0, 14.0)
+    assert world.segment_is_free(np.array([0.0, 10.0]), np.array([4.0, 14.0]))
+    assert world.segment_is_free(np.array([4.0, 14.0]), np.array([0.0, 10.0]))
+    assert not world.segment_is_free(np.array([-(2**-20), 10.0]), np.array([4.0, 14.0]))
+
+
+def test_that_containment_looks_at_each_coordinate_against_its_own_axis():
+    world = World2D(0.0, 1.0, 5.0, 6.0)  # x in [0, 1], y in [5, 6]: the ranges do not overlap
+    inside = np.array([[0.5, 5.5], [0.0, 5.0], [1.0, 6.0]])
+    outside = np.array([[-1.0, 5.5], [2.0, 5.5], [0.5, 4.0], [0.5, 7.0], [5.5, 0.5]])
+    assert world.contains(inside).all()
+    assert not world.contains(outside).any()
+
+
+def test_that_the_obstacle_arrays_are_read_only_and_mismatches_are_named():
+    world = unit_circle_world()
+    with pytest.raises(ValueError):
+        world.centers_m[0, 0] = 5.0
+    with pytest.raises(ValueError):
+        world.radii_m[0] = 5.0
+    with pytest.raises(ValueError, match="^3 obstacle centres but 1 radii$"):
+        World2D(0, 1, 0, 1, np.array([[0.2, 0.2], [0.5, 0.5], [0.7, 0.7]]), np.array([0.1]))
