@@ -71,3 +71,53 @@ def test_that_with_no_clear_spot_in_reach_the_widest_gap_is_taken():
     ]
     spot, _ = clear_spot((1.0, 1.0), crowd, 0.25, LOW, HIGH)
     assert LOW[0] <= spot[0] <= HIGH[0]
+
+
+# ---- what mutation testing (tools/mutate.py --only runner/footprints.py) found untested
+
+WIDE = (-10.0, -10.0), (10.0, 10.0)
+
+
+def test_that_a_lost_uav_coasts_two_and_a_half_seconds_the_watchdog_and_its_fall():
+    f = Footprint.coasting("cf1", (1.0, 1.0), (0.5, 0.25))
+    assert f.b_m == (1.0 + 0.5 * 2.5, 1.0 + 0.25 * 2.5)
+
+
+def test_that_a_spot_exactly_a_clearance_away_is_clear():
+    assert clear_spot((1.25, 1.0), [Footprint.point("cf1", (1.0, 1.0))], 0.25, *WIDE) is None
+
+
+def test_that_a_spot_is_searched_on_rings_a_tenth_of_the_clearance_apart_in_16_directions():
+    here_east, here_north = (1.125, 1.0), (1.0, 1.125)  # 0.125 from the footprint
+    pad = [Footprint.point("cf1", (1.0, 1.0))]
+    spot, _ = clear_spot(here_east, pad, 0.25, *WIDE)
+    assert spot == (1.25, 1.0)  # the fifth ring (0.125), straight on: exactly 0.25 away
+    spot, _ = clear_spot(here_north, pad, 0.25, *WIDE)
+    assert spot == pytest.approx((1.0, 1.25), abs=1e-15)  # a quarter turn is one of the 16
+    here_3d = (1.125, 1.0, 0.4)  # a pose's z is ignored
+    assert clear_spot(here_3d, pad, 0.25, *WIDE) == clear_spot(here_east, pad, 0.25, *WIDE)
+
+
+def test_that_the_widest_gap_is_the_fallback_when_the_zone_holds_no_clear_spot():
+    low, high = (0.9, 0.9), (1.1, 1.2)  # the far corners are hypot(0.1, 0.2) = 0.224 away
+    spot, cleared = clear_spot((1.0, 1.0), [Footprint.point("cf1", (1.0, 1.0))], 0.25, low, high)
+    assert cleared == "cf1"
+    assert math.dist(spot, (1.0, 1.0)) == pytest.approx(math.hypot(0.1, 0.2), abs=1e-12)
+
+
+def test_that_the_search_reaches_four_clearances_and_no_further():
+    # a 1.52 m square filled with coasting paths 5 cm apart: clear only 0.25 m outside it,
+    # 1.01 m from its centre, just past four clearances (1.0 m): the widest gap is taken
+    fill = [Footprint("cf1", (-0.76, y), (0.76, y)) for y in np.linspace(-0.76, 0.76, 31).tolist()]
+    spot, _ = clear_spot((0.0, 0.0), fill, 0.25, *WIDE)
+    gap = min(math.dist(spot, f.nearest_m(np.array(spot))) for f in fill)
+    assert gap < 0.25
+    assert math.dist(spot, (0.0, 0.0)) <= 1.0 + 1e-12
+
+
+def test_that_poses_velocities_and_bounds_in_3d_use_their_x_and_y():
+    f = Footprint.coasting("cf1", (1.0, 2.0, 0.3), (0.5, 0.25, -1.0))
+    assert (f.a_m, f.b_m) == ((1.0, 2.0), (1.0 + 0.5 * 2.5, 2.0 + 0.25 * 2.5))
+    pad = [Footprint.point("cf1", (1.0, 1.0))]
+    spot, _ = clear_spot((1.125, 1.0, 0.4), pad, 0.25, (-10.0, -10.0, 0.0), (10.0, 10.0, 2.0))
+    assert spot == (1.25, 1.0)
