@@ -39,28 +39,20 @@ writer behind the flight log's 100 ms reorder window (:class:`McapFile`), as a f
 
 
 def tick_messages(uavs: int, tick: int) -> list[tuple[str, bytes]]:
-    """One tick's messages as (topic, JSON bytes), encoded once by the flight log's own writer
-    (its JSON channels only: the 3-D scene is foxglove-sdk's alone)."""
+    """One tick's messages as (topic, JSON bytes), as the flight log writes them (its JSON
+    channels only: the 3-D scene is foxglove-sdk's alone), read back with ``mcap``'s reader."""
+    from mcap.reader import make_reader
+
     from rrtapf_flight.flightlog.writer import FlightLogWriter
 
-    captured: list[tuple[str, bytes]] = []
-
-    class _Capture:
-        """Stands in for the file: keeps each encoded message with its topic."""
-
-        def append(self, topic: str, t_ns: int | None, data: object, flush: bool = False) -> None:
-            if isinstance(data, bytes):
-                captured.append((topic, data))
-
     with tempfile.TemporaryDirectory() as tmp:
-        log = FlightLogWriter(Path(tmp) / "capture.mcap", run_info={})
-        real_file = log._file
-        log._file = _Capture()  # type: ignore[assignment]
+        path = Path(tmp) / "tick.mcap"
+        log = FlightLogWriter(path, run_info={})
         rng = np.random.default_rng(tick)
         ids = [f"cf{i}" for i in range(uavs)]
         pos = rng.uniform(0, 2, (uavs, 3))
         f2 = rng.normal(size=(uavs, 2))
-        t = tick * TICK_NS
+        t = (tick + 1) * TICK_NS  # the first pose, 10 ms before the tick, at >= 0
         for k, uav in enumerate(ids):
             px, py, pz = pos[k].tolist()
             log.pose(t - 10_000_000, uav, px, py, pz, 0.01, -0.02, 0.0, 0.0, tick * 20)
@@ -92,9 +84,13 @@ def tick_messages(uavs: int, tick: int) -> list[tuple[str, bytes]]:
             equilibrium=[False] * uavs,
         )
         log.loop(t, tick, 0.02, 0.0004, False, lateness_s=0.0001)
-        log._file = real_file
         log.close()
-    return captured
+        with open(path, "rb") as stream:
+            return [
+                (channel.topic, message.data)
+                for _, channel, message in make_reader(stream).iter_messages(log_time_order=False)
+                if channel.message_encoding == ch.MESSAGE_ENCODING
+            ]
 
 
 class _Sink:

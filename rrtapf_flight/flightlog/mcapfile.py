@@ -97,6 +97,7 @@ class McapFile:
             reason = getattr(exc, "strerror", None) or exc
             raise FlightLogError(f"{path}: cannot create flight log: {reason}") from exc
         self._channels: dict[str, Any] = {}
+        """topic -> its foxglove-sdk channel (kept: a channel closes when collected)."""
         self._log_fns: dict[str, Any] = {}
         """topic -> the channel's log(payload, log_time): a JSON channel's Rust-side ``base.log``
         called directly (its Python wrapper costs half the append)."""
@@ -117,10 +118,6 @@ class McapFile:
     @property
     def closed(self) -> bool:
         return self._closed
-
-    @property
-    def topics(self) -> list[str]:
-        return list(self._channels)
 
     def append(self, topic: str, t_ns: int | None, payload: Any, flush: bool = False) -> None:
         """Queue one message: JSON bytes for a JSON channel, a ``foxglove.messages`` object for
@@ -148,6 +145,7 @@ class McapFile:
         """Hand everything older than the reorder window to the OS."""
         with self._lock:
             if not self._closed:
+                self._last_release_ns = self._newest_ns  # the next append need not sort again
                 self._release_locked(self._newest_ns - self._window_ns)
                 self._flush_locked()
 

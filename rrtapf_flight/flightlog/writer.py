@@ -257,7 +257,7 @@ class FlightLogWriter(ClosedOnExit):
             "yaw_rad": yaw_rad if math.isfinite(yaw_rad) else None,
             "estimator_ts_ms": estimator_ts_ms,
         }
-        t_log = t_ns + self.log_time_offset_ns
+        t_log = self._log_ns(t_ns)
         self._write_log_time(ch.POSE, t_log, payload)
         if math.isfinite(x_m + y_m + z_m):
             self._scene.frame_thinned(t_log, uav_id, (x_m, y_m, z_m))
@@ -337,7 +337,7 @@ class FlightLogWriter(ClosedOnExit):
             ("at_goal", at_goal),
         ):
             payload[key] = None if flags is None else [bool(f) for f in flags]
-        t_log = t_ns + self.log_time_offset_ns
+        t_log = self._log_ns(t_ns)
         self._write_log_time(ch.FORCES, t_log, payload)
         self._scene.forces(
             t_log, uav_ids, lambda: np.column_stack([payload["total_x"], payload["total_y"]])
@@ -417,7 +417,7 @@ class FlightLogWriter(ClosedOnExit):
         for uav_id, p, v, w in zip(uav_ids, positions, velocities, waits, strict=True):
             self.reference(t_ns, tick, uav_id, p, v, waiting=w)
         self._scene.frames(
-            t_ns + self.log_time_offset_ns, [f"{uav_id}/reference" for uav_id in uav_ids], positions
+            self._log_ns(t_ns), [f"{uav_id}/reference" for uav_id in uav_ids], positions
         )
 
     def setpoints(
@@ -585,7 +585,7 @@ class FlightLogWriter(ClosedOnExit):
             "vz_mps": vz,
             "crashed": bool(crashed),
         }
-        t_log = t_ns + self.log_time_offset_ns
+        t_log = self._log_ns(t_ns)
         self._write_log_time(ch.TRUTH, t_log, payload)
         self._scene.frame_thinned(t_log, f"{uav_id}/truth", (x, y, z))
 
@@ -628,7 +628,7 @@ class FlightLogWriter(ClosedOnExit):
         """Every obstacle as the controller used it at ``tick``."""
         centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
         ages = [-1.0 if not math.isfinite(a) else float(a) for a in np.asarray(pose_ages_s)]
-        t_log = t_ns + self.log_time_offset_ns
+        t_log = self._log_ns(t_ns)
         stale_flags = [bool(v) for v in stale]
         self._write_log_time(
             ch.OBSTACLES,
@@ -680,7 +680,7 @@ class FlightLogWriter(ClosedOnExit):
         """A re-plan's outcome at ``tick`` (an ``applied`` one with its new path)."""
         path = np.zeros((0, 2)) if path_m is None else np.asarray(path_m, float).reshape(-1, 2)
         if len(path):
-            self._scene.plan(t_ns + self.log_time_offset_ns, uav_id, np.zeros((0, 2)), path)
+            self._scene.plan(self._log_ns(t_ns), uav_id, np.zeros((0, 2)), path)
         self.write(
             ch.REPLAN,
             t_ns,

@@ -21,11 +21,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rrtapf_flight import metrics
-from rrtapf_flight.apf import ApfWorkspace, PathFollower, apf_step, in_box_mask
+from rrtapf_flight.apf import ApfForces, ApfWorkspace, PathFollower, apf_step, in_box_mask
 from rrtapf_flight.errors import PlanningError
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.papersim.obstacles import move_obstacles, random_velocities
 from rrtapf_flight.papersim.scenario import PaperSimParams
+from rrtapf_flight.params.apf import ApfParams
 from rrtapf_flight.planning.plan import plan_paths
 from rrtapf_flight.planning.random_map import random_scenario
 from rrtapf_flight.planning.world import World2D
@@ -252,7 +253,7 @@ def _simulate(
     return _Run(traj[: epochs + 1], obs_traj[: epochs + 1], step_times, epochs, success, clipped)
 
 
-def _at_equilibrium(forces, sim: PaperSimParams, apf) -> np.ndarray:  # noqa: ANN001
+def _at_equilibrium(forces: ApfForces, sim: PaperSimParams, apf: ApfParams) -> np.ndarray:
     """Each robot's equilibrium test: the unperturbed force (the APF's own test) or, with
     ``equilibrium_force: perturbed``, the total force with the perturbation below the
     threshold."""
