@@ -9,6 +9,7 @@ left each drone.
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import socket
@@ -22,6 +23,8 @@ import pytest
 
 from rrtapf_flight.errors import LinkError, PreflightError
 from rrtapf_flight.flightlog import read_flight_log
+from rrtapf_flight.flightlog.mcapfile import DEFAULT_REORDER_WINDOW_NS, RELEASE_PERIOD_NS
+from rrtapf_flight.flightlog.writer import DEFAULT_FLUSH_PERIOD_NS
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 from rrtapf_flight.sim import LighthouseLoss, LinkDrop, LowBattery, PacketLoss, SimServer
@@ -392,6 +395,13 @@ def test_that_a_flight_log_that_fails_mid_flight_lands_every_uav(tmp_path, missi
         assert_down(sim, [0, 1, 2])
     assert "the flight log failed" in capsys.readouterr().err
     log = read_flight_log(log_path)  # readable up to the failure
-    # every tick before it, but for the last few: a flush in progress on another thread (a
-    # pose arriving) when the descriptor closed loses what it was writing
-    assert log.truncated and len(log.messages("/rrtapf/setpoint")) >= 3 * (FAULT_TICK - 5)
+    # every tick before it but the last few: what waited in the reorder window or the file
+    # buffer (at most the window, the flush period and one release period of log time, as
+    # mcapfile.py documents) and a flush in progress on another thread when the descriptor closed
+    unwritten_s = (DEFAULT_REORDER_WINDOW_NS + DEFAULT_FLUSH_PERIOD_NS + RELEASE_PERIOD_NS) / 1e9
+    lost_ticks_max = math.ceil(unwritten_s * mission.control.rate_hz) + 2
+    setpoints = log.messages("/rrtapf/setpoint")
+    ticks = sorted({m["tick"] for m in setpoints})
+    assert log.truncated and ticks == list(range(len(ticks)))  # no hole
+    assert len(ticks) >= FAULT_TICK - lost_ticks_max
+    assert len(setpoints) >= 3 * (len(ticks) - 1)  # every UAV's setpoint of every written tick
