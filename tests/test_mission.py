@@ -6,9 +6,11 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 
 from rrtapf_flight.errors import MissionError
 from rrtapf_flight.mission import load_mission
+from rrtapf_flight.mission.yamlnodes import _syntax_error
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -282,6 +284,12 @@ def test_that_a_bad_byte_after_blank_lines_names_its_own_line(tmp_path, data, li
 def test_that_a_character_yaml_refuses_after_a_blank_first_line_names_its_line(tmp_path):
     error = load_error(tmp_path, "\nname: x\x01\n")
     assert (error.line, error.message) == (2, "character #x0001 is not allowed in YAML")
+
+
+def test_that_a_yaml_error_without_a_position_names_the_first_line():
+    error = _syntax_error("m.yaml", yaml.YAMLError("the stream ended"), "a: 1\nb: 2\n")
+    assert (error.line, error.field, error.message) == (
+        1, "(top level)", "YAML syntax error: the stream ended")
 
 
 def test_that_a_missing_file_is_a_mission_error(tmp_path):

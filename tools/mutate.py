@@ -97,6 +97,8 @@ class Mutant:
     index: int
     """The mutation point's position in the file's walk order."""
     line: int
+    column: int
+    """1-based, so that two mutants of one line can be told apart."""
     what: str
 
 
@@ -185,7 +187,9 @@ def mutants(rel: str) -> list[Mutant]:
     tree = ast.parse(source)
     out = []
     for k, (node, _kind, what) in enumerate(_points(copy.deepcopy(tree))):
-        out.append(Mutant(rel, k, getattr(node, "lineno", 0), what))
+        out.append(
+            Mutant(rel, k, getattr(node, "lineno", 0), getattr(node, "col_offset", -1) + 1, what)
+        )
     return out
 
 
@@ -249,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
             todo = sorted(random.Random(args.seed).sample(todo, args.max), key=lambda m: m.index)
         if args.list:
             for m in todo:
-                print(f"{rel}:{m.line}: {m.what}")
+                print(f"{rel}:{m.line}:{m.column}: {m.what}")
             continue
         started, killed, alive = time.monotonic(), 0, []
         try:
@@ -261,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
                 else:
                     alive.append(m)
                     code = original.splitlines()[m.line - 1].strip() if m.line else ""
-                    print(f"SURVIVED {rel}:{m.line}: {m.what}: {code}", flush=True)
+                    print(f"SURVIVED {rel}:{m.line}:{m.column}: {m.what}: {code}", flush=True)
         finally:
             path.write_text(original)
         survivors += len(alive)

@@ -161,7 +161,7 @@ def _repulsion_sums(
     rho_min: float,
     safe: np.ndarray,
     zero_self: bool,
-    robots_apart: bool = False,
+    robots_apart: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sums of eq. 9's two terms over obstacles (column 0) and robots (column 1).
 

@@ -206,6 +206,7 @@ VARIANTS = [
 def test_that_the_vectorised_step_equals_a_per_robot_loop(params, n, m):
     rng = np.random.default_rng(n * 1000 + m)
     positions, local_goals, goal, centers, radii, _ = random_inputs(rng, n, m)
+    goal = np.array([88.0, 79.0])  # x != y: a swapped coordinate shows
     positions[: n // 2] = rng.uniform(65.0, 100.0, (n // 2, 2))
     safe = in_box_mask(positions, 70.0, 100.0, 70.0, 100.0)
     args = (positions, local_goals, goal, centers, radii, safe, params)
@@ -234,6 +235,37 @@ def test_that_the_forces_do_not_depend_on_the_length_unit_when_the_scene_scales_
         positions * 0.01, local_goals * 0.01, goal * 0.01, centers * 0.01, radii * 0.01, safe, cm
     )
     np.testing.assert_allclose(flight.total, grid.total, rtol=1e-9)
+
+
+@pytest.mark.parametrize("path", ["scalar", "dense", "sparse"])
+def test_that_measured_robot_positions_scale_with_the_length_unit(path):
+    """robot_positions_m are lengths like the others: divided by the length unit too."""
+    rng = np.random.default_rng(11)
+    positions, local_goals, goal, centers, radii, safe = random_inputs(rng, 8, 20)
+    positions = rng.uniform(20.0, 40.0, (8, 2))  # within each other's sensing range
+    measured = positions + rng.normal(0.0, 2.0, positions.shape)
+    cm = dataclasses.replace(
+        UNIT,
+        **{
+            f.name: getattr(UNIT, f.name) * 0.01
+            for f in dataclasses.fields(UNIT)
+            if f.name.endswith("_m")
+        },
+    )
+    forces = {}
+    for params, scale in ((UNIT, 1.0), (cm, 0.01)):
+        ws = ApfWorkspace(8, radii * scale, params)
+        ws.path = path
+        forces[scale] = apf_step(
+            *(x * scale for x in (positions, local_goals, goal, centers, radii)),
+            safe,
+            params,
+            None,
+            ws,
+            robot_positions_m=measured * scale,
+        )
+    assert np.abs(forces[1.0].repulsive_robots).max() > 1e-3
+    np.testing.assert_allclose(forces[0.01].total, forces[1.0].total, rtol=1e-9, atol=1e-12)
 
 
 def test_that_a_workspace_is_rebuilt_when_the_scene_changes():
@@ -352,6 +384,7 @@ def test_that_the_scalar_dense_and_tree_paths_give_the_same_forces(params, n, m)
     params = dataclasses.replace(params, perturbation="when_stuck")
     rng = np.random.default_rng(n * 31 + m)
     positions, local_goals, goal, centers, radii, _ = random_inputs(rng, n, m)
+    goal = np.array([88.0, 79.0])  # x != y: a swapped coordinate shows
     positions[: n // 2] = rng.uniform(65.0, 100.0, (n // 2, 2))
     # local goals from on the robot to well beyond eq. 5's distance d (the cone's edge)
     heading = rng.uniform(0.0, 2 * np.pi, n)
