@@ -190,89 +190,22 @@ def fly_mission(
     with ExitStack() as stack:
         interrupts = stack.enter_context(FlightInterrupts())
         simulated = bool(options.sim or sim_server is not None)
-        run_info = {
-            "command": "fly",
-            "version": __version__,
-            "sim": simulated,
-            "sim_link": options.sim_link if simulated else None,
-            "seed": seed,
-            "mission_file": mission.source_path,
-            **clock_anchor(),
-        }
-        writer = FlightLogWriter(
-            log_path,
-            run_info=run_info,
-            clock_ns=now_ns,
-            log_time_offset_ns=run_info["log_time_offset_ns"],
-        )
-        printer = StatusPrinter(stream) if options.status else None
-        log = GuardedLog(writer, stream, on_phase=printer.phase if printer else None)
+        writer, log, printer = _open_log(mission, options, seed, log_path, simulated, stream)
         stack.callback(_close_log, writer, log)
         log.mission(mission, seed=seed)
         try:
             if options.live is not None:
-                live = LiveView(writer, *options.live)
-                stack.callback(live.close)
-                log.event(
-                    now_ns(),
-                    "live_view",
-                    None,
-                    f"serving the flight's channels on {live.url}",
-                    "none",
-                )
-                print(
-                    f"rrtapf: live view on {live.url} (Foxglove: Open connection, Foxglove "
-                    "WebSocket)",
-                    file=stream or sys.stderr,
-                )
+                _serve_live_view(stack, writer, log, options.live, stream)
             log.phase("plan", t_ns=now_ns())
             plans = plan_mission(mission, seed)
-            for plan in plans:
-                log.plan(
-                    plan.uav_id,
-                    plan.raw_path_m,
-                    plan.smooth_path_m,
-                    iterations=plan.iterations,
-                    nodes=len(plan.nodes_m),
-                    planning_time_s=plan.planning_time_s,
-                    min_clearance_m=plan.min_clearance_m,
-                )
+            _log_plans(log, plans)
             sim = sim_server
             if sim is None and options.sim:
                 from rrtapf_flight.sim import SimProcess
 
                 sim = stack.enter_context(SimProcess.from_mission(mission, **options.sim_options))
-            n = len(mission.uavs)
-            default_uris = sim.uris[:n] if sim is not None else [u.uri for u in mission.uavs]
-            if sim is not None and options.sim_link == "radio":
-                default_uris = [u.replace("udp://", "simradio://", 1) for u in default_uris]
-            uris = [
-                options.uri_overrides.get(u.id, uri)
-                for u, uri in zip(mission.uavs, default_uris, strict=True)
-            ]
-            observers = observer_pairs(mission.obstacles, options.uri_overrides)
-            if sim is not None:  # the carried drones follow the UAVs (their links stay UDP)
-                observers = [
-                    (name, uri) for (name, _), uri in zip(observers, sim.uris[n:], strict=True)
-                ]
-            log.event(
-                now_ns(),
-                "links",
-                None,
-                "URIs: "
-                + ", ".join(
-                    f"{name}={uri}"
-                    for name, uri in [
-                        *zip((u.id for u in mission.uavs), uris, strict=True),
-                        *observers,
-                    ]
-                ),
-                "none",
-            )
-            for load in radio_budget(mission, uris, observers):
-                log.event(now_ns(), "radio_budget", None, load.line(), "none")
-                if load.fraction > WARN_FRACTION:
-                    print(f"rrtapf: {load.line()}", file=stream or sys.stderr)
+            uris, observers = _link_uris(mission, options, sim)
+            _log_links(log, mission, uris, observers, stream)
             return _flight(
                 mission,
                 options,
@@ -298,6 +231,101 @@ def fly_mission(
         except BaseException as exc:
             log.outcome("error", f"{type(exc).__name__}: {exc}", t_ns=now_ns())
             raise
+
+
+def _open_log(
+    mission: Mission,
+    options: FlightOptions,
+    seed: int,
+    log_path: str,
+    simulated: bool,
+    stream: TextIO | None,
+) -> tuple[FlightLogWriter, GuardedLog, StatusPrinter | None]:
+    """The flight log (its ``run_info`` anchors the one clock), guarded so that a failing disk
+    lands the swarm instead of crashing the loop, and the status printer that hears phases."""
+    run_info = {
+        "command": "fly",
+        "version": __version__,
+        "sim": simulated,
+        "sim_link": options.sim_link if simulated else None,
+        "seed": seed,
+        "mission_file": mission.source_path,
+        **clock_anchor(),
+    }
+    writer = FlightLogWriter(
+        log_path,
+        run_info=run_info,
+        clock_ns=now_ns,
+        log_time_offset_ns=run_info["log_time_offset_ns"],
+    )
+    printer = StatusPrinter(stream) if options.status else None
+    log = GuardedLog(writer, stream, on_phase=printer.phase if printer else None)
+    return writer, log, printer
+
+
+def _serve_live_view(
+    stack: ExitStack,
+    writer: FlightLogWriter,
+    log: GuardedLog,
+    host_port: tuple[str, int],
+    stream: TextIO | None,
+) -> None:
+    """Serve the log's channels to a Foxglove viewer (``--live``) until the flight ends."""
+    live = LiveView(writer, *host_port)
+    stack.callback(live.close)
+    log.event(now_ns(), "live_view", None, f"serving the flight's channels on {live.url}", "none")
+    print(
+        f"rrtapf: live view on {live.url} (Foxglove: Open connection, Foxglove WebSocket)",
+        file=stream or sys.stderr,
+    )
+
+
+def _log_plans(log: GuardedLog, plans: list[UavPlan]) -> None:
+    for plan in plans:
+        log.plan(
+            plan.uav_id,
+            plan.raw_path_m,
+            plan.smooth_path_m,
+            iterations=plan.iterations,
+            nodes=len(plan.nodes_m),
+            planning_time_s=plan.planning_time_s,
+            min_clearance_m=plan.min_clearance_m,
+        )
+
+
+def _link_uris(
+    mission: Mission, options: FlightOptions, sim: Any
+) -> tuple[list[str], list[tuple[str, str]]]:
+    """Every UAV's URI (the mission's, the simulator's in ``--sim``, ``--uri`` overrides on
+    top) and every tracked obstacle's (name, URI)."""
+    n = len(mission.uavs)
+    default_uris = sim.uris[:n] if sim is not None else [u.uri for u in mission.uavs]
+    if sim is not None and options.sim_link == "radio":
+        default_uris = [u.replace("udp://", "simradio://", 1) for u in default_uris]
+    uris = [
+        options.uri_overrides.get(u.id, uri)
+        for u, uri in zip(mission.uavs, default_uris, strict=True)
+    ]
+    observers = observer_pairs(mission.obstacles, options.uri_overrides)
+    if sim is not None:  # the carried drones follow the UAVs (their links stay UDP)
+        observers = [(name, uri) for (name, _), uri in zip(observers, sim.uris[n:], strict=True)]
+    return uris, observers
+
+
+def _log_links(
+    log: GuardedLog,
+    mission: Mission,
+    uris: list[str],
+    observers: list[tuple[str, str]],
+    stream: TextIO | None,
+) -> None:
+    """The URIs, and each Crazyradio's load (a warning on the terminal when near its limit)."""
+    named = [*zip((u.id for u in mission.uavs), uris, strict=True), *observers]
+    log.event(now_ns(), "links", None, "URIs: " + ", ".join(f"{n}={u}" for n, u in named), "none")
+    for load in radio_budget(mission, uris, observers):
+        log.event(now_ns(), "radio_budget", None, load.line(), "none")
+        if load.fraction > WARN_FRACTION:
+            print(f"rrtapf: {load.line()}", file=stream or sys.stderr)
 
 
 def clock_anchor() -> dict[str, Any]:
@@ -437,56 +465,36 @@ def _flight(
     printer: StatusPrinter | None,
     interrupts: FlightInterrupts,
 ) -> FlightReport:
+    """Connect, preflight, then take off and navigate; every way out of that lands every UAV
+    (the ``finally``), and the outcome goes to the log."""
     ids = [u.id for u in mission.uavs]
     log.phase("connect", t_ns=now_ns())
     with _open_swarm(ids, uris, observers, options, log, pose_period_ms(mission)) as swarm:
         board = swarm.board()
         tracks = swarm.observer_board() if swarm.observers else None
-        for link in swarm:
-            link.add_pose_listener(_pose_logger(log, link.uav_id))
-            link.add_status_listener(_status_logger(log, link.uav_id))
-        for observer in swarm.observers:
-            observer.add_pose_listener(_obstacle_pose_logger(log, observer.obstacle_id))
+        _log_telemetry(swarm, log)
         _preflight(mission, swarm, log)
-        crew = Crew(mission, list(swarm.links), log, swarm.senders)
-        for state, link, uav in zip(crew.states, crew.links, mission.uavs, strict=True):
-            status = link.latest_status()
-            measured = status.yaw_rad if status is not None else 0.0
-            state.yaw_rad = uav.yaw_rad if uav.yaw_rad is not None else measured
+        crew = _crew(mission, swarm, log)
         navigator = Navigator(mission, [p.smooth_path_m for p in plans], seed)
         replans = ReplanControl.start(mission, navigator, seed, log)  # warm before takeoff
-        time_limit = options.time_limit_s or mission.control.time_limit_s
-        result: NavigationResult | None = None
-        outcome, message = "error", "the flight ended before navigation"
         truth = _TruthRecorder(sim, log, ids, mission)
-        notes: list[str] = []
+        result: NavigationResult | None = None
+        outcome, message, notes = "error", "the flight ended before navigation", []
         interrupts.count_from_now()
         try:
-            log.phase("takeoff", t_ns=now_ns())
-            if _take_off(crew, board, interrupts, truth):
-                log.phase("navigate", t_ns=now_ns())
-                hooks = _TickHooks(truth, options, sim)
-                if sim is not None and tracks is not None:
-                    sim.start_motion()  # the carried obstacles set off with the navigation
-                result = navigate(
-                    crew,
-                    board,
-                    navigator,
-                    interrupts,
-                    printer,
-                    time_limit,
-                    on_tick=hooks,
-                    tracks=tracks,
-                    observers=list(swarm.observers),
-                    replans=replans,
-                )
-                notes.extend(hooks.report_missed(mission.control.rate_hz))
-                outcome, message = result.reason, result.message
-            elif interrupts.count:
-                outcome = "interrupted"
-                message = f"{interrupts.name} during takeoff: landing every UAV"
-            else:
-                outcome, message = "aborted", "takeoff did not complete"
+            result, outcome, message, notes = _take_off_and_navigate(
+                crew,
+                board,
+                tracks,
+                navigator,
+                interrupts,
+                printer,
+                truth,
+                options,
+                sim,
+                swarm,
+                replans,
+            )
         except BaseException as exc:
             outcome, message = "error", f"{type(exc).__name__}: {exc}"
             crew.event("runner_error", None, message, "land_all")
@@ -500,23 +508,87 @@ def _flight(
             _wait_landed(crew, board, interrupts, truth)
         report = _report(crew, board, truth, result, outcome, message, log_path, interrupts)
         report.notes = notes
-        log.outcome(
-            report.outcome,
-            report.message,
-            duration_s=result.duration_s if result else None,
-            uavs={
-                uav: {
-                    "phase": u.phase,
-                    "landed": u.phase == "landed",
-                    "reached_goal": u.reached_goal,
-                    "landing_reason": u.landing_reason,
-                    "message": _uav_message(u),
-                }
-                for uav, u in report.uavs.items()
-            },
-            t_ns=now_ns(),
-        )
+        _log_outcome(log, report)
         return report
+
+
+def _log_telemetry(swarm: SwarmLinks, log: GuardedLog) -> None:
+    """Every pose and status sample of the UAVs, and every tracked obstacle's pose, to the log."""
+    for link in swarm:
+        link.add_pose_listener(_pose_logger(log, link.uav_id))
+        link.add_status_listener(_status_logger(log, link.uav_id))
+    for observer in swarm.observers:
+        observer.add_pose_listener(_obstacle_pose_logger(log, observer.obstacle_id))
+
+
+def _crew(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> Crew:
+    """The crew, each UAV holding the mission's ``yaw`` or else the heading it has now."""
+    crew = Crew(mission, list(swarm.links), log, swarm.senders)
+    for state, link, uav in zip(crew.states, crew.links, mission.uavs, strict=True):
+        status = link.latest_status()
+        measured = status.yaw_rad if status is not None else 0.0
+        state.yaw_rad = uav.yaw_rad if uav.yaw_rad is not None else measured
+    return crew
+
+
+def _take_off_and_navigate(
+    crew: Crew,
+    board: TelemetryBoard,
+    tracks: TelemetryBoard | None,
+    navigator: Navigator,
+    interrupts: FlightInterrupts,
+    printer: StatusPrinter | None,
+    truth: _TruthRecorder,
+    options: FlightOptions,
+    sim: Any,
+    swarm: SwarmLinks,
+    replans: ReplanControl | None,
+) -> tuple[NavigationResult | None, str, str, list[str]]:
+    """Take off; if every UAV is up, run the 50 Hz loop. Returns the navigation's result, the
+    outcome and its message, and notes (``--sim`` faults that never came)."""
+    mission = crew.mission
+    crew.log.phase("takeoff", t_ns=now_ns())
+    if not _take_off(crew, board, interrupts, truth):
+        if interrupts.count:
+            return None, "interrupted", f"{interrupts.name} during takeoff: landing every UAV", []
+        return None, "aborted", "takeoff did not complete", []
+    crew.log.phase("navigate", t_ns=now_ns())
+    hooks = _TickHooks(truth, options, sim)
+    if sim is not None and tracks is not None:
+        sim.start_motion()  # the carried obstacles set off with the navigation
+    result = navigate(
+        crew,
+        board,
+        navigator,
+        interrupts,
+        printer,
+        options.time_limit_s or mission.control.time_limit_s,
+        on_tick=hooks,
+        tracks=tracks,
+        observers=list(swarm.observers),
+        replans=replans,
+    )
+    return result, result.reason, result.message, hooks.report_missed(mission.control.rate_hz)
+
+
+def _log_outcome(log: GuardedLog, report: FlightReport) -> None:
+    result = report.navigation
+    log.outcome(
+        report.outcome,
+        report.message,
+        duration_s=result.duration_s if result else None,
+        uavs={
+            uav: {
+                "phase": u.phase,
+                "landed": u.phase == "landed",
+                "reached_goal": u.reached_goal,
+                "landing_reason": u.landing_reason,
+                "message": _uav_message(u),
+            }
+            for uav, u in report.uavs.items()
+        },
+        t_ns=now_ns(),
+    )
 
 
 def _report(
