@@ -175,28 +175,46 @@ def _repulsion_sums(
     other positions, e.g. measured ones): every self pair is dropped, and large scenes pair
     each robot with the others' positions, not with ``p``.
     """
+    if ws.path != "sparse":
+        return _dense_repulsion_sums(p, others, ws, rho_min, zero_self)
+    return _sparse_repulsion_sums(p, others, ws, rho_min, safe, robots_apart)
+
+
+def _dense_repulsion_sums(
+    p: np.ndarray, others: np.ndarray, ws: ApfWorkspace, rho_min: float, zero_self: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_repulsion_sums` over every (robot, other) pair: one (N, M + N) matrix."""
+    delta = p[:, None] - others
+    dc = np.abs(delta)
+    rho = dc - ws.offset
+    np.maximum(rho, rho_min, out=rho)
+    a = np.reciprocal(rho)
+    a -= ws.inv_influence
+    np.maximum(a, 0.0, out=a)
+    if zero_self:
+        a[ws.self_rows, ws.self_cols] = 0.0
+    np.maximum(dc, _TINY, out=dc)
+    rho *= rho
+    rho *= dc
+    np.divide(a, rho, out=rho)
+    s1 = np.dot(rho * delta, ws.indicator_c)
+    a *= a
+    s2 = np.dot(a, ws.indicator)
+    return s1, s2
+
+
+def _sparse_repulsion_sums(
+    p: np.ndarray,
+    others: np.ndarray,
+    ws: ApfWorkspace,
+    rho_min: float,
+    safe: np.ndarray,
+    robots_apart: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_repulsion_sums` over the pairs within reach only, found with k-d trees (scipy's
+    cKDTree), so that the cost grows with the pairs that push, not with N (M + N)."""
     n = p.shape[0]
     m = ws.m_obstacles
-    if ws.path != "sparse":
-        delta = p[:, None] - others
-        dc = np.abs(delta)
-        rho = dc - ws.offset
-        np.maximum(rho, rho_min, out=rho)
-        a = np.reciprocal(rho)
-        a -= ws.inv_influence
-        np.maximum(a, 0.0, out=a)
-        if zero_self:
-            a[ws.self_rows, ws.self_cols] = 0.0
-        np.maximum(dc, _TINY, out=dc)
-        rho *= rho
-        rho *= dc
-        np.divide(a, rho, out=rho)
-        s1 = np.dot(rho * delta, ws.indicator_c)
-        a *= a
-        s2 = np.dot(a, ws.indicator)
-        return s1, s2
-    # Large scene: only the pairs within reach, found with k-d trees (scipy's cKDTree), so
-    # the cost grows with the pairs that push, not with N (M + N).
     xy = np.column_stack((p.real, p.imag))
     tree = cKDTree(xy)
     s1 = np.zeros((2, n), dtype=np.complex128)
@@ -218,7 +236,7 @@ def _repulsion_sums(
             s1[0],
             s2[0],
         )
-    if robots_apart:
+    if robots_apart:  # each robot against the others' given positions, its own left out
         robots = others[m:]
         near = tree.sparse_distance_matrix(
             cKDTree(np.column_stack((robots.real, robots.imag))),
@@ -226,32 +244,16 @@ def _repulsion_sums(
             output_type="ndarray",
         )
         near = near[near["i"] != near["j"]]
-        _accumulate(
-            near["i"],
-            p[near["i"]] - robots[near["j"]],
-            near["v"],
-            ws.offset[m],
-            ws.inv_influence[m],
-            rho_min,
-            s1[1],
-            s2[1],
-        )
-        return s1.T, s2.T
-    pairs = tree.query_pairs(ws.robot_limit, output_type="ndarray")
-    if pairs.size:
+        rows, delta, dc = near["i"], p[near["i"]] - robots[near["j"]], near["v"]
+    else:  # each pair of robots once, both ways
+        pairs = tree.query_pairs(ws.robot_limit, output_type="ndarray")
+        if not pairs.size:
+            return s1.T, s2.T
         i, j = pairs[:, 0], pairs[:, 1]
-        delta = p[i] - p[j]
-        both = np.concatenate((i, j))
-        _accumulate(
-            both,
-            np.concatenate((delta, -delta)),
-            np.tile(np.abs(delta), 2),
-            ws.offset[m],
-            ws.inv_influence[m],
-            rho_min,
-            s1[1],
-            s2[1],
-        )
+        half = p[i] - p[j]
+        rows, delta = np.concatenate((i, j)), np.concatenate((half, -half))
+        dc = np.tile(np.abs(half), 2)
+    _accumulate(rows, delta, dc, ws.offset[m], ws.inv_influence[m], rho_min, s1[1], s2[1])
     return s1.T, s2.T
 
 
