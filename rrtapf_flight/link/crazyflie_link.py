@@ -142,14 +142,7 @@ class CrazyflieLink(ClosedOnExit):
         cf.connection_lost.add_callback(self._on_connection_lost)
         cf.packet_received.add_callback(self._on_packet)
         cf.link_statistics.link_quality_updated.add_callback(self._on_link_quality)
-        self._cf = cf
-        self._closing = False
-        self._telemetry.reset()
-        self._packet_count = 0
-        self._last_packet_s = None
-        self.link_lost.clear()
-        self.link_lost_reason = None
-        self._losses = 0
+        self._begin_session(cf)
 
         def capture_driver(_pk: object) -> None:
             # cflib forgets a driver that fails (refused port), possibly before open_link
@@ -165,16 +158,8 @@ class CrazyflieLink(ClosedOnExit):
         if self._driver is not None:
             cf.packet_sent.remove_callback(capture_driver)
         settled.wait(timeout_s)
-        failed = stage["failed"]
-        if failed is not None or not settled.is_set():
-            if failed is not None:
-                why = f"connection failed: {failed}"
-            elif self._packet_count == 0:
-                why = f"no answer within {timeout_s:g} s (is the drone on and in range?)"
-            elif not stage["connected"]:
-                why = f"answered but the TOC download did not finish within {timeout_s:g} s"
-            else:
-                why = f"parameter values not all read within {timeout_s:g} s"
+        if stage["failed"] is not None or not settled.is_set():
+            why = self._why_not_connected(stage["failed"], stage["connected"], timeout_s)
             self._teardown()
             raise LinkError(f"{self._who()}: {why}")
         self.connect_duration_s = self._clock() - started_s
@@ -184,6 +169,27 @@ class CrazyflieLink(ClosedOnExit):
             target=self._watch_silence, name=f"rrtapf-link-watch-{self.uav_id}", daemon=True
         )
         self._watch_thread.start()
+
+    def _begin_session(self, cf: Crazyflie) -> None:
+        """Forget the previous session's packets, telemetry and loss (a link may reopen)."""
+        self._cf = cf
+        self._closing = False
+        self._telemetry.reset()
+        self._packet_count = 0
+        self._last_packet_s = None
+        self.link_lost.clear()
+        self.link_lost_reason = None
+        self._losses = 0
+
+    def _why_not_connected(self, failed: str | None, connected: bool, timeout_s: float) -> str:
+        """How far the connection got: cflib's failure, silence, the TOCs or the parameters."""
+        if failed is not None:
+            return f"connection failed: {failed}"
+        if self._packet_count == 0:
+            return f"no answer within {timeout_s:g} s (is the drone on and in range?)"
+        if not connected:
+            return f"answered but the TOC download did not finish within {timeout_s:g} s"
+        return f"parameter values not all read within {timeout_s:g} s"
 
     def close(self) -> None:
         """Close the link without commanding anything that moves the drone.

@@ -112,36 +112,15 @@ class SwarmLinks(ClosedOnExit):
             raise LinkError(f"duplicate UAV ids: {', '.join(duplicates)}")
         if link_workers and (link_factory is not CrazyflieLink or clock is not time.monotonic):
             raise ValueError("link workers run CrazyflieLink on time.monotonic only")
-        links: list[Link] = []
-        problems: list[str] = []
-        for uav_id, uri in pairs:  # URI mistakes first: nothing is opened for a typo
-            try:
-                if link_workers:
-                    parse_uri(uri, uav_id)
-                else:
-                    links.append(
-                        link_factory(
-                            uav_id,
-                            uri,
-                            open_timeout_s=timeout_s,
-                            silence_timeout_s=silence_timeout_s,
-                            toc_cache_dir=toc_cache_dir,
-                            clock=clock,
-                        )
-                    )
-            except LinkError as err:
-                problems.append(str(err))
-        if problems:
-            raise LinkError("; ".join(problems))
+        link_options = {
+            "open_timeout_s": timeout_s,
+            "silence_timeout_s": silence_timeout_s,
+            "toc_cache_dir": toc_cache_dir,
+        }
+        links = _build_links(pairs, link_factory if not link_workers else None, link_options, clock)
         pool = None
         if link_workers:
-            pool = LinkWorkerPool(
-                pairs,
-                link_workers,
-                silence_timeout_s=silence_timeout_s,
-                toc_cache_dir=toc_cache_dir,
-                open_timeout_s=timeout_s,
-            )
+            pool = LinkWorkerPool(pairs, link_workers, **link_options)
             links = list(pool.links)
 
         def open_one(link: Link) -> None:
@@ -154,30 +133,7 @@ class SwarmLinks(ClosedOnExit):
                     raise
 
         started_s = clock()
-        try:
-            outcomes = _parallel(open_one, links, "rrtapf-open")
-        except BaseException:  # a signal while connecting: leave nothing open behind
-            _parallel(lambda link: link.close(), links, "rrtapf-close")
-            if pool is not None:
-                pool.close()
-            raise
-        failed = [
-            (link, err)
-            for link, err in zip(links, outcomes, strict=True)
-            if isinstance(err, BaseException)
-        ]
-        if failed:
-            _parallel(lambda link: link.close(), links, "rrtapf-close")
-            if pool is not None:
-                pool.close()
-            for _, err in failed:
-                if not isinstance(err, RrtapfError):
-                    raise err
-            names = ", ".join(link.uav_id for link, _ in failed)
-            details = "; ".join(str(err) for _, err in failed)
-            raise LinkError(
-                f"{len(failed)} of {len(links)} UAVs did not connect ({names}): {details}"
-            )
+        _connect_all(links, pool, open_one)
         swarm = cls(links, pool, observers=len(tracked))
         swarm.connect_duration_s = clock() - started_s
         return swarm
@@ -264,3 +220,58 @@ class SwarmLinks(ClosedOnExit):
 
     def __enter__(self) -> SwarmLinks:
         return self
+
+
+def _build_links(
+    pairs: list[tuple[str, str]],
+    link_factory: Callable[..., Link] | None,
+    link_options: dict,
+    clock: Callable[[], float],
+) -> list[Link]:
+    """Every link, unopened (``link_factory`` None: only the URIs checked, for the workers).
+    Raises :class:`LinkError` naming every bad URI: nothing is opened for a typo."""
+    links: list[Link] = []
+    problems: list[str] = []
+    for uav_id, uri in pairs:
+        try:
+            if link_factory is None:
+                parse_uri(uri, uav_id)
+            else:
+                links.append(link_factory(uav_id, uri, clock=clock, **link_options))
+        except LinkError as err:
+            problems.append(str(err))
+    if problems:
+        raise LinkError("; ".join(problems))
+    return links
+
+
+def _connect_all(
+    links: list[Link], pool: LinkWorkerPool | None, open_one: Callable[[Link], None]
+) -> None:
+    """Open every link in parallel; on any failure, or a signal meanwhile, close them all (and
+    the workers) and raise :class:`LinkError` naming every UAV that did not connect."""
+
+    def close_all() -> None:
+        _parallel(lambda link: link.close(), links, "rrtapf-close")
+        if pool is not None:
+            pool.close()
+
+    try:
+        outcomes = _parallel(open_one, links, "rrtapf-open")
+    except BaseException:  # a signal while connecting: leave nothing open behind
+        close_all()
+        raise
+    failed = [
+        (link, err)
+        for link, err in zip(links, outcomes, strict=True)
+        if isinstance(err, BaseException)
+    ]
+    if not failed:
+        return
+    close_all()
+    for _, err in failed:
+        if not isinstance(err, RrtapfError):
+            raise err
+    names = ", ".join(link.uav_id for link, _ in failed)
+    details = "; ".join(str(err) for _, err in failed)
+    raise LinkError(f"{len(failed)} of {len(links)} UAVs did not connect ({names}): {details}")
