@@ -56,34 +56,57 @@ class ShortMotionChecker:
         self._inv_cell = 1.0 / cell
         self._nx = max(1, math.ceil(width / cell))
         self._ny = max(1, math.ceil(height / cell))
-        ix, iy = np.meshgrid(np.arange(self._nx), np.arange(self._ny), indexing="ij")
-        lo_x = (world.x_min_m + cell * ix).reshape(-1, 1)
-        lo_y = (world.y_min_m + cell * iy).reshape(-1, 1)
+        # The distance from a cell (a box) to a centre separates into x and y: per column of
+        # cells (nx, M) and per row (ny, M), then combined for every cell i * ny + j.
+        lo_x = (world.x_min_m + cell * np.arange(self._nx))[:, None]
+        lo_y = (world.y_min_m + cell * np.arange(self._ny))[:, None]
         cx = world.centers_m[:, 0][None, :]
         cy = world.centers_m[:, 1][None, :]
         dx = np.maximum(np.maximum(lo_x - cx, 0.0), cx - (lo_x + cell))
         dy = np.maximum(np.maximum(lo_y - cy, 0.0), cy - (lo_y + cell))
-        gap = np.hypot(dx, dy) - world.radii_m[None, :]  # (cells, M): cell-to-surface distance
+        gap = np.hypot(dx[:, None, :], dy[None, :, :]).reshape(self._nx * self._ny, -1)
+        gap -= world.radii_m[None, :]  # (cells, M): cell-to-surface distance
         candidate = gap < self.margin_m + _REACH_FACTOR * reach_m
         self._lower = np.where(candidate, np.inf, gap).min(axis=1, initial=np.inf).tolist()
         cells, circles = np.nonzero(candidate)
         self._starts = np.searchsorted(cells, np.arange(self._nx * self._ny + 1)).tolist()
         self._circle_index = circles.tolist()
 
-    def check(
-        self, ax: float, ay: float, bx: float, by: float, length: float
-    ) -> tuple[bool, float]:
-        """(free with the margin, lower bound of b's clearance); one counted segment check."""
-        i = int((ax - self._x0) * self._inv_cell)
-        j = int((ay - self._y0) * self._inv_cell)
+    def clearance_bound(self, x: float, y: float) -> float:
+        """A lower bound of the clearance of the zone point (x, y): exact when the nearest
+        surface is one of its cell's candidates, the cell's bound for the others otherwise."""
+        key = self._cell(x, y)
+        bound = self._lower[key]
+        for cx, cy, r in self._candidates(key):
+            dx = x - cx
+            dy = y - cy
+            e = math.sqrt(dx * dx + dy * dy) - r
+            if e < bound:
+                bound = e
+        return bound
+
+    def _cell(self, x: float, y: float) -> int:
+        i = int((x - self._x0) * self._inv_cell)
+        j = int((y - self._y0) * self._inv_cell)
         i = 0 if i < 0 else (self._nx - 1 if i >= self._nx else i)
         j = 0 if j < 0 else (self._ny - 1 if j >= self._ny else j)
-        key = i * self._ny + j
+        return i * self._ny + j
+
+    def _candidates(self, key: int) -> tuple[tuple[float, float, float], ...]:
+        """The circles a short motion from cell ``key`` can reach (computed once per cell)."""
         cands = self._cache.get(key)
         if cands is None:
             idx = self._circle_index[self._starts[key] : self._starts[key + 1]]
             cands = tuple(self._circles[m] for m in idx)
             self._cache[key] = cands
+        return cands
+
+    def check(
+        self, ax: float, ay: float, bx: float, by: float, length: float
+    ) -> tuple[bool, float]:
+        """(free with the margin, lower bound of b's clearance); one counted segment check."""
+        key = self._cell(ax, ay)
+        cands = self._candidates(key)
         dx = bx - ax
         dy = by - ay
         len2 = dx * dx + dy * dy

@@ -43,6 +43,10 @@ _DRAW_BLOCK = 1024
 """Iterations whose random numbers are drawn in one ``rng.random`` call."""
 _TREE_MIN_NODES = 512
 """Below this many nodes the nearest-node search is a plain argmin (no k-d tree)."""
+_NEAREST_LOOP_MAX = 24
+"""Up to this many nodes a Python loop finds :meth:`_Tree.nearest_one` fastest."""
+_NEAREST_NUMPY_MAX = 4096
+"""Up to this many nodes one numpy distance over all of them beats a k-d tree query."""
 
 
 class PlannerStatus(enum.Enum):
@@ -240,6 +244,9 @@ class _Tree:
         self.nodes = np.empty((1024, 2))
         self.parents = np.full(1024, -1, dtype=np.intp)
         self.nodes[0] = (sx, sy)
+        self.zs = np.empty(1024, dtype=np.complex128)
+        """The nodes as complex numbers (x + iy): one numpy call finds a distance to each."""
+        self.zs[0] = complex(sx, sy)
         self.xs = [sx]
         self.ys = [sy]
         self.n = 1
@@ -252,7 +259,9 @@ class _Tree:
         if n == self.nodes.shape[0]:
             self.nodes = np.concatenate((self.nodes, np.empty_like(self.nodes)))
             self.parents = np.concatenate((self.parents, np.full(n, -1, dtype=np.intp)))
+            self.zs = np.concatenate((self.zs, np.empty_like(self.zs)))
         self.nodes[n] = (x, y)
+        self.zs[n] = complex(x, y)
         self.parents[n] = parent
         self.xs.append(x)
         self.ys.append(y)
@@ -267,27 +276,29 @@ class _Tree:
         return self._kd_size if self._kd is not None else 0
 
     def nearest_one(self, qx: float, qy: float) -> int:
-        """:meth:`nearest` for one point, with less overhead (RRT-Connect's single queries)."""
+        """Eq. 2 for one point (RRT-Connect's queries, one at a time): the nearest node, the
+        lowest index on a tie. A Python loop for a few nodes; then one numpy distance over all
+        of them (measured faster than a k-d tree query, whose call costs 25-60 us, up to
+        thousands of nodes); the k-d tree over the older nodes beyond."""
         n = self.n
-        k = self._refresh_kd()
-        best, best_d2 = 0, math.inf
-        if k:
-            dist, found = self._kd.query((qx, qy))
-            best, best_d2 = int(found), float(dist) ** 2
-        if n - k <= 64:
+        if n <= _NEAREST_LOOP_MAX:
             xs, ys = self.xs, self.ys
-            for i in range(k, n):
+            best, best_d2 = 0, math.inf
+            for i in range(n):
                 dx = xs[i] - qx
                 dy = ys[i] - qy
                 d2 = dx * dx + dy * dy
                 if d2 < best_d2:
                     best, best_d2 = i, d2
             return best
-        dx = self.nodes[k:n, 0] - qx
-        dy = self.nodes[k:n, 1] - qy
-        d2 = dx * dx + dy * dy
-        j = int(np.argmin(d2))
-        return j + k if d2[j] < best_d2 else best
+        q = complex(qx, qy)
+        if n <= _NEAREST_NUMPY_MAX:
+            return int(np.abs(self.zs[:n] - q).argmin())
+        k = self._refresh_kd()
+        dist, found = self._kd.query((qx, qy))
+        recent = np.abs(self.zs[k:n] - q)
+        j = int(recent.argmin())
+        return j + k if recent[j] < dist else int(found)
 
     def nearest(self, qx: list[float], qy: list[float]) -> tuple[list[int], list[float]]:
         """Per sample, the nearest node (lowest index on a tie) and its squared distance."""

@@ -22,6 +22,9 @@ from rrtapf_flight.planning.broadphase import ShortMotionChecker
 from rrtapf_flight.planning.rrt import _DRAW_BLOCK, PlannerStatus, RrtResult, _Tree, problem
 from rrtapf_flight.planning.world import World2D
 
+_NOT_YET = -math.inf
+"""The clearance bound of a node a connect added, until an extension from it needs one."""
+
 
 def plan_rrt_connect(
     start_m: np.ndarray,
@@ -90,7 +93,6 @@ def plan_rrt_connect(
                     grown.xs[new],
                     grown.ys[new],
                     step,
-                    checker,
                     zone,
                     world,
                     margin,
@@ -141,7 +143,10 @@ def _free_step(
     margin: float,
 ) -> bool:
     """Adds the step from node ``near`` to (px, py) when it keeps the margin."""
-    bound = lower[near] - length
+    known = lower[near]
+    if known == _NOT_YET:  # a node a connect added: its clearance bound, once, when needed
+        known = lower[near] = checker.clearance_bound(tree.xs[near], tree.ys[near])
+    bound = known - length
     if bound < margin:
         free, bound = checker.check(tree.xs[near], tree.ys[near], px, py, length)
         if not free:
@@ -176,36 +181,36 @@ def _connect(
     qx: float,
     qy: float,
     step: float,
-    checker: ShortMotionChecker,
     zone: tuple[float, float, float, float],
     world: World2D,
     margin: float,
 ) -> int | None:
-    """Steps of ``tree`` towards (qx, qy) until a node of it is that point (its index) or a
-    step is blocked (None). When the whole straight line is free (one exact segment test), its
-    steps are added at once; the same nodes as stepping along it."""
+    """Steps of ``tree`` from its nearest node towards (qx, qy) until a node of it is that point
+    (its index) or a step is blocked (None). One exact test gives how far the straight line is
+    free (:meth:`World2D.segment_free_fraction`); the steps that fit are added at once: the
+    nodes that stepping along the line, one test per step, would add."""
     near = tree.nearest_one(qx, qy)
     nx, ny = tree.xs[near], tree.ys[near]
-    dist = math.hypot(qx - nx, qy - ny)
-    if dist > step and world.segment_is_free(np.array([nx, ny]), np.array([qx, qy]), margin):
-        while True:
-            stepped = _step_towards(tree, near, qx, qy, step, zone)
-            if stepped is None:
-                return near
-            tree.add(stepped[0], stepped[1], near)
-            lower.append(margin)  # free along the tested line: at least the margin
-            near = tree.n - 1
-            if stepped[0] == qx and stepped[1] == qy:
-                return near
-    while True:
-        stepped = _step_towards(tree, near, qx, qy, step, zone)
-        if stepped is None:
-            return near  # the node is the point itself
-        if not _free_step(tree, lower, near, *stepped, checker, margin):
-            return None
+    dx, dy = qx - nx, qy - ny
+    dist = math.hypot(dx, dy)
+    if dist == 0.0:
+        return near  # the node is the point itself
+    free = world.segment_free_fraction(nx, ny, qx, qy, margin)
+    reached = free >= 1.0
+    short_steps = math.ceil(dist / step) - 1  # whole steps before the point
+    count = short_steps if reached else min(short_steps, math.floor(free * dist / step))
+    for k in range(1, count + 1):
+        f = k * step / dist
+        px = min(max(nx + f * dx, zone[0]), zone[1])  # rounding must not leave the zone
+        py = min(max(ny + f * dy, zone[2]), zone[3])
+        tree.add(px, py, near)
+        lower.append(_NOT_YET)
         near = tree.n - 1
-        if stepped[0] == qx and stepped[1] == qy:
-            return near
+    if not reached:
+        return None
+    tree.add(qx, qy, near)
+    lower.append(_NOT_YET)
+    return tree.n - 1
 
 
 def _chain(tree: _Tree, last: int) -> np.ndarray:

@@ -150,6 +150,54 @@ class World2D:
             c.segments_invalid += 1
         return free
 
+    def segment_free_fraction(
+        self, ax: float, ay: float, bx: float, by: float, margin_m: float = 0.0
+    ) -> float:
+        """How far the motion a -> b keeps ``margin_m`` clearance: the largest s in [0, 1] such
+        that the segment from a to a + s (b - a) keeps it (OMPL's ``checkMotion`` with its last
+        valid state). 1.0: the whole segment; 0.0 also when a itself is within the margin. The
+        zone is not looked at (between two points of the convex zone a motion stays in it).
+
+        Per circle of radius r: the first t >= 0 with ``|a + t (b - a) - c| = r + margin``, the
+        smaller root of a quadratic, in the cancellation-free form ``t = C / (-B + sqrt(B^2 -
+        A C))``; a tangent motion (the discriminant 0) touches the ring without entering it.
+        Counted as one segment check.
+        """
+        self.counters.segment_checks += 1
+        dx = bx - ax
+        dy = by - ay
+        a2 = dx * dx + dy * dy
+        if self.obstacle_count <= _PYTHON_LOOP_MAX_OBSTACLES:
+            best = 1.0
+            for cx, cy, r in self._circles:  # type: ignore[attr-defined]
+                fx = ax - cx
+                fy = ay - cy
+                ring = r + margin_m
+                c = fx * fx + fy * fy - ring * ring
+                if c < 0.0:
+                    return 0.0
+                b = fx * dx + fy * dy
+                if b < 0.0:
+                    disc = b * b - a2 * c
+                    if disc > 0.0:
+                        t = c / (math.sqrt(disc) - b)
+                        if t < best:
+                            best = t
+            return best
+        fx = ax - self.centers_m[:, 0]
+        fy = ay - self.centers_m[:, 1]
+        ring = self.radii_m + margin_m
+        c = fx * fx + fy * fy - ring * ring
+        if c.min() < 0.0:
+            return 0.0
+        b = fx * dx + fy * dy
+        disc = b * b - a2 * c
+        hit = (b < 0.0) & (disc > 0.0)
+        if not hit.any():
+            return 1.0
+        t = c[hit] / (np.sqrt(disc[hit]) - b[hit])
+        return min(1.0, float(t.min()))
+
     def segment_clearances(self, a_m: np.ndarray, b_m: np.ndarray) -> np.ndarray:
         """(K,) exact clearance of each segment a[k]-b[k] from every obstacle surface (vectorised).
 

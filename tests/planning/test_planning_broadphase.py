@@ -29,3 +29,19 @@ def test_that_short_motion_checks_agree_with_the_exact_segment_test(count):
     if count:
         assert 0 < expected.sum() < expected.size
     assert world.counters.segment_checks == a.shape[0]
+
+
+@pytest.mark.parametrize("count", [0, 3, 20, 200])
+def test_that_the_clearance_bound_of_a_point_is_exact_near_obstacles_and_never_above(count):
+    rng = np.random.default_rng(100 + count)
+    world = World2D(0, 100, 0, 100, rng.uniform(0, 100, (count, 2)), rng.uniform(0.5, 4, count))
+    margin, reach = 1.0, 2.0
+    checker = ShortMotionChecker(world, margin, reach)
+    points = rng.uniform(0, 100, (2000, 2))
+    exact = world.clearance(points)
+    bounds = np.array([checker.clearance_bound(x, y) for x, y in points])
+    assert np.all(bounds <= exact + 1e-12)
+    near = exact < margin + reach  # within a motion's reach of a ring: a candidate, exact
+    np.testing.assert_allclose(bounds[near], exact[near], rtol=0, atol=1e-12)
+    if count:
+        assert near.any()

@@ -10,8 +10,8 @@ import pytest
 from planning_worlds import TABLE3_GOAL, TABLE3_RRT, TABLE3_STARTS, random_world, table3_world
 from test_planning_rrt import PAPER_RRT, assert_valid_path
 
-from rrtapf_flight.planning.rrt import PlannerStatus, plan_rrt
-from rrtapf_flight.planning.rrt_connect import plan_rrt_connect
+from rrtapf_flight.planning.rrt import PlannerStatus, _Tree, plan_rrt
+from rrtapf_flight.planning.rrt_connect import _connect, plan_rrt_connect
 from rrtapf_flight.planning.world import World2D
 
 CONNECT = replace(PAPER_RRT, algorithm="rrt-connect")
@@ -101,3 +101,53 @@ def test_that_a_mission_can_choose_it(tmp_path):
     assert mission.planner.algorithm == "rrt-connect"
     plans = plan_mission(mission)
     assert all(p.status is PlannerStatus.EXACT_SOLUTION for p in plans)
+
+
+def _connect_by_steps(tree, qx, qy, step, world, margin):
+    """CONNECT as the paper's loop would write it: from the nearest node (brute force), one
+    eq. 1 step at a time towards the point, each step tested with the exact segment test."""
+    nodes = tree.nodes[: tree.n]
+    near = int(np.argmin(np.hypot(nodes[:, 0] - qx, nodes[:, 1] - qy)))
+    here = nodes[near].copy()
+    target = np.array([qx, qy])
+    if np.array_equal(here, target):
+        return near
+    start, direction = here.copy(), (target - here) / np.linalg.norm(target - here)
+    k = 0
+    while True:
+        k += 1
+        nxt = start + k * step * direction
+        if np.linalg.norm(nxt - start) >= np.linalg.norm(target - start):
+            nxt = target
+        if not world.segment_is_free(here, nxt, margin):
+            return None
+        tree.add(float(nxt[0]), float(nxt[1]), near)
+        near, here = tree.n - 1, nxt
+        if np.array_equal(nxt, target):
+            return near
+
+
+@pytest.mark.parametrize("count", [3, 20, 80])
+def test_that_connect_adds_the_nodes_that_stepping_with_a_test_per_step_adds(count):
+    world, _ = random_world(count, obstacles=count)
+    margin, step = 1.0, 1.0
+    rng = np.random.default_rng(count)
+    zone = (world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m)
+    outcomes = {"reached": 0, "blocked": 0}
+    for _ in range(60):
+        free = rng.uniform(0, 100, (40, 2))
+        free = free[world.clearance(free) >= margin][:8]
+        ours, theirs = _Tree(*free[0]), _Tree(*free[0])
+        for x, y in free[1:]:
+            ours.add(x, y, 0)
+            theirs.add(x, y, 0)
+        qx, qy = rng.uniform(0, 100, 2)
+        lower = [0.0] * ours.n
+        got = _connect(ours, lower, qx, qy, step, zone, world, margin)
+        want = _connect_by_steps(theirs, qx, qy, step, world, margin)
+        assert (got is None) == (want is None)
+        assert ours.n == theirs.n == len(lower)
+        np.testing.assert_allclose(ours.nodes[: ours.n], theirs.nodes[: theirs.n], atol=1e-9)
+        np.testing.assert_array_equal(ours.parents[: ours.n], theirs.parents[: theirs.n])
+        outcomes["blocked" if got is None else "reached"] += 1
+    assert min(outcomes.values()) > 0

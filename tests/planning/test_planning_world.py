@@ -196,3 +196,58 @@ def test_that_the_obstacle_arrays_are_read_only_and_mismatches_are_named():
         world.radii_m[0] = 5.0
     with pytest.raises(ValueError, match="^3 obstacle centres but 1 radii$"):
         World2D(0, 1, 0, 1, np.array([[0.2, 0.2], [0.5, 0.5], [0.7, 0.7]]), np.array([0.1]))
+
+
+# ---- segment_free_fraction: how far a motion stays clear (RRT-Connect's connect)
+
+
+def _free_fraction_by_bisection(world, a, b, margin):
+    """The same answer by the exact segment test and bisection (independent of the quadratic)."""
+    if world.segment_clearances(a[None], b[None])[0] >= margin:
+        return 1.0
+    if world.clearance(a[None])[0] < margin:
+        return 0.0
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if world.segment_clearances(a[None], (a + mid * (b - a))[None])[0] >= margin:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@pytest.mark.parametrize("count", [1, 5, 32, 33, 120])  # both sides of the Python-loop limit
+def test_that_the_free_fraction_of_a_motion_matches_bisection_with_the_exact_test(count):
+    rng = np.random.default_rng(count)
+    world = World2D(0, 100, 0, 100, rng.uniform(0, 100, (count, 2)), rng.uniform(0.5, 4, count))
+    margin = 1.0
+    partly = 0
+    for _ in range(300):
+        a, b = rng.uniform(0, 100, 2), rng.uniform(0, 100, 2)
+        got = world.segment_free_fraction(a[0], a[1], b[0], b[1], margin)
+        want = _free_fraction_by_bisection(world, a, b, margin)
+        assert got == pytest.approx(want, abs=1e-9), (a, b)
+        assert (got == 1.0) == world.segment_is_free(a, b, margin)
+        partly += 0.0 < got < 1.0
+    assert partly > 0  # the test saw motions stopped part way
+
+
+@pytest.mark.parametrize("count", [1, 40])
+def test_that_the_free_fraction_handles_a_start_inside_a_tangent_and_no_motion(count):
+    centers = np.vstack([[[50.0, 50.0]], np.full((count - 1, 2), 5.0)])
+    radii = np.concatenate([[4.0], np.full(count - 1, 0.5)])
+    world = World2D(0, 100, 0, 100, centers, radii)
+    margin = 1.0  # the ring around the first circle has radius 5
+    assert world.segment_free_fraction(52.0, 50.0, 80.0, 50.0, margin) == 0.0  # starts inside
+    assert world.segment_free_fraction(40.0, 45.0, 60.0, 45.0, margin) == 1.0  # tangent at y=45
+    assert world.segment_free_fraction(40.0, 44.9, 60.0, 44.9, margin) == 1.0  # passes by
+    assert world.segment_free_fraction(30.0, 50.0, 30.0, 50.0, margin) == 1.0  # no motion
+    assert world.segment_free_fraction(60.0, 50.0, 80.0, 50.0, margin) == 1.0  # moving away
+    # straight at it: free up to the ring, 20 - 5 = 15 of the 30 units
+    assert world.segment_free_fraction(30.0, 50.0, 60.0, 50.0, margin) == pytest.approx(0.5)
+    # the start exactly on the ring, moving in: nothing of the motion is free
+    assert world.segment_free_fraction(45.0, 50.0, 60.0, 50.0, margin) == 0.0
+    counted = world.counters.segment_checks
+    world.segment_free_fraction(0.0, 0.0, 1.0, 1.0, margin)
+    assert world.counters.segment_checks == counted + 1
