@@ -72,6 +72,16 @@ class ShortMotionChecker:
         self._starts = np.searchsorted(cells, np.arange(self._nx * self._ny + 1)).tolist()
         self._circle_index = circles.tolist()
 
+    @classmethod
+    def for_world(cls, world: World2D, margin_m: float, reach_m: float) -> ShortMotionChecker:
+        """The checker of ``world`` for this margin and reach, built once per world: every UAV
+        of a mission plans in the same world (the grid is a pure function of the three)."""
+        key = (float(margin_m), float(reach_m))
+        checker = world.derived.get(key)
+        if not isinstance(checker, cls):
+            checker = world.derived[key] = cls(world, margin_m, reach_m)
+        return checker
+
     def clearance_bound(self, x: float, y: float) -> float:
         """A lower bound of the clearance of the zone point (x, y): exact when the nearest
         surface is one of its cell's candidates, the cell's bound for the others otherwise."""

@@ -136,7 +136,7 @@ def plan_rrt(
 
     lower = [float(world.clearance(tree.nodes[:1])[0])]
 
-    checker = ShortMotionChecker(world, margin, max(step, tolerance))
+    checker = ShortMotionChecker.for_world(world, margin, max(step, tolerance))
     tolerance2 = tolerance * tolerance
     if math.hypot(gx - sx, gy - sy) <= tolerance and _reaches_goal(checker, sx, sy, gx, gy):
         return _finish(tree, 0, gx, gy, 0, world, checks_before)

@@ -66,7 +66,7 @@ def plan_rrt_connect(
         return result(PlannerStatus.INVALID_GOAL, 0)
     lower[0].append(float(world.clearance(np.array([[sx, sy]]))[0]))
     lower[1].append(float(world.clearance(np.array([[gx, gy]]))[0]))
-    checker = ShortMotionChecker(world, margin, step)
+    checker = ShortMotionChecker.for_world(world, margin, step)
     distance = math.hypot(gx - sx, gy - sy)
     if distance == 0.0 or (distance <= step and checker.check(sx, sy, gx, gy, distance)[0]):
         return result(
@@ -204,13 +204,12 @@ def _connect(
         px = min(max(nx + f * dx, zone[0]), zone[1])  # rounding must not leave the zone
         py = min(max(ny + f * dy, zone[2]), zone[3])
         tree.add(px, py, near)
-        lower.append(_NOT_YET)
         near = tree.n - 1
-    if not reached:
-        return None
-    tree.add(qx, qy, near)
-    lower.append(_NOT_YET)
-    return tree.n - 1
+    if reached:
+        tree.add(qx, qy, near)
+        near = tree.n - 1
+    lower.extend([_NOT_YET] * (count + reached))
+    return near if reached else None
 
 
 def _chain(tree: _Tree, last: int) -> np.ndarray:

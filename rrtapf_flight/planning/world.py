@@ -56,6 +56,9 @@ class World2D:
         default_factory=CheckCounters, compare=False, repr=False, hash=False
     )
     """Mutable check counters (benchmarks only; they never influence a result)."""
+    derived: dict = field(default_factory=dict, init=False, compare=False, repr=False)
+    """What the planners derive from the world and keep with it (the motion checker's grid),
+    keyed by its parameters; a world is immutable, so nothing in it goes stale."""
 
     def __post_init__(self) -> None:
         centers = np.asarray(self.centers_m, dtype=float).reshape(-1, 2)

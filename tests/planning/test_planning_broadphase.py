@@ -45,3 +45,13 @@ def test_that_the_clearance_bound_of_a_point_is_exact_near_obstacles_and_never_a
     np.testing.assert_allclose(bounds[near], exact[near], rtol=0, atol=1e-12)
     if count:
         assert near.any()
+
+
+def test_that_a_world_builds_its_motion_checker_once_per_margin_and_reach():
+    world = World2D(0, 10, 0, 10, np.array([[5.0, 5.0]] * 6), np.full(6, 1.0))
+    first = ShortMotionChecker.for_world(world, 1.0, 0.5)
+    assert ShortMotionChecker.for_world(world, 1.0, 0.5) is first
+    assert ShortMotionChecker.for_world(world, 0.5, 0.5) is not first
+    assert ShortMotionChecker.for_world(world, 1.0, 0.25) is not first
+    other = World2D(0, 10, 0, 10, np.array([[5.0, 5.0]] * 6), np.full(6, 1.0))
+    assert ShortMotionChecker.for_world(other, 1.0, 0.5) is not first
