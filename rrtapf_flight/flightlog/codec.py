@@ -8,6 +8,10 @@ restores it, so a mission survives the round trip exactly. Any other float JSON 
 list, ``{"field", "index", "value"}``, with 0.0 in its array place (a scalar is left out), and
 the reader puts it back: lossless, and still valid against the schema. Only inside nested
 objects (a mission's non-default infinity) is it written as ``{"$float": "inf"}``.
+
+``orjson`` encodes (the same shortest round-trip digits as Python's repr, several times faster);
+a payload with a non-finite float, or with what orjson does not take, goes through the standard
+library's encoder, which gives the same values.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
+import orjson
 
 FLOAT_TAG = "$float"
 _TAG_BYTES = b'"$float"'
@@ -86,6 +91,12 @@ def _make_fast_encode() -> Callable[[Any], str] | None:
 
 _fast_encode = _make_fast_encode()
 
+_ORJSON_OPTIONS = (
+    orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_PASSTHROUGH_DATACLASS | orjson.OPT_PASSTHROUGH_DATETIME
+)
+"""numpy arrays natively (a non-contiguous one through ``_plain``); dataclasses and datetimes
+through ``_plain`` as with the standard encoder, so both give the same JSON values."""
+
 
 def omit_none(obj: Any) -> Any:
     """``obj`` with every object key whose value is None left out, at any depth; a dataclass
@@ -114,11 +125,20 @@ def omit_none(obj: Any) -> Any:
 def encode(payload: Mapping[str, Any]) -> bytes:
     """Compact strict JSON of a payload (numpy arrays and scalars allowed); a top-level key
     whose value is None is left out (see :func:`omit_none` for nested ones)."""
-    dump = _fast_encode or _encoder.encode
     for value in payload.values():
         if value is None:
             payload = {k: v for k, v in payload.items() if v is not None}
             break
+    # orjson first (10x the standard encoder on a pose record). It writes null for a
+    # non-finite float, so any null sends the payload down the standard path, which notes
+    # them (a payload that holds None in a list gets the same JSON there).
+    try:
+        data = orjson.dumps(payload, default=_plain, option=_ORJSON_OPTIONS)
+    except TypeError:  # orjson.JSONEncodeError: an integer beyond 64 bits, a non-str key...
+        data = b"null"
+    if b"null" not in data:
+        return data
+    dump = _fast_encode or _encoder.encode
     try:
         text = dump(payload)
     except ValueError:  # a non-finite float somewhere

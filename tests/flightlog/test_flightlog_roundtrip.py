@@ -489,3 +489,31 @@ def test_that_a_lost_uavs_nan_position_reads_back_and_its_message_still_validate
                 Draft202012Validator(json.loads(schema.data)).validate(body)
                 assert {"field": "x_m", "index": 1, "value": "nan"} in body["nonfinite"]
                 assert body["x_m"] == [0.5, 0.0]
+
+
+ENCODER_CASES = [
+    {"x_m": 0.1, "n": 3, "ok": True, "s": "plain"},
+    {"f": [1e-05, 1e16, -0.0, 1e300, 123456789.123, 5e-324]},  # exponents written either way
+    {"a": np.arange(6.0).reshape(3, 2)[:, 1], "i": np.int64(7), "b": np.bool_(True)},  # a view
+    {"s": "caf\u00e9 \u2713", "k": "null"},  # non-ASCII; a string holding "null"
+    {"big": 2**70, "xs": [None, 1.0]},  # beyond 64 bits; a None inside a list
+    {"nan": math.nan, "arr": np.array([1.0, math.inf, 2.0]), "z": None},
+    {"nested": {"inf": math.inf, "list": [1, {"neg": -math.inf}]}},
+]
+
+
+@pytest.mark.parametrize("payload", ENCODER_CASES)
+def test_that_orjson_and_the_standard_encoder_give_the_same_values(payload, monkeypatch):
+    """encode tries orjson first and falls back to the standard encoder (non-finite floats,
+    integers beyond 64 bits): both read back to the same message."""
+    fast = decode(encode(payload))
+    import rrtapf_flight.flightlog.codec as codec
+
+    def refuse(*_args, **_kwargs):
+        raise TypeError("orjson switched off for the comparison")
+
+    monkeypatch.setattr(codec.orjson, "dumps", refuse)
+    standard = decode(encode(payload))
+    written = {k: v for k, v in payload.items() if v is not None}  # a None field is left out
+    expected = json.dumps(written, sort_keys=True, default=codec._plain)  # NaN, Infinity kept
+    assert json.dumps(fast, sort_keys=True) == json.dumps(standard, sort_keys=True) == expected
