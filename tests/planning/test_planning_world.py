@@ -248,6 +248,16 @@ def test_that_the_free_fraction_handles_a_start_inside_a_tangent_and_no_motion(c
     assert world.segment_free_fraction(30.0, 50.0, 60.0, 50.0, margin) == pytest.approx(0.5)
     # the start exactly on the ring, moving in: nothing of the motion is free
     assert world.segment_free_fraction(45.0, 50.0, 60.0, 50.0, margin) == 0.0
+    # exactly on the ring, moving away: all of it is free
+    assert world.segment_free_fraction(45.0, 50.0, 30.0, 50.0, margin) == 1.0
+    # a short motion away from a ring close by (the quadratic's roots both negative)
+    assert world.segment_free_fraction(56.0, 50.0, 56.1, 50.0, margin) == 1.0
+    # grazing: 0.000125 into the ring (a discriminant below 1) still stops the motion
+    grazing = world.segment_free_fraction(40.0, 45.000125, 60.0, 45.000125, margin)
+    assert 0.49 < grazing < 0.51
+    # no margin by default: a motion 0.5 clear of the surface is free, with the margin it is not
+    assert world.segment_free_fraction(40.0, 45.5, 60.0, 45.5) == 1.0
+    assert world.segment_free_fraction(40.0, 45.5, 60.0, 45.5, margin) < 1.0
     counted = world.counters.segment_checks
     world.segment_free_fraction(0.0, 0.0, 1.0, 1.0, margin)
     assert world.counters.segment_checks == counted + 1
