@@ -334,11 +334,14 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
         ):
             times: list[float] = []
             ours: list[float] = []
+            sizes: list[tuple[int, int, int]] = []  # OMPL vertices, its checker calls, our nodes
             solved = total = 0
             mine_params = replace(p, algorithm=kind)
             planner = plan_rrt_connect if kind == "rrt-connect" else plan_rrt
             for _seed, _uav, rng, start, world in problems(name, repetitions):
-                ok, dt = _ompl_solve(ob, og, world, start, mission.goal_m, p, rng_range, bias, kind)
+                ok, dt, vertices, calls = _ompl_solve(
+                    ob, og, world, start, mission.goal_m, p, rng_range, bias, kind
+                )
                 total += 1
                 if ok:
                     solved += 1
@@ -347,6 +350,8 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
                 mine = planner(start, np.asarray(mission.goal_m), world, mine_params, rng)
                 if mine.solved:
                     ours.append(time.perf_counter() - t0)
+                if ok and mine.solved:
+                    sizes.append((vertices, calls, int(mine.nodes_m.shape[0])))
             med, p95 = _stats(ours)
             rows.append(
                 _row(
@@ -360,6 +365,7 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
                         "time_limit_s": OMPL_TIME_LIMIT_S,
                         "ours_interleaved_median_ms": med,
                         "ours_interleaved_p95_ms": p95,
+                        **_tree_sizes(sizes),
                     },
                 )
             )
@@ -376,7 +382,8 @@ def _ompl_solve(
     rng_range: float,
     bias: float,
     kind: str = "rrt",
-) -> tuple[bool, float]:
+) -> tuple[bool, float, int, int]:
+    """(solved, seconds, vertices of OMPL's trees, validity checker calls) of one problem."""
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
     bounds.setLow(0, world.x_min_m)
@@ -390,7 +397,10 @@ def _ompl_solve(
         for c, r in zip(world.centers_m, world.radii_m, strict=True)
     ]
 
+    calls = [0]
+
     def valid(state: Any) -> bool:
+        calls[0] += 1
         x, y = state[0], state[1]
         for cx, cy, r in circles:
             if (x - cx) ** 2 + (y - cy) ** 2 < r * r:
@@ -416,7 +426,22 @@ def _ompl_solve(
     t0 = time.perf_counter()
     ss.solve(OMPL_TIME_LIMIT_S)
     dt = time.perf_counter() - t0
-    return bool(ss.haveExactSolutionPath()), dt
+    data = ob.PlannerData(si)
+    planner.getPlannerData(data)
+    return bool(ss.haveExactSolutionPath()), dt, int(data.numVertices()), calls[0]
+
+
+def _tree_sizes(sizes: list[tuple[int, int, int]]) -> dict[str, float]:
+    """Medians over the problems both solved: OMPL's tree vertices and validity checker calls,
+    and our tree nodes (the same algorithm should grow trees of about the same size)."""
+    if not sizes:
+        return {}
+    arr = np.asarray(sizes, dtype=float)
+    return {
+        "ompl_median_vertices": float(np.median(arr[:, 0])),
+        "ompl_median_validity_calls": float(np.median(arr[:, 1])),
+        "ours_median_nodes": float(np.median(arr[:, 2])),
+    }
 
 
 def format_rows(rows: list[dict[str, Any]]) -> str:
@@ -440,6 +465,11 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
             line += (
                 f"   ours interleaved {r['ours_interleaved_median_ms']:.2f}/"
                 f"{r['ours_interleaved_p95_ms']:.2f}"
+            )
+        if "ompl_median_vertices" in r:
+            line += (
+                f"; vertices {r['ompl_median_vertices']:.0f} (ours {r['ours_median_nodes']:.0f}),"
+                f" validity calls {r['ompl_median_validity_calls']:.0f}"
             )
         if "median_iterations" in r:
             line += f"   median iterations {r['median_iterations']:.0f}"
