@@ -313,19 +313,8 @@ def apf_step(
     ws = workspace
     if ws is None or not ws.matches(n_robots, obstacle_radii_m, params):
         ws = ApfWorkspace(n_robots, obstacle_radii_m, params)
-    if ws.path == "scalar":
-        return _scalar_step(
-            positions_m,
-            local_goals_m,
-            final_goal_m,
-            obstacle_centers_m,
-            in_safe_zone,
-            params,
-            rng,
-            ws,
-            robot_positions_m,
-        )
-    return _vector_step(
+    step = _scalar_step if ws.path == "scalar" else _vector_step
+    return step(
         positions_m,
         local_goals_m,
         final_goal_m,

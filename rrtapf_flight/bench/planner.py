@@ -477,14 +477,67 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def nearest_costs(
+    sizes: tuple[int, ...] = (8, 16, 32, 64, 1024, 4096, 16384), calls: int = 2000
+) -> str:
+    """Median / p95 (us) of one nearest-node query (eq. 2) by each way ``_Tree.nearest_one``
+    can take, per tree size: the Python loop, one numpy distance over the complex nodes, and a
+    scipy k-d tree query (the thresholds ``_NEAREST_LOOP_MAX`` / ``_NEAREST_NUMPY_MAX``)."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(0)
+    lines = [f"{'nodes':>6} {'python loop':>16} {'numpy distance':>16} {'k-d tree query':>16}"]
+    for n in sizes:
+        nodes = rng.uniform(0.0, 100.0, (n, 2))
+        xs, ys = nodes[:, 0].tolist(), nodes[:, 1].tolist()
+        zs = nodes[:, 0] + 1j * nodes[:, 1]
+        kd = cKDTree(nodes)
+        queries = rng.uniform(0.0, 100.0, (calls, 2)).tolist()
+
+        def loop(qx: float, qy: float, xs: list = xs, ys: list = ys) -> int:
+            best, best_d2 = 0, math.inf  # as in _Tree.nearest_one
+            for i in range(len(xs)):
+                dx = xs[i] - qx
+                dy = ys[i] - qy
+                d2 = dx * dx + dy * dy
+                if d2 < best_d2:
+                    best, best_d2 = i, d2
+            return best
+
+        def distance(qx: float, qy: float, zs: np.ndarray = zs) -> int:
+            return int(np.abs(zs - complex(qx, qy)).argmin())
+
+        def kd_query(qx: float, qy: float, kd: cKDTree = kd) -> int:
+            return int(kd.query((qx, qy))[1])
+
+        cells = []
+        for fn in (loop, distance, kd_query):
+            times = []
+            for qx, qy in queries:
+                t0 = time.perf_counter()
+                fn(qx, qy)
+                times.append(time.perf_counter() - t0)
+            t = np.asarray(times) * 1e6
+            cells.append(f"{np.median(t):7.2f} / {np.percentile(t, 95):6.2f}")
+        lines.append(f"{n:>6} " + " ".join(f"{c:>16}" for c in cells))
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m rrtapf_flight.bench.planner")
     parser.add_argument("--repetitions", type=int, default=100, help="seeds per case")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--no-ompl", action="store_true", help="skip the OMPL comparison")
     parser.add_argument("--no-naive", action="store_true", help="skip the plain numpy RRT")
+    parser.add_argument(
+        "--nearest", action="store_true", help="only the nearest-node query's cost by tree size"
+    )
     parser.add_argument("--ompl-worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.nearest:
+        print("one nearest-node query, median / p95 (us)")
+        print(nearest_costs())
+        return 0
     if args.ompl_worker:
         sys.stdout.write(json.dumps({"rows": _ompl_worker(args.repetitions)}) + "\n")
         sys.stdout.flush()

@@ -76,9 +76,9 @@ class ShortMotionChecker:
     def for_world(cls, world: World2D, margin_m: float, reach_m: float) -> ShortMotionChecker:
         """The checker of ``world`` for this margin and reach, built once per world: every UAV
         of a mission plans in the same world (the grid is a pure function of the three)."""
-        key = (float(margin_m), float(reach_m))
+        key = ("short_motion_checker", float(margin_m), float(reach_m))
         checker = world.derived.get(key)
-        if not isinstance(checker, cls):
+        if checker is None:
             checker = world.derived[key] = cls(world, margin_m, reach_m)
         return checker
 

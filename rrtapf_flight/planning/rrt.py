@@ -276,10 +276,10 @@ class _Tree:
         return self._kd_size if self._kd is not None else 0
 
     def nearest_one(self, qx: float, qy: float) -> int:
-        """Eq. 2 for one point (RRT-Connect's queries, one at a time): the nearest node, the
-        lowest index on a tie. A Python loop for a few nodes; then one numpy distance over all
-        of them (measured faster than a k-d tree query, whose call costs 25-60 us, up to
-        thousands of nodes); the k-d tree over the older nodes beyond."""
+        """Eq. 2 for one point (RRT-Connect's queries, one at a time): the nearest node (up to
+        ``_NEAREST_NUMPY_MAX`` nodes the lowest index on a tie). A Python loop for a few nodes; then one numpy distance over all
+        of them (faster than a scipy k-d tree query up to thousands of nodes: ``python -m
+        rrtapf_flight.bench.planner --nearest``); the k-d tree over the older nodes beyond."""
         n = self.n
         if n <= _NEAREST_LOOP_MAX:
             xs, ys = self.xs, self.ys
@@ -296,6 +296,8 @@ class _Tree:
             return int(np.abs(self.zs[:n] - q).argmin())
         k = self._refresh_kd()
         dist, found = self._kd.query((qx, qy))
+        if k == n:  # just rebuilt: every node is in the k-d tree
+            return int(found)
         recent = np.abs(self.zs[k:n] - q)
         j = int(recent.argmin())
         return j + k if recent[j] < dist else int(found)

@@ -151,3 +151,30 @@ def test_that_connect_adds_the_nodes_that_stepping_with_a_test_per_step_adds(cou
         np.testing.assert_array_equal(ours.parents[: ours.n], theirs.parents[: theirs.n])
         outcomes["blocked" if got is None else "reached"] += 1
     assert min(outcomes.values()) > 0
+
+
+@pytest.mark.parametrize("size", [1, 24, 25, 600, 4096, 4097, 9000])  # each way it can go
+def test_that_the_nearest_node_of_one_query_is_the_brute_force_one(size):
+    rng = np.random.default_rng(size)
+    points = rng.uniform(0, 100, (size, 2))
+    tree = _Tree(*points[0])
+    for x, y in points[1:]:
+        tree.add(x, y, 0)
+    tree.nearest_one(50.0, 50.0)  # a large tree builds its k-d tree here
+    later = rng.uniform(0, 100, (300, 2))  # nodes the k-d tree does not hold yet
+    for x, y in later:
+        tree.add(x, y, 0)
+    points = np.vstack((points, later))
+    for qx, qy in rng.uniform(-10, 110, (200, 2)):
+        want = int(np.argmin(np.hypot(points[:, 0] - qx, points[:, 1] - qy)))
+        got = tree.nearest_one(qx, qy)
+        assert np.hypot(*(points[got] - (qx, qy))) == pytest.approx(
+            np.hypot(*(points[want] - (qx, qy))), abs=1e-12
+        )
+
+
+def test_that_the_nearest_node_benchmark_prints_a_row_per_tree_size():
+    from rrtapf_flight.bench.planner import nearest_costs
+
+    lines = nearest_costs(sizes=(4, 40), calls=20).splitlines()
+    assert [line.split()[0] for line in lines[1:]] == ["4", "40"]
