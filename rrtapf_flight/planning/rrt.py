@@ -277,9 +277,10 @@ class _Tree:
 
     def nearest_one(self, qx: float, qy: float) -> int:
         """Eq. 2 for one point (RRT-Connect's queries, one at a time): the nearest node (up to
-        ``_NEAREST_NUMPY_MAX`` nodes the lowest index on a tie). A Python loop for a few nodes; then one numpy distance over all
-        of them (faster than a scipy k-d tree query up to thousands of nodes: ``python -m
-        rrtapf_flight.bench.planner --nearest``); the k-d tree over the older nodes beyond."""
+        ``_NEAREST_NUMPY_MAX`` nodes the lowest index on a tie). A Python loop for a few nodes;
+        then one numpy distance over all of them (faster than a scipy k-d tree query up to
+        thousands of nodes: ``python -m rrtapf_flight.bench.planner --nearest``); the k-d tree
+        over the older nodes beyond."""
         n = self.n
         if n <= _NEAREST_LOOP_MAX:
             xs, ys = self.xs, self.ys
