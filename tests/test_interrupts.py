@@ -15,6 +15,7 @@ def test_that_a_second_signal_while_the_run_unwinds_does_not_interrupt_the_clean
     links close and the log gets its outcome, must not break off that cleanup (the rehearsal's
     ``2xSIGINT@connect`` ended with exit -2 and no clean close when it did)."""
     cleaned = False
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN when pytest started in the background
     with FlightInterrupts() as interrupts:
         with pytest.raises(FlightSignal):
             os.kill(os.getpid(), signal.SIGINT)
@@ -25,7 +26,7 @@ def test_that_a_second_signal_while_the_run_unwinds_does_not_interrupt_the_clean
             pass
         cleaned = True
     assert cleaned and interrupts.name == "SIGINT"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # the handler it found is back
 
 
 def test_that_after_takeoff_signals_are_counted_never_raised():

@@ -12,7 +12,9 @@ setpoint rate received by the simulator, physics rate, and CPU use of the simula
 from __future__ import annotations
 
 import argparse
+import shutil
 import statistics
+import tempfile
 import threading
 import time
 from typing import Any
@@ -58,8 +60,11 @@ def _parallel(fns: list[Any]) -> None:
         t.join(timeout=30)
 
 
-def run_one(count: int, duration_s: float) -> dict[str, float]:
-    """Fly ``count`` simulated drones at hover for ``duration_s`` (after a warm-up)."""
+def run_one(
+    count: int, duration_s: float, physics_rate_hz: float | None = None
+) -> dict[str, float]:
+    """Fly ``count`` simulated drones at hover for ``duration_s`` (after a warm-up), the
+    simulator stepping its physics at ``physics_rate_hz`` (None: its default)."""
     import cflib.crtp
     from cflib.crazyflie import Crazyflie
     from cflib.crazyflie.log import LogConfig
@@ -69,8 +74,10 @@ def run_one(count: int, duration_s: float) -> dict[str, float]:
 
     cflib.crtp.init_drivers()
     starts = [(0.5 * (i % 5), 0.5 * (i // 5), 0.0) for i in range(count)]
-    server = SimServer([SimDroneSpec(start_m=s) for s in starts]).start()
-    links = [SyncCrazyflie(uri, cf=Crazyflie()) for uri in server.uris]
+    rate = {} if physics_rate_hz is None else {"physics_rate_hz": physics_rate_hz}
+    server = SimServer([SimDroneSpec(start_m=s) for s in starts], **rate).start()
+    cache = tempfile.mkdtemp(prefix="rrtapf-bench-toc-")  # cflib warns at every link without
+    links = [SyncCrazyflie(uri, cf=Crazyflie(rw_cache=cache)) for uri in server.uris]
     arrivals = [_Arrivals() for _ in links]
     stop = threading.Event()
     try:
@@ -145,12 +152,16 @@ def run_one(count: int, duration_s: float) -> dict[str, float]:
         stop.set()
         _parallel([scf.close_link for scf in links])
         server.stop()
+        shutil.rmtree(cache, ignore_errors=True)
 
 
 def run(
-    drone_counts: tuple[int, ...] = (3, 10), duration_s: float = 10.0
+    drone_counts: tuple[int, ...] = (3, 10),
+    duration_s: float = 10.0,
+    physics_rates_hz: tuple[float | None, ...] = (None,),
 ) -> list[dict[str, float]]:
-    return [run_one(n, duration_s) for n in drone_counts]
+    """One run per drone count and physics rate, the rates interleaved within each count."""
+    return [run_one(n, duration_s, hz) for n in drone_counts for hz in physics_rates_hz]
 
 
 COLUMNS = (
@@ -184,8 +195,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--counts", type=int, nargs="+", default=[3, 10])
+    parser.add_argument(
+        "--physics-rate-hz",
+        type=float,
+        nargs="+",
+        default=[None],
+        help="simulator physics rate(s) to compare (default: the simulator's own)",
+    )
     args = parser.parse_args(argv)
-    print(format_table(run(tuple(args.counts), args.duration)))
+    rates = tuple(args.physics_rate_hz)
+    print(format_table(run(tuple(args.counts), args.duration, rates)))
     return 0
 
 

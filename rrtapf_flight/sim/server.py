@@ -46,7 +46,11 @@ from rrtapf_flight.sim.specs import (
 
 LOG = logging.getLogger(__name__)
 DEFAULT_BASE_PORT = 19850
-PHYSICS_RATE_HZ = 200.0
+PHYSICS_RATE_HZ = 100.0
+"""One physics step per tick of the firmware's position controller and high-level commander
+(``stabilizer_types.h``: ``POSITION_RATE`` and ``RATE_HL_COMMANDER`` are ``RATE_100_HZ``): the
+closed loop computes an acceleration from the setpoint that the firmware would hold until its
+next position-control tick."""
 NULL_PROBE = b"\xff"
 RADIO_FRAME = 0xA3
 """First byte of a ``simradio://`` uplink frame (rrtapf_flight.link.simradio.FRAME)."""
