@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rrtapf_flight.errors import UsageError
+
 FAULTS = ("drop", "stall=0.3", "loss=0.5", "latency=0.05", "lighthouse-loss", "low-battery=3.0")
 """The ``--sim-fault`` kinds rehearsed (with their values)."""
 FAULT_TIMES_S = (0.5, 3.0, 6.0)
@@ -267,17 +269,35 @@ def _check_truth(log: Any, result: CaseResult) -> None:
             result.uavs_down += 1
 
 
+def select(todo: Sequence[Case], labels: Sequence[str]) -> list[Case]:
+    """The cases of ``todo`` whose label is one of ``labels``, in matrix order; a label that
+    names no case is a :class:`UsageError` naming it and the labels there are."""
+    known = {c.label for c in todo}
+    for label in labels:
+        if label not in known:
+            raise UsageError(
+                f"--case {label!r}: no such case (there are {len(known)}, e.g. "
+                f"{', '.join(repr(c.label) for c in todo[:2])}; --list prints them)"
+            )
+    wanted = set(labels)
+    return [c for c in todo if c.label in wanted]
+
+
 def rehearse(
     missions: Sequence[str],
     quick: bool = False,
     jobs: int = 2,
     progress: Any = None,
     logs_dir: str | None = None,
+    only: Sequence[str] = (),
 ) -> list[CaseResult]:
-    """Run every case, ``jobs`` at a time; ``progress(result)`` after each. ``logs_dir``
-    keeps every run's flight log there (named after its case); None: a temporary directory,
-    from which the log of a failed case is kept in ``$TMPDIR/rrtapf-rehearse-failed``."""
+    """Run every case (``only``: the cases of those labels), ``jobs`` at a time;
+    ``progress(result)`` after each. ``logs_dir`` keeps every run's flight log there (named
+    after its case); None: a temporary directory, from which the log of a failed case is kept
+    in ``$TMPDIR/rrtapf-rehearse-failed``."""
     todo = cases(missions, quick)
+    if only:
+        todo = select(todo, only)
     with tempfile.TemporaryDirectory(prefix="rrtapf-rehearse-") as tmp:
         where = Path(logs_dir) if logs_dir is not None else Path(tmp)
         where.mkdir(parents=True, exist_ok=True)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tick_actions import once_from
 
 from rrtapf_flight.errors import LinkError, PreflightError
 from rrtapf_flight.flightlog import read_flight_log
@@ -60,9 +61,7 @@ def fly_with_fault(mission, tmp_path, index, fault, **options):
     log_path = str(tmp_path / "flight.mcap")
     sim = SimServer.from_mission(mission).start()
 
-    def inject(tick):
-        if tick == FAULT_TICK:
-            sim.inject(index, fault)
+    inject = once_from(FAULT_TICK, lambda: sim.inject(index, fault))
 
     try:
         report = fly_mission(
@@ -142,9 +141,7 @@ def link_worker_pid(uav_id: str) -> int:
 def test_that_a_dead_link_worker_is_a_lost_link_and_the_others_land(tmp_path, mission):
     sim = SimServer.from_mission(mission).start()
 
-    def kill_cf2_worker(tick):
-        if tick == FAULT_TICK:
-            os.kill(link_worker_pid("cf2"), signal.SIGKILL)
+    kill_cf2_worker = once_from(FAULT_TICK, lambda: os.kill(link_worker_pid("cf2"), signal.SIGKILL))
 
     try:
         report = fly_mission(
@@ -371,15 +368,21 @@ def test_that_a_second_ctrl_c_stops_every_motor(tmp_path):
 
 def test_that_a_flight_log_that_fails_mid_flight_lands_every_uav(tmp_path, mission, capsys):
     log_path = tmp_path / "failing.mcap"
+    ran = []  # the ticks the loop ran: an overrun skips tick numbers (RateSchedule)
+
+    def close_the_log_file():  # as if the disk went away: the log's file descriptor closes
+        for fd in os.listdir("/proc/self/fd"):
+            try:
+                if os.readlink(f"/proc/self/fd/{fd}") == str(log_path):
+                    os.close(int(fd))
+            except OSError:
+                pass
+
+    break_it = once_from(FAULT_TICK, close_the_log_file)
 
     def break_the_log_file(tick):
-        if tick == FAULT_TICK:  # as if the disk went away: the log's file descriptor closes
-            for fd in os.listdir("/proc/self/fd"):
-                try:
-                    if os.readlink(f"/proc/self/fd/{fd}") == str(log_path):
-                        os.close(int(fd))
-                except OSError:
-                    pass
+        ran.append(tick)
+        break_it(tick)
 
     with SimServer.from_mission(mission) as sim:
         report = fly_mission(
@@ -402,6 +405,7 @@ def test_that_a_flight_log_that_fails_mid_flight_lands_every_uav(tmp_path, missi
     lost_ticks_max = math.ceil(unwritten_s * mission.control.rate_hz) + 2
     setpoints = log.messages("/rrtapf/setpoint")
     ticks = sorted({m["tick"] for m in setpoints})
-    assert log.truncated and ticks == list(range(len(ticks)))  # no hole
-    assert len(ticks) >= FAULT_TICK - lost_ticks_max
+    assert log.truncated and ticks == ran[: len(ticks)]  # no hole: the first ticks that ran
+    broken_at = next(k for k, tick in enumerate(ran) if tick >= FAULT_TICK)
+    assert len(ticks) >= broken_at - lost_ticks_max
     assert len(setpoints) >= 3 * (len(ticks) - 1)  # every UAV's setpoint of every written tick

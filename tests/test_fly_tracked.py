@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tick_actions import once_from
 
 from rrtapf_flight.errors import PreflightError
 from rrtapf_flight.flightlog import read_flight_log
@@ -128,9 +129,7 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
 def fly_with_tracker_fault(mission, tmp_path, fault):
     servers = []
 
-    def inject(tick):
-        if tick == 50:  # 1 s into the navigation
-            servers[0].inject(WALKER, fault)
+    inject = once_from(50, lambda: servers[0].inject(WALKER, fault))  # 1 s into the navigation
 
     report, log, sim = fly(mission, tmp_path, on_tick=inject, before=servers.append)
     sim.stop()
@@ -214,9 +213,8 @@ def test_that_the_carried_drone_waits_for_the_navigation_and_then_follows_its_sc
 
 
 def test_that_a_dead_replanning_worker_ends_replanning_and_the_flight_goes_on(tmp_path, mission):
-    def kill_worker(tick):
-        if tick == 25:
-            os.kill(max(replan_workers()), signal.SIGKILL)  # this flight's: the newest
+    # this flight's worker: the newest
+    kill_worker = once_from(25, lambda: os.kill(max(replan_workers()), signal.SIGKILL))
 
     report, log, sim = fly(mission, tmp_path, on_tick=kill_worker)
     sim.stop()

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
+from tick_actions import once_from
 
 from rrtapf_flight.flightlog import read_flight_log
 from rrtapf_flight.link.connection import register_driver
@@ -133,7 +134,7 @@ def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
     )
     assert result.returncode == 1, result.stdout + result.stderr
     summary = json.loads(result.stdout)
-    assert summary["outcome"] == "partial" and not summary["success"]
+    assert summary["outcome"] == "partial" and not summary["success"], summary
     cf1 = summary["uavs"]["cf1"]
     assert cf1["phase"] == "landed" and cf1["reached_goal"] is False
     assert cf1["distance_source"] == "estimate"
@@ -228,10 +229,7 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
 
     log_path = tmp_path / "blind.mcap"
     with SimServer.from_mission(mission) as sim:
-
-        def inject(tick):
-            if tick == 100:
-                sim.inject(0, LighthouseLoss())
+        inject = once_from(100, lambda: sim.inject(0, LighthouseLoss()))
 
         report = fly_mission(
             mission,
@@ -328,10 +326,10 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
 
     samples = []
     with SimServer.from_mission(mission) as sim:
+        drop = once_from(100, lambda: sim.inject(0, LinkDrop(duration_s=0.3)))
 
         def inject(tick):
-            if tick == 100:
-                sim.inject(0, LinkDrop(duration_s=0.3))
+            drop(tick)
             if 100 <= tick <= 114:
                 samples.append((sim.time_s(), [s["setpoints_received"] for s in sim.stats()]))
 

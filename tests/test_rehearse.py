@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from rrtapf_flight.rehearsal import Case, cases, expected_exit
 
 REPO = Path(__file__).resolve().parents[1]
@@ -20,22 +22,50 @@ RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
 TABLE3 = str(REPO / "missions" / "table3.yaml")
 
 
-def test_that_the_quick_rehearsal_passes_every_check():
+QUICK = [c.label for c in cases([TABLE3], quick=True)]
+"""One test per case, so that the flights spread over the test processes."""
+
+EXPECTED = {
+    "table3 SIGTERM@preflight": ("interrupted", 143),
+    "table3 2xSIGINT@navigate": ("interrupted", 130),
+    "table3 0:low-battery=3.0@1": ("partial", 1),
+}
+
+
+def test_that_the_quick_rehearsal_is_the_six_cases_ci_flies():
     result = subprocess.run(
-        [RRTAPF, "rehearse", TABLE3, "--quick", "--json"],
+        [RRTAPF, "rehearse", TABLE3, "--quick", "--list"], capture_output=True, text=True
+    )
+    assert result.returncode == 0 and result.stdout.splitlines() == QUICK
+    assert len(QUICK) == 6 and set(EXPECTED) <= set(QUICK)
+
+
+@pytest.mark.parametrize("label", QUICK)
+def test_that_each_quick_rehearsal_case_passes_every_check(label):
+    result = subprocess.run(
+        [RRTAPF, "rehearse", TABLE3, "--quick", "--case", label, "--json"],
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=300,
     )
     runs = json.loads(result.stdout)
-    assert len(runs) == 6
-    failed = [(r["case"], r["problems"], r["log"]) for r in runs if not r["ok"]]
-    assert failed == [], failed
+    assert [r["case"] for r in runs] == [label]
+    assert runs[0]["ok"], (runs[0]["problems"], runs[0]["log"])
     assert result.returncode == 0
-    by_case = {r["case"]: r for r in runs}
-    assert by_case["table3 SIGTERM@preflight"]["exit_status"] == 143
-    assert by_case["table3 2xSIGINT@navigate"]["outcome"] == "interrupted"
-    assert by_case["table3 0:low-battery=3.0@1"]["outcome"] == "partial"
+    if label in EXPECTED:
+        assert (runs[0]["outcome"], runs[0]["exit_status"]) == EXPECTED[label]
+
+
+def test_that_an_unknown_case_is_one_line_before_anything_flies():
+    result = subprocess.run(
+        [RRTAPF, "rehearse", TABLE3, "--case", "table3 9:drop@3"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and result.stdout == "" and len(lines) == 1
+    assert "'table3 9:drop@3': no such case" in lines[0]
 
 
 def test_that_the_full_matrix_covers_every_fault_time_uav_signal_and_phase():

@@ -1,4 +1,5 @@
-"""``rrtapf rehearse MISSION... [--quick] [--jobs K] [--json]``: every fault, on the simulator.
+"""``rrtapf rehearse MISSION... [--quick] [--case LABEL]... [--list] [--jobs K] [--json]``: every
+fault, on the simulator.
 
 Before flying a mission on real Crazyflies, fly it on the simulated ones under every fault kind
 the simulator injects (at several times, on several UAVs) and under every signal in every phase,
@@ -36,6 +37,17 @@ def add_parser(subparsers: Any) -> None:
         "--quick", action="store_true", help="six cases on the first mission (what CI runs)"
     )
     parser.add_argument(
+        "--case",
+        action="append",
+        default=[],
+        metavar="LABEL",
+        help="fly only the case of this label, as --list prints it (repeatable), e.g. to fly "
+        "a failed case again",
+    )
+    parser.add_argument(
+        "--list", action="store_true", help="print the cases' labels, one per line; fly nothing"
+    )
+    parser.add_argument(
         "--jobs",
         type=arg_types.positive_int,
         default=DEFAULT_JOBS,
@@ -55,10 +67,15 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from rrtapf_flight.mission import load_mission
-    from rrtapf_flight.rehearsal import rehearse, table
+    from rrtapf_flight.rehearsal import cases, rehearse, select, table
 
     for mission in args.missions:
         load_mission(mission)  # a bad file is one line, exit 2, before anything runs
+    todo = select(cases(args.missions, args.quick), args.case) if args.case else None
+    if args.list:
+        for case in todo or cases(args.missions, args.quick):
+            print(case.label)
+        return 0
 
     def progress(result: Any) -> None:
         verdict = "ok" if result.ok else "FAIL " + "; ".join(result.problems)
@@ -69,7 +86,12 @@ def run(args: argparse.Namespace) -> int:
         )
 
     results = rehearse(
-        args.missions, quick=args.quick, jobs=args.jobs, progress=progress, logs_dir=args.keep_logs
+        args.missions,
+        quick=args.quick,
+        jobs=args.jobs,
+        progress=progress,
+        logs_dir=args.keep_logs,
+        only=args.case,
     )
     if args.json:
         print(json.dumps([r.as_dict() for r in results], indent=2))

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from tick_actions import once_from
 
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
@@ -27,9 +28,7 @@ def sim_flight(tmp_path_factory):
     path = tmp_path_factory.mktemp("replay") / "table3-fault.mcap"
     sim = SimServer.from_mission(mission).start()
 
-    def inject(tick):
-        if tick == FAULT_TICK:
-            sim.inject(2, PacketLoss(1.0, streams={"log"}))
+    inject = once_from(FAULT_TICK, lambda: sim.inject(2, PacketLoss(1.0, streams={"log"})))
 
     try:
         report = fly_mission(
