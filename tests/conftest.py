@@ -1,8 +1,15 @@
-"""Project-wide test settings: a hang fails the run instead of blocking CI.
+"""Project-wide test settings: a hang fails the run instead of blocking CI; real-time tests
+first.
 
 cflib never retransmits on UDP and some of its waits have no timeout, so a lost datagram can
 block a test forever. If any single test runs longer than ``HANG_LIMIT_S``, every thread's stack
 is printed and the run exits with status 3.
+
+Tests marked ``realtime`` (they fly real cflib against simulated drones in real time: seconds
+each, mostly waiting) are collected first, groups of tests that share one flight or simulator
+(``xdist_group``) first of all, so that the test processes start on them and the quick tests
+fill the gaps at the end, instead of a few long flights running on after everything else.
+``pytest -m "not realtime"`` runs only the quick ones.
 """
 
 from __future__ import annotations
@@ -31,3 +38,13 @@ def _hang_guard(request: pytest.FixtureRequest):
     timer.start()
     yield
     timer.cancel()
+
+
+def _start_order(item: pytest.Item) -> int:
+    if item.get_closest_marker("xdist_group") is not None:
+        return 0
+    return 1 if item.get_closest_marker("realtime") is not None else 2
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    items.sort(key=_start_order)  # stable: file order within each kind

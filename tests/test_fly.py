@@ -30,6 +30,8 @@ from rrtapf_flight.mission import load_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 from rrtapf_flight.sim import LighthouseLoss, LinkDrop, LowBattery, PacketLoss, SimServer
 
+pytestmark = pytest.mark.realtime
+
 REPO = Path(__file__).resolve().parents[1]
 TABLE3 = str(REPO / "missions" / "table3.yaml")
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))

@@ -24,6 +24,8 @@ from rrtapf_flight.replay.series import flight_series
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 from rrtapf_flight.sim import LighthouseLoss, LinkDrop, SimServer
 
+pytestmark = pytest.mark.realtime
+
 REPO = Path(__file__).resolve().parents[1]
 CROSSING = str(REPO / "missions" / "dynamic-crossing.yaml")
 WALKER = 3

@@ -17,6 +17,8 @@ import pytest
 
 from rrtapf_flight.rehearsal import Case, cases, expected_exit
 
+pytestmark = pytest.mark.realtime
+
 REPO = Path(__file__).resolve().parents[1]
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
 TABLE3 = str(REPO / "missions" / "table3.yaml")

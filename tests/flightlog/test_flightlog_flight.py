@@ -25,6 +25,8 @@ from rrtapf_flight.mission import load_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
 from rrtapf_flight.sim import SimServer
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("flightlog-flight")]
+
 REPO = Path(__file__).resolve().parents[2]
 
 

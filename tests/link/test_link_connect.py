@@ -14,6 +14,8 @@ from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link import CrazyflieLink, SwarmLinks
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("link-connect")]
+
 """cflib's threads poll with 1 s timeouts: giving up may take that long beyond the timeout."""
 
 

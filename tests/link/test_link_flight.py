@@ -11,6 +11,8 @@ from link_helpers import open_link, wait_until
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("link-flight")]
+
 ROUND_TRIP, CLOSE_IN_FLIGHT, EMERGENCY, KEEPALIVE, STOP = range(5)
 
 

@@ -21,6 +21,8 @@ from rrtapf_flight.link import (
 from rrtapf_flight.mission.model import Box
 from rrtapf_flight.sim import LighthouseLoss, LowBattery, SimDroneSpec, SimServer
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("link-preflight")]
+
 STARTS = [(0.3 + 0.3 * i, 0.5, 0.4) for i in range(6)]
 HEALTHY, LOW_BATTERY, NO_LIGHTHOUSE, FAR, NOT_CONVERGING, QUIET = range(6)
 

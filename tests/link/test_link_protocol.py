@@ -23,6 +23,8 @@ from rrtapf_flight.link import (
 from rrtapf_flight.link.workerpool import LinkWorkerPool, WorkerLink
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("link-protocol")]
+
 PER_KIND = 8
 """Simulated drones per kind of link (one fresh drone per test)."""
 DRONES = 2 * PER_KIND

@@ -14,6 +14,8 @@ from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link import CrazyflieLink, PoseSample
 from rrtapf_flight.sim import LinkDrop, SimDroneSpec, SimServer
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("link-telemetry")]
+
 
 @pytest.fixture(scope="module")
 def sim() -> Iterator[SimServer]:

@@ -23,6 +23,8 @@ from rrtapf_flight.link.commands import FullState, Land
 from rrtapf_flight.link.workerpool import LinkWorkerPool, default_workers, worker_groups
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
+pytestmark = pytest.mark.realtime
+
 STARTS = [(0.5, 0.5, 0.4), (1.0, 0.5, 0.4), (1.5, 0.5, 0.4)]
 
 

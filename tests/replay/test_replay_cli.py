@@ -13,6 +13,8 @@ from handmade import write_aborted_flight, write_navigator_flight
 
 from rrtapf_flight.flightlog import FORMAT_VERSION, read_flight_log
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("replay-sim-flight")]
+
 REPO = Path(__file__).resolve().parents[2]
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
 CURRENT = str(FORMAT_VERSION).encode()

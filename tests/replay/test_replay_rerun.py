@@ -11,6 +11,8 @@ from rrtapf_flight.replay.analysis import goal_tests
 from rrtapf_flight.replay.rerun import rerun, rerun_outputs
 from rrtapf_flight.replay.series import flight_series
 
+pytestmark = [pytest.mark.realtime, pytest.mark.xdist_group("replay-sim-flight")]
+
 
 def test_that_a_real_sim_flight_with_a_fault_re_runs_exactly(sim_flight):
     path, _ = sim_flight

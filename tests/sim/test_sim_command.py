@@ -16,6 +16,8 @@ from rrtapf_flight.commands.sim import parse_fault
 from rrtapf_flight.errors import UsageError
 from rrtapf_flight.sim import LinkDrop, PacketLoss, SimDroneSpec, SimServer
 
+pytestmark = pytest.mark.realtime
+
 RRTAPF = [sys.executable, "-m", "rrtapf_flight.cli"]
 
 

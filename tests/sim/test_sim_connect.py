@@ -18,6 +18,8 @@ from rrtapf_flight.errors import LinkError, UsageError
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 from rrtapf_flight.sim.toc import LOG_VARS, PARAMS
 
+pytestmark = pytest.mark.realtime
+
 LOG_TYPE_NAMES = {
     1: "uint8_t",
     2: "uint16_t",

@@ -10,6 +10,8 @@ from sim_helpers import start_log, stream_position, wait_until
 
 from rrtapf_flight.sim import Latency, LighthouseLoss, LinkDrop, LowBattery, PacketLoss
 
+pytestmark = pytest.mark.realtime
+
 
 def test_that_packet_loss_drops_log_data_but_never_parameter_replies(make_server, connect):
     server = make_server(1, seed=3)

@@ -11,6 +11,8 @@ from sim_helpers import start_log, stream_position, wait_until
 
 from rrtapf_flight.sim import CylinderSpec
 
+pytestmark = pytest.mark.realtime
+
 
 def _z(server, i: int = 0) -> float:
     return server.ground_truth()[i].position_m[2]

@@ -12,6 +12,8 @@ from sim_helpers import start_log, wait_until
 from rrtapf_flight.sim.logblocks import E2BIG, EEXIST, ENOENT, ENOEXEC, ENOMEM
 from rrtapf_flight.sim.toc import LOG_VARS
 
+pytestmark = pytest.mark.realtime
+
 VAR_ID = {(v.group, v.name): k for k, v in enumerate(LOG_VARS)}
 
 

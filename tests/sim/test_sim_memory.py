@@ -12,6 +12,8 @@ from cflib.crazyflie.mem import CompressedSegment, CompressedStart, MemoryElemen
 from cflib.crazyflie.mem.lighthouse_memory import LighthouseBsGeometry, LighthouseMemHelper
 from sim_helpers import start_log, wait_until
 
+pytestmark = pytest.mark.realtime
+
 
 def _truth(server, i: int = 0):
     return server.ground_truth()[i].position_m

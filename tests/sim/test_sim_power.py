@@ -12,6 +12,8 @@ from cflib.crazyflie.mem.lighthouse_memory import LighthouseBsGeometry, Lighthou
 from cflib.utils.power_switch import PowerSwitch
 from sim_helpers import wait_until
 
+pytestmark = pytest.mark.realtime
+
 
 def _z(server) -> float:
     return server.ground_truth()[0].position_m[2]

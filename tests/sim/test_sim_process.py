@@ -4,10 +4,13 @@ import os
 import signal
 import time
 
+import pytest
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
 from rrtapf_flight.sim import LowBattery, SimDroneSpec, SimProcess
+
+pytestmark = pytest.mark.realtime
 
 
 def test_that_a_child_process_simulator_flies_like_the_in_process_one():
