@@ -33,7 +33,7 @@ API (used by the flight runner and the tests)::
 
 Other keyword options: ``allow_remote`` (bind a non-loopback host), ``seed``, ``dynamics``
 (:class:`DynamicsParams`), ``estimate`` (:class:`EstimateParams`: pose noise and latency),
-``physics_rate_hz`` (100, the firmware's position-control rate), ``closed_loop`` (a
+``physics_rate_hz`` (200), ``closed_loop`` (a
 :class:`ClosedLoop`: ``CascadedPid`` default, ``Kinematic``) and ``obstacle_model`` (an
 :class:`ObstacleModel`: the ``obstacles`` as a ``CylinderField`` by default, or
 ``NoObstacles``). ``server.stats()``, ``server.events(i)`` and ``server.cpu_time_s()`` are for

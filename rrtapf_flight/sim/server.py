@@ -46,11 +46,11 @@ from rrtapf_flight.sim.specs import (
 
 LOG = logging.getLogger(__name__)
 DEFAULT_BASE_PORT = 19850
-PHYSICS_RATE_HZ = 100.0
-"""One physics step per tick of the firmware's position controller and high-level commander
-(``stabilizer_types.h``: ``POSITION_RATE`` and ``RATE_HL_COMMANDER`` are ``RATE_100_HZ``): the
-closed loop computes an acceleration from the setpoint that the firmware would hold until its
-next position-control tick."""
+PHYSICS_RATE_HZ = 200.0
+"""The closed loop's step. Not 100 Hz, the PID position controller's rate (``POSITION_RATE``):
+the runner flies the Mellinger controller, which runs whole at ``ATTITUDE_RATE`` (500 Hz), and
+at 100 Hz five of 20 dynamic-swarm flights ended with a UAV struck by a moving obstacle, against
+none at 200 Hz (docs/architecture.md, section 6)."""
 NULL_PROBE = b"\xff"
 RADIO_FRAME = 0xA3
 """First byte of a ``simradio://`` uplink frame (rrtapf_flight.link.simradio.FRAME)."""
