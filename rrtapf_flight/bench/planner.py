@@ -37,7 +37,7 @@ import numpy as np
 
 from rrtapf_flight.params.planning import RrtParams
 from rrtapf_flight.planning.random_map import random_scenario
-from rrtapf_flight.planning.rrt import plan_rrt
+from rrtapf_flight.planning.rrt import nearest_by_distance, nearest_by_loop, plan_rrt
 from rrtapf_flight.planning.rrt_connect import plan_rrt_connect
 from rrtapf_flight.planning.spline import smooth_path
 from rrtapf_flight.planning.world import World2D
@@ -495,17 +495,10 @@ def nearest_costs(
         queries = rng.uniform(0.0, 100.0, (calls, 2)).tolist()
 
         def loop(qx: float, qy: float, xs: list = xs, ys: list = ys) -> int:
-            best, best_d2 = 0, math.inf  # as in _Tree.nearest_one
-            for i in range(len(xs)):
-                dx = xs[i] - qx
-                dy = ys[i] - qy
-                d2 = dx * dx + dy * dy
-                if d2 < best_d2:
-                    best, best_d2 = i, d2
-            return best
+            return nearest_by_loop(xs, ys, qx, qy)
 
         def distance(qx: float, qy: float, zs: np.ndarray = zs) -> int:
-            return int(np.abs(zs - complex(qx, qy)).argmin())
+            return nearest_by_distance(zs, qx, qy)
 
         def kd_query(qx: float, qy: float, kd: cKDTree = kd) -> int:
             return int(kd.query((qx, qy))[1])

@@ -76,7 +76,7 @@ def run_one(
     starts = [(0.5 * (i % 5), 0.5 * (i // 5), 0.0) for i in range(count)]
     rate = {} if physics_rate_hz is None else {"physics_rate_hz": physics_rate_hz}
     server = SimServer([SimDroneSpec(start_m=s) for s in starts], **rate).start()
-    cache = tempfile.mkdtemp(prefix="rrtapf-bench-toc-")  # cflib warns at every link without
+    cache = tempfile.mkdtemp(prefix="rrtapf-bench-toc-")  # without one cflib warns per link
     links = [SyncCrazyflie(uri, cf=Crazyflie(rw_cache=cache)) for uri in server.uris]
     arrivals = [_Arrivals() for _ in links]
     stop = threading.Event()

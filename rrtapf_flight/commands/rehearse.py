@@ -71,9 +71,9 @@ def run(args: argparse.Namespace) -> int:
 
     for mission in args.missions:
         load_mission(mission)  # a bad file is one line, exit 2, before anything runs
-    todo = select(cases(args.missions, args.quick), args.case) if args.case else None
     if args.list:
-        for case in todo or cases(args.missions, args.quick):
+        todo = cases(args.missions, args.quick)
+        for case in select(todo, args.case) if args.case else todo:
             print(case.label)
         return 0
 

@@ -236,6 +236,25 @@ def _grow_chunk(grow: _Growth, qx_chunk: list[float], qy_chunk: list[float]) -> 
     return None
 
 
+def nearest_by_loop(xs: list[float], ys: list[float], qx: float, qy: float) -> int:
+    """Eq. 2 by a Python loop over the nodes' coordinates (the lowest index on a tie): the
+    fastest way for a few nodes."""
+    best, best_d2 = 0, math.inf
+    for i in range(len(xs)):
+        dx = xs[i] - qx
+        dy = ys[i] - qy
+        d2 = dx * dx + dy * dy
+        if d2 < best_d2:
+            best, best_d2 = i, d2
+    return best
+
+
+def nearest_by_distance(zs: np.ndarray, qx: float, qy: float) -> int:
+    """Eq. 2 by one numpy distance over the nodes as complex numbers (the lowest index on a
+    tie)."""
+    return int(np.abs(zs - complex(qx, qy)).argmin())
+
+
 class _Tree:
     """The RRT's nodes: arrays that double when full, Python lists of the coordinates for the
     scalar loop, and a k-d tree over the older nodes for eq. 2's nearest-node search."""
@@ -283,18 +302,10 @@ class _Tree:
         over the older nodes beyond."""
         n = self.n
         if n <= _NEAREST_LOOP_MAX:
-            xs, ys = self.xs, self.ys
-            best, best_d2 = 0, math.inf
-            for i in range(n):
-                dx = xs[i] - qx
-                dy = ys[i] - qy
-                d2 = dx * dx + dy * dy
-                if d2 < best_d2:
-                    best, best_d2 = i, d2
-            return best
-        q = complex(qx, qy)
+            return nearest_by_loop(self.xs, self.ys, qx, qy)
         if n <= _NEAREST_NUMPY_MAX:
-            return int(np.abs(self.zs[:n] - q).argmin())
+            return nearest_by_distance(self.zs[:n], qx, qy)
+        q = complex(qx, qy)
         k = self._refresh_kd()
         dist, found = self._kd.query((qx, qy))
         if k == n:  # just rebuilt: every node is in the k-d tree

@@ -282,15 +282,7 @@ def _serve_live_view(
 
 def _log_plans(log: GuardedLog, plans: list[UavPlan]) -> None:
     for plan in plans:
-        log.plan(
-            plan.uav_id,
-            plan.raw_path_m,
-            plan.smooth_path_m,
-            iterations=plan.iterations,
-            nodes=len(plan.nodes_m),
-            planning_time_s=plan.planning_time_s,
-            min_clearance_m=plan.min_clearance_m,
-        )
+        log.uav_plan(plan)
 
 
 def _link_uris(
