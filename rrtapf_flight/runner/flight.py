@@ -272,7 +272,7 @@ def _serve_live_view(
 ) -> None:
     """Serve the log's channels to a Foxglove viewer (``--live``) until the flight ends."""
     live = LiveView(writer, *host_port)
-    stack.callback(live.close)
+    stack.callback(live.close, lambda: _close_log(writer, log))  # the log first: its last records
     log.event(now_ns(), "live_view", None, f"serving the flight's channels on {live.url}", "none")
     print(
         f"rrtapf: live view on {live.url} (Foxglove: Open connection, Foxglove WebSocket)",

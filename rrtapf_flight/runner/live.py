@@ -6,17 +6,24 @@ included, as they are written (after the log's reorder window, about 0.1 s). The
 foxglove-sdk's own (Rust, its own threads): logging a message only queues it for each client,
 and a client that reads too slowly loses its oldest messages, so the 50 Hz loop never waits on a
 viewer. It binds to loopback unless a host is given. A viewer that subscribes late gets the
-once-only messages (static scene, UAV bodies, paths) again.
+once-only messages (static scene, UAV bodies, paths) again. At the end the log is closed first
+(its last records, the outcome among them, leave the reorder window) and a subscribed viewer gets
+``SEND_GRACE_S`` to receive them before the server stops.
 """
 
 from __future__ import annotations
 
+import threading
+import time
+from collections.abc import Callable
 from typing import Any
 
 from rrtapf_flight.errors import RrtapfError
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765
+SEND_GRACE_S = 0.3
+"""How long a subscribed viewer gets, after the log's last records, before the server stops."""
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -45,11 +52,20 @@ class LiveView:
         from rrtapf_flight.flightlog import scene
 
         latched = {scene.STATIC, scene.UAVS, scene.PATHS}
+        subscriptions: set[tuple[int, int]] = set()
+        lock = threading.Lock()
+        self._subscriptions, self._lock = subscriptions, lock
 
         class _Listener(ServerListener):  # the other callbacks: its no-op defaults
             def on_subscribe(self, client: Any, channel: Any) -> None:
+                with lock:
+                    subscriptions.add((client.id, channel.id))
                 if channel.topic in latched:
                     log.resend_latched(channel.topic)
+
+            def on_unsubscribe(self, client: Any, channel: Any) -> None:
+                with lock:
+                    subscriptions.discard((client.id, channel.id))
 
         try:
             self._server = foxglove.start_server(
@@ -68,5 +84,15 @@ class LiveView:
     def url(self) -> str:
         return f"ws://{self.host}:{self.port}"
 
-    def close(self) -> None:
-        self._server.stop()
+    def close(self, finish_log: Callable[[], None] | None = None) -> None:
+        """Stop serving; ``finish_log`` first (it closes the log, which hands its last records
+        to the server), then a subscribed viewer gets ``SEND_GRACE_S`` to receive them."""
+        try:
+            if finish_log is not None:
+                finish_log()
+                with self._lock:
+                    watched = bool(self._subscriptions)
+                if watched:
+                    time.sleep(SEND_GRACE_S)
+        finally:
+            self._server.stop()

@@ -185,6 +185,20 @@ def test_that_a_live_viewer_receives_poses_and_the_scene_while_the_mission_flies
     assert f":{viewer.port}" in event["message"]
 
 
+def test_that_a_live_viewer_receives_the_last_records_of_the_flight_too(flight):
+    """The outcome and the last phases (landed) are written after the landing, when the flight
+    ends: the server must not stop before they reach a viewer that is still connected."""
+    counts = flight["viewer"].counts
+    log = read_flight_log(flight["path"])
+    assert counts.get("/rrtapf/outcome", 0) == 1
+    landed = [p for p in log.messages("/rrtapf/phase") if p["phase"] == "landed"]
+    assert len(landed) == len(flight["mission"].uavs)
+    # every phase from the first the viewer could have heard (navigation) to the last
+    phases = log.messages("/rrtapf/phase")
+    first = next(i for i, p in enumerate(phases) if p["phase"] == "navigate")
+    assert counts.get("/rrtapf/phase", 0) >= len(phases) - first
+
+
 def test_that_the_shipped_foxglove_layout_is_generated_and_names_topics_the_log_has(flight):
     shipped = (REPO / "docs" / "foxglove-layout.json").read_text(encoding="utf-8")
     ids = [u.id for u in flight["mission"].uavs]

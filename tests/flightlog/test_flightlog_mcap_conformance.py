@@ -11,7 +11,8 @@ import sys
 import zlib
 from pathlib import Path
 
-from mcap.exceptions import EndOfFile
+import pytest
+from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.records import Channel, DataEnd, Footer, Message
 from mcap.stream_reader import StreamReader
@@ -141,6 +142,11 @@ def test_that_a_log_killed_mid_write_reads_with_ours_and_with_the_reference_read
             pass  # the reference reader's way of saying "truncated"
     assert len(theirs) == 1 + len(poses.t_ns)  # the phase record, then the poses
     assert [m.log_time for m in theirs[1:]] == poses.t_ns.tolist()
+
+    # what docs/flightlog.md says of the reference seeking reader: it takes the file's last
+    # bytes for a footer and fails before any message (a killed log has none)
+    with open(path, "rb") as f, pytest.raises((McapError, struct.error)):
+        next(iter(make_reader(f).iter_messages()))
 
 
 def test_that_the_reference_non_seeking_reader_yields_a_truncated_logs_messages(sample_log):
