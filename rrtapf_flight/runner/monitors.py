@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -64,6 +65,16 @@ class TickSnapshot:
     landing: np.ndarray | None = None
     """(N,) bool: UAVs landing under our command (their lost link is a ``link_lost`` too)."""
 
+    @cached_property
+    def watched(self) -> np.ndarray:
+        """(N,) bool: flying UAVs whose link is up: the per-UAV monitors look at these."""
+        return self.flying & self.link_up
+
+    @cached_property
+    def seen(self) -> np.ndarray:
+        """(N,) bool: watched UAVs with a measured pose."""
+        return self.watched & np.isfinite(self.position_m).all(axis=1)
+
 
 @dataclass(frozen=True)
 class Limits:
@@ -82,15 +93,6 @@ class Limits:
 Monitor = Callable[[TickSnapshot, Limits], Iterator[MonitorEvent]]
 
 
-def _watched(snap: TickSnapshot) -> np.ndarray:
-    """Flying UAVs whose link is up: the per-UAV monitors look at these."""
-    return snap.flying & snap.link_up
-
-
-def _seen(snap: TickSnapshot) -> np.ndarray:
-    return _watched(snap) & np.all(np.isfinite(snap.position_m), axis=1)
-
-
 def link_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     """A UAV under our command (flying or landing) whose link is down."""
     commanded = snap.flying | (snap.landing if snap.landing is not None else False)
@@ -106,7 +108,7 @@ def link_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
 def stale_pose(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     """No pose for ``stale_pose_hold`` (hold the reference) or ``stale_pose_land`` (land)."""
     p = limits.params
-    watched = _watched(snap)
+    watched = snap.watched
     ages = snap.pose_age_s
     for i in np.nonzero(watched & (ages > p.stale_pose_hold_s))[0]:
         land = ages[i] > p.stale_pose_land_s
@@ -120,7 +122,7 @@ def stale_pose(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
 
 def low_battery(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     threshold = limits.params.low_battery_v
-    for i in np.nonzero(_watched(snap) & (snap.battery_v < threshold))[0]:
+    for i in np.nonzero(snap.watched & (snap.battery_v < threshold))[0]:
         yield MonitorEvent(
             "low_battery",
             snap.uav_ids[i],
@@ -132,7 +134,7 @@ def low_battery(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
 def positioning_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     if snap.positioning_ok is None:
         return
-    for i in np.nonzero(_watched(snap) & ~snap.positioning_ok)[0]:
+    for i in np.nonzero(snap.watched & ~snap.positioning_ok)[0]:
         yield MonitorEvent(
             "positioning_lost",
             snap.uav_ids[i],
@@ -144,20 +146,16 @@ def positioning_lost(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEven
 def geofence(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     """A measured pose outside the flight zone (every edge inclusive)."""
     zone = limits.zone
-    x, y, z = snap.position_m.T
-    inside = (
-        (x >= zone.x_min_m)
-        & (x <= zone.x_max_m)
-        & (y >= zone.y_min_m)
-        & (y <= zone.y_max_m)
-        & (z >= zone.z_min_m)
-        & (z <= zone.z_max_m)
+    pos = snap.position_m
+    outside = (pos < (zone.x_min_m, zone.y_min_m, zone.z_min_m)) | (
+        pos > (zone.x_max_m, zone.y_max_m, zone.z_max_m)
     )
-    for i in np.nonzero(_seen(snap) & ~inside)[0]:
+    for i in np.nonzero(snap.seen & outside.any(axis=1))[0]:
+        x, y, z = pos[i]
         yield MonitorEvent(
             "geofence",
             snap.uav_ids[i],
-            f"pose ({x[i]:.2f}, {y[i]:.2f}, {z[i]:.2f}) m is outside the zone",
+            f"pose ({x:.2f}, {y:.2f}, {z:.2f}) m is outside the zone",
             "land_uav",
         )
 
@@ -178,7 +176,7 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
         - radii
     )
     near = surface < p.uav_radius_m + p.min_obstacle_clearance_m
-    near &= (pos[:, None, 2] <= limits.obstacle_heights_m) & _seen(snap)[:, None]
+    near &= (pos[:, None, 2] <= limits.obstacle_heights_m) & snap.seen[:, None]
     for i in np.nonzero(near.any(axis=1))[0]:
         k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
         gap = surface[i, k] - p.uav_radius_m
@@ -204,18 +202,21 @@ def separation(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     pos = snap.position_m
     in_air = flying if snap.in_air is None else (snap.in_air | flying)
     fresh = snap.pose_age_s <= limits.params.stale_pose_land_s
-    index = np.nonzero(in_air & np.all(np.isfinite(pos), axis=1) & (fresh | flying))[0]
+    index = np.nonzero(in_air & np.isfinite(pos).all(axis=1) & (fresh | flying))[0]
     if len(index) < 2:
         return
-    delta = pos[index, None, :] - pos[None, index, :]
-    distance = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
+    delta = pos[index, None, :] - pos[index]
+    squared = np.einsum("ijk,ijk->ij", delta, delta)
+    close = squared < limits.min_separation_m**2
+    if np.count_nonzero(close) == len(index):  # only the diagonal: nobody is close
+        return
     some_flying = flying[index][:, None] | flying[index][None, :]
-    close = np.triu((distance < limits.min_separation_m) & some_flying, k=1)
+    close = np.triu(close & some_flying, k=1)
     for a, b in zip(*np.nonzero(close), strict=True):
         yield MonitorEvent(
             "separation",
             f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}",
-            f"{distance[a, b]:.3f} m apart (< {limits.min_separation_m} m)",
+            f"{np.sqrt(squared[a, b]):.3f} m apart (< {limits.min_separation_m} m)",
             "land_all",
         )
 
