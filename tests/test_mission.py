@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import pytest
@@ -203,7 +204,16 @@ MISTAKES = [
         "overlaps",
     ),
     ("duplicate id", "id: cf2", "id: cf1", 9, "uavs[1].id", "duplicate UAV id"),
-    ("duplicate uri", "E7E7E7E702", "E7E7E7E701", 9, "uavs[1].uri", "duplicate URI"),
+    ("duplicate uri", "E7E7E7E702", "E7E7E7E701", 9, "uavs[1].uri", "reaches the same Crazyflie as"),
+    ("same crazyflie, other spelling", "radio://0/80/2M/E7E7E7E702", "radio://0/080/2M/e7e7e7e701/", 9, "uavs[1].uri", "reaches the same Crazyflie as 'radio://0/80/2M/E7E7E7E701' (line 8)"),
+    ("same crazyflie, other dongle", "radio://0/80/2M/E7E7E7E702", "radio://1/80/2M/E7E7E7E701", 9, "uavs[1].uri", "reaches the same Crazyflie"),
+    ("uri non-ascii digit", "radio://0/80/2M/E7E7E7E701", "radio://\uff10/80/2M/E7E7E7E701", 8, "uavs[0].uri", "neither a number"),
+    ("uri fragment", "radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E701#x", 8, "uavs[0].uri", "fragment"),
+    ("uri option twice", "radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E701?rate_limit=1&rate_limit=2", 8, "uavs[0].uri", "given more than once"),
+    ("uri zero rate limit", "radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E701?rate_limit=0", 8, "uavs[0].uri", "positive integer"),
+    ("uri unclosed ipv6", "radio://0/80/2M/E7E7E7E701", "'udp://[::1:1234'", 8, "uavs[0].uri", "Invalid IPv6 URL"),
+    ("uri user", "radio://0/80/2M/E7E7E7E701", "udp://user:pw@h:1234", 8, "uavs[0].uri", "no user or password"),
+    ("goal near obstacle", "center: [100, 120]", "center: [170, 155]", 12, "obstacles[1]", "within planner.clearance of this obstacle"),
     (
         "unknown uri scheme",
         "radio://0/80/2M/E7E7E7E701",
@@ -217,6 +227,7 @@ MISTAKES = [
     ("start on the floor", "start: [18, 42, 20]", "start: [18, 42, 0]", 8, "uavs[0].start", "below safety.min_altitude"),
     ("start under the margin", "start: [18, 42, 20]}\n", "start: [18, 42, 5]}\n", 8, "uavs[0].start", "below safety.min_altitude"),
     ("start above the margin", "start: [14, 10, 50]", "start: [14, 10, 145]", 9, "uavs[1].start", "minus control.zone_margin"),
+    ("yaw without its unit", "start: [18, 42, 20]}", "start: [18, 42, 20], yaw: 90}", 8, "uavs[0].yaw", "unknown key (did you mean yaw_deg? known: id, start, uri, yaw_deg)"),
     ("yaw out of range", "start: [18, 42, 20]}", "start: [18, 42, 20], yaw_deg: 270}", 8, "uavs[0].yaw_deg", "must be <= 180"),
     ("anchor", "start: [18, 42, 20]}", "start: &s [18, 42, 20]}", 8, "uavs[0].start", "anchors and aliases"),
     ("alias", "start: [14, 10, 50]", "start: *s", 9, "uavs[1].start", "anchors and aliases"),
@@ -224,6 +235,20 @@ MISTAKES = [
     ("deep nesting", "seed: 3", "seed: " + "[" * 40 + "]" * 40, 3, "seed" + "[0]" * 12 + "...", "nested more than 32"),
     ("huge integer", "seed: 3", "seed: " + "9" * 5000, 3, "seed", "too many digits"),
     ("python tag", "seed: 3", "seed: !!python/object:os.system ls", 3, "seed", "cannot read this value"),
+    ("timestamp tag", "seed: 3", "seed: !!timestamp abc", 3, "seed", "cannot read this value as !!timestamp"),
+    ("bool tag", "seed: 3", "seed: !!bool maybe", 3, "seed", "cannot read this value as !!bool"),
+    ("empty int tag", "seed: 3", "seed: !!int ''", 3, "seed", "cannot read this value as !!int"),
+    ("empty float tag", "radius: 10, height: 150}\n  - {center: [100", "radius: !!float '', height: 150}\n  - {center: [100", 11, "obstacles[0].radius", "cannot read this value as !!float"),
+    ("seq tag on a scalar", "goal: [170, 170]", "goal: !!seq abc", 5, "goal", "a list (!!seq) is not a value"),
+    ("a date", "seed: 3", "seed: 2026-12-17", 3, "seed", "a date (!!timestamp) is not a value"),
+    ("binary", "seed: 3", "seed: !!binary aGVsbG8=", 3, "seed", "a bytes (!!binary) is not a value"),
+    ("integer too large for a float", "radius: 10, height", "radius: 1" + "0" * 400 + ", height", 11, "obstacles[0].radius", "an integer of 401 digits is too large"),
+    ("exponent number", "radius: 10, height", "radius: 1e1, height", None, None, None),
+    ("exponent number too large", "radius: 10, height", "radius: 1e400, height", 11, "obstacles[0].radius", "1e400 is too large"),
+    ("control character", "name: test", 'name: "a\\0b"', 1, "name", "contains U+0000, not printable text"),
+    ("merge key", "seed: 3\n", "seed: 3\ncontrol: {<<: {max_speed: 30}}\n", 4, "control", "merge keys (<<) are not allowed"),
+    ("value key", "seed: 3\n", "seed: 3\ncontrol: {=: 30}\n", 4, "control", "value keys (=) are not allowed"),
+    ("empty key", "seed: 3\n", "seed: 3\n'': 1\n", 4, "(top level)", "an empty key"),
     ("second document", "control: {max_speed: 30}\n", "control: {max_speed: 30}\n---\nname: x\n", 15, "(top level)", "second YAML document"),
     (
         "goal outside safe zone",
@@ -254,6 +279,11 @@ MISTAKES = [
 )
 def test_that_each_mistake_names_file_line_and_field(tmp_path, old, new, line, field, words):
     assert old in VALID
+    if line is None:  # not a mistake: the file loads
+        path = tmp_path / "mission.yaml"
+        path.write_text(VALID.replace(old, new, 1))
+        load_mission(str(path))
+        return
     error = load_error(tmp_path, VALID.replace(old, new, 1))
     assert error.line == line, str(error)
     assert error.field == field, str(error)
@@ -290,6 +320,48 @@ def test_that_a_yaml_error_without_a_position_names_the_first_line():
     error = _syntax_error("m.yaml", yaml.YAMLError("the stream ended"), "a: 1\nb: 2\n")
     assert (error.line, error.field, error.message) == (
         1, "(top level)", "YAML syntax error: the stream ended")
+
+
+def test_that_a_lone_surrogate_is_refused_on_its_line(tmp_path):
+    """libyaml refuses the escape as a syntax error, PyYAML's parser reads it and the loader
+    refuses the string (printing it would fail)."""
+    error = load_error(tmp_path, VALID.replace("name: test", 'name: "\\ud800"'))
+    assert error.line == 1, str(error)
+    assert "U+D800" in error.message or "invalid Unicode character escape" in error.message
+
+
+def test_that_a_pipe_or_a_directory_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)  # open() would block until a writer came
+    with pytest.raises(MissionError) as caught:
+        load_mission(str(fifo))
+    assert (caught.value.line, caught.value.field) == (1, "(file)")
+    assert "not a regular file" in caught.value.message
+    with pytest.raises(MissionError) as caught:
+        load_mission(str(tmp_path))
+    assert "is a directory" in caught.value.message
+
+
+def test_that_a_file_of_too_many_values_is_refused_at_the_first_one_over(tmp_path):
+    from rrtapf_flight.mission.yamlnodes import MAX_VALUES
+
+    error = load_error(tmp_path, "bogus: [" + ",".join(["1"] * MAX_VALUES) + "]\n")
+    assert (error.line, error.field) == (1, "(top level)")
+    assert f"more than {MAX_VALUES} values" in error.message
+
+
+def test_that_too_many_uavs_or_obstacles_are_refused_before_they_are_checked(tmp_path):
+    from rrtapf_flight.mission.loader import MAX_UAVS
+    from rrtapf_flight.mission.obstacles import MAX_OBSTACLES
+
+    uav = "  - {id: cf1, uri: radio://0/80/2M/E7E7E7E701, start: [18, 42, 20]}\n"
+    many = VALID.replace(uav, uav * (MAX_UAVS + 1))
+    error = load_error(tmp_path, many)
+    assert (error.line, error.field) == (7, "uavs"), str(error)
+    assert f"a mission flies at most {MAX_UAVS}" in error.message
+    pole = "  - {center: [80, 80], radius: 10, height: 150}\n"
+    error = load_error(tmp_path, VALID.replace(pole, pole * (MAX_OBSTACLES + 1)))
+    assert error.field == "obstacles" and f"at most {MAX_OBSTACLES}" in error.message
 
 
 def test_that_a_missing_file_is_a_mission_error(tmp_path):

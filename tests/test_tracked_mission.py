@@ -46,7 +46,7 @@ def test_that_a_tracked_obstacle_is_loaded_in_si_units(tmp_path):
             "obstacles[1].motion",
             "must be tracked",
         ),
-        ("E7E7E7E7F1", "E7E7E7E701", "obstacles[1].tracked.uri", "already cf1's"),
+        ("E7E7E7E7F1", "E7E7E7E701", "obstacles[1].tracked.uri", "reaches cf1's Crazyflie"),
         ("E7E7E7E7F1", "E7E7E7E7F1X", "obstacles[1].tracked.uri", "address"),
         ("max_speed: 120", "max_speed: -1", "obstacles[1].tracked.max_speed", ">= 0"),
         ("stale_after: 0.3", "stale_after: 0", "obstacles[1].tracked.stale_after", "> 0"),

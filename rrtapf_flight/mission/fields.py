@@ -8,6 +8,7 @@ anything but metres.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import typing
 from typing import Any, Literal
@@ -33,8 +34,10 @@ def mapping(
     for key, child in items.items():
         if key not in allowed:
             known = ", ".join(sorted(allowed))
+            close = difflib.get_close_matches(key, sorted(allowed), n=1)
+            hint = f"did you mean {close[0]}? " if close else ""
             raise MissionError(
-                child.source, child.line, child.path, f"unknown key (known: {known})"
+                child.source, child.line, child.path, f"unknown key ({hint}known: {known})"
             )
     for key in required:
         if key not in items:
@@ -61,7 +64,10 @@ def number(
     value = node.value
     if node.kind != "scalar" or isinstance(value, bool) or not isinstance(value, (int, float)):
         raise node.error(f"must be a number, not {node.describe()}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise node.error(f"an integer of {len(str(value))} digits is too large") from None
     if minimum is not None and (value < minimum or (exclusive and value == minimum)):
         relation = ">" if exclusive else ">="
         raise node.error(f"must be {relation} {_fmt(minimum)}, not {_fmt(value)}")

@@ -31,7 +31,7 @@ from rrtapf_flight.errors import MissionError
 from rrtapf_flight.mission import fields as f
 from rrtapf_flight.mission.model import Box, Mission, RandomLayout, Uav
 from rrtapf_flight.mission.obstacles import parse_obstacles
-from rrtapf_flight.mission.uris import FORMS, uri_problem
+from rrtapf_flight.mission.uris import FORMS, uri_identity, uri_problem
 from rrtapf_flight.mission.yamlnodes import Node, compose_file
 from rrtapf_flight.params.apf import ApfParams
 from rrtapf_flight.params.control import ControlParams, SafetyParams
@@ -69,7 +69,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     safe_zone = _box(items["safe_zone"], scale, with_z=False)
     uavs, start_nodes = _uavs(items["uavs"], scale)
     obstacles = parse_obstacles(
-        items.get("obstacles"), scale, zone, {u.uri: u.id for u in uavs}, _box
+        items.get("obstacles"), scale, zone, {uri_identity(u.uri): u.id for u in uavs}, _box
     )
     layout = _random_layout(items["random_layout"], scale) if "random_layout" in items else None
     planner = f.parameters(items.get("planner"), RrtParams, scale)
@@ -113,7 +113,9 @@ def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
     uavs: list[Uav] = []
     start_nodes: list[Node] = []
     ids: dict[str, Node] = {}
-    uris: dict[str, Node] = {}
+    uris: dict[tuple, Node] = {}
+    if len(entries) > MAX_UAVS:
+        raise node.error(f"{len(entries)} UAVs: a mission flies at most {MAX_UAVS}")
     for entry in entries:
         items = f.mapping(entry, ("id", "uri", "start"), ("yaw_deg",))
         uav_id = f.string(items["id"])
@@ -125,10 +127,14 @@ def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
             raise items["id"].error(
                 f"duplicate UAV id {uav_id!r} (first on line {ids[uav_id].line})"
             )
-        if uri in uris:
-            raise items["uri"].error(f"duplicate URI {uri!r} (first on line {uris[uri].line})")
+        identity = uri_identity(uri)
+        if identity in uris:
+            first = uris[identity]
+            raise items["uri"].error(
+                f"URI {uri!r} reaches the same Crazyflie as {first.value!r} (line {first.line})"
+            )
         ids[uav_id] = items["id"]
-        uris[uri] = items["uri"]
+        uris[identity] = items["uri"]
         start = f.point(items["start"], 3, scale)
         yaw = None
         if "yaw_deg" in items:
@@ -176,9 +182,11 @@ def _check_geometry(
     obstacle_nodes = f.sequence(items["obstacles"]) if "obstacles" in items else []
     for obstacle, node in zip(mission.obstacles, obstacle_nodes, strict=True):
         gap = math.dist(obstacle.center_m, mission.goal_m) - obstacle.radius_m
-        if gap < 0:
+        if gap < clearance:
+            inside = "inside" if gap < 0 else "within planner.clearance of"
             raise node.error(
-                f"the goal {_pt(mission.goal_m, scale, mission.units)} is inside this obstacle"
+                f"the goal {_pt(mission.goal_m, scale, mission.units)} is {inside} this "
+                "obstacle: no path can end there"
             )
     for index, (uav, start_node) in enumerate(zip(mission.uavs, start_nodes, strict=True)):
         x, y, z = uav.start_m
@@ -205,6 +213,8 @@ def _check_geometry(
         raise items["uavs"].error("a mission needs at least one UAV (or a random_layout)")
 
 
+MAX_UAVS = 100
+"""Most UAVs a mission may have (ten Crazyradios carry about 40; swarm30.yaml has 30)."""
 MAX_ZONE_M = 1000.0
 """Largest extent of a flight zone (the paper's simulation study uses 100)."""
 MAX_PATH_POINTS = 500_000

@@ -24,23 +24,30 @@ from __future__ import annotations
 from rrtapf_flight.mission import fields as f
 from rrtapf_flight.mission.model import Box, Obstacle, Tracked
 from rrtapf_flight.mission.motion import REPEATS, ObstacleMotion, bounce, waypoints
-from rrtapf_flight.mission.uris import uri_problem
+from rrtapf_flight.mission.uris import uri_identity, uri_problem
 from rrtapf_flight.mission.yamlnodes import Node
 
 MAX_WAYPOINTS = 1000
+MAX_OBSTACLES = 2000
+"""Most obstacles a mission may list (a room of poles has tens; the APF and the planner stay
+real-time with hundreds)."""
 
 
 def parse_obstacles(
-    node: Node | None, scale: float, zone: Box, uav_uris: dict[str, str], box: object
+    node: Node | None, scale: float, zone: Box, uav_uris: dict[tuple, str], box: object
 ) -> tuple[Obstacle, ...]:
-    """The obstacles of the file; ``uav_uris`` maps each UAV's URI to its id (a tracker may
-    not share one), ``box`` parses a ``{x: [..], y: [..]}`` node into a :class:`Box`."""
+    """The obstacles of the file; ``uav_uris`` maps each UAV's URI identity
+    (:func:`~rrtapf_flight.mission.uris.uri_identity`) to its id (a tracker may not share one),
+    ``box`` parses a ``{x: [..], y: [..]}`` node into a :class:`Box`."""
     if node is None:
         return ()
     obstacles: list[Obstacle] = []
     ids: dict[str, Node] = {}
-    uris: dict[str, str] = {}
-    for index, entry in enumerate(f.sequence(node)):
+    uris: dict[tuple, str] = {}
+    entries = f.sequence(node)
+    if len(entries) > MAX_OBSTACLES:
+        raise node.error(f"{len(entries)} obstacles: a mission has at most {MAX_OBSTACLES}")
+    for index, entry in enumerate(entries):
         items = f.mapping(entry, ("center", "radius"), ("height", "motion", "tracked", "id"))
         center = f.point(items["center"], 2, scale)
         radius = f.number(items["radius"], minimum=0.0, exclusive=True) * scale
@@ -69,19 +76,20 @@ def parse_obstacles(
 
 
 def _tracked(
-    node: Node, scale: float, uav_uris: dict[str, str], seen: dict[str, str], name: str
+    node: Node, scale: float, uav_uris: dict[tuple, str], seen: dict[tuple, str], name: str
 ) -> Tracked:
     items = f.mapping(node, ("uri",), ("max_speed", "stale_after", "predict"))
     uri = f.string(items["uri"])
     problem = uri_problem(uri)
     if problem is not None:
         raise items["uri"].error(problem)
-    owner = uav_uris.get(uri) or seen.get(uri)
+    identity = uri_identity(uri)
+    owner = uav_uris.get(identity) or seen.get(identity)
     if owner is not None:
         raise items["uri"].error(
-            f"URI {uri!r} is already {owner}'s: a tracked obstacle has its own Crazyflie"
+            f"URI {uri!r} reaches {owner}'s Crazyflie: a tracked obstacle has its own"
         )
-    seen[uri] = f"obstacle {name}"
+    seen[identity] = f"obstacle {name}"
     defaults = Tracked(uri)
     speed = (
         f.number(items["max_speed"], minimum=0.0, maximum=100.0 / scale) * scale

@@ -2,7 +2,9 @@
 mission refuses a malformed URI (``FILE:LINE: uavs[0].uri: ...``, exit 2) before anything runs.
 
 :data:`FORMS` maps each scheme to the form shown in messages and to a check of the rest of the
-URI; :mod:`rrtapf_flight.link.uri` adds the cflib driver of each scheme.
+URI; :mod:`rrtapf_flight.link.uri` adds the cflib driver of each scheme. Numbers are ASCII digits
+(``str.isdigit`` would take ``０``), and :func:`uri_identity` says when two spellings reach the
+same Crazyflie (``E7E7E7E701`` and ``e7e7e7e701``, channel ``080`` and ``80``, another dongle).
 """
 
 from __future__ import annotations
@@ -17,11 +19,25 @@ RADIO_CHANNELS = range(0, 126)
 RADIO_DATA_RATES = ("250K", "1M", "2M")
 SIMRADIO_ACK_TIMEOUT_MS = 10.0
 SIMRADIO_RETRIES = 100
+RADIO_DEFAULT_CHANNEL = 2
+RADIO_DEFAULT_DATA_RATE = "2M"
+RADIO_DEFAULT_ADDRESS = 0xE7E7E7E7E7
+"""cflib's defaults for the parts a ``radio://`` URI leaves out."""
+_DIGITS = re.compile(r"[0-9]+")
+
+
+def _query(uri: str) -> dict[str, list[str]]:
+    """The URI's query options; ValueError for one given twice."""
+    query = parse_qs(urlsplit(uri).query, keep_blank_values=True)
+    twice = sorted(key for key, values in query.items() if len(values) > 1)
+    if twice:
+        raise ValueError(f"option(s) {', '.join(twice)} given more than once")
+    return query
 
 
 def simradio_options(uri: str) -> tuple[float, int]:
     """(ack timeout in s, retries) of a ``simradio://`` URI; ValueError when malformed."""
-    query = parse_qs(urlsplit(uri).query)
+    query = _query(uri)
     unknown = set(query) - {"ack_timeout_ms", "retries"}
     if unknown:
         raise ValueError(
@@ -41,8 +57,12 @@ def _host_port_problem(uri: str) -> str | None:
     parts = urlsplit(uri)
     if parts.path not in ("", "/") or parts.query:
         return "expected only host:port after '//'"
+    if parts.username is not None:
+        return "no user or password goes before the host"
     if not parts.hostname:
         return "missing host"
+    if not _DIGITS.fullmatch(parts.netloc.rpartition(":")[2]):
+        return "port must be an integer 1..65535"
     try:
         port = parts.port
     except ValueError:
@@ -68,24 +88,26 @@ def _radio_problem(uri: str) -> str | None:
     dongle = parts.netloc
     if not dongle:
         return "missing dongle number (radio://0/...)"
-    if not (dongle.isdigit() or re.fullmatch(r"[0-9A-Fa-f]{10}", dongle)):
+    if not (_DIGITS.fullmatch(dongle) or re.fullmatch(r"[0-9A-Fa-f]{10}", dongle)):
         return f"dongle {dongle!r} is neither a number nor a 10-digit serial"
     path = [p for p in parts.path.split("/") if p]
     if len(path) > 3:
         return "too many path parts (radio://DONGLE/CHANNEL/RATE/ADDRESS)"
     if path:
-        if not path[0].isdigit() or int(path[0]) not in RADIO_CHANNELS:
+        if not _DIGITS.fullmatch(path[0]) or int(path[0]) not in RADIO_CHANNELS:
             return f"channel {path[0]!r} must be an integer 0..125"
     if len(path) > 1 and path[1] not in RADIO_DATA_RATES:
         return f"data rate {path[1]!r} must be one of {', '.join(RADIO_DATA_RATES)}"
     if len(path) > 2 and not re.fullmatch(r"[0-9A-Fa-f]{1,10}", path[2]):
         return f"address {path[2]!r} must be 1 to 10 hex digits"
-    query = parse_qs(parts.query, keep_blank_values=True)
+    query = _query(uri)
     unknown = set(query) - {"rate_limit"}
     if unknown:
         return f"unknown query option(s) {', '.join(sorted(unknown))} (valid: rate_limit)"
-    if "rate_limit" in query and not query["rate_limit"][0].isdigit():
-        return "rate_limit must be a positive integer (packets per second)"
+    if "rate_limit" in query:
+        limit = query["rate_limit"][0]
+        if not _DIGITS.fullmatch(limit) or int(limit) == 0:
+            return "rate_limit must be a positive integer (packets per second)"
     return None
 
 
@@ -120,7 +142,31 @@ def uri_problem(uri: str) -> str | None:
     if entry is None:
         return f"URI {uri!r}: unknown scheme {scheme_name!r}; valid: {valid_forms()}"
     form, check = entry
-    problem = check(uri)
-    if problem is not None:
+    if "#" in uri:
+        problem: str | None = "a fragment (#...) is not part of a Crazyflie URI"
+    else:
+        try:
+            problem = check(uri)
+        except ValueError as exc:  # urlsplit: an unclosed IPv6 bracket, a port out of range
+            problem = str(exc)
+    if problem:
         return f"URI {uri!r}: {problem} (form: {form})"
     return None
+
+
+def uri_identity(uri: str) -> tuple:
+    """What a valid URI reaches, for telling two spellings of one Crazyflie apart from two
+    Crazyflies: a radio's channel, data rate and address (whichever dongle, cflib's defaults
+    for the parts left out), a network host (lower case) and port, a USB device number."""
+    scheme, _, _ = uri.partition("://")
+    parts = urlsplit(uri)
+    if scheme == "radio":
+        path = [p for p in parts.path.split("/") if p]
+        channel = int(path[0]) if path else RADIO_DEFAULT_CHANNEL
+        rate = path[1] if len(path) > 1 else RADIO_DEFAULT_DATA_RATE
+        address = int(path[2], 16) if len(path) > 2 else RADIO_DEFAULT_ADDRESS
+        return ("radio", channel, rate, address)
+    if scheme == "usb":
+        return ("usb", int(uri[len("usb://") :]))
+    # udp, tcp, simradio: the same host and port is the same drone, whatever the options
+    return (scheme, (parts.hostname or "").lower(), parts.port)

@@ -7,19 +7,26 @@ the dotted field name (``uavs[1].start``). Every failure raises :class:`MissionE
 A mission file may come from anyone, so nothing in it may take long or much memory to reject.
 Before anything is composed, the file's event stream (linear in its size) is checked:
 
-- size at most :data:`MAX_FILE_BYTES`, UTF-8 text (a bad byte is named by its line);
+- a regular file (a FIFO or a device would block or never end), size at most
+  :data:`MAX_FILE_BYTES`, UTF-8 text (a bad byte is named by its line);
+- at most :data:`MAX_VALUES` values (a mission has a few hundred);
 - no anchors or aliases: a mission has no use for them, and nine nested aliases in 450 bytes
   expand to gigabytes (an "alias bomb"), a recursive one to an endless tree;
 - nesting at most :data:`MAX_DEPTH` deep (PyYAML's composer recurses);
 - one document.
 
-Scalars that do not construct (a 5000-digit integer, an unknown ``!!`` tag) are errors on their
-line too.
+Scalars that do not construct (a 5000-digit integer, an unknown or misapplied ``!!`` tag, a
+merge key), strings with control characters or lone surrogates, and values that are not plain
+scalars (dates, binary) are errors on their line too. A plain ``1e-3`` is the number YAML 1.2
+reads (YAML 1.1, PyYAML's, wants ``1.0e-3``). libyaml parses when PyYAML has it (30x faster).
 """
 
 from __future__ import annotations
 
 import math
+import os
+import re
+import stat
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,6 +38,17 @@ MAX_FILE_BYTES = 1 << 20
 """A mission file is a few kilobytes; anything above 1 MiB is refused unread."""
 MAX_DEPTH = 32
 """Deepest nesting of mappings and lists a mission file may have (it needs 4)."""
+MAX_VALUES = 100_000
+"""Most values (scalars, lists, mappings) a mission file may hold: swarm30.yaml has ~300."""
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""libyaml's parser (with PyYAML's safe constructors) where PyYAML was built with it."""
+_EXPONENT_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)[eE][-+]?[0-9]+")
+"""``1e-3``, ``2E5``: numbers in YAML 1.2, strings in YAML 1.1 (which wants a dot)."""
+_SCALAR_TYPES = (str, int, float, bool, type(None))
+_NOT_TEXT = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f\ud800-\udfff]")
+"""Control characters (tab and newline excepted) and lone surrogates: not printable text."""
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_VALUE_TAG = "tag:yaml.org,2002:value"
 TOP = "(top level)"
 FILE = "(file)"
 
@@ -78,7 +96,18 @@ def type_name(value: Any) -> str:
 
 
 def read_text(path: str) -> str:
-    """The file's text, or a MissionError naming the file (too large, unreadable, not UTF-8)."""
+    """The file's text, or a MissionError naming the file (not a regular file, too large,
+    unreadable, not UTF-8)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        raise MissionError(path, 1, FILE, f"cannot read mission file: {exc.strerror}") from None
+    except ValueError as exc:  # a NUL in the path
+        raise MissionError(repr(path), 1, FILE, f"cannot read mission file: {exc}") from None
+    if stat.S_ISDIR(mode):
+        raise MissionError(path, 1, FILE, "is a directory, not a mission file")
+    if not stat.S_ISREG(mode):
+        raise MissionError(path, 1, FILE, "not a regular file (a pipe or a device?)")
     try:
         with open(path, "rb") as handle:
             data = handle.read(MAX_FILE_BYTES + 1)
@@ -135,8 +164,8 @@ class _Position:
 def _check_events(text: str, path: str) -> None:
     """Refuse anchors, aliases, deep nesting and extra documents, from the event stream."""
     position = _Position()
-    documents = 0
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+    documents = values = 0
+    for event in yaml.parse(text, Loader=_LOADER):
         line = event.start_mark.line + 1
         if isinstance(event, yaml.DocumentStartEvent):
             documents += 1
@@ -149,6 +178,11 @@ def _check_events(text: str, path: str) -> None:
             continue
         if not isinstance(event, yaml.NodeEvent):
             continue
+        values += 1
+        if values > MAX_VALUES:
+            raise MissionError(
+                path, line, TOP, f"more than {MAX_VALUES} values: not a mission file"
+            )
         where = position.path(event) or TOP
         if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
             name = event.anchor
@@ -191,14 +225,31 @@ def _syntax_error(path: str, exc: yaml.YAMLError, text: str) -> MissionError:
     return MissionError(path, line, TOP, f"YAML syntax error: {problem}")
 
 
+REPARSE_BYTES = 64 * 1024
+"""Files up to this size that libyaml finds wrong are parsed again by PyYAML for its error."""
+
+
+def _clearer_error(exc: yaml.YAMLError, text: str) -> yaml.YAMLError:
+    """PyYAML's own error for ``text`` where libyaml found one: it names the character or the
+    token it got (libyaml's says less); for a small file only, PyYAML being 30x slower."""
+    if _LOADER is yaml.SafeLoader or len(text) > REPARSE_BYTES:
+        return exc
+    try:
+        for _ in yaml.parse(text, Loader=yaml.SafeLoader):
+            pass
+    except yaml.YAMLError as python_exc:
+        return python_exc
+    return exc
+
+
 def compose_file(path: str) -> Node:
     """Parse ``path`` into a :class:`Node` tree; every problem names its line."""
     text = read_text(path)
     try:
         _check_events(text, path)
     except yaml.YAMLError as exc:
-        raise _syntax_error(path, exc, text) from None
-    loader = yaml.SafeLoader(text)
+        raise _syntax_error(path, _clearer_error(exc, text), text) from None
+    loader = _LOADER(text)
     try:
         root = loader.get_single_node()
         if root is None:
@@ -221,6 +272,48 @@ def _construct(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader)
     except (ValueError, OverflowError, TypeError) as exc:
         why = "a number with too many digits" if "digits" in str(exc) else str(exc)
         raise MissionError(source, line, path or TOP, f"cannot read this value: {why}") from None
+    except Exception:  # noqa: BLE001 - PyYAML's constructors fail in many ways on bad tags
+        raise MissionError(
+            source, line, path or TOP, f"cannot read this value as {_tag(node)}"
+        ) from None
+
+
+def _tag(node: yaml.Node) -> str:
+    return node.tag.replace("tag:yaml.org,2002:", "!!")
+
+
+def _scalar(node: yaml.ScalarNode, path: str, source: str, loader: yaml.SafeLoader) -> Any:
+    """The Python value of a scalar node: a plain scalar, readable text, finite numbers."""
+    line = node.start_mark.line + 1
+    if node.tag in (_MERGE_TAG, _VALUE_TAG):
+        what = "merge keys (<<)" if node.tag == _MERGE_TAG else "value keys (=)"
+        raise MissionError(
+            source, line, path or TOP, f"YAML {what} are not allowed in a mission file"
+        )
+    if not node.style and node.tag == "tag:yaml.org,2002:str":  # plain: None, libyaml ""
+        if _EXPONENT_NUMBER.fullmatch(node.value):
+            value: Any = float(node.value)
+            if not math.isfinite(value):
+                raise MissionError(source, line, path or TOP, f"{node.value} is too large")
+            return value
+    value = _construct(node, path, source, loader)
+    if not isinstance(value, _SCALAR_TYPES):
+        raise MissionError(
+            source,
+            line,
+            path or TOP,
+            f"a {type_name(value)} ({_tag(node)}) is not a value a mission file may hold",
+        )
+    if isinstance(value, str) and (bad := _NOT_TEXT.search(value)) is not None:
+        raise MissionError(
+            source,
+            line,
+            path or TOP,
+            f"contains U+{ord(bad.group()):04X}, not printable text",
+        )
+    if isinstance(value, float) and not math.isfinite(value):
+        raise MissionError(source, line, path or TOP, f"must be a finite number, not {value}")
+    return value
 
 
 def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> Node:
@@ -231,7 +324,9 @@ def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> N
             key_line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
                 raise MissionError(source, key_line, path or TOP, "keys must be names")
-            key = str(_construct(key_node, path, source, loader))
+            key = str(_scalar(key_node, path, source, loader))
+            if not key.strip():
+                raise MissionError(source, key_line, path or TOP, "an empty key")
             if key in children:
                 raise MissionError(source, key_line, join_path(path, key), "duplicate key")
             child = _walk(value_node, join_path(path, key), source, loader)
@@ -243,7 +338,4 @@ def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> N
             _walk(item, f"{path}[{index}]", source, loader) for index, item in enumerate(node.value)
         ]
         return Node("seq", line, path, source, items=elements)
-    value = _construct(node, path, source, loader)
-    if isinstance(value, float) and not math.isfinite(value):
-        raise MissionError(source, line, path or TOP, f"must be a finite number, not {value}")
-    return Node("scalar", line, path, source, value=value)
+    return Node("scalar", line, path, source, value=_scalar(node, path, source, loader))

@@ -34,6 +34,7 @@ from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.controller.reference import zone_limits
 from rrtapf_flight.errors import LinkError, PreflightError, RrtapfError
 from rrtapf_flight.flightlog import FlightLogWriter
+from rrtapf_flight.flightlog import default_log_path as flightlog_default_path
 from rrtapf_flight.link import PreflightParams, SwarmLinks
 from rrtapf_flight.link.board import TelemetryBoard
 from rrtapf_flight.link.budget import (
@@ -166,8 +167,9 @@ class FlightReport:
 
 
 def default_log_path(mission: Mission) -> str:
-    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
-    return str(Path("logs") / f"{mission.name}-{stamp}.mcap")
+    """``logs/<mission name, made safe for a file name>-<UTC start>.mcap``: a name such as
+    ``../../x`` or ``a/b`` stays one file in ``logs/``."""
+    return str(flightlog_default_path(mission.name, datetime.now(timezone.utc)))
 
 
 def fly_mission(
