@@ -67,6 +67,20 @@ HOSTILE = [
     "0",
     "1e-12",
     "1000000000",
+    "!!timestamp abc",
+    "!!bool maybe",
+    "!!int ''",
+    "!!float ''",
+    "1" + "0" * 400,
+    "!!seq abc",
+    "!!map x",
+    "'udp://[::1:1234'",
+    '"\\ud800"',
+    '"a\\0b"',
+    "{<<: {a: 1}}",
+    "=",
+    "1e9",
+    "''",
 ]
 
 
@@ -206,6 +220,70 @@ COMMANDS = {
     "replay": ["--tolerance", "--collision-distance", "--spacing"],
     "rehearse": ["--jobs"],
 }
+
+
+FOUND_BY_HAND = [
+    ["sim", "--count", "2", "--base-port", "65535", "--duration", "1"],
+    ["sim", "--count", "100000", "--duration", "1"],
+    ["sim", "--count", "1", "--host", "::1", "--duration", "1"],
+    ["sim", "--count", "-1"],
+    ["fly", "MISSION", "--sim", "--log", "/dev/full"],
+    ["fly", "MISSION", "--sim", "--log", "~nouser_rrtapf/x.mcap"],
+    ["fly", "MISSION", "--sim", "--live", "256.256.256.256:80"],
+    ["fly", "MISSION", "--sim", "--live", "nonexistent.invalid:8765"],
+    ["fly", "MISSION", "--sim", "--seed", "\uff11"],
+    ["fly", "MISSION", "--sim", "--seed", " 1"],
+    ["fly", "MISSION", "--sim", "--seed", "1_0"],
+    ["fly", "MISSION", "--sim", "--sim-fault", "0:drop="],
+    ["fly", "MISSION", "--sim", "--sim-fault", "\uff10:drop"],
+    ["fly", "MISSION", "--sim", "--sim-fault", "0 :drop"],
+    ["fly", "MISSION", "--sim", "--time-limit", "0x10"],
+    ["fly", "MISSION", "--uri", "cf1=udp://[::1:5"],
+    ["fly", "MISSION", "--uri", "cf1=radio://0/80/2M/E7E7E7E702"],
+    [
+        "fly",
+        "MISSION",
+        "--uri",
+        "cf1=radio://0/80/2M/E7E7E7E7AA",
+        "--uri",
+        "cf1=radio://0/80/2M/E7E7E7E7BB",
+    ],
+    ["plan", "MISSION", "--plot", "DIR"],
+    ["replay", "README.md", "--plot", "/nonexistent_dir/d"],
+    ["replay", "README.md", "--export", "csv", "/nonexistent_dir/d"],
+    ["replay", "/dev/zero"],
+    ["replay", "DIR"],
+    ["rehearse", "MISSION", "--keep-logs", "/nonexistent_dir/d"],
+    ["rehearse", "MISSION", "--keep-logs", "MISSION"],
+    ["paper-sim", "--seeds", "1", "--plot", "MISSION"],
+    ["paper-sim", "--seeds", "1", "--set", "k_att=1e400"],
+    ["plan", "FIFO"],
+]
+"""Command lines a hostile probe found to give a traceback, hang, or run (each refused now)."""
+
+
+@pytest.mark.parametrize("argv", FOUND_BY_HAND, ids=[" ".join(a) for a in FOUND_BY_HAND])
+def test_that_each_bad_command_line_found_by_hand_is_one_line_with_exit_status_2(
+    argv, tmp_path, capsys
+):
+    import os
+
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    table3 = str(REPO / "missions" / "table3.yaml")
+    names = {"MISSION": table3, "DIR": str(tmp_path), "FIFO": str(fifo)}
+    argv = [names.get(a, a) for a in argv]
+    started = time.process_time()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            status = cli.main(argv)
+    except SystemExit as exit_:
+        status = exit_.code
+    err = capsys.readouterr().err
+    assert status == 2, (argv, status, err)
+    assert len(err.strip().splitlines()) == 1, (argv, err)
+    assert "Traceback" not in err
+    assert time.process_time() - started < CPU_LIMIT_S, argv
 
 
 @pytest.mark.parametrize("seed", range(400))

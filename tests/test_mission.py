@@ -234,6 +234,7 @@ MISTAKES = [
     ("recursive alias", "seed: 3", "seed: &a [*a, *a]", 3, "seed", "anchors and aliases"),
     ("deep nesting", "seed: 3", "seed: " + "[" * 40 + "]" * 40, 3, "seed" + "[0]" * 12 + "...", "nested more than 32"),
     ("huge integer", "seed: 3", "seed: " + "9" * 5000, 3, "seed", "too many digits"),
+    ("seed too large", "seed: 3", "seed: " + str(2**63), 3, "seed", "must be <= 9223372036854775807"),
     ("python tag", "seed: 3", "seed: !!python/object:os.system ls", 3, "seed", "cannot read this value"),
     ("timestamp tag", "seed: 3", "seed: !!timestamp abc", 3, "seed", "cannot read this value as !!timestamp"),
     ("bool tag", "seed: 3", "seed: !!bool maybe", 3, "seed", "cannot read this value as !!bool"),

@@ -13,7 +13,11 @@ navigation) and KIND one of :data:`FAULT_KINDS`.
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import math
+import re
+import socket
+import stat
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +34,11 @@ FAULT_KINDS = {
 }
 """Fault kinds and what their value means."""
 _NEEDS_VALUE = {"loss", "latency", "stall", "low-battery", "push"}
+_DECIMAL = re.compile(r"[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?")
+"""A number as people type it, in ASCII (``float`` also takes ``１``, `` 1``, ``1_0``, ``nan``)."""
+_INTEGER = re.compile(r"[-+]?[0-9]+")
+_HOST_LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+_HOST_NAME = re.compile(rf"(?=.{{1,253}}$){_HOST_LABEL}(\.{_HOST_LABEL})*\.?")
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -41,10 +50,11 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if text.lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    if not _DECIMAL.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number")
+    value = float(text)
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
     return value
@@ -71,50 +81,112 @@ def positive_number(text: str) -> float:
     return value
 
 
-def non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+def _integer(text: str, minimum: int) -> int:
+    if not _INTEGER.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer")
+    value = int(text)
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= {minimum}")
     if value >= 2**63:
         raise argparse.ArgumentTypeError(f"{text!r} is too large")
     return value
 
 
+def non_negative_int(text: str) -> int:
+    return _integer(text, 0)
+
+
 def port(text: str) -> int:
-    value = non_negative_int(text)
+    value = _integer(text, 0)
     if not 1 <= value <= 65535:
         raise argparse.ArgumentTypeError(f"{text!r} must be a port 1..65535")
     return value
 
 
 def live_address(text: str) -> tuple[str, int]:
-    """``[HOST:]PORT`` of the live view."""
+    """``[HOST:]PORT`` of the live view: HOST an IP address or a name that resolves."""
     from rrtapf_flight.runner.live import parse_address
 
     try:
-        return parse_address(text)
+        host, port_number = parse_address(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+    bare = host[1:-1] if host.startswith("[") and host.endswith("]") else host
+    try:
+        ipaddress.ip_address(bare)
+    except ValueError:
+        if not _HOST_NAME.fullmatch(bare) or bare.replace(".", "").isdigit():
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: {host!r} is neither an IP address nor a host name"
+            ) from None
+        try:
+            socket.getaddrinfo(bare, port_number)
+        except (OSError, UnicodeError) as exc:
+            raise argparse.ArgumentTypeError(f"{text!r}: host {host!r}: {exc}") from None
+    return bare, port_number
+
+
+def ipv4_host(text: str) -> str:
+    """An address the simulator can bind: IPv4 (cflib's UDP driver speaks only IPv4)."""
+    if text == "localhost":
+        return text
+    try:
+        return str(ipaddress.IPv4Address(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an IPv4 address (cflib's UDP driver speaks only IPv4)"
+        ) from None
 
 
 def positive_int(text: str) -> int:
-    value = non_negative_int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 1")
-    return value
+    return _integer(text, 1)
+
+
+def _expanded(text: str) -> Path:
+    try:
+        return Path(text).expanduser()
+    except RuntimeError as exc:  # ~user of no such user
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
+def _existing_kind(path: Path) -> int | None:
+    """The ``st_mode`` of ``path`` (None: nothing there)."""
+    try:
+        return path.stat().st_mode
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as exc:
+        raise argparse.ArgumentTypeError(f"{str(path)!r}: {exc}") from None
 
 
 def new_file(text: str) -> str:
-    """A file to write: its directory must exist (nothing is created at the caller's whim)."""
+    """A file to write: its directory must exist (nothing is created at the caller's whim),
+    and what is there, if anything, a regular file (``/dev/full``, a directory: refused)."""
     if not text or text.endswith(("/", "\\")):
         raise argparse.ArgumentTypeError(f"{text!r} is not a file name")
-    parent = Path(text).expanduser().parent
-    if not parent.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r}: directory {str(parent)!r} does not exist")
-    return text
+    path = _expanded(text)
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: directory {str(path.parent)!r} does not exist")
+    mode = _existing_kind(path)
+    if mode is not None and not stat.S_ISREG(mode):
+        kind = "a directory" if stat.S_ISDIR(mode) else "not a regular file"
+        raise argparse.ArgumentTypeError(f"{text!r} is {kind}")
+    return str(path)
+
+
+def output_dir(text: str) -> str:
+    """A directory to write files into: made if missing, but only inside one that exists."""
+    if not text:
+        raise argparse.ArgumentTypeError("'' is not a directory name")
+    path = _expanded(text)
+    mode = _existing_kind(path)
+    if mode is not None:
+        if not stat.S_ISDIR(mode):
+            raise argparse.ArgumentTypeError(f"{text!r} exists and is not a directory")
+        return str(path)
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: directory {str(path.parent)!r} does not exist")
+    return str(path)
 
 
 @dataclass(frozen=True)
@@ -158,12 +230,14 @@ def fault_spec(text: str) -> FaultSpec:
     spec, at_sign, at = text.partition("@")
     index_text, colon, kind_value = spec.partition(":")
     kind, _, value_text = kind_value.partition("=")
-    if not colon or not index_text.strip().isdigit():
+    if not colon or not re.fullmatch(r"[0-9]+", index_text):
         raise argparse.ArgumentTypeError(f"{text!r}: expected INDEX:KIND[=VALUE][@S]")
     if kind not in FAULT_KINDS:
         raise argparse.ArgumentTypeError(
             f"{text!r}: unknown kind {kind!r}; valid: {', '.join(FAULT_KINDS)}"
         )
+    if "=" in kind_value and not value_text:
+        raise argparse.ArgumentTypeError(f"{text!r}: '=' without a value")
     if kind in _NEEDS_VALUE and not value_text:
         raise argparse.ArgumentTypeError(
             f"{text!r}: {kind} needs a value ({kind}={FAULT_KINDS[kind].split(':')[0]})"

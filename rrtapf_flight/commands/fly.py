@@ -18,7 +18,7 @@ from typing import Any
 
 from rrtapf_flight.commands import args
 from rrtapf_flight.errors import UsageError
-from rrtapf_flight.mission.uris import uri_problem
+from rrtapf_flight.mission.uris import uri_identity, uri_problem
 from rrtapf_flight.runner.flight import FlightOptions, FlightSignal, fly_mission
 from rrtapf_flight.runner.interrupts import SIGNALS
 from rrtapf_flight.runner.live import DEFAULT_HOST, DEFAULT_PORT
@@ -118,6 +118,17 @@ def add_parser(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
+def _check_distinct_crazyflies(mission: Any, overrides: dict[str, str]) -> None:
+    """After ``--uri``, every UAV and tracked obstacle still reaches a Crazyflie of its own."""
+    owners: dict[tuple, str] = {}
+    reached = [(u.id, overrides.get(u.id, u.uri)) for u in mission.uavs]
+    reached += [(o.id, o.tracked.uri) for o in mission.obstacles if o.tracked is not None]
+    for name, uri in reached:
+        other = owners.setdefault(uri_identity(uri), name)
+        if other != name:
+            raise UsageError(f"--uri: {name} and {other} would reach the same Crazyflie ({uri})")
+
+
 def run(ns: argparse.Namespace) -> int:
     from rrtapf_flight.mission import load_mission
 
@@ -136,7 +147,10 @@ def run(ns: argparse.Namespace) -> int:
         problem = uri_problem(uri)
         if problem is not None:
             raise UsageError(f"--uri {item}: {problem}")
+        if uav_id in overrides:
+            raise UsageError(f"--uri {item}: {uav_id} is given a URI twice")
         overrides[uav_id] = uri
+    _check_distinct_crazyflies(mission, overrides)
     if ns.sim and overrides:
         raise UsageError("--uri and --sim exclude each other")
     time_limit = ns.time_limit or mission.control.time_limit_s

@@ -69,6 +69,7 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--plot",
         metavar="DIR",
+        type=arg_types.output_dir,
         default=None,
         help="write Fig. 2/4/5-like PNGs for the first seed into DIR",
     )

@@ -58,6 +58,7 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--keep-logs",
         metavar="DIR",
+        type=arg_types.output_dir,
         default=None,
         help="keep every run's flight log in DIR (default: discarded)",
     )

@@ -36,6 +36,7 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--plot",
         metavar="DIR",
+        type=arg_types.output_dir,
         default=None,
         help="write Figs. 2/3, 4, 5, 7, 8 as PNG files into DIR",
     )

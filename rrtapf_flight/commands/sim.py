@@ -16,6 +16,7 @@ from typing import Any
 
 from rrtapf_flight.commands import args as arg_types
 from rrtapf_flight.errors import UsageError
+from rrtapf_flight.mission.loader import MAX_UAVS
 
 DESCRIPTION = """Run simulated Crazyflies that answer CRTP over UDP like the firmware does,
 until Ctrl-C (or --duration). Drone i listens on UDP port BASE+i: connect cflib or the
@@ -30,6 +31,10 @@ up to about 0.5 m from their start (the figure-8 +-0.99 m of ``autonomous_sequen
 runs in x alone), so scripts run against neighbouring drones keep clear."""
 
 
+MAX_COUNT = MAX_UAVS
+"""Most drones ``--count`` simulates (a mission flies at most as many UAVs)."""
+
+
 def add_parser(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "sim",
@@ -42,7 +47,12 @@ def add_parser(subparsers: Any) -> None:
         type=arg_types.positive_int,
         help=f"N drones in a row along x, {COUNT_SPACING_M:g} m apart (without a mission)",
     )
-    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument(
+        "--host",
+        type=arg_types.ipv4_host,
+        default="127.0.0.1",
+        help="IPv4 address to bind (default 127.0.0.1)",
+    )
     p.add_argument(
         "--base-port",
         type=arg_types.port,
@@ -105,11 +115,21 @@ def build_server(args: argparse.Namespace) -> Any:
     if args.mission:
         from rrtapf_flight.mission import load_mission
 
-        return SimServer.from_mission(load_mission(args.mission), base_port=args.base_port, **opts)
+        mission = load_mission(args.mission)
+        _check_ports(args.base_port, len(mission.uavs) + len(mission.tracked_indices()))
+        return SimServer.from_mission(mission, base_port=args.base_port, **opts)
     if args.count is None:
         raise UsageError("give a MISSION file or --count N (N >= 1)")
+    if args.count > MAX_COUNT:
+        raise UsageError(f"--count {args.count}: at most {MAX_COUNT} drones")
+    _check_ports(args.base_port, args.count)
     drones = [SimDroneSpec(start_m=(COUNT_SPACING_M * i, 0.0, 0.0)) for i in range(args.count)]
     return SimServer(drones, base_port=args.base_port, **opts)
+
+
+def _check_ports(base_port: int, count: int) -> None:
+    if base_port + count - 1 > 65535:
+        raise UsageError(f"{count} drones from --base-port {base_port} need UDP ports past 65535")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -8,6 +8,7 @@ are decoded per channel on first use.
 from __future__ import annotations
 
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -356,6 +357,8 @@ def read_flight_log(path: str | os.PathLike[str]) -> FlightLog:
     """
     path = Path(path)
     try:
+        if not stat.S_ISREG(path.stat().st_mode):  # a FIFO, /dev/zero: would block or never end
+            raise FlightLogError(f"{path}: not a regular file, so not a flight log")
         data = path.read_bytes()
     except OSError as exc:
         raise FlightLogError(f"{path}: cannot read flight log: {exc.strerror or exc}") from exc

@@ -76,12 +76,14 @@ def number(
     return value
 
 
-def integer(node: Node, *, minimum: int | None = None) -> int:
+def integer(node: Node, *, minimum: int | None = None, maximum: int | None = None) -> int:
     value = node.value
     if node.kind != "scalar" or isinstance(value, bool) or not isinstance(value, int):
         raise node.error(f"must be an integer, not {node.describe()}")
     if minimum is not None and value < minimum:
         raise node.error(f"must be >= {minimum}, not {value}")
+    if maximum is not None and value > maximum:
+        raise node.error(f"must be <= {maximum}, not {value}")
     return int(value)
 
 

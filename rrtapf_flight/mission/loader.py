@@ -62,7 +62,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     name = f.string(items["name"])
     units = f.string(items["units"], choices=tuple(f.UNIT_SCALES_M))
     scale = f.UNIT_SCALES_M[units]
-    seed = f.integer(items["seed"], minimum=0) if "seed" in items else 0
+    seed = f.integer(items["seed"], minimum=0, maximum=MAX_SEED) if "seed" in items else 0
     zone = _box(items["flight_zone"], scale, with_z=True)
     goal_node = items["goal"]
     goal = f.point(goal_node, 2, scale)
@@ -213,6 +213,8 @@ def _check_geometry(
         raise items["uavs"].error("a mission needs at least one UAV (or a random_layout)")
 
 
+MAX_SEED = 2**63 - 1
+"""The largest seed (as ``--seed`` takes it)."""
 MAX_UAVS = 100
 """Most UAVs a mission may have (ten Crazyradios carry about 40; swarm30.yaml has 30)."""
 MAX_ZONE_M = 1000.0

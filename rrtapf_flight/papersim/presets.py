@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import typing
 from collections.abc import Iterable
 
@@ -44,10 +45,14 @@ def _convert(current: object, text: str) -> object:
             raise ValueError(text)
         return text.lower() in ("1", "true", "yes")
     if isinstance(current, int):
+        if not re.fullmatch(r"[-+]?[0-9]+", text):  # int() takes " 1", "1_0", fullwidth digits
+            raise ValueError(text)
         return int(text)
     if isinstance(current, float):
+        if not re.fullmatch(r"[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?|[-+]?inf", text):
+            raise ValueError(text)
         value = float(text)
-        if math.isnan(value):
+        if math.isinf(value) and "inf" not in text:  # 1e400 overflows; "inf" means "no limit"
             raise ValueError(text)
         return value
     return text

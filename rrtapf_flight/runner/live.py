@@ -82,7 +82,8 @@ class LiveView:
 
     @property
     def url(self) -> str:
-        return f"ws://{self.host}:{self.port}"
+        host = f"[{self.host}]" if ":" in self.host else self.host  # an IPv6 address
+        return f"ws://{host}:{self.port}"
 
     def close(self, finish_log: Callable[[], None] | None = None) -> None:
         """Stop serving; ``finish_log`` first (it closes the log, which hands its last records

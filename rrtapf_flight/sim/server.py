@@ -285,17 +285,17 @@ class SimServer:
         n = len(self.specs)
         if self.base_port is not None:
             socks = _bind_range(self.host, self.base_port, n)
-            if socks is None:
+            if isinstance(socks, OSError):
                 raise LinkError(
                     f"cannot bind UDP {self.host}:{self.base_port}.."
-                    f"{self.base_port + n - 1}: a port is in use"
+                    f"{self.base_port + n - 1}: {socks.strerror or socks}"
                 )
             return socks
         rng = random.Random()
         for _ in range(100):
             base = rng.randrange(20000, 60000 - n)
             socks = _bind_range(self.host, base, n)
-            if socks is not None:
+            if not isinstance(socks, OSError):
                 self.base_port = base
                 return socks
         raise LinkError(f"found no {n} free consecutive UDP ports on {self.host}")
@@ -542,17 +542,19 @@ RECEIVE_BUFFER_BYTES = 1 << 20
 """Receive buffer of each drone's socket."""
 
 
-def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | None:
+def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | OSError:
+    """``n`` UDP sockets on consecutive ports from ``base``, or why not (the first failure:
+    a port in use, an address this machine does not have, ...)."""
     socks: list[socket.socket] = []
     for i in range(n):
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind((host, base + i))
-        except OSError:
+        except (OSError, OverflowError) as exc:
             sock.close()
             for s in socks:
                 s.close()
-            return None
+            return exc if isinstance(exc, OSError) else OSError(str(exc))
         sock.setblocking(False)
         # cflib never resends on UDP: a request the kernel drops for a full buffer hangs it,
         # so leave room for bursts (the kernel caps this at net.core.rmem_max)

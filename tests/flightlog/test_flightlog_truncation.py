@@ -124,8 +124,19 @@ def test_that_a_newer_format_version_names_both_versions(tmp_path):
 def test_that_a_missing_file_or_a_directory_is_a_flight_log_error(tmp_path):
     with pytest.raises(FlightLogError, match="cannot read"):
         read_flight_log(tmp_path / "nope.mcap")
-    with pytest.raises(FlightLogError, match="cannot read"):
+    with pytest.raises(FlightLogError, match="not a regular file"):
         read_flight_log(tmp_path)
+
+
+def test_that_a_device_or_a_pipe_is_refused_without_reading_it(tmp_path):
+    import os
+
+    with pytest.raises(FlightLogError, match="not a regular file"):
+        read_flight_log("/dev/zero")  # read_bytes() would never return
+    fifo = tmp_path / "fifo.mcap"
+    os.mkfifo(fifo)  # open() would block until a writer came
+    with pytest.raises(FlightLogError, match="not a regular file"):
+        read_flight_log(fifo)
 
 
 def test_that_a_flipped_byte_in_a_closed_log_is_a_crc_error(tmp_path):
