@@ -258,6 +258,14 @@ FOUND_BY_HAND = [
     ["paper-sim", "--seeds", "1", "--plot", "MISSION"],
     ["paper-sim", "--seeds", "1", "--set", "k_att=1e400"],
     ["plan", "FIFO"],
+    ["paper-sim", "--seeds", "1", "--plot", "/proc/self"],
+    ["paper-sim", "--seeds", "999999999999"],
+    ["paper-sim", "--seeds", "1", "--max-epochs", "999999999999"],
+    ["sim", "--count", "1", "--duration", "1e300"],
+    ["fly", "MISSION", "--sim", "--log", "MISSION"],
+    ["fly", "MISSION", "--sim", "--link-workers", "1000"],
+    ["plan", "MISSION", "--plot", "MISSION"],
+    ["rehearse", "MISSION", "--jobs", "1000"],
 ]
 """Command lines a hostile probe found to give a traceback, hang, or run (each refused now)."""
 

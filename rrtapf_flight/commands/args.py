@@ -60,10 +60,16 @@ def _number(text: str) -> float:
     return value
 
 
+MAX_SECONDS = 1e6
+"""The longest duration any option takes (11.6 days): ``1e300`` is a typo, not a plan."""
+
+
 def positive_seconds(text: str) -> float:
     value = _number(text)
     if not value > 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be > 0 seconds")
+    if value > MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"{text!r} must be <= {MAX_SECONDS:g} seconds")
     return value
 
 
@@ -94,6 +100,19 @@ def _integer(text: str, minimum: int) -> int:
 
 def non_negative_int(text: str) -> int:
     return _integer(text, 0)
+
+
+def int_in(minimum: int, maximum: int) -> Any:
+    """An argparse type of an integer in ``minimum..maximum``."""
+
+    def parse(text: str) -> int:
+        value = _integer(text, minimum)
+        if value > maximum:
+            raise argparse.ArgumentTypeError(f"{text!r} must be <= {maximum}")
+        return value
+
+    parse.__name__ = f"integer {minimum}..{maximum}"
+    return parse
 
 
 def port(text: str) -> int:
@@ -159,11 +178,14 @@ def _existing_kind(path: Path) -> int | None:
         raise argparse.ArgumentTypeError(f"{str(path)!r}: {exc}") from None
 
 
-def new_file(text: str) -> str:
+def new_file(text: str, suffixes: tuple[str, ...] = ()) -> str:
     """A file to write: its directory must exist (nothing is created at the caller's whim),
-    and what is there, if anything, a regular file (``/dev/full``, a directory: refused)."""
+    and what is there, if anything, a regular file (``/dev/full``, a directory: refused);
+    with ``suffixes``, its name ends in one (so that a typo cannot overwrite a mission)."""
     if not text or text.endswith(("/", "\\")):
         raise argparse.ArgumentTypeError(f"{text!r} is not a file name")
+    if suffixes and not text.lower().endswith(suffixes):
+        raise argparse.ArgumentTypeError(f"{text!r}: the file name must end in {suffixes[0]}")
     path = _expanded(text)
     if not path.parent.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r}: directory {str(path.parent)!r} does not exist")
@@ -172,6 +194,16 @@ def new_file(text: str) -> str:
         kind = "a directory" if stat.S_ISDIR(mode) else "not a regular file"
         raise argparse.ArgumentTypeError(f"{text!r} is {kind}")
     return str(path)
+
+
+def mcap_file(text: str) -> str:
+    """A flight log to write: :func:`new_file` named ``*.mcap``."""
+    return new_file(text, (".mcap",))
+
+
+def image_file(text: str) -> str:
+    """A figure to write: :func:`new_file` named ``*.png`` (or ``.svg``, ``.pdf``, ``.jpg``)."""
+    return new_file(text, (".png", ".svg", ".pdf", ".jpg", ".jpeg"))
 
 
 def output_dir(text: str) -> str:

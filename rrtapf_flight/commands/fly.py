@@ -18,6 +18,7 @@ from typing import Any
 
 from rrtapf_flight.commands import args
 from rrtapf_flight.errors import UsageError
+from rrtapf_flight.mission.loader import MAX_UAVS
 from rrtapf_flight.mission.uris import uri_identity, uri_problem
 from rrtapf_flight.runner.flight import FlightOptions, FlightSignal, fly_mission
 from rrtapf_flight.runner.interrupts import SIGNALS
@@ -49,7 +50,7 @@ def add_parser(subparsers: Any) -> None:
         "--log",
         metavar="FILE.mcap",
         default=None,
-        type=args.new_file,
+        type=args.mcap_file,
         help="flight log path, in an existing directory (default: "
         "logs/<mission>-<UTC time>.mcap, logs/ created if needed)",
     )
@@ -95,7 +96,7 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--link-workers",
-        type=args.non_negative_int,
+        type=args.int_in(0, MAX_UAVS),
         default=None,
         metavar="N",
         help="processes that own the cflib links (every UAV of one Crazyradio "

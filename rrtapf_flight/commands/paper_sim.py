@@ -40,7 +40,7 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--seeds",
-        type=arg_types.positive_int,
+        type=arg_types.int_in(1, 100_000),
         default=10,
         metavar="N",
         help="number of random layouts (default 10)",
@@ -54,14 +54,14 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--workers",
-        type=arg_types.positive_int,
+        type=arg_types.int_in(1, 256),
         default=None,
         metavar="K",
         help="worker processes (default: the number of CPUs)",
     )
     parser.add_argument(
         "--max-epochs",
-        type=arg_types.positive_int,
+        type=arg_types.int_in(1, 1_000_000),
         default=None,
         metavar="E",
         help="epoch budget per run (default: Table I's 10000)",
@@ -133,7 +133,10 @@ def run(args: argparse.Namespace) -> int:
         from rrtapf_flight.plots.papersim_plot import plot_all
 
         recorded = run_seed(mission, seeds[0], params, record=True)
-        summary["plots"] = plot_all(args.plot, recorded)
+        try:
+            summary["plots"] = plot_all(args.plot, recorded)
+        except OSError as exc:
+            raise UsageError(f"--plot {args.plot}: cannot write: {exc.strerror or exc}") from None
     if args.json:
         summary["runs"] = [r.deterministic() for r in results]
         json.dump(summary, sys.stdout, indent=1, default=float)

@@ -44,7 +44,7 @@ def add_parser(subparsers: Any) -> None:
         "--plot",
         metavar="FILE.png",
         default=None,
-        type=arg_types.new_file,
+        type=arg_types.image_file,
         help="draw zone, obstacles, trees and paths to this PNG (matplotlib)",
     )
     parser.set_defaults(func=run)

@@ -49,7 +49,7 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--jobs",
-        type=arg_types.positive_int,
+        type=arg_types.int_in(1, 64),
         default=DEFAULT_JOBS,
         metavar="K",
         help="flights at a time (default: one per two CPUs, "

@@ -114,7 +114,10 @@ def run(args: argparse.Namespace) -> int:
 
         mission = log.mission()
         plans = [log.paths(u.id) for u in mission.uavs if u.id in log.plans()]
-        files += plot_all(args.plot, mission, plans, series, moving_overlay(log, series))
+        try:
+            files += plot_all(args.plot, mission, plans, series, moving_overlay(log, series))
+        except OSError as exc:
+            raise UsageError(f"--plot {args.plot}: cannot write: {exc.strerror or exc}") from None
     if args.export is not None:
         from rrtapf_flight.replay.export import export_csv
 

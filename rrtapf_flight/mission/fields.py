@@ -14,7 +14,7 @@ import typing
 from typing import Any, Literal
 
 from rrtapf_flight.errors import MissionError
-from rrtapf_flight.mission.yamlnodes import Node
+from rrtapf_flight.mission.yamlnodes import Node, shown
 
 UNIT_SCALES_M: dict[str, float] = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 """Units a mission file may be written in, and the metres in one of each."""
@@ -87,12 +87,20 @@ def integer(node: Node, *, minimum: int | None = None, maximum: int | None = Non
     return int(value)
 
 
-def string(node: Node, *, choices: tuple[str, ...] | None = None) -> str:
+MAX_STRING_CHARS = 200
+"""Longest name, id, unit or URI a mission file may give."""
+
+
+def string(
+    node: Node, *, choices: tuple[str, ...] | None = None, max_length: int = MAX_STRING_CHARS
+) -> str:
     value = node.value
     if node.kind != "scalar" or not isinstance(value, str) or not value.strip():
         raise node.error(f"must be a non-empty string, not {node.describe()}")
     if choices is not None and value not in choices:
-        raise node.error(f"must be one of {', '.join(choices)}, not {value!r}")
+        raise node.error(f"must be one of {', '.join(choices)}, not {shown(value)}")
+    if len(value) > max_length:
+        raise node.error(f"{len(value)} characters: at most {max_length}")
     return value
 
 

@@ -30,7 +30,7 @@ import os
 from rrtapf_flight.errors import MissionError
 from rrtapf_flight.mission import fields as f
 from rrtapf_flight.mission.model import Box, Mission, RandomLayout, Uav
-from rrtapf_flight.mission.obstacles import parse_obstacles
+from rrtapf_flight.mission.obstacles import MAX_OBSTACLES, parse_obstacles
 from rrtapf_flight.mission.uris import FORMS, uri_identity, uri_problem
 from rrtapf_flight.mission.yamlnodes import Node, compose_file
 from rrtapf_flight.params.apf import ApfParams
@@ -59,7 +59,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     path = os.fspath(path)
     root = compose_file(path)
     items = f.mapping(root, _TOP_REQUIRED, _TOP_OPTIONAL)
-    name = f.string(items["name"])
+    name = f.string(items["name"], max_length=MAX_NAME_CHARS)
     units = f.string(items["units"], choices=tuple(f.UNIT_SCALES_M))
     scale = f.UNIT_SCALES_M[units]
     seed = f.integer(items["seed"], minimum=0, maximum=MAX_SEED) if "seed" in items else 0
@@ -71,7 +71,9 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     obstacles = parse_obstacles(
         items.get("obstacles"), scale, zone, {uri_identity(u.uri): u.id for u in uavs}, _box
     )
-    layout = _random_layout(items["random_layout"], scale) if "random_layout" in items else None
+    layout = (
+        _random_layout(items["random_layout"], scale, zone) if "random_layout" in items else None
+    )
     planner = f.parameters(items.get("planner"), RrtParams, scale)
     mission = Mission(
         name=name,
@@ -144,7 +146,7 @@ def _uavs(node: Node, scale: float) -> tuple[tuple[Uav, ...], list[Node]]:
     return tuple(uavs), start_nodes
 
 
-def _random_layout(node: Node, scale: float) -> RandomLayout:
+def _random_layout(node: Node, scale: float, zone: Box) -> RandomLayout:
     items = f.mapping(
         node,
         ("robots", "obstacles", "start_zone", "obstacle_radius", "obstacle_speed"),
@@ -153,10 +155,22 @@ def _random_layout(node: Node, scale: float) -> RandomLayout:
     radius = f.interval(items["obstacle_radius"], scale, minimum=0.0)
     if radius[0] <= 0:
         raise items["obstacle_radius"].error("radii must be > 0")
+    start_zone = f.interval(items["start_zone"], scale)
+    if not start_zone[1] > start_zone[0]:
+        raise items["start_zone"].error("must have low < high")
+    if not (zone.x_min_m <= start_zone[0] and start_zone[1] <= zone.x_max_m) or not (
+        zone.y_min_m <= start_zone[0] and start_zone[1] <= zone.y_max_m
+    ):
+        raise items["start_zone"].error("the start zone must lie inside the flight zone")
+    smallest = min(zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m)
+    if radius[1] * 4 > smallest:
+        raise items["obstacle_radius"].error(
+            "obstacles this large do not fit the flight zone (a diameter is at most half of it)"
+        )
     return RandomLayout(
-        robots=f.integer(items["robots"], minimum=1),
-        obstacles=f.integer(items["obstacles"], minimum=0),
-        start_zone_m=f.interval(items["start_zone"], scale),
+        robots=f.integer(items["robots"], minimum=1, maximum=MAX_UAVS),
+        obstacles=f.integer(items["obstacles"], minimum=0, maximum=MAX_OBSTACLES),
+        start_zone_m=start_zone,
         obstacle_radius_m=radius,
         obstacle_speed_mps=f.interval(items["obstacle_speed"], scale, minimum=0.0),
         altitude_m=f.number(items["altitude"], minimum=0.0) * scale if "altitude" in items else 0.0,
@@ -213,6 +227,8 @@ def _check_geometry(
         raise items["uavs"].error("a mission needs at least one UAV (or a random_layout)")
 
 
+MAX_NAME_CHARS = 64
+"""A mission's name becomes part of its log's file name."""
 MAX_SEED = 2**63 - 1
 """The largest seed (as ``--seed`` takes it)."""
 MAX_UAVS = 100
@@ -220,6 +236,8 @@ MAX_UAVS = 100
 MAX_ZONE_M = 1000.0
 """Largest extent of a flight zone (the paper's simulation study uses 100)."""
 MAX_PATH_POINTS = 500_000
+MAX_SPLINE_SAMPLES = 1_000_000
+"""Catmull-Rom samples (control points across the zone's diagonal times samples per segment)."""
 """A smoothed path across the zone's diagonal may have at most this many points."""
 
 
@@ -246,6 +264,15 @@ def _check_extent(mission: Mission, items: dict[str, Node], scale: float) -> Non
             f"(the zone's smallest extent is {smallest / scale:g} {mission.units})"
         )
     diagonal = math.hypot(zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m)
+    control = mission.smoothing.control_spacing_m
+    samples = mission.smoothing.samples_per_segment
+    if control > 0 and diagonal / control * samples > MAX_SPLINE_SAMPLES:
+        node = items.get("smoothing", items["flight_zone"])
+        raise node.error(
+            f"control_spacing {control / scale:g} {mission.units} with samples_per_segment "
+            f"{samples} is too fine for this zone: a spline across it would take "
+            f"{diagonal / control * samples:.0f} samples (at most {MAX_SPLINE_SAMPLES})"
+        )
     spacing = mission.smoothing.spacing_m
     if diagonal / spacing > MAX_PATH_POINTS:
         node = items.get("smoothing", items["flight_zone"])

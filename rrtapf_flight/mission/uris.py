@@ -24,6 +24,7 @@ RADIO_DEFAULT_DATA_RATE = "2M"
 RADIO_DEFAULT_ADDRESS = 0xE7E7E7E7E7
 """cflib's defaults for the parts a ``radio://`` URI leaves out."""
 _DIGITS = re.compile(r"[0-9]+")
+MAX_DONGLE = 255
 
 
 def _query(uri: str) -> dict[str, list[str]]:
@@ -90,6 +91,8 @@ def _radio_problem(uri: str) -> str | None:
         return "missing dongle number (radio://0/...)"
     if not (_DIGITS.fullmatch(dongle) or re.fullmatch(r"[0-9A-Fa-f]{10}", dongle)):
         return f"dongle {dongle!r} is neither a number nor a 10-digit serial"
+    if len(dongle) != 10 and int(dongle) > MAX_DONGLE:  # ten characters: a serial
+        return f"dongle {dongle} is beyond any machine's Crazyradios (0..{MAX_DONGLE})"
     path = [p for p in parts.path.split("/") if p]
     if len(path) > 3:
         return "too many path parts (radio://DONGLE/CHANNEL/RATE/ADDRESS)"
@@ -169,4 +172,5 @@ def uri_identity(uri: str) -> tuple:
     if scheme == "usb":
         return ("usb", int(uri[len("usb://") :]))
     # udp, tcp, simradio: the same host and port is the same drone, whatever the options
-    return (scheme, (parts.hostname or "").lower(), parts.port)
+    host = (parts.hostname or "").lower()
+    return (scheme, "127.0.0.1" if host == "localhost" else host, parts.port)

@@ -42,8 +42,21 @@ MAX_VALUES = 100_000
 """Most values (scalars, lists, mappings) a mission file may hold: swarm30.yaml has ~300."""
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 """libyaml's parser (with PyYAML's safe constructors) where PyYAML was built with it."""
-_EXPONENT_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)[eE][-+]?[0-9]+")
-"""``1e-3``, ``2E5``: numbers in YAML 1.2, strings in YAML 1.1 (which wants a dot)."""
+_DECIMAL_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+"""``1e-3``, ``2E5``, ``+.5``: numbers in YAML 1.2, strings in YAML 1.1 (which wants a dot
+before an exponent and no sign before a bare fraction)."""
+_PLAIN_INT = re.compile(r"[-+]?(0|[1-9][0-9]*)")
+_PLAIN_FLOAT = re.compile(
+    r"[-+]?(\.[0-9]+|[0-9]+\.[0-9]*)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)"
+)
+"""Plain integers and floats in decimal: YAML 1.1 also reads ``010`` (octal 8), ``0x1F``,
+``0b101``, ``1:30`` (90) and ``1_000``, which a mission file refuses as surely misread."""
+_INT_TAG, _FLOAT_TAG, _STR_TAG = (f"tag:yaml.org,2002:{t}" for t in ("int", "float", "str"))
+_COLLECTION_TAGS = {"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"}
+MAX_INT_BITS = 1024
+"""Larger integers (over ~308 digits) are refused: no float holds them."""
+SHOWN_CHARS = 60
+"""Values in messages are cut to this many characters (a 500 kB value is not echoed)."""
 _SCALAR_TYPES = (str, int, float, bool, type(None))
 _NOT_TEXT = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f\ud800-\udfff]")
 """Control characters (tab and newline excepted) and lone surrogates: not printable text."""
@@ -76,7 +89,13 @@ class Node:
             return "a mapping"
         if self.kind == "seq":
             return "a list"
-        return f"{type_name(self.value)} {self.value!r}"
+        return f"{type_name(self.value)} {shown(self.value)}"
+
+
+def shown(value: Any) -> str:
+    """``repr(value)``, cut to :data:`SHOWN_CHARS` characters for a message."""
+    text = repr(value)
+    return text if len(text) <= SHOWN_CHARS else text[: SHOWN_CHARS - 3] + "..."
 
 
 def join_path(parent: str, key: str) -> str:
@@ -239,6 +258,8 @@ def _clearer_error(exc: yaml.YAMLError, text: str) -> yaml.YAMLError:
             pass
     except yaml.YAMLError as python_exc:
         return python_exc
+    except Exception:  # noqa: BLE001 - PyYAML's reader fails on some escapes (\UFFFFFFFF)
+        return exc
     return exc
 
 
@@ -290,13 +311,27 @@ def _scalar(node: yaml.ScalarNode, path: str, source: str, loader: yaml.SafeLoad
         raise MissionError(
             source, line, path or TOP, f"YAML {what} are not allowed in a mission file"
         )
-    if not node.style and node.tag == "tag:yaml.org,2002:str":  # plain: None, libyaml ""
-        if _EXPONENT_NUMBER.fullmatch(node.value):
-            value: Any = float(node.value)
-            if not math.isfinite(value):
-                raise MissionError(source, line, path or TOP, f"{node.value} is too large")
-            return value
+    plain = not node.style  # plain: None, libyaml ""
+    if plain and node.tag == _STR_TAG and _DECIMAL_NUMBER.fullmatch(node.value):
+        value: Any = float(node.value)
+        if not math.isfinite(value):
+            raise MissionError(source, line, path or TOP, f"{shown(node.value)} is too large")
+        return value
+    if plain and (
+        (node.tag == _INT_TAG and not _PLAIN_INT.fullmatch(node.value))
+        or (node.tag == _FLOAT_TAG and not _PLAIN_FLOAT.fullmatch(node.value))
+    ):
+        raise MissionError(
+            source,
+            line,
+            path or TOP,
+            f"{shown(node.value)}: write numbers in decimal (YAML 1.1 reads a leading 0 as "
+            "octal, 0x as hex, 1:30 as 90 and drops _)",
+        )
     value = _construct(node, path, source, loader)
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value.bit_length() > MAX_INT_BITS:
+            raise MissionError(source, line, path or TOP, "an integer too large for a mission file")
     if not isinstance(value, _SCALAR_TYPES):
         raise MissionError(
             source,
@@ -318,13 +353,18 @@ def _scalar(node: yaml.ScalarNode, path: str, source: str, loader: yaml.SafeLoad
 
 def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> Node:
     line = node.start_mark.line + 1
+    if isinstance(node, yaml.CollectionNode) and node.tag not in _COLLECTION_TAGS:
+        raise MissionError(
+            source, line, path or TOP, f"the tag {_tag(node)} is not allowed in a mission file"
+        )
     if isinstance(node, yaml.MappingNode):
         children: dict[str, Node] = {}
         for key_node, value_node in node.value:
             key_line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
                 raise MissionError(source, key_line, path or TOP, "keys must be names")
-            key = str(_scalar(key_node, path, source, loader))
+            _scalar(key_node, path, source, loader)  # its tag, its characters
+            key = key_node.value  # the text: "yes:" is the key "yes", not True
             if not key.strip():
                 raise MissionError(source, key_line, path or TOP, "an empty key")
             if key in children:

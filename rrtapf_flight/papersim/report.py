@@ -69,6 +69,13 @@ def _dist(d: dict, digits: int = 4) -> str:
     return f"{d['median']:.{digits}f} [{d['p5']:.{digits}f}, {d['p95']:.{digits}f}]"
 
 
+def _num(value: float | None, spec: str) -> str:
+    """A figure, or "-" where there is none (one robot has no pairs to collide)."""
+    if value is None or not np.isfinite(value):
+        return "-"
+    return format(value, spec)
+
+
 def format_summary(s: dict) -> str:
     """Human-readable Table II comparison (median [p5, p95] over seeds)."""
     paper = s["paper"]
@@ -88,14 +95,14 @@ def format_summary(s: dict) -> str:
     )
     lines.append(
         f"{'smoothness RMSE to Table II (rad)':<34} "
-        f"{s['smoothness_rmse_to_paper_rad']:<30.4f} (per-robot medians)"
+        f"{_num(s['smoothness_rmse_to_paper_rad'], '.4f'):<30} (per-robot medians)"
     )
     lines.append(
-        f"{'robot-robot collisions / run':<34} {s['robot_collisions_mean']:<30.2f} "
-        f"{paper['collisions_mean']:.2f}"
+        f"{'robot-robot collisions / run':<34} {_num(s['robot_collisions_mean'], '.2f'):<30} "
+        f"{_num(paper['collisions_mean'], '.2f')}"
     )
     lines.append(
-        f"{'robot-obstacle contacts / run':<34} {s['obstacle_contacts_mean']:<30.2f} "
+        f"{'robot-obstacle contacts / run':<34} {_num(s['obstacle_contacts_mean'], '.2f'):<30} "
         f"- ({s['runs_with_obstacle_contact']} runs with a contact)"
     )
     share = f"{100 * s['success_share']:.1f} %"

@@ -28,7 +28,7 @@ PerturbationSchedule = Literal["every_step", "when_stuck", "never"]
 
 @dataclass(frozen=True)
 class ApfParams:
-    length_unit_m: float = field(default=0.01, metadata={"min": 0.0, "min_exclusive": True})
+    length_unit_m: float = field(default=0.01, metadata={"min": 0.001, "max": 10.0})
     """The paper's length unit: all lengths enter eqs. 4-11 divided by this (see module doc)."""
     k_att: float = 0.5
     """K_att of eqs. 4-5 (Table I: 0.5)."""

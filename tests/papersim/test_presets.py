@@ -71,7 +71,7 @@ def test_that_settings_apply_in_order_and_reach_planner_sim_and_apf(low):
         ("planner.warp=1", "not a setting"),
         ("goal_gradient", "FIELD=VALUE"),
         ("goal_scale_m=0", "must be > 0"),
-        ("length_unit_m=-1", "must be > 0"),
+        ("length_unit_m=-1", "must be >= 0.001"),
         ("sim.max_epochs=2.9", "not a value"),
         ("sim.max_epochs=inf", "not a value"),
         ("k_att=nan", "not a value"),
