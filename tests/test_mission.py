@@ -85,16 +85,58 @@ def test_that_table3_matches_the_paper():
 
 # (description, old text, new text, expected line, expected field, words in the message)
 MISTAKES = [
-    ("syntax", "goal: [170, 170]", "goal: [170, 170", 5, "(top level)", "YAML syntax error: while parsing a flow sequence: expected ',' or ']', but got ':' (noticed on line 6)"),
+    (
+        "syntax",
+        "goal: [170, 170]",
+        "goal: [170, 170",
+        5,
+        "(top level)",
+        "YAML syntax error: while parsing a flow sequence: expected ',' or ']', but got ':' (noticed on line 6)",
+    ),
     ("syntax on one line", "seed: 3", "seed: [3", 3, "(top level)", "YAML syntax error"),
-    ("null for a mapping", "control: {max_speed: 30}", "control: null", 14, "control", "must be a mapping, not null"),
-    ("boolean for an integer", "seed: 3", "seed: true", 3, "seed", "must be an integer, not boolean True"),
+    (
+        "null for a mapping",
+        "control: {max_speed: 30}",
+        "control: null",
+        14,
+        "control",
+        "must be a mapping, not null",
+    ),
+    (
+        "boolean for an integer",
+        "seed: 3",
+        "seed: true",
+        3,
+        "seed",
+        "must be an integer, not boolean True",
+    ),
     ("list for a string", "name: test", "name: [a]", 1, "name", "not a list"),
     ("number for a unit", "units: cm", "units: 5", 2, "units", "not number 5"),
-    ("string for a number", "seed: 3", "seed: three", 3, "seed", "must be an integer, not string 'three'"),
-    ("block list under its key", "control: {max_speed: 30}", "control:\n  - 30", 14, "control", "must be a mapping"),
+    (
+        "string for a number",
+        "seed: 3",
+        "seed: three",
+        3,
+        "seed",
+        "must be an integer, not string 'three'",
+    ),
+    (
+        "block list under its key",
+        "control: {max_speed: 30}",
+        "control:\n  - 30",
+        14,
+        "control",
+        "must be a mapping",
+    ),
     ("scalar under its key", "seed: 3", "seed:\n  3.5", 4, "seed", "must be an integer"),
-    ("NUL character", "seed: 3", "seed: 3\x00", 3, "(top level)", "character #x0000 is not allowed"),
+    (
+        "NUL character",
+        "seed: 3",
+        "seed: 3\x00",
+        3,
+        "(top level)",
+        "character #x0000 is not allowed",
+    ),
     ("unknown top key", "seed: 3", "sede: 3", 3, "sede", "unknown key"),
     ("missing key", "goal: [170, 170]\n", "", 1, "goal", "missing required key"),
     (
@@ -132,10 +174,38 @@ MISTAKES = [
     ),
     ("zero radius", "radius: 10}", "radius: 0}", 12, "obstacles[1].radius", "must be > 0"),
     ("negative parameter", "max_speed: 30", "max_speed: -30", 14, "control.max_speed", "> 0"),
-    ("parameter too large", "max_speed: 30", "max_speed: 3000", 14, "control.max_speed", "must be <= 500"),
-    ("iteration budget", "max_iterations: 800", "max_iterations: 999999999", 13, "planner.max_iterations", "must be <= 100000"),
-    ("margin leaves no zone", "control: {max_speed: 30}", "control: {max_speed: 30, zone_margin: 75}", 14, "control", "leaves no flight zone"),
-    ("zone too large", "x: [0, 200], y: [0, 200]", "x: [0, 200000], y: [0, 200]", 4, "flight_zone", "at most 100000 cm across"),
+    (
+        "parameter too large",
+        "max_speed: 30",
+        "max_speed: 3000",
+        14,
+        "control.max_speed",
+        "must be <= 500",
+    ),
+    (
+        "iteration budget",
+        "max_iterations: 800",
+        "max_iterations: 999999999",
+        13,
+        "planner.max_iterations",
+        "must be <= 100000",
+    ),
+    (
+        "margin leaves no zone",
+        "control: {max_speed: 30}",
+        "control: {max_speed: 30, zone_margin: 75}",
+        14,
+        "control",
+        "leaves no flight zone",
+    ),
+    (
+        "zone too large",
+        "x: [0, 200], y: [0, 200]",
+        "x: [0, 200000], y: [0, 200]",
+        4,
+        "flight_zone",
+        "at most 100000 cm across",
+    ),
     ("unknown unit", "units: cm", "units: inch", 2, "units", "must be one of m, cm, mm"),
     (
         "wrong point length",
@@ -204,16 +274,86 @@ MISTAKES = [
         "overlaps",
     ),
     ("duplicate id", "id: cf2", "id: cf1", 9, "uavs[1].id", "duplicate UAV id"),
-    ("duplicate uri", "E7E7E7E702", "E7E7E7E701", 9, "uavs[1].uri", "reaches the same Crazyflie as"),
-    ("same crazyflie, other spelling", "radio://0/80/2M/E7E7E7E702", "radio://0/080/2M/e7e7e7e701/", 9, "uavs[1].uri", "reaches the same Crazyflie as 'radio://0/80/2M/E7E7E7E701' (line 8)"),
-    ("same crazyflie, other dongle", "radio://0/80/2M/E7E7E7E702", "radio://1/80/2M/E7E7E7E701", 9, "uavs[1].uri", "reaches the same Crazyflie"),
-    ("uri non-ascii digit", "radio://0/80/2M/E7E7E7E701", "radio://\uff10/80/2M/E7E7E7E701", 8, "uavs[0].uri", "neither a number"),
-    ("uri fragment", "radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E701#x", 8, "uavs[0].uri", "fragment"),
-    ("uri option twice", "radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E701?rate_limit=1&rate_limit=2", 8, "uavs[0].uri", "given more than once"),
-    ("uri zero rate limit", "radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E701?rate_limit=0", 8, "uavs[0].uri", "positive integer"),
-    ("uri unclosed ipv6", "radio://0/80/2M/E7E7E7E701", "'udp://[::1:1234'", 8, "uavs[0].uri", "Invalid IPv6 URL"),
-    ("uri user", "radio://0/80/2M/E7E7E7E701", "udp://user:pw@h:1234", 8, "uavs[0].uri", "no user or password"),
-    ("goal near obstacle", "center: [100, 120]", "center: [170, 155]", 12, "obstacles[1]", "within planner.clearance of this obstacle"),
+    (
+        "duplicate uri",
+        "E7E7E7E702",
+        "E7E7E7E701",
+        9,
+        "uavs[1].uri",
+        "reaches the same Crazyflie as",
+    ),
+    (
+        "same crazyflie, other spelling",
+        "radio://0/80/2M/E7E7E7E702",
+        "radio://0/080/2M/e7e7e7e701/",
+        9,
+        "uavs[1].uri",
+        "reaches the same Crazyflie as 'radio://0/80/2M/E7E7E7E701' (line 8)",
+    ),
+    (
+        "same crazyflie, other dongle",
+        "radio://0/80/2M/E7E7E7E702",
+        "radio://1/80/2M/E7E7E7E701",
+        9,
+        "uavs[1].uri",
+        "reaches the same Crazyflie",
+    ),
+    (
+        "uri non-ascii digit",
+        "radio://0/80/2M/E7E7E7E701",
+        "radio://\uff10/80/2M/E7E7E7E701",
+        8,
+        "uavs[0].uri",
+        "neither a number",
+    ),
+    (
+        "uri fragment",
+        "radio://0/80/2M/E7E7E7E701",
+        "radio://0/80/2M/E7E7E7E701#x",
+        8,
+        "uavs[0].uri",
+        "fragment",
+    ),
+    (
+        "uri option twice",
+        "radio://0/80/2M/E7E7E7E701",
+        "radio://0/80/2M/E7E7E7E701?rate_limit=1&rate_limit=2",
+        8,
+        "uavs[0].uri",
+        "given more than once",
+    ),
+    (
+        "uri zero rate limit",
+        "radio://0/80/2M/E7E7E7E701",
+        "radio://0/80/2M/E7E7E7E701?rate_limit=0",
+        8,
+        "uavs[0].uri",
+        "positive integer",
+    ),
+    (
+        "uri unclosed ipv6",
+        "radio://0/80/2M/E7E7E7E701",
+        "'udp://[::1:1234'",
+        8,
+        "uavs[0].uri",
+        "Invalid IPv6 URL",
+    ),
+    (
+        "uri user",
+        "radio://0/80/2M/E7E7E7E701",
+        "udp://user:pw@h:1234",
+        8,
+        "uavs[0].uri",
+        "no user or password",
+    ),
+    (
+        "goal near obstacle",
+        "center: [100, 120]",
+        "center: [170, 155]",
+        12,
+        "obstacles[1]",
+        "within planner.clearance of this obstacle",
+    ),
     (
         "unknown uri scheme",
         "radio://0/80/2M/E7E7E7E701",
@@ -222,49 +362,259 @@ MISTAKES = [
         "uavs[0].uri",
         "unknown scheme 'bluetooth'",
     ),
-    ("radio data rate", "radio://0/80/2M/E7E7E7E701", "radio://0/80/3M/E7E7E7E701", 8, "uavs[0].uri", "data rate '3M'"),
-    ("udp port", "radio://0/80/2M/E7E7E7E701", "udp://127.0.0.1:99999", 8, "uavs[0].uri", "port must be"),
-    ("start on the floor", "start: [18, 42, 20]", "start: [18, 42, 0]", 8, "uavs[0].start", "below safety.min_altitude"),
-    ("start under the margin", "start: [18, 42, 20]}\n", "start: [18, 42, 5]}\n", 8, "uavs[0].start", "below safety.min_altitude"),
-    ("start above the margin", "start: [14, 10, 50]", "start: [14, 10, 145]", 9, "uavs[1].start", "minus control.zone_margin"),
-    ("yaw without its unit", "start: [18, 42, 20]}", "start: [18, 42, 20], yaw: 90}", 8, "uavs[0].yaw", "unknown key (did you mean yaw_deg? known: id, start, uri, yaw_deg)"),
-    ("yaw out of range", "start: [18, 42, 20]}", "start: [18, 42, 20], yaw_deg: 270}", 8, "uavs[0].yaw_deg", "must be <= 180"),
-    ("anchor", "start: [18, 42, 20]}", "start: &s [18, 42, 20]}", 8, "uavs[0].start", "anchors and aliases"),
+    (
+        "radio data rate",
+        "radio://0/80/2M/E7E7E7E701",
+        "radio://0/80/3M/E7E7E7E701",
+        8,
+        "uavs[0].uri",
+        "data rate '3M'",
+    ),
+    (
+        "udp port",
+        "radio://0/80/2M/E7E7E7E701",
+        "udp://127.0.0.1:99999",
+        8,
+        "uavs[0].uri",
+        "port must be",
+    ),
+    (
+        "start on the floor",
+        "start: [18, 42, 20]",
+        "start: [18, 42, 0]",
+        8,
+        "uavs[0].start",
+        "below safety.min_altitude",
+    ),
+    (
+        "start under the margin",
+        "start: [18, 42, 20]}\n",
+        "start: [18, 42, 5]}\n",
+        8,
+        "uavs[0].start",
+        "below safety.min_altitude",
+    ),
+    (
+        "start above the margin",
+        "start: [14, 10, 50]",
+        "start: [14, 10, 145]",
+        9,
+        "uavs[1].start",
+        "minus control.zone_margin",
+    ),
+    (
+        "yaw without its unit",
+        "start: [18, 42, 20]}",
+        "start: [18, 42, 20], yaw: 90}",
+        8,
+        "uavs[0].yaw",
+        "unknown key (did you mean yaw_deg? known: id, start, uri, yaw_deg)",
+    ),
+    (
+        "yaw out of range",
+        "start: [18, 42, 20]}",
+        "start: [18, 42, 20], yaw_deg: 270}",
+        8,
+        "uavs[0].yaw_deg",
+        "must be <= 180",
+    ),
+    (
+        "anchor",
+        "start: [18, 42, 20]}",
+        "start: &s [18, 42, 20]}",
+        8,
+        "uavs[0].start",
+        "anchors and aliases",
+    ),
     ("alias", "start: [14, 10, 50]", "start: *s", 9, "uavs[1].start", "anchors and aliases"),
     ("recursive alias", "seed: 3", "seed: &a [*a, *a]", 3, "seed", "anchors and aliases"),
-    ("deep nesting", "seed: 3", "seed: " + "[" * 40 + "]" * 40, 3, "seed" + "[0]" * 12 + "...", "nested more than 32"),
+    (
+        "deep nesting",
+        "seed: 3",
+        "seed: " + "[" * 40 + "]" * 40,
+        3,
+        "seed" + "[0]" * 12 + "...",
+        "nested more than 32",
+    ),
     ("huge integer", "seed: 3", "seed: " + "9" * 5000, 3, "seed", "too many digits"),
-    ("seed too large", "seed: 3", "seed: " + str(2**63), 3, "seed", "must be <= 9223372036854775807"),
-    ("python tag", "seed: 3", "seed: !!python/object:os.system ls", 3, "seed", "cannot read this value"),
-    ("timestamp tag", "seed: 3", "seed: !!timestamp abc", 3, "seed", "cannot read this value as !!timestamp"),
+    (
+        "seed too large",
+        "seed: 3",
+        "seed: " + str(2**63),
+        3,
+        "seed",
+        "must be <= 9223372036854775807",
+    ),
+    (
+        "python tag",
+        "seed: 3",
+        "seed: !!python/object:os.system ls",
+        3,
+        "seed",
+        "cannot read this value",
+    ),
+    (
+        "timestamp tag",
+        "seed: 3",
+        "seed: !!timestamp abc",
+        3,
+        "seed",
+        "cannot read this value as !!timestamp",
+    ),
     ("bool tag", "seed: 3", "seed: !!bool maybe", 3, "seed", "cannot read this value as !!bool"),
     ("empty int tag", "seed: 3", "seed: !!int ''", 3, "seed", "cannot read this value as !!int"),
-    ("empty float tag", "radius: 10, height: 150}\n  - {center: [100", "radius: !!float '', height: 150}\n  - {center: [100", 11, "obstacles[0].radius", "cannot read this value as !!float"),
-    ("seq tag on a scalar", "goal: [170, 170]", "goal: !!seq abc", 5, "goal", "a list (!!seq) is not a value"),
+    (
+        "empty float tag",
+        "radius: 10, height: 150}\n  - {center: [100",
+        "radius: !!float '', height: 150}\n  - {center: [100",
+        11,
+        "obstacles[0].radius",
+        "cannot read this value as !!float",
+    ),
+    (
+        "seq tag on a scalar",
+        "goal: [170, 170]",
+        "goal: !!seq abc",
+        5,
+        "goal",
+        "a list (!!seq) is not a value",
+    ),
     ("a date", "seed: 3", "seed: 2026-12-17", 3, "seed", "a date (!!timestamp) is not a value"),
-    ("binary", "seed: 3", "seed: !!binary aGVsbG8=", 3, "seed", "a bytes (!!binary) is not a value"),
-    ("integer too large for a float", "radius: 10, height", "radius: 1" + "0" * 400 + ", height", 11, "obstacles[0].radius", "an integer too large for a mission file"),
+    (
+        "binary",
+        "seed: 3",
+        "seed: !!binary aGVsbG8=",
+        3,
+        "seed",
+        "a bytes (!!binary) is not a value",
+    ),
+    (
+        "integer too large for a float",
+        "radius: 10, height",
+        "radius: 1" + "0" * 400 + ", height",
+        11,
+        "obstacles[0].radius",
+        "an integer too large for a mission file",
+    ),
     ("exponent number", "radius: 10, height", "radius: 1e1, height", None, None, None),
     ("signed bare fraction", "radius: 10, height", "radius: +.5e1, height", None, None, None),
-    ("octal integer", "radius: 10, height", "radius: 010, height", 11, "obstacles[0].radius", "write numbers in decimal"),
+    (
+        "octal integer",
+        "radius: 10, height",
+        "radius: 010, height",
+        11,
+        "obstacles[0].radius",
+        "write numbers in decimal",
+    ),
     ("hex integer", "seed: 3", "seed: 0x" + "f" * 5000, 3, "seed", "write numbers in decimal"),
     ("sexagesimal integer", "seed: 3", "seed: 1:30", 3, "seed", "write numbers in decimal"),
     ("underscored integer", "seed: 3", "seed: 1_000", 3, "seed", "write numbers in decimal"),
-    ("hex in a tag", "seed: 3", "seed: !!int 0x" + "f" * 5000, 3, "seed", "write numbers in decimal"),
-    ("a tag on a mapping", "safe_zone: {x", "safe_zone: !zone {x", 6, "safe_zone", "the tag !zone is not allowed"),
+    (
+        "hex in a tag",
+        "seed: 3",
+        "seed: !!int 0x" + "f" * 5000,
+        3,
+        "seed",
+        "write numbers in decimal",
+    ),
+    (
+        "a tag on a mapping",
+        "safe_zone: {x",
+        "safe_zone: !zone {x",
+        6,
+        "safe_zone",
+        "the tag !zone is not allowed",
+    ),
     ("a boolean key", "seed: 3\n", "seed: 3\nyes: 1\n", 4, "yes", "unknown key"),
-    ("escape beyond unicode", "name: test", 'name: "\\UFFFFFFFF"', 1, "(top level)", "YAML syntax error"),
-    ("spline too fine", "control: {max_speed: 30}", "control: {max_speed: 30}\nsmoothing: {control_spacing: 0.001}", 15, "smoothing", "too fine for this zone"),
-    ("length unit absurd", "control: {max_speed: 30}", "control: {max_speed: 30}\napf: {length_unit: 1e-300}", 15, "apf.length_unit", "must be >= 0.1"),
-    ("dongle beyond any machine", "radio://0/80/2M/E7E7E7E701", "radio://99999999999999999999/80/2M/E7E7E7E701", 8, "uavs[0].uri", "dongle"),
-    ("same udp drone by name", "radio://0/80/2M/E7E7E7E701, start: [18, 42, 20]}\n  - {id: cf2, uri: radio://0/80/2M/E7E7E7E702", "udp://localhost:19850, start: [18, 42, 20]}\n  - {id: cf2, uri: udp://127.0.0.1:19850", 9, "uavs[1].uri", "reaches the same Crazyflie"),
-    ("a long value", "units: cm", "units: " + "c" * 500000, 2, "units", "must be one of m, cm, mm, not 'ccccc"),
-    ("exponent number too large", "radius: 10, height", "radius: 1e400, height", 11, "obstacles[0].radius", "'1e400' is too large"),
-    ("control character", "name: test", 'name: "a\\0b"', 1, "name", "contains U+0000, not printable text"),
-    ("merge key", "seed: 3\n", "seed: 3\ncontrol: {<<: {max_speed: 30}}\n", 4, "control", "merge keys (<<) are not allowed"),
-    ("value key", "seed: 3\n", "seed: 3\ncontrol: {=: 30}\n", 4, "control", "value keys (=) are not allowed"),
+    (
+        "escape beyond unicode",
+        "name: test",
+        'name: "\\UFFFFFFFF"',
+        1,
+        "(top level)",
+        "YAML syntax error",
+    ),
+    (
+        "spline too fine",
+        "control: {max_speed: 30}",
+        "control: {max_speed: 30}\nsmoothing: {control_spacing: 0.001}",
+        15,
+        "smoothing",
+        "too fine for this zone",
+    ),
+    (
+        "length unit absurd",
+        "control: {max_speed: 30}",
+        "control: {max_speed: 30}\napf: {length_unit: 1e-300}",
+        15,
+        "apf.length_unit",
+        "must be >= 0.1",
+    ),
+    (
+        "dongle beyond any machine",
+        "radio://0/80/2M/E7E7E7E701",
+        "radio://99999999999999999999/80/2M/E7E7E7E701",
+        8,
+        "uavs[0].uri",
+        "dongle",
+    ),
+    (
+        "same udp drone by name",
+        "radio://0/80/2M/E7E7E7E701, start: [18, 42, 20]}\n  - {id: cf2, uri: radio://0/80/2M/E7E7E7E702",
+        "udp://localhost:19850, start: [18, 42, 20]}\n  - {id: cf2, uri: udp://127.0.0.1:19850",
+        9,
+        "uavs[1].uri",
+        "reaches the same Crazyflie",
+    ),
+    (
+        "a long value",
+        "units: cm",
+        "units: " + "c" * 500000,
+        2,
+        "units",
+        "must be one of m, cm, mm, not 'ccccc",
+    ),
+    (
+        "exponent number too large",
+        "radius: 10, height",
+        "radius: 1e400, height",
+        11,
+        "obstacles[0].radius",
+        "'1e400' is too large",
+    ),
+    (
+        "control character",
+        "name: test",
+        'name: "a\\0b"',
+        1,
+        "name",
+        "contains U+0000, not printable text",
+    ),
+    (
+        "merge key",
+        "seed: 3\n",
+        "seed: 3\ncontrol: {<<: {max_speed: 30}}\n",
+        4,
+        "control",
+        "merge keys (<<) are not allowed",
+    ),
+    (
+        "value key",
+        "seed: 3\n",
+        "seed: 3\ncontrol: {=: 30}\n",
+        4,
+        "control",
+        "value keys (=) are not allowed",
+    ),
     ("empty key", "seed: 3\n", "seed: 3\n'': 1\n", 4, "(top level)", "an empty key"),
-    ("second document", "control: {max_speed: 30}\n", "control: {max_speed: 30}\n---\nname: x\n", 15, "(top level)", "second YAML document"),
+    (
+        "second document",
+        "control: {max_speed: 30}\n",
+        "control: {max_speed: 30}\n---\nname: x\n",
+        15,
+        "(top level)",
+        "second YAML document",
+    ),
     (
         "goal outside safe zone",
         "x: [145, 195], y",
@@ -305,13 +655,24 @@ def test_that_each_mistake_names_file_line_and_field(tmp_path, old, new, line, f
     assert words in error.message, str(error)
 
 
-@pytest.mark.parametrize(("text", "line", "message"), [
-    ("a: 1\nb: c: d\n", 2, "YAML syntax error: mapping values are not allowed here"),
-    ('a: 1\nb: "\\q"\n', 2, "YAML syntax error: while scanning a double-quoted scalar: found "
-     "unknown escape character 'q'"),
-    ("a: 1\nb: [1, 2\n", 2, "YAML syntax error: while parsing a flow sequence: expected ',' or "
-     "']', but got '<stream end>' (noticed on line 3)"),
-])
+@pytest.mark.parametrize(
+    ("text", "line", "message"),
+    [
+        ("a: 1\nb: c: d\n", 2, "YAML syntax error: mapping values are not allowed here"),
+        (
+            'a: 1\nb: "\\q"\n',
+            2,
+            "YAML syntax error: while scanning a double-quoted scalar: found "
+            "unknown escape character 'q'",
+        ),
+        (
+            "a: 1\nb: [1, 2\n",
+            2,
+            "YAML syntax error: while parsing a flow sequence: expected ',' or "
+            "']', but got '<stream end>' (noticed on line 3)",
+        ),
+    ],
+)
 def test_that_a_syntax_error_names_where_the_construct_began(tmp_path, text, line, message):
     error = load_error(tmp_path, text)
     assert (error.line, error.field, error.message) == (line, "(top level)", message)
@@ -334,7 +695,10 @@ def test_that_a_character_yaml_refuses_after_a_blank_first_line_names_its_line(t
 def test_that_a_yaml_error_without_a_position_names_the_first_line():
     error = _syntax_error("m.yaml", yaml.YAMLError("the stream ended"), "a: 1\nb: 2\n")
     assert (error.line, error.field, error.message) == (
-        1, "(top level)", "YAML syntax error: the stream ended")
+        1,
+        "(top level)",
+        "YAML syntax error: the stream ended",
+    )
 
 
 def test_that_a_lone_surrogate_is_refused_on_its_line(tmp_path):
@@ -377,6 +741,24 @@ def test_that_too_many_uavs_or_obstacles_are_refused_before_they_are_checked(tmp
     pole = "  - {center: [80, 80], radius: 10, height: 150}\n"
     error = load_error(tmp_path, VALID.replace(pole, pole * (MAX_OBSTACLES + 1)))
     assert error.field == "obstacles" and f"at most {MAX_OBSTACLES}" in error.message
+
+
+def test_that_the_planning_budget_of_a_whole_swarm_is_bounded(tmp_path):
+    from rrtapf_flight.mission.loader import MAX_TOTAL_ITERATIONS
+
+    uavs = "".join(
+        f"  - {{id: cf{k}, uri: radio://0/80/2M/E7E7E7E7{k:02d}, start: [{20 + 25 * k}, 42, 20]}}\n"
+        for k in range(6)
+    )
+    text = (
+        VALID.split("uavs:\n")[0] + "uavs:\n" + uavs + "obstacles:" + VALID.split("obstacles:")[1]
+    )
+    per_uav = MAX_TOTAL_ITERATIONS // 6 + 1
+    error = load_error(tmp_path, text.replace("max_iterations: 800", f"max_iterations: {per_uav}"))
+    assert error.field == "planner" and f"at most {MAX_TOTAL_ITERATIONS}" in error.message
+    path = tmp_path / "ok.yaml"
+    path.write_text(text.replace("max_iterations: 800", f"max_iterations: {per_uav - 1}"))
+    assert load_mission(str(path)).planner.max_iterations == per_uav - 1
 
 
 def test_that_a_missing_file_is_a_mission_error(tmp_path):
@@ -438,15 +820,17 @@ def test_that_nesting_exactly_as_deep_as_allowed_gets_past_the_depth_check(tmp_p
 
 
 def test_that_a_yaw_is_read_in_degrees_and_held_in_radians(tmp_path):
-    mission = load_mission(write(tmp_path, VALID.replace("start: [18, 42, 20]}",
-                                                         "start: [18, 42, 20], yaw_deg: 90}")))
+    mission = load_mission(
+        write(tmp_path, VALID.replace("start: [18, 42, 20]}", "start: [18, 42, 20], yaw_deg: 90}"))
+    )
     assert mission.uavs[0].yaw_rad == pytest.approx(math.pi / 2)
     assert mission.uavs[1].yaw_rad is None
 
 
 def test_that_a_low_start_is_accepted_with_an_explicit_lower_minimum(tmp_path):
     text = VALID.replace("start: [18, 42, 20]", "start: [18, 42, 12]") + (
-        "safety: {min_altitude: 10}\n")
+        "safety: {min_altitude: 10}\n"
+    )
     assert load_mission(write(tmp_path, text)).uavs[0].start_m[2] == pytest.approx(0.12)
 
 

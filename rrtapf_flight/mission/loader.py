@@ -236,6 +236,8 @@ MAX_UAVS = 100
 MAX_ZONE_M = 1000.0
 """Largest extent of a flight zone (the paper's simulation study uses 100)."""
 MAX_PATH_POINTS = 500_000
+MAX_TOTAL_ITERATIONS = 500_000
+"""The iteration budget summed over a mission's UAVs (swarm30.yaml asks for 120000)."""
 MAX_SPLINE_SAMPLES = 1_000_000
 """Catmull-Rom samples (control points across the zone's diagonal times samples per segment)."""
 """A smoothed path across the zone's diagonal may have at most this many points."""
@@ -253,6 +255,13 @@ def _check_extent(mission: Mission, items: dict[str, Node], scale: float) -> Non
                 f"{axis} spans {(high - low) / scale:g} {mission.units}: a flight zone is at "
                 f"most {MAX_ZONE_M / scale:g} {mission.units} across"
             )
+    budget = mission.planner.max_iterations * max(1, len(mission.uavs))
+    if budget > MAX_TOTAL_ITERATIONS:
+        node = items.get("planner", items["uavs"])
+        raise node.error(
+            f"max_iterations {mission.planner.max_iterations} for {len(mission.uavs)} UAVs is "
+            f"{budget} iterations in all: at most {MAX_TOTAL_ITERATIONS} (planning stays bounded)"
+        )
     margin = mission.control.zone_margin_m
     smallest = min(
         zone.x_max_m - zone.x_min_m, zone.y_max_m - zone.y_min_m, zone.z_max_m - zone.z_min_m
