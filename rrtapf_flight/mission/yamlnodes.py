@@ -117,6 +117,8 @@ def type_name(value: Any) -> str:
 def read_text(path: str) -> str:
     """The file's text, or a MissionError naming the file (not a regular file, too large,
     unreadable, not UTF-8)."""
+    if not path:
+        raise MissionError("''", 1, FILE, "no mission file named (an empty path)")
     try:
         mode = os.stat(path).st_mode
     except OSError as exc:
