@@ -497,6 +497,10 @@ MISTAKES = [
         "an integer too large for a mission file",
     ),
     ("exponent number", "radius: 10, height", "radius: 1e1, height", None, None, None),
+    ("an explicit string stays text", "id: cf1", "id: !!str 7", None, None, None),
+    ("a leading-zero id stays text", "id: cf1", "id: 09", None, None, None),
+    ("an explicit float of an integer", "clearance: 8", "clearance: !!float 8", None, None, None),
+    ("an explicit octal integer", "seed: 3", "seed: !!int 010", 3, "seed", "write numbers in decimal"),
     ("signed bare fraction", "radius: 10, height", "radius: +.5e1, height", None, None, None),
     (
         "octal integer",

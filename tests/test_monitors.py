@@ -286,3 +286,27 @@ def test_that_near_a_moving_obstacle_the_clearance_monitor_reports_without_landi
     assert by_uav["cf2"].message.endswith(
         ": the APF pushes it away (landing would leave it in the way)"
     )
+
+
+def test_that_the_separation_test_is_the_distance_rule_at_the_limit_itself():
+    """Pairs placed at the minimum separation in random directions (where rounding decides):
+    an event exactly when the 3-D distance, as numpy computes it, is below the minimum."""
+    rng = np.random.default_rng(5)
+    minimum = 0.3
+    for _ in range(300):
+        a = rng.uniform(0.4, 1.6, 3) * [1.0, 1.0, 0.5]
+        direction = rng.normal(size=3)
+        b = a + minimum * direction / np.linalg.norm(direction)
+        events, _ = check(
+            snapshot(position_m=np.array([a, b])),
+            DEFAULTS,
+            minimum,
+            ZONE,
+            np.zeros((0, 2)),
+            np.zeros(0),
+            np.zeros(0),
+            frozenset(),
+        )
+        delta = a - b
+        expected = bool(np.sqrt(np.einsum("k,k->", delta, delta)) < minimum)
+        assert any(e.kind == "separation" for e in events) == expected, (a, b)

@@ -147,8 +147,8 @@ def live_address(text: str) -> tuple[str, int]:
 
 def ipv4_host(text: str) -> str:
     """An address the simulator can bind: IPv4 (cflib's UDP driver speaks only IPv4)."""
-    if text == "localhost":
-        return text
+    if text.lower() == "localhost":
+        return "localhost"
     try:
         return str(ipaddress.IPv4Address(text))
     except ValueError:
@@ -185,7 +185,9 @@ def new_file(text: str, suffixes: tuple[str, ...] = ()) -> str:
     if not text or text.endswith(("/", "\\")):
         raise argparse.ArgumentTypeError(f"{text!r} is not a file name")
     if suffixes and not text.lower().endswith(suffixes):
-        raise argparse.ArgumentTypeError(f"{text!r}: the file name must end in {suffixes[0]}")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the file name must end in {' or '.join(suffixes)}"
+        )
     path = _expanded(text)
     if not path.parent.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r}: directory {str(path.parent)!r} does not exist")

@@ -42,12 +42,12 @@ MAX_VALUES = 100_000
 """Most values (scalars, lists, mappings) a mission file may hold: swarm30.yaml has ~300."""
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 """libyaml's parser (with PyYAML's safe constructors) where PyYAML was built with it."""
-_DECIMAL_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+_YAML12_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)[eE][-+]?[0-9]+|[-+]\.[0-9]+")
 """``1e-3``, ``2E5``, ``+.5``: numbers in YAML 1.2, strings in YAML 1.1 (which wants a dot
-before an exponent and no sign before a bare fraction)."""
+before an exponent and no sign before a bare fraction). ``08`` stays a string, as in both."""
 _PLAIN_INT = re.compile(r"[-+]?(0|[1-9][0-9]*)")
 _PLAIN_FLOAT = re.compile(
-    r"[-+]?(\.[0-9]+|[0-9]+\.[0-9]*)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)"
+    r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)"
 )
 """Plain integers and floats in decimal: YAML 1.1 also reads ``010`` (octal 8), ``0x1F``,
 ``0b101``, ``1:30`` (90) and ``1_000``, which a mission file refuses as surely misread."""
@@ -182,10 +182,12 @@ class _Position:
         return len(self._stack)
 
 
-def _check_events(text: str, path: str) -> None:
-    """Refuse anchors, aliases, deep nesting and extra documents, from the event stream."""
+def _check_events(text: str, path: str) -> set[tuple[int, int]]:
+    """Refuse anchors, aliases, deep nesting and extra documents, from the event stream;
+    returns where (line, column) the scalars with an explicit tag (``!!str 7``) start."""
     position = _Position()
     documents = values = 0
+    explicit: set[tuple[int, int]] = set()
     for event in yaml.parse(text, Loader=_LOADER):
         line = event.start_mark.line + 1
         if isinstance(event, yaml.DocumentStartEvent):
@@ -204,6 +206,8 @@ def _check_events(text: str, path: str) -> None:
             raise MissionError(
                 path, line, TOP, f"more than {MAX_VALUES} values: not a mission file"
             )
+        if isinstance(event, yaml.ScalarEvent) and event.tag not in (None, "!"):
+            explicit.add((event.start_mark.line, event.start_mark.column))
         where = position.path(event) or TOP
         if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
             name = event.anchor
@@ -217,13 +221,14 @@ def _check_events(text: str, path: str) -> None:
         if isinstance(event, yaml.CollectionStartEvent):
             position.open(event, "" if where == TOP else where)
             if position.depth > MAX_DEPTH:
-                shown = where[:40] + "..."  # 32 levels make a path of 63+ characters
+                cut = where[:40] + "..."  # 32 levels make a path of 63+ characters
                 raise MissionError(
                     path,
                     line,
-                    shown,
+                    cut,
                     f"nested more than {MAX_DEPTH} levels deep: not a mission file",
                 )
+    return explicit
 
 
 def _syntax_error(path: str, exc: yaml.YAMLError, text: str) -> MissionError:
@@ -269,7 +274,7 @@ def compose_file(path: str) -> Node:
     """Parse ``path`` into a :class:`Node` tree; every problem names its line."""
     text = read_text(path)
     try:
-        _check_events(text, path)
+        explicit = _check_events(text, path)
     except yaml.YAMLError as exc:
         raise _syntax_error(path, _clearer_error(exc, text), text) from None
     loader = _LOADER(text)
@@ -277,7 +282,7 @@ def compose_file(path: str) -> Node:
         root = loader.get_single_node()
         if root is None:
             raise MissionError(path, 1, TOP, "the file is empty; a mission mapping is expected")
-        return _walk(root, "", path, loader)
+        return _walk(root, "", path, loader, explicit)
     except yaml.YAMLError as exc:
         raise _syntax_error(path, exc, text) from None
     finally:
@@ -305,16 +310,24 @@ def _tag(node: yaml.Node) -> str:
     return node.tag.replace("tag:yaml.org,2002:", "!!")
 
 
-def _scalar(node: yaml.ScalarNode, path: str, source: str, loader: yaml.SafeLoader) -> Any:
-    """The Python value of a scalar node: a plain scalar, readable text, finite numbers."""
+def _scalar(
+    node: yaml.ScalarNode,
+    path: str,
+    source: str,
+    loader: yaml.SafeLoader,
+    explicit: set[tuple[int, int]],
+) -> Any:
+    """The Python value of a scalar node: a plain scalar, readable text, finite numbers;
+    ``explicit``: where the scalars with a tag written out start (``!!str 7`` stays text)."""
     line = node.start_mark.line + 1
+    tagged = (node.start_mark.line, node.start_mark.column) in explicit
     if node.tag in (_MERGE_TAG, _VALUE_TAG):
         what = "merge keys (<<)" if node.tag == _MERGE_TAG else "value keys (=)"
         raise MissionError(
             source, line, path or TOP, f"YAML {what} are not allowed in a mission file"
         )
     plain = not node.style  # plain: None, libyaml ""
-    if plain and node.tag == _STR_TAG and _DECIMAL_NUMBER.fullmatch(node.value):
+    if plain and not tagged and node.tag == _STR_TAG and _YAML12_NUMBER.fullmatch(node.value):
         value: Any = float(node.value)
         if not math.isfinite(value):
             raise MissionError(source, line, path or TOP, f"{shown(node.value)} is too large")
@@ -353,7 +366,13 @@ def _scalar(node: yaml.ScalarNode, path: str, source: str, loader: yaml.SafeLoad
     return value
 
 
-def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> Node:
+def _walk(
+    node: yaml.Node,
+    path: str,
+    source: str,
+    loader: yaml.SafeLoader,
+    explicit: set[tuple[int, int]],
+) -> Node:
     line = node.start_mark.line + 1
     if isinstance(node, yaml.CollectionNode) and node.tag not in _COLLECTION_TAGS:
         raise MissionError(
@@ -365,19 +384,20 @@ def _walk(node: yaml.Node, path: str, source: str, loader: yaml.SafeLoader) -> N
             key_line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
                 raise MissionError(source, key_line, path or TOP, "keys must be names")
-            _scalar(key_node, path, source, loader)  # its tag, its characters
+            _scalar(key_node, path, source, loader, explicit)  # its tag, its characters
             key = key_node.value  # the text: "yes:" is the key "yes", not True
             if not key.strip():
                 raise MissionError(source, key_line, path or TOP, "an empty key")
             if key in children:
                 raise MissionError(source, key_line, join_path(path, key), "duplicate key")
-            child = _walk(value_node, join_path(path, key), source, loader)
+            child = _walk(value_node, join_path(path, key), source, loader, explicit)
             child.line = key_line if child.kind != "scalar" else child.line
             children[key] = child
         return Node("map", line, path, source, items=children)
     if isinstance(node, yaml.SequenceNode):
         elements = [
-            _walk(item, f"{path}[{index}]", source, loader) for index, item in enumerate(node.value)
+            _walk(item, f"{path}[{index}]", source, loader, explicit)
+            for index, item in enumerate(node.value)
         ]
         return Node("seq", line, path, source, items=elements)
-    return Node("scalar", line, path, source, value=_scalar(node, path, source, loader))
+    return Node("scalar", line, path, source, value=_scalar(node, path, source, loader, explicit))

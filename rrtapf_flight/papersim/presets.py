@@ -49,10 +49,14 @@ def _convert(current: object, text: str) -> object:
             raise ValueError(text)
         return int(text)
     if isinstance(current, float):
-        if not re.fullmatch(r"[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?|[-+]?inf", text):
+        if not re.fullmatch(
+            r"[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?|[-+]?inf(inity)?",
+            text,
+            re.IGNORECASE,
+        ):
             raise ValueError(text)
         value = float(text)
-        if math.isinf(value) and "inf" not in text:  # 1e400 overflows; "inf" means "no limit"
+        if math.isinf(value) and "inf" not in text.lower():  # 1e400 overflows; inf: no limit
             raise ValueError(text)
         return value
     return text

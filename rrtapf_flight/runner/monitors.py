@@ -207,16 +207,17 @@ def separation(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
         return
     delta = pos[index, None, :] - pos[index]
     squared = np.einsum("ijk,ijk->ij", delta, delta)
-    close = squared < limits.min_separation_m**2
-    if np.count_nonzero(close) == len(index):  # only the diagonal: nobody is close
+    near = squared < (limits.min_separation_m * (1.0 + 1e-9)) ** 2  # a superset of the close
+    if np.count_nonzero(near) == len(index):  # only the diagonal: nobody is close
         return
+    distance = np.sqrt(squared)  # the test itself on distances, as at the limit it always was
     some_flying = flying[index][:, None] | flying[index][None, :]
-    close = np.triu(close & some_flying, k=1)
+    close = np.triu((distance < limits.min_separation_m) & some_flying, k=1)
     for a, b in zip(*np.nonzero(close), strict=True):
         yield MonitorEvent(
             "separation",
             f"{snap.uav_ids[index[a]]}/{snap.uav_ids[index[b]]}",
-            f"{np.sqrt(squared[a, b]):.3f} m apart (< {limits.min_separation_m} m)",
+            f"{distance[a, b]:.3f} m apart (< {limits.min_separation_m} m)",
             "land_all",
         )
 
