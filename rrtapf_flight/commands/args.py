@@ -19,6 +19,7 @@ import re
 import socket
 import stat
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
@@ -217,6 +218,12 @@ def output_dir(text: str) -> str:
     if mode is not None:
         if not stat.S_ISDIR(mode):
             raise argparse.ArgumentTypeError(f"{text!r} exists and is not a directory")
+        try:  # before any work: a run must not end on a directory it cannot write
+            tempfile.TemporaryFile(dir=path).close()
+        except OSError as exc:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: cannot write in it: {exc.strerror or exc}"
+            ) from None
         return str(path)
     if not path.parent.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r}: directory {str(path.parent)!r} does not exist")

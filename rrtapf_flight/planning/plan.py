@@ -17,6 +17,7 @@ import numpy as np
 
 from rrtapf_flight.errors import PlanningError
 from rrtapf_flight.params.planning import RrtParams, SmoothingParams
+from rrtapf_flight.planning.reachability import cut_off
 from rrtapf_flight.planning.rrt import PlannerStatus, RrtResult, plan_rrt
 from rrtapf_flight.planning.rrt_connect import plan_rrt_connect
 from rrtapf_flight.planning.spline import path_length, smooth_path
@@ -58,6 +59,13 @@ def plan_one(
 ) -> UavPlan:
     """RRT + smoothing for one UAV; raises :class:`PlanningError` naming the UAV on failure."""
     t0 = time.perf_counter()
+    ends_free = world.is_free(start_m, rrt.clearance_m) and world.is_free(goal_m, rrt.clearance_m)
+    if ends_free and cut_off(world, start_m, goal_m, rrt.clearance_m):
+        raise PlanningError(
+            f"{uav_id}: no path can join the start {_fmt(start_m)} to the goal {_fmt(goal_m)}: "
+            f"the obstacles, grown by the clearance {rrt.clearance_m:g} m, cut them apart "
+            "(found on a grid before planning)"
+        )
     planner = plan_rrt_connect if rrt.algorithm == "rrt-connect" else plan_rrt
     result = planner(start_m, goal_m, world, rrt, rng)
     if result.status is not PlannerStatus.EXACT_SOLUTION:
