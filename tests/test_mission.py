@@ -570,6 +570,7 @@ MISTAKES = [
         "uavs[1].uri",
         "reaches the same Crazyflie",
     ),
+    ("a name of two lines", "name: test", 'name: "a\\nb"', 1, "name", "must be one line without tabs"),
     (
         "a long value",
         "units: cm",

@@ -101,6 +101,8 @@ def string(
         raise node.error(f"must be one of {', '.join(choices)}, not {shown(value)}")
     if len(value) > max_length:
         raise node.error(f"{len(value)} characters: at most {max_length}")
+    if any(c in value for c in "\t\n\r"):
+        raise node.error(f"must be one line without tabs, not {shown(value)}")
     return value
 
 
