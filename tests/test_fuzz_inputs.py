@@ -222,6 +222,21 @@ COMMANDS = {
 }
 
 
+def assert_refused_in_one_line(argv: list[str], capsys) -> None:
+    """``rrtapf ARGV`` runs nothing: exit 2, one line on stderr, no traceback, no hang."""
+    started = time.process_time()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            status = cli.main(argv)
+    except SystemExit as exit_:
+        status = exit_.code
+    err = capsys.readouterr().err
+    assert status == 2, (argv, status, err)
+    assert len(err.strip().splitlines()) == 1, (argv, err)
+    assert "Traceback" not in err
+    assert time.process_time() - started < CPU_LIMIT_S, argv
+
+
 FOUND_BY_HAND = [
     ["sim", "--count", "2", "--base-port", "65535", "--duration", "1"],
     ["sim", "--count", "100000", "--duration", "1"],
@@ -281,17 +296,7 @@ def test_that_each_bad_command_line_found_by_hand_is_one_line_with_exit_status_2
     table3 = str(REPO / "missions" / "table3.yaml")
     names = {"MISSION": table3, "DIR": str(tmp_path), "FIFO": str(fifo)}
     argv = [names.get(a, a) for a in argv]
-    started = time.process_time()
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):
-            status = cli.main(argv)
-    except SystemExit as exit_:
-        status = exit_.code
-    err = capsys.readouterr().err
-    assert status == 2, (argv, status, err)
-    assert len(err.strip().splitlines()) == 1, (argv, err)
-    assert "Traceback" not in err
-    assert time.process_time() - started < CPU_LIMIT_S, argv
+    assert_refused_in_one_line(argv, capsys)
 
 
 @pytest.mark.parametrize("seed", range(400))
@@ -312,14 +317,4 @@ def test_that_a_random_bad_command_line_is_one_line_with_exit_status_2(seed, cap
     argv += [bad, INVALID[bad]]
     if command == "fly":
         argv.append("--sim")
-    started = time.process_time()
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):
-            status = cli.main(argv)
-    except SystemExit as exit_:
-        status = exit_.code
-    err = capsys.readouterr().err
-    assert status == 2, (argv, status, err)
-    assert len(err.strip().splitlines()) == 1, (argv, err)
-    assert "Traceback" not in err
-    assert time.process_time() - started < CPU_LIMIT_S, argv
+    assert_refused_in_one_line(argv, capsys)

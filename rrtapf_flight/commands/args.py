@@ -24,6 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
+from rrtapf_flight.mission.yamlnodes import DECIMAL_INTEGER, DECIMAL_NUMBER
+
 FAULT_KINDS = {
     "loss": "P: drop each stream packet with probability P (0..1)",
     "latency": "S: delay every packet by S seconds",
@@ -35,9 +37,8 @@ FAULT_KINDS = {
 }
 """Fault kinds and what their value means."""
 _NEEDS_VALUE = {"loss", "latency", "stall", "low-battery", "push"}
-_DECIMAL = re.compile(r"[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?")
-"""A number as people type it, in ASCII (``float`` also takes ``１``, `` 1``, ``1_0``, ``nan``)."""
-_INTEGER = re.compile(r"[-+]?[0-9]+")
+_DECIMAL = re.compile(DECIMAL_NUMBER)
+_INTEGER = re.compile(DECIMAL_INTEGER)
 _HOST_LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
 _HOST_NAME = re.compile(rf"(?=.{{1,253}}$){_HOST_LABEL}(\.{_HOST_LABEL})*\.?")
 

@@ -42,13 +42,16 @@ MAX_VALUES = 100_000
 """Most values (scalars, lists, mappings) a mission file may hold: swarm30.yaml has ~300."""
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 """libyaml's parser (with PyYAML's safe constructors) where PyYAML was built with it."""
+DECIMAL_NUMBER = r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?"
+"""A finite number as people type it, in ASCII decimal (``float`` also takes ``１``, `` 1``,
+``1_0``, ``nan``): the one grammar of numbers in mission files and on the command line."""
+DECIMAL_INTEGER = r"[-+]?[0-9]+"
+"""An integer in ASCII decimal (``int`` also takes `` 1``, ``1_0`` and fullwidth digits)."""
 _YAML12_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)[eE][-+]?[0-9]+|[-+]\.[0-9]+")
 """``1e-3``, ``2E5``, ``+.5``: numbers in YAML 1.2, strings in YAML 1.1 (which wants a dot
 before an exponent and no sign before a bare fraction). ``08`` stays a string, as in both."""
 _PLAIN_INT = re.compile(r"[-+]?(0|[1-9][0-9]*)")
-_PLAIN_FLOAT = re.compile(
-    r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)"
-)
+_PLAIN_FLOAT = re.compile(rf"{DECIMAL_NUMBER}|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)")
 """Plain integers and floats in decimal: YAML 1.1 also reads ``010`` (octal 8), ``0x1F``,
 ``0b101``, ``1:30`` (90) and ``1_000``, which a mission file refuses as surely misread."""
 _INT_TAG, _FLOAT_TAG, _STR_TAG = (f"tag:yaml.org,2002:{t}" for t in ("int", "float", "str"))

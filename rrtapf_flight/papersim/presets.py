@@ -22,6 +22,7 @@ from collections.abc import Iterable
 
 from rrtapf_flight.errors import UsageError
 from rrtapf_flight.mission.model import Mission
+from rrtapf_flight.mission.yamlnodes import DECIMAL_INTEGER, DECIMAL_NUMBER
 from rrtapf_flight.papersim.scenario import PaperSimParams
 
 PRESETS: dict[str, tuple[str, ...]] = {
@@ -45,15 +46,11 @@ def _convert(current: object, text: str) -> object:
             raise ValueError(text)
         return text.lower() in ("1", "true", "yes")
     if isinstance(current, int):
-        if not re.fullmatch(r"[-+]?[0-9]+", text):  # int() takes " 1", "1_0", fullwidth digits
+        if not re.fullmatch(DECIMAL_INTEGER, text):
             raise ValueError(text)
         return int(text)
     if isinstance(current, float):
-        if not re.fullmatch(
-            r"[-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?|[-+]?inf(inity)?",
-            text,
-            re.IGNORECASE,
-        ):
+        if not re.fullmatch(rf"{DECIMAL_NUMBER}|[-+]?inf(inity)?", text, re.IGNORECASE):
             raise ValueError(text)
         value = float(text)
         if math.isinf(value) and "inf" not in text.lower():  # 1e400 overflows; inf: no limit

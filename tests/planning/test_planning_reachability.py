@@ -44,19 +44,25 @@ def test_that_a_ring_with_a_gap_wide_enough_lets_the_planner_through():
     assert plan.raw_path_m.shape[0] >= 2
 
 
-@pytest.mark.parametrize("seed", range(60))
-def test_that_a_goal_the_planner_reaches_is_never_called_cut_off(seed):
+def test_that_a_goal_the_planner_reaches_is_never_called_cut_off():
     """Random crowded maps near the edge of passability: wherever RRT-Connect finds a path
-    (so one exists), the grid test must not say there is none."""
-    rng = np.random.default_rng(seed)
-    count = int(rng.integers(10, 60))
-    centers = rng.uniform(0.0, 2.0, (count, 2))
-    radii = rng.uniform(0.03, 0.15, count)
-    keep = (np.hypot(*(centers - START).T) > radii + 0.1) & (
-        np.hypot(*(centers - GOAL).T) > radii + 0.1
-    )
-    world = World2D(0.0, 2.0, 0.0, 2.0, centers[keep], radii[keep])
-    rrt = RrtParams(step_m=0.05, max_iterations=5000, clearance_m=0.05, algorithm="rrt-connect")
-    result = plan_rrt_connect(START, GOAL, world, rrt, np.random.default_rng(seed))
-    if result.status is PlannerStatus.EXACT_SOLUTION:
-        assert not cut_off(world, START, GOAL, 0.05)
+    (so one exists), the grid test must not say there is none; the maps give both answers, so
+    the test exercises both sides (54 reachable and 5 cut off of these 60)."""
+    reached = cut = 0
+    for seed in range(60):
+        rng = np.random.default_rng(seed)
+        count = int(rng.integers(10, 60))
+        centers = rng.uniform(0.0, 2.0, (count, 2))
+        radii = rng.uniform(0.03, 0.15, count)
+        keep = (np.hypot(*(centers - START).T) > radii + 0.1) & (
+            np.hypot(*(centers - GOAL).T) > radii + 0.1
+        )
+        world = World2D(0.0, 2.0, 0.0, 2.0, centers[keep], radii[keep])
+        rrt = RrtParams(step_m=0.05, max_iterations=5000, clearance_m=0.05, algorithm="rrt-connect")
+        result = plan_rrt_connect(START, GOAL, world, rrt, np.random.default_rng(seed))
+        apart = cut_off(world, START, GOAL, 0.05)
+        if result.status is PlannerStatus.EXACT_SOLUTION:
+            assert not apart, seed
+            reached += 1
+        cut += apart
+    assert reached >= 40 and cut >= 3, (reached, cut)
