@@ -18,6 +18,10 @@ def test_that_each_variant_changes_only_what_it_names(tmp_path):
     moving = load_mission(variant_file(CROSSING, "moving", tmp_path))
     still = load_mission(variant_file(CROSSING, "no-replan", tmp_path))
     frozen = load_mission(variant_file(CROSSING, "frozen", tmp_path))
+    unbraked = load_mission(variant_file(CROSSING, "no-brake", tmp_path))
+    assert moving.control.moving_obstacle_brake_mps2 > 0
+    assert unbraked.control.moving_obstacle_brake_mps2 == 0
+    assert unbraked.obstacles == moving.obstacles and unbraked.replan == moving.replan
     walker = moving.tracked_indices()[0]
     assert moving.replan.enabled and moving.obstacles[walker].motion is not None
     assert not still.replan.enabled and still.obstacles == moving.obstacles

@@ -90,6 +90,10 @@ def test_that_the_uavs_avoid_an_obstacle_walking_across_their_paths(tmp_path, mi
     assert np.all(scenes.centers_m[:, fixed] == scenes.centers_m[0, fixed])
     assert np.all(np.isnan(scenes.pose_age_s[:, fixed]))
     assert not scenes.stale.any()
+    # its measured velocity (what the braking cap of controller/braking.py uses) is logged
+    speed = np.hypot(*scenes.velocities_mps[:, walker].T)
+    assert np.median(speed) == pytest.approx(0.3, abs=0.05)
+    assert np.all(scenes.velocities_mps[:, fixed] == 0.0)
     # where the controller placed it, against where the simulator had it at about that time
     truth = log.messages("/rrtapf/obstacle_truth")
     truth_x = np.interp(

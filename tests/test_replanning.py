@@ -49,7 +49,33 @@ def test_that_an_obstacle_inside_the_clearance_ring_of_the_start_is_shrunk_to_le
         (0.0, 0.0), np.array([[0.2, 0.0], [1.0, 0.0]]), np.array([0.15, 0.15]), 0.1
     )
     assert radii[0] == pytest.approx(0.1, abs=1e-5) and radii[1] == 0.15
-    assert room_to_leave((0.0, 0.0), np.array([[0.05, 0.0]]), np.array([0.15]), 0.1)[0] == 0
+    # a centre 5 cm away, inside the 10 cm clearance itself: its ring shrinks to 5 cm
+    close = room_to_leave((0.0, 0.0), np.array([[0.05, 0.0]]), np.array([0.15]), 0.1)[0]
+    assert close == pytest.approx(-0.05, abs=1e-5)
+    assert room_to_leave((0.0, 0.0), np.array([[0.0, 0.0]]), np.array([0.15]), 0.1)[0] == -0.1
+
+
+def test_that_a_uav_in_a_moving_obstacles_predicted_way_is_re_planned_out_of_it():
+    """Seed 1 of the dynamic swarm: cf3 between a pole and a cart coming at it; the cart's
+    sweep over replan.predict ran through cf3's reference, so every re-plan failed at its
+    start ("within the clearance") and the UAV flew on into the cart."""
+    rrt = RrtParams(step_m=0.05, max_iterations=3000, clearance_m=0.15)
+    start = (1.85, 2.12)
+    cart, pole = np.array([2.13, 2.34]), np.array([1.6, 2.2])
+    sweep = cart + np.outer(np.arange(1, 5) / 4 * 1.5, [-0.2, -0.12])  # to (1.83, 2.16)
+    centers = np.vstack([pole, cart, sweep])
+    radii = np.array([0.1] + [0.25] * 5)  # the cart grown by replan.obstacle_margin
+    ask = ReplanRequest(
+        2, "cf3", 5, 1066, "blocked", start, (3.3, 3.3), (0.0, 4.0, 0.0, 4.0), centers, radii, 1
+    )
+    result = replan(ask, rrt, SmoothingParams())
+    assert result.message == "planned"
+    assert result.path_m[0] == pytest.approx(start)
+    assert result.path_m[-1] == pytest.approx((3.3, 3.3))
+    # the new path never goes deeper into the cart's way than the UAV already is
+    gaps = np.hypot(*(result.path_m[:, None, :] - sweep[None]).transpose(2, 0, 1)) - 0.25
+    start_gaps = np.hypot(*(sweep - start).T) - 0.25
+    assert np.all(gaps.min(axis=0) >= start_gaps - 0.15 - 1e-6)
 
 
 def request(number=1, centers=((1.0, 1.0),), radii=(0.3,)):

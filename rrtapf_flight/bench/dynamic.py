@@ -5,6 +5,8 @@ obstacles' scripts are the mission's), in a variant:
 
 - ``moving``: as written: the obstacles move, the flight stack sees them through their
   Crazyflies' poses, and re-plans a path they block.
+- ``no-brake``: the same with ``control: {moving_obstacle_brake: 0}``: no speed cap towards
+  a moving obstacle (:mod:`rrtapf_flight.controller.braking`), the APF and re-planning alone.
 - ``no-replan``: the same with ``replan: {enabled: false}``: the APF alone avoids them.
 - ``frozen``: the same mission with every ``motion`` removed: the tracked obstacles stand
   where the mission puts them (the baseline: what the fixed layout costs).
@@ -16,7 +18,10 @@ own radius (``safety.uav_radius``, 6.5 cm) still to subtract for its edge. The l
 that did not succeed is kept in ``$TMPDIR/rrtapf-dynamic-failed``.
 
     python -m rrtapf_flight.bench.dynamic [--mission missions/dynamic-crossing.yaml]
-        [--seeds 20] [--jobs 2] [--variants moving frozen] [--json]
+        [--seeds 20] [--first-seed 0] [--jobs 2] [--variants moving frozen]
+        [--keep-logs DIR] [--json]
+
+``--keep-logs DIR`` keeps every run's log there (a new directory), not only the failed ones.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ import yaml
 from rrtapf_flight.flightlog import read_flight_log
 from rrtapf_flight.mission import load_mission
 
-VARIANTS = ("moving", "no-replan", "frozen")
+VARIANTS = ("moving", "no-brake", "no-replan", "frozen")
 AIRBORNE_M = 0.05
 """Ground-truth samples of a UAV below this height are not counted (standing, landed)."""
 
@@ -49,6 +54,8 @@ def variant_file(mission_path: str, variant: str, folder: Path) -> str:
     document = yaml.safe_load(Path(mission_path).read_text(encoding="utf-8"))
     if variant == "no-replan":
         document["replan"] = {**(document.get("replan") or {}), "enabled": False}
+    elif variant == "no-brake":
+        document["control"] = {**(document.get("control") or {}), "moving_obstacle_brake": 0}
     else:
         for obstacle in document.get("obstacles") or []:
             obstacle.pop("motion", None)
@@ -103,9 +110,14 @@ def _loop_p99_ms(log: Any) -> float:
 
 
 def fly_seed(
-    mission_file: str, seed: int, folder: Path, extra: tuple[str, ...] = ()
+    mission_file: str,
+    seed: int,
+    folder: Path,
+    extra: tuple[str, ...] = (),
+    keep_in: Path | None = None,
 ) -> dict[str, Any]:
-    """One ``rrtapf fly --sim`` (``extra``: more of its options, e.g. a fault), summarised."""
+    """One ``rrtapf fly --sim`` (``extra``: more of its options, e.g. a fault), summarised;
+    ``keep_in``: a directory the log is copied to whatever the outcome."""
     log_path = folder / f"{Path(mission_file).stem}-seed{seed}.mcap"
     command = [
         sys.executable,
@@ -139,6 +151,9 @@ def fly_seed(
         folder_kept.mkdir(exist_ok=True)
         kept = str(folder_kept / f"{folder.name}-{log_path.name}")
         shutil.copyfile(log_path, kept)
+    if keep_in is not None:
+        kept = str(keep_in / f"{folder.name}-{log_path.name}")
+        shutil.copyfile(log_path, kept)
     return {
         "seed": seed,
         "exit": done.returncode,
@@ -157,9 +172,21 @@ def fly_seed(
     }
 
 
-def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict[str, Any]:
+def study(
+    mission_path: str,
+    seeds: int,
+    jobs: int,
+    variants: list[str],
+    first_seed: int = 0,
+    keep_in: Path | None = None,
+) -> dict[str, Any]:
     load_mission(mission_path)  # a mistake is one line before anything flies
-    out: dict[str, Any] = {"mission": mission_path, "seeds": seeds, "variants": {}}
+    out: dict[str, Any] = {
+        "mission": mission_path,
+        "seeds": seeds,
+        "first_seed": first_seed,
+        "variants": {},
+    }
     with tempfile.TemporaryDirectory(prefix="rrtapf-dynamic-") as tmp:
         folder = Path(tmp)
         for variant in variants:
@@ -167,7 +194,12 @@ def study(mission_path: str, seeds: int, jobs: int, variants: list[str]) -> dict
             sub.mkdir()
             file = variant_file(mission_path, variant, sub)
             with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-                runs = list(pool.map(lambda s, f=file, d=sub: fly_seed(f, s, d), range(seeds)))
+                runs = list(
+                    pool.map(
+                        lambda s, f=file, d=sub: fly_seed(f, s, d, keep_in=keep_in),
+                        range(first_seed, first_seed + seeds),
+                    )
+                )
             out["variants"][variant] = runs
     out["summary"] = {v: summarize(r) for v, r in out["variants"].items()}
     return out
@@ -197,7 +229,8 @@ def _percentile_ms(runs: list[dict[str, Any]], q: float) -> float | None:
 
 def table(result: dict[str, Any]) -> str:
     lines = [
-        f"{result['mission']}, {result['seeds']} seeds per variant",
+        f"{result['mission']}, {result['seeds']} seeds per variant (seeds "
+        f"{result.get('first_seed', 0)}-{result.get('first_seed', 0) + result['seeds'] - 1})",
         "| variant | every UAV at the goal and landed | runs with a collision (ground "
         "truth) | clearance to a moving obstacle, median / worst (m, centre to surface, "
         "ground truth) | re-plans per run (median) | request to new path, p50 / p99 "
@@ -230,11 +263,17 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--mission", default="missions/dynamic-crossing.yaml")
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--keep-logs", type=Path, default=None, help="a new directory")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    result = study(args.mission, args.seeds, args.jobs, args.variants)
+    if args.keep_logs is not None:
+        args.keep_logs.mkdir()
+    result = study(
+        args.mission, args.seeds, args.jobs, args.variants, args.first_seed, args.keep_logs
+    )
     print(json.dumps(result, indent=2) if args.json else table(result))
     return 0
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from rrtapf_flight.apf.follower import PathFollower
 from rrtapf_flight.apf.forces import ApfForces, ApfWorkspace, apf_step, in_box_mask
+from rrtapf_flight.controller.braking import brake_for_moving_obstacles
 from rrtapf_flight.controller.obstacles import ObstacleScene
 from rrtapf_flight.controller.reference import (
     References,
@@ -70,6 +71,9 @@ class Navigator:
         self._goal = np.asarray(mission.goal_m, dtype=float)
         self._centers = mission.obstacle_centers_m()
         self._radii = mission.obstacle_radii_m()
+        self._moving: np.ndarray = np.zeros(0, dtype=int)
+        """Indices of the obstacles that move this tick (a measured velocity not zero)."""
+        self._velocities: np.ndarray | None = None
         self.ticks = 0
         self._workspaces: dict[int, ApfWorkspace] = {}
         """APF constants per number of robots counted (the count drops as UAVs land)."""
@@ -125,7 +129,14 @@ class Navigator:
         )
         control = mission.control
         refs = step_references(
-            refs, forces.total, measured_xy_m, control, mission.zone, self.dt_s, self._limits
+            refs,
+            forces.total,
+            measured_xy_m,
+            control,
+            mission.zone,
+            self.dt_s,
+            self._limits,
+            self._brake if len(self._moving) and control.moving_obstacle_brake_mps2 > 0 else None,
         )
         self.references = refs
         slot = self.ticks % len(self._history)
@@ -221,8 +232,28 @@ class Navigator:
         indices[index] = 0
         self.follower.indices = indices
 
+    def _brake(self, desired_mps: np.ndarray, positions_m: np.ndarray) -> np.ndarray:
+        """The desired velocities capped towards the moving obstacles (controller/braking.py)."""
+        moving, control = self._moving, self.mission.control
+        return brake_for_moving_obstacles(
+            desired_mps,
+            positions_m,
+            self._centers[moving],
+            self._radii[moving],
+            self._velocities[moving],
+            self.mission.apf.robot_radius_m,
+            control.moving_obstacle_brake_mps2,
+            control.max_speed_mps,
+        )
+
     def _use_obstacles(self, scene: ObstacleScene) -> None:
         self._centers = scene.centers_m
+        velocity = scene.velocities_mps
+        if velocity is None:
+            self._moving = np.zeros(0, dtype=int)
+        else:
+            self._velocities = np.asarray(velocity, dtype=float)
+            self._moving = np.flatnonzero(np.any(self._velocities != 0.0, axis=1))
         if not np.array_equal(scene.radii_m, self._radii):
             self._radii = np.array(scene.radii_m, dtype=float)  # the APF's constants follow
             self._workspaces.clear()

@@ -11,6 +11,7 @@ Pure functions over (N, 2) arrays; the altitude of each UAV is held at its start
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +69,7 @@ def step_references(
     zone: Box,
     dt_s: float,
     limits: tuple[np.ndarray, np.ndarray] | None = None,
+    brake: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> References:
     """Advance every reference by one control period ``dt_s``.
 
@@ -77,10 +79,14 @@ def step_references(
     catches up; the result is clamped into the zone minus ``zone_margin_m`` (and the velocity
     component into a wall is zeroed). Rows of ``measured_xy_m`` that are NaN (no pose) count as
     lagging, so their references hold. ``limits``: :func:`zone_limits`, if already computed.
+    ``brake(desired, positions)``: applied to the capped desired velocity before the
+    acceleration limit (:func:`rrtapf_flight.controller.braking.brake_for_moving_obstacles`).
     """
     desired = params.velocity_gain * np.asarray(force, dtype=float)
     speed = np.sqrt(np.einsum("ij,ij->i", desired, desired))
     desired *= (params.max_speed_mps / np.maximum(speed, params.max_speed_mps))[:, None]
+    if brake is not None:
+        desired = brake(desired, refs.position_m)
     change = desired - refs.velocity_mps
     change_norm = np.sqrt(np.einsum("ij,ij->i", change, change))
     max_change = params.max_accel_mps2 * dt_s

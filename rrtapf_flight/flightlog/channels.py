@@ -464,6 +464,8 @@ CHANNELS: tuple[ChannelSpec, ...] = (
                 "Age of the pose the centre comes from (-1: a fixed obstacle)",
             ),
             _f("stale", "boolean[]", "", "The tracked obstacle's pose is stale"),
+            _f("vx_mps", "number[]", "m/s", "Measured velocity x (0: fixed, stale or unknown)"),
+            _f("vy_mps", "number[]", "m/s", "Measured velocity y (0: fixed, stale or unknown)"),
         ),
     ),
     ChannelSpec(

@@ -91,6 +91,9 @@ class ObstacleScenes:
     """(T, M) age of each tracked obstacle's pose; NaN for fixed ones."""
     stale: np.ndarray
     """(T, M) bool."""
+    velocities_mps: np.ndarray | None = None
+    """(T, M, 2) measured velocities the controller used; None: a log written before they
+    were recorded."""
 
 
 class FlightLog:
@@ -318,6 +321,11 @@ class FlightLog:
             radii_m=floats("radius_m"),
             pose_age_s=floats("pose_age_s", none=(None, -1)),  # None: format 2, -1: 3
             stale=np.array([msg["stale"] for msg in msgs], dtype=bool).reshape(t, m),
+            velocities_mps=(
+                np.stack([floats("vx_mps"), floats("vy_mps")], axis=-1).reshape(t, m, 2)
+                if msgs and all("vx_mps" in msg for msg in msgs)
+                else None
+            ),
         )
 
     def force_series(self, kind: str) -> np.ndarray:

@@ -624,9 +624,16 @@ class FlightLogWriter(ClosedOnExit):
         radii_m: Any,
         pose_ages_s: Any,
         stale: Any,
+        velocities_mps: Any = None,
     ) -> None:
-        """Every obstacle as the controller used it at ``tick``."""
+        """Every obstacle as the controller used it at ``tick`` (``velocities_mps`` None:
+        zero)."""
         centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
+        velocities = (
+            np.zeros_like(centers)
+            if velocities_mps is None
+            else np.asarray(velocities_mps, dtype=float).reshape(-1, 2)
+        )
         ages = [-1.0 if not math.isfinite(a) else float(a) for a in np.asarray(pose_ages_s)]
         t_log = self._log_ns(t_ns)
         stale_flags = [bool(v) for v in stale]
@@ -641,6 +648,8 @@ class FlightLogWriter(ClosedOnExit):
                 "radius_m": np.asarray(radii_m, float).tolist(),
                 "pose_age_s": ages,
                 "stale": stale_flags,
+                "vx_mps": velocities[:, 0].tolist(),
+                "vy_mps": velocities[:, 1].tolist(),
             },
         )
         self._scene.obstacles(

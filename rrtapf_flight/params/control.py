@@ -23,6 +23,12 @@ class ControlParams:
         default=1.0, metadata={"min": 0.0, "min_exclusive": True, "max": 20.0}
     )
     """Acceleration limit of every UAV's reference."""
+    moving_obstacle_brake_mps2: float = field(default=0.5, metadata={"min": 0.0, "max": 20.0})
+    """A reference closes on a moving (tracked) obstacle no faster than braking at this rate
+    takes back before its APF disc (``apf.robot_radius``) meets the obstacle's surface, and
+    backs away when it is closer (:mod:`rrtapf_flight.controller.braking`). Below
+    ``max_accel``, so that the reference can follow the braking curve. 0: no cap (the APF
+    alone avoids moving obstacles)."""
     zone_margin_m: float = 0.1
     """References and setpoints stay this far inside the flight zone."""
     pose_rate_hz: float = field(

@@ -92,12 +92,17 @@ def room_to_leave(
 ) -> np.ndarray:
     """The radii to plan around: an obstacle that came closer to the UAV than the planning
     clearance is shrunk so that the start is just clear of it (the RRT refuses a start inside
-    a clearance ring; the APF, not the path, keeps the UAV off the obstacle meanwhile)."""
+    a clearance ring; the APF, not the path, keeps the UAV off the obstacle meanwhile). A
+    circle whose centre is nearer than the clearance itself (where a moving obstacle's sweep
+    over ``replan.predict`` runs through the UAV: it is in the obstacle's way) gets a
+    negative radius, down to minus the clearance: its clearance ring, ``radius +
+    clearance``, still reaches up to the start, so the new path leads out of the way instead
+    of the re-plan failing at its start."""
     radii = np.array(radii_m, dtype=float)
     if len(radii):
         gaps = np.hypot(*(np.asarray(centers_m, dtype=float) - np.asarray(start_m)).T)
         close = gaps - radii < clearance_m
-        radii[close] = np.maximum(0.0, gaps[close] - clearance_m - 1e-6)
+        radii[close] = np.maximum(-clearance_m, gaps[close] - clearance_m - 1e-6)
     return radii
 
 

@@ -133,7 +133,11 @@ def _recorded_scenes(log: FlightLog, mission: Any) -> dict[int, ObstacleScene] |
     recorded = log.obstacle_scenes()
     return {
         int(tick): ObstacleScene(
-            recorded.centers_m[i], recorded.radii_m[i], recorded.pose_age_s[i], recorded.stale[i]
+            recorded.centers_m[i],
+            recorded.radii_m[i],
+            recorded.pose_age_s[i],
+            recorded.stale[i],
+            None if recorded.velocities_mps is None else recorded.velocities_mps[i],
         )
         for i, tick in enumerate(recorded.tick)
     }

@@ -420,6 +420,7 @@ class NavigationLoop:
                 scene.radii_m,
                 scene.ages_s,
                 scene.stale,
+                scene.velocities_mps,
             )
 
     def _log_outputs(self, inputs: TickInputs, out: NavigatorTick, flying: np.ndarray) -> None:

@@ -245,6 +245,7 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
                 [0.1, 0.15 + 0.1 * k],
                 [math.nan, 0.01 * k],
                 [False, k == 2],
+                [[0.0, 0.0], [0.3, -0.1 * k]],
             )
             expect(
                 "/rrtapf/obstacles",
@@ -256,6 +257,8 @@ def write_sample(path: Path) -> dict[str, list[dict[str, Any]]]:
                 radius_m=[0.1, 0.15 + 0.1 * k],
                 pose_age_s=[-1.0, 0.01 * k],
                 stale=[False, k == 2],
+                vx_mps=[0.0, 0.3],
+                vy_mps=[0.0, -0.1 * k],
             )
             log.obstacle_truth(t + 2, ["pole", "walker"], [[0.5, 0.5], [1.01 + k, 2.0]])
             expect(
