@@ -282,7 +282,14 @@ def test_that_near_a_moving_obstacle_the_clearance_monitor_reports_without_landi
     by_uav = {e.uav_id: e for e in events}
     assert (by_uav["cf1"].kind, by_uav["cf1"].reaction) == ("clearance", "land_uav")
     assert (by_uav["cf2"].kind, by_uav["cf2"].reaction) == ("moving_obstacle_close", "none")
-    assert by_uav["cf2"].message.startswith("centre 0.050 m from obstacle 1's surface")
+    assert by_uav["cf2"].message.startswith("centre 0.050 m from obstacle1's surface")
+    named, _ = check(
+        snap, EXACT, 0.15, ZONE, centers, radii, heights, frozenset(), moving, ["pole", "cart"]
+    )
+    # the obstacle by its mission name (a number was 0-based here and 1-based in replay)
+    assert {e.uav_id: e for e in named}["cf2"].message.startswith(
+        "centre 0.050 m from cart's surface"
+    )
     assert by_uav["cf2"].message.endswith(
         ": the APF pushes it away (landing would leave it in the way)"
     )

@@ -138,6 +138,7 @@ def build_report(
             "source_path": mission.source_path,
             "uavs": len(mission.uavs),
             "obstacles": len(mission.obstacles),
+            "obstacle_ids": [o.id for o in mission.obstacles],
             "seed": log.seed,
         },
         "outcome": None
@@ -236,7 +237,15 @@ def _navigation_lines(report: dict[str, Any], u: dict[str, Any]) -> list[str]:
         f"x {_spread(te['x_m'], unit='')}; y {_spread(te['y_m'], unit='')}"
     )
     clear = (
-        ", ".join(f"#{k + 1} {_num(v)}" for k, v in enumerate(u["min_obstacle_clearance_m"]))
+        ", ".join(
+            f"{name} {_num(v)}"
+            for name, v in zip(
+                report["mission"].get("obstacle_ids")
+                or [f"#{k + 1}" for k in range(len(u["min_obstacle_clearance_m"]))],
+                u["min_obstacle_clearance_m"],
+                strict=True,
+            )
+        )
         or "no obstacles"
     )
     lines.append(f"  min clearance to obstacle surfaces (m): {clear}")

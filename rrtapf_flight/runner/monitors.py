@@ -17,7 +17,7 @@ event, so the monitor fires while the propellers are still ``min_obstacle_cleara
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -88,6 +88,8 @@ class Limits:
     obstacle_heights_m: np.ndarray
     obstacle_moving: np.ndarray | None = None
     """(M,) bool: tracked obstacles (None: none moves)."""
+    obstacle_ids: Sequence[str] | None = None
+    """The obstacles' names in messages (None: ``obstacle<index>``, the mission's default)."""
 
 
 Monitor = Callable[[TickSnapshot, Limits], Iterator[MonitorEvent]]
@@ -180,8 +182,9 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     for i in np.nonzero(near.any(axis=1))[0]:
         k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
         gap = surface[i, k] - p.uav_radius_m
+        name = limits.obstacle_ids[k] if limits.obstacle_ids is not None else f"obstacle{k}"
         text = (
-            f"centre {surface[i, k]:.3f} m from obstacle {k}'s surface (edge {gap:.3f} m "
+            f"centre {surface[i, k]:.3f} m from {name}'s surface (edge {gap:.3f} m "
             f"with a {p.uav_radius_m:g} m radius)"
         )
         if limits.obstacle_moving is not None and limits.obstacle_moving[k]:
@@ -255,6 +258,7 @@ def check(
     obstacle_heights_m: np.ndarray,
     active: frozenset[tuple[str, str | None]],
     obstacle_moving: np.ndarray | None = None,
+    obstacle_ids: Sequence[str] | None = None,
 ) -> tuple[list[MonitorEvent], frozenset[tuple[str, str | None]]]:
     """Evaluate every monitor; returns the events that started now and the active set."""
     limits = Limits(
@@ -265,6 +269,7 @@ def check(
         obstacle_radii_m,
         obstacle_heights_m,
         obstacle_moving,
+        obstacle_ids,
     )
     conditions: dict[tuple[str, str | None], MonitorEvent] = {}
     for monitor in MONITORS:

@@ -226,6 +226,7 @@ class NavigationLoop:
             self.heights,
             self.conditions,
             self.obstacle_tracks.moving,
+            self.obstacle_tracks.ids,
         )
         for event in events:
             self._react(event, inputs)

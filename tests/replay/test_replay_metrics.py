@@ -145,6 +145,9 @@ def test_that_the_text_report_names_every_uav_and_event(report):
     assert "cf1:" in text and "cf2:" in text
     assert "stale_pose_hold  cf2: second event -> hold" in text
     assert "TRUNCATED" not in text
+    # obstacles by their mission names, as the events name them
+    names = report["mission"]["obstacle_ids"]
+    assert names and f"surfaces (m): {names[0]} " in text
 
 
 def test_that_the_text_report_rounds_for_people_and_the_json_keeps_full_precision(report):
