@@ -11,6 +11,71 @@ from rrtapf_flight.papersim.scenario import PAPER_STEP_TIME_S, PAPER_TABLE2
 from rrtapf_flight.papersim.sim import SeedResult
 
 
+def _rmse(a: np.ndarray, b: np.ndarray) -> float:
+    if a.shape[-1] != len(b) or not len(b):
+        return float("nan")
+    return float(np.sqrt(np.mean((a - b) ** 2)))
+
+
+def smoothness_comparisons(planned: Sequence[SeedResult], paper: Sequence[float]) -> dict:
+    """Ways to set our per-run smoothness values beside Table II's per-robot values (RMSE, rad).
+
+    - ``per_robot_medians``: robot i's median over the seeds against the paper's robot i (the
+      headline ``smoothness_rmse_to_paper_rad``); fair if Table II's values are means over
+      runs. Our robot numbers are exchangeable, so six equal medians are at least the
+      paper's own spread around its mean away.
+    - ``sorted_per_run``: each run's values sorted, largest first; the median over the seeds
+      of the k-th largest against the paper's k-th largest. Fair if Table II is one run whose
+      robot numbers carry no meaning (the best relabelling of the paper's robots).
+    - ``by_start_distance``: each run's robots numbered by their start distance to the goal,
+      nearest first, against the paper's numbering. The paper does not say its robots are
+      numbered so: a hypothesis, not a reading.
+    - ``sorted_own_runs_to_profile``: how far our own runs (sorted) lie from that median
+      profile: the distance one run of this very simulation would have, i.e. what
+      ``sorted_per_run`` can be expected to be at best if Table II is one run.
+    - ``per_seed`` / ``per_seed_sorted``: each seed's own RMSE (as numbered / sorted); the
+      minimum is one seed picked for its fit, not a comparison.
+    """
+    ref = np.asarray(paper, dtype=float)
+    runs = [r for r in planned if len(r.smoothness_rad) == len(ref)]
+    if not runs or not len(ref):
+        nan = float("nan")
+        empty: dict = {"per_seed": {}, "per_seed_sorted": {}}
+        return {"per_robot_medians": nan, "sorted_per_run": nan, "by_start_distance": nan} | empty
+    v = np.array([r.smoothness_rad for r in runs])
+    ref_sorted = np.sort(ref)[::-1]
+    v_sorted = -np.sort(-v, axis=1)
+    profile = np.median(v_sorted, axis=0)
+    own = np.sqrt(np.mean((v_sorted - profile) ** 2, axis=1))
+    out: dict = {
+        "per_robot_medians": _rmse(np.median(v, axis=0), ref),
+        "sorted_per_run": _rmse(profile, ref_sorted),
+        "sorted_per_run_medians_rad": profile.tolist(),
+        "sorted_own_runs_to_profile": {
+            "median": float(np.median(own)),
+            "p95": float(np.percentile(own, 95)),
+        },
+    }
+    if all(len(r.start_goal_distance_m) == len(ref) for r in runs):
+        order = np.argsort(np.array([r.start_goal_distance_m for r in runs]), axis=1)
+        by_start = np.median(np.take_along_axis(v, order, axis=1), axis=0)
+        out["by_start_distance"] = _rmse(by_start, ref)
+        out["by_start_distance_medians_rad"] = by_start.tolist()
+    else:
+        out["by_start_distance"] = float("nan")
+    for name, values, target in (("per_seed", v, ref), ("per_seed_sorted", v_sorted, ref_sorted)):
+        per = np.sqrt(np.mean((values - target) ** 2, axis=1))
+        best = int(np.argmin(per))
+        out[name] = {
+            "median": float(np.median(per)),
+            "p5": float(np.percentile(per, 5)),
+            "p95": float(np.percentile(per, 95)),
+            "min": float(per[best]),
+            "min_seed": int(runs[best].seed),
+        }
+    return out
+
+
 def summarize(scenario: str, results: Sequence[SeedResult]) -> dict:
     """Aggregate seeds: per-robot smoothness, collisions, success share, epochs, step time."""
     planned = [r for r in results if r.planned]
@@ -40,6 +105,7 @@ def summarize(scenario: str, results: Sequence[SeedResult]) -> dict:
         "smoothness_per_robot_rad": per_robot,
         "smoothness_all_rad": Distribution.of(all_smooth).as_dict(),
         "smoothness_rmse_to_paper_rad": rmse,
+        "smoothness_comparisons_rad": smoothness_comparisons(planned, paper_smooth),
         "robot_collisions_mean": float(np.mean(collisions)) if collisions else 0.0,
         "robot_collisions_total": int(np.sum(collisions)),
         "obstacle_contacts_mean": float(np.mean(contacts)) if contacts else 0.0,
@@ -97,6 +163,19 @@ def format_summary(s: dict) -> str:
         f"{'smoothness RMSE to Table II (rad)':<34} "
         f"{_num(s['smoothness_rmse_to_paper_rad'], '.4f'):<30} (per-robot medians)"
     )
+    comp = s.get("smoothness_comparisons_rad", {})
+    if comp.get("per_seed"):
+        lines.append(
+            f"{'  same, each run sorted (rad)':<34} {_num(comp['sorted_per_run'], '.4f'):<30} "
+            "(k-th largest against the paper's k-th largest)"
+        )
+        lines.append(
+            f"{'  same, by start distance (rad)':<34} "
+            f"{_num(comp['by_start_distance'], '.4f'):<30} (nearest robot first; a hypothesis)"
+        )
+        seed = comp["per_seed_sorted"]
+        best = f"median {seed['median']:.4f}, min {seed['min']:.4f} (seed {seed['min_seed']})"
+        lines.append(f"{'  one run, sorted (rad)':<34} {best:<30} (a single seed: not a fit)")
     lines.append(
         f"{'robot-robot collisions / run':<34} {_num(s['robot_collisions_mean'], '.2f'):<30} "
         f"{_num(paper['collisions_mean'], '.2f')}"

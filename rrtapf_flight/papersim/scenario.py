@@ -8,7 +8,7 @@ The scenarios are the mission files ``missions/paper-low.yaml`` and ``missions/p
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
@@ -68,6 +68,37 @@ class PaperSimParams:
     contact_radius_m: float = 0.5
     """A robot is a disc of this radius for robot-obstacle contacts (half the collision
     distance); the APF's own ``robot_radius_m`` may add a margin to it."""
+    step: Literal["force", "unit"] = "force"
+    """How the force becomes a move: "force" = ``step_rate * F_total`` (Table I's step rate as
+    the integration gain, limited to ``max_step_m``); "unit" = ``step_rate * F_total /
+    |F_total|``, a move of exactly ``step_rate`` units in the force's direction every epoch
+    (the step rate as a speed, as in many APF codes)."""
+    perturbation_into: Literal["force", "attraction", "step"] = "force"
+    """Where eqs. 6-7's perturbation enters: "force" = added to the total force (eq. 11 + 6-7);
+    "attraction" = added to F_att as eqs. 6-7 print it, so that the safe zone's reduced
+    attraction (``safe_attraction_factor``) reduces it too; "step" = added, in units, to the
+    move itself after the step rate (so it is 1 / step_rate = 20x larger)."""
+    perturbation_components: Literal["independent", "shared"] = "independent"
+    """"independent": one rand() per component, eqs. 6 and 7 each their own; "shared": the
+    x draw used for both components (``F + (rand() - 0.5) * 0.1`` on a 2-vector in MATLAB),
+    a perturbation along the diagonal (1, 1) only."""
+    hold_at_equilibrium: bool = False
+    """A robot at equilibrium near the goal holds still for that epoch (it is "considered to
+    be in a state of force equilibrium", Section III-A2, and its update is saved, which would
+    explain Fig. 5's compute time falling as the robots settle); False: every robot moves
+    every epoch until all are at equilibrium."""
+    smoothness_span: Literal["run", "to_arrival", "after_arrival"] = "run"
+    """Which epochs Table II's smoothness averages over: the whole "run" (the jitter at the
+    goal under the every-step perturbation included), "to_arrival" (from the start to the
+    robot's first epoch near the goal: inside the safe zone and within ``goal_tolerance_m``)
+    or "after_arrival" (the rest: the jitter at the goal alone)."""
+    smoothness_spacing_m: float = field(default=0.0, metadata={"min": 0.0})
+    """0: heading change between consecutive epochs' moves; > 0: between consecutive samples
+    of the executed path resampled at this arc-length spacing (the angle per path sample
+    rather than per epoch)."""
+    perturbation_period: int = field(default=1, metadata={"min": 1})
+    """The perturbation is applied every ``perturbation_period``-th epoch (Section II-B2:
+    "periodically adding"); 1 = every epoch (with the APF's ``every_step`` schedule)."""
 
 
 def missions_dir() -> Path:

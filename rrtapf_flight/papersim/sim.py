@@ -59,7 +59,9 @@ class SeedResult:
     """Every robot reached force equilibrium near the goal within the epoch budget."""
     epochs: int
     smoothness_rad: tuple[float, ...]
-    """Table II's path smoothness of each robot (average angular change per epoch)."""
+    """Table II's path smoothness of each robot (average angular change per epoch, over the
+    whole run unless ``PaperSimParams.smoothness_span`` / ``smoothness_spacing_m`` say
+    otherwise)."""
     robot_collisions: int
     obstacle_contacts: int
     min_robot_distance_m: float
@@ -70,6 +72,11 @@ class SeedResult:
     """Robot-epochs whose displacement was limited to ``max_step_m``."""
     layout_attempts: int = 1
     """Layouts drawn until the planner found every path (see PaperSimParams.layout_attempts)."""
+    start_goal_distance_m: tuple[float, ...] = ()
+    """Each robot's start distance to the goal."""
+    arrival_epoch: tuple[int, ...] = ()
+    """Each robot's first epoch near the goal (inside the safe zone, within
+    ``goal_tolerance_m``); the run's last epoch when it never got there."""
     error: str = ""
     step_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     """Per-epoch compute time of follower + APF step (perf_counter); not deterministic."""
@@ -90,6 +97,8 @@ class SeedResult:
             "path_length_m": self.path_length_m,
             "clipped_steps": self.clipped_steps,
             "layout_attempts": self.layout_attempts,
+            "start_goal_distance_m": self.start_goal_distance_m,
+            "arrival_epoch": self.arrival_epoch,
             "error": self.error,
         }
 
@@ -235,15 +244,17 @@ def _simulate(
         step_times[epochs] = perf() - t0
         d = pos - goal
         near = safe & (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= tol_sq)
-        if np.all(_at_equilibrium(forces, sim, apf) & near):
+        total, nudge = _perturbed(forces, sim, apf, safe, epochs)
+        settled = _at_equilibrium(forces, total, sim, apf) & near
+        if np.all(settled):
             success = True
             break
-        step = sim.step_rate * forces.total
-        length = np.hypot(step[:, 0], step[:, 1])
-        too_long = length > sim.max_step_m
-        if too_long.any():
-            clipped += int(too_long.sum())
-            step[too_long] *= (sim.max_step_m / length[too_long])[:, None]
+        step, n_clipped = _move(total, sim)
+        clipped += n_clipped
+        if nudge is not None:
+            step += nudge
+        if sim.hold_at_equilibrium:
+            step[settled] = 0.0
         pos = np.clip(pos + step, lo, hi)
         centers, velocities = move_obstacles(
             centers, velocities, radii, zone, keep_out, sim.epoch_s
@@ -253,13 +264,57 @@ def _simulate(
     return _Run(traj[: epochs + 1], obs_traj[: epochs + 1], step_times, epochs, success, clipped)
 
 
-def _at_equilibrium(forces: ApfForces, sim: PaperSimParams, apf: ApfParams) -> np.ndarray:
+def _perturbed(
+    forces: ApfForces, sim: PaperSimParams, apf: ApfParams, safe: np.ndarray, epoch: int
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The total force with eqs. 6-7's perturbation read as ``sim`` says, and the part of the
+    perturbation that goes into the move directly (``perturbation_into: step``) or None.
+
+    The draw is always the APF's own (``forces.perturbation``), so the random stream is the
+    same under every reading."""
+    default = (
+        sim.perturbation_into == "force"
+        and sim.perturbation_components == "independent"
+        and sim.perturbation_period == 1
+    )
+    if default:
+        return forces.total, None
+    pert = forces.perturbation.copy()
+    if sim.perturbation_components == "shared":
+        pert[:, 1] = pert[:, 0]
+    if epoch % sim.perturbation_period:
+        pert[:] = 0.0
+    unperturbed = forces.total - forces.perturbation
+    if sim.perturbation_into == "step":
+        return unperturbed, pert
+    if sim.perturbation_into == "attraction":
+        pert[safe] *= apf.safe_attraction_factor
+    return unperturbed + pert, None
+
+
+def _move(total: np.ndarray, sim: PaperSimParams) -> tuple[np.ndarray, int]:
+    """One epoch's move from the force (``sim.step``), limited to ``max_step_m``; returns the
+    moves and how many were limited."""
+    step = sim.step_rate * total
+    length = np.hypot(step[:, 0], step[:, 1])
+    if sim.step == "unit":
+        moving = length > 0.0
+        step[moving] *= (sim.step_rate / length[moving])[:, None]
+        length = np.where(moving, sim.step_rate, 0.0)
+    too_long = length > sim.max_step_m
+    if too_long.any():
+        step[too_long] *= (sim.max_step_m / length[too_long])[:, None]
+    return step, int(too_long.sum())
+
+
+def _at_equilibrium(
+    forces: ApfForces, total: np.ndarray, sim: PaperSimParams, apf: ApfParams
+) -> np.ndarray:
     """Each robot's equilibrium test: the unperturbed force (the APF's own test) or, with
-    ``equilibrium_force: perturbed``, the total force with the perturbation below the
-    threshold."""
+    ``equilibrium_force: perturbed``, the force the robot moves by (``total``, the
+    perturbation included as ``sim`` reads it) below the threshold."""
     if sim.equilibrium_force == "perturbed":
-        tot = forces.total
-        return np.hypot(tot[:, 0], tot[:, 1]) < apf.equilibrium_threshold
+        return np.hypot(total[:, 0], total[:, 1]) < apf.equilibrium_threshold
     return forces.at_equilibrium
 
 
@@ -283,12 +338,14 @@ def _measure(
             _box(mission.safe_zone),
             _box(mission.zone),
         )
+    goal = np.asarray(mission.goal_m, dtype=float)
+    arrival = _arrival_epochs(traj, goal, _box(mission.safe_zone), sim.goal_tolerance_m)
     return SeedResult(
         seed=seed,
         planned=True,
         success=run.success,
         epochs=run.epochs,
-        smoothness_rad=tuple(float(s) for s in metrics.smoothness_per_robot(traj)),
+        smoothness_rad=_smoothness(traj, arrival, sim),
         robot_collisions=metrics.count_robot_collisions(traj, sim.collision_distance_m),
         obstacle_contacts=metrics.count_obstacle_contacts(
             traj, obs_traj, radii, sim.contact_radius_m
@@ -298,6 +355,44 @@ def _measure(
         path_length_m=tuple(metrics.path_length_m(traj[:, i]) for i in range(n)),
         clipped_steps=run.clipped,
         layout_attempts=layout.attempts,
+        start_goal_distance_m=tuple(float(v) for v in np.hypot(*(traj[0] - goal).T)),
+        arrival_epoch=tuple(int(e) for e in arrival),
         step_time_s=run.step_times[: min(run.epochs + 1, sim.max_epochs)],
         trace=trace,
     )
+
+
+def _arrival_epochs(
+    traj: np.ndarray, goal: np.ndarray, safe_box: tuple[float, float, float, float], tol_m: float
+) -> np.ndarray:
+    """(N,) each robot's first epoch inside the safe zone within ``tol_m`` of the goal (the
+    run's last epoch if never)."""
+    x, y = traj[..., 0], traj[..., 1]
+    d = np.hypot(x - goal[0], y - goal[1])
+    x0, x1, y0, y1 = safe_box
+    near = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1) & (d <= tol_m)
+    return np.where(near.any(axis=0), np.argmax(near, axis=0), traj.shape[0] - 1)
+
+
+def _resampled(path: np.ndarray, spacing_m: float) -> np.ndarray:
+    """A ``(T, 2)`` path resampled at ``spacing_m`` of arc length (its first point first)."""
+    seg = np.hypot(*np.diff(path, axis=0).T)
+    s = np.concatenate(([0.0], np.cumsum(seg)))
+    t = np.arange(0.0, s[-1], spacing_m)
+    return np.stack([np.interp(t, s, path[:, 0]), np.interp(t, s, path[:, 1])], axis=1)
+
+
+def _smoothness(traj: np.ndarray, arrival: np.ndarray, sim: PaperSimParams) -> tuple[float, ...]:
+    """Table II's smoothness of each robot over ``sim.smoothness_span``, per epoch or per path
+    sample (``sim.smoothness_spacing_m``)."""
+    out = []
+    for i in range(traj.shape[1]):
+        path = traj[:, i]
+        if sim.smoothness_span == "to_arrival":
+            path = path[: arrival[i] + 1]
+        elif sim.smoothness_span == "after_arrival":
+            path = path[arrival[i] :]
+        if sim.smoothness_spacing_m > 0.0 and len(path) > 1:
+            path = _resampled(path, sim.smoothness_spacing_m)
+        out.append(float(metrics.path_smoothness(path)))
+    return tuple(out)
