@@ -70,8 +70,11 @@ class DynamicsParams:
     """Linear drag used when roll and pitch are levelled (watchdog level-out, attitude modes)."""
     yaw_gain: float = 4.0
     max_yaw_rate_radps: float = 3.5
-    drone_radius_m: float = 0.05
-    """Collision radius of a drone (a Crazyflie is 92 mm motor to motor)."""
+    drone_radius_m: float = 0.065
+    """Collision radius of a drone: a Crazyflie 2.x is 92 mm motor to motor and about 13 cm
+    across its propeller tips, and a propeller that touches a pole or another drone is a
+    crash (``safety.uav_radius`` is the same 6.5 cm). 5 cm, the motors alone, let a simulated
+    drone pass 1.5 cm closer than a real one can."""
 
 
 @dataclass(frozen=True)
