@@ -132,3 +132,38 @@ def test_that_the_navigator_brakes_only_for_obstacles_that_move():
         results[label] = navigator.tick(measured, obstacles=scene).references.velocity_mps[0]
     towards = lambda v: float(v @ np.array([1.0, 0.0]))  # noqa: E731
     assert towards(results["coming"]) < towards(results["standing"]) - 1e-3
+
+
+def test_that_every_velocity_keeps_its_cap_and_one_within_it_is_untouched():
+    """Random UAVs round one moving obstacle, near it and far (where the cap cannot bind and
+    the obstacle is skipped): a velocity within its cap comes back as it was, one over it is
+    brought down to it."""
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        n = int(rng.integers(1, 7))  # one UAV alone is often out of reach: skipped
+        heading = rng.uniform(0.0, 2 * np.pi, n)
+        desired = rng.uniform(0.0, VMAX, n)[:, None] * np.column_stack(
+            [np.cos(heading), np.sin(heading)]
+        )
+        positions = rng.uniform(0.0, 4.0, (n, 2))
+        center = rng.uniform(1.0, 3.0, 2)
+        velocity = rng.uniform(-0.3, 0.3, 2)
+        got = brake_for_moving_obstacles(
+            desired,
+            positions,
+            center[None],
+            np.array([0.15]),
+            velocity[None],
+            KEEP_OUT,
+            BRAKE,
+            VMAX,
+        )
+        towards = center - positions
+        distance = np.hypot(*towards.T)
+        unit = towards / distance[:, None]
+        cap = np.sqrt(2 * BRAKE * np.maximum(distance - 0.15 - KEEP_OUT, 0.0)) + unit @ velocity
+        within = np.einsum("ij,ij->i", desired, unit) <= cap
+        assert np.array_equal(got[within], desired[within])
+        along = np.einsum("ij,ij->i", got, unit)
+        assert np.allclose(along[~within], cap[~within])
+        assert np.all(np.hypot(*got.T) <= VMAX + 1e-12)

@@ -25,6 +25,8 @@ Pure: arrays in, arrays out.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -55,6 +57,9 @@ def brake_for_moving_obstacles(
     ):
         towards = center - positions
         distance = np.hypot(towards[:, 0], towards[:, 1])
+        closing_at_most = max_speed_mps + math.hypot(velocity[0], velocity[1])
+        if distance.min() >= radius + keep_out_m + closing_at_most**2 / (2.0 * brake_mps2):
+            continue  # nobody near enough for the cap to bind
         unit = towards / np.maximum(distance, 1e-9)[:, None]
         gap = np.maximum(distance - radius - keep_out_m, 0.0)
         obstacle_closing = -(unit @ velocity)
