@@ -121,3 +121,24 @@ def test_that_poses_velocities_and_bounds_in_3d_use_their_x_and_y():
     pad = [Footprint.point("cf1", (1.0, 1.0))]
     spot, _ = clear_spot((1.125, 1.0, 0.4), pad, 0.25, (-10.0, -10.0, 0.0), (10.0, 10.0, 2.0))
     assert spot == (1.25, 1.0)
+
+
+def test_that_the_spot_and_the_move_to_it_keep_clear_of_the_obstacles():
+    """table3 with cf2's link dropped 3 s in (`rrtapf rehearse`, case 1:drop@3): cf1 was sent
+    0.19 m clear of cf2 and its propellers touched a pole 0.1 m wide on the way (0.0646 m
+    from the pole's surface, under a Crazyflie's 6.5 cm radius)."""
+    here = (0.804, 1.414)
+    down = [Footprint.coasting("cf2", (0.528, 0.86), (0.13, 0.283))]  # its last pose, lost
+    pole = (np.array([[1.0, 1.2]]), np.array([0.1]))
+    keep = 0.095  # safety.uav_radius + safety.min_obstacle_clearance
+    blind, _ = clear_spot(here, down, 0.25, LOW, HIGH)
+    assert math.dist(blind, pole[0][0]) - 0.1 < keep  # without the obstacles: into the pole
+    spot, cleared = clear_spot(here, down, 0.25, LOW, HIGH, obstacles=(*pole, keep))
+    assert cleared == "cf2" and math.dist(spot, down[0].nearest_m(np.array(spot))) >= 0.25
+    along = np.linspace(here, spot, 200)
+    assert np.min(np.hypot(*(along - pole[0][0]).T)) - 0.1 >= keep
+    # boxed in by obstacles all round: it lands where it is rather than into one
+    angles = np.linspace(0, 2 * math.pi, 12, endpoint=False)
+    ring = np.column_stack([0.804 + 0.2 * np.cos(angles), 1.414 + 0.2 * np.sin(angles)])
+    boxed = (ring, np.full(12, 0.09), keep)
+    assert clear_spot(here, down, 0.25, LOW, HIGH, obstacles=boxed) is None

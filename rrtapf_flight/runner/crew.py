@@ -303,12 +303,18 @@ class Crew:
         if here is None or not footprints:
             return None
         zone, margin = self.mission.zone, self.mission.control.zone_margin_m
+        safety = self.mission.safety
         return clear_spot(
             here,
             footprints,
-            self.mission.safety.landing_clearance_m,
+            safety.landing_clearance_m,
             (zone.x_min_m + margin, zone.y_min_m + margin),
             (zone.x_max_m - margin, zone.y_max_m - margin),
+            obstacles=(
+                self.mission.obstacle_centers_m(),
+                self.mission.obstacle_radii_m(),
+                safety.uav_radius_m + safety.min_obstacle_clearance_m,
+            ),
         )
 
     def predicted_xy(self, index: int, now_s: float) -> tuple[float, float] | None:
