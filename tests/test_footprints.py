@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from rrtapf_flight.planning.world import World2D
 from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, clear_spot
 
 LOW, HIGH = (0.1, 0.1), (1.9, 1.9)
@@ -129,16 +130,16 @@ def test_that_the_spot_and_the_move_to_it_keep_clear_of_the_obstacles():
     from the pole's surface, under a Crazyflie's 6.5 cm radius)."""
     here = (0.804, 1.414)
     down = [Footprint.coasting("cf2", (0.528, 0.86), (0.13, 0.283))]  # its last pose, lost
-    pole = (np.array([[1.0, 1.2]]), np.array([0.1]))
+    pole = World2D(0.0, 2.0, 0.0, 2.0, np.array([[1.0, 1.2]]), np.array([0.1]))
     keep = 0.095  # safety.uav_radius + safety.min_obstacle_clearance
     blind, _ = clear_spot(here, down, 0.25, LOW, HIGH)
-    assert math.dist(blind, pole[0][0]) - 0.1 < keep  # without the obstacles: into the pole
-    spot, cleared = clear_spot(here, down, 0.25, LOW, HIGH, obstacles=(*pole, keep))
+    assert math.dist(blind, (1.0, 1.2)) - 0.1 < keep  # without the obstacles: into the pole
+    spot, cleared = clear_spot(here, down, 0.25, LOW, HIGH, obstacles=pole, keep_m=keep)
     assert cleared == "cf2" and math.dist(spot, down[0].nearest_m(np.array(spot))) >= 0.25
     along = np.linspace(here, spot, 200)
-    assert np.min(np.hypot(*(along - pole[0][0]).T)) - 0.1 >= keep
+    assert np.min(np.hypot(*(along - (1.0, 1.2)).T)) - 0.1 >= keep
     # boxed in by obstacles all round: it lands where it is rather than into one
     angles = np.linspace(0, 2 * math.pi, 12, endpoint=False)
     ring = np.column_stack([0.804 + 0.2 * np.cos(angles), 1.414 + 0.2 * np.sin(angles)])
-    boxed = (ring, np.full(12, 0.09), keep)
-    assert clear_spot(here, down, 0.25, LOW, HIGH, obstacles=boxed) is None
+    boxed = World2D(0.0, 2.0, 0.0, 2.0, ring, np.full(12, 0.09))
+    assert clear_spot(here, down, 0.25, LOW, HIGH, obstacles=boxed, keep_m=keep) is None

@@ -37,16 +37,3 @@ def test_that_an_overrun_skips_missed_deadlines_instead_of_bursting():
     after = schedule.wait()
     assert after.start_s - late.start_s > 0.0  # waits for the next deadline, no burst
     assert abs(after.due_s - (late.due_s + 0.02)) < 1e-9
-
-
-def test_that_the_wall_clock_never_returns_before_the_deadline_with_or_without_a_spin():
-    import time
-
-    from rrtapf_flight.runner.schedule import MonotonicClock
-
-    for spin in (0.0, 0.002, 0.05):  # a spin longer than the wait spins all of it
-        clock = MonotonicClock(spin)
-        for _ in range(20):
-            deadline = clock.now() + 0.003
-            clock.sleep_until(deadline)
-            assert time.monotonic() >= deadline

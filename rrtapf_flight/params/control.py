@@ -10,11 +10,6 @@ from typing import Literal
 class ControlParams:
     rate_hz: float = field(default=50.0, metadata={"min": 1.0, "max": 500.0})
     """Rate of the navigation loop and of the position setpoint stream."""
-    spin_wait_s: float = field(default=0.0, metadata={"min": 0.0, "max": 0.01})
-    """The loop wakes this long before each tick's deadline and spins on the clock until
-    it (:class:`rrtapf_flight.runner.schedule.MonotonicClock`), meant to absorb a woken
-    thread's scheduling and interpreter-lock delays for this much CPU per period. Off: three
-    interleaved pairs of dynamic-swarm flights (2026-12-18) showed no clear gain at 2 ms."""
     velocity_gain: float = field(default=0.5, metadata={"min": 0.0, "min_exclusive": True})
     """Reference velocity per unit APF force (m/s per force unit): v_ref = velocity_gain * F.
     Following a path the conical attraction is d K_att = 1 force unit, so 0.5 m/s asks for more

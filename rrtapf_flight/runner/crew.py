@@ -38,6 +38,7 @@ from rrtapf_flight.link.commands import (
 )
 from rrtapf_flight.link.sender import LinkSender
 from rrtapf_flight.mission.model import Mission
+from rrtapf_flight.planning.world import World2D
 from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, Spot, clear_spot
 from rrtapf_flight.runner.guarded_log import GuardedLog
 
@@ -123,6 +124,8 @@ class Crew:
         self.senders = list(senders)
         self.log = log
         self.ids = tuple(u.id for u in mission.uavs)
+        self._world = World2D.from_mission(mission)
+        """The fixed obstacles where the mission puts them: landing spots keep clear of them."""
         self.states = [UavState(uav_id) for uav_id in self.ids]
         self.stop_request: tuple[str, str] | None = None
         """Set by a reaction that ends the mission (``land_all``): (reason, message)."""
@@ -310,11 +313,8 @@ class Crew:
             safety.landing_clearance_m,
             (zone.x_min_m + margin, zone.y_min_m + margin),
             (zone.x_max_m - margin, zone.y_max_m - margin),
-            obstacles=(
-                self.mission.obstacle_centers_m(),
-                self.mission.obstacle_radii_m(),
-                safety.uav_radius_m + safety.min_obstacle_clearance_m,
-            ),
+            obstacles=self._world,
+            keep_m=safety.uav_radius_m + safety.min_obstacle_clearance_m,
         )
 
     def predicted_xy(self, index: int, now_s: float) -> tuple[float, float] | None:

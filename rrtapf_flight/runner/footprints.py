@@ -7,7 +7,7 @@ levels out and coasts, and cuts the motors at 2 s (a swarm10 rehearsal had cf6 c
 cf7, then fall through it as cf7 landed). Its footprint is the segment its last measured
 velocity sweeps until it is down: :data:`LOST_COAST_S`.
 
-Pure functions of (x, y) points in metres.
+Pure functions of (x, y) points in metres (obstacles as the planner's :class:`World2D`).
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from rrtapf_flight.planning.world import World2D
 
 LOST_COAST_S = 2.5
 """How long a lost UAV keeps moving: 2 s until its watchdog cuts the motors, then its fall."""
@@ -66,61 +68,42 @@ def _gap_m(xy_m: np.ndarray, footprints: Sequence[Footprint]) -> float:
     return min(math.dist(xy_m, f.nearest_m(xy_m)) for f in footprints)
 
 
-Obstacles = tuple[np.ndarray, np.ndarray, float]
-"""(centres (M, 2), radii (M,), the distance from a UAV centre to an obstacle surface to keep)."""
-
-
-def _obstacle_gaps(points_m: np.ndarray, obstacles: Obstacles | None) -> np.ndarray:
-    """(K,) distance of each (K, 2) point to the nearest obstacle surface (inf: none)."""
-    if obstacles is None or not len(obstacles[1]):
-        return np.full(len(points_m), np.inf)
-    centers, radii, _ = obstacles
-    diff = points_m[:, None, :] - np.asarray(centers, dtype=float)[None]
-    return (np.hypot(diff[..., 0], diff[..., 1]) - np.asarray(radii, dtype=float)).min(axis=1)
-
-
-def _move_keeps_clear(here: np.ndarray, spot: np.ndarray, obstacles: Obstacles | None) -> bool:
-    """The straight move here -> spot keeps the obstacles' distance (or, starting closer than
-    it, never gets closer than it starts)."""
-    if obstacles is None or not len(obstacles[1]):
-        return True
-    along = here + np.linspace(0.0, 1.0, 33)[:, None] * (spot - here)
-    gaps = _obstacle_gaps(along, obstacles)
-    return bool(gaps.min() >= min(obstacles[2], gaps[0]))
-
-
 def clear_spot(
     here_m: Sequence[float],
     footprints: Sequence[Footprint],
     clearance_m: float,
     low_m: Sequence[float],
     high_m: Sequence[float],
-    obstacles: Obstacles | None = None,
+    obstacles: World2D | None = None,
+    keep_m: float = 0.0,
 ) -> Spot | None:
     """The spot nearest ``here_m`` that is at least ``clearance_m`` from every footprint and
     inside [``low_m``, ``high_m``] (searched on rings of 16 directions, a tenth of the
     clearance apart, out to four clearances; failing that, the candidate with the widest gap),
     and the UAV nearest ``here_m`` that it clears. None when ``here_m`` is clear already.
-    With ``obstacles``, a candidate must also lie at least their distance from every
-    obstacle's surface and be reached by a straight move that keeps it (a UAV sent clear of a
-    downed one must not be sent into a pole); None also when no candidate does (it lands
-    where it is)."""
+    With ``obstacles``, a candidate must also lie at least ``keep_m`` from every obstacle's
+    surface and be reached by a straight move that keeps it (or, starting closer, never gets
+    closer than it starts): a UAV sent clear of a downed one must not be sent into a pole;
+    None also when no candidate does (it lands where it is)."""
     here = np.array(here_m[:2], dtype=float)
     if not footprints or _gap_m(here, footprints) >= clearance_m:
         return None
     nearest = min(footprints, key=lambda f: math.dist(here, f.nearest_m(here)))
     angles = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
-    keep = obstacles[2] if obstacles is not None else 0.0
+    start_keep = min(keep_m, float(obstacles.clearance(here)[0])) if obstacles is not None else 0.0
     best, best_gap = None, _gap_m(here, footprints)
     for radius in np.arange(1, 41) * clearance_m / 10:
         ring = np.clip(
             here + radius * np.column_stack([np.cos(angles), np.sin(angles)]), low_m[:2], high_m[:2]
         )
-        safe = _obstacle_gaps(ring, obstacles) >= keep
+        safe = np.ones(len(ring), dtype=bool)
+        if obstacles is not None:
+            safe &= obstacles.clearance(ring) >= keep_m
+            safe &= (
+                obstacles.segment_clearances(np.broadcast_to(here, ring.shape), ring) >= start_keep
+            )
         candidates = [
-            (point, _gap_m(point, footprints))
-            for point, ok in zip(ring, safe, strict=True)
-            if ok and _move_keeps_clear(here, point, obstacles)
+            (point, _gap_m(point, footprints)) for point, ok in zip(ring, safe, strict=True) if ok
         ]
         clear = [point for point, gap in candidates if gap >= clearance_m]
         if clear:

@@ -113,9 +113,7 @@ class NavigationLoop:
         self.crew, self.board, self.navigator = crew, board, navigator
         self.interrupts, self.status, self.on_tick = interrupts, status, on_tick
         self.time_limit_s = time_limit_s
-        self.schedule = RateSchedule(
-            mission.control.rate_hz, MonotonicClock(mission.control.spin_wait_s)
-        )
+        self.schedule = RateSchedule(mission.control.rate_hz, MonotonicClock())
         self.radii = mission.obstacle_radii_m()
         self.heights = np.array(
             [o.height_m if o.height_m is not None else math.inf for o in mission.obstacles]

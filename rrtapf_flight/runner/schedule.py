@@ -22,26 +22,15 @@ class Clock(Protocol):
 
 
 class MonotonicClock:
-    """Wall time: ``time.monotonic`` and ``time.sleep``, then a busy wait for the last
-    ``spin_s`` before a deadline (0: none).
-
-    A thread woken from ``time.sleep`` still has to be scheduled and to take the interpreter
-    lock back from whichever thread holds it; both can cost a millisecond or more on a loaded
-    machine. Waking ``spin_s`` early and spinning on the clock absorbs that, at the price of
-    ``spin_s`` of CPU per period."""
-
-    def __init__(self, spin_s: float = 0.0) -> None:
-        self.spin_s = max(0.0, float(spin_s))
+    """Wall time: ``time.monotonic`` and ``time.sleep`` (no busy wait)."""
 
     def now(self) -> float:
         return time.monotonic()
 
     def sleep_until(self, deadline_s: float) -> None:
         remaining = deadline_s - time.monotonic()
-        if remaining > self.spin_s:
-            time.sleep(remaining - self.spin_s)
-        while time.monotonic() < deadline_s:
-            pass
+        if remaining > 0:
+            time.sleep(remaining)
 
 
 @dataclass(frozen=True)
