@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rrtapf_flight.controller.braking import brake_for_moving_obstacles
+from rrtapf_flight.controller.braking import brake_for_obstacles
 from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.controller.obstacles import ObstacleTracks
 from rrtapf_flight.controller.reference import References, step_references
@@ -22,7 +22,7 @@ KEEP_OUT, BRAKE, VMAX = 0.12, 0.5, 0.6
 
 
 def brake(desired, position, center, radius, velocity):
-    return brake_for_moving_obstacles(
+    return brake_for_obstacles(
         np.array([desired], dtype=float),
         np.array([position], dtype=float),
         np.array([center], dtype=float),
@@ -64,7 +64,7 @@ def test_that_a_reference_inside_the_gap_backs_away_at_the_obstacles_speed_withi
 
 def test_that_no_moving_obstacle_leaves_the_velocities_alone():
     desired = np.array([[0.6, 0.0], [0.0, -0.2]])
-    out = brake_for_moving_obstacles(
+    out = brake_for_obstacles(
         desired, np.zeros((2, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)), 0.1, 0.5, 0.6
     )
     assert np.array_equal(out, desired)
@@ -85,7 +85,7 @@ def fly_head_on(braking: bool, walker_mps: float = 0.3) -> float:
     for _ in range(400):
 
         def cap(desired, positions, walker=walker):
-            return brake_for_moving_obstacles(
+            return brake_for_obstacles(
                 desired,
                 positions,
                 walker[None],
@@ -148,7 +148,7 @@ def test_that_every_velocity_keeps_its_cap_and_one_within_it_is_untouched():
         positions = rng.uniform(0.0, 4.0, (n, 2))
         center = rng.uniform(1.0, 3.0, 2)
         velocity = rng.uniform(-0.3, 0.3, 2)
-        got = brake_for_moving_obstacles(
+        got = brake_for_obstacles(
             desired,
             positions,
             center[None],
@@ -167,3 +167,110 @@ def test_that_every_velocity_keeps_its_cap_and_one_within_it_is_untouched():
         along = np.einsum("ij,ij->i", got, unit)
         assert np.allclose(along[~within], cap[~within])
         assert np.all(np.hypot(*got.T) <= VMAX + 1e-12)
+
+
+def test_that_a_uav_between_a_pole_and_an_oncoming_cart_slips_out_sideways_not_into_the_pole():
+    """Dynamic swarm, seed 0: cf3 between the pole obstacle0 and the cart coming at it. The
+    cart's cap alone backs it straight into the pole; with the pole's cap too the velocity
+    backs off the cart without closing on the pole, by moving across."""
+    position = np.array([[0.0, 0.0]])
+    centers = np.array([[0.0, 0.22], [0.15, -0.27]])  # pole above (r 0.1), cart below (r 0.15)
+    radii = np.array([0.10, 0.15])
+    velocities = np.array([[0.0, 0.0], [0.0, 0.3]])  # the cart comes up at 0.3 m/s
+    desired = np.array([[0.0, 0.0]])  # the UAV holds where it is
+    keep, rates = np.array([0.125, 0.12]), np.array([BRAKE, BRAKE])
+    cart_only = brake_for_obstacles(
+        desired, position, centers, radii, velocities, keep, np.array([0.0, BRAKE]), VMAX
+    )[0]
+    both = brake_for_obstacles(desired, position, centers, radii, velocities, keep, rates, VMAX)[0]
+    to_pole = np.array([0.0, 1.0])
+    to_cart = (centers[1] - position[0]) / np.hypot(*(centers[1] - position[0]))
+    pole_cap = 0.0  # its keep-out disc already touches the pole: no closing at all
+    cart_cap = (
+        np.sqrt(2 * BRAKE * max(np.hypot(*centers[1]) - 0.15 - 0.12, 0.0))
+        + to_cart @ (velocities[1])
+    )
+    assert cart_only @ to_pole > pole_cap + 0.04  # backed into the pole
+    assert both @ to_pole <= pole_cap + 1e-9
+    assert both @ to_cart <= cart_cap + 1e-9
+    assert both[0] < -0.1 and np.hypot(*both) <= VMAX + 1e-12  # out across, away from the cart
+
+
+def test_that_the_moving_obstacles_cap_wins_where_no_velocity_satisfies_both():
+    position = np.array([[0.0, 0.0]])
+    centers = np.array([[0.0, 0.20], [0.0, -0.30]])  # the pole touching the disc, cart below
+    velocities = np.array([[0.0, 0.0], [0.0, 0.3]])
+    got = brake_for_obstacles(
+        np.array([[0.0, 0.0]]),
+        position,
+        centers,
+        np.array([0.10, 0.15]),
+        velocities,
+        np.array([0.125, 0.12]),
+        BRAKE,
+        VMAX,
+    )[0]
+    # exactly in line: the pole's cap (no closing) gives way, the cart's holds
+    assert got == pytest.approx((0.0, 0.3 - np.sqrt(2 * BRAKE * (0.30 - 0.15 - 0.12))))
+
+
+def fly_into_a_pole(fixed_brake: float, speed_mps: float = 0.5) -> float:
+    """A reference cruising at ``speed_mps`` and pulled on at full speed straight at a pole
+    (the dynamic swarm's cf3, whose path turned round obstacle0 faster than the reference
+    could): the smallest gap between the pole's surface and the reference's keep-out disc."""
+    params = ControlParams(
+        velocity_gain=1.0, max_speed_mps=VMAX, max_accel_mps2=1.0, max_tracking_error_m=10.0
+    )
+    zone = Box(-5.0, 5.0, -5.0, 5.0, 0.0, 2.0)
+    velocity = np.array([[speed_mps, 0.0]])
+    refs = References(np.array([[0.0, 0.0]]), velocity, np.array([False]))
+    pole, radius, keep, dt = np.array([0.6, 0.0]), 0.1, 0.125, 0.02
+
+    def cap(desired, positions):
+        return brake_for_obstacles(
+            desired,
+            positions,
+            pole[None],
+            np.array([radius]),
+            np.zeros((1, 2)),
+            keep,
+            fixed_brake,
+            VMAX,
+        )
+
+    worst = np.inf
+    for _ in range(200):
+        refs = step_references(
+            refs, np.array([[1.0, 0.0]]), refs.position_m, params, zone, dt, brake=cap
+        )
+        worst = min(worst, float(np.hypot(*(pole - refs.position_m[0])) - radius - keep))
+    return worst
+
+
+def test_that_a_reference_pulled_at_a_fixed_pole_stops_at_its_keep_out_disc():
+    assert fly_into_a_pole(fixed_brake=0.0) < -0.1  # no cap: into the pole
+    assert fly_into_a_pole(fixed_brake=BRAKE) > -0.01  # stops at the disc's edge
+
+
+def test_that_among_fixed_obstacles_the_result_is_the_nearest_velocity_within_every_cap():
+    """Random UAVs among random fixed poles (standing still is always within their caps):
+    every result keeps every cap and the speed limit, and no random velocity that does so
+    too is nearer the desired one."""
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        centers = rng.uniform(0.0, 1.0, (4, 2))
+        radii = rng.uniform(0.05, 0.15, 4)
+        position = rng.uniform(0.0, 1.0, (1, 2))
+        desired = rng.uniform(-VMAX, VMAX, (1, 2)) / np.sqrt(2)
+        got = brake_for_obstacles(
+            desired, position, centers, radii, np.zeros((4, 2)), 0.125, BRAKE, VMAX
+        )[0]
+        towards = centers - position[0]
+        distance = np.hypot(*towards.T)
+        unit = towards / distance[:, None]
+        caps = np.sqrt(2 * BRAKE * np.maximum(distance - radii - 0.125, 0.0))
+        assert np.all(unit @ got <= caps + 1e-9) and np.hypot(*got) <= VMAX + 1e-9
+        samples = rng.uniform(-VMAX, VMAX, (2000, 2))
+        ok = np.all(samples @ unit.T <= caps, axis=1) & (np.hypot(*samples.T) <= VMAX)
+        nearest = np.hypot(*(samples[ok] - desired[0]).T).min(initial=np.inf)
+        assert np.hypot(*(got - desired[0])) <= nearest + 1e-9

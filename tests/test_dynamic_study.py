@@ -21,6 +21,8 @@ def test_that_each_variant_changes_only_what_it_names(tmp_path):
     unbraked = load_mission(variant_file(CROSSING, "no-brake", tmp_path))
     assert moving.control.moving_obstacle_brake_mps2 > 0
     assert unbraked.control.moving_obstacle_brake_mps2 == 0
+    assert moving.control.fixed_obstacle_brake_mps2 > 0
+    assert unbraked.control.fixed_obstacle_brake_mps2 == 0
     assert unbraked.obstacles == moving.obstacles and unbraked.replan == moving.replan
     walker = moving.tracked_indices()[0]
     assert moving.replan.enabled and moving.obstacles[walker].motion is not None

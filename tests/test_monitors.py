@@ -317,3 +317,31 @@ def test_that_the_separation_test_is_the_distance_rule_at_the_limit_itself():
         delta = a - b
         expected = bool(np.sqrt(np.einsum("k,k->", delta, delta)) < minimum)
         assert any(e.kind == "separation" for e in events) == expected, (a, b)
+
+
+def test_that_near_a_pole_a_uav_in_a_moving_obstacles_way_keeps_flying_instead_of_landing():
+    """Dynamic swarm, seed 0: cf3 landed 9.5 cm from a pole while the cart came at it, and the
+    cart struck it during the descent. A landing must not leave a UAV in a moving obstacle's
+    way: with the cart's sweep over the landing time reaching the spot the event is logged and
+    the UAV flies on (the braking caps keep it off both); with the cart going away it lands."""
+    centers, radii = np.array([[1.0, 1.0], [1.0, 0.3]]), np.array([0.1, 0.15])
+    heights = np.array([1.5, 1.5])
+    snap = snapshot(position_m=np.array([[1.0, 0.82, 0.5], [1.8, 1.8, 0.5]]))
+    moving = np.array([False, True])
+
+    def reaction(cart_velocity, duration_s=2.5):
+        velocities = np.array([[0.0, 0.0], cart_velocity])
+        events, _ = check(
+            snap, DEFAULTS, 0.15, ZONE, centers, radii, heights, frozenset(), moving,
+            ["pole", "cart"], velocities, duration_s,
+        )
+        (event,) = events
+        assert (event.kind, event.uav_id) == ("clearance", "cf1")
+        return event
+
+    coming = reaction((0.0, 0.2))  # 2.5 s at 0.2 m/s: 0.5 m, over the spot 0.52 m away
+    assert coming.reaction == "none" and "not landing, cart would pass over" in coming.message
+    assert reaction((0.0, -0.2)).reaction == "land_uav"  # going away
+    assert reaction((0.2, 0.0)).reaction == "land_uav"  # across, far from the spot
+    assert reaction((0.0, 0.2), duration_s=1.0).reaction == "land_uav"  # down before it comes
+    assert reaction((0.0, 0.0)).reaction == "land_uav"  # standing still

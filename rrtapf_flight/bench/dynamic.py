@@ -5,8 +5,9 @@ obstacles' scripts are the mission's), in a variant:
 
 - ``moving``: as written: the obstacles move, the flight stack sees them through their
   Crazyflies' poses, and re-plans a path they block.
-- ``no-brake``: the same with ``control: {moving_obstacle_brake: 0}``: no speed cap towards
-  a moving obstacle (:mod:`rrtapf_flight.controller.braking`), the APF and re-planning alone.
+- ``no-brake``: the same with ``control: {moving_obstacle_brake: 0, fixed_obstacle_brake: 0}``:
+  no speed cap towards any obstacle (:mod:`rrtapf_flight.controller.braking`), the APF and
+  re-planning alone.
 - ``no-replan``: the same with ``replan: {enabled: false}``: the APF alone avoids them.
 - ``frozen``: the same mission with every ``motion`` removed: the tracked obstacles stand
   where the mission puts them (the baseline: what the fixed layout costs).
@@ -55,7 +56,11 @@ def variant_file(mission_path: str, variant: str, folder: Path) -> str:
     if variant == "no-replan":
         document["replan"] = {**(document.get("replan") or {}), "enabled": False}
     elif variant == "no-brake":
-        document["control"] = {**(document.get("control") or {}), "moving_obstacle_brake": 0}
+        document["control"] = {
+            **(document.get("control") or {}),
+            "moving_obstacle_brake": 0,
+            "fixed_obstacle_brake": 0,
+        }
     else:
         for obstacle in document.get("obstacles") or []:
             obstacle.pop("motion", None)

@@ -1,79 +1,145 @@
-"""Never close on a moving obstacle faster than the reference can stop: a speed cap towards
-every tracked obstacle that moves, applied to the APF's desired velocity.
+"""Never close on an obstacle faster than the reference can stop: a speed cap towards every
+obstacle near enough to matter, applied to the APF's desired velocity.
 
 Not from the paper, whose robots have no inertia: a UAV's reference is limited in
 acceleration (``control.max_accel``), and eq. 9's repulsion only grows large a few
-centimetres from the obstacle (it goes as 1/rho^2 in the paper's length unit). Against a
-fixed pole that is enough, the path keeps its clearance; against an obstacle coming at the
-UAV (a walker, a cart) it is not: a reference at 0.6 m/s needs 0.18 m to stop at 1 m/s^2 and
-the obstacle keeps coming meanwhile (issue 9's dynamic swarm: UAVs struck head-on while the
-APF pushed too late). So, for each UAV and each moving obstacle, with ``u`` the unit vector
-from the UAV's reference towards the obstacle, ``d`` the gap between the obstacle's surface
-and the UAV's APF disc (``apf.robot_radius``) and ``s = -w . u`` the obstacle's own speed
-towards the UAV (``w`` its measured velocity)::
+centimetres from the obstacle (it goes as 1/rho^2 in the paper's length unit). Against an
+obstacle coming at the UAV (a walker, a cart) that is too late: a reference at 0.6 m/s
+needs 0.18 m to stop at 1 m/s^2 and the obstacle keeps coming meanwhile (issue 9's dynamic
+swarm: UAVs struck head-on while the APF pushed too late). Against a fixed pole it is late
+too when the path turns round the pole at speed: the reference overshoots the turn and the
+repulsion takes it back only centimetres from the surface (the dynamic swarm, seed 0: cf3
+came to 9.5 cm of a pole's surface, edge 3 cm, and the clearance monitor landed it). So,
+for each UAV and each obstacle, with ``u`` the unit vector from the UAV's reference towards
+the obstacle, ``d`` the gap between the obstacle's surface and a keep-out disc round the
+reference, and ``s = -w . u`` the obstacle's own speed towards the UAV (``w`` its measured
+velocity, zero for a fixed one)::
 
     v . u  <=  sqrt(2 a max(d, 0)) - s
 
-with ``a`` = ``control.moving_obstacle_brake``: the closing speed of the two never exceeds
-what braking at ``a`` takes back within the gap; with no gap left (``d <= 0``) the
-reference backs away at the obstacle's speed. The excess is taken off along ``u`` only: the
-velocity across stays, so the UAV still slips round the obstacle. ``a`` below the
-reference's own ``max_accel`` leaves it room to follow the braking curve.
+with ``a`` the braking rate (``control.moving_obstacle_brake`` for tracked obstacles that
+move, ``control.fixed_obstacle_brake`` for the others): the closing speed never exceeds what
+braking at ``a`` takes back within the gap; with no gap left (``d <= 0``) the reference does
+not close at all, and backs away at a moving obstacle's speed. ``a`` below the reference's
+own ``max_accel`` leaves it room to follow the braking curve.
+
+Each cap is a half-plane of velocities; a UAV near several obstacles (between a pole and a
+cart coming at it) gets the velocity nearest the desired one inside all of them, so that
+backing away from the cart never drives it into the pole: it slips out sideways. Where no
+velocity satisfies every cap (squeezed between obstacles closing from both sides), the caps
+of moving obstacles win. Above ``max_speed`` the result slides along its binding cap down to
+the speed limit.
 
 Pure: arrays in, arrays out.
 """
 
 from __future__ import annotations
 
-import math
+import itertools
 
 import numpy as np
 
+_TOLERANCE_MPS = 1e-12
 
-def brake_for_moving_obstacles(
+
+def brake_for_obstacles(
     desired_mps: np.ndarray,
     positions_m: np.ndarray,
     centers_m: np.ndarray,
     radii_m: np.ndarray,
     velocities_mps: np.ndarray,
-    keep_out_m: float,
-    brake_mps2: float,
+    keep_out_m: float | np.ndarray,
+    brake_mps2: float | np.ndarray,
     max_speed_mps: float,
 ) -> np.ndarray:
     """The (N, 2) desired velocities of the UAVs at the (N, 2) ``positions_m``, capped
-    towards each of the (K, 2) moving obstacles (radii (K,), velocities (K, 2)) so that
-    the closing speed can be braked away at ``brake_mps2`` before the gap between the
-    obstacle's surface and a disc of ``keep_out_m`` round the UAV closes (module doc). A
-    velocity pushed over ``max_speed_mps`` by backing away keeps its component along ``u``
-    and gives up speed across. The obstacles are taken one after another; with K = 0 the
-    input comes back unchanged."""
+    towards each of the (K, 2) obstacles (radii (K,), velocities (K, 2), zero for a fixed
+    one) so that the closing speed can be braked away at ``brake_mps2`` (scalar or (K,);
+    an obstacle with 0 is not capped) before the gap between the obstacle's surface and a disc
+    of ``keep_out_m`` (scalar or (K,)) round the UAV closes (module doc). A velocity within
+    every cap comes back unchanged; with K = 0 the input comes back unchanged."""
     out = np.array(desired_mps, dtype=float)
+    centers = np.asarray(centers_m, dtype=float).reshape(-1, 2)
+    count = len(centers)
+    brake = np.broadcast_to(np.asarray(brake_mps2, dtype=float), (count,))
+    capped = brake > 0.0
+    if not capped.any() or not len(out):
+        return out
+    centers = centers[capped]
+    radii = np.asarray(radii_m, dtype=float).reshape(-1)[capped]
+    velocity = np.asarray(velocities_mps, dtype=float).reshape(-1, 2)[capped]
+    keep = np.broadcast_to(np.asarray(keep_out_m, dtype=float), (count,))[capped]
+    brake = brake[capped]
     positions = np.asarray(positions_m, dtype=float)
-    for center, radius, velocity in zip(
-        np.asarray(centers_m, dtype=float),
-        np.asarray(radii_m, dtype=float),
-        np.asarray(velocities_mps, dtype=float),
-        strict=True,
-    ):
-        towards = center - positions
-        distance = np.hypot(towards[:, 0], towards[:, 1])
-        closing_at_most = max_speed_mps + math.hypot(velocity[0], velocity[1])
-        if distance.min() >= radius + keep_out_m + closing_at_most**2 / (2.0 * brake_mps2):
-            continue  # nobody near enough for the cap to bind
-        unit = towards / np.maximum(distance, 1e-9)[:, None]
-        gap = np.maximum(distance - radius - keep_out_m, 0.0)
-        obstacle_closing = -(unit @ velocity)
-        cap = np.sqrt(2.0 * brake_mps2 * gap) - obstacle_closing
-        excess = np.einsum("ij,ij->i", out, unit) - cap
-        excess = np.where(distance > 0.0, np.maximum(excess, 0.0), 0.0)
-        out -= excess[:, None] * unit
-        over = np.einsum("ij,ij->i", out, out) > max_speed_mps * max_speed_mps
-        if over.any():
-            along = np.einsum("ij,ij->i", out[over], unit[over])
-            along = np.clip(along, -max_speed_mps, max_speed_mps)
-            across = out[over] - along[:, None] * unit[over]
-            room = np.sqrt(max_speed_mps * max_speed_mps - along * along)
-            norm = np.hypot(across[:, 0], across[:, 1])
-            across *= (room / np.maximum(norm, room))[:, None]
-            out[over] = along[:, None] * unit[over] + across
+    towards = centers[None, :, :] - positions[:, None, :]
+    distance = np.hypot(towards[..., 0], towards[..., 1])
+    obstacle_speed = np.hypot(velocity[:, 0], velocity[:, 1])
+    reach = radii + keep + (max_speed_mps + obstacle_speed) ** 2 / (2.0 * brake)
+    near = (distance < reach) & (distance > 0.0)
+    if not near.any():
+        return out  # nobody near enough for a cap to bind
+    unit = towards / np.maximum(distance, 1e-9)[..., None]
+    gap = np.maximum(distance - radii - keep, 0.0)
+    cap = np.sqrt(2.0 * brake * gap) + np.einsum("nkj,kj->nk", unit, velocity)
+    along = np.einsum("nkj,nj->nk", unit, out)
+    moving = obstacle_speed > 0.0
+    for i in np.flatnonzero((near & (along > cap + _TOLERANCE_MPS)).any(axis=1)):
+        rows = near[i]
+        out[i] = nearest_within_caps(
+            out[i], unit[i, rows], cap[i, rows], moving[rows], max_speed_mps
+        )
     return out
+
+
+def nearest_within_caps(
+    desired_mps: np.ndarray,
+    normals: np.ndarray,
+    bounds_mps: np.ndarray,
+    hard: np.ndarray,
+    max_speed_mps: float,
+) -> np.ndarray:
+    """The velocity nearest ``desired_mps`` (2,) with ``normals[j] . v <= bounds_mps[j]`` for
+    every j (unit normals (J, 2)) and a speed of at most ``max_speed_mps``. A 2-D convex
+    problem: the optimum is the desired velocity itself, its projection on one boundary (a
+    cap's line or the speed circle) or a corner of two, whichever is nearest and inside all.
+    If none is, the caps marked ``hard`` alone are kept; if even they conflict, each is
+    applied in turn and the speed limited."""
+    desired = np.asarray(desired_mps, dtype=float)
+    for keep in (np.ones(len(bounds_mps), dtype=bool), np.asarray(hard, dtype=bool)):
+        if not keep.any():
+            break
+        found = _nearest_feasible(desired, normals[keep], bounds_mps[keep], max_speed_mps)
+        if found is not None:
+            return found
+    velocity = desired.copy()
+    for normal, bound in zip(normals, bounds_mps, strict=True):
+        velocity -= max(float(normal @ velocity) - bound, 0.0) * normal
+    speed = float(np.hypot(velocity[0], velocity[1]))
+    return velocity * (max_speed_mps / max(speed, max_speed_mps))
+
+
+def _nearest_feasible(
+    desired: np.ndarray, normals: np.ndarray, bounds: np.ndarray, max_speed_mps: float
+) -> np.ndarray | None:
+    candidates = [desired]
+    speed = float(np.hypot(desired[0], desired[1]))
+    if speed > max_speed_mps:
+        candidates.append(desired * (max_speed_mps / speed))
+    for normal, bound in zip(normals, bounds, strict=True):
+        candidates.append(desired - (float(normal @ desired) - bound) * normal)
+        if abs(bound) <= max_speed_mps:  # where the cap's line crosses the speed circle
+            tangent = np.array([-normal[1], normal[0]])
+            half_chord = np.sqrt(max_speed_mps**2 - bound**2)
+            candidates.append(bound * normal + half_chord * tangent)
+            candidates.append(bound * normal - half_chord * tangent)
+    for a, b in itertools.combinations(range(len(bounds)), 2):
+        matrix = normals[[a, b]]
+        if abs(np.linalg.det(matrix)) > 1e-9:  # parallel caps have no corner
+            candidates.append(np.linalg.solve(matrix, bounds[[a, b]]))
+    points = np.array(candidates)
+    inside = np.all(points @ normals.T <= bounds + 1e-9, axis=1)
+    inside &= np.einsum("ij,ij->i", points, points) <= max_speed_mps**2 * (1.0 + 1e-9)
+    if not inside.any():
+        return None
+    points = points[inside]
+    return points[int(np.argmin(np.einsum("ij,ij->i", points - desired, points - desired)))]

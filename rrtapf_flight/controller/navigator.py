@@ -22,7 +22,7 @@ import numpy as np
 
 from rrtapf_flight.apf.follower import PathFollower
 from rrtapf_flight.apf.forces import ApfForces, ApfWorkspace, apf_step, in_box_mask
-from rrtapf_flight.controller.braking import brake_for_moving_obstacles
+from rrtapf_flight.controller.braking import brake_for_obstacles
 from rrtapf_flight.controller.obstacles import ObstacleScene
 from rrtapf_flight.controller.reference import (
     References,
@@ -136,7 +136,7 @@ class Navigator:
             mission.zone,
             self.dt_s,
             self._limits,
-            self._brake if len(self._moving) and control.moving_obstacle_brake_mps2 > 0 else None,
+            self._brake if len(self._radii) else None,
         )
         self.references = refs
         slot = self.ticks % len(self._history)
@@ -233,16 +233,26 @@ class Navigator:
         self.follower.indices = indices
 
     def _brake(self, desired_mps: np.ndarray, positions_m: np.ndarray) -> np.ndarray:
-        """The desired velocities capped towards the moving obstacles (controller/braking.py)."""
-        moving, control = self._moving, self.mission.control
-        return brake_for_moving_obstacles(
+        """The desired velocities capped towards the obstacles (controller/braking.py):
+        towards the moving ones as far as ``apf.robot_radius``, towards the others as far as
+        ``safety.uav_radius + 2 safety.min_obstacle_clearance``."""
+        control, safety = self.mission.control, self.mission.safety
+        count = len(self._radii)
+        moving = np.zeros(count, dtype=bool)
+        moving[self._moving] = True
+        velocities = np.zeros((count, 2)) if self._velocities is None else self._velocities
+        return brake_for_obstacles(
             desired_mps,
             positions_m,
-            self._centers[moving],
-            self._radii[moving],
-            self._velocities[moving],
-            self.mission.apf.robot_radius_m,
-            control.moving_obstacle_brake_mps2,
+            self._centers,
+            self._radii,
+            np.where(moving[:, None], velocities, 0.0),
+            np.where(
+                moving,
+                self.mission.apf.robot_radius_m,
+                safety.uav_radius_m + 2.0 * safety.min_obstacle_clearance_m,
+            ),
+            np.where(moving, control.moving_obstacle_brake_mps2, control.fixed_obstacle_brake_mps2),
             control.max_speed_mps,
         )
 

@@ -80,7 +80,7 @@ def step_references(
     component into a wall is zeroed). Rows of ``measured_xy_m`` that are NaN (no pose) count as
     lagging, so their references hold. ``limits``: :func:`zone_limits`, if already computed.
     ``brake(desired, positions)``: applied to the capped desired velocity before the
-    acceleration limit (:func:`rrtapf_flight.controller.braking.brake_for_moving_obstacles`).
+    acceleration limit (:func:`rrtapf_flight.controller.braking.brake_for_obstacles`).
     """
     desired = params.velocity_gain * np.asarray(force, dtype=float)
     speed = np.sqrt(np.einsum("ij,ij->i", desired, desired))

@@ -29,6 +29,11 @@ class ControlParams:
     backs away when it is closer (:mod:`rrtapf_flight.controller.braking`). Below
     ``max_accel``, so that the reference can follow the braking curve. 0: no cap (the APF
     alone avoids moving obstacles)."""
+    fixed_obstacle_brake_mps2: float = field(default=0.5, metadata={"min": 0.0, "max": 20.0})
+    """The same cap towards every obstacle that does not move, with a keep-out disc of
+    ``safety.uav_radius + 2 safety.min_obstacle_clearance`` round the reference (it stops one
+    clearance short of where the clearance monitor fires, the other for the tracking error):
+    a reference turning round a pole at speed no longer overshoots into it. 0: no cap."""
     zone_margin_m: float = 0.1
     """References and setpoints stay this far inside the flight zone."""
     pose_rate_hz: float = field(

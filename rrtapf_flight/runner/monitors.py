@@ -17,6 +17,7 @@ event, so the monitor fires while the propellers are still ``min_obstacle_cleara
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -90,6 +91,11 @@ class Limits:
     """(M,) bool: tracked obstacles (None: none moves)."""
     obstacle_ids: Sequence[str] | None = None
     """The obstacles' names in messages (None: ``obstacle<index>``, the mission's default)."""
+    obstacle_velocities_mps: np.ndarray | None = None
+    """(M, 2) the obstacles' measured velocities (None: unknown, none moves)."""
+    landing_duration_s: float = 2.5
+    """How long a landing takes (``control.landing_duration``): how far ahead the clearance
+    monitor looks for a moving obstacle that could strike a landing UAV."""
 
 
 Monitor = Callable[[TickSnapshot, Limits], Iterator[MonitorEvent]]
@@ -194,8 +200,37 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
                 text + ": the APF pushes it away (landing would leave it in the way)",
                 "none",
             )
-        else:
+            continue
+        coming = _moving_obstacle_in_the_way(pos[i, :2], limits)
+        if coming is None:
             yield MonitorEvent("clearance", snap.uav_ids[i], text, "land_uav")
+        else:
+            yield MonitorEvent(
+                "clearance",
+                snap.uav_ids[i],
+                f"{text}: not landing, {coming} would pass over the spot within the "
+                f"{limits.landing_duration_s:g} s descent; the braking caps keep it off both",
+                "none",
+            )
+
+
+def _moving_obstacle_in_the_way(xy_m: np.ndarray, limits: Limits) -> str | None:
+    """The name of a moving obstacle whose sweep over the next landing duration (its disc
+    carried along its measured velocity) comes within ``uav_radius + min_obstacle_clearance``
+    of ``xy_m``; None if there is none."""
+    velocities, moving = limits.obstacle_velocities_mps, limits.obstacle_moving
+    if velocities is None or moving is None:
+        return None
+    p = limits.params
+    for k in np.flatnonzero(moving & np.any(velocities != 0.0, axis=1)):
+        start = limits.obstacle_centers_m[k]
+        travel = velocities[k] * limits.landing_duration_s
+        along = float(np.clip((xy_m - start) @ travel / (travel @ travel), 0.0, 1.0))
+        nearest = start + along * travel
+        gap = math.hypot(*(xy_m - nearest)) - limits.obstacle_radii_m[k]
+        if gap < p.uav_radius_m + p.min_obstacle_clearance_m:
+            return limits.obstacle_ids[k] if limits.obstacle_ids is not None else f"obstacle{k}"
+    return None
 
 
 def separation(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
@@ -259,6 +294,8 @@ def check(
     active: frozenset[tuple[str, str | None]],
     obstacle_moving: np.ndarray | None = None,
     obstacle_ids: Sequence[str] | None = None,
+    obstacle_velocities_mps: np.ndarray | None = None,
+    landing_duration_s: float = 2.5,
 ) -> tuple[list[MonitorEvent], frozenset[tuple[str, str | None]]]:
     """Evaluate every monitor; returns the events that started now and the active set."""
     limits = Limits(
@@ -270,6 +307,8 @@ def check(
         obstacle_heights_m,
         obstacle_moving,
         obstacle_ids,
+        obstacle_velocities_mps,
+        landing_duration_s,
     )
     conditions: dict[tuple[str, str | None], MonitorEvent] = {}
     for monitor in MONITORS:

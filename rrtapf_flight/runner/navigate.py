@@ -227,6 +227,8 @@ class NavigationLoop:
             self.conditions,
             self.obstacle_tracks.moving,
             self.obstacle_tracks.ids,
+            inputs.obstacles.velocities_mps,
+            mission.control.landing_duration_s,
         )
         for event in events:
             self._react(event, inputs)
