@@ -332,8 +332,18 @@ def test_that_near_a_pole_a_uav_in_a_moving_obstacles_way_keeps_flying_instead_o
     def reaction(cart_velocity, duration_s=2.5):
         velocities = np.array([[0.0, 0.0], cart_velocity])
         events, _ = check(
-            snap, DEFAULTS, 0.15, ZONE, centers, radii, heights, frozenset(), moving,
-            ["pole", "cart"], velocities, duration_s,
+            snap,
+            DEFAULTS,
+            0.15,
+            ZONE,
+            centers,
+            radii,
+            heights,
+            frozenset(),
+            moving,
+            ["pole", "cart"],
+            velocities,
+            duration_s,
         )
         (event,) = events
         assert (event.kind, event.uav_id) == ("clearance", "cf1")
