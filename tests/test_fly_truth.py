@@ -266,6 +266,56 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
     assert held[:25] == [True] * 25 and not all(held)  # held while cf1 came down, then on
 
 
+def test_that_a_uav_going_blind_beside_a_pole_comes_down_with_room_for_its_drift(tmp_path, mission):
+    """Rehearsal, swarm10 ``5:lighthouse-loss@6``: the UAV, 16 cm from a pole's surface when
+    its positioning went, came straight down on its drifting estimate and touched the pole.
+    Going blind within ``safety.blind_room`` of a pole, it now moves (its estimate still
+    fresh) to a spot with that room as it comes down."""
+    import numpy as np
+
+    from rrtapf_flight.planning.world import World2D
+    from rrtapf_flight.sim import LighthouseLoss
+
+    world = World2D.from_mission(mission)
+    room = mission.safety.blind_room_m
+    log_path = tmp_path / "blind-pole.mcap"
+    with SimServer.from_mission(mission) as sim:
+        injected = []
+
+        def inject_beside_a_pole(tick):
+            if injected or tick < 50:
+                return
+            xy = np.array([t.position_m[:2] for t in sim.ground_truth()])
+            near = np.flatnonzero(world.clearance(xy) < room - 0.03)
+            if len(near):
+                sim.inject(int(near[0]), LighthouseLoss())
+                injected.append(mission.uavs[int(near[0])].id)
+
+        fly_mission(
+            mission,
+            FlightOptions(
+                sim=True, status=False, on_tick=inject_beside_a_pole, log_path=str(log_path)
+            ),
+            sim_server=sim,
+        )
+        assert injected, "no UAV passed within the blind room of a pole"
+        assert not any(t.crashed for t in sim.ground_truth())
+        assert all(t.position_m[2] < 0.05 for t in sim.ground_truth())
+    log = read_flight_log(log_path)
+    (blind,) = injected
+    descent = [
+        (r["x_m"], r["y_m"])
+        for r in log.messages("/rrtapf/setpoint")
+        if r["uav_id"] == blind and r["kind"] == "blind_descent"
+    ]
+    first, last = np.array(descent[0]), np.array(descent[-1])
+    assert world.clearance(first)[0] < room - 0.02  # it went blind beside the pole
+    assert world.clearance(last)[0] >= room - 1e-9  # and came down with room
+    assert np.hypot(*(last - first)) <= room + 1e-9
+    phases = [p for p in log.messages("/rrtapf/phase") if p["uav_id"] == blind]
+    assert any("away from the obstacles" in p["message"] for p in phases)
+
+
 def test_that_the_runner_holds_each_uavs_yaw_through_its_full_state_quaternion(tmp_path, mission):
     """The drones stand at yaw 0.5 rad; the full-state setpoints carry that yaw as their
     orientation, so it holds (a quaternion of the wrong yaw would turn them)."""

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rrtapf_flight.planning.world import World2D
-from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, clear_spot
+from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, clear_spot, roomy_spot
 
 LOW, HIGH = (0.1, 0.1), (1.9, 1.9)
 
@@ -143,3 +143,35 @@ def test_that_the_spot_and_the_move_to_it_keep_clear_of_the_obstacles():
     ring = np.column_stack([0.804 + 0.2 * np.cos(angles), 1.414 + 0.2 * np.sin(angles)])
     boxed = World2D(0.0, 2.0, 0.0, 2.0, ring, np.full(12, 0.09))
     assert clear_spot(here, down, 0.25, LOW, HIGH, obstacles=boxed, keep_m=keep) is None
+
+
+POLE = World2D(0.0, 2.0, 0.0, 2.0, np.array([[1.0, 1.0]]), np.array([0.1]))
+
+
+def test_that_a_uav_going_blind_beside_a_pole_is_given_room_for_its_drift():
+    """swarm10 rehearsal, 5:lighthouse-loss@6: blind 16 cm from a pole's surface, it drifted
+    into the pole coming straight down. The spot for its descent has the room, as near as
+    can be, and the move there never comes nearer the pole."""
+    here = (1.0, 0.74)  # 0.16 m from the pole's surface
+    spot = roomy_spot(here, POLE, 0.2, LOW, HIGH)
+    assert POLE.clearance(np.array(spot))[0] >= 0.2 - 1e-12
+    assert math.dist(spot, here) == pytest.approx(
+        0.04
+    )  # the first ring with the room (0.16 + 0.04)
+    assert spot[1] < here[1]  # away from the pole
+    along = np.linspace(here, spot, 100)
+    assert POLE.clearance(along).min() >= POLE.clearance(np.array(here))[0] - 1e-12
+    assert roomy_spot((1.0, 0.6), POLE, 0.2, LOW, HIGH) is None  # room already: straight down
+
+
+def test_that_the_blind_spot_keeps_clear_of_the_other_uavs():
+    here = (1.0, 0.74)
+    other = (1.0, 0.55)  # another UAV right where the room is
+    spot = roomy_spot(here, POLE, 0.2, LOW, HIGH, [other], 0.25)
+    assert math.dist(spot, other) >= math.dist(here, other) - 1e-12  # never nearer it
+    assert POLE.clearance(np.array(spot))[0] > POLE.clearance(np.array(here))[0]
+    # boxed in: a ring of poles round it, no spot with more room within reach
+    angles = np.linspace(0, 2 * math.pi, 12, endpoint=False)
+    ring = np.column_stack([1.0 + 0.2 * np.cos(angles), 1.0 + 0.2 * np.sin(angles)])
+    boxed = World2D(0.0, 2.0, 0.0, 2.0, ring, np.full(12, 0.09))
+    assert roomy_spot((1.0, 1.0), boxed, 0.2, LOW, HIGH) is None

@@ -102,6 +102,12 @@ class SafetyParams:
     )
     """A UAV without positioning descends level at this speed, with no horizontal position
     control (its drifting estimate cannot steer it), then its motors stop."""
+    blind_room_m: float = field(default=0.2, metadata={"min": 0.0, "max": 1.0})
+    """A UAV about to come down blind whose centre is nearer than this to an obstacle's
+    surface first moves (while its estimate is still fresh) to the nearest spot that far
+    from every obstacle, at most this far away, as it descends: its estimate drifts during
+    the descent, and the drone follows it (:func:`rrtapf_flight.runner.footprints.roomy_spot`).
+    0: it comes straight down."""
     landing_clearance_m: float = 0.25
     """A UAV landing closer than this (horizontally) to one lying on the floor first moves
     clear of it (a go_to at its altitude), then lands."""

@@ -39,7 +39,7 @@ from rrtapf_flight.link.commands import (
 from rrtapf_flight.link.sender import LinkSender
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.world import World2D
-from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, Spot, clear_spot
+from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, Spot, clear_spot, roomy_spot
 from rrtapf_flight.runner.guarded_log import GuardedLog
 
 
@@ -81,6 +81,8 @@ class UavState:
     """Why the UAV was landed (the event kind), None while it has not landed."""
     blind_from_m: tuple[float, float, float] | None = None
     """A blind landing's start: the estimate's (x, y) and the altitude (None: high-level)."""
+    blind_to_xy_m: tuple[float, float] | None = None
+    """Where a blind descent moves to as it comes down (None: straight down)."""
     lost_since_s: float | None = None
     clearing_s: float = 0.0
     """How long the go_to before its landing takes (0: it lands where it is)."""
@@ -98,6 +100,13 @@ class UavState:
     @property
     def blind(self) -> bool:
         return self.blind_from_m is not None
+
+    @property
+    def blind_xy_m(self) -> tuple[float, float] | None:
+        """Where a blind descent comes down (its estimate's frame); None if not blind."""
+        if self.blind_from_m is None:
+            return None
+        return self.blind_to_xy_m or (self.blind_from_m[0], self.blind_from_m[1])
 
 
 def now_ns() -> int:
@@ -288,11 +297,7 @@ class Crew:
             if state.phase is Phase.LOST and state.footprint is not None:
                 out.append(state.footprint)
             elif state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LANDING):
-                where = (
-                    state.blind_from_m[:2]
-                    if state.blind_from_m is not None
-                    else state.land_xy_m or state.last_xy_m
-                )
+                where = state.blind_xy_m or state.land_xy_m or state.last_xy_m
                 if where is not None:
                     out.append(Footprint.point(state.uav_id, where))
         return out
@@ -346,9 +351,42 @@ class Crew:
         see the module docstring); :meth:`tick_landings` streams the descent."""
         if not self._start_landing(index, reason):
             return
-        self.states[index].blind_from_m = from_m
-        self.set_phase(index, Phase.LANDING, f"{reason} (blind descent)")
+        state = self.states[index]
+        state.blind_from_m = from_m
+        state.blind_to_xy_m = self._blind_spot(index, from_m[:2])
+        note = f"{reason} (blind descent)"
+        if state.blind_to_xy_m is not None:
+            (x0, y0), (x1, y1) = from_m[:2], state.blind_to_xy_m
+            note = (
+                f"{reason} (blind descent, moving {math.hypot(x1 - x0, y1 - y0):.2f} m to "
+                f"({x1:.2f}, {y1:.2f}), away from the obstacles, as it comes down)"
+            )
+        self.set_phase(index, Phase.LANDING, note)
         self._stream_descent(index, time.monotonic())
+
+    def _blind_spot(self, index: int, from_xy_m: Sequence[float]) -> tuple[float, float] | None:
+        """Where a UAV about to come down blind from ``from_xy_m`` moves to first: room from
+        the obstacles for its drift (``safety.blind_room``), clear of the other UAVs in the
+        air or down by ``safety.landing_clearance``; None: straight down."""
+        safety = self.mission.safety
+        if safety.blind_room_m <= 0.0:
+            return None
+        others = [
+            state.last_xy_m
+            for i, state in enumerate(self.states)
+            if i != index and state.phase is not Phase.GROUND and state.last_xy_m is not None
+        ]
+        others += [f.nearest_m(np.asarray(from_xy_m)) for f in self.footprints(but=index)]
+        zone, margin = self.mission.zone, self.mission.control.zone_margin_m
+        return roomy_spot(
+            from_xy_m,
+            self._world,
+            safety.blind_room_m,
+            (zone.x_min_m + margin, zone.y_min_m + margin),
+            (zone.x_max_m - margin, zone.y_max_m - margin),
+            others,
+            safety.landing_clearance_m,
+        )
 
     def land_all(self, reason: str) -> None:
         for index in range(len(self.links)):
@@ -373,7 +411,15 @@ class Crew:
         if state.blind_from_m is None:
             return state.clearing_s + self.mission.control.landing_duration_s
         speed = self.mission.safety.blind_descent_speed_mps
-        return (state.blind_from_m[2] - BLIND_FLOOR_M) / speed + BLIND_SETTLE_S
+        descent_s = (state.blind_from_m[2] - BLIND_FLOOR_M) / speed
+        return max(descent_s, self._blind_shift_s(state)) + BLIND_SETTLE_S
+
+    @staticmethod
+    def _blind_shift_s(state: UavState) -> float:
+        if state.blind_from_m is None or state.blind_to_xy_m is None:
+            return 0.0
+        (x0, y0), (x1, y1) = state.blind_from_m[:2], state.blind_to_xy_m
+        return math.hypot(x1 - x0, y1 - y0) / CLEARING_SPEED_MPS
 
     def _stream_descent(self, index: int, now_s: float) -> None:
         """One setpoint of a blind descent (logged); its motors stop once the descent is over."""
@@ -388,15 +434,22 @@ class Crew:
             self.set_phase(index, Phase.LANDED, "blind descent over, motors stopped")
             return
         vz = -speed if z > BLIND_FLOOR_M else 0.0
+        vx = vy = 0.0
+        shift_s = self._blind_shift_s(state)
+        if shift_s > 0.0 and state.blind_to_xy_m is not None:
+            (x1, y1), f = state.blind_to_xy_m, min(1.0, elapsed / shift_s)
+            if f < 1.0:
+                vx, vy = (x1 - x) / shift_s, (y1 - y) / shift_s
+            x, y = x + f * (x1 - x), y + f * (y1 - y)
         self.send_setpoint(
-            index, FullState((x, y, z), (0.0, 0.0, vz), (0.0, 0.0, 0.0), state.yaw_rad)
+            index, FullState((x, y, z), (vx, vy, vz), (0.0, 0.0, 0.0), state.yaw_rad)
         )
         self.log.setpoint(
             now_ns(),
             state.uav_id,
             (x, y, z),
             state.yaw_rad,
-            velocity_mps=(0.0, 0.0, vz),
+            velocity_mps=(vx, vy, vz),
             kind="blind_descent",
         )
 

@@ -115,3 +115,52 @@ def clear_spot(
     if best is None:
         return None
     return (float(best[0]), float(best[1])), nearest.uav_id
+
+
+def roomy_spot(
+    here_m: Sequence[float],
+    obstacles: World2D,
+    room_m: float,
+    low_m: Sequence[float],
+    high_m: Sequence[float],
+    others_m: Sequence[Sequence[float]] = (),
+    others_clearance_m: float = 0.0,
+) -> tuple[float, float] | None:
+    """The spot nearest ``here_m`` whose distance to every obstacle's surface is at least
+    ``room_m``, searched out to ``room_m`` (rings of 16 directions, a tenth of it apart) inside
+    [``low_m``, ``high_m``], reached by a straight move that never comes nearer an obstacle
+    than it starts, and no nearer any of ``others_m`` (other UAVs) than ``others_clearance_m``
+    or than it starts. None when ``here_m`` has the room already; failing every ring, the
+    candidate with the most room if that is more than here's (else None). For a UAV about to
+    come down blind: its estimate drifts while it descends, so it first moves, while its
+    estimate is still fresh, to where a drift has room."""
+    here = np.array(here_m[:2], dtype=float)
+    start_room = float(obstacles.clearance(here)[0])
+    if start_room >= room_m:
+        return None
+    others = np.asarray(others_m, dtype=float).reshape(-1, 2)
+    start_gap = np.hypot(*(others - here).T) if len(others) else np.zeros(0)
+    keep_others = np.minimum(start_gap, others_clearance_m)
+    angles = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
+    directions = np.column_stack([np.cos(angles), np.sin(angles)])
+    best, best_room = None, start_room
+    for radius in np.arange(1, 11) * room_m / 10:
+        ring = np.clip(here + radius * directions, low_m[:2], high_m[:2])
+        room = obstacles.clearance(ring)
+        ok = (
+            obstacles.segment_clearances(np.broadcast_to(here, ring.shape), ring)
+            >= min(start_room, room_m) - 1e-12
+        )
+        if len(others):
+            gaps = np.hypot(
+                ring[:, None, 0] - others[None, :, 0], ring[:, None, 1] - others[None, :, 1]
+            )
+            ok &= np.all(gaps >= keep_others[None, :] - 1e-12, axis=1)
+        roomy = ok & (room >= room_m)
+        if roomy.any():
+            pick = ring[roomy][int(np.argmin(np.hypot(*(ring[roomy] - here).T)))]
+            return float(pick[0]), float(pick[1])
+        for point, point_room in zip(ring[ok], room[ok], strict=True):
+            if point_room > best_room:
+                best, best_room = point, float(point_room)
+    return None if best is None else (float(best[0]), float(best[1]))

@@ -348,8 +348,8 @@ class NavigationLoop:
         for i in holding:
             measured_xy[i] = np.nan  # the reference waits for a UAV we cannot see
         for i, state in enumerate(crew.states):
-            if state.blind_from_m is not None:
-                measured_xy[i] = state.blind_from_m[:2]
+            if state.blind_xy_m is not None:
+                measured_xy[i] = state.blind_xy_m
             predicted = crew.predicted_xy(i, inputs.now_s)
             if predicted is not None:  # a lost UAV coasts on, then falls
                 measured_xy[i] = predicted
