@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rrtapf_flight.controller.braking import brake_for_obstacles
+from rrtapf_flight.controller.braking import brake_for_obstacles, nearest_within_caps
 from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.controller.obstacles import ObstacleTracks
 from rrtapf_flight.controller.reference import References, step_references
@@ -274,3 +274,73 @@ def test_that_among_fixed_obstacles_the_result_is_the_nearest_velocity_within_ev
         ok = np.all(samples @ unit.T <= caps, axis=1) & (np.hypot(*samples.T) <= VMAX)
         nearest = np.hypot(*(samples[ok] - desired[0]).T).min(initial=np.inf)
         assert np.hypot(*(got - desired[0])) <= nearest + 1e-9
+
+
+def test_that_an_obstacle_closing_faster_than_max_speed_sends_the_uav_away_at_full_speed():
+    # 0.2 m off, closing at 0.8 m/s: no velocity within 0.6 m/s keeps the cap; straight away
+    got = brake((0.0, 0.6), (0.0, 0.0), (0.2, 0.0), 0.15, (-0.8, 0.0))
+    assert got == pytest.approx((-VMAX, 0.0), abs=1e-6)
+
+
+def test_that_between_two_carts_closing_from_both_sides_the_uav_rams_neither():
+    centers = np.array([[0.3, 0.0], [-0.3, 0.0], [0.0, 0.25]])  # two carts and a pole above
+    velocities = np.array([[-0.3, 0.0], [0.3, 0.0], [0.0, 0.0]])
+    got = brake_for_obstacles(
+        np.array([[0.0, 0.3]]),
+        np.zeros((1, 2)),
+        centers,
+        np.array([0.15, 0.15, 0.1]),
+        velocities,
+        np.array([0.12, 0.12, 0.125]),
+        BRAKE,
+        VMAX,
+    )[0]
+    assert got[0] == pytest.approx(0.0, abs=1e-6)  # the same violation of both carts' caps
+    # and closing on the pole no faster than its cap: gap 0.25 - 0.1 - 0.125
+    assert got[1] == pytest.approx(np.sqrt(2 * BRAKE * 0.025), abs=1e-6)
+
+
+def test_that_a_uav_a_cart_drives_into_a_pole_closes_on_the_pole_as_little_as_it_can():
+    """The cart's cap (v_y >= 0.5) and the pole's (gap 0: no closing) cannot both hold; the
+    cart's wins, and of the velocities that keep it the one closing least on the pole."""
+    to_pole = np.array([0.3, 0.954]) / np.hypot(0.3, 0.954)
+    got = nearest_within_caps(
+        np.array([0.3, 0.0]),
+        np.array([[0.0, -1.0], to_pole]),
+        np.array([-0.5, 0.0]),
+        np.array([True, False]),
+        VMAX,
+    )
+    assert got[1] >= 0.5 - 1e-6
+    assert got @ to_pole == pytest.approx(
+        min(v @ to_pole for v in _disc_points() if v[1] >= 0.5), abs=2e-3
+    )
+
+
+def _disc_points(count: int = 400) -> np.ndarray:
+    grid = np.linspace(-VMAX, VMAX, count)
+    points = np.stack(np.meshgrid(grid, grid), axis=-1).reshape(-1, 2)
+    return points[np.hypot(*points.T) <= VMAX]
+
+
+def test_that_the_caps_are_solved_exactly_against_a_brute_force_search():
+    """Random caps of moving (negative bounds) and fixed obstacles: wherever a velocity keeps
+    them all, the result keeps them and none on a fine grid is nearer the desired one."""
+    rng = np.random.default_rng(5)
+    grid = _disc_points(240)
+    solved = 0
+    for _ in range(150):
+        count = int(rng.integers(1, 5))
+        angle = rng.uniform(0, 2 * np.pi, count)
+        normals = np.column_stack([np.cos(angle), np.sin(angle)])
+        bounds = rng.uniform(-0.4, 0.6, count)
+        desired = rng.uniform(-VMAX, VMAX, 2) / np.sqrt(2)
+        got = nearest_within_caps(desired, normals, bounds, bounds < 0, VMAX)
+        assert np.hypot(*got) <= VMAX + 1e-9
+        ok = np.all(grid @ normals.T <= bounds, axis=1)
+        if not ok.any():
+            continue
+        solved += 1
+        assert np.all(normals @ got <= bounds + 1e-9)
+        assert np.hypot(*(got - desired)) <= np.hypot(*(grid[ok] - desired).T).min() + 1e-9
+    assert solved > 50

@@ -266,53 +266,56 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
     assert held[:25] == [True] * 25 and not all(held)  # held while cf1 came down, then on
 
 
-def test_that_a_uav_going_blind_beside_a_pole_comes_down_with_room_for_its_drift(tmp_path, mission):
+def test_that_a_uav_going_blind_beside_a_pole_comes_down_with_room_for_its_drift(tmp_path):
     """Rehearsal, swarm10 ``5:lighthouse-loss@6``: the UAV, 16 cm from a pole's surface when
     its positioning went, came straight down on its drifting estimate and touched the pole.
-    Going blind within ``safety.blind_room`` of a pole, it now moves (its estimate still
-    fresh) to a spot with that room as it comes down."""
+    Going blind within ``safety.blind_room`` of a pole (here Table III with a pole 16 cm from
+    cf3's start, blind at the first tick), it now moves, its estimate still fresh, to a spot
+    with that room as it comes down."""
     import numpy as np
 
     from rrtapf_flight.planning.world import World2D
     from rrtapf_flight.sim import LighthouseLoss
 
+    text = (
+        Path(TABLE3)
+        .read_text(encoding="utf-8")
+        .replace("obstacles:\n", "obstacles:\n  - {center: [44, 36], radius: 10, height: 150}\n", 1)
+    )
+    (tmp_path / "pole.yaml").write_text(text, encoding="utf-8")
+    mission = load_mission(tmp_path / "pole.yaml")
     world = World2D.from_mission(mission)
     room = mission.safety.blind_room_m
+    start = np.array(mission.uavs[2].start_m[:2])
+    assert world.clearance(start)[0] == pytest.approx(0.16)
     log_path = tmp_path / "blind-pole.mcap"
     with SimServer.from_mission(mission) as sim:
-        injected = []
-
-        def inject_beside_a_pole(tick):
-            if injected or tick < 50:
-                return
-            xy = np.array([t.position_m[:2] for t in sim.ground_truth()])
-            near = np.flatnonzero(world.clearance(xy) < room - 0.03)
-            if len(near):
-                sim.inject(int(near[0]), LighthouseLoss())
-                injected.append(mission.uavs[int(near[0])].id)
-
+        inject = once_from(1, lambda: sim.inject(2, LighthouseLoss()))
         fly_mission(
             mission,
-            FlightOptions(
-                sim=True, status=False, on_tick=inject_beside_a_pole, log_path=str(log_path)
-            ),
+            FlightOptions(sim=True, status=False, on_tick=inject, log_path=str(log_path)),
             sim_server=sim,
         )
-        assert injected, "no UAV passed within the blind room of a pole"
-        assert not any(t.crashed for t in sim.ground_truth())
-        assert all(t.position_m[2] < 0.05 for t in sim.ground_truth())
+        truth = sim.ground_truth()
+        assert not any(t.crashed for t in truth)
+        assert all(t.position_m[2] < 0.05 for t in truth)
+        down_room = world.clearance(np.array(truth[2].position_m[:2]))[0]
     log = read_flight_log(log_path)
-    (blind,) = injected
     descent = [
-        (r["x_m"], r["y_m"])
+        (r["x_m"], r["y_m"], r["z_m"])
         for r in log.messages("/rrtapf/setpoint")
-        if r["uav_id"] == blind and r["kind"] == "blind_descent"
+        if r["uav_id"] == "cf3" and r["kind"] == "blind_descent"
     ]
     first, last = np.array(descent[0]), np.array(descent[-1])
-    assert world.clearance(first)[0] < room - 0.02  # it went blind beside the pole
-    assert world.clearance(last)[0] >= room - 1e-9  # and came down with room
-    assert np.hypot(*(last - first)) <= room + 1e-9
-    phases = [p for p in log.messages("/rrtapf/phase") if p["uav_id"] == blind]
+    assert world.clearance(first[:2])[0] < room - 0.02  # it went blind beside the pole
+    assert world.clearance(last[:2])[0] >= room - 1e-9  # and came down with room
+    assert np.hypot(*(last[:2] - first[:2])) <= room + 1e-9
+    # the move is over by half the way down: nothing slides it along the floor
+    moved = [np.hypot(*(np.array(d[:2]) - last[:2])) > 1e-9 for d in descent]
+    low = [d[2] < 0.5 * first[2] for d in descent]
+    assert not any(m and lo for m, lo in zip(moved, low, strict=True))
+    assert down_room > mission.safety.uav_radius_m  # by ground truth: not touching it
+    phases = [p for p in log.messages("/rrtapf/phase") if p["uav_id"] == "cf3"]
     assert any("away from the obstacles" in p["message"] for p in phases)
 
 

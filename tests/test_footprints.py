@@ -175,3 +175,18 @@ def test_that_the_blind_spot_keeps_clear_of_the_other_uavs():
     ring = np.column_stack([1.0 + 0.2 * np.cos(angles), 1.0 + 0.2 * np.sin(angles)])
     boxed = World2D(0.0, 2.0, 0.0, 2.0, ring, np.full(12, 0.09))
     assert roomy_spot((1.0, 1.0), boxed, 0.2, LOW, HIGH) is None
+
+
+def test_that_no_point_of_the_move_to_the_blind_spot_comes_nearer_another_uav():
+    """The check at the spot alone let the move pass 1.8 cm nearer a UAV than it started
+    (the review's search); every point of the way now keeps the distance."""
+    here = np.array([1.0, 0.74])
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        other = here + rng.uniform(-0.4, 0.4, 2)
+        start_gap = float(np.hypot(*(other - here)))
+        spot = roomy_spot(here, POLE, 0.2, LOW, HIGH, [other], 0.25)
+        if spot is None:
+            continue
+        way = np.linspace(here, spot, 200)
+        assert np.hypot(*(way - other).T).min() >= min(start_gap, 0.25) - 1e-9

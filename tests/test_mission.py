@@ -214,6 +214,7 @@ MISTAKES = [
     ("uri unclosed ipv6", "radio://0/80/2M/E7E7E7E701", "'udp://[::1:1234'", 8, "uavs[0].uri", "Invalid IPv6 URL"),
     ("uri user", "radio://0/80/2M/E7E7E7E701", "udp://user:pw@h:1234", 8, "uavs[0].uri", "no user or password"),
     ("goal near obstacle", "center: [100, 120]", "center: [170, 155]", 12, "obstacles[1]", "within planner.clearance of this obstacle"),
+    ("goal inside the braking keep-out", "center: [100, 120]", "center: [170, 150]", 12, "obstacles[1]", "is 10 cm from this obstacle, closer than the braking keep-out (12.5 cm"),
     (
         "unknown uri scheme",
         "radio://0/80/2M/E7E7E7E701",

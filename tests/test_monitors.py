@@ -322,16 +322,16 @@ def test_that_the_separation_test_is_the_distance_rule_at_the_limit_itself():
 def test_that_near_a_pole_a_uav_in_a_moving_obstacles_way_keeps_flying_instead_of_landing():
     """Dynamic swarm, seed 0: cf3 landed 9.5 cm from a pole while the cart came at it, and the
     cart struck it during the descent. A landing must not leave a UAV in a moving obstacle's
-    way: with the cart's sweep over the landing time reaching the spot the event is logged and
-    the UAV flies on (the braking caps keep it off both); with the cart going away it lands."""
+    way: with the cart's sweep over the landing time reaching the spot the landing waits
+    (logged); with the cart going away it lands."""
     centers, radii = np.array([[1.0, 1.0], [1.0, 0.3]]), np.array([0.1, 0.15])
     heights = np.array([1.5, 1.5])
     snap = snapshot(position_m=np.array([[1.0, 0.82, 0.5], [1.8, 1.8, 0.5]]))
     moving = np.array([False, True])
 
-    def reaction(cart_velocity, duration_s=2.5):
+    def step(cart_velocity, active=frozenset(), duration_s=2.5):
         velocities = np.array([[0.0, 0.0], cart_velocity])
-        events, _ = check(
+        return check(
             snap,
             DEFAULTS,
             0.15,
@@ -339,19 +339,45 @@ def test_that_near_a_pole_a_uav_in_a_moving_obstacles_way_keeps_flying_instead_o
             centers,
             radii,
             heights,
-            frozenset(),
+            active,
             moving,
             ["pole", "cart"],
             velocities,
             duration_s,
         )
-        (event,) = events
-        assert (event.kind, event.uav_id) == ("clearance", "cf1")
-        return event
 
-    coming = reaction((0.0, 0.2))  # 2.5 s at 0.2 m/s: 0.5 m, over the spot 0.52 m away
-    assert coming.reaction == "none" and "not landing, cart would pass over" in coming.message
-    assert reaction((0.0, -0.2)).reaction == "land_uav"  # going away
-    assert reaction((0.2, 0.0)).reaction == "land_uav"  # across, far from the spot
-    assert reaction((0.0, 0.2), duration_s=1.0).reaction == "land_uav"  # down before it comes
-    assert reaction((0.0, 0.0)).reaction == "land_uav"  # standing still
+    def reaction(cart_velocity, duration_s=2.5):
+        (event,) = step(cart_velocity, duration_s=duration_s)[0]
+        assert event.uav_id == "cf1"
+        return event.kind, event.reaction
+
+    coming = step((0.0, 0.2))[0][0]  # 2.5 s at 0.2 m/s: 0.5 m, over the spot 0.52 m away
+    assert (coming.kind, coming.reaction) == ("clearance_deferred", "none")
+    assert "not landing while cart would pass over" in coming.message
+    assert reaction((0.0, -0.2)) == ("clearance", "land_uav")  # going away
+    assert reaction((0.2, 0.0)) == ("clearance", "land_uav")  # across, far from the spot
+    assert reaction((0.0, 0.2), duration_s=1.0) == ("clearance", "land_uav")  # down first
+    assert reaction((0.0, 0.0)) == ("clearance", "land_uav")  # standing still
+
+
+def test_that_a_deferred_clearance_landing_happens_once_the_moving_obstacle_has_gone():
+    centers, radii = np.array([[1.0, 1.0], [1.0, 0.3]]), np.array([0.1, 0.15])
+    heights = np.array([1.5, 1.5])
+    snap = snapshot(position_m=np.array([[1.0, 0.82, 0.5], [1.8, 1.8, 0.5]]))
+    active, seen = frozenset(), []
+    for cart_velocity in [(0.0, 0.2)] * 3 + [(0.0, -0.2)] * 3:
+        events, active = check(
+            snap,
+            DEFAULTS,
+            0.15,
+            ZONE,
+            centers,
+            radii,
+            heights,
+            active,
+            np.array([False, True]),
+            ["pole", "cart"],
+            np.array([[0.0, 0.0], cart_velocity]),
+        )
+        seen.append([(e.kind, e.reaction) for e in events])
+    assert seen == [[("clearance_deferred", "none")], [], [], [("clearance", "land_uav")], [], []]

@@ -26,9 +26,9 @@ own ``max_accel`` leaves it room to follow the braking curve.
 Each cap is a half-plane of velocities; a UAV near several obstacles (between a pole and a
 cart coming at it) gets the velocity nearest the desired one inside all of them, so that
 backing away from the cart never drives it into the pole: it slips out sideways. Where no
-velocity satisfies every cap (squeezed between obstacles closing from both sides), the caps
-of moving obstacles win. Above ``max_speed`` the result slides along its binding cap down to
-the speed limit.
+velocity keeps every cap (squeezed between obstacles closing from both sides, or one closing
+faster than ``max_speed``), the least violation wins, the moving obstacles' caps first
+(:func:`nearest_within_caps`). The speed limit is kept throughout.
 
 Pure: arrays in, arrays out.
 """
@@ -99,28 +99,92 @@ def nearest_within_caps(
     max_speed_mps: float,
 ) -> np.ndarray:
     """The velocity nearest ``desired_mps`` (2,) with ``normals[j] . v <= bounds_mps[j]`` for
-    every j (unit normals (J, 2)) and a speed of at most ``max_speed_mps``. A 2-D convex
-    problem: the optimum is the desired velocity itself, its projection on one boundary (a
-    cap's line or the speed circle) or a corner of two, whichever is nearest and inside all.
-    If none is, the caps marked ``hard`` alone are kept; if even they conflict, each is
-    applied in turn and the speed limited."""
+    every j (unit normals (J, 2)) and a speed of at most ``max_speed_mps``: a 2-D convex
+    problem, solved exactly (:func:`_nearest_feasible`) over an active set that starts with
+    the caps the desired velocity breaks and grows by those the answer breaks (the answer
+    over a subset that keeps every cap is the answer over all).
+
+    Where no velocity keeps every cap, the caps marked ``hard`` (moving obstacles) are
+    relaxed first by the least common slack that makes them possible together (an obstacle
+    closing faster than ``max_speed``: full speed away from it; two closing from opposite
+    sides: the velocity between them), then the others by the least slack that fits with
+    those: the least violated, hard before soft."""
     desired = np.asarray(desired_mps, dtype=float)
-    for keep in (np.ones(len(bounds_mps), dtype=bool), np.asarray(hard, dtype=bool)):
-        if not keep.any():
-            break
-        found = _nearest_feasible(desired, normals[keep], bounds_mps[keep], max_speed_mps)
-        if found is not None:
+    normals = np.asarray(normals, dtype=float)
+    bounds = np.asarray(bounds_mps, dtype=float)
+    found = _nearest_on_active_set(desired, normals, bounds, max_speed_mps)
+    if found is not None:
+        return found
+    hard = np.asarray(hard, dtype=bool)
+    hard_bounds = bounds[hard] + _least_slack(
+        desired, normals[hard], bounds[hard], normals[:0], bounds[:0], max_speed_mps
+    )
+    soft_bounds = bounds[~hard] + _least_slack(
+        desired, normals[~hard], bounds[~hard], normals[hard], hard_bounds, max_speed_mps
+    )
+    relaxed = np.empty_like(bounds)
+    relaxed[hard], relaxed[~hard] = hard_bounds, soft_bounds
+    found = _nearest_feasible(desired, normals, relaxed, max_speed_mps)
+    assert found is not None, "the least slack always leaves a velocity"
+    return found
+
+
+def _nearest_on_active_set(
+    desired: np.ndarray, normals: np.ndarray, bounds: np.ndarray, max_speed_mps: float
+) -> np.ndarray | None:
+    active = normals @ desired > bounds + _TOLERANCE_MPS
+    while True:
+        found = _nearest_feasible(desired, normals[active], bounds[active], max_speed_mps)
+        if found is None:
+            return None
+        broken = (normals @ found > bounds + 1e-9) & ~active
+        if not broken.any():
             return found
-    velocity = desired.copy()
-    for normal, bound in zip(normals, bounds_mps, strict=True):
-        velocity -= max(float(normal @ velocity) - bound, 0.0) * normal
-    speed = float(np.hypot(velocity[0], velocity[1]))
-    return velocity * (max_speed_mps / max(speed, max_speed_mps))
+        active |= broken
+
+
+def _least_slack(
+    desired: np.ndarray,
+    normals: np.ndarray,
+    bounds: np.ndarray,
+    kept_normals: np.ndarray,
+    kept_bounds: np.ndarray,
+    max_speed_mps: float,
+) -> float:
+    """The least ``t >= 0`` for which the caps ``bounds + t`` and the kept caps leave a
+    velocity within the speed limit (bisection; the kept caps must leave one: standing
+    still keeps any cap relaxed to 0)."""
+    if not len(bounds):
+        return 0.0
+
+    def possible(t: float) -> bool:
+        return (
+            _nearest_feasible(
+                desired,
+                np.concatenate([normals, kept_normals]),
+                np.concatenate([bounds + t, kept_bounds]),
+                max_speed_mps,
+            )
+            is not None
+        )
+
+    if possible(0.0):
+        return 0.0
+    low, high = 0.0, 2.0 * max_speed_mps + max(0.0, -float(bounds.min()))
+    while not possible(high):
+        high *= 2.0
+    for _ in range(40):
+        middle = 0.5 * (low + high)
+        low, high = (low, middle) if possible(middle) else (middle, high)
+    return high
 
 
 def _nearest_feasible(
     desired: np.ndarray, normals: np.ndarray, bounds: np.ndarray, max_speed_mps: float
 ) -> np.ndarray | None:
+    if not len(bounds):
+        speed = float(np.hypot(desired[0], desired[1]))
+        return desired * (max_speed_mps / max(speed, max_speed_mps))
     candidates = [desired]
     speed = float(np.hypot(desired[0], desired[1]))
     if speed > max_speed_mps:

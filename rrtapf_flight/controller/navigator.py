@@ -136,7 +136,10 @@ class Navigator:
             mission.zone,
             self.dt_s,
             self._limits,
-            self._brake if len(self._radii) else None,
+            self._brake
+            if len(self._radii)
+            and (control.moving_obstacle_brake_mps2 > 0 or control.fixed_obstacle_brake_mps2 > 0)
+            else None,
         )
         self.references = refs
         slot = self.ticks % len(self._history)

@@ -335,7 +335,8 @@ CHANNELS: tuple[ChannelSpec, ...] = (
         "every loop tick (50 Hz) per UAV",
         "A setpoint as handed to the UAV's sender: full_state (cflib send_full_state_setpoint: "
         "position, velocity and acceleration feed-forward, yaw as the orientation quaternion) "
-        "or blind_descent (a UAV without positioning brought straight down).",
+        "or blind_descent (a UAV without positioning brought down where it was, or moved "
+        "clear of an obstacle on the way).",
         (
             _f("tick", "integer|null", "", "Loop tick that computed it (null outside the loop)"),
             UAV,

@@ -202,6 +202,16 @@ def _check_geometry(
                 f"the goal {_pt(mission.goal_m, scale, mission.units)} is {inside} this "
                 "obstacle: no path can end there"
             )
+        keep_out = mission.safety.uav_radius_m + 2.0 * mission.safety.min_obstacle_clearance_m
+        if obstacle.tracked is None and mission.control.fixed_obstacle_brake_mps2 > 0:
+            if gap < keep_out:
+                raise node.error(
+                    f"the goal {_pt(mission.goal_m, scale, mission.units)} is "
+                    f"{gap / scale:.3g} {mission.units} from this obstacle, closer than the "
+                    f"braking keep-out ({keep_out / scale:.3g} {mission.units}: safety."
+                    "uav_radius + 2 safety.min_obstacle_clearance), so no reference can reach "
+                    "it; move the goal or set control.fixed_obstacle_brake: 0"
+                )
     for index, (uav, start_node) in enumerate(zip(mission.uavs, start_nodes, strict=True)):
         x, y, z = uav.start_m
         where = _pt(uav.start_m, scale, mission.units)

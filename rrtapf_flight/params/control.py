@@ -100,8 +100,8 @@ class SafetyParams:
     blind_descent_speed_mps: float = field(
         default=0.5, metadata={"min": 0.0, "min_exclusive": True}
     )
-    """A UAV without positioning descends level at this speed, with no horizontal position
-    control (its drifting estimate cannot steer it), then its motors stop."""
+    """A UAV without positioning descends level at this speed from where its estimate was
+    (its drifting estimate cannot steer it back; see ``blind_room``), then its motors stop."""
     blind_room_m: float = field(default=0.2, metadata={"min": 0.0, "max": 1.0})
     """A UAV about to come down blind whose centre is nearer than this to an obstacle's
     surface first moves (while its estimate is still fresh) to the nearest spot that far

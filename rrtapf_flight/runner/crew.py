@@ -10,8 +10,9 @@ Landing is one of two kinds. A UAV that can see where it is lands with the high-
 (:meth:`Crew.land`). A UAV that lost its positioning lands *blind* (:meth:`Crew.land_blind`): its
 estimate drifts (its error grows with the cube of time's square root), and the drone follows
 its estimate, so the landing must be short: it holds the (x, y) its estimate had when the
-positioning went, descends at ``safety.blind_descent_speed`` with streamed full-state setpoints,
-and its motors stop when the descent is over. (Holding it level without position control
+positioning went (or, within ``safety.blind_room`` of an obstacle, moves from there to a spot
+with that room, finished by half the way down), descends at ``safety.blind_descent_speed``
+with streamed full-state setpoints, and its motors stop when the descent is over. (Holding it level without position control
 instead lets it coast on with its speed: 17 cm at 0.3 m/s in the same test.) Every landing has a
 deadline: a UAV still landing after it has its motors stopped (:meth:`Crew.tick_landings`).
 """
@@ -134,6 +135,7 @@ class Crew:
         self.log = log
         self.ids = tuple(u.id for u in mission.uavs)
         self._world = World2D.from_mission(mission)
+        self._obstacles_now: tuple[np.ndarray, np.ndarray] | None = None
         """The fixed obstacles where the mission puts them: landing spots keep clear of them."""
         self.states = [UavState(uav_id) for uav_id in self.ids]
         self.stop_request: tuple[str, str] | None = None
@@ -302,6 +304,20 @@ class Crew:
                     out.append(Footprint.point(state.uav_id, where))
         return out
 
+    def see_obstacles(self, centers_m: np.ndarray, radii_m: np.ndarray) -> None:
+        """Where the obstacles are this tick (tracked ones move, or grow when stale): the
+        landing spots keep clear of them there."""
+        self._obstacles_now = (centers_m, radii_m)
+
+    def world_now(self) -> World2D:
+        """The flight zone with the obstacles where they were seen last (:meth:`see_obstacles`;
+        before that, where the mission puts them)."""
+        if self._obstacles_now is None:
+            return self._world
+        centers, radii = self._obstacles_now
+        world = self._world
+        return World2D(world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m, centers, radii)
+
     def landing_spot(self, index: int) -> Spot | None:
         """A spot clear of every UAV down or coming down (:meth:`footprints`, by
         ``safety.landing_clearance``) near where UAV ``index`` is, and the UAV it clears;
@@ -318,7 +334,7 @@ class Crew:
             safety.landing_clearance_m,
             (zone.x_min_m + margin, zone.y_min_m + margin),
             (zone.x_max_m - margin, zone.y_max_m - margin),
-            obstacles=self._world,
+            obstacles=self.world_now(),
             keep_m=safety.uav_radius_m + safety.min_obstacle_clearance_m,
         )
 
@@ -347,8 +363,9 @@ class Crew:
                     state.last_vxy_mps = (vx, vy)
 
     def land_blind(self, index: int, reason: str, from_m: tuple[float, float, float]) -> None:
-        """Bring one UAV straight down from ``from_m`` (its estimate's x, y and its altitude:
-        see the module docstring); :meth:`tick_landings` streams the descent."""
+        """Bring one UAV down from ``from_m`` (its estimate's x, y and its altitude: see the
+        module docstring), moving to :meth:`_blind_spot` on the way if it is near an obstacle;
+        :meth:`tick_landings` streams the descent."""
         if not self._start_landing(index, reason):
             return
         state = self.states[index]
@@ -380,7 +397,7 @@ class Crew:
         zone, margin = self.mission.zone, self.mission.control.zone_margin_m
         return roomy_spot(
             from_xy_m,
-            self._world,
+            self.world_now(),
             safety.blind_room_m,
             (zone.x_min_m + margin, zone.y_min_m + margin),
             (zone.x_max_m - margin, zone.y_max_m - margin),
@@ -412,7 +429,7 @@ class Crew:
             return state.clearing_s + self.mission.control.landing_duration_s
         speed = self.mission.safety.blind_descent_speed_mps
         descent_s = (state.blind_from_m[2] - BLIND_FLOOR_M) / speed
-        return max(descent_s, self._blind_shift_s(state)) + BLIND_SETTLE_S
+        return self._blind_delay_s(state) + descent_s + BLIND_SETTLE_S
 
     @staticmethod
     def _blind_shift_s(state: UavState) -> float:
@@ -421,6 +438,18 @@ class Crew:
         (x0, y0), (x1, y1) = state.blind_from_m[:2], state.blind_to_xy_m
         return math.hypot(x1 - x0, y1 - y0) / CLEARING_SPEED_MPS
 
+    def _blind_delay_s(self, state: UavState) -> float:
+        """How long a blind descent holds its altitude while it moves: so long that the move
+        is over by half the time to touchdown (a drone on the floor must not be slid
+        sideways), usually 0."""
+        if state.blind_from_m is None:
+            return 0.0
+        floor = self.mission.zone.z_min_m
+        touchdown_s = max(state.blind_from_m[2] - floor, 0.0) / (
+            self.mission.safety.blind_descent_speed_mps
+        )
+        return max(0.0, self._blind_shift_s(state) - 0.5 * touchdown_s)
+
     def _stream_descent(self, index: int, now_s: float) -> None:
         """One setpoint of a blind descent (logged); its motors stop once the descent is over."""
         state = self.states[index]
@@ -428,12 +457,13 @@ class Crew:
         x, y, z0 = state.blind_from_m
         elapsed = now_s - (state.landing_since_s or now_s)
         speed = self.mission.safety.blind_descent_speed_mps
-        z = max(BLIND_FLOOR_M, z0 - speed * elapsed)
+        descending_s = max(0.0, elapsed - self._blind_delay_s(state))
+        z = max(BLIND_FLOOR_M, z0 - speed * descending_s)
         if elapsed >= self._landing_time_s(state):
             self.command(index, StopMotors())
             self.set_phase(index, Phase.LANDED, "blind descent over, motors stopped")
             return
-        vz = -speed if z > BLIND_FLOOR_M else 0.0
+        vz = -speed if descending_s > 0.0 and z > BLIND_FLOOR_M else 0.0
         vx = vy = 0.0
         shift_s = self._blind_shift_s(state)
         if shift_s > 0.0 and state.blind_to_xy_m is not None:

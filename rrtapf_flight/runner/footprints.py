@@ -20,6 +20,9 @@ import numpy as np
 
 from rrtapf_flight.planning.world import World2D
 
+MIN_ROOM_GAIN_M = 0.01
+"""Failing a spot with the whole room, a blind UAV moves only for at least this much more."""
+
 LOST_COAST_S = 2.5
 """How long a lost UAV keeps moving: 2 s until its watchdog cuts the motors, then its fall."""
 
@@ -130,8 +133,9 @@ def roomy_spot(
     ``room_m``, searched out to ``room_m`` (rings of 16 directions, a tenth of it apart) inside
     [``low_m``, ``high_m``], reached by a straight move that never comes nearer an obstacle
     than it starts, and no nearer any of ``others_m`` (other UAVs) than ``others_clearance_m``
-    or than it starts. None when ``here_m`` has the room already; failing every ring, the
-    candidate with the most room if that is more than here's (else None). For a UAV about to
+    or than it starts, anywhere on the way. None when ``here_m`` has the room already;
+    failing every ring, the candidate with the most room if that is ``MIN_ROOM_GAIN_M`` more
+    than here's (else None). For a UAV about to
     come down blind: its estimate drifts while it descends, so it first moves, while its
     estimate is still fresh, to where a drift has room."""
     here = np.array(here_m[:2], dtype=float)
@@ -152,15 +156,28 @@ def roomy_spot(
             >= min(start_room, room_m) - 1e-12
         )
         if len(others):
-            gaps = np.hypot(
-                ring[:, None, 0] - others[None, :, 0], ring[:, None, 1] - others[None, :, 1]
-            )
-            ok &= np.all(gaps >= keep_others[None, :] - 1e-12, axis=1)
+            ok &= np.all(_segment_gaps_m(here, ring, others) >= keep_others - 1e-12, axis=1)
         roomy = ok & (room >= room_m)
         if roomy.any():
             pick = ring[roomy][int(np.argmin(np.hypot(*(ring[roomy] - here).T)))]
             return float(pick[0]), float(pick[1])
         for point, point_room in zip(ring[ok], room[ok], strict=True):
-            if point_room > best_room:
+            if point_room > best_room + MIN_ROOM_GAIN_M:
                 best, best_room = point, float(point_room)
     return None if best is None else (float(best[0]), float(best[1]))
+
+
+def _segment_gaps_m(a_m: np.ndarray, b_m: np.ndarray, points_m: np.ndarray) -> np.ndarray:
+    """(K, P): the distance of each of the P points to each segment from ``a_m`` to the K
+    points ``b_m``."""
+    ab = b_m - a_m  # (K, 2)
+    length_sq = np.maximum(np.einsum("ki,ki->k", ab, ab), 1e-18)
+    ap = points_m[None, :, :] - a_m  # (1, P, 2)
+    t = np.clip(
+        np.einsum("kpi,ki->kp", np.broadcast_to(ap, (len(ab), *ap.shape[1:])), ab)
+        / length_sq[:, None],
+        0.0,
+        1.0,
+    )
+    nearest = a_m + t[..., None] * ab[:, None, :]
+    return np.hypot(*(points_m[None, :, :] - nearest).transpose(2, 0, 1))

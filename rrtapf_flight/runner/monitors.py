@@ -35,7 +35,8 @@ Reaction = Literal["none", "hold", "land_uav", "land_all"]
 class MonitorEvent:
     kind: str
     """geofence, stale_pose_hold, stale_pose_land, link_lost, positioning_lost, separation,
-    clearance, moving_obstacle_close, low_battery, loop_overrun, loop_overrun_abort."""
+    clearance, clearance_deferred, moving_obstacle_close, low_battery, loop_overrun,
+    loop_overrun_abort."""
     uav_id: str | None
     message: str
     reaction: Reaction
@@ -172,7 +173,10 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
     """A UAV's edge (centre minus ``uav_radius``) closer than ``min_obstacle_clearance`` to an
     obstacle's surface, below the obstacle's top. Near a fixed obstacle the UAV lands before
     contact; near a moving (tracked) one it is reported only (``moving_obstacle_close``): the
-    APF pushes it away, and a UAV landing in the obstacle's way could not get out of it."""
+    APF pushes it away, and a UAV landing in the obstacle's way could not get out of it. Near a
+    fixed one with a moving one coming over the spot within the landing time, the landing
+    waits (``clearance_deferred``, its own condition: once nothing comes, ``clearance`` starts
+    and lands it if it is still too close)."""
     radii = limits.obstacle_radii_m
     if not len(radii):
         return
@@ -206,10 +210,10 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
             yield MonitorEvent("clearance", snap.uav_ids[i], text, "land_uav")
         else:
             yield MonitorEvent(
-                "clearance",
+                "clearance_deferred",
                 snap.uav_ids[i],
-                f"{text}: not landing, {coming} would pass over the spot within the "
-                f"{limits.landing_duration_s:g} s descent; the braking caps keep it off both",
+                f"{text}: not landing while {coming} would pass over the spot within the "
+                f"{limits.landing_duration_s:g} s descent",
                 "none",
             )
 

@@ -204,6 +204,8 @@ class NavigationLoop:
         crew.tick_landings(inputs.now_s, telemetry.position_m, inputs.ages_s)
         self._watch_senders()
         self._watch_obstacles(inputs.obstacles)
+        if self.tracks is not None:
+            crew.see_obstacles(inputs.obstacles.centers_m, inputs.obstacles.radii_m)
         snapshot = monitors.TickSnapshot(
             crew.ids,
             crew.mask(Phase.FLYING),
