@@ -12,9 +12,10 @@ estimate drifts (its error grows with the cube of time's square root), and the d
 its estimate, so the landing must be short: it holds the (x, y) its estimate had when the
 positioning went (or, within ``safety.blind_room`` of an obstacle, moves from there to a spot
 with that room, finished by half the way down), descends at ``safety.blind_descent_speed``
-with streamed full-state setpoints, and its motors stop when the descent is over. (Holding it level without position control
-instead lets it coast on with its speed: 17 cm at 0.3 m/s in the same test.) Every landing has a
-deadline: a UAV still landing after it has its motors stopped (:meth:`Crew.tick_landings`).
+with streamed full-state setpoints, and its motors stop when the descent is over. (Holding it
+level without position control instead lets it coast on with its speed: 17 cm at 0.3 m/s in the
+same test.) Every landing has a deadline: a UAV still landing after it has its motors stopped
+(:meth:`Crew.tick_landings`).
 """
 
 from __future__ import annotations
