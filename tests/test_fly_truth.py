@@ -254,6 +254,9 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
         if r["uav_id"] == "cf1" and r["kind"] == "blind_descent"
     ]
     assert descent and descent[-1]["z_m"] < 0.0
+    # the motors stop 0.2 s after the commanded floor (table3 2:lighthouse-loss@3: 0.9 s on
+    # the floor with the motors on, following the drifting estimate, slid cf3 into a pole)
+    assert descent[-1]["z_m"] > -0.5 * 0.2 - 0.5 * 0.02 - 1e-9
     cf1 = report.uavs["cf1"]
     assert cf1.phase == "landed" and not cf1.reached_goal and not cf1.estimate_reliable
     assert report.outcome == "partial"

@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 
 from rrtapf_flight.planning.world import World2D
-from rrtapf_flight.runner.footprints import LOST_COAST_S, Footprint, clear_spot, roomy_spot
+from rrtapf_flight.runner.footprints import (
+    LOST_COAST_S,
+    WAY_TOLERANCE_M,
+    Footprint,
+    clear_spot,
+    roomy_spot,
+)
 
 LOW, HIGH = (0.1, 0.1), (1.9, 1.9)
 
@@ -189,4 +195,13 @@ def test_that_no_point_of_the_move_to_the_blind_spot_comes_nearer_another_uav():
         if spot is None:
             continue
         way = np.linspace(here, spot, 200)
-        assert np.hypot(*(way - other).T).min() >= min(start_gap, 0.25) - 1e-9
+        assert np.hypot(*(way - other).T).min() >= min(start_gap, 0.25) - WAY_TOLERANCE_M - 1e-9
+
+
+def test_that_a_uav_just_outside_the_zone_margin_still_gets_its_room():
+    """A table3 flight: cf3 went blind 2 mm outside the zone's margin, 16 cm from a pole; every
+    move away was clipped back inside first, 0.1 mm nearer the pole, and none was taken."""
+    world = World2D(0.0, 2.0, 0.0, 2.0, np.array([[0.44, 0.36]]), np.array([0.1]))
+    here = (0.4366, 0.0977)
+    spot = roomy_spot(here, world, 0.2, (0.1, 0.1), (1.9, 1.9))
+    assert spot is not None and world.clearance(np.array(spot))[0] >= 0.2

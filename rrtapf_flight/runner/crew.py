@@ -66,8 +66,11 @@ LANDING_MARGIN_S = 3.0
 stopped."""
 BLIND_FLOOR_M = -0.2
 """A blind descent commands this far below the floor, so the thrust comes down on touchdown."""
-BLIND_SETTLE_S = 0.5
-"""After the blind descent's altitude reaches the floor, this long before the motors stop."""
+BLIND_SETTLE_S = 0.2
+"""After the blind descent's altitude reaches the floor, this long before the motors stop: not
+longer, for a drone standing on the floor with its motors on follows its drifting estimate
+(rehearsal table3 ``2:lighthouse-loss@3``: with 0.9 s, to 0.2 m below the floor and 0.5 s
+more, cf3 slid 15 cm along the floor into a pole)."""
 CLEARING_SPEED_MPS = 0.3
 """Speed of the go_to that takes a landing UAV clear of a downed one."""
 
@@ -429,7 +432,7 @@ class Crew:
         if state.blind_from_m is None:
             return state.clearing_s + self.mission.control.landing_duration_s
         speed = self.mission.safety.blind_descent_speed_mps
-        descent_s = (state.blind_from_m[2] - BLIND_FLOOR_M) / speed
+        descent_s = max(state.blind_from_m[2] - self.mission.zone.z_min_m, 0.0) / speed
         return self._blind_delay_s(state) + descent_s + BLIND_SETTLE_S
 
     @staticmethod

@@ -20,6 +20,11 @@ import numpy as np
 
 from rrtapf_flight.planning.world import World2D
 
+WAY_TOLERANCE_M = 0.005
+"""The move to a blind UAV's spot may come this much nearer an obstacle or a UAV than it
+starts: a UAV just outside the zone's margin is brought back inside first (a table3 flight had
+cf3 2 mm outside it, 16 cm from a pole, and every move away came 0.1 mm nearer the pole)."""
+
 MIN_ROOM_GAIN_M = 0.01
 """Failing a spot with the whole room, a blind UAV moves only for at least this much more."""
 
@@ -133,11 +138,11 @@ def roomy_spot(
     ``room_m``, searched out to ``room_m`` (rings of 16 directions, a tenth of it apart) inside
     [``low_m``, ``high_m``], reached by a straight move that never comes nearer an obstacle
     than it starts, and no nearer any of ``others_m`` (other UAVs) than ``others_clearance_m``
-    or than it starts, anywhere on the way. None when ``here_m`` has the room already;
-    failing every ring, the candidate with the most room if that is ``MIN_ROOM_GAIN_M`` more
-    than here's (else None). For a UAV about to
-    come down blind: its estimate drifts while it descends, so it first moves, while its
-    estimate is still fresh, to where a drift has room."""
+    or than it starts, anywhere on the way (both within ``WAY_TOLERANCE_M``). None when
+    ``here_m`` has the room already; failing every ring, the candidate with the most room if
+    that is ``MIN_ROOM_GAIN_M`` more than here's (else None). For a UAV about to come down
+    blind: its estimate drifts while it descends, so it first moves, while its estimate is
+    still fresh, to where a drift has room."""
     here = np.array(here_m[:2], dtype=float)
     start_room = float(obstacles.clearance(here)[0])
     if start_room >= room_m:
@@ -153,10 +158,12 @@ def roomy_spot(
         room = obstacles.clearance(ring)
         ok = (
             obstacles.segment_clearances(np.broadcast_to(here, ring.shape), ring)
-            >= min(start_room, room_m) - 1e-12
+            >= min(start_room, room_m) - WAY_TOLERANCE_M
         )
         if len(others):
-            ok &= np.all(_segment_gaps_m(here, ring, others) >= keep_others - 1e-12, axis=1)
+            ok &= np.all(
+                _segment_gaps_m(here, ring, others) >= keep_others - WAY_TOLERANCE_M, axis=1
+            )
         roomy = ok & (room >= room_m)
         if roomy.any():
             pick = ring[roomy][int(np.argmin(np.hypot(*(ring[roomy] - here).T)))]
