@@ -205,3 +205,14 @@ def test_that_a_uav_just_outside_the_zone_margin_still_gets_its_room():
     here = (0.4366, 0.0977)
     spot = roomy_spot(here, world, 0.2, (0.1, 0.1), (1.9, 1.9))
     assert spot is not None and world.clearance(np.array(spot))[0] >= 0.2
+
+
+def test_that_a_blind_uavs_footprint_is_spread_by_its_drift():
+    """Rehearsal swarm10 9:lighthouse-loss@6: cf10 came down blind 10 cm from where cf1 then
+    landed on it; by the spot its descent held it was more than the landing clearance away.
+    Its footprint is spread by the drift it may have had (``safety.blind_room``)."""
+    blind = Footprint.point("cf10", (1.0, 1.0), spread_m=0.2)
+    here = (1.0, 1.3)  # 0.3 m from the spot: clear of a point, not of a spread one
+    assert clear_spot(here, [Footprint.point("cf10", (1.0, 1.0))], 0.25, LOW, HIGH) is None
+    spot, cleared = clear_spot(here, [blind], 0.25, LOW, HIGH)
+    assert cleared == "cf10" and math.dist(spot, (1.0, 1.0)) >= 0.45 - 1e-9

@@ -295,7 +295,9 @@ class Crew:
         """Where the UAVs that are down, or coming down, lie or will lie (not UAV ``but``):
         landed or stopped at their last known position, lost along the way they coast
         (:mod:`rrtapf_flight.runner.footprints`), landing at the spot they land on, a blind one
-        where its descent holds."""
+        where its descent holds, spread by ``safety.blind_room`` (its estimate drifted on the
+        way down: rehearsal swarm10 ``9:lighthouse-loss@6`` had cf10 come down 10 cm from where
+        cf1, at the mission's end, landed on top of it)."""
         out = []
         for index, state in enumerate(self.states):
             if index == but:
@@ -303,7 +305,11 @@ class Crew:
             if state.phase is Phase.LOST and state.footprint is not None:
                 out.append(state.footprint)
             elif state.phase in (Phase.LANDED, Phase.STOPPED, Phase.LANDING):
-                where = state.blind_xy_m or state.land_xy_m or state.last_xy_m
+                if state.blind_xy_m is not None:
+                    spread = self.mission.safety.blind_room_m
+                    out.append(Footprint.point(state.uav_id, state.blind_xy_m, spread))
+                    continue
+                where = state.land_xy_m or state.last_xy_m
                 if where is not None:
                     out.append(Footprint.point(state.uav_id, where))
         return out

@@ -35,16 +35,18 @@ LOST_COAST_S = 2.5
 @dataclass(frozen=True)
 class Footprint:
     """The floor a downed UAV covers: the segment from ``a_m`` to ``b_m`` (a point when
-    equal), widened by the landing clearance."""
+    equal), widened by ``spread_m`` (where it may lie beyond the segment: a blind one's drift)
+    and by the landing clearance."""
 
     uav_id: str
     a_m: tuple[float, float]
     b_m: tuple[float, float]
+    spread_m: float = 0.0
 
     @classmethod
-    def point(cls, uav_id: str, xy_m: Sequence[float]) -> Footprint:
+    def point(cls, uav_id: str, xy_m: Sequence[float], spread_m: float = 0.0) -> Footprint:
         xy = (float(xy_m[0]), float(xy_m[1]))
-        return cls(uav_id, xy, xy)
+        return cls(uav_id, xy, xy, spread_m)
 
     @classmethod
     def coasting(
@@ -73,7 +75,7 @@ Spot = tuple[tuple[float, float], str]
 
 
 def _gap_m(xy_m: np.ndarray, footprints: Sequence[Footprint]) -> float:
-    return min(math.dist(xy_m, f.nearest_m(xy_m)) for f in footprints)
+    return min(math.dist(xy_m, f.nearest_m(xy_m)) - f.spread_m for f in footprints)
 
 
 def clear_spot(
