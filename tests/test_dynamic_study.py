@@ -78,3 +78,21 @@ def test_that_the_summary_counts_successes_collisions_and_latencies():
     assert s["clearance_worst_m"] == -0.01 and s["clearance_median_m"] == pytest.approx(0.145)
     assert s["replan_latency_p50_ms"] == pytest.approx(30.0)
     assert s["loop_p99_ms_median"] == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("kind", ["file", "missing parent"])
+def test_that_a_keep_logs_path_that_cannot_be_a_directory_is_one_line_and_exit_2(
+    tmp_path, capsys, kind
+):
+    from rrtapf_flight.bench.dynamic import main
+
+    target = tmp_path / "x"
+    if kind == "file":
+        target.write_text("", encoding="utf-8")
+    else:
+        target = tmp_path / "no" / "such"
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--keep-logs", str(target), "--seeds", "1"])
+    assert exit_info.value.code == 2
+    (line,) = [line for line in capsys.readouterr().err.splitlines() if "error:" in line]
+    assert str(target) in line

@@ -22,7 +22,8 @@ that did not succeed is kept in ``$TMPDIR/rrtapf-dynamic-failed``.
         [--seeds 20] [--first-seed 0] [--jobs 2] [--variants moving frozen]
         [--keep-logs DIR] [--json]
 
-``--keep-logs DIR`` keeps every run's log there (a new directory), not only the failed ones.
+``--keep-logs DIR`` keeps every run's log there (made if it does not exist), not only the failed
+ones.
 """
 
 from __future__ import annotations
@@ -269,13 +270,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mission", default="missions/dynamic-crossing.yaml")
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--first-seed", type=int, default=0)
-    parser.add_argument("--keep-logs", type=Path, default=None, help="a new directory")
+    parser.add_argument(
+        "--keep-logs", type=Path, default=None, help="a directory (made if it does not exist)"
+    )
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if args.keep_logs is not None:
-        args.keep_logs.mkdir()
+        try:
+            args.keep_logs.mkdir(exist_ok=True)
+        except OSError as error:
+            parser.error(f"--keep-logs {args.keep_logs}: {error.strerror}")
     result = study(
         args.mission, args.seeds, args.jobs, args.variants, args.first_seed, args.keep_logs
     )
