@@ -192,14 +192,20 @@ def test_that_lighthouse_loss_lands_that_uav(tmp_path, mission):
         assert_down(sim, [1, 2])
         # cf1 lands on a drifting estimate: it comes down, though not always gently
         assert sim.ground_truth()[0].position_m[2] < 0.05
-        # ... while the others hold their positions
+        # ... while the others hold their positions until it is down (its 0.2 m at 0.5 m/s
+        # and 0.2 s more: 0.6 s, 30 ticks), then fly on
         lost_at = events[0]["log_time_ns"]
+        (down_at,) = [
+            p["log_time_ns"]
+            for p in log.messages("/rrtapf/phase")
+            if p["uav_id"] == "cf1" and p["phase"] == "landed"
+        ]
         held = [
             r["waiting"]
             for r in log.messages("/rrtapf/reference")
-            if r["uav_id"] == "cf2" and r["log_time_ns"] > lost_at
+            if r["uav_id"] == "cf2" and lost_at < r["log_time_ns"] < down_at
         ]
-        assert held[:50] == [True] * 50
+        assert len(held) >= 25 and all(held[:-1]), held  # the last: the tick that saw it down
     finally:
         sim.stop()
 
