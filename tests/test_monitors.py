@@ -319,39 +319,37 @@ def test_that_the_separation_test_is_the_distance_rule_at_the_limit_itself():
         assert any(e.kind == "separation" for e in events) == expected, (a, b)
 
 
+def pole_and_cart(cart_velocity, active=frozenset(), duration_s=2.5):
+    """cf1 8 cm from a fixed pole's surface, the cart 0.37 m below it moving at
+    ``cart_velocity``: the monitors' events and active set."""
+    return check(
+        snapshot(position_m=np.array([[1.0, 0.82, 0.5], [1.8, 1.8, 0.5]])),
+        DEFAULTS,
+        0.15,
+        ZONE,
+        np.array([[1.0, 1.0], [1.0, 0.3]]),
+        np.array([0.1, 0.15]),
+        np.array([1.5, 1.5]),
+        active,
+        np.array([False, True]),
+        ["pole", "cart"],
+        np.array([[0.0, 0.0], cart_velocity]),
+        duration_s,
+    )
+
+
 def test_that_near_a_pole_a_uav_in_a_moving_obstacles_way_keeps_flying_instead_of_landing():
     """Dynamic swarm, seed 0: cf3 landed 9.5 cm from a pole while the cart came at it, and the
     cart struck it during the descent. A landing must not leave a UAV in a moving obstacle's
     way: with the cart's sweep over the landing time reaching the spot the landing waits
     (logged); with the cart going away it lands."""
-    centers, radii = np.array([[1.0, 1.0], [1.0, 0.3]]), np.array([0.1, 0.15])
-    heights = np.array([1.5, 1.5])
-    snap = snapshot(position_m=np.array([[1.0, 0.82, 0.5], [1.8, 1.8, 0.5]]))
-    moving = np.array([False, True])
-
-    def step(cart_velocity, active=frozenset(), duration_s=2.5):
-        velocities = np.array([[0.0, 0.0], cart_velocity])
-        return check(
-            snap,
-            DEFAULTS,
-            0.15,
-            ZONE,
-            centers,
-            radii,
-            heights,
-            active,
-            moving,
-            ["pole", "cart"],
-            velocities,
-            duration_s,
-        )
 
     def reaction(cart_velocity, duration_s=2.5):
-        (event,) = step(cart_velocity, duration_s=duration_s)[0]
+        (event,) = pole_and_cart(cart_velocity, duration_s=duration_s)[0]
         assert event.uav_id == "cf1"
         return event.kind, event.reaction
 
-    coming = step((0.0, 0.2))[0][0]  # 2.5 s at 0.2 m/s: 0.5 m, over the spot 0.52 m away
+    coming = pole_and_cart((0.0, 0.2))[0][0]  # 2.5 s at 0.2 m/s: 0.5 m, over the spot 0.52 m away
     assert (coming.kind, coming.reaction) == ("clearance_deferred", "none")
     assert "not landing while cart would pass over" in coming.message
     assert reaction((0.0, -0.2)) == ("clearance", "land_uav")  # going away
@@ -361,23 +359,8 @@ def test_that_near_a_pole_a_uav_in_a_moving_obstacles_way_keeps_flying_instead_o
 
 
 def test_that_a_deferred_clearance_landing_happens_once_the_moving_obstacle_has_gone():
-    centers, radii = np.array([[1.0, 1.0], [1.0, 0.3]]), np.array([0.1, 0.15])
-    heights = np.array([1.5, 1.5])
-    snap = snapshot(position_m=np.array([[1.0, 0.82, 0.5], [1.8, 1.8, 0.5]]))
     active, seen = frozenset(), []
     for cart_velocity in [(0.0, 0.2)] * 3 + [(0.0, -0.2)] * 3:
-        events, active = check(
-            snap,
-            DEFAULTS,
-            0.15,
-            ZONE,
-            centers,
-            radii,
-            heights,
-            active,
-            np.array([False, True]),
-            ["pole", "cart"],
-            np.array([[0.0, 0.0], cart_velocity]),
-        )
+        events, active = pole_and_cart(cart_velocity, active)
         seen.append([(e.kind, e.reaction) for e in events])
     assert seen == [[("clearance_deferred", "none")], [], [], [("clearance", "land_uav")], [], []]

@@ -182,13 +182,11 @@ def _least_slack(
 def _nearest_feasible(
     desired: np.ndarray, normals: np.ndarray, bounds: np.ndarray, max_speed_mps: float
 ) -> np.ndarray | None:
-    if not len(bounds):
-        speed = float(np.hypot(desired[0], desired[1]))
-        return desired * (max_speed_mps / max(speed, max_speed_mps))
-    candidates = [desired]
     speed = float(np.hypot(desired[0], desired[1]))
-    if speed > max_speed_mps:
-        candidates.append(desired * (max_speed_mps / speed))
+    within_speed = desired * (max_speed_mps / max(speed, max_speed_mps))
+    if not len(bounds):
+        return within_speed
+    candidates = [desired, within_speed]
     for normal, bound in zip(normals, bounds, strict=True):
         candidates.append(desired - (float(normal @ desired) - bound) * normal)
         if abs(bound) <= max_speed_mps:  # where the cap's line crosses the speed circle

@@ -250,11 +250,7 @@ class Navigator:
             self._centers,
             self._radii,
             np.where(moving[:, None], velocities, 0.0),
-            np.where(
-                moving,
-                self.mission.apf.robot_radius_m,
-                safety.uav_radius_m + 2.0 * safety.min_obstacle_clearance_m,
-            ),
+            np.where(moving, self.mission.apf.robot_radius_m, safety.braking_keep_out_m),
             np.where(moving, control.moving_obstacle_brake_mps2, control.fixed_obstacle_brake_mps2),
             control.max_speed_mps,
         )

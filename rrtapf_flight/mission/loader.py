@@ -202,7 +202,7 @@ def _check_geometry(
                 f"the goal {_pt(mission.goal_m, scale, mission.units)} is {inside} this "
                 "obstacle: no path can end there"
             )
-        keep_out = mission.safety.uav_radius_m + 2.0 * mission.safety.min_obstacle_clearance_m
+        keep_out = mission.safety.braking_keep_out_m
         if obstacle.tracked is None and mission.control.fixed_obstacle_brake_mps2 > 0:
             if gap < keep_out:
                 raise node.error(

@@ -117,3 +117,16 @@ class SafetyParams:
     """This many loop overruns in a row land all UAVs."""
     start_tolerance_m: float = 0.15
     """Preflight: the pose must be this close to the mission's start point."""
+
+    @property
+    def obstacle_limit_m(self) -> float:
+        """How near an obstacle's surface a UAV's centre may come before the clearance
+        monitor fires: ``uav_radius + min_obstacle_clearance``."""
+        return self.uav_radius_m + self.min_obstacle_clearance_m
+
+    @property
+    def braking_keep_out_m(self) -> float:
+        """How near a fixed obstacle's surface the braking cap lets a reference come
+        (``control.fixed_obstacle_brake``): one ``min_obstacle_clearance`` short of
+        :attr:`obstacle_limit_m`, for the tracking error."""
+        return self.obstacle_limit_m + self.min_obstacle_clearance_m

@@ -139,8 +139,9 @@ class Crew:
         self.log = log
         self.ids = tuple(u.id for u in mission.uavs)
         self._world = World2D.from_mission(mission)
+        """The zone and the obstacles where the mission puts them."""
         self._obstacles_now: tuple[np.ndarray, np.ndarray] | None = None
-        """The fixed obstacles where the mission puts them: landing spots keep clear of them."""
+        """The obstacles' centres and radii as last seen (:meth:`see_obstacles`)."""
         self.states = [UavState(uav_id) for uav_id in self.ids]
         self.stop_request: tuple[str, str] | None = None
         """Set by a reaction that ends the mission (``land_all``): (reason, message)."""
@@ -345,7 +346,7 @@ class Crew:
             (zone.x_min_m + margin, zone.y_min_m + margin),
             (zone.x_max_m - margin, zone.y_max_m - margin),
             obstacles=self.world_now(),
-            keep_m=safety.uav_radius_m + safety.min_obstacle_clearance_m,
+            keep_m=safety.obstacle_limit_m,
         )
 
     def predicted_xy(self, index: int, now_s: float) -> tuple[float, float] | None:
@@ -437,9 +438,13 @@ class Crew:
     def _landing_time_s(self, state: UavState) -> float:
         if state.blind_from_m is None:
             return state.clearing_s + self.mission.control.landing_duration_s
-        speed = self.mission.safety.blind_descent_speed_mps
-        descent_s = max(state.blind_from_m[2] - self.mission.zone.z_min_m, 0.0) / speed
-        return self._blind_delay_s(state) + descent_s + BLIND_SETTLE_S
+        return self._blind_delay_s(state) + self._blind_touchdown_s(state) + BLIND_SETTLE_S
+
+    def _blind_touchdown_s(self, state: UavState) -> float:
+        """How long a blind descent takes from its altitude to the floor."""
+        assert state.blind_from_m is not None
+        height = max(state.blind_from_m[2] - self.mission.zone.z_min_m, 0.0)
+        return height / self.mission.safety.blind_descent_speed_mps
 
     @staticmethod
     def _blind_shift_s(state: UavState) -> float:
@@ -454,11 +459,7 @@ class Crew:
         sideways), usually 0."""
         if state.blind_from_m is None:
             return 0.0
-        floor = self.mission.zone.z_min_m
-        touchdown_s = max(state.blind_from_m[2] - floor, 0.0) / (
-            self.mission.safety.blind_descent_speed_mps
-        )
-        return max(0.0, self._blind_shift_s(state) - 0.5 * touchdown_s)
+        return max(0.0, self._blind_shift_s(state) - 0.5 * self._blind_touchdown_s(state))
 
     def _stream_descent(self, index: int, now_s: float) -> None:
         """One setpoint of a blind descent (logged); its motors stop once the descent is over."""

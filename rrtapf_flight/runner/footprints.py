@@ -70,6 +70,19 @@ class Footprint:
         return a + t * ab
 
 
+_ANGLES = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
+_DIRECTIONS = np.column_stack([np.cos(_ANGLES), np.sin(_ANGLES)])
+"""The 16 directions the spot searches look in."""
+
+
+def _ring(
+    here_m: np.ndarray, radius_m: float, low_m: Sequence[float], high_m: Sequence[float]
+) -> np.ndarray:
+    """(16, 2): the points ``radius_m`` from ``here_m`` in :data:`_DIRECTIONS`, clipped into
+    [``low_m``, ``high_m``]."""
+    return np.clip(here_m + radius_m * _DIRECTIONS, low_m[:2], high_m[:2])
+
+
 Spot = tuple[tuple[float, float], str]
 """A landing spot (x, y) and the UAV it keeps clear of."""
 
@@ -99,13 +112,10 @@ def clear_spot(
     if not footprints or _gap_m(here, footprints) >= clearance_m:
         return None
     nearest = min(footprints, key=lambda f: math.dist(here, f.nearest_m(here)))
-    angles = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
     start_keep = min(keep_m, float(obstacles.clearance(here)[0])) if obstacles is not None else 0.0
     best, best_gap = None, _gap_m(here, footprints)
     for radius in np.arange(1, 41) * clearance_m / 10:
-        ring = np.clip(
-            here + radius * np.column_stack([np.cos(angles), np.sin(angles)]), low_m[:2], high_m[:2]
-        )
+        ring = _ring(here, radius, low_m, high_m)
         safe = np.ones(len(ring), dtype=bool)
         if obstacles is not None:
             safe &= obstacles.clearance(ring) >= keep_m
@@ -151,21 +161,24 @@ def roomy_spot(
         return None
     others = np.asarray(others_m, dtype=float).reshape(-1, 2)
     start_gap = np.hypot(*(others - here).T) if len(others) else np.zeros(0)
-    keep_others = np.minimum(start_gap, others_clearance_m)
-    angles = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
-    directions = np.column_stack([np.cos(angles), np.sin(angles)])
+    keep_clear = World2D(
+        obstacles.x_min_m,
+        obstacles.x_max_m,
+        obstacles.y_min_m,
+        obstacles.y_max_m,
+        others,
+        np.minimum(start_gap, others_clearance_m) - WAY_TOLERANCE_M,
+    )
     best, best_room = None, start_room
     for radius in np.arange(1, 11) * room_m / 10:
-        ring = np.clip(here + radius * directions, low_m[:2], high_m[:2])
+        ring = _ring(here, radius, low_m, high_m)
         room = obstacles.clearance(ring)
         ok = (
             obstacles.segment_clearances(np.broadcast_to(here, ring.shape), ring)
             >= min(start_room, room_m) - WAY_TOLERANCE_M
         )
-        if len(others):
-            ok &= np.all(
-                _segment_gaps_m(here, ring, others) >= keep_others - WAY_TOLERANCE_M, axis=1
-            )
+        if len(others):  # each other UAV a circle of the distance the move must keep from it
+            ok &= keep_clear.segment_clearances(np.broadcast_to(here, ring.shape), ring) >= 0.0
         roomy = ok & (room >= room_m)
         if roomy.any():
             pick = ring[roomy][int(np.argmin(np.hypot(*(ring[roomy] - here).T)))]
@@ -174,19 +187,3 @@ def roomy_spot(
             if point_room > best_room + MIN_ROOM_GAIN_M:
                 best, best_room = point, float(point_room)
     return None if best is None else (float(best[0]), float(best[1]))
-
-
-def _segment_gaps_m(a_m: np.ndarray, b_m: np.ndarray, points_m: np.ndarray) -> np.ndarray:
-    """(K, P): the distance of each of the P points to each segment from ``a_m`` to the K
-    points ``b_m``."""
-    ab = b_m - a_m  # (K, 2)
-    length_sq = np.maximum(np.einsum("ki,ki->k", ab, ab), 1e-18)
-    ap = points_m[None, :, :] - a_m  # (1, P, 2)
-    t = np.clip(
-        np.einsum("kpi,ki->kp", np.broadcast_to(ap, (len(ab), *ap.shape[1:])), ab)
-        / length_sq[:, None],
-        0.0,
-        1.0,
-    )
-    nearest = a_m + t[..., None] * ab[:, None, :]
-    return np.hypot(*(points_m[None, :, :] - nearest).transpose(2, 0, 1))

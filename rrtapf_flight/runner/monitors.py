@@ -17,7 +17,6 @@ event, so the monitor fires while the propellers are still ``min_obstacle_cleara
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -27,6 +26,7 @@ import numpy as np
 
 from rrtapf_flight.mission.model import Box
 from rrtapf_flight.params.control import SafetyParams
+from rrtapf_flight.planning.world import World2D
 
 Reaction = Literal["none", "hold", "land_uav", "land_all"]
 
@@ -187,7 +187,7 @@ def clearance(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
         np.hypot(pos[:, None, 0] - centers[None, :, 0], pos[:, None, 1] - centers[None, :, 1])
         - radii
     )
-    near = surface < p.uav_radius_m + p.min_obstacle_clearance_m
+    near = surface < p.obstacle_limit_m
     near &= (pos[:, None, 2] <= limits.obstacle_heights_m) & snap.seen[:, None]
     for i in np.nonzero(near.any(axis=1))[0]:
         k = int(np.argmin(np.where(near[i], surface[i], np.inf)))
@@ -225,16 +225,21 @@ def _moving_obstacle_in_the_way(xy_m: np.ndarray, limits: Limits) -> str | None:
     velocities, moving = limits.obstacle_velocities_mps, limits.obstacle_moving
     if velocities is None or moving is None:
         return None
-    p = limits.params
-    for k in np.flatnonzero(moving & np.any(velocities != 0.0, axis=1)):
-        start = limits.obstacle_centers_m[k]
-        travel = velocities[k] * limits.landing_duration_s
-        along = float(np.clip((xy_m - start) @ travel / (travel @ travel), 0.0, 1.0))
-        nearest = start + along * travel
-        gap = math.hypot(*(xy_m - nearest)) - limits.obstacle_radii_m[k]
-        if gap < p.uav_radius_m + p.min_obstacle_clearance_m:
-            return limits.obstacle_ids[k] if limits.obstacle_ids is not None else f"obstacle{k}"
-    return None
+    coming = np.flatnonzero(moving & np.any(velocities != 0.0, axis=1))
+    if not len(coming):
+        return None
+    zone, starts = limits.zone, limits.obstacle_centers_m[coming]
+    spot = World2D(zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m, xy_m[None], [0.0])
+    sweeps = spot.segment_clearances(
+        starts, starts + velocities[coming] * limits.landing_duration_s
+    )
+    reached = np.flatnonzero(
+        sweeps - limits.obstacle_radii_m[coming] < limits.params.obstacle_limit_m
+    )
+    if not len(reached):
+        return None
+    k = int(coming[reached[0]])
+    return limits.obstacle_ids[k] if limits.obstacle_ids is not None else f"obstacle{k}"
 
 
 def separation(snap: TickSnapshot, limits: Limits) -> Iterator[MonitorEvent]:
