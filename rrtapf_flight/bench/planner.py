@@ -335,6 +335,7 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
             times: list[float] = []
             ours: list[float] = []
             sizes: list[tuple[int, int, int]] = []  # OMPL vertices, its checker calls, our nodes
+            both: list[tuple[float, float]] = []  # (OMPL, ours) seconds where both solved
             solved = total = 0
             mine_params = replace(p, algorithm=kind)
             planner = plan_rrt_connect if kind == "rrt-connect" else plan_rrt
@@ -348,10 +349,12 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
                     times.append(dt)
                 t0 = time.perf_counter()
                 mine = planner(start, np.asarray(mission.goal_m), world, mine_params, rng)
+                mine_s = time.perf_counter() - t0
                 if mine.solved:
-                    ours.append(time.perf_counter() - t0)
+                    ours.append(mine_s)
                 if ok and mine.solved:
                     sizes.append((vertices, calls, int(mine.nodes_m.shape[0])))
+                    both.append((dt, mine_s))
             med, p95 = _stats(ours)
             rows.append(
                 _row(
@@ -366,6 +369,7 @@ def _ompl_worker(repetitions: int) -> list[dict[str, Any]]:
                         "ours_interleaved_median_ms": med,
                         "ours_interleaved_p95_ms": p95,
                         **_tree_sizes(sizes),
+                        **_both_solved(both),
                     },
                 )
             )
@@ -431,6 +435,20 @@ def _ompl_solve(
     return bool(ss.haveExactSolutionPath()), dt, int(data.numVertices()), calls[0]
 
 
+def _both_solved(both: list[tuple[float, float]]) -> dict[str, float]:
+    """Medians (ms) of OMPL's and our times over the problems both solved: the like-for-like
+    figure where our iteration budget leaves hard problems unsolved that OMPL, searching
+    until its time limit, solves (their times would only count on OMPL's side)."""
+    if not both:
+        return {}
+    arr = np.asarray(both, dtype=float) * 1e3
+    return {
+        "both_solved": len(both),
+        "ompl_both_solved_median_ms": float(np.median(arr[:, 0])),
+        "ours_both_solved_median_ms": float(np.median(arr[:, 1])),
+    }
+
+
 def _tree_sizes(sizes: list[tuple[int, int, int]]) -> dict[str, float]:
     """Medians over the problems both solved: OMPL's tree vertices and validity checker calls,
     and our tree nodes (the same algorithm should grow trees of about the same size)."""
@@ -470,6 +488,11 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
             line += (
                 f"; vertices {r['ompl_median_vertices']:.0f} (ours {r['ours_median_nodes']:.0f}),"
                 f" validity calls {r['ompl_median_validity_calls']:.0f}"
+            )
+        if "both_solved" in r and r["both_solved"] < r["plans"]:
+            line += (
+                f"; where both solved ({r['both_solved']}): OMPL "
+                f"{r['ompl_both_solved_median_ms']:.2f}, ours {r['ours_both_solved_median_ms']:.2f}"
             )
         if "median_iterations" in r:
             line += f"   median iterations {r['median_iterations']:.0f}"

@@ -134,7 +134,7 @@ def plan_rrt(
     if not world.is_free(np.array([gx, gy]), margin):
         return _result(tree, PlannerStatus.INVALID_GOAL, 0, world, checks_before)
 
-    lower = [float(world.clearance(tree.nodes[:1])[0])]
+    lower = [float(world.clearance(np.array([[sx, sy]]))[0])]
 
     checker = ShortMotionChecker.for_world(world, margin, max(step, tolerance))
     tolerance2 = tolerance * tolerance
@@ -256,41 +256,50 @@ def nearest_by_distance(zs: np.ndarray, qx: float, qy: float) -> int:
 
 
 class _Tree:
-    """The RRT's nodes: arrays that double when full, Python lists of the coordinates for the
-    scalar loop, and a k-d tree over the older nodes for eq. 2's nearest-node search."""
+    """The RRT's nodes: Python lists of the coordinates and parents for the scalar loop, the
+    nodes as complex numbers in an array that doubles when full (for numpy's distances), and a
+    k-d tree over the older nodes for eq. 2's nearest-node search. Adding a node writes one
+    array element: each numpy write costs about a microsecond, as much as the rest of an
+    iteration's arithmetic."""
 
     def __init__(self, sx: float, sy: float) -> None:
-        self.nodes = np.empty((1024, 2))
-        self.parents = np.full(1024, -1, dtype=np.intp)
-        self.nodes[0] = (sx, sy)
         self.zs = np.empty(1024, dtype=np.complex128)
         """The nodes as complex numbers (x + iy): one numpy call finds a distance to each."""
         self.zs[0] = complex(sx, sy)
         self.xs = [sx]
         self.ys = [sy]
+        self.parent_list = [-1]
         self.n = 1
         self._kd: cKDTree | None = None
         self._kd_size = 0
         """Nodes [0, _kd_size) are in the k-d tree."""
 
+    @property
+    def nodes(self) -> np.ndarray:
+        """(n, 2) the nodes (a new array)."""
+        z = self.zs[: self.n]
+        return np.column_stack((z.real, z.imag))
+
+    @property
+    def parents(self) -> np.ndarray:
+        """(n,) each node's parent, -1 for the root (a new array)."""
+        return np.array(self.parent_list, dtype=np.intp)
+
     def add(self, x: float, y: float, parent: int) -> None:
         n = self.n
-        if n == self.nodes.shape[0]:
-            self.nodes = np.concatenate((self.nodes, np.empty_like(self.nodes)))
-            self.parents = np.concatenate((self.parents, np.full(n, -1, dtype=np.intp)))
+        if n == self.zs.shape[0]:
             self.zs = np.concatenate((self.zs, np.empty_like(self.zs)))
-        self.nodes[n] = (x, y)
         self.zs[n] = complex(x, y)
-        self.parents[n] = parent
         self.xs.append(x)
         self.ys.append(y)
+        self.parent_list.append(parent)
         self.n = n + 1
 
     def _refresh_kd(self) -> int:
         """Rebuild the k-d tree once the nodes have doubled since; how many nodes it holds."""
         n = self.n
         if n >= _TREE_MIN_NODES and n >= 2 * self._kd_size:
-            self._kd = cKDTree(self.nodes[:n])
+            self._kd = cKDTree(self.nodes)
             self._kd_size = n
         return self._kd_size if self._kd is not None else 0
 
@@ -324,8 +333,9 @@ class _Tree:
             dist, best = self._kd.query(np.column_stack((qx, qy)))
             best_d2 = dist * dist
         if n > k:
-            dxm = np.subtract.outer(qx, self.nodes[k:n, 0])
-            dym = np.subtract.outer(qy, self.nodes[k:n, 1])
+            recent_z = self.zs[k:n]
+            dxm = np.subtract.outer(qx, recent_z.real)
+            dym = np.subtract.outer(qy, recent_z.imag)
             d2m = dxm * dxm + dym * dym
             recent = d2m.argmin(axis=1)
             recent_d2 = d2m[np.arange(len(qx)), recent]
@@ -346,8 +356,8 @@ def _result(
     return RrtResult(
         status=status,
         path_m=np.zeros((0, 2)) if path is None else path,
-        nodes_m=tree.nodes[: tree.n].copy(),
-        parents=tree.parents[: tree.n].copy(),
+        nodes_m=tree.nodes,
+        parents=tree.parents,
         iterations=iterations,
         segment_checks=world.counters.segment_checks - checks_before,
     )
@@ -373,8 +383,9 @@ def _finish(
     if last == 0 or (tree.xs[last], tree.ys[last]) != (gx, gy):
         tree.add(gx, gy, last)
         last = tree.n - 1
+    parents = tree.parent_list
     chain = [last]
-    while tree.parents[chain[-1]] >= 0:
-        chain.append(int(tree.parents[chain[-1]]))
-    path = tree.nodes[chain[::-1]].copy()
+    while parents[chain[-1]] >= 0:
+        chain.append(parents[chain[-1]])
+    path = np.array([(tree.xs[i], tree.ys[i]) for i in reversed(chain)])
     return _result(tree, PlannerStatus.EXACT_SOLUTION, iterations, world, checks_before, path)

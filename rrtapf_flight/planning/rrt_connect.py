@@ -47,10 +47,9 @@ def plan_rrt_connect(
 
     def result(status: PlannerStatus, iterations: int, path: np.ndarray | None = None) -> RrtResult:
         a, b = trees
-        nodes = np.concatenate((a.nodes[: a.n], b.nodes[: b.n]))
-        parents = np.concatenate(
-            (a.parents[: a.n], np.where(b.parents[: b.n] >= 0, b.parents[: b.n] + a.n, -1))
-        )
+        nodes = np.concatenate((a.nodes, b.nodes))
+        b_parents = b.parents
+        parents = np.concatenate((a.parents, np.where(b_parents >= 0, b_parents + a.n, -1)))
         return RrtResult(
             status,
             np.zeros((0, 2)) if path is None else path,
@@ -109,53 +108,6 @@ def plan_rrt_connect(
     return result(PlannerStatus.TIMEOUT, budget)
 
 
-def _step_towards(
-    tree: _Tree,
-    near: int,
-    qx: float,
-    qy: float,
-    step: float,
-    zone: tuple[float, float, float, float],
-) -> tuple[float, float, float] | None:
-    """Eq. 1 from node ``near`` towards (qx, qy): the new point and the step's length."""
-    nx, ny = tree.xs[near], tree.ys[near]
-    dx, dy = qx - nx, qy - ny
-    dist = math.hypot(dx, dy)
-    if dist == 0.0:
-        return None
-    if dist > step:
-        px, py, length = nx + dx * (step / dist), ny + dy * (step / dist), step
-    else:
-        px, py, length = qx, qy, dist
-    px = min(max(px, zone[0]), zone[1])  # rounding must not leave the (convex) zone
-    py = min(max(py, zone[2]), zone[3])
-    return px, py, length
-
-
-def _free_step(
-    tree: _Tree,
-    lower: list[float],
-    near: int,
-    px: float,
-    py: float,
-    length: float,
-    checker: ShortMotionChecker,
-    margin: float,
-) -> bool:
-    """Adds the step from node ``near`` to (px, py) when it keeps the margin."""
-    known = lower[near]
-    if known == _NOT_YET:  # a node a connect added: its clearance bound, once, when needed
-        known = lower[near] = checker.clearance_bound(tree.xs[near], tree.ys[near])
-    bound = known - length
-    if bound < margin:
-        free, bound = checker.check(tree.xs[near], tree.ys[near], px, py, length)
-        if not free:
-            return False
-    tree.add(px, py, near)
-    lower.append(bound)
-    return True
-
-
 def _extend(
     tree: _Tree,
     lower: list[float],
@@ -166,12 +118,37 @@ def _extend(
     zone: tuple[float, float, float, float],
     margin: float,
 ) -> int | None:
-    """One step of ``tree`` from its nearest node (eq. 2) towards the sample; the new node's
-    index, or None when the step is blocked."""
+    """One step of ``tree`` from its nearest node (eq. 2) towards the sample (eq. 1); the new
+    node's index, or None when the step is blocked. Written out in one function: it runs once
+    per iteration, and a call costs as much as the arithmetic."""
     near = tree.nearest_one(qx, qy)
-    stepped = _step_towards(tree, near, qx, qy, step, zone)
-    if stepped is None or not _free_step(tree, lower, near, *stepped, checker, margin):
+    nx = tree.xs[near]
+    ny = tree.ys[near]
+    dx = qx - nx
+    dy = qy - ny
+    dist = math.hypot(dx, dy)
+    if dist == 0.0:
         return None
+    if dist > step:
+        scale = step / dist
+        px = nx + dx * scale
+        py = ny + dy * scale
+        length = step
+    else:
+        px, py, length = qx, qy, dist
+    x_lo, x_hi, y_lo, y_hi = zone  # rounding must not leave the (convex) zone
+    px = x_lo if px < x_lo else (x_hi if px > x_hi else px)
+    py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
+    known = lower[near]
+    if known == _NOT_YET:  # a node a connect added: its clearance bound, once, when needed
+        known = lower[near] = checker.clearance_bound(nx, ny)
+    bound = known - length
+    if bound < margin:
+        free, bound = checker.check(nx, ny, px, py, length)
+        if not free:
+            return None
+    tree.add(px, py, near)
+    lower.append(bound)
     return tree.n - 1
 
 
@@ -199,10 +176,13 @@ def _connect(
     reached = free >= 1.0
     short_steps = math.ceil(dist / step) - 1  # whole steps before the point
     count = short_steps if reached else min(short_steps, math.floor(free * dist / step))
+    x_lo, x_hi, y_lo, y_hi = zone
     for k in range(1, count + 1):
         f = k * step / dist
-        px = min(max(nx + f * dx, zone[0]), zone[1])  # rounding must not leave the zone
-        py = min(max(ny + f * dy, zone[2]), zone[3])
+        px = nx + f * dx
+        py = ny + f * dy
+        px = x_lo if px < x_lo else (x_hi if px > x_hi else px)  # rounding must not leave it
+        py = y_lo if py < y_lo else (y_hi if py > y_hi else py)
         tree.add(px, py, near)
         near = tree.n - 1
     if reached:
@@ -214,7 +194,8 @@ def _connect(
 
 def _chain(tree: _Tree, last: int) -> np.ndarray:
     """Nodes from ``last`` back to the tree's root."""
+    parents = tree.parent_list
     chain = [last]
-    while tree.parents[chain[-1]] >= 0:
-        chain.append(int(tree.parents[chain[-1]]))
-    return tree.nodes[chain]
+    while parents[chain[-1]] >= 0:
+        chain.append(parents[chain[-1]])
+    return np.array([(tree.xs[i], tree.ys[i]) for i in chain])
