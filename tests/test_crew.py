@@ -122,3 +122,24 @@ def test_that_a_lost_uav_counts_along_the_way_it_coasts(tmp_path):
     assert below == "cf1" and y > 1.05 + 0.15  # pushed off the coasting path, sideways
     assert crew.predicted_xy(0, crew.states[0].lost_since_s + 1.25) == pytest.approx((1.25, 1.0))
     writer.close()
+
+
+def test_that_a_lost_uavs_way_is_spread_by_the_room_a_drift_needs(tmp_path):
+    """A tests/missions/table3-short.yaml flight (``on_link_loss: continue``, cf1's link
+    dropped 2 s into the navigation): cf1 was last seen at (0.73, 0.426) flying +x at 0.3 m/s,
+    but it came down at (1.007, 0.552), 0.13 m off that line: its firmware held its last
+    setpoint, on the path's turn, for 0.5 s before it levelled out. cf2, sent 0.25 m clear of
+    the line, landed 0.118 m from cf1: touching it. The way a lost UAV may go is spread by
+    ``safety.blind_room``, the room a UAV without position control may drift."""
+    crew, writer = _two_uav_crew(tmp_path)
+    crew.states[0].phase = Phase.FLYING
+    crew.states[1].phase = Phase.FLYING
+    crew.observe(  # the last poses before the drop, and cf2's where it was sent to land
+        np.array([[0.730, 0.426, 0.2], [1.082, 0.391, 0.5]]),
+        np.array([[0.290, -0.034, 0.0], [0.0, 0.0, 0.0]]),
+    )
+    crew.lose(0, "link lost")
+    (x, y), below = crew.landing_spot(1)
+    assert below == "cf1"
+    assert math.dist((x, y), (1.007, 0.552)) >= MISSION.safety.landing_clearance_m
+    writer.close()

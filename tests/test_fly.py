@@ -1,5 +1,8 @@
 """``rrtapf fly --sim``: the Table III mission and every safety monitor, through real cflib.
 
+The README's flight is Table III itself; the monitors' flights use Table III's room with a goal
+1 m from the starts (``tests/missions/table3-short.yaml``): they check a reaction, not the route.
+
 Each flight runs the real mission state machine against the simulated Crazyflies over loopback
 UDP; faults are injected into the simulator mid-flight (at a navigation tick) and the test
 checks what the runner did, what the flight log says, and where the simulator's ground truth
@@ -34,6 +37,7 @@ pytestmark = pytest.mark.realtime
 
 REPO = Path(__file__).resolve().parents[1]
 TABLE3 = str(REPO / "missions" / "table3.yaml")
+SHORT = str(REPO / "tests" / "missions" / "table3-short.yaml")
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
 FAULT_TICK = 100  # 2 s into the navigation
 LOGGED_DOWN_M = 0.1
@@ -43,7 +47,7 @@ below 5 cm), a few millimetres before the simulated drone rests on the floor."""
 
 @pytest.fixture(scope="module")
 def mission():
-    return load_mission(TABLE3)
+    return load_mission(SHORT)
 
 
 def kinds(log, kind):
@@ -249,7 +253,7 @@ def test_that_low_battery_injected_from_the_command_line_lands_that_uav(tmp_path
         [
             RRTAPF,
             "fly",
-            TABLE3,
+            SHORT,
             "--sim",
             "--quiet",
             "--json",
@@ -328,7 +332,7 @@ def test_that_a_failed_preflight_names_the_uav_and_nothing_takes_off(tmp_path, m
 def _start_and_wait_for_navigation(tmp_path):
     log_path = tmp_path / "interrupted.mcap"
     process = subprocess.Popen(
-        [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],
+        [RRTAPF, "fly", SHORT, "--sim", "--quiet", "--json", "--log", str(log_path)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

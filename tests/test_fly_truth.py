@@ -29,37 +29,116 @@ from rrtapf_flight.sim import SimServer
 pytestmark = pytest.mark.realtime
 
 REPO = Path(__file__).resolve().parents[1]
-TABLE3 = str(REPO / "missions" / "table3.yaml")
+SHORT = str(REPO / "tests" / "missions" / "table3-short.yaml")
+"""Table III's room with a goal 1 m from the starts: these flights check a reaction, not the
+route."""
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
 
 
 @pytest.fixture(scope="module")
 def mission():
-    return load_mission(TABLE3)
+    return load_mission(SHORT)
 
 
 def kinds(log, kind):
     return [e for e in log.events() if e["kind"] == kind]
 
 
-def test_that_takeoff_works_after_a_plain_cflib_session_closed_the_link(tmp_path, mission):
+@pytest.fixture(scope="module")
+def ordinary_flight(tmp_path_factory, mission):
+    """One flight that four tests read: the drones stand at yaw 0.5 rad, require arming (a Bolt
+    or brushless build), and cf1's link was opened and closed by a plain cflib session before
+    it. Each of the four conditions used to fail the flight on its own (issue 8); they do not
+    interact, so one flight checks them all."""
+    from rrtapf_flight.sim import CylinderSpec, SimDroneSpec
+
+    root = tmp_path_factory.mktemp("ordinary")
+    drones = [SimDroneSpec(start_m=tuple(u.start_m), start_yaw_rad=0.5) for u in mission.uavs]
+    obstacles = [
+        CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m) for o in mission.obstacles
+    ]
+    yaws = []
+    log_path = root / "ordinary.mcap"
+    with SimServer(drones, obstacles, require_arming=True) as sim:
+        uri = sim.uris[0]
+        register_driver(parse_uri(uri))
+        with SyncCrazyflie(uri, cf=Crazyflie(rw_cache=str(root / "cache"))) as scf:
+            scf.wait_for_params()
+
+        def watch(tick):
+            yaws.extend(t.yaw_rad for t in sim.ground_truth())
+
+        report = fly_mission(
+            mission,
+            FlightOptions(sim=True, status=False, on_tick=watch, log_path=str(log_path)),
+            sim_server=sim,
+        )
+        crashed = [t.crashed for t in sim.ground_truth()]
+    return {"report": report, "log": read_flight_log(log_path), "yaws": yaws, "crashed": crashed}
+
+
+ordinary = pytest.mark.xdist_group("truth-ordinary-flight")
+"""The tests that read :func:`ordinary_flight` run in one test process: one flight for all."""
+
+
+@ordinary
+def test_that_takeoff_works_after_a_plain_cflib_session_closed_the_link(ordinary_flight):
     """cflib's ``close_link`` sends a zero setpoint that keeps the low-level commander's
     priority (firmware ``commander.c``): the high-level takeoff that follows is ignored unless
     the runner hands the commander over first."""
-    with SimServer.from_mission(mission) as sim:
-        uri = sim.uris[0]
-        register_driver(parse_uri(uri))
-        with SyncCrazyflie(uri, cf=Crazyflie(rw_cache=str(tmp_path / "cache"))) as scf:
-            scf.wait_for_params()
-        log_path = tmp_path / "after-session.mcap"
-        report = fly_mission(
-            mission, FlightOptions(sim=True, status=False, log_path=str(log_path)), sim_server=sim
-        )
-        assert report.outcome == "completed", report.message
-        assert set(report.phases.values()) == {"landed"}
-        assert not any(t.crashed for t in sim.ground_truth())
-    handovers = kinds(read_flight_log(log_path), "commander_handover")
+    report = ordinary_flight["report"]
+    assert report.outcome == "completed", report.message
+    assert set(report.phases.values()) == {"landed"}
+    assert not any(ordinary_flight["crashed"])
+    handovers = kinds(ordinary_flight["log"], "commander_handover")
     assert {e["uav_id"] for e in handovers} >= {"cf1", "cf2", "cf3"}
+
+
+@ordinary
+def test_that_a_drone_that_requires_arming_is_armed_in_preflight(ordinary_flight):
+    """Bolt and brushless builds (``CONFIG_MOTORS_REQUIRE_ARMING``) refuse to fly unarmed: the
+    high-level commander answers EBUSY and the takeoff never starts."""
+    assert ordinary_flight["report"].outcome == "completed", ordinary_flight["report"].message
+    arming = [
+        r for r in ordinary_flight["log"].messages("/rrtapf/preflight") if r["check"] == "arming"
+    ]
+    assert len(arming) == 3 and all(r["ok"] for r in arming)
+    assert all("arming request answered success=True, armed=True" in r["message"] for r in arming)
+
+
+@ordinary
+def test_that_full_state_feedforward_tracks_the_reference_closely(ordinary_flight):
+    """The Mellinger controller uses the velocity and acceleration of a full-state setpoint;
+    the PID controller does not (firmware ``position_controller_pid.c``) and lags ~15 cm at
+    0.3 m/s. Tracking error here is reference minus ground truth, horizontally."""
+    import numpy as np
+
+    assert ordinary_flight["report"].outcome == "completed", ordinary_flight["report"].message
+    log = ordinary_flight["log"]
+    errors = []
+    for uav in ("cf1", "cf2", "cf3"):
+        truth = log.truth(uav)
+        refs = [r for r in log.messages("/rrtapf/reference") if r["uav_id"] == uav]
+        t_ref = np.array([r["log_time_ns"] for r in refs])
+        xy_ref = np.array([[r["x_m"], r["y_m"]] for r in refs])
+        t_truth = np.asarray(truth.t_ns)
+        xy_truth = np.asarray(truth.position_m)[:, :2]
+        k = np.clip(np.searchsorted(t_truth, t_ref), 0, len(t_truth) - 1)
+        errors.extend(np.hypot(*(xy_ref - xy_truth[k]).T).tolist())
+    errors = np.array(errors)
+    assert errors.mean() <= 0.04, errors.mean()
+    assert np.percentile(errors, 95) <= 0.07, np.percentile(errors, 95)
+    controllers = [r for r in log.messages("/rrtapf/preflight") if r["check"] == "controller"]
+    assert [r["value"] for r in controllers] == [2, 2, 2]
+
+
+@ordinary
+def test_that_the_runner_holds_each_uavs_yaw_through_its_full_state_quaternion(ordinary_flight):
+    """The drones stand at yaw 0.5 rad; the full-state setpoints carry that yaw as their
+    orientation, so it holds (a quaternion of the wrong yaw would turn them)."""
+    assert ordinary_flight["report"].outcome == "completed", ordinary_flight["report"].message
+    yaws = ordinary_flight["yaws"]
+    assert yaws and max(abs(y - 0.5) for y in yaws) < 0.05
 
 
 def _wait_for_phase(log_path: Path, phase: str, process: subprocess.Popen) -> None:
@@ -81,7 +160,7 @@ def _wait_for_phase(log_path: Path, phase: str, process: subprocess.Popen) -> No
 def test_that_a_signal_during_preflight_writes_the_outcome(tmp_path, signum):
     log_path = tmp_path / "preflight-signal.mcap"
     process = subprocess.Popen(
-        [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],
+        [RRTAPF, "fly", SHORT, "--sim", "--quiet", "--json", "--log", str(log_path)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -99,7 +178,7 @@ def test_that_a_signal_during_preflight_writes_the_outcome(tmp_path, signum):
 def test_that_a_signal_during_takeoff_is_an_interruption_not_a_failed_takeoff(tmp_path):
     log_path = tmp_path / "takeoff-signal.mcap"
     process = subprocess.Popen(
-        [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],
+        [RRTAPF, "fly", SHORT, "--sim", "--quiet", "--json", "--log", str(log_path)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -121,7 +200,7 @@ def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
         [
             RRTAPF,
             "fly",
-            TABLE3,
+            SHORT,
             "--sim",
             "--quiet",
             "--json",
@@ -156,7 +235,7 @@ def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path)
         [
             RRTAPF,
             "fly",
-            TABLE3,
+            SHORT,
             "--sim",
             "--quiet",
             "--log",
@@ -172,53 +251,6 @@ def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path)
     cf1 = next(line for line in result.stdout.splitlines() if line.strip().startswith("cf1"))
     assert "en route" in cf1 and "(estimate" in cf1 and "ground truth" in cf1, cf1
     assert result.stdout.startswith("outcome: partial")
-
-
-def test_that_a_drone_that_requires_arming_is_armed_in_preflight(tmp_path, mission):
-    """Bolt and brushless builds (``CONFIG_MOTORS_REQUIRE_ARMING``) refuse to fly unarmed: the
-    high-level commander answers EBUSY and the takeoff never starts."""
-    log_path = tmp_path / "arming.mcap"
-    with SimServer.from_mission(mission, require_arming=True) as sim:
-        report = fly_mission(
-            mission, FlightOptions(sim=True, status=False, log_path=str(log_path)), sim_server=sim
-        )
-        assert report.outcome == "completed", report.message
-        assert not any(t.crashed for t in sim.ground_truth())
-    arming = [
-        r for r in read_flight_log(log_path).messages("/rrtapf/preflight") if r["check"] == "arming"
-    ]
-    assert len(arming) == 3 and all(r["ok"] for r in arming)
-    assert all("arming request answered success=True, armed=True" in r["message"] for r in arming)
-
-
-def test_that_full_state_feedforward_tracks_the_reference_closely(tmp_path, mission):
-    """The Mellinger controller uses the velocity and acceleration of a full-state setpoint;
-    the PID controller does not (firmware ``position_controller_pid.c``) and lags ~15 cm at
-    0.3 m/s. Tracking error here is reference minus ground truth, horizontally."""
-    import numpy as np
-
-    log_path = tmp_path / "tracking.mcap"
-    with SimServer.from_mission(mission) as sim:
-        report = fly_mission(
-            mission, FlightOptions(sim=True, status=False, log_path=str(log_path)), sim_server=sim
-        )
-    assert report.outcome == "completed", report.message
-    log = read_flight_log(log_path)
-    errors = []
-    for uav in ("cf1", "cf2", "cf3"):
-        truth = log.truth(uav)
-        refs = [r for r in log.messages("/rrtapf/reference") if r["uav_id"] == uav]
-        t_ref = np.array([r["log_time_ns"] for r in refs])
-        xy_ref = np.array([[r["x_m"], r["y_m"]] for r in refs])
-        t_truth = np.asarray(truth.t_ns)
-        xy_truth = np.asarray(truth.position_m)[:, :2]
-        k = np.clip(np.searchsorted(t_truth, t_ref), 0, len(t_truth) - 1)
-        errors.extend(np.hypot(*(xy_ref - xy_truth[k]).T).tolist())
-    errors = np.array(errors)
-    assert errors.mean() <= 0.04, errors.mean()
-    assert np.percentile(errors, 95) <= 0.07, np.percentile(errors, 95)
-    controllers = [r for r in log.messages("/rrtapf/preflight") if r["check"] == "controller"]
-    assert [r["value"] for r in controllers] == [2, 2, 2]
 
 
 def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, mission):
@@ -281,7 +313,7 @@ def test_that_a_uav_going_blind_beside_a_pole_comes_down_with_room_for_its_drift
     from rrtapf_flight.sim import LighthouseLoss
 
     text = (
-        Path(TABLE3)
+        Path(SHORT)
         .read_text(encoding="utf-8")
         .replace("obstacles:\n", "obstacles:\n  - {center: [44, 36], radius: 10, height: 150}\n", 1)
     )
@@ -320,32 +352,6 @@ def test_that_a_uav_going_blind_beside_a_pole_comes_down_with_room_for_its_drift
     assert down_room > mission.safety.uav_radius_m  # by ground truth: not touching it
     phases = [p for p in log.messages("/rrtapf/phase") if p["uav_id"] == "cf3"]
     assert any("away from the obstacles" in p["message"] for p in phases)
-
-
-def test_that_the_runner_holds_each_uavs_yaw_through_its_full_state_quaternion(tmp_path, mission):
-    """The drones stand at yaw 0.5 rad; the full-state setpoints carry that yaw as their
-    orientation, so it holds (a quaternion of the wrong yaw would turn them)."""
-    from rrtapf_flight.sim import CylinderSpec, SimDroneSpec
-
-    drones = [SimDroneSpec(start_m=tuple(u.start_m), start_yaw_rad=0.5) for u in mission.uavs]
-    obstacles = [
-        CylinderSpec(center_m=tuple(o.center_m), radius_m=o.radius_m) for o in mission.obstacles
-    ]
-    yaws = []
-    with SimServer(drones, obstacles) as sim:
-
-        def watch(tick):
-            yaws.extend(t.yaw_rad for t in sim.ground_truth())
-
-        report = fly_mission(
-            mission,
-            FlightOptions(
-                sim=True, status=False, on_tick=watch, log_path=str(tmp_path / "yaw.mcap")
-            ),
-            sim_server=sim,
-        )
-    assert report.outcome == "completed", report.message
-    assert max(abs(y - 0.5) for y in yaws) < 0.05
 
 
 def test_that_a_send_over_a_radio_that_gets_no_ack_blocks_the_caller(mission):

@@ -84,7 +84,9 @@ def test_that_a_uav_exactly_at_the_tracking_bound_does_not_hold_its_reference():
 
 
 def test_that_the_acceleration_feed_forward_is_the_velocity_change_over_the_period():
-    params = ControlParams(velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0)
+    params = ControlParams(
+        velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0, accel_feedforward_smoothing_s=0.0
+    )
     refs = initial_references(np.array([[1.0, 1.0]]))
     refs = step_references(refs, np.array([[0.01, -0.02]]), refs.position_m, params, ZONE, DT)
     np.testing.assert_allclose(refs.acceleration_mps2[0], [0.01 / DT, -0.02 / DT])
@@ -92,7 +94,11 @@ def test_that_the_acceleration_feed_forward_is_the_velocity_change_over_the_peri
 
 def test_that_the_feed_forward_of_a_reference_stopped_at_once_is_capped_at_max_accel():
     params = ControlParams(
-        velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0, max_tracking_error_m=0.1
+        velocity_gain=1.0,
+        max_speed_mps=1.0,
+        max_accel_mps2=2.0,
+        max_tracking_error_m=0.1,
+        accel_feedforward_smoothing_s=0.0,
     )
     moving = initial_references(np.array([[1.0, 1.0]]))
     for _ in range(30):  # up to 0.6 m/s
@@ -104,3 +110,38 @@ def test_that_the_feed_forward_of_a_reference_stopped_at_once_is_capped_at_max_a
     )
     assert held.waiting[0] and held.velocity_mps[0, 0] == 0.0
     np.testing.assert_allclose(held.acceleration_mps2[0], [-2.0, 0.0])
+
+
+def _wavering(smoothing_s: float) -> list[np.ndarray]:
+    """Feed-forwards of a reference at full speed along +x whose force direction swings
+    +-10 degrees every tick (the local goal stepping between path points 2 cm ahead)."""
+    params = ControlParams(
+        velocity_gain=2.0,
+        max_speed_mps=0.3,
+        max_accel_mps2=1.0,
+        accel_feedforward_smoothing_s=smoothing_s,
+    )
+    refs = initial_references(np.array([[0.5, 1.0]]))
+    out = []
+    for k in range(100):
+        angle = np.radians(10.0 if k % 2 else -10.0)
+        force = np.array([[np.cos(angle), np.sin(angle)]])
+        refs = step_references(refs, force, refs.position_m.copy(), params, ZONE, DT)
+        out.append(refs.acceleration_mps2[0].copy())
+    return out[50:]
+
+
+def test_that_a_wavering_direction_does_not_swing_the_acceleration_feed_forward():
+    raw = _wavering(0.0)
+    assert max(abs(a[1]) for a in raw) > 0.9  # the raw change swings by max_accel each tick
+    smoothed = _wavering(0.1)
+    assert max(np.hypot(*a) for a in smoothed) < 0.15
+
+
+def test_that_a_sustained_acceleration_still_reaches_the_feed_forward():
+    refs = initial_references(np.array([[0.5, 1.0]]))
+    params = ControlParams(velocity_gain=2.0, max_speed_mps=1.0, max_accel_mps2=1.0)
+    assert params.accel_feedforward_smoothing_s == 0.1
+    for _ in range(15):  # 0.3 s at max_accel from rest: three time constants
+        refs = step_references(refs, np.array([[5.0, 0.0]]), refs.position_m, params, ZONE, DT)
+    assert 0.9 < refs.acceleration_mps2[0, 0] <= 1.0

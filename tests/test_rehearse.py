@@ -2,8 +2,10 @@
 
 Each case is a real ``rrtapf fly --sim`` process (real cflib, simulated Crazyflies) with a fault
 injected or a signal sent in a phase; the rehearsal checks the ground truth (every UAV down, no
-crash), tracebacks, the log's outcome and the exit status. The full matrix is
-``rrtapf rehearse missions/table3.yaml missions/swarm10.yaml`` (docs/flight.md has its table).
+crash), tracebacks, the log's outcome and the exit status. CI flies the subset in Table III's
+room with a goal 1 m from the starts (``tests/missions/table3-short.yaml``, half the flying
+time); the full matrix is ``rrtapf rehearse missions/table3.yaml missions/swarm10.yaml``
+(docs/flight.md has its table).
 """
 
 from __future__ import annotations
@@ -21,22 +23,22 @@ pytestmark = pytest.mark.realtime
 
 REPO = Path(__file__).resolve().parents[1]
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
-TABLE3 = str(REPO / "missions" / "table3.yaml")
+SHORT = str(REPO / "tests" / "missions" / "table3-short.yaml")
 
 
-QUICK = [c.label for c in cases([TABLE3], quick=True)]
+QUICK = [c.label for c in cases([SHORT], quick=True)]
 """One test per case, so that the flights spread over the test processes."""
 
 EXPECTED = {
-    "table3 SIGTERM@preflight": ("interrupted", 143),
-    "table3 2xSIGINT@navigate": ("interrupted", 130),
-    "table3 0:low-battery=3.0@1": ("partial", 1),
+    "table3-short SIGTERM@preflight": ("interrupted", 143),
+    "table3-short 2xSIGINT@navigate": ("interrupted", 130),
+    "table3-short 0:low-battery=3.0@1": ("partial", 1),
 }
 
 
 def test_that_the_quick_rehearsal_is_the_six_cases_ci_flies():
     result = subprocess.run(
-        [RRTAPF, "rehearse", TABLE3, "--quick", "--list"], capture_output=True, text=True
+        [RRTAPF, "rehearse", SHORT, "--quick", "--list"], capture_output=True, text=True
     )
     assert result.returncode == 0 and result.stdout.splitlines() == QUICK
     assert len(QUICK) == 6 and set(EXPECTED) <= set(QUICK)
@@ -45,7 +47,7 @@ def test_that_the_quick_rehearsal_is_the_six_cases_ci_flies():
 @pytest.mark.parametrize("label", QUICK)
 def test_that_each_quick_rehearsal_case_passes_every_check(label):
     result = subprocess.run(
-        [RRTAPF, "rehearse", TABLE3, "--quick", "--case", label, "--json"],
+        [RRTAPF, "rehearse", SHORT, "--quick", "--case", label, "--json"],
         capture_output=True,
         text=True,
         timeout=300,
@@ -60,18 +62,18 @@ def test_that_each_quick_rehearsal_case_passes_every_check(label):
 
 def test_that_an_unknown_case_is_one_line_before_anything_flies():
     result = subprocess.run(
-        [RRTAPF, "rehearse", TABLE3, "--case", "table3 9:drop@3"],
+        [RRTAPF, "rehearse", SHORT, "--case", "table3-short 9:drop@3"],
         capture_output=True,
         text=True,
         timeout=60,
     )
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2 and result.stdout == "" and len(lines) == 1
-    assert "'table3 9:drop@3': no such case" in lines[0]
+    assert "'table3-short 9:drop@3': no such case" in lines[0]
 
 
 def test_that_the_full_matrix_covers_every_fault_time_uav_signal_and_phase():
-    matrix = cases([TABLE3])
+    matrix = cases([SHORT])
     faults = [c.fault for c in matrix if c.fault]
     assert len(faults) == 6 * 3 * 3  # kinds x times x UAVs (first, middle, last)
     assert {f.split(":")[0] for f in faults} == {"0", "1", "2"}
@@ -90,8 +92,8 @@ def test_that_only_completed_exits_zero_and_a_signal_exits_128_plus_its_number()
     assert expected_exit("partial", None) == {1}
     assert expected_exit("interrupted", "SIGTERM") == {143}
     assert expected_exit("interrupted", "SIGHUP") == {129}
-    assert Case(TABLE3, signal_name="SIGINT", signal_count=2, phase="land").label == (
-        "table3 2xSIGINT@land"
+    assert Case(SHORT, signal_name="SIGINT", signal_count=2, phase="land").label == (
+        "table3-short 2xSIGINT@land"
     )
 
 

@@ -31,8 +31,9 @@ class References:
     waiting: np.ndarray
     """(N,) bool: the reference is held because its UAV lags behind it."""
     acceleration_mps2: np.ndarray | None = None
-    """(N, 2) the velocity change of the last step over the period, capped at
-    ``max_accel_mps2`` (the feed-forward sent with the setpoint); None before the first step."""
+    """(N, 2) the feed-forward sent with the setpoint: the velocity change of each step over
+    the period, capped at ``max_accel_mps2``, low-passed with ``accel_feedforward_smoothing_s``;
+    None before the first step."""
 
 
 def zone_limits(zone: Box, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -106,6 +107,10 @@ def step_references(
     # a held or clamped reference stops at once: its feed-forward says only max_accel of that
     accel_norm = np.sqrt(np.einsum("ij,ij->i", acceleration, acceleration))
     acceleration *= (params.max_accel_mps2 / np.maximum(accel_norm, params.max_accel_mps2))[:, None]
+    tau_s = params.accel_feedforward_smoothing_s
+    if tau_s > 0.0:  # first-order low-pass; a convex mix, so still within max_accel
+        before = refs.acceleration_mps2 if refs.acceleration_mps2 is not None else 0.0
+        acceleration = before + (dt_s / (tau_s + dt_s)) * (acceleration - before)
     return References(
         position_m=clamped, velocity_mps=velocity, waiting=waiting, acceleration_mps2=acceleration
     )

@@ -47,6 +47,14 @@ class ControlParams:
     feed-forward); the Mellinger controller uses the feed-forward, the PID controller does not
     (firmware ``position_controller_pid.c``) and lags its reference by about speed / 2 1/s
     (15 cm at 0.3 m/s). ``keep`` leaves the drone's setting alone."""
+    accel_feedforward_smoothing_s: float = field(default=0.1, metadata={"min": 0.0, "max": 10.0})
+    """Time constant of the low-pass on the acceleration feed-forward (0: the raw velocity
+    change of each period). The reference's velocity change per period is capped at
+    ``max_accel``, and where the APF's direction wavers from tick to tick (the local goal
+    stepping from one path point to the next, 2 cm ahead) the raw change swings between
+    +-``max_accel`` every tick: a Mellinger controller would tilt the drone back and forth at
+    25 Hz, and a drone whose link drops holds the last setpoint, with its swing, for 0.5 s (a
+    table3-short flight had the lost cf1 bend 0.13 m off its way)."""
     max_tracking_error_m: float = 0.3
     """A reference waits for its UAV when the UAV lags behind it by more than this."""
     takeoff_duration_s: float = field(default=2.0, metadata={"min": 0.5, "max": 60.0})
@@ -107,7 +115,8 @@ class SafetyParams:
     surface first moves (while its estimate is still fresh) to the nearest spot that far
     from every obstacle, at most this far away, as it descends: its estimate drifts during
     the descent, and the drone follows it (:func:`rrtapf_flight.runner.footprints.roomy_spot`).
-    0: it comes straight down."""
+    0: it comes straight down. The same room spreads where a blind or lost UAV may come down
+    (the others' landing spots keep clear of it)."""
     landing_clearance_m: float = 0.25
     """A UAV landing closer than this (horizontally) to one lying on the floor first moves
     clear of it (a go_to at its altitude), then lands."""

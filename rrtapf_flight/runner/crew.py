@@ -237,7 +237,12 @@ class Crew:
             return
         reaction = link_loss_reaction(self.mission.safety.on_link_loss)
         if state.last_xy_m is not None:
-            state.footprint = Footprint.coasting(state.uav_id, state.last_xy_m, state.last_vxy_mps)
+            state.footprint = Footprint.coasting(
+                state.uav_id,
+                state.last_xy_m,
+                state.last_vxy_mps,
+                spread_m=self.mission.safety.blind_room_m,
+            )
         self.set_phase(index, Phase.LOST, message)
         self.event(
             "link_lost",
@@ -294,8 +299,9 @@ class Crew:
 
     def footprints(self, but: int | None = None) -> list[Footprint]:
         """Where the UAVs that are down, or coming down, lie or will lie (not UAV ``but``):
-        landed or stopped at their last known position, lost along the way they coast
-        (:mod:`rrtapf_flight.runner.footprints`), landing at the spot they land on, a blind one
+        landed or stopped at their last known position, lost along the way they coast spread by
+        ``safety.blind_room`` (:mod:`rrtapf_flight.runner.footprints`), landing at the spot
+        they land on, a blind one
         where its descent holds, spread by ``safety.blind_room`` (its estimate drifted on the
         way down: rehearsal swarm10 ``9:lighthouse-loss@6`` had cf10 come down 10 cm from where
         cf1, at the mission's end, landed on top of it)."""

@@ -5,7 +5,9 @@ cf2 land on cf1, by ground truth). Where it lies is known well enough for a land
 (one point). A *lost* one is still moving: its firmware holds its last setpoint for 0.5 s, then
 levels out and coasts, and cuts the motors at 2 s (a swarm10 rehearsal had cf6 coast 0.3 m under
 cf7, then fall through it as cf7 landed). Its footprint is the segment its last measured
-velocity sweeps until it is down: :data:`LOST_COAST_S`.
+velocity sweeps until it is down (:data:`LOST_COAST_S`), spread by the room a drift needs: the
+firmware holds the last setpoint for 0.5 s, so the way bends where the path turned (a
+table3-short flight had cf1 come down 0.13 m off that line, and cf2 land on it).
 
 Pure functions of (x, y) points in metres (obstacles as the planner's :class:`World2D`).
 """
@@ -55,11 +57,13 @@ class Footprint:
         xy_m: Sequence[float],
         velocity_mps: Sequence[float],
         coast_s: float = LOST_COAST_S,
+        spread_m: float = 0.0,
     ) -> Footprint:
-        """From its last pose along its last velocity for ``coast_s`` (a lost UAV)."""
+        """From its last pose along its last velocity for ``coast_s`` (a lost UAV), widened
+        by ``spread_m``."""
         vx, vy = (float(v) if math.isfinite(v) else 0.0 for v in velocity_mps[:2])
         x, y = float(xy_m[0]), float(xy_m[1])
-        return cls(uav_id, (x, y), (x + vx * coast_s, y + vy * coast_s))
+        return cls(uav_id, (x, y), (x + vx * coast_s, y + vy * coast_s), spread_m)
 
     def nearest_m(self, xy_m: np.ndarray) -> np.ndarray:
         """The point of the footprint nearest ``xy_m``."""
