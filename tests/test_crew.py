@@ -143,3 +143,34 @@ def test_that_a_lost_uavs_way_is_spread_by_the_room_a_drift_needs(tmp_path):
     assert below == "cf1"
     assert math.dist((x, y), (1.007, 0.552)) >= MISSION.safety.landing_clearance_m
     writer.close()
+
+
+class _OpenLink:
+    """All a crew asks of a link itself is whether it is open (commands go through senders)."""
+
+    is_open = True
+
+
+@pytest.mark.parametrize(("height_m", "touchdown_s"), [(0.5, 1.0), (0.75, 1.5), (1.3, 1.5)])
+def test_that_a_blind_descent_from_high_up_comes_down_faster(tmp_path, height_m, touchdown_s):
+    """Rehearsal swarm10 ``9:lighthouse-loss@6``: cf10 went blind at 1.3 m, moved to 0.22 m
+    from a pole's surface, and drifted on its estimate 16 cm into the pole during a 2.6 s
+    descent at 0.5 m/s. An estimate without positioning drifts as t^1.5 (an accelerometer's
+    bias, integrated twice): a blind descent takes at most ``safety.blind_descent_max``
+    (1.5 s), faster than ``safety.blind_descent_speed`` from higher than 0.75 m."""
+    from rrtapf_flight.runner.crew import BLIND_SETTLE_S
+
+    writer = FlightLogWriter(tmp_path / "blind.mcap", run_info={})
+    crew = Crew(MISSION, [_OpenLink()], GuardedLog(writer))
+    crew.states[0].phase = Phase.FLYING
+    crew.land_blind(0, "positioning_lost", (1.0, 1.0, height_m))
+    t0 = crew.states[0].landing_since_s
+    here = np.array([[1.0, 1.0, height_m]])
+    landed_after_s = None
+    for k in range(1, 300):
+        crew.tick_landings(t0 + 0.02 * k, here, np.array([0.0]))
+        if crew.states[0].phase is Phase.LANDED:
+            landed_after_s = 0.02 * k
+            break
+    writer.close()
+    assert landed_after_s == pytest.approx(touchdown_s + BLIND_SETTLE_S, abs=0.021)

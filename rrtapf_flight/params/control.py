@@ -109,7 +109,16 @@ class SafetyParams:
         default=0.5, metadata={"min": 0.0, "min_exclusive": True}
     )
     """A UAV without positioning descends level at this speed from where its estimate was
-    (its drifting estimate cannot steer it back; see ``blind_room``), then its motors stop."""
+    (its drifting estimate cannot steer it back; see ``blind_room``), then its motors stop;
+    faster from high up (``blind_descent_max_s``)."""
+    blind_descent_max_s: float = field(
+        default=1.5, metadata={"min": 0.0, "min_exclusive": True, "max": 60.0}
+    )
+    """A blind descent takes at most this long: from higher than ``blind_descent_speed``
+    covers in it, the UAV descends at the speed that does. Its estimate drifts as t^1.5 (an
+    accelerometer bias integrated twice), so a descent twice as long drifts nearly three
+    times as far: rehearsal swarm10 ``9:lighthouse-loss@6`` had cf10 drift 16 cm into a pole
+    in a 2.6 s descent from 1.3 m at 0.5 m/s."""
     blind_room_m: float = field(default=0.2, metadata={"min": 0.0, "max": 1.0})
     """A UAV about to come down blind whose centre is nearer than this to an obstacle's
     surface first moves (while its estimate is still fresh) to the nearest spot that far

@@ -12,7 +12,8 @@ estimate drifts (its error grows with the cube of time's square root), and the d
 its estimate, so the landing must be short: it holds the (x, y) its estimate had when the
 positioning went (or, within ``safety.blind_room`` of an obstacle, moves from there to a spot
 with that room, finished by half the way down), descends at ``safety.blind_descent_speed``
-with streamed full-state setpoints, and its motors stop when the descent is over. (Holding it
+(faster from high up: ``safety.blind_descent_max``) with streamed full-state setpoints, and its
+motors stop when the descent is over. (Holding it
 level without position control instead lets it coast on with its speed: 17 cm at 0.3 m/s in the
 same test.) Every landing has a deadline: a UAV still landing after it has its motors stopped
 (:meth:`Crew.tick_landings`).
@@ -448,9 +449,19 @@ class Crew:
 
     def _blind_touchdown_s(self, state: UavState) -> float:
         """How long a blind descent takes from its altitude to the floor."""
+        return self._blind_height_m(state) / self._blind_speed_mps(state)
+
+    def _blind_height_m(self, state: UavState) -> float:
         assert state.blind_from_m is not None
-        height = max(state.blind_from_m[2] - self.mission.zone.z_min_m, 0.0)
-        return height / self.mission.safety.blind_descent_speed_mps
+        return max(state.blind_from_m[2] - self.mission.zone.z_min_m, 0.0)
+
+    def _blind_speed_mps(self, state: UavState) -> float:
+        """``safety.blind_descent_speed``, or faster from so high up that the descent would
+        take longer than ``safety.blind_descent_max``."""
+        safety = self.mission.safety
+        return max(
+            safety.blind_descent_speed_mps, self._blind_height_m(state) / safety.blind_descent_max_s
+        )
 
     @staticmethod
     def _blind_shift_s(state: UavState) -> float:
@@ -473,7 +484,7 @@ class Crew:
         assert state.blind_from_m is not None
         x, y, z0 = state.blind_from_m
         elapsed = now_s - (state.landing_since_s or now_s)
-        speed = self.mission.safety.blind_descent_speed_mps
+        speed = self._blind_speed_mps(state)
         descending_s = max(0.0, elapsed - self._blind_delay_s(state))
         z = max(BLIND_FLOOR_M, z0 - speed * descending_s)
         if elapsed >= self._landing_time_s(state):
