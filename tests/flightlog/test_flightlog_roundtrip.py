@@ -71,6 +71,46 @@ def test_that_the_table3_mission_as_loaded_round_trips(tmp_path):
     assert read_flight_log(path).mission() == mission
 
 
+def test_that_a_mission_recorded_before_a_control_law_existed_reruns_without_it(tmp_path):
+    """A log recorded before the braking caps (``control.moving_obstacle_brake``,
+    ``fixed_obstacle_brake``) or the feed-forward's low-pass (``accel_feedforward_smoothing``)
+    existed has no such field: the flight ran without them, so its rebuilt mission has them
+    off, not at today's defaults (``replay --rerun`` would otherwise diverge from the flight it
+    re-runs). A log that records them keeps what it records."""
+    mission = load_mission(str(REPO / "missions" / "table3.yaml"))
+    older = dataclass_to_dict(mission)
+    for name in (
+        "moving_obstacle_brake_mps2",
+        "fixed_obstacle_brake_mps2",
+        "accel_feedforward_smoothing_s",
+    ):
+        del older["control"][name]
+    path = tmp_path / "older.mcap"
+    with FlightLogWriter(path, run_info=RUN_INFO) as log:
+        log.mission(older, seed=1)
+    control = read_flight_log(path).mission().control
+    assert control.moving_obstacle_brake_mps2 == 0.0
+    assert control.fixed_obstacle_brake_mps2 == 0.0
+    assert control.accel_feedforward_smoothing_s == 0.0
+    assert control.max_speed_mps == mission.control.max_speed_mps  # the rest as recorded
+    path = tmp_path / "today.mcap"
+    with FlightLogWriter(path, run_info=RUN_INFO) as log:
+        log.mission(mission, seed=1)
+    assert read_flight_log(path).mission().control == mission.control
+
+
+def test_that_a_mission_recorded_with_a_field_this_version_dropped_still_rebuilds(tmp_path):
+    """Logs from before 2026-12-17 record ``control.spin_wait_s`` (a busy wait before each
+    deadline, since removed): their mission must still rebuild, for replay and its re-run."""
+    mission = load_mission(str(REPO / "missions" / "table3.yaml"))
+    older = dataclass_to_dict(mission)
+    older["control"]["spin_wait_s"] = 0.002
+    path = tmp_path / "older.mcap"
+    with FlightLogWriter(path, run_info=RUN_INFO) as log:
+        log.mission(older, seed=1)
+    assert read_flight_log(path).mission().control == mission.control
+
+
 def test_that_planned_paths_of_the_table3_mission_round_trip_exactly(tmp_path):
     mission = load_mission(str(REPO / "missions" / "table3.yaml"))
     plans = plan_mission(mission, seed=1)
