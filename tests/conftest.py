@@ -2,8 +2,9 @@
 first.
 
 cflib never retransmits on UDP and some of its waits have no timeout, so a lost datagram can
-block a test forever. If any single test runs longer than ``HANG_LIMIT_S``, every thread's stack
-is printed and the run exits with status 3.
+block a test forever. If any single test runs longer than ``HANG_LIMIT_S`` (the setup of the
+fixtures it is the first to use included: a module's shared flight), every thread's stack is
+printed and the run exits with status 3.
 
 Tests marked ``realtime`` (they fly real cflib against simulated drones in real time: seconds
 each, mostly waiting) are collected first, groups of tests that share one flight or simulator
@@ -31,13 +32,17 @@ def _abort(nodeid: str) -> None:
     os._exit(3)
 
 
-@pytest.fixture(autouse=True)
-def _hang_guard(request: pytest.FixtureRequest):
-    timer = threading.Timer(HANG_LIMIT_S, _abort, args=(request.node.nodeid,))
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None):
+    """The hang guard, round a test's setup, call and teardown (a function-scoped autouse
+    fixture would start after the module-scoped fixtures: their flights went unguarded)."""
+    timer = threading.Timer(HANG_LIMIT_S, _abort, args=(item.nodeid,))
     timer.daemon = True
     timer.start()
-    yield
-    timer.cancel()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def _start_order(item: pytest.Item) -> int:

@@ -1,7 +1,8 @@
 """``rrtapf fly --sim``: the Table III mission and every safety monitor, through real cflib.
 
 The README's flight is Table III itself; the monitors' flights use Table III's room with a goal
-1 m from the starts (``tests/missions/table3-short.yaml``): they check a reaction, not the route.
+0.7-1.0 m from the starts (``tests/missions/table3-short.yaml``): they check a reaction, not the
+route.
 
 Each flight runs the real mission state machine against the simulated Crazyflies over loopback
 UDP; faults are injected into the simulator mid-flight (at a navigation tick) and the test
@@ -82,7 +83,8 @@ def fly_with_fault(mission, tmp_path, index, fault, **options):
         raise
 
 
-def test_that_table3_flies_to_the_goal_and_lands_through_the_console_script(tmp_path, mission):
+def test_that_table3_flies_to_the_goal_and_lands_through_the_console_script(tmp_path):
+    mission = load_mission(TABLE3)
     log_path = tmp_path / "table3.mcap"
     result = subprocess.run(
         [RRTAPF, "fly", TABLE3, "--sim", "--quiet", "--json", "--log", str(log_path)],

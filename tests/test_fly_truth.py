@@ -30,8 +30,8 @@ pytestmark = pytest.mark.realtime
 
 REPO = Path(__file__).resolve().parents[1]
 SHORT = str(REPO / "tests" / "missions" / "table3-short.yaml")
-"""Table III's room with a goal 1 m from the starts: these flights check a reaction, not the
-route."""
+"""Table III's room with a goal 0.7-1.0 m from the starts: these flights check a reaction, not
+the route."""
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
 
 
@@ -48,8 +48,8 @@ def kinds(log, kind):
 def ordinary_flight(tmp_path_factory, mission):
     """One flight that four tests read: the drones stand at yaw 0.5 rad, require arming (a Bolt
     or brushless build), and cf1's link was opened and closed by a plain cflib session before
-    it. Each of the four conditions used to fail the flight on its own (issue 8); they do not
-    interact, so one flight checks them all."""
+    it. Each of the three conditions used to fail the flight on its own (issue 8); they do not
+    interact, so one flight checks them all, and the feed-forward's tracking besides."""
     from rrtapf_flight.sim import CylinderSpec, SimDroneSpec
 
     root = tmp_path_factory.mktemp("ordinary")

@@ -98,3 +98,19 @@ def test_that_others_repel_from_the_chosen_position(mission_and_paths, source, s
         replace(mission, apf=replace(mission.apf, perturbation="never")), paths, mission.seed
     ).tick(np.full_like(starts, np.nan))
     np.testing.assert_allclose(out.forces.total, still.forces.total, err_msg="no pose: reference")
+
+
+def test_that_a_uav_leaving_the_navigation_does_not_reset_the_others_feed_forward(
+    mission_and_paths,
+):
+    """The acceleration feed-forward is low-passed (``control.accel_feedforward_smoothing``):
+    its state must survive the ticks on which another UAV is idle (landing, landed, lost). The
+    review found it dropped on each: with cf3 idle, cf1 accelerating from rest at ``max_accel``
+    had a feed-forward of 0.17 m/s^2 (1/6 of one tick's change) where it builds up to 0.93."""
+    mission, paths = mission_and_paths
+    navigator = Navigator(mission, paths, mission.seed)
+    measured = mission.starts_m()[:, :2].copy()
+    for _ in range(15):  # 0.3 s at max_accel from rest: three time constants
+        out = navigator.tick(measured, active=np.array([True, True, False]))
+    feed_forward = out.references.acceleration_mps2
+    assert np.hypot(*feed_forward[0]) > 0.8 * mission.control.max_accel_mps2

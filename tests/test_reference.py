@@ -145,3 +145,29 @@ def test_that_a_sustained_acceleration_still_reaches_the_feed_forward():
     for _ in range(15):  # 0.3 s at max_accel from rest: three time constants
         refs = step_references(refs, np.array([[5.0, 0.0]]), refs.position_m, params, ZONE, DT)
     assert 0.9 < refs.acceleration_mps2[0, 0] <= 1.0
+
+
+def test_that_a_reference_held_with_the_feed_forward_smoothed_stops_pushing_at_once():
+    """The review: with the low-pass, a reference held (its UAV lags) or clamped at the zone's
+    edge kept the feed-forward of its acceleration for 0.1 s more, at a wall into the wall.
+    Held, it says this tick's own stop (capped at max_accel), then nothing."""
+    params = ControlParams(
+        velocity_gain=1.0, max_speed_mps=1.0, max_accel_mps2=2.0, max_tracking_error_m=0.1
+    )
+    assert params.accel_feedforward_smoothing_s > 0.0
+    moving = initial_references(np.array([[1.0, 1.0]]))
+    for _ in range(30):  # accelerating along +x, up to 0.6 m/s
+        moving = step_references(
+            moving, np.array([[0.6, 0.0]]), moving.position_m, params, ZONE, DT
+        )
+    lagging = moving.position_m - [0.5, 0.0]
+    held = step_references(moving, np.array([[0.6, 0.0]]), lagging, params, ZONE, DT)
+    np.testing.assert_allclose(held.acceleration_mps2[0], [-2.0, 0.0])
+    still = step_references(held, np.array([[0.6, 0.0]]), lagging, params, ZONE, DT)
+    np.testing.assert_allclose(still.acceleration_mps2[0], [0.0, 0.0])
+    at_wall = initial_references(np.array([[1.85, 1.0]]))
+    while at_wall.position_m[0, 0] < 1.9:  # into the wall (zone 2 m minus the 0.1 m margin)
+        at_wall = step_references(
+            at_wall, np.array([[5.0, 0.0]]), at_wall.position_m, params, ZONE, DT
+        )
+    assert at_wall.acceleration_mps2[0, 0] == pytest.approx(-2.0)  # it stops, pushing nowhere

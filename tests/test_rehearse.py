@@ -3,8 +3,8 @@
 Each case is a real ``rrtapf fly --sim`` process (real cflib, simulated Crazyflies) with a fault
 injected or a signal sent in a phase; the rehearsal checks the ground truth (every UAV down, no
 crash), tracebacks, the log's outcome and the exit status. CI flies the subset in Table III's
-room with a goal 1 m from the starts (``tests/missions/table3-short.yaml``, half the flying
-time); the full matrix is ``rrtapf rehearse missions/table3.yaml missions/swarm10.yaml``
+room with a goal 0.7-1.0 m from the starts (``tests/missions/table3-short.yaml``, half the
+flying time); the full matrix is ``rrtapf rehearse missions/table3.yaml missions/swarm10.yaml``
 (docs/flight.md has its table).
 """
 

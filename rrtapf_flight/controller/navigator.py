@@ -111,7 +111,11 @@ class Navigator:
                 velocity = refs.velocity_mps.copy()
                 position[idle] = measured_xy_m[idle]
                 velocity[idle] = 0.0
-                refs = References(position, velocity, refs.waiting)
+                acceleration = refs.acceleration_mps2
+                if acceleration is not None:  # the others' low-pass keeps its state
+                    acceleration = acceleration.copy()
+                    acceleration[idle] = 0.0
+                refs = References(position, velocity, refs.waiting, acceleration)
         local_goals = self.follower.advance(refs.position_m)
         zone = mission.safe_zone
         safe = in_box_mask(refs.position_m, zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m)

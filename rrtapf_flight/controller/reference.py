@@ -102,7 +102,8 @@ def step_references(
     position = refs.position_m + velocity * dt_s
     low, high = limits if limits is not None else zone_limits(zone, params.zone_margin_m)
     clamped = np.clip(position, low[:2], high[:2])
-    velocity[clamped != position] = 0.0
+    at_wall = clamped != position
+    velocity[at_wall] = 0.0
     acceleration = (velocity - refs.velocity_mps) / dt_s
     # a held or clamped reference stops at once: its feed-forward says only max_accel of that
     accel_norm = np.sqrt(np.einsum("ij,ij->i", acceleration, acceleration))
@@ -110,7 +111,11 @@ def step_references(
     tau_s = params.accel_feedforward_smoothing_s
     if tau_s > 0.0:  # first-order low-pass; a convex mix, so still within max_accel
         before = refs.acceleration_mps2 if refs.acceleration_mps2 is not None else 0.0
-        acceleration = before + (dt_s / (tau_s + dt_s)) * (acceleration - before)
+        smoothed = before + (dt_s / (tau_s + dt_s)) * (acceleration - before)
+        # a held or clamped reference stops now: its feed-forward is this tick's own (the
+        # low-pass would go on pushing it for 0.1 s, at a wall into the wall)
+        stopped = waiting[:, None] | at_wall
+        acceleration = np.where(stopped, acceleration, smoothed)
     return References(
         position_m=clamped, velocity_mps=velocity, waiting=waiting, acceleration_mps2=acceleration
     )
