@@ -15,7 +15,10 @@ loop sleeps: the difference is what cold caches cost after a sleep on the machin
 Two experiments of issue 8 follow. **Tracking**: Table III flown with the Crazyflie's PID
 controller (which ignores the full-state setpoint's feed-forward, firmware
 ``position_controller_pid.c``: what position-only setpoints get) and with the Mellinger
-controller (which uses it); the horizontal tracking error is reference minus ground truth.
+controller (which uses it), and with the Mellinger controller and the raw acceleration
+feed-forward (``control.accel_feedforward_smoothing: 0``); the horizontal tracking error is
+reference minus ground truth, and the feed-forward's change from one tick to the next says
+how much it swings (a Mellinger controller tilts the drone with it).
 **Stall**: swarm10 over ``simradio://`` with one UAV's radio silent for 0.3 s: the period
 error of the setpoints handed to cflib for the nine others (their senders are not held up).
 
@@ -152,27 +155,57 @@ def tracking_error_m(log_path: Path) -> np.ndarray:
     return np.concatenate(errors)
 
 
-def tracking(controllers: tuple[str, ...] = ("pid", "mellinger")) -> list[dict[str, Any]]:
-    """Table III with each onboard controller: tracking error mean and p95 (cm)."""
+def feed_forward_changes_mps2(log_path: Path) -> np.ndarray:
+    """|change of the acceleration feed-forward| from one streamed setpoint to the next, every
+    UAV's."""
+    log = read_flight_log(log_path)
+    setpoints = [s for s in log.messages("/rrtapf/setpoint") if s["kind"] == "full_state"]
+    changes = []
+    for uav in {s["uav_id"] for s in setpoints}:
+        a = np.array([[s["ax_mps2"], s["ay_mps2"]] for s in setpoints if s["uav_id"] == uav])
+        changes.append(np.hypot(*np.diff(a, axis=0).T))
+    return np.concatenate(changes)
+
+
+TRACKING_VARIANTS = (("pid", "pid", None), ("mellinger", "mellinger", None))
+"""(label, ``control.onboard_controller``, ``control.accel_feedforward_smoothing_s`` or None
+for the mission's): the tracking experiment's flights."""
+RAW_FEED_FORWARD = ("mellinger, raw feed-forward", "mellinger", 0.0)
+
+
+def tracking(
+    variants: tuple[tuple[str, str, float | None], ...] = (*TRACKING_VARIANTS, RAW_FEED_FORWARD),
+) -> list[dict[str, Any]]:
+    """Table III with each variant: tracking error mean and p95 (cm), and the feed-forward's
+    tick-to-tick change (m/s^2)."""
     from dataclasses import replace
 
     mission = load_mission(str(MISSIONS / "table3.yaml"))
     rows = []
-    for controller in controllers:
-        flown = replace(mission, control=replace(mission.control, onboard_controller=controller))
+    for label, controller, smoothing_s in variants:
+        control = replace(mission.control, onboard_controller=controller)
+        if smoothing_s is not None:
+            control = replace(control, accel_feedforward_smoothing_s=smoothing_s)
         with tempfile.TemporaryDirectory() as tmp:
             log_path = Path(tmp) / "tracking.mcap"
             report = fly_mission(
-                flown, FlightOptions(sim=True, status=False, log_path=str(log_path))
+                replace(mission, control=control),
+                FlightOptions(sim=True, status=False, log_path=str(log_path)),
             )
             errors = tracking_error_m(log_path)
+            changes = feed_forward_changes_mps2(log_path)
         rows.append(
             {
-                "controller": controller,
+                "controller": label,
                 "outcome": report.outcome,
                 "mean_cm": float(errors.mean() * 100),
                 "p95_cm": float(np.percentile(errors, 95) * 100),
                 "max_cm": float(errors.max() * 100),
+                "feed_forward_change_mps2": [
+                    float(np.median(changes)),
+                    float(np.percentile(changes, 99)),
+                ],
+                "feed_forward_change_over_half": float(np.mean(changes > 0.5)),
             }
         )
     return rows
@@ -230,9 +263,12 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
 def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> str:
     lines = ["", "tracking error |reference - ground truth|, Table III --sim (cm):"]
     for r in track:
+        change = r["feed_forward_change_mps2"]
         lines.append(
-            f"  {r['controller']:<10} mean {r['mean_cm']:.1f}  p95 {r['p95_cm']:.1f}  "
-            f"max {r['max_cm']:.1f}  ({r['outcome']})"
+            f"  {r['controller']:<28} mean {r['mean_cm']:.1f}  p95 {r['p95_cm']:.1f}  "
+            f"max {r['max_cm']:.1f}; feed-forward change per tick p50/p99 {change[0]:.3f}/"
+            f"{change[1]:.2f} m/s^2, over 0.5: {100 * r['feed_forward_change_over_half']:.1f} %"
+            f"  ({r['outcome']})"
         )
     lines += [
         "",

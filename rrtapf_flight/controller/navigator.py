@@ -16,7 +16,7 @@ there.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -115,7 +115,9 @@ class Navigator:
                 if acceleration is not None:  # the others' low-pass keeps its state
                     acceleration = acceleration.copy()
                     acceleration[idle] = 0.0
-                refs = References(position, velocity, refs.waiting, acceleration)
+                refs = replace(
+                    refs, position_m=position, velocity_mps=velocity, acceleration_mps2=acceleration
+                )
         local_goals = self.follower.advance(refs.position_m)
         zone = mission.safe_zone
         safe = in_box_mask(refs.position_m, zone.x_min_m, zone.x_max_m, zone.y_min_m, zone.y_max_m)
