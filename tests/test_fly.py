@@ -32,7 +32,7 @@ from rrtapf_flight.flightlog.mcapfile import DEFAULT_REORDER_WINDOW_NS, RELEASE_
 from rrtapf_flight.flightlog.writer import DEFAULT_FLUSH_PERIOD_NS
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
-from rrtapf_flight.sim import LighthouseLoss, LinkDrop, LowBattery, PacketLoss, SimServer
+from rrtapf_flight.sim import LinkDrop, LowBattery, PacketLoss, SimServer
 
 pytestmark = pytest.mark.realtime
 
@@ -188,34 +188,6 @@ def test_that_the_continue_policy_flies_on_without_the_lost_uav(tmp_path, missio
         sim.stop()
 
 
-def test_that_lighthouse_loss_lands_that_uav(tmp_path, mission):
-    report, log, sim = fly_with_fault(mission, tmp_path, 0, LighthouseLoss(), time_limit_s=8)
-    try:
-        events = kinds(log, "positioning_lost")
-        assert [(e["uav_id"], e["reaction"]) for e in events] == [("cf1", "land_uav")]
-        assert report.phases["cf1"] == "landed"
-        assert set(report.phases.values()) == {"landed"}
-        assert_down(sim, [1, 2])
-        # cf1 lands on a drifting estimate: it comes down, though not always gently
-        assert sim.ground_truth()[0].position_m[2] < 0.05
-        # ... while the others hold their positions until it is down (its 0.2 m at 0.5 m/s
-        # and 0.2 s more: 0.6 s, 30 ticks), then fly on
-        lost_at = events[0]["log_time_ns"]
-        (down_at,) = [
-            p["log_time_ns"]
-            for p in log.messages("/rrtapf/phase")
-            if p["uav_id"] == "cf1" and p["phase"] == "landed"
-        ]
-        held = [
-            r["waiting"]
-            for r in log.messages("/rrtapf/reference")
-            if r["uav_id"] == "cf2" and lost_at < r["log_time_ns"] < down_at
-        ]
-        assert len(held) >= 25 and all(held[:-1]), held  # the last: the tick that saw it down
-    finally:
-        sim.stop()
-
-
 def test_that_losing_every_pose_packet_holds_then_lands_that_uav(tmp_path, mission):
     report, log, sim = fly_with_fault(
         mission, tmp_path, 2, PacketLoss(1.0, streams={"log"}), time_limit_s=8
@@ -247,37 +219,6 @@ def test_that_moderate_packet_loss_still_reaches_the_goal(tmp_path, mission):
         assert_down(sim, [0, 1, 2])
     finally:
         sim.stop()
-
-
-def test_that_low_battery_injected_from_the_command_line_lands_that_uav(tmp_path):
-    log_path = tmp_path / "battery.mcap"
-    result = subprocess.run(
-        [
-            RRTAPF,
-            "fly",
-            SHORT,
-            "--sim",
-            "--quiet",
-            "--json",
-            "--log",
-            str(log_path),
-            "--sim-fault",
-            "1:low-battery=3.0@2",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    summary = json.loads(result.stdout)
-    assert {f["phase"] for f in summary["uavs"].values()} == {"landed"}
-    assert summary["crashed"] == []
-    log = read_flight_log(log_path)
-    assert [e["uav_id"] for e in kinds(log, "sim_fault")] == ["cf2"]
-    assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "low_battery")] == [
-        ("cf2", "land_uav")
-    ]
-    for uav in ("cf1", "cf2", "cf3"):
-        assert log.truth(uav).position_m[-1][2] < LOGGED_DOWN_M
 
 
 def test_that_a_bad_sim_fault_is_a_one_line_usage_error():

@@ -33,6 +33,9 @@ SHORT = str(REPO / "tests" / "missions" / "table3-short.yaml")
 """Table III's room with a goal 0.7-1.0 m from the starts: these flights check a reaction, not
 the route."""
 RRTAPF = str(Path(sys.executable).with_name("rrtapf"))
+LOGGED_DOWN_M = 0.1
+"""The last ground truth in a log is written as the runner sees the UAV down (its estimate
+below 5 cm), a few millimetres before the simulated drone rests on the floor."""
 
 
 @pytest.fixture(scope="module")
@@ -216,12 +219,21 @@ def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
     assert result.returncode == 1, result.stdout + result.stderr
     summary = json.loads(result.stdout)
     assert summary["outcome"] == "partial" and not summary["success"], summary
+    assert {f["phase"] for f in summary["uavs"].values()} == {"landed"}
+    assert summary["crashed"] == []
+    log = read_flight_log(log_path)
+    assert [e["uav_id"] for e in kinds(log, "sim_fault")] == ["cf1"]  # --sim-fault's index 0
+    assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "low_battery")] == [
+        ("cf1", "land_uav")
+    ]
+    for uav in ("cf1", "cf2", "cf3"):
+        assert log.truth(uav).position_m[-1][2] < LOGGED_DOWN_M
     cf1 = summary["uavs"]["cf1"]
     assert cf1["phase"] == "landed" and cf1["reached_goal"] is False
     assert cf1["distance_source"] == "estimate"
     assert cf1["truth_distance_to_goal_m"] > 0.3  # --sim: the ground truth beside it
     assert all(summary["uavs"][u]["reached_goal"] for u in ("cf2", "cf3"))
-    outcome = read_flight_log(log_path).outcome()
+    outcome = log.outcome()
     assert outcome["status"] == "partial"
     assert {u["uav_id"]: u["reached_goal"] for u in outcome["uavs"]} == {
         "cf1": False,
@@ -299,6 +311,20 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
         if r["uav_id"] == "cf2" and r["log_time_ns"] > lost[0]["log_time_ns"]
     ]
     assert held[:25] == [True] * 25 and not all(held)  # held while cf1 came down, then on
+    # ... held until it is down (its descent and 0.2 s more), then on: the first tick not held
+    # is the tick that saw cf1 on the floor
+    (down_at,) = [
+        p["log_time_ns"]
+        for p in log.messages("/rrtapf/phase")
+        if p["uav_id"] == "cf1" and p["phase"] == "landed"
+    ]
+    until_down = [
+        r["waiting"]
+        for r in log.messages("/rrtapf/reference")
+        if r["uav_id"] == "cf2" and lost[0]["log_time_ns"] < r["log_time_ns"] < down_at
+    ]
+    assert len(until_down) >= 25 and all(until_down[:-1]), until_down
+    assert set(report.phases.values()) == {"landed"}
 
 
 def test_that_a_uav_going_blind_beside_a_pole_comes_down_with_room_for_its_drift(tmp_path):

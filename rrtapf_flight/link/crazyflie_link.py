@@ -19,6 +19,7 @@ radians (``yaw_rad``), position-setpoint yaw in degrees (``yaw_deg``).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import queue
@@ -575,6 +576,15 @@ class CrazyflieLink(ClosedOnExit):
         self._require_cf().supervisor.send_emergency_stop_watchdog()
 
 
+@functools.lru_cache(maxsize=256)
+def level_quaternion(yaw_rad: float) -> int:
+    """cflib's compressed quaternion of a level attitude at ``yaw_rad``, remembered: the
+    runner holds each UAV's yaw, so every setpoint asks for the same few values, and cflib's
+    ``compress_quaternion`` (numpy on four numbers) was a third of a worker's time per send."""
+    half = 0.5 * yaw_rad
+    return compress_quaternion((0.0, 0.0, math.sin(half), math.cos(half)))
+
+
 def full_state_packet(
     position_m: tuple[float, float, float],
     velocity_mps: tuple[float, float, float],
@@ -588,8 +598,7 @@ def full_state_packet(
     def mm(vector: tuple[float, float, float]) -> tuple[int, int, int]:
         return int(vector[0] * 1000), int(vector[1] * 1000), int(vector[2] * 1000)
 
-    half = 0.5 * yaw_rad
-    quaternion = compress_quaternion((0.0, 0.0, math.sin(half), math.cos(half)))
+    quaternion = level_quaternion(yaw_rad)
     pk = CRTPPacket()
     pk.port = CRTPPort.COMMANDER_GENERIC
     pk.channel = SET_SETPOINT_CHANNEL

@@ -611,8 +611,9 @@ def closest_approach_m(
     separation = clearance = math.inf
     if len(points_m) > 1:
         delta = points_m[:, None, :] - points_m[None, :, :]
-        distance = np.sqrt(np.einsum("ijk,ijk->ij", delta, delta))
-        separation = float(distance[np.triu_indices(len(points_m), k=1)].min())
+        squared = np.einsum("ijk,ijk->ij", delta, delta)
+        squared.flat[:: len(points_m) + 1] = math.inf  # not a point's distance to itself
+        separation = math.sqrt(float(squared.min()))
     if len(points_m) and len(radii_m):
         clearance = float(obstacle_clearances_m(points_m[None, :, :2], centers_m, radii_m).min())
     return separation, clearance

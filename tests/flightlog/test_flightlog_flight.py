@@ -32,8 +32,9 @@ REPO = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory):
-    mission = load_mission(str(REPO / "missions" / "table3.yaml"))
-    path = tmp_path_factory.mktemp("flight") / "table3.mcap"
+    # Table III's room with a goal 0.7-1.0 m away: every kind of message, in half the time
+    mission = load_mission(str(REPO / "tests" / "missions" / "table3-short.yaml"))
+    path = tmp_path_factory.mktemp("flight") / "table3-short.mcap"
     port = free_port()
     viewer = FoxgloveViewer(port)
     started_ns = time.time_ns()
