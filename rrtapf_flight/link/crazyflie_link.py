@@ -580,7 +580,9 @@ class CrazyflieLink(ClosedOnExit):
 def level_quaternion(yaw_rad: float) -> int:
     """cflib's compressed quaternion of a level attitude at ``yaw_rad``, remembered: the
     runner holds each UAV's yaw, so every setpoint asks for the same few values, and cflib's
-    ``compress_quaternion`` (numpy on four numbers) was a third of a worker's time per send."""
+    ``compress_quaternion`` (numpy on four numbers) took over a quarter of each send in a link
+    worker (``py-spy record --gil`` of a worker during ``rrtapf fly tests/missions/
+    table3-short.yaml --sim``, 2026-12-18)."""
     half = 0.5 * yaw_rad
     return compress_quaternion((0.0, 0.0, math.sin(half), math.cos(half)))
 
