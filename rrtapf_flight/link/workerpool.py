@@ -274,6 +274,8 @@ class LinkWorkerPool:
             link.poses_missed += overwritten
             for record in records:
                 link._pose_listeners(sh.pose_from_record(record))
+            if len(records):
+                time.sleep(0)  # the GIL to the loop between links, if it is waiting
 
     def _worker_died(self, handle: _WorkerHandle) -> None:
         if not handle.alive:
