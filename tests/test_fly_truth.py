@@ -243,6 +243,9 @@ def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
 
 
 def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path):
+    """The text summary; the fault on the second UAV (index 1), so that the command line's
+    index reaches the UAV it names (the JSON test above faults index 0)."""
+    log_path = tmp_path / "f.mcap"
     result = subprocess.run(
         [
             RRTAPF,
@@ -251,18 +254,25 @@ def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path)
             "--sim",
             "--quiet",
             "--log",
-            str(tmp_path / "f.mcap"),
+            str(log_path),
             "--sim-fault",
-            "0:low-battery=3.0@0.5",
+            "1:low-battery=3.0@2",
         ],
         capture_output=True,
         text=True,
         timeout=120,
     )
-    assert result.returncode == 1
-    cf1 = next(line for line in result.stdout.splitlines() if line.strip().startswith("cf1"))
-    assert "en route" in cf1 and "(estimate" in cf1 and "ground truth" in cf1, cf1
+    assert result.returncode == 1, result.stdout + result.stderr
+    cf2 = next(line for line in result.stdout.splitlines() if line.strip().startswith("cf2"))
+    assert "en route" in cf2 and "(estimate" in cf2 and "ground truth" in cf2, cf2
     assert result.stdout.startswith("outcome: partial")
+    log = read_flight_log(log_path)
+    assert [e["uav_id"] for e in kinds(log, "sim_fault")] == ["cf2"]
+    assert [(e["uav_id"], e["reaction"]) for e in kinds(log, "low_battery")] == [
+        ("cf2", "land_uav")
+    ]
+    for uav in ("cf1", "cf2", "cf3"):
+        assert log.truth(uav).position_m[-1][2] < LOGGED_DOWN_M
 
 
 def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, mission):

@@ -177,7 +177,7 @@ def test_that_a_live_viewer_receives_poses_and_the_scene_while_the_mission_flies
     report = flight["report"]
     assert report.outcome == "completed", report.message
     counts = viewer.counts
-    assert counts.get("/rrtapf/pose", 0) > 300  # 3 UAVs at 100 Hz over a 9 s navigation
+    assert counts.get("/rrtapf/pose", 0) > 300  # 3 UAVs at 100 Hz over a 4-5 s navigation
     assert counts.get("/tf", 0) > 100
     assert counts.get(sc.STATIC, 0) >= 1  # sent again when the late viewer subscribed
     assert counts.get(sc.PATHS, 0) >= 3

@@ -1,7 +1,7 @@
 # Table III's room, drones and poles with a goal 0.7-1.0 m from the starts instead of 2 m: the
 # flights of the tests that check a runner's reaction, not the route, navigate for about 4 s
 # instead of 9 (the suite's wall time is its real-time flights). missions/table3.yaml itself
-# is flown by the tests of the README's command, the rehearsal, the log and the replay.
+# is flown by the tests of the README's command and the replay, and by the full rehearsal.
 name: table3-short
 units: cm
 seed: 1
