@@ -167,14 +167,17 @@ def feed_forward_changes_mps2(log_path: Path) -> np.ndarray:
     return np.concatenate(changes)
 
 
-TRACKING_VARIANTS = (("pid", "pid", None), ("mellinger", "mellinger", None))
+TRACKING_VARIANTS = (
+    ("pid", "pid", None),
+    ("mellinger", "mellinger", None),
+    ("mellinger, raw feed-forward", "mellinger", 0.0),
+)
 """(label, ``control.onboard_controller``, ``control.accel_feedforward_smoothing_s`` or None
 for the mission's): the tracking experiment's flights."""
-RAW_FEED_FORWARD = ("mellinger, raw feed-forward", "mellinger", 0.0)
 
 
 def tracking(
-    variants: tuple[tuple[str, str, float | None], ...] = (*TRACKING_VARIANTS, RAW_FEED_FORWARD),
+    variants: tuple[tuple[str, str, float | None], ...] = TRACKING_VARIANTS,
 ) -> list[dict[str, Any]]:
     """Table III with each variant: tracking error mean and p95 (cm), and the feed-forward's
     tick-to-tick change (m/s^2)."""

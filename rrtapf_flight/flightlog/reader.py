@@ -96,6 +96,40 @@ class ObstacleScenes:
     were recorded."""
 
 
+ABSENT_MEANS_OFF: dict[tuple[str, str], float] = {
+    ("control", "moving_obstacle_brake_mps2"): 0.0,
+    ("control", "fixed_obstacle_brake_mps2"): 0.0,
+    ("control", "accel_feedforward_smoothing_s"): 0.0,
+}
+"""Control laws added after logs were first recorded, and the value that turns each off: a
+mission recorded without the field flew without the law, so its rebuilt mission (what
+``replay --rerun`` flies again) has it off rather than at today's default."""
+
+
+REMOVED: frozenset[tuple[str, str]] = frozenset({("control", "spin_wait_s")})
+"""Fields older versions recorded that this one no longer has, dropped when a mission is
+rebuilt: ``spin_wait_s`` was a busy wait before each tick's deadline (timing only: it changed
+nothing the controller computes)."""
+
+
+def _as_this_version(recorded: Any) -> Any:
+    """``recorded`` (a mission dict) with the fields of :data:`REMOVED` dropped and every
+    field of :data:`ABSENT_MEANS_OFF` that it lacks set to off (a new dict; anything that is
+    not a mission dict as it is)."""
+    if not isinstance(recorded, dict):
+        return recorded
+    out = dict(recorded)
+    for section, name in REMOVED:
+        part = out.get(section)
+        if isinstance(part, dict) and name in part:
+            out[section] = {k: v for k, v in part.items() if k != name}
+    for (section, name), off in ABSENT_MEANS_OFF.items():
+        part = out.get(section, {})
+        if isinstance(part, dict) and name not in part:
+            out[section] = {**part, name: off}
+    return out
+
+
 class FlightLog:
     """A flight log as read by :func:`read_flight_log`.
 
@@ -384,37 +418,3 @@ def parse_flight_log(data: bytes, name: str = "<bytes>") -> FlightLog:
         return FlightLog(Path(name), raw, scan(Path(name), raw))
     except rec.RecordError as exc:
         raise FlightLogError(f"{name}: corrupt flight log: {exc}") from exc
-
-
-ABSENT_MEANS_OFF: dict[tuple[str, str], float] = {
-    ("control", "moving_obstacle_brake_mps2"): 0.0,
-    ("control", "fixed_obstacle_brake_mps2"): 0.0,
-    ("control", "accel_feedforward_smoothing_s"): 0.0,
-}
-"""Control laws added after logs were first recorded, and the value that turns each off: a
-mission recorded without the field flew without the law, so its rebuilt mission (what
-``replay --rerun`` flies again) has it off rather than at today's default."""
-
-
-REMOVED: frozenset[tuple[str, str]] = frozenset({("control", "spin_wait_s")})
-"""Fields older versions recorded that this one no longer has, dropped when a mission is
-rebuilt: ``spin_wait_s`` was a busy wait before each tick's deadline (timing only: it changed
-nothing the controller computes)."""
-
-
-def _as_this_version(recorded: Any) -> Any:
-    """``recorded`` (a mission dict) with the fields of :data:`REMOVED` dropped and every
-    field of :data:`ABSENT_MEANS_OFF` that it lacks set to off (a new dict; anything that is
-    not a mission dict as it is)."""
-    if not isinstance(recorded, dict):
-        return recorded
-    out = dict(recorded)
-    for section, name in REMOVED:
-        part = out.get(section)
-        if isinstance(part, dict) and name in part:
-            out[section] = {k: v for k, v in part.items() if k != name}
-    for (section, name), off in ABSENT_MEANS_OFF.items():
-        part = out.get(section, {})
-        if isinstance(part, dict) and name not in part:
-            out[section] = {**part, name: off}
-    return out
