@@ -20,7 +20,10 @@ feed-forward (``control.accel_feedforward_smoothing: 0``); the horizontal tracki
 reference minus ground truth, and the feed-forward's change from one tick to the next says
 how much it swings (a Mellinger controller tilts the drone with it).
 **Stall**: swarm10 over ``simradio://`` with one UAV's radio silent for 0.3 s: the period
-error of the setpoints handed to cflib for the nine others (their senders are not held up).
+error of the setpoints handed to cflib for the nine others (their senders are not held up);
+the same flight without the stall; and with the stall and ``control.setpoint_phase: 0`` (each
+setpoint leaves as soon as its tick computed it, as before the phase: the period the drones
+see then jitters with the tick's work).
 
     python -m rrtapf_flight.bench.flight [--missions table3 swarm10 swarm30:20 swarm30]
         [--link-workers N] [--in-process] [--skip-experiments] [--json]
@@ -32,6 +35,7 @@ import argparse
 import json
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +59,6 @@ def load_bench_mission(spec: str) -> Any:
     """``NAME`` (``missions/NAME.yaml``) or ``NAME:N`` (its first N UAVs), optionally
     ``@HZ``: poses at HZ (``swarm30@100``: what the loop does with 100 Hz poses, which 30
     real UAVs get only from ten Crazyradios)."""
-    from dataclasses import replace
 
     spec, _, pose_hz = spec.partition("@")
     name, _, count = spec.partition(":")
@@ -181,7 +184,6 @@ def tracking(
 ) -> list[dict[str, Any]]:
     """Table III with each variant: tracking error mean and p95 (cm), and the feed-forward's
     tick-to-tick change (m/s^2)."""
-    from dataclasses import replace
 
     mission = load_mission(str(MISSIONS / "table3.yaml"))
     rows = []
@@ -214,23 +216,36 @@ def tracking(
     return rows
 
 
+STALL_FLIGHTS = (
+    ("with_stall", None, True),
+    ("without", None, False),
+    ("with_stall_phase_0", 0.0, True),
+)
+"""(name, ``control.setpoint_phase`` or None for the mission's, stalled?) of the stall
+experiment's flights, in flying order."""
+
+
 def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[str, Any]:
-    """swarm10 over simradio:// with UAV ``stalled`` silent for ``duration_s``, and the same
-    flight without the stall: the setpoint period error of the others in both."""
+    """swarm10 over simradio:// with UAV ``stalled`` silent for ``duration_s``, the same
+    flight without the stall, and with it at ``setpoint_phase`` 0 (:data:`STALL_FLIGHTS`):
+    the setpoint period error of the others in each."""
     mission = load_mission(str(MISSIONS / "swarm10.yaml"))
     ids = [u.id for u in mission.uavs]
     others = [u for k, u in enumerate(ids) if k != stalled]
     fault = (int(at_s * mission.control.rate_hz), stalled, LinkDrop(duration_s=duration_s))
     out: dict[str, Any] = {"uavs": len(ids), "stalled": ids[stalled], "stall_s": duration_s}
-    for name, faults in (("with_stall", (fault,)), ("without", ())):
+    for name, phase, stalls in STALL_FLIGHTS:
+        flown = mission
+        if phase is not None:
+            flown = replace(mission, control=replace(mission.control, setpoint_phase=phase))
         with tempfile.TemporaryDirectory() as tmp:
             report = fly_mission(
-                mission,
+                flown,
                 FlightOptions(
                     sim=True,
                     status=False,
                     sim_link="radio",
-                    sim_faults=faults,
+                    sim_faults=(fault,) if stalls else (),
                     log_path=str(Path(tmp) / "stall.mcap"),
                 ),
             )
@@ -278,12 +293,17 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
         f"stall: swarm10 over simradio://, {stalled['stalled']} silent for "
         f"{stalled['stall_s']:g} s, and the same flight without it:",
     ]
-    for name in ("with_stall", "without"):
+    labels = {
+        "with_stall": "with stall",
+        "without": "without",
+        "with_stall_phase_0": "with stall, setpoint_phase 0",
+    }
+    for name, _, _ in STALL_FLIGHTS:
         run = stalled[name]
         others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
         loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])
         lines.append(
-            f"  {name.replace('_', ' '):<10}: setpoint period error of the other "
+            f"  {labels[name]:<28}: setpoint period error of the other "
             f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
             f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
             f"error ms p50/p99/max {loop} ({run['outcome']})"

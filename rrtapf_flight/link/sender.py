@@ -22,6 +22,7 @@ the send in progress has been waiting, so a stalled link can be reported.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections import deque
@@ -127,9 +128,11 @@ class LinkSender:
             self._sent_s.append(self._clock())
         return sent
 
-    def flush(self) -> None:
-        """Setpoints posted so far are on their way (here at once: nothing to do; a link
-        worker's sender wakes its worker)."""
+    def flush(self, release_s: float = math.nan) -> float:
+        """Setpoints posted so far are on their way: here they left when posted, so
+        ``release_s`` is not kept (a link worker's sender wakes its worker, which holds them
+        until ``release_s``). Returns when they leave: now."""
+        return self._clock()
 
     def post(self, command: Command, *, urgent: bool = False) -> None:
         """Queue ``command`` after everything posted so far (``urgent``: before all of it)."""

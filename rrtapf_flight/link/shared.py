@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 import mmap
 import os
+import struct
 import tempfile
 import threading
 from typing import Any
@@ -64,6 +65,13 @@ SETPOINT_ROW = 12
 
 SIZES = (1 + board.ROW, RING * POSE_FIELDS + 1, LINK_ROW, SETPOINT_ROW)
 """float64 values per UAV in each area, in file order (the ring's last value is its count)."""
+
+WAKE = struct.Struct("<d")
+"""A wake-up on a worker's pipe: when to send the setpoints written before it (seconds on
+``time.monotonic``, the same clock in every process; NaN: at once)."""
+HOLD_MAX_S = 0.1
+"""A worker holds setpoints for a release at most this far ahead (a later one is sent at once:
+releases are a fraction of one period after their tick was due)."""
 
 _FENCE = threading.Lock()
 

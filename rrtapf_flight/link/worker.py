@@ -258,14 +258,22 @@ class Worker:
         )
 
     def _pump(self) -> None:
-        """Send each UAV's newest setpoint whenever the loop has written some."""
+        """Send each UAV's newest setpoint whenever the loop has written some, at the
+        release time of the newest wake-up (``control.setpoint_phase``; at once when it has
+        passed or is NaN)."""
         while not self.stopping.is_set():
             try:
                 ready, _, _ = select.select([self.wake_fd], [], [], PUMP_POLL_S)
-                if ready and not os.read(self.wake_fd, 4096):
+                wakes = os.read(self.wake_fd, 64 * sh.WAKE.size) if ready else b""
+                if ready and not wakes:
                     return  # the flight process closed its end
             except OSError:
                 return
+            if wakes:
+                (release_s,) = sh.WAKE.unpack_from(wakes, len(wakes) - sh.WAKE.size)
+                hold_s = release_s - time.monotonic()
+                if 0.0 < hold_s <= sh.HOLD_MAX_S:
+                    time.sleep(hold_s)
             for uav in self.uavs.values():
                 with uav.lock:
                     taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)

@@ -97,12 +97,13 @@ class _WorkerHandle:
         )
         self.writer.start()
 
-    def wake(self) -> None:
-        """Tell the worker that setpoints are waiting (never blocks: a full pipe already
-        holds a wake-up)."""
+    def wake(self, release_s: float = math.nan) -> None:
+        """Tell the worker that setpoints are waiting, to be sent at ``release_s`` on
+        ``time.monotonic`` (NaN: at once). Never blocks: a full pipe already holds a wake-up.
+        Each wake-up is one 8-byte write, which a pipe keeps whole (``PIPE_BUF``)."""
         self.pending = False
         try:
-            os.write(self._wake_w, b"\0")
+            os.write(self._wake_w, sh.WAKE.pack(release_s))
         except (BlockingIOError, OSError):
             pass
 
@@ -564,11 +565,14 @@ class WorkerSender:
         )
         self._handle.pending = True
 
-    def flush(self) -> None:
+    def flush(self, release_s: float = math.nan) -> float:
         """Wake the worker if setpoints are waiting (once per worker and tick: the loop posts
-        every UAV's setpoint, then flushes)."""
+        every UAV's setpoint, then flushes); it sends them at ``release_s`` (NaN: at once).
+        Returns when they leave (at the earliest)."""
+        now = time.monotonic()
         if self._handle.pending:
-            self._handle.wake()
+            self._handle.wake(release_s)
+        return release_s if release_s > now else now
 
     def post(self, command: Any, *, urgent: bool = False) -> None:
         self._handle.post(("post", self.index, command, urgent, self._seq))

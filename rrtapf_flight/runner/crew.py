@@ -207,10 +207,14 @@ class Crew:
         if self.senders and self._open(index):
             self.senders[index].post_setpoint(setpoint)
 
-    def flush_setpoints(self) -> None:
-        """Send what :meth:`send_setpoint` posted (a link worker is woken once per tick)."""
+    def flush_setpoints(self, release_s: float = math.nan) -> float:
+        """Send what :meth:`send_setpoint` posted (a link worker is woken once per tick), at
+        ``release_s`` on ``time.monotonic`` where the senders hold setpoints (link workers) and
+        it has not passed (NaN: at once). Returns when they leave (the latest sender's)."""
+        leave_s = time.monotonic()
         for sender in self.senders:
-            sender.flush()
+            leave_s = max(leave_s, sender.flush(release_s))
+        return leave_s
 
     def react_to_failures(self) -> None:
         """Turn every failed command since the last call into an event and its reaction: a

@@ -362,7 +362,8 @@ class NavigationLoop:
 
     def _command(self, inputs: TickInputs, out: NavigatorTick) -> None:
         """Post one full-state setpoint per flying UAV (reference position at its altitude,
-        reference velocity and acceleration as feed-forward, the held yaw)."""
+        reference velocity and acceleration as feed-forward, the held yaw), to leave at
+        ``control.setpoint_phase`` of the period after the tick was due."""
         crew = self.crew
         refs = out.references
         accel = (
@@ -370,16 +371,19 @@ class NavigationLoop:
             if refs.acceleration_mps2 is not None
             else (np.zeros_like(refs.velocity_mps))
         )
-        for i in np.nonzero(crew.mask(Phase.FLYING))[0]:
+        flying = np.nonzero(crew.mask(Phase.FLYING))[0]
+        for i in flying:
             x, y, z = (float(v) for v in out.setpoints_m[i])
             vx, vy = (float(v) for v in refs.velocity_mps[i])
             ax, ay = (float(v) for v in accel[i])
             crew.send_setpoint(
                 i, FullState((x, y, z), (vx, vy, 0.0), (ax, ay, 0.0), crew.states[i].yaw_rad)
             )
+        phase_s = crew.mission.control.setpoint_phase * self.schedule.period_s
+        leave_s = crew.flush_setpoints(inputs.timing.due_s + phase_s)
+        for i in flying:
             if inputs.received[i]:
-                self.result.latency_s.append(time.monotonic() - inputs.telemetry.receive_s[i])
-        crew.flush_setpoints()
+                self.result.latency_s.append(leave_s - inputs.telemetry.receive_s[i])
 
     # ---- log and record
 

@@ -163,6 +163,29 @@ def test_that_a_landing_is_never_overtaken_by_the_setpoint_posted_before_it(sim,
         assert not any("watchdog" in text for _, text in sim.events(0))
 
 
+def test_that_a_worker_holds_each_setpoint_until_its_release_time(sim, toc_cache):
+    """``control.setpoint_phase``: the loop flushes a tick's setpoints with a release time and
+    the worker sends none of them before it (the drones then see a steady period whatever the
+    tick's work took); a release past the hold limit is sent at once, not held."""
+    with open_pool(sim, toc_cache, workers=1, count=1) as pool:
+        sender = pool.senders[0]
+        releases = []
+        for k in range(8):
+            sender.post_setpoint(hover_setpoint(STARTS[0]))
+            releases.append(time.monotonic() + 0.03)
+            assert sender.flush(releases[-1]) == releases[-1]  # when they leave
+            assert wait_until(lambda k=k: sender.stats().setpoints_sent > k, timeout_s=2.0)
+        sent = sender.setpoint_send_times_s()
+        assert len(sent) == len(releases)
+        assert all(s >= r for s, r in zip(sent, releases, strict=True)), (sent, releases)
+
+        far = time.monotonic() + sh.HOLD_MAX_S + 10.0
+        sender.post_setpoint(hover_setpoint(STARTS[0]))
+        sender.flush(far)
+        assert wait_until(lambda: sender.stats().setpoints_sent > len(releases), timeout_s=2.0)
+        assert sender.setpoint_send_times_s()[-1] < far
+
+
 def test_that_a_killed_worker_takes_only_its_own_links_down(sim, toc_cache):
     with open_pool(sim, toc_cache, workers=2) as pool:
         lost: list[tuple[str, str]] = []
