@@ -135,10 +135,12 @@ class LinkSender:
         return self._clock()
 
     def post(self, command: Command, *, urgent: bool = False) -> None:
-        """Queue ``command`` after everything posted so far (``urgent``: before all of it)."""
+        """Queue ``command`` after everything posted so far (``urgent``: before all of it, and
+        the setpoint waiting to be sent is dropped: none follows an emergency stop)."""
         with self._cond:
             if urgent:
                 self._commands.appendleft((-1, command))
+                self._setpoint = None
             else:
                 self._seq += 1
                 self._commands.append((self._seq, command))

@@ -240,12 +240,15 @@ class Worker:
         return value
 
     def _post(self, uav: _Uav, command: Any, urgent: bool, after_seq: int) -> None:
+        """A command after the setpoints posted up to ``after_seq``: the one of them not
+        sent yet goes first; an ``urgent`` one drops it instead (none follows an emergency
+        stop, though the pump holds it for its release)."""
         with uav.lock:
             if not urgent and uav.sent_seq < after_seq:
                 taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
                 if taken is not None and taken[0] <= after_seq:
                     self._post_setpoint(uav, *taken)
-                uav.sent_seq = max(uav.sent_seq, after_seq)
+            uav.sent_seq = max(uav.sent_seq, after_seq)
             uav.streaming = False
             uav.sender.post(command, urgent=urgent)
 

@@ -97,6 +97,21 @@ def test_that_an_emergency_stop_goes_before_everything_pending_and_ends_a_pause(
     drain(sender)
 
 
+def test_that_an_emergency_stop_drops_the_setpoint_waiting_to_be_sent():
+    link = Recorder()
+    link.inline = False
+    link.gate.clear()  # the link is busy with the takeoff; the setpoint waits behind it
+    sender = LinkSender(link, "t")
+    sender.post(Takeoff(0.5, 2.0))
+    sender.post_setpoint(setpoint(1.0))
+    sender.post(EmergencyStop(), urgent=True)
+    link.gate.set()
+    drain(sender)
+    assert ("estop",) in link.calls
+    after = link.calls[link.calls.index(("estop",)) :]
+    assert not [c for c in after if c[0] in ("setpoint", "inline")], link.calls
+
+
 def test_that_a_blocked_link_keeps_only_the_latest_setpoint_and_never_blocks_the_poster():
     link = Recorder()
     sender = LinkSender(link, "t")

@@ -19,7 +19,7 @@ from link_helpers import wait_until
 
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link import shared as sh
-from rrtapf_flight.link.commands import FullState, Land
+from rrtapf_flight.link.commands import EmergencyStop, FullState, Land
 from rrtapf_flight.link.workerpool import LinkWorkerPool, default_workers, worker_groups
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
@@ -184,6 +184,18 @@ def test_that_a_worker_holds_each_setpoint_until_its_release_time(sim, toc_cache
         sender.flush(far)
         assert wait_until(lambda: sender.stats().setpoints_sent > len(releases), timeout_s=2.0)
         assert sender.setpoint_send_times_s()[-1] < far
+
+
+def test_that_an_emergency_stop_drops_the_setpoint_held_for_its_release(sim, toc_cache):
+    with open_pool(sim, toc_cache, workers=1, count=1) as pool:
+        sender = pool.senders[0]
+        sender.post_setpoint(hover_setpoint(STARTS[0]))
+        release = time.monotonic() + 0.09
+        sender.flush(release)
+        sender.post(EmergencyStop(), urgent=True)
+        assert wait_until(lambda: sim.ground_truth()[0].locked, timeout_s=2.0)
+        time.sleep(max(0.0, release - time.monotonic()) + 0.2)  # past the release
+        assert sender.stats().setpoints_sent == 0, sim.events(0)
 
 
 def test_that_a_killed_worker_takes_only_its_own_links_down(sim, toc_cache):
