@@ -217,11 +217,11 @@ def tracking(
 
 
 STALL_FLIGHTS = (
-    ("with_stall", None, True),
-    ("without", None, False),
-    ("with_stall_phase_0", 0.0, True),
+    ("with_stall", "with stall", None, True),
+    ("without", "without", None, False),
+    ("with_stall_phase_0", "with stall, setpoint_phase 0", 0.0, True),
 )
-"""(name, ``control.setpoint_phase`` or None for the mission's, stalled?) of the stall
+"""(key, label, ``control.setpoint_phase`` or None for the mission's, stalled?) of the stall
 experiment's flights, in flying order."""
 
 
@@ -234,7 +234,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
     others = [u for k, u in enumerate(ids) if k != stalled]
     fault = (int(at_s * mission.control.rate_hz), stalled, LinkDrop(duration_s=duration_s))
     out: dict[str, Any] = {"uavs": len(ids), "stalled": ids[stalled], "stall_s": duration_s}
-    for name, phase, stalls in STALL_FLIGHTS:
+    for name, _, phase, stalls in STALL_FLIGHTS:
         flown = mission
         if phase is not None:
             flown = replace(mission, control=replace(mission.control, setpoint_phase=phase))
@@ -291,19 +291,14 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
     lines += [
         "",
         f"stall: swarm10 over simradio://, {stalled['stalled']} silent for "
-        f"{stalled['stall_s']:g} s, and the same flight without it:",
+        f"{stalled['stall_s']:g} s; the same flight without it; and with it at setpoint_phase 0:",
     ]
-    labels = {
-        "with_stall": "with stall",
-        "without": "without",
-        "with_stall_phase_0": "with stall, setpoint_phase 0",
-    }
-    for name, _, _ in STALL_FLIGHTS:
+    for name, label, _, _ in STALL_FLIGHTS:
         run = stalled[name]
         others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
         loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])
         lines.append(
-            f"  {labels[name]:<28}: setpoint period error of the other "
+            f"  {label:<28}: setpoint period error of the other "
             f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
             f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
             f"error ms p50/p99/max {loop} ({run['outcome']})"

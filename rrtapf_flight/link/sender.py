@@ -89,10 +89,11 @@ class LinkSender:
 
     # ---- the caller's side (the 50 Hz loop): never blocks on the link
 
-    def post_setpoint(self, setpoint: FullState) -> None:
+    def post_setpoint(self, setpoint: FullState, release_s: float = math.nan) -> None:
         """Send ``setpoint`` now if the link can take it without blocking and nothing else is
         pending (the caller's thread, so the period stays the loop's); otherwise replace the
-        pending setpoint with it (the sender's thread sends it)."""
+        pending setpoint with it (the sender's thread sends it). ``release_s`` is not kept
+        here (a link worker holds the setpoint until then)."""
         with self._cond:
             self._counts["posted"] += 1
             if self._setpoint is None and not self._commands and self._busy_since is None:
@@ -128,10 +129,12 @@ class LinkSender:
             self._sent_s.append(self._clock())
         return sent
 
-    def flush(self, release_s: float = math.nan) -> float:
-        """Setpoints posted so far are on their way: here they left when posted, so
-        ``release_s`` is not kept (a link worker's sender wakes its worker, which holds them
-        until ``release_s``). Returns when they leave: now."""
+    def flush(self) -> None:
+        """Setpoints posted so far are on their way (here at once: nothing to do; a link
+        worker's sender wakes its worker)."""
+
+    def leaves_at(self, release_s: float) -> float:
+        """When a setpoint posted now leaves: now (``release_s`` is not kept here)."""
         return self._clock()
 
     def post(self, command: Command, *, urgent: bool = False) -> None:

@@ -10,7 +10,8 @@ Per UAV (index ``i`` in mission order), four fixed-size areas of float64:
   ``RING`` behind loses the oldest, and counts them);
 - **link** ``(N, LINK_ROW)``: link state, link and sender counters, published by the worker;
 - **setpoints** ``(N, SETPOINT_ROW)``: the latest full-state setpoint per UAV with its sequence
-  number, written by the loop, sent by the worker (a mailbox: the newest replaces the older).
+  number and release time, written by the loop, sent by the worker no earlier than its release
+  (a mailbox: the newest replaces the older).
 
 Every row has one writer process, and no reader ever waits for it: rows are *seqlocked*. The
 writer makes the row's version odd, writes, and makes it even again; a reader copies the row
@@ -31,7 +32,6 @@ from __future__ import annotations
 import math
 import mmap
 import os
-import struct
 import tempfile
 import threading
 from typing import Any
@@ -60,18 +60,24 @@ LINK_ROW = 17
 OPEN, CONNECTED, LOST = 1, 2, 4
 
 SETPOINT_SEQ = 1
-SETPOINT_ROW = 12
-"""version, seq, x, y, z, vx, vy, vz, ax, ay, az, yaw_rad."""
+SETPOINT_ROW = 13
+"""version, seq, x, y, z, vx, vy, vz, ax, ay, az, yaw_rad, release_s."""
 
 SIZES = (1 + board.ROW, RING * POSE_FIELDS + 1, LINK_ROW, SETPOINT_ROW)
 """float64 values per UAV in each area, in file order (the ring's last value is its count)."""
 
-WAKE = struct.Struct("<d")
-"""A wake-up on a worker's pipe: when to send the setpoints written before it (seconds on
-``time.monotonic``, the same clock in every process; NaN: at once)."""
-HOLD_MAX_S = 0.1
-"""A worker holds setpoints for a release at most this far ahead (a later one is sent at once:
-releases are a fraction of one period after their tick was due)."""
+HOLD_MAX_S = 1.0
+"""A worker holds a setpoint for its release at most this far ahead (a later one is sent at
+once): a release is within one period of its tick, and the slowest loop's period is 1 s."""
+
+
+def hold_s(release_s: float, now_s: float) -> float:
+    """How long a worker holds a setpoint released at ``release_s`` (seconds on
+    ``time.monotonic``, the same clock in every process) at ``now_s``: until the release if it
+    is ahead by at most :data:`HOLD_MAX_S`, else 0 (past, NaN or too far: at once)."""
+    wait = release_s - now_s
+    return wait if 0.0 < wait <= HOLD_MAX_S else 0.0
+
 
 _FENCE = threading.Lock()
 
@@ -207,7 +213,7 @@ class SharedArrays:
 
     def take_setpoint(self, index: int, after_seq: int) -> tuple[int, np.ndarray] | None:
         """UAV ``index``'s setpoint if its sequence number is above ``after_seq``: (seq,
-        [x, y, z, vx, vy, vz, ax, ay, az, yaw_rad])."""
+        [x, y, z, vx, vy, vz, ax, ay, az, yaw_rad, release_s])."""
         row = self.setpoints.read_row(index)
         seq = int(row[0])
         return (seq, row[1:]) if seq > after_seq else None
@@ -225,7 +231,9 @@ class SharedArrays:
         velocity_mps: Any,
         acceleration_mps2: Any,
         yaw_rad: float,
+        release_s: float = math.nan,
     ) -> None:
+        """UAV ``index``'s newest setpoint, to be sent at ``release_s`` (NaN: at once)."""
         self.setpoints.write(
             index,
             (
@@ -233,6 +241,7 @@ class SharedArrays:
                 (slice(4, 7), velocity_mps),
                 (slice(7, 10), acceleration_mps2),
                 (10, yaw_rad),
+                (11, release_s),
                 (0, seq),
             ),
         )

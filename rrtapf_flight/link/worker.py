@@ -49,6 +49,8 @@ from rrtapf_flight.link.sender import LinkSender
 PUBLISH_PERIOD_S = 0.04
 """Link state, counters and failed sends are published this often."""
 PUMP_POLL_S = 0.01
+RELEASE = 10
+"""Index of the release time in a taken setpoint row (after x..az and yaw)."""
 """The setpoint mailbox is looked at this often even without a wake-up."""
 ORPHAN_LAND_S = 2.5
 """Landing duration when the flight process is gone."""
@@ -240,9 +242,9 @@ class Worker:
         return value
 
     def _post(self, uav: _Uav, command: Any, urgent: bool, after_seq: int) -> None:
-        """A command after the setpoints posted up to ``after_seq``: the one of them not
-        sent yet goes first; an ``urgent`` one drops it instead (none follows an emergency
-        stop, though the pump holds it for its release)."""
+        """A command after the setpoints posted up to ``after_seq``: the newest of them, if
+        not sent yet, goes first (before its release); an ``urgent`` command drops it instead,
+        so that no setpoint follows an emergency stop."""
         with uav.lock:
             if not urgent and uav.sent_seq < after_seq:
                 taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
@@ -261,27 +263,36 @@ class Worker:
         )
 
     def _pump(self) -> None:
-        """Send each UAV's newest setpoint whenever the loop has written some, at the
-        release time of the newest wake-up (``control.setpoint_phase``; at once when it has
-        passed or is NaN)."""
+        """Send each UAV's newest setpoint whenever the loop has written some, no earlier
+        than its release (``control.setpoint_phase``: the loop writes a tick's setpoints with
+        one release time; the pump holds them until then, however it woke)."""
         while not self.stopping.is_set():
             try:
                 ready, _, _ = select.select([self.wake_fd], [], [], PUMP_POLL_S)
-                wakes = os.read(self.wake_fd, 64 * sh.WAKE.size) if ready else b""
-                if ready and not wakes:
+                if ready and not os.read(self.wake_fd, 4096):
                     return  # the flight process closed its end
             except OSError:
                 return
-            if wakes:
-                (release_s,) = sh.WAKE.unpack_from(wakes, len(wakes) - sh.WAKE.size)
-                hold_s = release_s - time.monotonic()
-                if 0.0 < hold_s <= sh.HOLD_MAX_S:
-                    time.sleep(hold_s)
+            hold_s = sh.hold_s(self._newest_release_s(), time.monotonic())
+            if hold_s > 0.0:
+                time.sleep(hold_s)
+                if self.stopping.is_set():
+                    return  # shutting down: the links close
             for uav in self.uavs.values():
                 with uav.lock:
                     taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
                     if taken is not None:
                         self._post_setpoint(uav, *taken)
+
+    def _newest_release_s(self) -> float:
+        """The latest release time of the setpoints not sent yet (NaN: none, or at once)."""
+        latest = math.nan
+        for uav in self.uavs.values():
+            taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
+            if taken is None or math.isnan(release := float(taken[1][RELEASE])):
+                continue
+            latest = release if math.isnan(latest) else max(latest, release)
+        return latest
 
     def _publish_state(self, uav: _Uav) -> None:
         link = uav.link
@@ -345,7 +356,11 @@ class Worker:
         """The flight process died: land what was streaming setpoints, where it is."""
         landing = [uav for uav in self.uavs.values() if uav.streaming and uav.link.is_connected]
         for uav in landing:
-            uav.sender.post(Land(ORPHAN_LAND_S), urgent=False)
+            with uav.lock:  # a setpoint the pump holds for its release must not follow the land
+                taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
+                if taken is not None:
+                    uav.sent_seq = taken[0]
+                uav.sender.post(Land(ORPHAN_LAND_S), urgent=False)
         if landing:
             time.sleep(ORPHAN_LAND_S + 0.5)
         self._shutdown(1.0)

@@ -97,13 +97,12 @@ class _WorkerHandle:
         )
         self.writer.start()
 
-    def wake(self, release_s: float = math.nan) -> None:
-        """Tell the worker that setpoints are waiting, to be sent at ``release_s`` on
-        ``time.monotonic`` (NaN: at once). Never blocks: a full pipe already holds a wake-up.
-        Each wake-up is one 8-byte write, which a pipe keeps whole (``PIPE_BUF``)."""
+    def wake(self) -> None:
+        """Tell the worker that setpoints are waiting (never blocks: a full pipe already
+        holds a wake-up)."""
         self.pending = False
         try:
-            os.write(self._wake_w, sh.WAKE.pack(release_s))
+            os.write(self._wake_w, b"\0")
         except (BlockingIOError, OSError):
             pass
 
@@ -552,7 +551,9 @@ class WorkerSender:
         self._failures: list[SendFailure] = []
         self._lock = threading.Lock()
 
-    def post_setpoint(self, setpoint: Any) -> None:
+    def post_setpoint(self, setpoint: Any, release_s: float = math.nan) -> None:
+        """Into the shared mailbox, for the worker to send at ``release_s`` on
+        ``time.monotonic`` (NaN: as soon as it wakes)."""
         self._seq += 1
         self._posted += 1
         self._pool.arrays.put_setpoint(
@@ -562,17 +563,21 @@ class WorkerSender:
             setpoint.velocity_mps,
             setpoint.acceleration_mps2,
             setpoint.yaw_rad,
+            release_s,
         )
         self._handle.pending = True
 
-    def flush(self, release_s: float = math.nan) -> float:
+    def flush(self) -> None:
         """Wake the worker if setpoints are waiting (once per worker and tick: the loop posts
-        every UAV's setpoint, then flushes); it sends them at ``release_s`` (NaN: at once).
-        Returns when they leave (at the earliest)."""
-        now = time.monotonic()
+        every UAV's setpoint, then flushes)."""
         if self._handle.pending:
-            self._handle.wake(release_s)
-        return release_s if release_s > now else now
+            self._handle.wake()
+
+    def leaves_at(self, release_s: float) -> float:
+        """When a setpoint posted now for ``release_s`` leaves: the worker holds it until
+        then (:func:`~rrtapf_flight.link.shared.hold_s`)."""
+        now = time.monotonic()
+        return now + sh.hold_s(release_s, now)
 
     def post(self, command: Any, *, urgent: bool = False) -> None:
         self._handle.post(("post", self.index, command, urgent, self._seq))

@@ -36,8 +36,8 @@ class ControlParams:
     a reference turning round a pole at speed no longer overshoots into it. 0: no cap."""
     setpoint_phase: float = field(default=0.25, metadata={"min": 0.0, "max": 0.9})
     """When each tick's setpoints leave, as a fraction of the period after the tick was due
-    (0.25: 5 ms at 50 Hz). The link workers hold them until then, so the drones receive them
-    at a steady period whatever the tick's work took (it varies by milliseconds); a tick whose
+    (0.25: 5 ms at 50 Hz). The link workers hold them until then, so the period the drones
+    see no longer jitters with the tick's work (which varies by milliseconds); a tick whose
     work ends later sends at once. 0: each leaves as soon as it is computed (the period the
     drones see then jitters with the loop's work). Link workers only: with ``--link-workers
     0`` setpoints leave as they are computed."""

@@ -202,19 +202,21 @@ class Crew:
         self.senders[index].post(command, urgent=urgent)
         return True
 
-    def send_setpoint(self, index: int, setpoint: FullState) -> None:
-        """Post a setpoint; it leaves at :meth:`flush_setpoints` at the latest."""
+    def send_setpoint(self, index: int, setpoint: FullState, release_s: float = math.nan) -> None:
+        """Post a setpoint, to leave at ``release_s`` on ``time.monotonic`` where the sender
+        holds setpoints (a link worker) and it has not passed (NaN: at once); it leaves after
+        :meth:`flush_setpoints` at the earliest."""
         if self.senders and self._open(index):
-            self.senders[index].post_setpoint(setpoint)
+            self.senders[index].post_setpoint(setpoint, release_s)
 
-    def flush_setpoints(self, release_s: float = math.nan) -> float:
-        """Send what :meth:`send_setpoint` posted (a link worker is woken once per tick), at
-        ``release_s`` on ``time.monotonic`` where the senders hold setpoints (link workers) and
-        it has not passed (NaN: at once). Returns when they leave (the latest sender's)."""
-        leave_s = time.monotonic()
+    def flush_setpoints(self) -> None:
+        """Send what :meth:`send_setpoint` posted (a link worker is woken once per tick)."""
         for sender in self.senders:
-            leave_s = max(leave_s, sender.flush(release_s))
-        return leave_s
+            sender.flush()
+
+    def leave_time_s(self, index: int, release_s: float) -> float:
+        """When UAV ``index``'s setpoint posted now for ``release_s`` leaves."""
+        return self.senders[index].leaves_at(release_s) if self.senders else time.monotonic()
 
     def react_to_failures(self) -> None:
         """Turn every failed command since the last call into an event and its reaction: a
@@ -482,8 +484,9 @@ class Crew:
             return 0.0
         return max(0.0, self._blind_shift_s(state) - 0.5 * self._blind_touchdown_s(state))
 
-    def _stream_descent(self, index: int, now_s: float) -> None:
-        """One setpoint of a blind descent (logged); its motors stop once the descent is over."""
+    def _stream_descent(self, index: int, now_s: float, release_s: float = math.nan) -> None:
+        """One setpoint of a blind descent (logged), to leave at ``release_s``; its motors stop
+        once the descent is over."""
         state = self.states[index]
         assert state.blind_from_m is not None
         x, y, z0 = state.blind_from_m
@@ -504,7 +507,7 @@ class Crew:
                 vx, vy = (x1 - x) / shift_s, (y1 - y) / shift_s
             x, y = x + f * (x1 - x), y + f * (y1 - y)
         self.send_setpoint(
-            index, FullState((x, y, z), (vx, vy, vz), (0.0, 0.0, 0.0), state.yaw_rad)
+            index, FullState((x, y, z), (vx, vy, vz), (0.0, 0.0, 0.0), state.yaw_rad), release_s
         )
         self.log.setpoint(
             now_ns(),
@@ -515,12 +518,19 @@ class Crew:
             kind="blind_descent",
         )
 
-    def tick_landings(self, now_s: float, positions_m: np.ndarray, pose_age_s: np.ndarray) -> None:
-        """Advance every landing: blind descents stream their next setpoint; a UAV seen on the
-        floor is landed (:meth:`update_landing`); one past its deadline has its motors stopped."""
+    def tick_landings(
+        self,
+        now_s: float,
+        positions_m: np.ndarray,
+        pose_age_s: np.ndarray,
+        release_s: float = math.nan,
+    ) -> None:
+        """Advance every landing: blind descents stream their next setpoint (to leave at
+        ``release_s``, the tick's); a UAV seen on the floor is landed (:meth:`update_landing`);
+        one past its deadline has its motors stopped."""
         for index, state in enumerate(self.states):
             if state.phase is Phase.LANDING and state.blind:
-                self._stream_descent(index, now_s)
+                self._stream_descent(index, now_s, release_s)
         self.flush_setpoints()
         self.update_landing(now_s, positions_m, pose_age_s)
         for index, state in enumerate(self.states):

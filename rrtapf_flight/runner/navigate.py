@@ -201,7 +201,9 @@ class NavigationLoop:
         telemetry = inputs.telemetry
         crew.react_to_failures()
         crew.observe(telemetry.position_m, telemetry.velocity_mps)
-        crew.tick_landings(inputs.now_s, telemetry.position_m, inputs.ages_s)
+        crew.tick_landings(
+            inputs.now_s, telemetry.position_m, inputs.ages_s, self._release_s(inputs)
+        )
         self._watch_senders()
         self._watch_obstacles(inputs.obstacles)
         if self.tracks is not None:
@@ -371,19 +373,26 @@ class NavigationLoop:
             if refs.acceleration_mps2 is not None
             else (np.zeros_like(refs.velocity_mps))
         )
-        flying = np.nonzero(crew.mask(Phase.FLYING))[0]
-        for i in flying:
+        release_s = self._release_s(inputs)
+        for i in np.nonzero(crew.mask(Phase.FLYING))[0]:
             x, y, z = (float(v) for v in out.setpoints_m[i])
             vx, vy = (float(v) for v in refs.velocity_mps[i])
             ax, ay = (float(v) for v in accel[i])
             crew.send_setpoint(
-                i, FullState((x, y, z), (vx, vy, 0.0), (ax, ay, 0.0), crew.states[i].yaw_rad)
+                i,
+                FullState((x, y, z), (vx, vy, 0.0), (ax, ay, 0.0), crew.states[i].yaw_rad),
+                release_s,
             )
-        phase_s = crew.mission.control.setpoint_phase * self.schedule.period_s
-        leave_s = crew.flush_setpoints(inputs.timing.due_s + phase_s)
-        for i in flying:
             if inputs.received[i]:
+                leave_s = crew.leave_time_s(i, release_s)
                 self.result.latency_s.append(leave_s - inputs.telemetry.receive_s[i])
+        crew.flush_setpoints()
+
+    def _release_s(self, inputs: TickInputs) -> float:
+        """When this tick's setpoints leave (``control.setpoint_phase`` of the period after
+        the tick was due; a link worker holds them until then)."""
+        phase = self.crew.mission.control.setpoint_phase
+        return inputs.timing.due_s + phase * self.schedule.period_s
 
     # ---- log and record
 

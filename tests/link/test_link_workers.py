@@ -84,7 +84,7 @@ WRITER = textwrap.dedent("""
     from rrtapf_flight.link import shared as sh
     arrays = sh.SharedArrays.attach(int(sys.argv[1]), 1)
     for k in range(1, 20001):
-        arrays.put_setpoint(0, k, (k, k, k), (k, k, k), (k, k, k), k)
+        arrays.put_setpoint(0, k, (k, k, k), (k, k, k), (k, k, k), k, k)
     arrays.close()
 """)
 
@@ -163,25 +163,35 @@ def test_that_a_landing_is_never_overtaken_by_the_setpoint_posted_before_it(sim,
         assert not any("watchdog" in text for _, text in sim.events(0))
 
 
+def test_that_a_hold_lasts_until_the_release_and_never_past_the_limit():
+    now = 100.0
+    assert sh.hold_s(now + 0.005, now) == pytest.approx(0.005)
+    assert sh.hold_s(now + sh.HOLD_MAX_S, now) == pytest.approx(sh.HOLD_MAX_S)
+    for release in (now - 0.001, now, math.nan, now + sh.HOLD_MAX_S + 0.001, math.inf):
+        assert sh.hold_s(release, now) == 0.0  # at once
+
+
 def test_that_a_worker_holds_each_setpoint_until_its_release_time(sim, toc_cache):
-    """``control.setpoint_phase``: the loop flushes a tick's setpoints with a release time and
-    the worker sends none of them before it (the drones then see a steady period whatever the
-    tick's work took); a release past the hold limit is sent at once, not held."""
+    """``control.setpoint_phase``: the loop posts a tick's setpoints with a release time and
+    the worker sends none of them before it, however it woke (a setpoint posted without a
+    wake-up is found by the pump's poll, and held too); a release past the hold limit is
+    sent at once, not held."""
     with open_pool(sim, toc_cache, workers=1, count=1) as pool:
         sender = pool.senders[0]
         releases = []
         for k in range(8):
-            sender.post_setpoint(hover_setpoint(STARTS[0]))
             releases.append(time.monotonic() + 0.03)
-            assert sender.flush(releases[-1]) == releases[-1]  # when they leave
+            sender.post_setpoint(hover_setpoint(STARTS[0]), releases[-1])
+            if k % 2 == 0:
+                sender.flush()  # the odd ones wait for the pump's poll (worker.PUMP_POLL_S)
             assert wait_until(lambda k=k: sender.stats().setpoints_sent > k, timeout_s=2.0)
         sent = sender.setpoint_send_times_s()
         assert len(sent) == len(releases)
         assert all(s >= r for s, r in zip(sent, releases, strict=True)), (sent, releases)
 
         far = time.monotonic() + sh.HOLD_MAX_S + 10.0
-        sender.post_setpoint(hover_setpoint(STARTS[0]))
-        sender.flush(far)
+        sender.post_setpoint(hover_setpoint(STARTS[0]), far)
+        sender.flush()
         assert wait_until(lambda: sender.stats().setpoints_sent > len(releases), timeout_s=2.0)
         assert sender.setpoint_send_times_s()[-1] < far
 
@@ -189,9 +199,9 @@ def test_that_a_worker_holds_each_setpoint_until_its_release_time(sim, toc_cache
 def test_that_an_emergency_stop_drops_the_setpoint_held_for_its_release(sim, toc_cache):
     with open_pool(sim, toc_cache, workers=1, count=1) as pool:
         sender = pool.senders[0]
-        sender.post_setpoint(hover_setpoint(STARTS[0]))
-        release = time.monotonic() + 0.09
-        sender.flush(release)
+        release = time.monotonic() + 0.5
+        sender.post_setpoint(hover_setpoint(STARTS[0]), release)
+        sender.flush()
         sender.post(EmergencyStop(), urgent=True)
         assert wait_until(lambda: sim.ground_truth()[0].locked, timeout_s=2.0)
         time.sleep(max(0.0, release - time.monotonic()) + 0.2)  # past the release
@@ -239,6 +249,49 @@ ORPHAN = textwrap.dedent("""
         print("streaming", flush=True)
         time.sleep(0.02)
 """)
+
+
+ORPHAN_HELD = textwrap.dedent("""
+    import sys, time
+    from rrtapf_flight.link.commands import FullState
+    from rrtapf_flight.link.workerpool import LinkWorkerPool
+    pool = LinkWorkerPool([("cf0", sys.argv[1])], 1, toc_cache_dir=sys.argv[2])
+    link, sender = pool.links[0], pool.senders[0]
+    link.open(5.0)
+    link.start_telemetry()
+    link.takeoff(0.5, 1.0)
+    time.sleep(1.5)
+    hover = FullState((0.5, 0.5, 0.6), (0, 0, 0), (0, 0, 0), 0.0)
+    for _ in range(20):  # 0.4 s of 50 Hz setpoints, sent at once
+        sender.post_setpoint(hover)
+        sender.flush()
+        time.sleep(0.02)
+    sender.post_setpoint(hover, time.monotonic() + 0.3)  # held: this process dies meanwhile
+    sender.flush()
+    print("held", flush=True)
+    time.sleep(60)
+""")
+
+
+def test_that_a_setpoint_held_for_its_release_does_not_follow_an_orphans_landing(sim, toc_cache):
+    """The flight process dies while its worker holds a setpoint for its release: the
+    worker lands the UAV, and the held setpoint is not sent after the landing (it would
+    take the commander back and hold the drone up until the watchdog cuts its motors)."""
+    flight = subprocess.Popen(
+        [sys.executable, "-c", ORPHAN_HELD, sim.uris[0], toc_cache],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert flight.stdout.readline().strip() == "held"
+        flight.kill()
+        flight.wait(5)
+        assert wait_until(lambda: not sim.ground_truth()[0].flying, timeout_s=8.0)
+    finally:
+        flight.kill()
+    truth = sim.ground_truth()[0]
+    assert not truth.locked and not truth.crashed, sim.events(0)
+    assert not any("watchdog" in text for _, text in sim.events(0)), sim.events(0)
 
 
 def test_that_a_worker_lands_its_uavs_when_the_flight_process_dies(sim, toc_cache):
