@@ -9,7 +9,8 @@ process (:mod:`rrtapf_flight.link.workerpool`):
 - **shared memory** (:mod:`rrtapf_flight.link.shared`): it writes the latest pose and status of
   each UAV into the telemetry rows the loop reads, every pose into a ring the flight process
   logs from, and link and sender state every ``PUBLISH_PERIOD_S``; it takes each UAV's newest
-  setpoint from the setpoint mailbox when the loop releases its semaphore, and sends it at once;
+  setpoint from the setpoint mailbox when the loop wakes it (a byte on the wake pipe) or at its
+  poll, and sends it at its release time (``control.setpoint_phase``; NaN: at once);
 - **a pipe**, for what is rare: method calls on a link (open, preflight's reads, parameter
   writes, ...) answered in order per UAV, commands (takeoff, land, stop ...) posted to the
   UAV's sender, and, back, status samples, link lost / restored and failed sends.
@@ -49,9 +50,9 @@ from rrtapf_flight.link.sender import LinkSender
 PUBLISH_PERIOD_S = 0.04
 """Link state, counters and failed sends are published this often."""
 PUMP_POLL_S = 0.01
+"""The setpoint mailbox is looked at this often even without a wake-up."""
 RELEASE = 10
 """Index of the release time in a taken setpoint row (after x..az and yaw)."""
-"""The setpoint mailbox is looked at this often even without a wake-up."""
 ORPHAN_LAND_S = 2.5
 """Landing duration when the flight process is gone."""
 CALLS = frozenset(
@@ -263,9 +264,8 @@ class Worker:
         )
 
     def _pump(self) -> None:
-        """Send each UAV's newest setpoint whenever the loop has written some, no earlier
-        than its release (``control.setpoint_phase``: the loop writes a tick's setpoints with
-        one release time; the pump holds them until then, however it woke)."""
+        """Send each UAV's newest setpoint whenever the loop has written some (woken by the
+        wake pipe, or at the latest after ``PUMP_POLL_S``), at its release."""
         while not self.stopping.is_set():
             try:
                 ready, _, _ = select.select([self.wake_fd], [], [], PUMP_POLL_S)
@@ -273,26 +273,28 @@ class Worker:
                     return  # the flight process closed its end
             except OSError:
                 return
-            hold_s = sh.hold_s(self._newest_release_s(), time.monotonic())
-            if hold_s > 0.0:
-                time.sleep(hold_s)
-                if self.stopping.is_set():
-                    return  # shutting down: the links close
+            self._send_released()
+
+    def _send_released(self) -> None:
+        """Send every newest setpoint whose release has come (``shared.hold_s``: NaN, past or
+        too far ahead: at once); sleep until the soonest of the others, and again. Each
+        setpoint's release is read under its UAV's lock, so one written meanwhile (the next
+        tick's) waits for its own."""
+        while not self.stopping.is_set():
+            soonest_s = math.inf
             for uav in self.uavs.values():
                 with uav.lock:
                     taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
-                    if taken is not None:
-                        self._post_setpoint(uav, *taken)
-
-    def _newest_release_s(self) -> float:
-        """The latest release time of the setpoints not sent yet (NaN: none, or at once)."""
-        latest = math.nan
-        for uav in self.uavs.values():
-            taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
-            if taken is None or math.isnan(release := float(taken[1][RELEASE])):
-                continue
-            latest = release if math.isnan(latest) else max(latest, release)
-        return latest
+                    if taken is None:
+                        continue
+                    hold_s = sh.hold_s(float(taken[1][RELEASE]), time.monotonic())
+                    if hold_s > 0.0:
+                        soonest_s = min(soonest_s, hold_s)
+                        continue
+                    self._post_setpoint(uav, *taken)
+            if soonest_s == math.inf:
+                return
+            time.sleep(soonest_s)
 
     def _publish_state(self, uav: _Uav) -> None:
         link = uav.link

@@ -5,11 +5,12 @@ gives each a contiguous group of the UAVs; it hands out one :class:`WorkerLink` 
 :class:`~rrtapf_flight.link.protocol.Link` seam, every call answered by the worker's
 ``CrazyflieLink``) and one :class:`WorkerSender` (the
 :class:`~rrtapf_flight.link.sender.LinkSender` interface) per UAV. The 50 Hz loop touches only
-shared memory: it reads the telemetry rows, writes setpoints into the mailbox and releases the
-worker's semaphore. One thread here (the post office) reads every worker's pipe (answers,
-status samples, link lost / restored, failed sends) and, every ``DRAIN_PERIOD_S``, hands the
-poses the workers recorded to the links' pose listeners (the flight log's). A second thread per
-worker writes to its pipe, so nothing the loop calls can block on a full pipe.
+shared memory: it reads the telemetry rows, writes setpoints (with their release times) into the
+mailbox and wakes the worker with a byte on its wake pipe. One thread here (the post office)
+reads every worker's pipe (answers, status samples, link lost / restored, failed sends) and,
+every ``DRAIN_PERIOD_S``, hands the poses the workers recorded to the links' pose listeners
+(the flight log's). A second thread per worker writes to its pipe, so nothing the loop calls
+can block on a full pipe.
 
 A worker that dies (killed, crashed) takes its links with it: each is declared lost
 ("link worker exited"), which the runner's link-loss reaction handles like any lost link.
@@ -541,7 +542,7 @@ class WorkerLink:
 
 class WorkerSender:
     """The :class:`~rrtapf_flight.link.sender.LinkSender` interface for a worker's UAV: a
-    setpoint goes into the shared mailbox (the worker sends it at once), a command through
+    setpoint goes into the shared mailbox (the worker sends it at its release), a command through
     the pipe, stamped with the last setpoint before it so that the worker keeps their order."""
 
     def __init__(self, pool: LinkWorkerPool, handle: _WorkerHandle, index: int, name: str) -> None:
