@@ -62,6 +62,8 @@ OPEN, CONNECTED, LOST = 1, 2, 4
 SETPOINT_SEQ = 1
 SETPOINT_ROW = 13
 """version, seq, x, y, z, vx, vy, vz, ax, ay, az, yaw_rad, release_s."""
+TAKEN_RELEASE = 10
+"""Index of ``release_s`` in the values :meth:`SharedArrays.take_setpoint` returns."""
 
 SIZES = (1 + board.ROW, RING * POSE_FIELDS + 1, LINK_ROW, SETPOINT_ROW)
 """float64 values per UAV in each area, in file order (the ring's last value is its count)."""

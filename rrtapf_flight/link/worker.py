@@ -51,8 +51,6 @@ PUBLISH_PERIOD_S = 0.04
 """Link state, counters and failed sends are published this often."""
 PUMP_POLL_S = 0.01
 """The setpoint mailbox is looked at this often even without a wake-up."""
-RELEASE = 10
-"""Index of the release time in a taken setpoint row (after x..az and yaw)."""
 ORPHAN_LAND_S = 2.5
 """Landing duration when the flight process is gone."""
 CALLS = frozenset(
@@ -287,7 +285,7 @@ class Worker:
                     taken = self.arrays.take_setpoint(uav.index, uav.sent_seq)
                     if taken is None:
                         continue
-                    hold_s = sh.hold_s(float(taken[1][RELEASE]), time.monotonic())
+                    hold_s = sh.hold_s(float(taken[1][sh.TAKEN_RELEASE]), time.monotonic())
                     if hold_s > 0.0:
                         soonest_s = min(soonest_s, hold_s)
                         continue

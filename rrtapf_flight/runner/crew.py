@@ -214,9 +214,10 @@ class Crew:
         for sender in self.senders:
             sender.flush()
 
-    def leave_time_s(self, index: int, release_s: float) -> float:
-        """When UAV ``index``'s setpoint posted now for ``release_s`` leaves."""
-        return self.senders[index].leaves_at(release_s) if self.senders else time.monotonic()
+    def leave_time_s(self, release_s: float) -> float:
+        """When the setpoints posted now for ``release_s`` leave (every UAV's sender is of one
+        kind: all hold setpoints in link workers, or none does)."""
+        return self.senders[0].leaves_at(release_s) if self.senders else time.monotonic()
 
     def react_to_failures(self) -> None:
         """Turn every failed command since the last call into an event and its reaction: a

@@ -374,6 +374,7 @@ class NavigationLoop:
             else (np.zeros_like(refs.velocity_mps))
         )
         release_s = self._release_s(inputs)
+        leave_s = crew.leave_time_s(release_s)
         for i in np.nonzero(crew.mask(Phase.FLYING))[0]:
             x, y, z = (float(v) for v in out.setpoints_m[i])
             vx, vy = (float(v) for v in refs.velocity_mps[i])
@@ -384,7 +385,6 @@ class NavigationLoop:
                 release_s,
             )
             if inputs.received[i]:
-                leave_s = crew.leave_time_s(i, release_s)
                 self.result.latency_s.append(leave_s - inputs.telemetry.receive_s[i])
         crew.flush_setpoints()
 

@@ -233,25 +233,7 @@ def test_that_a_worker_ignores_the_signals_the_flight_process_handles(sim, toc_c
         assert pool.links[0].is_connected
 
 
-ORPHAN = textwrap.dedent("""
-    import sys, time
-    from rrtapf_flight.link.commands import FullState
-    from rrtapf_flight.link.workerpool import LinkWorkerPool
-    pool = LinkWorkerPool([("cf0", sys.argv[1])], 1, toc_cache_dir=sys.argv[2])
-    link, sender = pool.links[0], pool.senders[0]
-    link.open(5.0)
-    link.start_telemetry()
-    link.takeoff(0.5, 1.0)
-    time.sleep(1.5)
-    while True:
-        sender.post_setpoint(FullState((0.5, 0.5, 0.6), (0, 0, 0), (0, 0, 0), 0.0))
-        sender.flush()
-        print("streaming", flush=True)
-        time.sleep(0.02)
-""")
-
-
-ORPHAN_HELD = textwrap.dedent("""
+ORPHAN_START = textwrap.dedent("""
     import sys, time
     from rrtapf_flight.link.commands import FullState
     from rrtapf_flight.link.workerpool import LinkWorkerPool
@@ -262,6 +244,18 @@ ORPHAN_HELD = textwrap.dedent("""
     link.takeoff(0.5, 1.0)
     time.sleep(1.5)
     hover = FullState((0.5, 0.5, 0.6), (0, 0, 0), (0, 0, 0), 0.0)
+""")
+"""A flight process with one UAV in a link worker, airborne; the scripts below go on from it."""
+
+ORPHAN = ORPHAN_START + textwrap.dedent("""
+    while True:
+        sender.post_setpoint(hover)
+        sender.flush()
+        print("streaming", flush=True)
+        time.sleep(0.02)
+""")
+
+ORPHAN_HELD = ORPHAN_START + textwrap.dedent("""
     for _ in range(20):  # 0.4 s of 50 Hz setpoints, sent at once
         sender.post_setpoint(hover)
         sender.flush()
@@ -273,41 +267,42 @@ ORPHAN_HELD = textwrap.dedent("""
 """)
 
 
+def kill_the_flight_process(sim, toc_cache, script: str, ready: str, before_kill=None):
+    """Run ``script`` as the flight process, kill it once it prints ``ready`` (and
+    ``before_kill()`` holds), and wait for its worker to land the UAV; returns the UAV's
+    ground truth after checking that it is neither locked nor crashed and that no watchdog
+    fired."""
+    flight = subprocess.Popen(
+        [sys.executable, "-c", script, sim.uris[0], toc_cache], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert flight.stdout.readline().strip() == ready
+        if before_kill is not None:
+            assert wait_until(before_kill, timeout_s=5.0)
+        flight.kill()
+        flight.wait(5)
+        assert wait_until(lambda: not sim.ground_truth()[0].flying, timeout_s=8.0)
+    finally:
+        flight.kill()
+    truth = sim.ground_truth()[0]
+    assert not truth.locked and not truth.crashed, sim.events(0)
+    assert not any("watchdog" in text for _, text in sim.events(0)), sim.events(0)
+    return truth
+
+
 def test_that_a_setpoint_held_for_its_release_does_not_follow_an_orphans_landing(sim, toc_cache):
     """The flight process dies while its worker holds a setpoint for its release: the
     worker lands the UAV, and the held setpoint is not sent after the landing (it would
     take the commander back and hold the drone up until the watchdog cuts its motors)."""
-    flight = subprocess.Popen(
-        [sys.executable, "-c", ORPHAN_HELD, sim.uris[0], toc_cache],
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert flight.stdout.readline().strip() == "held"
-        flight.kill()
-        flight.wait(5)
-        assert wait_until(lambda: not sim.ground_truth()[0].flying, timeout_s=8.0)
-    finally:
-        flight.kill()
-    truth = sim.ground_truth()[0]
-    assert not truth.locked and not truth.crashed, sim.events(0)
-    assert not any("watchdog" in text for _, text in sim.events(0)), sim.events(0)
+    kill_the_flight_process(sim, toc_cache, ORPHAN_HELD, "held")
 
 
 def test_that_a_worker_lands_its_uavs_when_the_flight_process_dies(sim, toc_cache):
-    flight = subprocess.Popen(
-        [sys.executable, "-c", ORPHAN, sim.uris[0], toc_cache], stdout=subprocess.PIPE, text=True
+    truth = kill_the_flight_process(
+        sim,
+        toc_cache,
+        ORPHAN,
+        "streaming",
+        before_kill=lambda: sim.ground_truth()[0].position_m[2] > 0.55,
     )
-    try:
-        assert flight.stdout.readline().strip() == "streaming"
-        assert wait_until(lambda: sim.ground_truth()[0].position_m[2] > 0.55, timeout_s=5.0)
-        flight.kill()
-        flight.wait(5)
-
-        assert wait_until(lambda: not sim.ground_truth()[0].flying, timeout_s=8.0)
-    finally:
-        flight.kill()
-    truth = sim.ground_truth()[0]
-    assert not truth.locked and not truth.crashed, sim.events(0)
     assert math.dist(truth.position_m[:2], (0.5, 0.5)) < 0.05  # landed where it was
-    assert not any("watchdog" in text for _, text in sim.events(0)), sim.events(0)
