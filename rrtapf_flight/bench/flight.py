@@ -20,7 +20,8 @@ feed-forward (``control.accel_feedforward_smoothing: 0``); the horizontal tracki
 reference minus ground truth, and the feed-forward's change from one tick to the next says
 how much it swings (a Mellinger controller tilts the drone with it).
 **Stall**: swarm10 over ``simradio://`` with one UAV's radio silent for 0.3 s: the period
-error of the setpoints handed to cflib for the nine others (their senders are not held up);
+error of the setpoints handed to cflib for the nine others (their senders are not held up)
+and the pose-to-setpoint latency (which the phase's hold adds to);
 the same flight without the stall; and with the stall and ``control.setpoint_phase: 0`` (each
 setpoint leaves as soon as its tick computed it, as before the phase: the period the drones
 see then jitters with the tick's work).
@@ -274,6 +275,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
                 errors_ms([ids[stalled]]).max() + nav.nominal_period_s * 1e3
             ),
             "loop_period_error_ms": [loop["period_error_ms"][k] for k in ("p50", "p99", "max")],
+            "pose_to_setpoint_ms": [loop["pose_to_setpoint_ms"][k] for k in ("p50", "p99")],
         }
     return out
 
@@ -301,7 +303,8 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
             f"  {label:<28}: setpoint period error of the other "
             f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
             f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
-            f"error ms p50/p99/max {loop} ({run['outcome']})"
+            f"error ms p50/p99/max {loop}; pose->setpoint ms p50/p99 "
+            f"{'/'.join(f'{v:.1f}' for v in run['pose_to_setpoint_ms'])} ({run['outcome']})"
         )
     return "\n".join(lines)
 
