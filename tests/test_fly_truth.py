@@ -98,6 +98,18 @@ def test_that_takeoff_works_after_a_plain_cflib_session_closed_the_link(ordinary
 
 
 @ordinary
+def test_that_the_log_says_how_each_link_workers_setpoints_were_released(ordinary_flight):
+    """Each link worker's pump asks for ``SCHED_FIFO`` (issue 8, item 5); the log says, per
+    worker, what it got (or why not), naming every UAV of it once."""
+    events = kinds(ordinary_flight["log"], "setpoint_scheduling")
+    named = [uav for e in events for uav in e["message"].split(": ")[0].split(", ")]
+    assert sorted(named) == ["cf1", "cf2", "cf3"]
+    for event in events:
+        after = event["message"].split(": setpoints released under ", 1)[1]
+        assert after.startswith(("SCHED_FIFO priority 20", "normal scheduling (SCHED_FIFO 20"))
+
+
+@ordinary
 def test_that_a_drone_that_requires_arming_is_armed_in_preflight(ordinary_flight):
     """Bolt and brushless builds (``CONFIG_MOTORS_REQUIRE_ARMING``) refuse to fly unarmed: the
     high-level commander answers EBUSY and the takeoff never starts."""

@@ -279,6 +279,8 @@ FOUND_BY_HAND = [
     ["sim", "--count", "1", "--duration", "1e300"],
     ["fly", "MISSION", "--sim", "--log", "MISSION"],
     ["fly", "MISSION", "--sim", "--link-workers", "1000"],
+    ["fly", "MISSION", "--sim", "--realtime-priority", "100"],
+    ["fly", "MISSION", "--sim", "--realtime-priority", "-1"],
     ["plan", "MISSION", "--plot", "MISSION"],
     ["rehearse", "MISSION", "--jobs", "1000"],
 ]

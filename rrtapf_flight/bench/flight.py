@@ -24,7 +24,9 @@ error of the setpoints handed to cflib for the nine others (their senders are no
 and the pose-to-setpoint latency (which the phase's hold adds to);
 the same flight without the stall; and with the stall and ``control.setpoint_phase: 0`` (each
 setpoint leaves as soon as its tick computed it, as before the phase: the period the drones
-see then jitters with the tick's work).
+see then jitters with the tick's work); and with the stall and ``--realtime-priority 0`` (the
+workers' pumps under normal scheduling, as before ``SCHED_FIFO``: they wait for a core when a
+release comes).
 
     python -m rrtapf_flight.bench.flight [--missions table3 swarm10 swarm30:20 swarm30]
         [--link-workers N] [--in-process] [--skip-experiments] [--json]
@@ -44,6 +46,7 @@ import numpy as np
 
 from rrtapf_flight.controller.navigator import Navigator
 from rrtapf_flight.flightlog import read_flight_log
+from rrtapf_flight.link.realtime import DEFAULT_PRIORITY
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
 from rrtapf_flight.runner.flight import FlightOptions, fly_mission
@@ -218,24 +221,25 @@ def tracking(
 
 
 STALL_FLIGHTS = (
-    ("with_stall", "with stall", None, True),
-    ("without", "without", None, False),
-    ("with_stall_phase_0", "with stall, setpoint_phase 0", 0.0, True),
+    ("with_stall", "with stall", None, DEFAULT_PRIORITY, True),
+    ("without", "without", None, DEFAULT_PRIORITY, False),
+    ("with_stall_phase_0", "with stall, setpoint_phase 0", 0.0, DEFAULT_PRIORITY, True),
+    ("with_stall_normal_scheduling", "with stall, --realtime-priority 0", None, 0, True),
 )
-"""(key, label, ``control.setpoint_phase`` or None for the mission's, stalled?) of the stall
-experiment's flights, in flying order."""
+"""(key, label, ``control.setpoint_phase`` or None for the mission's, the pumps'
+``SCHED_FIFO`` priority, stalled?) of the stall experiment's flights, in flying order."""
 
 
 def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[str, Any]:
     """swarm10 over simradio:// with UAV ``stalled`` silent for ``duration_s``, the same
-    flight without the stall, and with it at ``setpoint_phase`` 0 (:data:`STALL_FLIGHTS`):
-    the setpoint period error of the others in each."""
+    flight without the stall, with it at ``setpoint_phase`` 0, and with it under normal
+    scheduling (:data:`STALL_FLIGHTS`): the setpoint period error of the others in each."""
     mission = load_mission(str(MISSIONS / "swarm10.yaml"))
     ids = [u.id for u in mission.uavs]
     others = [u for k, u in enumerate(ids) if k != stalled]
     fault = (int(at_s * mission.control.rate_hz), stalled, LinkDrop(duration_s=duration_s))
     out: dict[str, Any] = {"uavs": len(ids), "stalled": ids[stalled], "stall_s": duration_s}
-    for name, _, phase, stalls in STALL_FLIGHTS:
+    for name, _, phase, priority, stalls in STALL_FLIGHTS:
         flown = mission
         if phase is not None:
             flown = replace(mission, control=replace(mission.control, setpoint_phase=phase))
@@ -247,6 +251,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
                     status=False,
                     sim_link="radio",
                     sim_faults=(fault,) if stalls else (),
+                    pump_priority=priority,
                     log_path=str(Path(tmp) / "stall.mcap"),
                 ),
             )
@@ -293,9 +298,10 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
     lines += [
         "",
         f"stall: swarm10 over simradio://, {stalled['stalled']} silent for "
-        f"{stalled['stall_s']:g} s; the same flight without it; and with it at setpoint_phase 0:",
+        f"{stalled['stall_s']:g} s; the same flight without it; with it at setpoint_phase 0; "
+        "with it under normal scheduling:",
     ]
-    for name, label, _, _ in STALL_FLIGHTS:
+    for name, label, *_ in STALL_FLIGHTS:
         run = stalled[name]
         others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
         loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])

@@ -18,6 +18,7 @@ from typing import Any
 
 from rrtapf_flight.commands import args
 from rrtapf_flight.errors import UsageError
+from rrtapf_flight.link.realtime import DEFAULT_PRIORITY, MAX_PRIORITY
 from rrtapf_flight.mission.loader import MAX_UAVS
 from rrtapf_flight.mission.uris import uri_identity, uri_problem
 from rrtapf_flight.runner.flight import FlightOptions, FlightSignal, fly_mission
@@ -104,6 +105,16 @@ def add_parser(subparsers: Any) -> None:
         "flight process, beside the 50 Hz loop",
     )
     parser.add_argument(
+        "--realtime-priority",
+        type=args.int_in(0, MAX_PRIORITY),
+        default=DEFAULT_PRIORITY,
+        metavar="P",
+        help="SCHED_FIFO priority of each link worker's thread that releases the "
+        f"setpoints (default {DEFAULT_PRIORITY}; 0: normal scheduling). It needs root, "
+        "CAP_SYS_NICE or `ulimit -r` >= P; refused, the flight goes on under normal "
+        "scheduling and the log and the terminal say so",
+    )
+    parser.add_argument(
         "--live",
         nargs="?",
         const=f"{DEFAULT_HOST}:{DEFAULT_PORT}",
@@ -173,6 +184,7 @@ def run(ns: argparse.Namespace) -> int:
         sim_faults=faults,
         sim_link=sim_link,
         link_workers=ns.link_workers,
+        pump_priority=ns.realtime_priority,
         live=ns.live,
     )
     # Outside the flight, a signal has nothing left to stop: the flight's own handlers (see

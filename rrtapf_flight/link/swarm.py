@@ -28,6 +28,7 @@ from rrtapf_flight.link.crazyflie_link import CrazyflieLink
 from rrtapf_flight.link.observer import ObserverLink, run_observer_preflight
 from rrtapf_flight.link.preflight import PreflightParams, PreflightResult, run_preflight
 from rrtapf_flight.link.protocol import Link
+from rrtapf_flight.link.realtime import DEFAULT_PRIORITY, Scheduling
 from rrtapf_flight.link.sender import LinkSender
 from rrtapf_flight.link.uri import parse_uri
 from rrtapf_flight.link.workerpool import LinkWorkerPool
@@ -91,6 +92,7 @@ class SwarmLinks(ClosedOnExit):
         link_factory: Callable[..., Link] = CrazyflieLink,
         link_workers: int = 0,
         observers: Iterable[tuple[str, str]] = (),
+        pump_priority: int = DEFAULT_PRIORITY,
     ) -> SwarmLinks:
         """Open one link per ``(uav_id, uri)`` in parallel, each within ``timeout_s``, and start
         their telemetry. Raises :class:`LinkError` naming every UAV that failed.
@@ -103,7 +105,10 @@ class SwarmLinks(ClosedOnExit):
 
         ``observers``: ``(obstacle_id, uri)`` of tracked obstacles, opened the same way (in the
         same worker as the UAVs of their Crazyradio) and offered only as read-only
-        :class:`ObserverLink` (``swarm.observers``), without a sender."""
+        :class:`ObserverLink` (``swarm.observers``), without a sender.
+
+        ``pump_priority``: the ``SCHED_FIFO`` priority each link worker asks for the thread
+        that releases its setpoints (0: normal scheduling; :mod:`rrtapf_flight.link.realtime`)."""
         tracked = list(observers)
         pairs = list(uavs) + tracked
         ids = [uav_id for uav_id, _ in pairs]
@@ -120,7 +125,7 @@ class SwarmLinks(ClosedOnExit):
         links = _build_links(pairs, link_factory if not link_workers else None, link_options, clock)
         pool = None
         if link_workers:
-            pool = LinkWorkerPool(pairs, link_workers, **link_options)
+            pool = LinkWorkerPool(pairs, link_workers, pump_priority=pump_priority, **link_options)
             links = list(pool.links)
 
         def open_one(link: Link) -> None:
@@ -158,6 +163,11 @@ class SwarmLinks(ClosedOnExit):
             link.add_pose_listener(board.pose_listener(index))
             link.add_status_listener(board.status_listener(index))
         return board
+
+    def pump_scheduling(self) -> list[tuple[list[str], Scheduling]]:
+        """Per link worker: the ids of its links and how its setpoint pump is scheduled
+        (none without workers: the loop's thread sends)."""
+        return [] if self.pool is None else self.pool.pump_scheduling()
 
     def __getitem__(self, uav_id: str) -> Link:
         for link in self.links:

@@ -42,6 +42,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from rrtapf_flight.errors import LinkError, RrtapfError
+from rrtapf_flight.link import realtime
 from rrtapf_flight.link import shared as sh
 from rrtapf_flight.link.commands import FullState, Land
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink
@@ -76,6 +77,7 @@ CALLS = frozenset(
         "latest_status",
         "setpoint_send_times_s",
         "sender_stats",
+        "pump_scheduling",
     }
 )
 """What the flight process may call on a worker's link."""
@@ -105,8 +107,13 @@ class Worker:
         wake_fd: int,
         assignments: list[tuple[int, str, str]],
         options: dict[str, Any],
+        pump_priority: int = realtime.DEFAULT_PRIORITY,
     ) -> None:
         self.conn = conn
+        self.pump_priority = pump_priority
+        self.pump_scheduling: realtime.Scheduling | None = None
+        """How the pump runs (:mod:`rrtapf_flight.link.realtime`), once it has started."""
+        self._pump_started = threading.Event()
         self.arrays = arrays
         self.wake_fd = wake_fd
         self.board = arrays.board()
@@ -224,6 +231,9 @@ class Worker:
             return uav.sender.setpoint_send_times_s()
         if name == "sender_stats":
             return uav.sender.stats()
+        if name == "pump_scheduling":
+            self._pump_started.wait(5.0)
+            return self.pump_scheduling
         if name == "close":
             uav.sender.close(*args, **kwargs)
             uav.sender_closed = True
@@ -263,7 +273,10 @@ class Worker:
 
     def _pump(self) -> None:
         """Send each UAV's newest setpoint whenever the loop has written some (woken by the
-        wake pipe, or at the latest after ``PUMP_POLL_S``), at its release."""
+        wake pipe, or at the latest after ``PUMP_POLL_S``), at its release; under
+        ``SCHED_FIFO`` where permitted, so that it runs as soon as a release comes."""
+        self.pump_scheduling = realtime.raise_to_realtime(self.pump_priority)
+        self._pump_started.set()
         while not self.stopping.is_set():
             try:
                 ready, _, _ = select.select([self.wake_fd], [], [], PUMP_POLL_S)
@@ -381,7 +394,14 @@ def main(argv: list[str]) -> int:
     config = json.loads(argv[1])
     arrays = sh.SharedArrays.attach(config["fd"], config["count"])
     assignments = [tuple(a) for a in config["uavs"]]
-    Worker(conn, arrays, config["wake_fd"], assignments, config["options"]).run()
+    Worker(
+        conn,
+        arrays,
+        config["wake_fd"],
+        assignments,
+        config["options"],
+        config.get("pump_priority", realtime.DEFAULT_PRIORITY),
+    ).run()
     return 0
 
 

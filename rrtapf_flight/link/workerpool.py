@@ -35,6 +35,7 @@ from typing import Any
 from rrtapf_flight.child import start_child
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link import board as bd
+from rrtapf_flight.link import realtime
 from rrtapf_flight.link import shared as sh
 from rrtapf_flight.link.budget import dongle
 from rrtapf_flight.link.listeners import Listeners
@@ -69,6 +70,7 @@ class _WorkerHandle:
         arrays: sh.SharedArrays,
         assignments: list[tuple[int, str, str]],
         options: dict[str, Any],
+        pump_priority: int,
     ) -> None:
         self.indices = [index for index, _, _ in assignments]
         wake_r, self._wake_w = os.pipe()
@@ -79,6 +81,7 @@ class _WorkerHandle:
             "wake_fd": wake_r,
             "uavs": assignments,
             "options": options,
+            "pump_priority": pump_priority,
         }
         try:
             self.process, self.conn = start_child(
@@ -153,7 +156,10 @@ class LinkWorkerPool:
         silence_timeout_s: float = 1.0,
         toc_cache_dir: str | None = None,
         open_timeout_s: float = 10.0,
+        pump_priority: int = realtime.DEFAULT_PRIORITY,
     ) -> None:
+        """``pump_priority``: the ``SCHED_FIFO`` priority each worker asks for the thread that
+        releases its setpoints (0: normal scheduling; :mod:`rrtapf_flight.link.realtime`)."""
         pairs = list(uavs)
         if not pairs:
             raise LinkError("a link worker pool needs at least one UAV")
@@ -171,7 +177,9 @@ class LinkWorkerPool:
         self.links: list[WorkerLink] = [None] * len(pairs)  # type: ignore[list-item]
         self.senders: list[WorkerSender] = [None] * len(pairs)  # type: ignore[list-item]
         for group in worker_groups([uri for _, uri in pairs], workers):
-            handle = _WorkerHandle(self.arrays, [(i, *pairs[i]) for i in group], options)
+            handle = _WorkerHandle(
+                self.arrays, [(i, *pairs[i]) for i in group], options, pump_priority
+            )
             self._handles.append(handle)
             for i in group:
                 self.links[i] = WorkerLink(self, handle, i, *pairs[i])
@@ -192,6 +200,16 @@ class LinkWorkerPool:
 
     def pids(self) -> list[int]:
         return [h.process.pid for h in self._handles]
+
+    def pump_scheduling(self, wait_s: float = 5.0) -> list[tuple[list[str], realtime.Scheduling]]:
+        """Per worker: the ids of its links, and how its setpoint pump is scheduled."""
+        answers = []
+        for handle in self._handles:
+            first = handle.indices[0]
+            link = self.links[first]
+            scheduling = self.call(handle, first, "pump_scheduling", (), {}, wait_s, link._who())
+            answers.append(([self.links[i].uav_id for i in handle.indices], scheduling))
+        return answers
 
     # ---- calls
 

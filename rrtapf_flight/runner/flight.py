@@ -46,6 +46,7 @@ from rrtapf_flight.link.budget import (
 )
 from rrtapf_flight.link.commands import Takeoff
 from rrtapf_flight.link.observer import observer_pairs
+from rrtapf_flight.link.realtime import DEFAULT_PRIORITY
 from rrtapf_flight.link.workerpool import default_workers
 from rrtapf_flight.mission.model import Mission
 from rrtapf_flight.planning.plan import UavPlan, plan_mission
@@ -100,6 +101,10 @@ class FlightOptions:
     None: one per ``LINKS_PER_WORKER`` UAVs; 0: the links live in the flight process."""
     live: tuple[str, int] | None = None
     """(host, port) to serve the live view on (:mod:`rrtapf_flight.runner.live`); None: off."""
+    pump_priority: int = DEFAULT_PRIORITY
+    """The ``SCHED_FIFO`` priority each link worker asks for the thread that releases its
+    setpoints at their ``control.setpoint_phase`` (0: normal scheduling; refused without
+    ``CAP_SYS_NICE`` or an rtprio limit, and then logged: :mod:`rrtapf_flight.link.realtime`)."""
     sim_link: str = "udp"
     """``--sim`` only: ``udp`` (cflib's UDP driver) or ``radio`` (``simradio://``: the
     acknowledged uplink of a Crazyradio, whose sends block while the drone is silent)."""
@@ -371,6 +376,7 @@ def _open_swarm(
             pose_period_ms=pose_period_ms,
             link_workers=workers,
             observers=observers,
+            pump_priority=options.pump_priority,
         )
     except LinkError as err:
         log.event(now_ns(), "connect_failed", None, str(err), "abort")
@@ -467,6 +473,7 @@ def _flight(
         board = swarm.board()
         tracks = swarm.observer_board() if swarm.observers else None
         _log_telemetry(swarm, log)
+        _log_pump_scheduling(swarm, log, options.pump_priority)
         _preflight(mission, swarm, log)
         crew = _crew(mission, swarm, log)
         navigator = Navigator(mission, [p.smooth_path_m for p in plans], seed)
@@ -513,6 +520,16 @@ def _log_telemetry(swarm: SwarmLinks, log: GuardedLog) -> None:
         link.add_status_listener(_status_logger(log, link.uav_id))
     for observer in swarm.observers:
         observer.add_pose_listener(_obstacle_pose_logger(log, observer.obstacle_id))
+
+
+def _log_pump_scheduling(swarm: SwarmLinks, log: GuardedLog, priority: int) -> None:
+    """How each link worker's setpoint pump runs; refused real-time priority is also said on
+    the terminal (the flight goes on: its setpoints then share the cores with everything)."""
+    for uav_ids, scheduling in swarm.pump_scheduling():
+        line = f"{', '.join(uav_ids)}: setpoints released under {scheduling.detail}"
+        log.event(now_ns(), "setpoint_scheduling", None, line, "none")
+        if priority > 0 and not scheduling.realtime:
+            print(f"rrtapf: {line}", file=log.stream or sys.stderr)
 
 
 def _crew(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> Crew:

@@ -26,7 +26,8 @@ class GuardedLog:
         on_phase: Callable[[str, str | None, str], None] | None = None,
     ) -> None:
         self._log = log
-        self._stream = stream
+        self.stream = stream
+        """Where the runner's notes go (None: stderr)."""
         self._on_phase = on_phase
         self.failure: str | None = None
         self.path = log.path
@@ -55,7 +56,7 @@ class GuardedLog:
                 self.failure = f"{type(exc).__name__}: {exc}"
                 print(
                     f"rrtapf: the flight log failed, nothing more is written: {self.failure}",
-                    file=self._stream or sys.stderr,
+                    file=self.stream or sys.stderr,
                 )
                 return None
 

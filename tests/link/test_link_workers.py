@@ -34,9 +34,14 @@ def sim() -> Iterator[SimServer]:
         yield server
 
 
-def open_pool(sim: SimServer, toc_cache: str, workers: int, count: int = 2) -> LinkWorkerPool:
+def open_pool(
+    sim: SimServer, toc_cache: str, workers: int, count: int = 2, **options
+) -> LinkWorkerPool:
     pool = LinkWorkerPool(
-        [(f"cf{i}", sim.uris[i]) for i in range(count)], workers, toc_cache_dir=toc_cache
+        [(f"cf{i}", sim.uris[i]) for i in range(count)],
+        workers,
+        toc_cache_dir=toc_cache,
+        **options,
     )
     try:
         for link in pool.links:
@@ -194,6 +199,34 @@ def test_that_a_worker_holds_each_setpoint_until_its_release_time(sim, toc_cache
         sender.flush()
         assert wait_until(lambda: sender.stats().setpoints_sent > len(releases), timeout_s=2.0)
         assert sender.setpoint_send_times_s()[-1] < far
+
+
+def fifo_threads(pid: int) -> list[int]:
+    """The threads of process ``pid`` under ``SCHED_FIFO``."""
+    tids = [int(tid) for tid in os.listdir(f"/proc/{pid}/task")]
+    return [t for t in tids if os.sched_getscheduler(t) & ~os.SCHED_RESET_ON_FORK == os.SCHED_FIFO]
+
+
+@pytest.mark.skipif(not hasattr(os, "SCHED_FIFO"), reason="Linux scheduling")
+@pytest.mark.parametrize("priority", [20, 0])
+def test_that_each_workers_setpoint_pump_runs_under_the_scheduling_it_reports(
+    sim, toc_cache, priority
+):
+    """The thread that releases a worker's setpoints asks for ``SCHED_FIFO`` (0: it does not):
+    where the OS grants it, it is the one thread of its worker under it (cflib's threads stay
+    normal); where it refuses, the report says why and none is."""
+    with open_pool(sim, toc_cache, workers=2, pump_priority=priority) as pool:
+        reports = pool.pump_scheduling()
+        assert [ids for ids, _ in reports] == [["cf0"], ["cf1"]]
+        for pid, (_, scheduling) in zip(pool.pids(), reports, strict=True):
+            raised = fifo_threads(pid)
+            assert len(raised) == (1 if scheduling.realtime else 0), (scheduling, raised)
+            if scheduling.realtime:
+                assert os.sched_getparam(raised[0]).sched_priority == priority
+            elif priority == 0:
+                assert scheduling.detail == "normal scheduling (real-time priority off)"
+            else:
+                assert "not permitted" in scheduling.detail
 
 
 def test_that_an_emergency_stop_drops_the_setpoint_held_for_its_release(sim, toc_cache):
