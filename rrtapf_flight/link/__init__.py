@@ -46,7 +46,8 @@ UAV (the same :class:`Link` seam, tested by the same suite) and exchanges the la
 status and setpoints with the workers through shared memory (:mod:`rrtapf_flight.link.shared`,
 seqlocked rows: neither side ever waits on the other); method calls and commands go through a
 pipe, in order. A worker that dies is a lost link; a flight process that dies leaves each worker
-to land what it was streaming to.
+to land what it was streaming to. Each worker releases its setpoints from one thread under
+``SCHED_FIFO`` where the OS grants it (:mod:`rrtapf_flight.link.realtime`).
 """
 
 from rrtapf_flight.link.crazyflie_link import CrazyflieLink

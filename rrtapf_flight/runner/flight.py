@@ -523,13 +523,20 @@ def _log_telemetry(swarm: SwarmLinks, log: GuardedLog) -> None:
 
 
 def _log_pump_scheduling(swarm: SwarmLinks, log: GuardedLog, priority: int) -> None:
-    """How each link worker's setpoint pump runs; refused real-time priority is also said on
-    the terminal (the flight goes on: its setpoints then share the cores with everything)."""
+    """How each link worker's setpoint pump runs, in the log; a refused real-time priority is
+    said once on the terminal too (the flight goes on: its setpoints share the cores)."""
+    refused = None
     for uav_ids, scheduling in swarm.pump_scheduling():
         line = f"{', '.join(uav_ids)}: setpoints released under {scheduling.detail}"
         log.event(now_ns(), "setpoint_scheduling", None, line, "none")
         if priority > 0 and not scheduling.realtime:
-            print(f"rrtapf: {line}", file=log.stream or sys.stderr)
+            refused = scheduling.detail
+    if refused is not None:
+        print(
+            f"rrtapf: setpoints released under {refused}: their period at the drones may "
+            "jitter by milliseconds on a busy machine (--realtime-priority 0 silences this)",
+            file=log.stream or sys.stderr,
+        )
 
 
 def _crew(mission: Mission, swarm: SwarmLinks, log: GuardedLog) -> Crew:
