@@ -49,7 +49,7 @@ def kinds(log, kind):
 
 @pytest.fixture(scope="module")
 def ordinary_flight(tmp_path_factory, mission):
-    """One flight that four tests read: the drones stand at yaw 0.5 rad, require arming (a Bolt
+    """One flight that five tests read: the drones stand at yaw 0.5 rad, require arming (a Bolt
     or brushless build), and cf1's link was opened and closed by a plain cflib session before
     it. Each of the three conditions used to fail the flight on its own (issue 8); they do not
     interact, so one flight checks them all, and the feed-forward's tracking besides."""

@@ -255,6 +255,13 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
                     log_path=str(Path(tmp) / "stall.mcap"),
                 ),
             )
+            pumps = sorted(
+                {
+                    e["message"].split(": setpoints released under ", 1)[-1]
+                    for e in read_flight_log(Path(tmp) / "stall.mcap").events()
+                    if e["kind"] == "setpoint_scheduling"
+                }
+            )
         nav = report.navigation
         if nav is None:
             raise RuntimeError(f"stall: the flight did not navigate ({report.message})")
@@ -281,6 +288,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
             ),
             "loop_period_error_ms": [loop["period_error_ms"][k] for k in ("p50", "p99", "max")],
             "pose_to_setpoint_ms": [loop["pose_to_setpoint_ms"][k] for k in ("p50", "p99")],
+            "pumps": pumps,
         }
     return out
 
@@ -306,11 +314,12 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
         others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
         loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])
         lines.append(
-            f"  {label:<28}: setpoint period error of the other "
+            f"  {label:<33}: setpoint period error of the other "
             f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
             f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
             f"error ms p50/p99/max {loop}; pose->setpoint ms p50/p99 "
-            f"{'/'.join(f'{v:.1f}' for v in run['pose_to_setpoint_ms'])} ({run['outcome']})"
+            f"{'/'.join(f'{v:.1f}' for v in run['pose_to_setpoint_ms'])} ({run['outcome']}; "
+            f"pumps under {' / '.join(run['pumps'])})"
         )
     return "\n".join(lines)
 

@@ -111,8 +111,9 @@ def add_parser(subparsers: Any) -> None:
         metavar="P",
         help="SCHED_FIFO priority of each link worker's thread that releases the "
         f"setpoints (default {DEFAULT_PRIORITY}; 0: normal scheduling). It needs root, "
-        "CAP_SYS_NICE or `ulimit -r` >= P; refused, the flight goes on under normal "
-        "scheduling and the log and the terminal say so",
+        f"CAP_SYS_NICE or `ulimit -r` >= P, at most {MAX_PRIORITY}; refused, the flight goes "
+        "on under normal scheduling and the log and the terminal say so. No effect with "
+        "--link-workers 0 (the loop's thread sends)",
     )
     parser.add_argument(
         "--live",

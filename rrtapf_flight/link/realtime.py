@@ -1,16 +1,19 @@
 """Real-time scheduling for the thread that releases the setpoints of a link worker.
 
 A worker's pump sleeps until each setpoint's release time (``control.setpoint_phase``). Under
-the OS's normal scheduling it then waits for a core behind the simulator, the other workers and
-the flight loop, so the drones see that wait as jitter in their setpoint period. Under
-``SCHED_FIFO`` it runs as soon as it wakes, ahead of every normally scheduled thread; it sleeps
-between releases, so it takes a core for microseconds per tick.
+the OS's normal scheduling it may then wait for a core behind the simulator, the other workers
+and the flight loop, and the setpoint leaves that much late. Under ``SCHED_FIFO`` the OS runs
+it as soon as it wakes, ahead of every normally scheduled thread (it may still wait for its
+process's GIL, which cflib's threads take to parse packets). It sleeps between releases, so it
+takes a core for microseconds per tick.
 
 Linux lets a process raise one of its threads to ``SCHED_FIFO`` when it has ``CAP_SYS_NICE``
 (root) or an ``RLIMIT_RTPRIO`` of at least the priority (``ulimit -r``; set for a user or group
-in ``/etc/security/limits.d/``, as audio and ROS 2 real-time setups do). Otherwise the thread
-keeps normal scheduling, and :class:`Scheduling` says why (the flight log records it).
-``SCHED_RESET_ON_FORK``: threads and processes the thread starts do not inherit the policy.
+in ``/etc/security/limits.d/``, as audio and ROS 2 real-time setups do), and when its control
+group has real-time runtime. Otherwise the thread keeps normal scheduling, and
+:class:`Scheduling` says why (the flight log records it). ``SCHED_RESET_ON_FORK`` is a guard:
+a thread or process the raised thread started would not inherit the policy (the pump starts
+none).
 """
 
 from __future__ import annotations
@@ -19,9 +22,9 @@ import os
 from dataclasses import dataclass
 
 DEFAULT_PRIORITY = 20
-"""``SCHED_FIFO`` priority of a pump: above every normally scheduled thread, below the
-kernel's threaded interrupt handlers (50)."""
-MAX_PRIORITY = 99
+"""``SCHED_FIFO`` priority of a pump: above every normally scheduled thread."""
+MAX_PRIORITY = 49
+"""Below the kernel's threaded interrupt handlers (50), the Crazyradio's USB among them."""
 
 
 @dataclass(frozen=True)
@@ -36,24 +39,28 @@ class Scheduling:
 
 
 def raise_to_realtime(priority: int) -> Scheduling:
-    """Put the calling thread under ``SCHED_FIFO`` at ``priority`` (1-99; 0: leave it under
-    normal scheduling). Never raises: a refusal is returned, with its reason."""
+    """Put the calling thread under ``SCHED_FIFO`` at ``priority`` (1 to ``MAX_PRIORITY``;
+    0: leave it under normal scheduling). Never raises: a refusal is returned, with its
+    reason."""
+    try:
+        priority = min(int(priority), MAX_PRIORITY)
+    except (TypeError, ValueError, OverflowError):
+        return Scheduling(False, 0, f"normal scheduling (no such priority: {priority!r})")
     if priority <= 0:
         return Scheduling(False, 0, "normal scheduling (real-time priority off)")
     if not hasattr(os, "sched_setscheduler") or not hasattr(os, "SCHED_RESET_ON_FORK"):
         return Scheduling(False, 0, "normal scheduling (this OS has no SCHED_FIFO for threads)")
     try:
         # pid 0: the calling thread only (Linux schedules threads, not processes)
-        os.sched_setscheduler(
-            0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(min(priority, MAX_PRIORITY))
-        )
+        os.sched_setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
     except PermissionError:
         return Scheduling(
             False,
             0,
             f"normal scheduling (SCHED_FIFO {priority} not permitted: it needs CAP_SYS_NICE "
-            f"or an rtprio limit of at least {priority}, `ulimit -r`)",
+            f"or an rtprio limit of at least {priority}, `ulimit -r`, and real-time runtime "
+            "in its control group)",
         )
     except OSError as exc:
         return Scheduling(False, 0, f"normal scheduling (SCHED_FIFO {priority}: {exc})")
-    return Scheduling(True, min(priority, MAX_PRIORITY), f"SCHED_FIFO priority {priority}")
+    return Scheduling(True, priority, f"SCHED_FIFO priority {priority}")

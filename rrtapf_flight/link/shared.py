@@ -34,6 +34,7 @@ import mmap
 import os
 import tempfile
 import threading
+import time
 from typing import Any
 
 import numpy as np
@@ -46,7 +47,14 @@ RING = 128
 POSE_FIELDS = 8
 """t_receive_s, timestamp_ms, x, y, z, vx, vy, vz."""
 READ_TRIES = 200
-"""Reads of a row that a writer is changing before the last good copy is used."""
+"""Reads of a row that a writer is changing before the last good copy is used (each after
+yielding the CPU)."""
+SLEEP_TRIES = 50
+RETRY_SLEEP_S = 20e-6
+"""The setpoint rows' reader, a worker's pump under ``SCHED_FIFO``, would yield its CPU to no
+normally scheduled thread: a flight loop it preempted in the middle of a write would never
+finish it. It sleeps ``RETRY_SLEEP_S`` between its ``SLEEP_TRIES`` reads instead (about 3 ms
+in all)."""
 
 # link row (column 0 of every area is the row's version)
 STATE = 1
@@ -94,8 +102,12 @@ def fence() -> None:
 class SeqRows:
     """Rows with a version in column 0: one writer process, readers that never wait."""
 
-    def __init__(self, rows: np.ndarray) -> None:
+    def __init__(self, rows: np.ndarray, retry_sleep_s: float = 0.0) -> None:
+        """``retry_sleep_s`` > 0: a read that meets a write in progress sleeps that long
+        before it reads again, ``SLEEP_TRIES`` times at most (0: it yields, ``READ_TRIES``)."""
         self.rows = rows
+        self._retry_sleep_s = retry_sleep_s
+        self._tries = SLEEP_TRIES if retry_sleep_s > 0.0 else READ_TRIES
         self.data = rows[:, 1:]
         """The rows without their version: what writers and readers see."""
         self._write_lock = threading.Lock()
@@ -127,14 +139,17 @@ class SeqRows:
 
     def read_row(self, index: int) -> np.ndarray:
         row, data = self.rows[index], self.data[index]
-        for _ in range(READ_TRIES):
+        for _ in range(self._tries):
             version = row[0]
             fence()
             copy = data.copy()
             fence()
             if version == row[0] and version % 2.0 == 0.0:
                 return copy
-            os.sched_yield()
+            if self._retry_sleep_s > 0.0:
+                time.sleep(self._retry_sleep_s)
+            else:
+                os.sched_yield()
         return self._good[index].copy()
 
 
@@ -158,7 +173,7 @@ class SharedArrays:
         self.poses = areas[1][:, :-1].reshape(count, RING, POSE_FIELDS)
         self.poses_written = areas[1][:, -1]
         self.link = SeqRows(areas[2])
-        self.setpoints = SeqRows(areas[3])
+        self.setpoints = SeqRows(areas[3], retry_sleep_s=RETRY_SLEEP_S)
 
     @classmethod
     def create(cls, count: int) -> SharedArrays:

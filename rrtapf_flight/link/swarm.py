@@ -165,9 +165,17 @@ class SwarmLinks(ClosedOnExit):
         return board
 
     def pump_scheduling(self) -> list[tuple[list[str], Scheduling]]:
-        """Per link worker: the ids of its links and how its setpoint pump is scheduled
-        (none without workers: the loop's thread sends)."""
-        return [] if self.pool is None else self.pool.pump_scheduling()
+        """Per link worker with UAVs: their ids and how its setpoint pump is scheduled (none
+        without workers: the loop's thread sends; a worker of tracked obstacles sends none)."""
+        if self.pool is None:
+            return []
+        uavs = {link.uav_id for link in self.links}
+        answers = []
+        for ids, scheduling in self.pool.pump_scheduling():
+            ours = [uav_id for uav_id in ids if uav_id in uavs]
+            if ours:
+                answers.append((ours, scheduling))
+        return answers
 
     def __getitem__(self, uav_id: str) -> Link:
         for link in self.links:

@@ -275,8 +275,10 @@ class Worker:
         """Send each UAV's newest setpoint whenever the loop has written some (woken by the
         wake pipe, or at the latest after ``PUMP_POLL_S``), at its release; under
         ``SCHED_FIFO`` where permitted, so that it runs as soon as a release comes."""
-        self.pump_scheduling = realtime.raise_to_realtime(self.pump_priority)
-        self._pump_started.set()
+        try:
+            self.pump_scheduling = realtime.raise_to_realtime(self.pump_priority)
+        finally:
+            self._pump_started.set()
         while not self.stopping.is_set():
             try:
                 ready, _, _ = select.select([self.wake_fd], [], [], PUMP_POLL_S)
@@ -400,7 +402,7 @@ def main(argv: list[str]) -> int:
         config["wake_fd"],
         assignments,
         config["options"],
-        config.get("pump_priority", realtime.DEFAULT_PRIORITY),
+        config["pump_priority"],
     ).run()
     return 0
 

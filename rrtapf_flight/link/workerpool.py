@@ -202,12 +202,22 @@ class LinkWorkerPool:
         return [h.process.pid for h in self._handles]
 
     def pump_scheduling(self, wait_s: float = 5.0) -> list[tuple[list[str], realtime.Scheduling]]:
-        """Per worker: the ids of its links, and how its setpoint pump is scheduled."""
+        """Per worker: the ids of its links, and how its setpoint pump is scheduled (a worker
+        that does not say: normal scheduling, with the reason; its links answer for
+        themselves in preflight)."""
         answers = []
         for handle in self._handles:
             first = handle.indices[0]
-            link = self.links[first]
-            scheduling = self.call(handle, first, "pump_scheduling", (), {}, wait_s, link._who())
+            who = self.links[first]._who()
+            try:
+                scheduling = self.call(handle, first, "pump_scheduling", (), {}, wait_s, who)
+            except LinkError as err:
+                scheduling = None
+                why = str(err)
+            else:
+                why = "its pump did not start"
+            if scheduling is None:
+                scheduling = realtime.Scheduling(False, 0, f"unknown scheduling ({why})")
             answers.append(([self.links[i].uav_id for i in handle.indices], scheduling))
         return answers
 

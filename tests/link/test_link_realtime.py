@@ -14,7 +14,10 @@ import pytest
 
 from rrtapf_flight.link.realtime import Scheduling, raise_to_realtime
 
-pytestmark = pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="Linux scheduling")
+pytestmark = pytest.mark.skipif(
+    not sys.platform.startswith("linux") or not hasattr(os, "SCHED_RESET_ON_FORK"),
+    reason="Linux thread scheduling",
+)
 
 
 def policy_of_this_thread() -> tuple[int, int]:
@@ -57,23 +60,49 @@ def test_that_priority_zero_leaves_the_thread_under_normal_scheduling():
     assert policy == (os.SCHED_OTHER, 0)
 
 
+def has_cap_sys_nice() -> bool:
+    """CAP_SYS_NICE (bit 23) in this process's effective capabilities."""
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("CapEff:"):
+                return bool(int(line.split()[1], 16) >> 23 & 1)
+    return False
+
+
 def test_that_a_process_without_the_right_is_told_why_and_goes_on():
-    """Without ``CAP_SYS_NICE`` and with an rtprio limit of 0, Linux refuses: root drops the
-    capability first (util-linux ``setpriv``), anyone else has none."""
+    """Without ``CAP_SYS_NICE`` and with an rtprio limit of 0, Linux refuses. A process that
+    has the capability (root, file or ambient capabilities) drops it first, with util-linux
+    ``setpriv``."""
     command = [sys.executable, "-c", REFUSED]
-    if os.geteuid() == 0:
+    if has_cap_sys_nice():
         setpriv = shutil.which("setpriv")
         if setpriv is None:
-            pytest.skip("root, and no setpriv to drop CAP_SYS_NICE with")
-        command = [setpriv, "--inh-caps=-sys_nice", "--bounding-set=-sys_nice", "--", *command]
+            pytest.skip("CAP_SYS_NICE, and no setpriv to drop it with")
+        drop = ["--inh-caps=-sys_nice", "--ambient-caps=-sys_nice"]
+        if os.geteuid() == 0:
+            drop.append("--bounding-set=-sys_nice")
+        command = [setpriv, *drop, "--", *command]
     done = subprocess.run(command, capture_output=True, text=True, timeout=60)
+    if command[0] != sys.executable and done.returncode != 0 and not done.stdout:
+        pytest.skip(f"setpriv could not drop CAP_SYS_NICE: {done.stderr.strip()}")
     assert done.returncode == 0, done.stderr
     realtime, policy, detail = done.stdout.strip().split(" ", 2)
-    assert (realtime, int(policy)) == ("False", os.SCHED_OTHER)
+    if realtime == "True":
+        pytest.skip("SCHED_FIFO granted with CAP_SYS_NICE dropped (a file capability?)")
+    assert int(policy) == os.SCHED_OTHER
     assert detail == (
         "normal scheduling (SCHED_FIFO 20 not permitted: it needs CAP_SYS_NICE "
-        "or an rtprio limit of at least 20, `ulimit -r`)"
+        "or an rtprio limit of at least 20, `ulimit -r`, and real-time runtime in its "
+        "control group)"
     )
+
+
+def test_that_a_priority_that_is_not_a_number_is_refused_without_raising():
+    for bad in ("twenty", None, float("nan")):
+        scheduling = raise_to_realtime(bad)  # type: ignore[arg-type]
+        assert not scheduling.realtime
+        assert scheduling.detail == f"normal scheduling (no such priority: {bad!r})"
+    assert in_a_thread(lambda: raise_to_realtime(20.0).priority) in (0, 20)
 
 
 REFUSED = """

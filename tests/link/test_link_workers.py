@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from collections.abc import Iterator
 
@@ -20,6 +21,7 @@ from link_helpers import wait_until
 from rrtapf_flight.errors import LinkError
 from rrtapf_flight.link import shared as sh
 from rrtapf_flight.link.commands import EmergencyStop, FullState, Land
+from rrtapf_flight.link.realtime import raise_to_realtime
 from rrtapf_flight.link.workerpool import LinkWorkerPool, default_workers, worker_groups
 from rrtapf_flight.sim import SimDroneSpec, SimServer
 
@@ -92,6 +94,60 @@ WRITER = textwrap.dedent("""
         arrays.put_setpoint(0, k, (k, k, k), (k, k, k), (k, k, k), k, k)
     arrays.close()
 """)
+
+
+BUSY_WRITER = textwrap.dedent("""
+    import sys
+    from rrtapf_flight.link import shared as sh
+    arrays = sh.SharedArrays.attach(int(sys.argv[1]), 1)
+    k = 0
+    while True:
+        k += 1
+        arrays.put_setpoint(0, k, (k, k, k), (k, k, k), (k, k, k), k, k)
+""")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux scheduling")
+def test_that_a_realtime_reader_lets_the_writer_it_preempted_finish_the_row():
+    """A worker's pump (``SCHED_FIFO``) reads the setpoint rows the loop writes. When it wakes
+    on the loop's CPU in the middle of a write, yielding gives that CPU to no normally
+    scheduled thread: unless the reader sleeps, the write never finishes and the read gives
+    up (the setpoint is skipped until the next wake-up)."""
+    arrays = sh.SharedArrays.create(1)
+    cpu = min(os.sched_getaffinity(0))
+    writer = subprocess.Popen(
+        [sys.executable, "-c", BUSY_WRITER, str(arrays.fd)],
+        pass_fds=[arrays.fd],
+        preexec_fn=lambda: os.sched_setaffinity(0, {cpu}),
+    )
+    outcome: dict = {}
+
+    def read_as_the_pump_does() -> None:
+        os.sched_setaffinity(0, {cpu})
+        outcome["scheduling"] = raise_to_realtime(20)
+        seen, given_up = 0, 0
+        for _ in range(300):
+            time.sleep(0.001)  # the writer runs meanwhile; the wake-up preempts it
+            taken = arrays.take_setpoint(0, seen)
+            if taken is None:
+                given_up += 1
+            else:
+                seen = taken[0]
+        outcome["given_up"], outcome["seen"] = given_up, seen
+
+    try:
+        wait_until(lambda: arrays.take_setpoint(0, 0) is not None, timeout_s=10.0)
+        reader = threading.Thread(target=read_as_the_pump_does)
+        reader.start()
+        reader.join(30.0)
+    finally:
+        writer.kill()
+        writer.wait(10)
+        arrays.close()
+    if not outcome["scheduling"].realtime:
+        pytest.skip(f"no SCHED_FIFO here: {outcome['scheduling'].detail}")
+    assert outcome["seen"] > 0
+    assert outcome["given_up"] == 0, outcome
 
 
 def test_that_the_shared_areas_have_no_name_a_killed_process_could_leave_behind():
@@ -203,11 +259,18 @@ def test_that_a_worker_holds_each_setpoint_until_its_release_time(sim, toc_cache
 
 def fifo_threads(pid: int) -> list[int]:
     """The threads of process ``pid`` under ``SCHED_FIFO``."""
-    tids = [int(tid) for tid in os.listdir(f"/proc/{pid}/task")]
-    return [t for t in tids if os.sched_getscheduler(t) & ~os.SCHED_RESET_ON_FORK == os.SCHED_FIFO]
+    raised = []
+    for tid in (int(t) for t in os.listdir(f"/proc/{pid}/task")):
+        try:
+            policy = os.sched_getscheduler(tid) & ~os.SCHED_RESET_ON_FORK
+        except ProcessLookupError:
+            continue  # the thread ended meanwhile
+        if policy == os.SCHED_FIFO:
+            raised.append(tid)
+    return raised
 
 
-@pytest.mark.skipif(not hasattr(os, "SCHED_FIFO"), reason="Linux scheduling")
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux thread scheduling")
 @pytest.mark.parametrize("priority", [20, 0])
 def test_that_each_workers_setpoint_pump_runs_under_the_scheduling_it_reports(
     sim, toc_cache, priority
@@ -226,7 +289,7 @@ def test_that_each_workers_setpoint_pump_runs_under_the_scheduling_it_reports(
             elif priority == 0:
                 assert scheduling.detail == "normal scheduling (real-time priority off)"
             else:
-                assert "not permitted" in scheduling.detail
+                assert scheduling.detail.startswith("normal scheduling (SCHED_FIFO 20")
 
 
 def test_that_an_emergency_stop_drops_the_setpoint_held_for_its_release(sim, toc_cache):
