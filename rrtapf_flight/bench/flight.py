@@ -49,7 +49,7 @@ from rrtapf_flight.flightlog import read_flight_log
 from rrtapf_flight.link.realtime import DEFAULT_PRIORITY
 from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
-from rrtapf_flight.runner.flight import FlightOptions, fly_mission
+from rrtapf_flight.runner.flight import RELEASED_UNDER, FlightOptions, fly_mission
 from rrtapf_flight.runner.summary import summarize
 from rrtapf_flight.sim import LinkDrop, SimServer
 
@@ -257,7 +257,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
             )
             pumps = sorted(
                 {
-                    e["message"].split(": setpoints released under ", 1)[-1]
+                    e["message"].split(RELEASED_UNDER, 1)[-1]
                     for e in read_flight_log(Path(tmp) / "stall.mcap").events()
                     if e["kind"] == "setpoint_scheduling"
                 }

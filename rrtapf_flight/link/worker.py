@@ -107,7 +107,7 @@ class Worker:
         wake_fd: int,
         assignments: list[tuple[int, str, str]],
         options: dict[str, Any],
-        pump_priority: int = realtime.DEFAULT_PRIORITY,
+        pump_priority: int,
     ) -> None:
         self.conn = conn
         self.pump_priority = pump_priority

@@ -212,12 +212,11 @@ class LinkWorkerPool:
             try:
                 scheduling = self.call(handle, first, "pump_scheduling", (), {}, wait_s, who)
             except LinkError as err:
-                scheduling = None
-                why = str(err)
-            else:
-                why = "its pump did not start"
+                scheduling = realtime.Scheduling(False, 0, f"unknown scheduling ({err})")
             if scheduling is None:
-                scheduling = realtime.Scheduling(False, 0, f"unknown scheduling ({why})")
+                scheduling = realtime.Scheduling(
+                    False, 0, "unknown scheduling (its pump did not start)"
+                )
             answers.append(([self.links[i].uav_id for i in handle.indices], scheduling))
         return answers
 

@@ -522,19 +522,23 @@ def _log_telemetry(swarm: SwarmLinks, log: GuardedLog) -> None:
         observer.add_pose_listener(_obstacle_pose_logger(log, observer.obstacle_id))
 
 
+RELEASED_UNDER = ": setpoints released under "
+"""Between a worker's UAV ids and its pump's scheduling in a ``setpoint_scheduling`` event."""
+
+
 def _log_pump_scheduling(swarm: SwarmLinks, log: GuardedLog, priority: int) -> None:
     """How each link worker's setpoint pump runs, in the log; a refused real-time priority is
     said once on the terminal too (the flight goes on: its setpoints share the cores)."""
     refused = None
     for uav_ids, scheduling in swarm.pump_scheduling():
-        line = f"{', '.join(uav_ids)}: setpoints released under {scheduling.detail}"
+        line = f"{', '.join(uav_ids)}{RELEASED_UNDER}{scheduling.detail}"
         log.event(now_ns(), "setpoint_scheduling", None, line, "none")
         if priority > 0 and not scheduling.realtime:
             refused = scheduling.detail
     if refused is not None:
         print(
-            f"rrtapf: setpoints released under {refused}: their period at the drones may "
-            "jitter by milliseconds on a busy machine (--realtime-priority 0 silences this)",
+            f"rrtapf: setpoints released under {refused}: their period may jitter by "
+            "milliseconds on a busy machine (--realtime-priority 0 silences this)",
             file=log.stream or sys.stderr,
         )
 
