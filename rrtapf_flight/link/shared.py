@@ -16,7 +16,9 @@ Per UAV (index ``i`` in mission order), four fixed-size areas of float64:
 Every row has one writer process, and no reader ever waits for it: rows are *seqlocked*. The
 writer makes the row's version odd, writes, and makes it even again; a reader copies the row
 between two reads of the version and keeps the copy only if both are the same even number
-(else it reads again, and after ``READ_TRIES`` keeps the last good copy). A lock would let a
+(else it reads again, and after ``READ_TRIES`` keeps the last good copy). The setpoint rows'
+reader, a worker's pump, does not read again: a setpoint being written is not posted yet, and
+the loop wakes the worker after its writes. A lock would let a
 worker that the scheduler preempts while holding it stall the loop for a whole time slice: on a
 two-CPU machine with six workers that made posting thirty setpoints take 5 ms. Stores and loads
 are ordered by a memory fence (a lock acquired and released) on both sides. Within a process,
@@ -34,7 +36,6 @@ import mmap
 import os
 import tempfile
 import threading
-import time
 from typing import Any
 
 import numpy as np
@@ -49,12 +50,6 @@ POSE_FIELDS = 8
 READ_TRIES = 200
 """Reads of a row that a writer is changing before the last good copy is used (each after
 yielding the CPU)."""
-SLEEP_TRIES = 50
-RETRY_SLEEP_S = 20e-6
-"""The setpoint rows' reader, a worker's pump under ``SCHED_FIFO``, would yield its CPU to no
-normally scheduled thread: a flight loop it preempted in the middle of a write would never
-finish it. It sleeps ``RETRY_SLEEP_S`` between its ``SLEEP_TRIES`` reads instead (about 3 ms
-in all)."""
 
 # link row (column 0 of every area is the row's version)
 STATE = 1
@@ -102,12 +97,8 @@ def fence() -> None:
 class SeqRows:
     """Rows with a version in column 0: one writer process, readers that never wait."""
 
-    def __init__(self, rows: np.ndarray, retry_sleep_s: float = 0.0) -> None:
-        """``retry_sleep_s`` > 0: a read that meets a write in progress sleeps that long
-        before it reads again, ``SLEEP_TRIES`` times at most (0: it yields, ``READ_TRIES``)."""
+    def __init__(self, rows: np.ndarray) -> None:
         self.rows = rows
-        self._retry_sleep_s = retry_sleep_s
-        self._tries = SLEEP_TRIES if retry_sleep_s > 0.0 else READ_TRIES
         self.data = rows[:, 1:]
         """The rows without their version: what writers and readers see."""
         self._write_lock = threading.Lock()
@@ -138,19 +129,27 @@ class SeqRows:
         return data
 
     def read_row(self, index: int) -> np.ndarray:
-        row, data = self.rows[index], self.data[index]
-        for _ in range(self._tries):
-            version = row[0]
-            fence()
-            copy = data.copy()
-            fence()
-            if version == row[0] and version % 2.0 == 0.0:
+        """A consistent copy of row ``index``'s data; while a write is in progress it yields
+        the CPU and reads again (``READ_TRIES`` times, then the last good copy)."""
+        for _ in range(READ_TRIES):
+            copy = self.try_read_row(index)
+            if copy is not None:
                 return copy
-            if self._retry_sleep_s > 0.0:
-                time.sleep(self._retry_sleep_s)
-            else:
-                os.sched_yield()
+            os.sched_yield()
         return self._good[index].copy()
+
+    def try_read_row(self, index: int) -> np.ndarray | None:
+        """A consistent copy of row ``index``'s data, or None at once if a write to it is in
+        progress or was made during the copy. Never waits: a ``SCHED_FIFO`` reader that
+        yields, or sleeps, keeps the CPU from the writer it preempted or its own next work."""
+        row = self.rows[index]
+        version = row[0]
+        if version % 2.0 == 1.0:
+            return None
+        fence()
+        copy = self.data[index].copy()
+        fence()
+        return copy if row[0] == version else None
 
 
 def _nan_to_none(value: float) -> float | None:
@@ -173,7 +172,7 @@ class SharedArrays:
         self.poses = areas[1][:, :-1].reshape(count, RING, POSE_FIELDS)
         self.poses_written = areas[1][:, -1]
         self.link = SeqRows(areas[2])
-        self.setpoints = SeqRows(areas[3], retry_sleep_s=RETRY_SLEEP_S)
+        self.setpoints = SeqRows(areas[3])
 
     @classmethod
     def create(cls, count: int) -> SharedArrays:
@@ -230,8 +229,11 @@ class SharedArrays:
 
     def take_setpoint(self, index: int, after_seq: int) -> tuple[int, np.ndarray] | None:
         """UAV ``index``'s setpoint if its sequence number is above ``after_seq``: (seq,
-        [x, y, z, vx, vy, vz, ax, ay, az, yaw_rad, release_s])."""
-        row = self.setpoints.read_row(index)
+        [x, y, z, vx, vy, vz, ax, ay, az, yaw_rad, release_s]). None also while the loop is
+        writing a newer one: it is not posted yet, and the loop wakes the worker after it."""
+        row = self.setpoints.try_read_row(index)
+        if row is None:
+            return None
         seq = int(row[0])
         return (seq, row[1:]) if seq > after_seq else None
 

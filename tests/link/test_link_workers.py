@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -96,60 +97,123 @@ WRITER = textwrap.dedent("""
 """)
 
 
-BUSY_WRITER = textwrap.dedent("""
-    import sys
+STOPPED_WRITER = textwrap.dedent("""
+    import os, signal, sys
     from rrtapf_flight.link import shared as sh
     arrays = sh.SharedArrays.attach(int(sys.argv[1]), 1)
-    k = 0
-    while True:
-        k += 1
+    wake = int(sys.argv[2])
+    arrays.put_setpoint(0, 1, (1, 1, 1), (1, 1, 1), (1, 1, 1), 1, 1)
+    os.write(wake, b"\\0")
+    sys.stdin.read(1)  # the reader has taken setpoint 1
+
+    def second_setpoint():  # the real write, stopped half-way (as a preempted loop is)
+        yield slice(1, 4), (2, 2, 2)
+        os.kill(os.getpid(), signal.SIGSTOP)
+        yield slice(4, 12), (2,) * 8
+        yield 0, 2
+
+    arrays.setpoints.write(0, second_setpoint())
+    os.write(wake, b"\\0")  # as the loop's flush wakes the worker after its writes
+    arrays.close()
+""")
+
+
+def test_that_a_setpoint_in_the_middle_of_its_write_is_not_posted_yet():
+    """The pump never waits for the loop's write: a row being written says "nothing new" at
+    once (not the half-written row, not a stale copy), and the wake-up that follows the write
+    brings the whole setpoint."""
+    arrays = sh.SharedArrays.create(1)
+    wake_r, wake_w = os.pipe()
+    writer = subprocess.Popen(
+        [sys.executable, "-c", STOPPED_WRITER, str(arrays.fd), str(wake_w)],
+        pass_fds=[arrays.fd, wake_w],
+        stdin=subprocess.PIPE,
+    )
+    os.close(wake_w)
+    try:
+        assert os.read(wake_r, 1) == b"\0"
+        assert arrays.take_setpoint(0, 0)[0] == 1
+        writer.stdin.write(b"go")
+        writer.stdin.close()
+        _, status = os.waitpid(writer.pid, os.WUNTRACED)
+        assert os.WIFSTOPPED(status), status  # stopped inside the write of setpoint 2
+        assert arrays.take_setpoint(0, 1) is None
+        assert arrays.take_setpoint(0, 0) is None  # setpoint 1 is half overwritten
+        os.kill(writer.pid, signal.SIGCONT)
+        assert os.read(wake_r, 1) == b"\0"
+        seq, values = arrays.take_setpoint(0, 1)
+        assert seq == 2 and np.all(values == 2.0), values
+    finally:
+        writer.kill()
+        writer.wait(10)
+        os.close(wake_r)
+        arrays.close()
+
+
+BUSY_WRITER = textwrap.dedent("""
+    import os, sys
+    from rrtapf_flight.link import shared as sh
+    arrays = sh.SharedArrays.attach(int(sys.argv[1]), 1)
+    wake = int(sys.argv[2])
+    for k in range(1, 20001):
         arrays.put_setpoint(0, k, (k, k, k), (k, k, k), (k, k, k), k, k)
+        if k % 100 == 0:  # as the loop's flush wakes the worker after a tick's writes
+            try:
+                os.write(wake, b"\\0")
+            except BlockingIOError:
+                pass  # a full pipe already holds a wake-up
+    arrays.close()
 """)
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux scheduling")
-def test_that_a_realtime_reader_lets_the_writer_it_preempted_finish_the_row():
-    """A worker's pump (``SCHED_FIFO``) reads the setpoint rows the loop writes. When it wakes
-    on the loop's CPU in the middle of a write, yielding gives that CPU to no normally
-    scheduled thread: unless the reader sleeps, the write never finishes and the read gives
-    up (the setpoint is skipped until the next wake-up)."""
+def test_that_a_realtime_pump_on_the_writers_cpu_gets_every_last_setpoint_whole():
+    """A worker's pump (``SCHED_FIFO``) reads the rows the loop writes, on its own timer too
+    (the hold, the poll), so it wakes on the loop's CPU in the middle of writes. Waiting there
+    keeps the CPU from the loop (yielding gives it to no normally scheduled thread) and delays
+    the other UAVs' releases; the read says "nothing new" instead, and the loop's wake-up
+    brings the setpoint."""
     arrays = sh.SharedArrays.create(1)
+    wake_r, wake_w = os.pipe()
+    os.set_blocking(wake_w, False)
     cpu = min(os.sched_getaffinity(0))
     writer = subprocess.Popen(
-        [sys.executable, "-c", BUSY_WRITER, str(arrays.fd)],
-        pass_fds=[arrays.fd],
+        [sys.executable, "-c", BUSY_WRITER, str(arrays.fd), str(wake_w)],
+        pass_fds=[arrays.fd, wake_w],
         preexec_fn=lambda: os.sched_setaffinity(0, {cpu}),
     )
-    outcome: dict = {}
+    os.close(wake_w)
+    outcome: dict = {"torn": [], "seen": 0}
 
-    def read_as_the_pump_does() -> None:
+    def pump() -> None:
         os.sched_setaffinity(0, {cpu})
         outcome["scheduling"] = raise_to_realtime(20)
-        seen, given_up = 0, 0
-        for _ in range(300):
-            time.sleep(0.001)  # the writer runs meanwhile; the wake-up preempts it
+        seen, closed = 0, False
+        while not closed:
+            ready, _, _ = select.select([wake_r], [], [], 2e-4)  # the timer preempts the writer
+            closed = bool(ready) and not os.read(wake_r, 4096)
             taken = arrays.take_setpoint(0, seen)
             if taken is None:
-                given_up += 1
-            else:
-                seen = taken[0]
-        outcome["given_up"], outcome["seen"] = given_up, seen
+                continue
+            if not np.all(taken[1] == taken[0]):
+                outcome["torn"].append(taken)
+            seen = taken[0]
+        outcome["seen"] = seen
 
     try:
-        wait_until(lambda: arrays.take_setpoint(0, 0) is not None, timeout_s=10.0)
-        reader = threading.Thread(target=read_as_the_pump_does)
+        reader = threading.Thread(target=pump)
         reader.start()
-        reader.join(30.0)
+        reader.join(60.0)
+        assert writer.wait(10) == 0
     finally:
         writer.kill()
         writer.wait(10)
+        os.close(wake_r)
         arrays.close()
     if not outcome["scheduling"].realtime:
         pytest.skip(f"no SCHED_FIFO here: {outcome['scheduling'].detail}")
-    assert outcome["seen"] > 0
-    # yielding gave up on about half of the reads (161 of 300); sleeping, on none when the
-    # machine is quiet, and on a few when other processes take the CPU the writer needs
-    assert outcome["given_up"] <= 15, outcome
+    assert outcome["torn"] == []
+    assert outcome["seen"] == 20000, outcome  # the last setpoint, after the last wake-up
 
 
 def test_that_the_shared_areas_have_no_name_a_killed_process_could_leave_behind():
