@@ -458,9 +458,11 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
     ticks = len(samples) - 1
     received = [b - a for a, b in zip(first, last, strict=True)]
     assert received[0] <= 2, received  # the stalled drone heard (almost) nothing
-    # the others: a setpoint for (nearly) every tick of the loop all along (a newer setpoint
-    # may replace one not yet sent when the machine is loaded; a stall would cost them 14)
-    assert min(received[1:]) >= 0.8 * ticks, (received, ticks)
+    # the others: a setpoint for (nearly) every tick of the loop all along, 13-15 of 14 beside
+    # four busy processes; a stall would cost them all 14. Under the whole suite in six
+    # processes a newer setpoint replaced up to 5 of 14 not yet sent (sender threads waiting
+    # for a CPU), so the test asks for half
+    assert min(received[1:]) >= 0.5 * ticks, (received, ticks)
     blocked = kinds(read_flight_log(log_path), "send_blocked")
     # cf1's stall is reported (once: one report per stall); on a loaded machine another
     # radio may wait 0.1 s for an acknowledgement once, which is reported too
