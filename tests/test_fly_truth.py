@@ -459,9 +459,9 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
     received = [b - a for a, b in zip(first, last, strict=True)]
     assert received[0] <= 2, received  # the stalled drone heard (almost) nothing
     # the others: a setpoint for (nearly) every tick of the loop all along, 13-15 of 14 beside
-    # four busy processes; a stall would cost them all 14. Under the whole suite in six
-    # processes a newer setpoint replaced up to 5 of 14 not yet sent (sender threads waiting
-    # for a CPU), so the test asks for half
+    # four busy processes; a stall would cost them all 14. Under a suite in six processes a
+    # newer setpoint replaced up to 5 of 14 not yet sent (sender threads waiting for a CPU),
+    # so the test asks for half
     assert min(received[1:]) >= 0.5 * ticks, (received, ticks)
     blocked = kinds(read_flight_log(log_path), "send_blocked")
     # cf1's stall is reported (once: one report per stall); on a loaded machine another
