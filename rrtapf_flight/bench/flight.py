@@ -20,8 +20,10 @@ feed-forward (``control.accel_feedforward_smoothing: 0``); the horizontal tracki
 reference minus ground truth, and the feed-forward's change from one tick to the next says
 how much it swings (a Mellinger controller tilts the drone with it).
 **Stall**: swarm10 over ``simradio://`` with one UAV's radio silent for 0.3 s: the period
-error of the setpoints handed to cflib for the nine others (their senders are not held up)
-and the pose-to-setpoint latency (which the phase's hold adds to);
+error of the nine others' setpoints as they were handed to cflib (their senders are not held
+up) and as they reached the drones (the kernel's receive time at the simulator's socket,
+``sim.arrival``: after cflib's radio driver thread sent each, without the simulator's own
+wake-up delay), and the pose-to-setpoint latency (which the phase's hold adds to);
 the same flight without the stall; and with the stall and ``control.setpoint_phase: 0`` (each
 setpoint leaves as soon as its tick computed it, as before the phase: the period the drones
 see then jitters with the tick's work); and with the stall and ``--realtime-priority 0`` (the
@@ -51,7 +53,7 @@ from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
 from rrtapf_flight.runner.flight import RELEASED_UNDER, FlightOptions, fly_mission
 from rrtapf_flight.runner.summary import summarize
-from rrtapf_flight.sim import LinkDrop, SimServer
+from rrtapf_flight.sim import LinkDrop, SimProcess, SimServer
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
@@ -243,7 +245,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
         flown = mission
         if phase is not None:
             flown = replace(mission, control=replace(mission.control, setpoint_phase=phase))
-        with tempfile.TemporaryDirectory() as tmp:
+        with tempfile.TemporaryDirectory() as tmp, SimProcess.from_mission(flown) as sim:
             report = fly_mission(
                 flown,
                 FlightOptions(
@@ -254,6 +256,11 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
                     pump_priority=priority,
                     log_path=str(Path(tmp) / "stall.mcap"),
                 ),
+                sim_server=sim,
+            )
+            arrivals = {uav: sim.setpoint_arrivals(k) for k, uav in enumerate(ids)}
+            ack_ms = 1e3 * np.concatenate(
+                [sim.radio_ack_delays_s(k) for k, uav in enumerate(ids) if uav in others]
             )
             pumps = sorted(
                 {
@@ -266,25 +273,27 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
         if nav is None:
             raise RuntimeError(f"stall: the flight did not navigate ({report.message})")
 
-        def errors_ms(uavs: list[str], nav: Any = nav) -> np.ndarray:
+        def errors_ms(uavs: list[str], times: dict[str, list[float]], nav: Any = nav) -> np.ndarray:
             return np.array(
                 [
                     abs(b - a - nav.nominal_period_s) * 1e3
                     for uav in uavs
-                    for a, b in zip(
-                        nav.setpoint_sent_s[uav], nav.setpoint_sent_s[uav][1:], strict=False
-                    )
+                    for a, b in zip(times[uav], times[uav][1:], strict=False)
                 ]
             )
 
-        errors = errors_ms(others)
+        errors = errors_ms(others, nav.setpoint_sent_s)
+        at_drones = errors_ms(others, arrivals)
         loop = summarize(report)["loop"]
         out[name] = {
             "outcome": report.outcome,
             "others_period_error_ms": [float(np.percentile(errors, q)) for q in (50, 99)]
             + [float(errors.max())],
+            "others_arrival_period_error_ms": [float(np.percentile(at_drones, q)) for q in (50, 99)]
+            + [float(at_drones.max())],
+            "simulator_ack_delay_ms": [float(np.percentile(ack_ms, q)) for q in (50, 99)],
             "stalled_longest_gap_ms": float(
-                errors_ms([ids[stalled]]).max() + nav.nominal_period_s * 1e3
+                errors_ms([ids[stalled]], nav.setpoint_sent_s).max() + nav.nominal_period_s * 1e3
             ),
             "loop_period_error_ms": [loop["period_error_ms"][k] for k in ("p50", "p99", "max")],
             "pose_to_setpoint_ms": [loop["pose_to_setpoint_ms"][k] for k in ("p50", "p99")],
@@ -312,10 +321,13 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
     for name, label, *_ in STALL_FLIGHTS:
         run = stalled[name]
         others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
+        arrived = "/".join(f"{v:.2f}" for v in run["others_arrival_period_error_ms"])
+        ack = "/".join(f"{v:.2f}" for v in run["simulator_ack_delay_ms"])
         loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])
         lines.append(
             f"  {label:<33}: setpoint period error of the other "
-            f"{stalled['uavs'] - 1}, ms p50/p99/max {others}; longest gap of "
+            f"{stalled['uavs'] - 1}, ms p50/p99/max {others} handed to cflib, {arrived} at "
+            f"the drones (the simulator's ACK delay p50/p99 {ack} ms); longest gap of "
             f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
             f"error ms p50/p99/max {loop}; pose->setpoint ms p50/p99 "
             f"{'/'.join(f'{v:.1f}' for v in run['pose_to_setpoint_ms'])} ({run['outcome']}; "

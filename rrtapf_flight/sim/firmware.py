@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import struct
+from collections import deque
 from collections.abc import Callable
 
 from rrtapf_flight.sim.battery import Battery
@@ -45,6 +46,8 @@ KALMAN_SETTLED_POS_VAR = 1e-4
 KALMAN_SETTLED_VEL_VAR = 2e-4
 KALMAN_TAU_S = 0.1
 KALMAN_LOST_GROWTH_PER_S = 0.02
+SETPOINT_ARRIVALS_KEPT = 15_000
+"""Arrival times of low-level setpoints kept per drone (5 minutes at 50 Hz)."""
 
 Schedule = Callable[[float, Callable[[float], None]], None]
 
@@ -105,7 +108,10 @@ class SimDrone:
         self._lighthouse_lost_s: float | None = None
         self.ext_pose = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
         self.now_s = 0.0
+        self.arrived_s = 0.0
+        """When the packet being handled reached the drone (see :meth:`handle`)."""
         self.setpoints_received = 0
+        self.setpoint_arrivals: deque[float] = deque(maxlen=SETPOINT_ARRIVALS_KEPT)
         self.events: list[tuple[float, str]] = []
         """(time, what) of notable firmware events: crash, lock, emergency stop, ..."""
 
@@ -297,11 +303,13 @@ class SimDrone:
             w.yaw_mode[i], w.ref_yaw_rate[i] = YAW_RATE, 0.0
 
     # ---- CRTP dispatch ---------------------------------------------------------------------
-    def handle(self, data: bytes, now_s: float) -> None:
-        """Handle one packet from the client (header + payload)."""
+    def handle(self, data: bytes, now_s: float, arrived_s: float | None = None) -> None:
+        """Handle one packet from the client (header + payload) at ``now_s``; it reached the
+        drone at ``arrived_s`` (None: now), which low-level setpoints record."""
         if not self.powered:
             return
         self.now_s = now_s
+        self.arrived_s = now_s if arrived_s is None else arrived_s
         header, payload = data[0], data[1:]
         port, channel = header >> 4, header & 0x03
         handler = _PORTS.get(port)
@@ -420,11 +428,15 @@ class SimDrone:
         if reply is not None:
             self._reply(reply)
 
+    def _count_setpoint(self) -> None:
+        self.setpoints_received += 1
+        self.setpoint_arrivals.append(self.arrived_s)
+
     def _commander_rpyt(self, header: int, channel: int, payload: bytes, now_s: float) -> None:
         sp = decode_rpyt(payload)
         if sp is None:
             return
-        self.setpoints_received += 1
+        self._count_setpoint()
         if not sp.motors:
             self._thrust_unlocked = True
         elif not self._thrust_unlocked:
@@ -435,7 +447,7 @@ class SimDrone:
         if channel == 0:
             sp = decode_generic(payload)
             if sp is not None:
-                self.setpoints_received += 1
+                self._count_setpoint()
                 self._offer(sp, 2, now_s)
         elif channel == 1 and payload and payload[0] == 0:
             self.planner.set_from_estimate(

@@ -37,6 +37,8 @@ REQUESTS = (
     "cpu_time_s",
     "start_motion",
     "obstacle_truth",
+    "setpoint_arrivals",
+    "radio_ack_delays_s",
 )
 """The SimServer methods a parent may call."""
 START_TIMEOUT_S = 30.0
@@ -115,6 +117,12 @@ class SimProcess:
 
     def stats(self) -> list[dict[str, int]]:
         return self._call("stats")
+
+    def setpoint_arrivals(self, index: int) -> list[float]:
+        return self._call("setpoint_arrivals", index)
+
+    def radio_ack_delays_s(self, index: int) -> list[float]:
+        return self._call("radio_ack_delays_s", index)
 
     def cpu_time_s(self) -> float:
         return self._call("cpu_time_s")

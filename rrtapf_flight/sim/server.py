@@ -15,6 +15,7 @@ import selectors
 import socket
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -22,6 +23,7 @@ import numpy as np
 
 from rrtapf_flight.errors import LinkError, UsageError
 from rrtapf_flight.mission.motion import STILL
+from rrtapf_flight.sim import arrival
 from rrtapf_flight.sim.battery import Battery
 from rrtapf_flight.sim.dynamics import World
 from rrtapf_flight.sim.faults import (
@@ -96,6 +98,10 @@ def _stream_of(data: bytes) -> str | None:
     return None
 
 
+ACK_DELAYS_KEPT = 50_000
+"""Acknowledgement delays kept per drone (a few minutes of a radio link's frames)."""
+
+
 def _in_window(windows: list[tuple[float, float]], t_s: float) -> bool:
     return any(start <= t_s < end for start, end in windows)
 
@@ -116,6 +122,9 @@ class _Endpoint:
         self.rng = random.Random(seed)
         self.radio_seq: int | None = None
         """Sequence bit of the last ``simradio://`` frame handled (None: none yet)."""
+        self.ack_delays_s: deque[float] = deque(maxlen=ACK_DELAYS_KEPT)
+        """From each ``simradio://`` frame's arrival to its acknowledgement (this thread's
+        wake-up delay: a Crazyflie's radio acknowledges in hardware)."""
         self.packets_in = 0
         self.packets_out = 0
         self.dropped = 0
@@ -205,6 +214,8 @@ class SimServer:
         self._wake_r.setblocking(False)
         self._sel.register(self._wake_r, selectors.EVENT_READ, None)
         self._t0 = time.monotonic()
+        self._wall_minus_sim_s = time.time() - self.time_s()
+        """Converts the kernel's receive times (``time.time``'s clock) to the simulator's."""
         for i, sock in enumerate(socks):
             ep = _Endpoint(i, sock, self.seed * 1000 + i)
             self._endpoints.append(ep)
@@ -360,6 +371,20 @@ class SimServer:
                 for d, ep in zip(self.drones, self._endpoints, strict=True)
             ]
 
+    def setpoint_arrivals(self, index: int) -> list[float]:
+        """When each low-level setpoint drone ``index`` received reached it, on :meth:`time_s`'s
+        clock: the kernel's receive time of its datagram where it has one (``arrival``), so
+        without the simulator's own wake-up delay; the last ``SETPOINT_ARRIVALS_KEPT``."""
+        with self._lock:
+            return list(self.drones[index].setpoint_arrivals)
+
+    def radio_ack_delays_s(self, index: int) -> list[float]:
+        """How long after its arrival each of drone ``index``'s last ``ACK_DELAYS_KEPT``
+        ``simradio://`` frames was acknowledged: the simulator's share of the time a radio
+        client waits for each acknowledgement before it sends the next packet."""
+        with self._lock:
+            return list(self._endpoints[index].ack_delays_s)
+
     def cpu_time_s(self) -> float:
         """CPU time used so far by the simulator thread."""
         if self._thread is None or self._thread.ident is None:
@@ -460,7 +485,7 @@ class SimServer:
     def _receive(self, ep: _Endpoint) -> None:
         while True:
             try:
-                data, addr = ep.sock.recvfrom(256)
+                data, addr, received_wall_s = arrival.receive(ep.sock, 256)
             except (BlockingIOError, InterruptedError):
                 return
             except OSError:
@@ -473,7 +498,10 @@ class SimServer:
             if self._power_command(ep, data, addr) or ep.power != ON:
                 continue
             ep.client = addr
+            now = self.time_s()
+            arrived = now if received_wall_s is None else received_wall_s - self._wall_minus_sim_s
             if data[0] == RADIO_FRAME:
+                ep.ack_delays_s.append(now - arrived)  # _radio_frame acknowledges it now
                 data = self._radio_frame(ep, data, addr)
                 if not data:
                     continue
@@ -481,12 +509,10 @@ class SimServer:
                 continue
             ep.packets_in += 1
             drone = self.drones[ep.index]
-            if ep.latency_s > 0.0:
-                self._schedule(
-                    self.time_s() + ep.latency_s, lambda t, d=data, dr=drone: dr.handle(d, t)
-                )
+            if ep.latency_s > 0.0:  # the drone hears it later: it arrives then
+                self._schedule(now + ep.latency_s, lambda t, d=data, dr=drone: dr.handle(d, t))
             else:
-                self._guarded(lambda t, d=data, dr=drone: dr.handle(d, t), self.time_s())
+                self._guarded(lambda t, d=data, dr=drone, a=arrived: dr.handle(d, t, a), now)
 
     def _radio_frame(self, ep: _Endpoint, frame: bytes, addr: Any) -> bytes:
         """A ``simradio://`` uplink frame: acknowledged at once (a lost frame is not, and the
@@ -559,6 +585,7 @@ def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | OSError:
         # cflib never resends on UDP: a request the kernel drops for a full buffer hangs it,
         # so leave room for bursts (the kernel caps this at net.core.rmem_max)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+        arrival.enable(sock)
         socks.append(sock)
     return socks
 
