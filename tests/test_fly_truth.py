@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
@@ -453,16 +454,16 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
             ),
             sim_server=sim,
         )
+        arrivals = [np.array(sim.setpoint_arrivals(k)) for k in range(len(mission.uavs))]
     assert report.outcome == "completed", report.message
-    (_, first), (_, last) = samples[0], samples[-1]
-    ticks = len(samples) - 1
+    (start_s, first), (end_s, last) = samples[0], samples[-1]
     received = [b - a for a, b in zip(first, last, strict=True)]
     assert received[0] <= 2, received  # the stalled drone heard (almost) nothing
-    # the others: a setpoint for (nearly) every tick of the loop all along, 13-15 of 14 beside
-    # four busy processes; a stall would cost them all 14. Under a suite in six processes a
-    # newer setpoint replaced up to 5 of 14 not yet sent (sender threads waiting for a CPU),
-    # so the test asks for half
-    assert min(received[1:]) >= 0.5 * ticks, (received, ticks)
+    # the others heard the loop all along: no gap between two of their setpoints' arrivals
+    # near the 0.3 s a hold-up would leave (one setpoint replaced by the next: 40 ms)
+    for k in range(1, len(mission.uavs)):
+        seen = arrivals[k][(arrivals[k] >= start_s - 0.05) & (arrivals[k] <= end_s + 0.05)]
+        assert len(seen) > 5 and np.diff(seen).max() < 0.1, (k, np.diff(seen))
     blocked = kinds(read_flight_log(log_path), "send_blocked")
     # cf1's stall is reported (once: one report per stall); on a loaded machine another
     # radio may wait 0.1 s for an acknowledgement once, which is reported too

@@ -258,10 +258,9 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
                 ),
                 sim_server=sim,
             )
+            offset_s = _monotonic_minus_sim_s(sim)
             arrivals = {uav: sim.setpoint_arrivals(k) for k, uav in enumerate(ids)}
-            ack_ms = 1e3 * np.concatenate(
-                [sim.radio_ack_delays_s(k) for k, uav in enumerate(ids) if uav in others]
-            )
+            acks = {uav: sim.radio_ack_delays_s(k) for k, uav in enumerate(ids)}
             pumps = sorted(
                 {
                     e["message"].split(RELEASED_UNDER, 1)[-1]
@@ -283,7 +282,21 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
             )
 
         errors = errors_ms(others, nav.setpoint_sent_s)
-        at_drones = errors_ms(others, arrivals)
+        # the same setpoints at the drones: the arrivals matched to the hand-offs, on one clock
+        handed = {uav: np.asarray(nav.setpoint_sent_s[uav]) - offset_s for uav in others}
+        matched = {uav: _matched_arrivals(handed[uav], arrivals[uav]) for uav in others}
+        at_drones = errors_ms(others, {uav: list(m) for uav, m in matched.items()})
+        delay_ms = 1e3 * np.concatenate(
+            [matched[uav] - handed[uav][: len(matched[uav])] for uav in others]
+        )
+        ack_ms = 1e3 * np.array(
+            [
+                delay
+                for uav in others
+                for arrived, delay in acks[uav]
+                if len(handed[uav]) and handed[uav][0] <= arrived <= handed[uav][-1]
+            ]
+        )
         loop = summarize(report)["loop"]
         out[name] = {
             "outcome": report.outcome,
@@ -291,6 +304,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
             + [float(errors.max())],
             "others_arrival_period_error_ms": [float(np.percentile(at_drones, q)) for q in (50, 99)]
             + [float(at_drones.max())],
+            "hand_off_to_arrival_ms": [float(np.percentile(delay_ms, q)) for q in (50, 99)],
             "simulator_ack_delay_ms": [float(np.percentile(ack_ms, q)) for q in (50, 99)],
             "stalled_longest_gap_ms": float(
                 errors_ms([ids[stalled]], nav.setpoint_sent_s).max() + nav.nominal_period_s * 1e3
@@ -300,6 +314,31 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
             "pumps": pumps,
         }
     return out
+
+
+def _monotonic_minus_sim_s(sim: Any) -> float:
+    """``time.monotonic() - sim.time_s()`` (the simulator's clock is the monotonic clock from
+    its start), from the tightest of five brackets round the request."""
+    best_width, best = float("inf"), 0.0
+    for _ in range(5):
+        before = time.monotonic()
+        sim_s = sim.time_s()
+        after = time.monotonic()
+        if after - before < best_width:
+            best_width, best = after - before, (before + after) / 2.0 - sim_s
+    return best
+
+
+def _matched_arrivals(handed_s: np.ndarray, arrivals_s: list[float]) -> np.ndarray:
+    """The arrivals of the setpoints handed to cflib at ``handed_s`` (both on the simulator's
+    clock): the first arrival at or after the first hand-off and the ones after it, one per
+    hand-off (an acknowledged radio link delivers each, in order; the setpoints before, e.g.
+    none, and after, the last one sent early before the landing, are left out)."""
+    if len(handed_s) == 0:
+        return np.zeros(0)
+    arrivals = np.asarray(arrivals_s)
+    first = int(np.searchsorted(arrivals, handed_s[0]))
+    return arrivals[first : first + len(handed_s)]
 
 
 def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> str:
@@ -323,11 +362,13 @@ def format_experiments(track: list[dict[str, Any]], stalled: dict[str, Any]) -> 
         others = "/".join(f"{v:.2f}" for v in run["others_period_error_ms"])
         arrived = "/".join(f"{v:.2f}" for v in run["others_arrival_period_error_ms"])
         ack = "/".join(f"{v:.2f}" for v in run["simulator_ack_delay_ms"])
+        delay = "/".join(f"{v:.2f}" for v in run["hand_off_to_arrival_ms"])
         loop = "/".join(f"{v:.2f}" for v in run["loop_period_error_ms"])
         lines.append(
             f"  {label:<33}: setpoint period error of the other "
             f"{stalled['uavs'] - 1}, ms p50/p99/max {others} handed to cflib, {arrived} at "
-            f"the drones (the simulator's ACK delay p50/p99 {ack} ms); longest gap of "
+            f"the drones (hand-off to arrival p50/p99 {delay} ms; the simulator's ACK delay "
+            f"p50/p99 {ack} ms); longest gap of "
             f"{stalled['stalled']} {run['stalled_longest_gap_ms']:.0f} ms; loop period "
             f"error ms p50/p99/max {loop}; pose->setpoint ms p50/p99 "
             f"{'/'.join(f'{v:.1f}' for v in run['pose_to_setpoint_ms'])} ({run['outcome']}; "

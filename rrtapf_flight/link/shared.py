@@ -13,7 +13,7 @@ Per UAV (index ``i`` in mission order), four fixed-size areas of float64:
   number and release time, written by the loop, sent by the worker no earlier than its release
   (a mailbox: the newest replaces the older).
 
-Every row has one writer process, and no reader ever waits for it: rows are *seqlocked*. The
+Every row has one writer process, and no reader ever blocks on it: rows are *seqlocked*. The
 writer makes the row's version odd, writes, and makes it even again; a reader copies the row
 between two reads of the version and keeps the copy only if both are the same even number
 (else it reads again, and after ``READ_TRIES`` keeps the last good copy). The setpoint rows'
@@ -88,8 +88,10 @@ _FENCE = threading.Lock()
 
 
 def fence() -> None:
-    """A full memory barrier (an atomic acquire and release): orders the stores (or loads)
-    before it with those after it, on every architecture."""
+    """A memory barrier from a lock's acquire and release (orders the stores, or loads,
+    before it with those after it on x86's total store order; on weaker architectures an
+    acquire-release pair is not formally a full fence, and the thousands of interpreted
+    instructions round it are what keep a reordering unobserved)."""
     _FENCE.acquire()
     _FENCE.release()
 
@@ -130,7 +132,8 @@ class SeqRows:
 
     def read_row(self, index: int) -> np.ndarray:
         """A consistent copy of row ``index``'s data; while a write is in progress it yields
-        the CPU and reads again (``READ_TRIES`` times, then the last good copy)."""
+        the CPU and reads again (``READ_TRIES`` times, then the copy :meth:`read` last made:
+        the initial row where this process never called it)."""
         for _ in range(READ_TRIES):
             copy = self.try_read_row(index)
             if copy is not None:

@@ -581,7 +581,9 @@ class WorkerSender:
 
     def post_setpoint(self, setpoint: Any, release_s: float = math.nan) -> None:
         """Into the shared mailbox, for the worker to send at ``release_s`` on
-        ``time.monotonic`` (NaN: as soon as it wakes)."""
+        ``time.monotonic`` (NaN: as soon as it wakes). Not sent before the next
+        :meth:`flush` wakes the worker (or its ``PUMP_POLL_S`` poll comes): the worker reads a
+        row being written as nothing new, since the wake-up follows the write."""
         self._seq += 1
         self._posted += 1
         self._pool.arrays.put_setpoint(

@@ -405,6 +405,7 @@ class Crew:
             )
         self.set_phase(index, Phase.LANDING, note)
         self._stream_descent(index, time.monotonic())
+        self.flush_setpoints()  # a link worker sends a posted setpoint once woken
 
     def _blind_spot(self, index: int, from_xy_m: Sequence[float]) -> tuple[float, float] | None:
         """Where a UAV about to come down blind from ``from_xy_m`` moves to first: room from

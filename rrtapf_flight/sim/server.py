@@ -122,9 +122,12 @@ class _Endpoint:
         self.rng = random.Random(seed)
         self.radio_seq: int | None = None
         """Sequence bit of the last ``simradio://`` frame handled (None: none yet)."""
-        self.ack_delays_s: deque[float] = deque(maxlen=ACK_DELAYS_KEPT)
-        """From each ``simradio://`` frame's arrival to its acknowledgement (this thread's
-        wake-up delay: a Crazyflie's radio acknowledges in hardware)."""
+        self.ack_delays_s: deque[tuple[float, float]] = deque(maxlen=ACK_DELAYS_KEPT)
+        """(arrival, delay to its acknowledgement) of each acknowledged ``simradio://`` frame
+        with a kernel receive time (this thread's wake-up delay: a Crazyflie's radio
+        acknowledges in hardware)."""
+        self.stamped = arrival.enable(sock)
+        """The kernel stamps this socket's datagrams with their receive time."""
         self.packets_in = 0
         self.packets_out = 0
         self.dropped = 0
@@ -214,7 +217,7 @@ class SimServer:
         self._wake_r.setblocking(False)
         self._sel.register(self._wake_r, selectors.EVENT_READ, None)
         self._t0 = time.monotonic()
-        self._wall_minus_sim_s = time.time() - self.time_s()
+        self._wall_minus_sim_s = arrival.wall_minus_monotonic_s() + self._t0
         """Converts the kernel's receive times (``time.time``'s clock) to the simulator's."""
         for i, sock in enumerate(socks):
             ep = _Endpoint(i, sock, self.seed * 1000 + i)
@@ -378,10 +381,11 @@ class SimServer:
         with self._lock:
             return list(self.drones[index].setpoint_arrivals)
 
-    def radio_ack_delays_s(self, index: int) -> list[float]:
-        """How long after its arrival each of drone ``index``'s last ``ACK_DELAYS_KEPT``
-        ``simradio://`` frames was acknowledged: the simulator's share of the time a radio
-        client waits for each acknowledgement before it sends the next packet."""
+    def radio_ack_delays_s(self, index: int) -> list[tuple[float, float]]:
+        """(arrival on :meth:`time_s`'s clock, seconds until its acknowledgement) of each of
+        drone ``index``'s last ``ACK_DELAYS_KEPT`` acknowledged ``simradio://`` frames that the
+        kernel stamped: the simulator's share of the time a radio client waits before it sends
+        that link's next packet."""
         with self._lock:
             return list(self._endpoints[index].ack_delays_s)
 
@@ -485,7 +489,10 @@ class SimServer:
     def _receive(self, ep: _Endpoint) -> None:
         while True:
             try:
-                data, addr, received_wall_s = arrival.receive(ep.sock, 256)
+                if ep.stamped:
+                    data, addr, received_wall_s = arrival.receive(ep.sock, 256)
+                else:
+                    (data, addr), received_wall_s = ep.sock.recvfrom(256), None
             except (BlockingIOError, InterruptedError):
                 return
             except OSError:
@@ -499,10 +506,10 @@ class SimServer:
                 continue
             ep.client = addr
             now = self.time_s()
-            arrived = now if received_wall_s is None else received_wall_s - self._wall_minus_sim_s
+            stamped = received_wall_s is not None
+            arrived = received_wall_s - self._wall_minus_sim_s if stamped else now
             if data[0] == RADIO_FRAME:
-                ep.ack_delays_s.append(now - arrived)  # _radio_frame acknowledges it now
-                data = self._radio_frame(ep, data, addr)
+                data = self._radio_frame(ep, data, addr, arrived if stamped else None)
                 if not data:
                     continue
             elif ep.lose(_stream_of(data)):
@@ -510,18 +517,24 @@ class SimServer:
             ep.packets_in += 1
             drone = self.drones[ep.index]
             if ep.latency_s > 0.0:  # the drone hears it later: it arrives then
-                self._schedule(now + ep.latency_s, lambda t, d=data, dr=drone: dr.handle(d, t))
+                due = arrived + ep.latency_s
+                self._schedule(due, lambda t, d=data, dr=drone, a=due: dr.handle(d, t, a))
             else:
                 self._guarded(lambda t, d=data, dr=drone, a=arrived: dr.handle(d, t, a), now)
 
-    def _radio_frame(self, ep: _Endpoint, frame: bytes, addr: Any) -> bytes:
+    def _radio_frame(
+        self, ep: _Endpoint, frame: bytes, addr: Any, arrived_s: float | None
+    ) -> bytes:
         """A ``simradio://`` uplink frame: acknowledged at once (a lost frame is not, and the
         client sends it again), handled once (a repeated sequence bit is a resend whose ACK
-        was lost). Returns the CRTP packet to handle, or b"" for none."""
+        was lost). Returns the CRTP packet to handle, or b"" for none. ``arrived_s``: the
+        kernel's receive time on this clock (None: not stamped, no ACK delay recorded)."""
         crtp = frame[2:]
         if len(frame) < 2 or (crtp and ep.lose(_stream_of(crtp))):
             return b""
         _sendto(ep.sock, frame[:2], addr)
+        if arrived_s is not None:
+            ep.ack_delays_s.append((arrived_s, self.time_s() - arrived_s))
         if frame[1] == ep.radio_seq:
             return b""
         ep.radio_seq = frame[1]
@@ -585,7 +598,6 @@ def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | OSError:
         # cflib never resends on UDP: a request the kernel drops for a full buffer hangs it,
         # so leave room for bursts (the kernel caps this at net.core.rmem_max)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
-        arrival.enable(sock)
         socks.append(sock)
     return socks
 

@@ -4,6 +4,7 @@ flight here is the real cflib in a worker against the simulator over loopback UD
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import select
@@ -118,6 +119,27 @@ STOPPED_WRITER = textwrap.dedent("""
 """)
 
 
+@contextlib.contextmanager
+def _waits_counted() -> Iterator[list[str]]:
+    """The sleeps and yields this thread makes inside the block (other threads' pass on)."""
+    me, waits = threading.get_ident(), []
+    sleep, sched_yield = time.sleep, os.sched_yield
+
+    def counted(name: str, real):
+        def call(*args):
+            if threading.get_ident() == me:
+                waits.append(name)
+            return real(*args)
+
+        return call
+
+    time.sleep, os.sched_yield = counted("sleep", sleep), counted("sched_yield", sched_yield)
+    try:
+        yield waits
+    finally:
+        time.sleep, os.sched_yield = sleep, sched_yield
+
+
 def test_that_a_setpoint_in_the_middle_of_its_write_is_not_posted_yet():
     """The pump never waits for the loop's write: a row being written says "nothing new" at
     once (not the half-written row, not a stale copy), and the wake-up that follows the write
@@ -137,8 +159,10 @@ def test_that_a_setpoint_in_the_middle_of_its_write_is_not_posted_yet():
         writer.stdin.close()
         _, status = os.waitpid(writer.pid, os.WUNTRACED)
         assert os.WIFSTOPPED(status), status  # stopped inside the write of setpoint 2
-        assert arrays.take_setpoint(0, 1) is None
-        assert arrays.take_setpoint(0, 0) is None  # setpoint 1 is half overwritten
+        with _waits_counted() as waits:
+            assert arrays.take_setpoint(0, 1) is None
+            assert arrays.take_setpoint(0, 0) is None  # setpoint 1 is half overwritten
+        assert waits == [], "the reader waited for the writer"
         os.kill(writer.pid, signal.SIGCONT)
         assert os.read(wake_r, 1) == b"\0"
         seq, values = arrays.take_setpoint(0, 1)
