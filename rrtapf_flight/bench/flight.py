@@ -53,7 +53,7 @@ from rrtapf_flight.mission import load_mission
 from rrtapf_flight.planning.plan import plan_mission
 from rrtapf_flight.runner.flight import RELEASED_UNDER, FlightOptions, fly_mission
 from rrtapf_flight.runner.summary import summarize
-from rrtapf_flight.sim import LinkDrop, SimProcess, SimServer
+from rrtapf_flight.sim import LinkDrop, SimProcess, SimServer, arrival
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 
@@ -258,7 +258,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
                 ),
                 sim_server=sim,
             )
-            offset_s = _monotonic_minus_sim_s(sim)
+            offset_s = -arrival.minus_monotonic_s(sim.time_s)
             arrivals = {uav: sim.setpoint_arrivals(k) for k, uav in enumerate(ids)}
             acks = {uav: sim.radio_ack_delays_s(k) for k, uav in enumerate(ids)}
             pumps = sorted(
@@ -272,7 +272,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
         if nav is None:
             raise RuntimeError(f"stall: the flight did not navigate ({report.message})")
 
-        def errors_ms(uavs: list[str], times: dict[str, list[float]], nav: Any = nav) -> np.ndarray:
+        def errors_ms(uavs: list[str], times: dict[str, Any], nav: Any = nav) -> np.ndarray:
             return np.array(
                 [
                     abs(b - a - nav.nominal_period_s) * 1e3
@@ -285,7 +285,7 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
         # the same setpoints at the drones: the arrivals matched to the hand-offs, on one clock
         handed = {uav: np.asarray(nav.setpoint_sent_s[uav]) - offset_s for uav in others}
         matched = {uav: _matched_arrivals(handed[uav], arrivals[uav]) for uav in others}
-        at_drones = errors_ms(others, {uav: list(m) for uav, m in matched.items()})
+        at_drones = errors_ms(others, matched)
         delay_ms = 1e3 * np.concatenate(
             [matched[uav] - handed[uav][: len(matched[uav])] for uav in others]
         )
@@ -314,19 +314,6 @@ def stall(stalled: int = 4, at_s: float = 3.0, duration_s: float = 0.3) -> dict[
             "pumps": pumps,
         }
     return out
-
-
-def _monotonic_minus_sim_s(sim: Any) -> float:
-    """``time.monotonic() - sim.time_s()`` (the simulator's clock is the monotonic clock from
-    its start), from the tightest of five brackets round the request."""
-    best_width, best = float("inf"), 0.0
-    for _ in range(5):
-        before = time.monotonic()
-        sim_s = sim.time_s()
-        after = time.monotonic()
-        if after - before < best_width:
-            best_width, best = after - before, (before + after) / 2.0 - sim_s
-    return best
 
 
 def _matched_arrivals(handed_s: np.ndarray, arrivals_s: list[float]) -> np.ndarray:

@@ -18,6 +18,7 @@ import socket
 import struct
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 SO_TIMESTAMPNS = 35
@@ -46,16 +47,17 @@ def enable(sock: socket.socket) -> bool:
     return True
 
 
-def wall_minus_monotonic_s(tries: int = 5) -> float:
-    """``time.time() - time.monotonic()``, from the tightest of ``tries`` monotonic-wall-
-    monotonic brackets (a preemption inside one would shift every converted stamp)."""
+def minus_monotonic_s(clock: Callable[[], float], tries: int = 5) -> float:
+    """``clock() - time.monotonic()``, from the tightest of ``tries`` readings of ``clock``
+    between two of the monotonic clock (a preemption inside one would shift every time
+    converted with it)."""
     best_width, best = math.inf, 0.0
     for _ in range(tries):
         before = time.monotonic()
-        wall = time.time()
+        reading = clock()
         after = time.monotonic()
         if after - before < best_width:
-            best_width, best = after - before, wall - (before + after) / 2.0
+            best_width, best = after - before, reading - (before + after) / 2.0
     return best
 
 

@@ -121,7 +121,7 @@ class SimProcess:
     def setpoint_arrivals(self, index: int) -> list[float]:
         return self._call("setpoint_arrivals", index)
 
-    def radio_ack_delays_s(self, index: int) -> list[float]:
+    def radio_ack_delays_s(self, index: int) -> list[tuple[float, float]]:
         return self._call("radio_ack_delays_s", index)
 
     def cpu_time_s(self) -> float:

@@ -217,7 +217,7 @@ class SimServer:
         self._wake_r.setblocking(False)
         self._sel.register(self._wake_r, selectors.EVENT_READ, None)
         self._t0 = time.monotonic()
-        self._wall_minus_sim_s = arrival.wall_minus_monotonic_s() + self._t0
+        self._wall_minus_sim_s = arrival.minus_monotonic_s(time.time) + self._t0
         """Converts the kernel's receive times (``time.time``'s clock) to the simulator's."""
         for i, sock in enumerate(socks):
             ep = _Endpoint(i, sock, self.seed * 1000 + i)
@@ -506,10 +506,9 @@ class SimServer:
                 continue
             ep.client = addr
             now = self.time_s()
-            stamped = received_wall_s is not None
-            arrived = received_wall_s - self._wall_minus_sim_s if stamped else now
+            arrived = None if received_wall_s is None else received_wall_s - self._wall_minus_sim_s
             if data[0] == RADIO_FRAME:
-                data = self._radio_frame(ep, data, addr, arrived if stamped else None)
+                data = self._radio_frame(ep, data, addr, arrived)
                 if not data:
                     continue
             elif ep.lose(_stream_of(data)):
@@ -517,7 +516,7 @@ class SimServer:
             ep.packets_in += 1
             drone = self.drones[ep.index]
             if ep.latency_s > 0.0:  # the drone hears it later: it arrives then
-                due = arrived + ep.latency_s
+                due = (now if arrived is None else arrived) + ep.latency_s
                 self._schedule(due, lambda t, d=data, dr=drone, a=due: dr.handle(d, t, a))
             else:
                 self._guarded(lambda t, d=data, dr=drone, a=arrived: dr.handle(d, t, a), now)
