@@ -17,6 +17,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -306,8 +307,9 @@ class SimServer:
                 )
             return socks
         rng = random.Random()
+        bases = automatic_bases(n)
         for _ in range(100):
-            base = rng.randrange(20000, 60000 - n)
+            base = bases[rng.randrange(len(bases))]
             socks = _bind_range(self.host, base, n)
             if not isinstance(socks, OSError):
                 self.base_port = base
@@ -578,6 +580,46 @@ def _drain_wake(sock: Any) -> None:
 
 RECEIVE_BUFFER_BYTES = 1 << 20
 """Receive buffer of each drone's socket."""
+
+
+CLIENT_PORTS_FILE = "/proc/sys/net/ipv4/ip_local_port_range"
+CLIENT_PORTS_ELSEWHERE = (32768, 65535)
+"""Where the kernel's range cannot be read: Linux's default start to the top (Windows and
+macOS hand out 49152-65535)."""
+AUTOMATIC_PORTS = (20000, 65535)
+"""The ports a simulator without ``base_port`` picks its drones' from (outside the clients'
+range): above cflib's UDP scan (19850-19859)."""
+
+
+def client_port_range() -> tuple[int, int]:
+    """The ports the kernel hands to client sockets: cflib's UDP driver gets one when it
+    connects (``udpdriver.py``: ``socket.connect``), and a simulator sends its drone's log
+    stream there until the simulator stops, whether the client is still there or not."""
+    try:
+        low, high = (int(v) for v in Path(CLIENT_PORTS_FILE).read_text().split())
+    except (OSError, ValueError):
+        return CLIENT_PORTS_ELSEWHERE
+    return low, high
+
+
+def automatic_bases(n: int) -> list[int]:
+    """First ports for ``n`` drones on consecutive ports outside :func:`client_port_range`.
+
+    A drone must never listen on a port a client socket had: the simulator that served that
+    client goes on streaming to it, and each such packet made the new drone answer there
+    instead of to its own client (its replies go to the last sender), so its client heard
+    nothing (a preflight's "no status sample within 2 s" in the test suite)."""
+    low, high = client_port_range()
+    first, last = AUTOMATIC_PORTS
+    below = range(first, min(low, last + 1) - n + 1)
+    above = range(max(high + 1, first), last - n + 2)
+    bases = [*below, *above]
+    if not bases:
+        raise LinkError(
+            f"no {n} consecutive UDP ports outside the clients' range {low}-{high}: "
+            "pass base_port (--base-port)"
+        )
+    return bases
 
 
 def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | OSError:
