@@ -437,9 +437,14 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
     thread; the others get their setpoints on time all along, and the flight completes."""
     from rrtapf_flight.sim import LinkDrop
 
-    samples = []
+    samples, stalled_ns = [], []
+
+    def stall(sim):
+        stalled_ns.append(time.time_ns())  # the flight log's times are Unix time
+        sim.inject(0, LinkDrop(duration_s=0.3))
+
     with SimServer.from_mission(mission) as sim:
-        drop = once_from(100, lambda: sim.inject(0, LinkDrop(duration_s=0.3)))
+        drop = once_from(100, lambda: stall(sim))
 
         def inject(tick):
             drop(tick)
@@ -465,6 +470,11 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
         seen = arrivals[k][(arrivals[k] >= start_s - 0.05) & (arrivals[k] <= end_s + 0.05)]
         assert len(seen) > 5 and np.diff(seen).max() < 0.1, (k, np.diff(seen))
     blocked = kinds(read_flight_log(log_path), "send_blocked")
-    # cf1's stall is reported (once: one report per stall); on a loaded machine another
-    # radio may wait 0.1 s for an acknowledgement once, which is reported too
-    assert [e["uav_id"] for e in blocked].count("cf1") == 1
+    # cf1's stall is reported once (one report per stall); on a loaded machine a radio may
+    # wait 0.1 s for an acknowledgement at another time, cf1's too, which is reported too
+    during = [
+        e["uav_id"]
+        for e in blocked
+        if stalled_ns[0] - 50_000_000 <= e["log_time_ns"] <= stalled_ns[0] + 450_000_000
+    ]
+    assert during.count("cf1") == 1, blocked
