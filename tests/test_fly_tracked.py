@@ -219,10 +219,15 @@ def test_that_the_carried_drone_waits_for_the_navigation_and_then_follows_its_sc
 
 
 def test_that_a_dead_replanning_worker_ends_replanning_and_the_flight_goes_on(tmp_path, mission):
+    from dataclasses import replace
+
     # this flight's worker: the newest
     kill_worker = once_from(25, lambda: os.kill(max(replan_workers()), signal.SIGKILL))
+    # 4 s of navigation: the walker blocks a path at about tick 50 (the crossing flight asks
+    # for its second round of re-plans then), after the worker is gone
+    short = replace(mission, control=replace(mission.control, time_limit_s=4.0))
 
-    report, log, sim = fly(mission, tmp_path, on_tick=kill_worker)
+    report, log, sim = fly(short, tmp_path, on_tick=kill_worker)
     sim.stop()
 
     assert [e["kind"] for e in events(log, "replan_lost")] == ["replan_lost"]
