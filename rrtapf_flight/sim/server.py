@@ -614,12 +614,8 @@ def automatic_bases(n: int) -> list[int]:
     below = range(first, min(low, last + 1) - n + 1)
     above = range(max(high + 1, first), last - n + 2)
     bases = [*below, *above]
-    if not bases:
-        raise LinkError(
-            f"no {n} consecutive UDP ports outside the clients' range {low}-{high}: "
-            "pass base_port (--base-port)"
-        )
-    return bases
+    # a machine whose clients' range leaves no room (1024-65535, say): any port, at that risk
+    return bases or list(range(first, last - n + 2))
 
 
 def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | OSError:

@@ -58,3 +58,10 @@ def test_that_automatic_ports_are_never_a_clients_port(make_server, connect):
         ports += [int(uri.rsplit(":", 1)[1]) for uri in server.uris]
         server.stop()
     assert not [p for p in ports if low <= p <= high]
+
+
+def test_that_a_machine_whose_clients_take_every_port_still_gets_automatic_ports(monkeypatch):
+    from rrtapf_flight.sim import server
+
+    monkeypatch.setattr(server, "client_port_range", lambda: (1024, 65535))
+    assert server.automatic_bases(3) == list(range(20000, 65534))
