@@ -333,7 +333,7 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
         for r in log.messages("/rrtapf/reference")
         if r["uav_id"] == "cf2" and r["log_time_ns"] > lost[0]["log_time_ns"]
     ]
-    assert held[:25] == [True] * 25 and not all(held)  # held while cf1 came down, then on
+    assert held[0] and not all(held)  # held while cf1 came down, then on
     # ... held until it is down (its descent and 0.2 s more), then on: the first tick not held
     # is the tick that saw cf1 on the floor
     (down_at,) = [
@@ -346,7 +346,9 @@ def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, m
         for r in log.messages("/rrtapf/reference")
         if r["uav_id"] == "cf2" and lost[0]["log_time_ns"] < r["log_time_ns"] < down_at
     ]
-    assert len(until_down) >= 25 and all(until_down[:-1]), until_down
+    # by time, not by ticks (an overloaded machine skips some): its 0.2 m at 0.5 m/s and 0.2 s
+    assert down_at - lost[0]["log_time_ns"] > 0.4e9
+    assert len(until_down) >= 2 and all(until_down[:-1]), until_down
     assert set(report.phases.values()) == {"landed"}
 
 
@@ -440,7 +442,7 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
     samples, stalled_ns = [], []
 
     def stall(sim):
-        stalled_ns.append(time.time_ns())  # the flight log's times are Unix time
+        stalled_ns.append(time.monotonic_ns())  # the runner's clock
         sim.inject(0, LinkDrop(duration_s=0.3))
 
     with SimServer.from_mission(mission) as sim:
@@ -469,12 +471,16 @@ def test_that_a_stalled_link_does_not_hold_up_the_other_uavs(tmp_path, mission):
     for k in range(1, len(mission.uavs)):
         seen = arrivals[k][(arrivals[k] >= start_s - 0.05) & (arrivals[k] <= end_s + 0.05)]
         assert len(seen) > 5 and np.diff(seen).max() < 0.1, (k, np.diff(seen))
-    blocked = kinds(read_flight_log(log_path), "send_blocked")
-    # cf1's stall is reported once (one report per stall); on a loaded machine a radio may
-    # wait 0.1 s for an acknowledgement at another time, cf1's too, which is reported too
+    log = read_flight_log(log_path)
+    blocked = kinds(log, "send_blocked")
+    # cf1's stall is reported once (one report per stall): the report comes 0.1 s into it,
+    # and another could come only 0.1 s after the link is back (0.4 s); on a loaded machine
+    # a radio may wait 0.1 s for an acknowledgement at another time, which is reported too
+    assert stalled_ns, "the stall was not injected"
+    stall_log_ns = stalled_ns[0] + log.run_info["log_time_offset_ns"]
     during = [
         e["uav_id"]
         for e in blocked
-        if stalled_ns[0] - 50_000_000 <= e["log_time_ns"] <= stalled_ns[0] + 450_000_000
+        if stall_log_ns <= e["log_time_ns"] <= stall_log_ns + 350_000_000
     ]
     assert during.count("cf1") == 1, blocked

@@ -23,8 +23,8 @@ API (used by the flight runner and the tests)::
     from rrtapf_flight.sim import SimServer, SimDroneSpec, CylinderSpec
     server = SimServer(drones=[SimDroneSpec(start_m=(x, y, z)), ...],
                        obstacles=[CylinderSpec(center_m=(x, y), radius_m=r, height_m=None)],
-                       host="127.0.0.1", base_port=None)   # None: free consecutive ports, never
-                                      # where the kernel puts client sockets
+                       host="127.0.0.1", base_port=None)   # None: free consecutive ports, not
+                                      # where the kernel puts client sockets (if room)
     with server:                      # or server.start() ... server.stop()
         server.uris                   # ["udp://127.0.0.1:PORT", ...], drone i on base_port+i
         server.ground_truth()         # [DroneTruth(time_s, position_m, velocity_mps, ...)]

@@ -307,14 +307,20 @@ class SimServer:
                 )
             return socks
         rng = random.Random()
-        bases = automatic_bases(n)
-        for _ in range(100):
-            base = bases[rng.randrange(len(bases))]
-            socks = _bind_range(self.host, base, n)
-            if not isinstance(socks, OSError):
-                self.base_port = base
-                return socks
-        raise LinkError(f"found no {n} free consecutive UDP ports on {self.host}")
+        first, last = AUTOMATIC_PORTS
+        # outside the clients' range first; then anywhere (no room there, or all of it taken)
+        for bases in (automatic_bases(n), range(first, last - n + 2)):
+            for _ in range(100 if len(bases) else 0):
+                base = bases[rng.randrange(len(bases))]
+                socks = _bind_range(self.host, base, n)
+                if not isinstance(socks, OSError):
+                    self.base_port = base
+                    return socks
+        low, high = client_port_range()
+        raise LinkError(
+            f"found no {n} free consecutive UDP ports on {self.host} "
+            f"(tried outside the clients' range {low}-{high} first)"
+        )
 
     # ---- public side channel ---------------------------------------------------------------
     @property
@@ -362,6 +368,12 @@ class SimServer:
         """Firmware events of drone ``index`` (crash, emergency stop, watchdog lock, ...)."""
         with self._lock:
             return list(self.drones[index].events)
+
+    def client_of(self, index: int) -> Any:
+        """The address drone ``index`` answers: the last one that sent it a packet (None
+        before any)."""
+        with self._lock:
+            return self._endpoints[index].client
 
     def stats(self) -> list[dict[str, int]]:
         with self._lock:
@@ -588,13 +600,12 @@ CLIENT_PORTS_ELSEWHERE = (32768, 65535)
 macOS hand out 49152-65535)."""
 AUTOMATIC_PORTS = (20000, 65535)
 """The ports a simulator without ``base_port`` picks its drones' from (outside the clients'
-range): above cflib's UDP scan (19850-19859)."""
+range where it can, :func:`automatic_bases`): above cflib's UDP scan (19850-19859)."""
 
 
 def client_port_range() -> tuple[int, int]:
-    """The ports the kernel hands to client sockets: cflib's UDP driver gets one when it
-    connects (``udpdriver.py``: ``socket.connect``), and a simulator sends its drone's log
-    stream there until the simulator stops, whether the client is still there or not."""
+    """The ports the kernel hands to client sockets (cflib's UDP driver gets one when it
+    connects, ``udpdriver.py``: ``socket.connect``)."""
     try:
         low, high = (int(v) for v in Path(CLIENT_PORTS_FILE).read_text().split())
     except (OSError, ValueError):
@@ -603,19 +614,20 @@ def client_port_range() -> tuple[int, int]:
 
 
 def automatic_bases(n: int) -> list[int]:
-    """First ports for ``n`` drones on consecutive ports outside :func:`client_port_range`.
+    """First ports for ``n`` drones on consecutive ports in :data:`AUTOMATIC_PORTS` outside
+    :func:`client_port_range` (none where the clients' range leaves no room: ``_bind`` then
+    takes any).
 
-    A drone must never listen on a port a client socket had: the simulator that served that
-    client goes on streaming to it, and each such packet made the new drone answer there
-    instead of to its own client (its replies go to the last sender), so its client heard
-    nothing (a preflight's "no status sample within 2 s" in the test suite)."""
+    A drone should not listen on a port a client socket had: a simulator goes on streaming
+    its drone's log blocks to its client's port after the client closed, and each such
+    packet made a new drone on that port answer there instead of to its own client (a drone
+    replies to the last sender), so its client heard nothing (a preflight's "no status
+    sample within 2 s" in the test suite)."""
     low, high = client_port_range()
     first, last = AUTOMATIC_PORTS
     below = range(first, min(low, last + 1) - n + 1)
     above = range(max(high + 1, first), last - n + 2)
-    bases = [*below, *above]
-    # a machine whose clients' range leaves no room (1024-65535, say): any port, at that risk
-    return bases or list(range(first, last - n + 2))
+    return [*below, *above]
 
 
 def _bind_range(host: str, base: int, n: int) -> list[socket.socket] | OSError:

@@ -98,7 +98,16 @@ def test_that_a_bound_but_silent_port_times_out_instead_of_hanging() -> None:
             str(caught.value) == f"UAV cf8 ({uri}): no answer within 1 s "
             "(is the drone on and in range?)"
         )
-        assert silent.recv(64) == b"\xfd\x00"  # cflib's first request: link source
+        # cflib's first request: link source (among whatever else reached this client-range
+        # port: a simulator may still stream to the closed client that had it before)
+        silent.setblocking(False)
+        received = []
+        while True:
+            try:
+                received.append(silent.recv(64))
+            except BlockingIOError:
+                break
+        assert b"\xfd\x00" in received
         assert not link.is_open
 
 
