@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
+from realtime_rights import without_cap_sys_nice
 from tick_actions import once_from
 
 from rrtapf_flight.flightlog import read_flight_log
@@ -257,24 +258,23 @@ def test_that_a_uav_landed_en_route_is_not_reported_as_success(tmp_path):
 
 def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path):
     """The text summary; the fault on the second UAV (index 1), so that the command line's
-    index reaches the UAV it names (the JSON test above faults index 0)."""
+    index reaches the UAV it names (the JSON test above faults index 0). Flown without the
+    right to real-time scheduling where it can be dropped: the refusal is one line on the
+    terminal and one event per link worker, and the flight goes on."""
     log_path = tmp_path / "f.mcap"
-    result = subprocess.run(
-        [
-            RRTAPF,
-            "fly",
-            SHORT,
-            "--sim",
-            "--quiet",
-            "--log",
-            str(log_path),
-            "--sim-fault",
-            "1:low-battery=3.0@2",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    command = [
+        RRTAPF,
+        "fly",
+        SHORT,
+        "--sim",
+        "--quiet",
+        "--log",
+        str(log_path),
+        "--sim-fault",
+        "1:low-battery=3.0@2",
+    ]
+    refused = without_cap_sys_nice(command)
+    result = subprocess.run(refused or command, capture_output=True, text=True, timeout=120)
     assert result.returncode == 1, result.stdout + result.stderr
     cf2 = next(line for line in result.stdout.splitlines() if line.strip().startswith("cf2"))
     assert "en route" in cf2 and "(estimate" in cf2 and "ground truth" in cf2, cf2
@@ -286,6 +286,12 @@ def test_that_the_summary_labels_estimates_and_prints_the_ground_truth(tmp_path)
     ]
     for uav in ("cf1", "cf2", "cf3"):
         assert log.truth(uav).position_m[-1][2] < LOGGED_DOWN_M
+    pumps = [e["message"] for e in kinds(log, "setpoint_scheduling")]
+    if refused is None or any("SCHED_FIFO priority 20" in m for m in pumps):
+        return  # the right could not be dropped here
+    assert pumps and all("normal scheduling (SCHED_FIFO 20 not permitted" in m for m in pumps)
+    said = [line for line in result.stderr.splitlines() if "setpoints released under" in line]
+    assert len(said) == 1 and said[0].startswith("rrtapf: setpoints released under normal")
 
 
 def test_that_a_uav_that_lost_its_positioning_comes_down_where_it_is(tmp_path, mission):

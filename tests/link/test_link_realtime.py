@@ -5,12 +5,12 @@ refusal is a reason, never an exception."""
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import threading
 
 import pytest
+from realtime_rights import without_cap_sys_nice
 
 from rrtapf_flight.link.realtime import Scheduling, raise_to_realtime
 
@@ -60,28 +60,12 @@ def test_that_priority_zero_leaves_the_thread_under_normal_scheduling():
     assert policy == (os.SCHED_OTHER, 0)
 
 
-def has_cap_sys_nice() -> bool:
-    """CAP_SYS_NICE (bit 23) in this process's effective capabilities."""
-    with open("/proc/self/status") as status:
-        for line in status:
-            if line.startswith("CapEff:"):
-                return bool(int(line.split()[1], 16) >> 23 & 1)
-    return False
-
-
 def test_that_a_process_without_the_right_is_told_why_and_goes_on():
-    """Without ``CAP_SYS_NICE`` and with an rtprio limit of 0, Linux refuses. A process that
-    has the capability (root, file or ambient capabilities) drops it first, with util-linux
-    ``setpriv``."""
-    command = [sys.executable, "-c", REFUSED]
-    if has_cap_sys_nice():
-        setpriv = shutil.which("setpriv")
-        if setpriv is None:
-            pytest.skip("CAP_SYS_NICE, and no setpriv to drop it with")
-        drop = ["--inh-caps=-sys_nice", "--ambient-caps=-sys_nice"]
-        if os.geteuid() == 0:
-            drop.append("--bounding-set=-sys_nice")
-        command = [setpriv, *drop, "--", *command]
+    """Without ``CAP_SYS_NICE`` and with an rtprio limit of 0, Linux refuses
+    (``realtime_rights``)."""
+    command = without_cap_sys_nice([sys.executable, "-c", REFUSED])
+    if command is None:
+        pytest.skip("CAP_SYS_NICE, and no setpriv to drop it with")
     done = subprocess.run(command, capture_output=True, text=True, timeout=60)
     if command[0] != sys.executable and done.returncode != 0 and not done.stdout:
         pytest.skip(f"setpriv could not drop CAP_SYS_NICE: {done.stderr.strip()}")
