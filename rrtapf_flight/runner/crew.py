@@ -295,7 +295,9 @@ class Crew:
                 f"moves {distance:.2f} m clear of {below} (on the floor below it) before landing",
                 "go_to",
             )
-            self.command(index, GoTo((x, y, z), state.yaw_rad, state.clearing_s))
+            # linear: along the straight line clear_spot checked; the smooth go_to starts
+            # from the UAV's velocity and bulges off it (tests/link/test_link_clearing_move.py)
+            self.command(index, GoTo((x, y, z), state.yaw_rad, state.clearing_s, linear=True))
             self.command(index, Pause(state.clearing_s))
         self.command(index, Land(self.mission.control.landing_duration_s))
 
