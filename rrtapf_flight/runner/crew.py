@@ -74,6 +74,9 @@ longer, for a drone standing on the floor with its motors on follows its driftin
 more, cf3 slid 15 cm along the floor into a pole)."""
 CLEARING_SPEED_MPS = 0.3
 """Speed of the go_to that takes a landing UAV clear of a downed one."""
+CLEARING_SETTLE_S = 0.3
+"""How long the landing waits after that go_to ends: a linear go_to reaches its spot at its
+speed and stops there (firmware ``planner.c``), and the drone settles before it descends."""
 
 
 @dataclass
@@ -287,7 +290,8 @@ class Crew:
         if spot is not None and state.last_xy_m is not None:
             (x, y), below = spot
             distance = math.dist((x, y), state.last_xy_m)
-            state.clearing_s = max(1.0, distance / CLEARING_SPEED_MPS)
+            move_s = max(1.0, distance / CLEARING_SPEED_MPS)
+            state.clearing_s = move_s + CLEARING_SETTLE_S
             z = self._altitude_m(index)
             self.event(
                 "landing_spot",
@@ -297,7 +301,7 @@ class Crew:
             )
             # linear: along the straight line clear_spot checked; the smooth go_to starts
             # from the UAV's velocity and bulges off it (tests/link/test_link_clearing_move.py)
-            self.command(index, GoTo((x, y, z), state.yaw_rad, state.clearing_s, linear=True))
+            self.command(index, GoTo((x, y, z), state.yaw_rad, move_s, linear=True))
             self.command(index, Pause(state.clearing_s))
         self.command(index, Land(self.mission.control.landing_duration_s))
 

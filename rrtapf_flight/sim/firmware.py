@@ -207,7 +207,9 @@ class SimDrone:
             self.emergency_stop("watchdog")
         if self.can_fly():
             if not self.planner.active():
-                self.planner.set_from_estimate(self.est_pos, float(self.world.yaw[self.index]))
+                self.planner.set_from_estimate(
+                    self.est_pos, float(self.world.yaw[self.index]), self.est_vel
+                )
             out = self.planner.tick(now_s)
             if out is None:
                 self._offer(STOP, 1, now_s)

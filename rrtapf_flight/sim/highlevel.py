@@ -91,6 +91,7 @@ def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
                     duration,
                     now_s,
                     FLYING if cmd == TAKEOFF_2 else LANDING,
+                    from_rest=True,
                 )
             return 0
         if cmd in (TAKEOFF_VEL, LAND_VEL):
@@ -109,6 +110,7 @@ def high_level_command(drone: Any, payload: bytes, now_s: float) -> int:
                     duration,
                     now_s,
                     FLYING if cmd == TAKEOFF_VEL else LANDING,
+                    from_rest=True,
                 )
             return 0
         if cmd in (GO_TO_2, GO_TO_1):

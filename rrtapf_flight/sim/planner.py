@@ -115,12 +115,18 @@ class Planner:
         now_s: float,
         state: str,
         linear: bool = False,
+        from_rest: bool = False,
     ) -> None:
-        """Plan from the current setpoint to ``goal`` (yaw None: keep the current yaw)."""
+        """Plan from the current setpoint to ``goal`` (yaw None: keep the current yaw).
+        ``from_rest``: from its position at rest, as the firmware's takeoff and land do
+        (``planner.c``, ``plan_takeoff_or_landing``: zero velocity and acceleration, whatever
+        the plan being flown); a go_to starts from its velocity too (``plan_go_to_from``)."""
         if self.active() and self.segment is not None:
             p0, v0, a0 = self.segment.evaluate(now_s)
         else:
             p0, v0, a0 = self.last, self.last_vel, self.last_acc
+        if from_rest:
+            v0, a0 = np.zeros(4), np.zeros(4)
         yaw0 = float(p0[3])
         yaw1 = yaw0 if goal_yaw_rad is None else goal_yaw_rad
         yaw1 = yaw0 + math.remainder(yaw1 - yaw0, 2 * math.pi)
