@@ -118,9 +118,9 @@ class Planner:
         from_rest: bool = False,
     ) -> None:
         """Plan from the current setpoint to ``goal`` (yaw None: keep the current yaw).
-        ``from_rest``: from its position at rest, as the firmware's takeoff and land do
-        (``planner.c``, ``plan_takeoff_or_landing``: zero velocity and acceleration, whatever
-        the plan being flown); a go_to starts from its velocity too (``plan_go_to_from``)."""
+        ``from_rest``: from that position at zero velocity and acceleration, whatever the
+        plan being flown, as the firmware's takeoff and land do (``planner.c``,
+        ``plan_takeoff_or_landing``); a go_to keeps the velocity (``plan_go_to_from``)."""
         if self.active() and self.segment is not None:
             p0, v0, a0 = self.segment.evaluate(now_s)
         else:
